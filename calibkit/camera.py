@@ -1,0 +1,355 @@
+r"""The chapter's pinhole camera (§1.2, eq. 1, 2, 31) and its mapping to OpenCV's.
+
+Conventions
+-----------
+World points :math:`P_w` (mm) map to camera coordinates by :math:`P = R P_w + T`, then to pixels
+by eq. (1):
+
+.. math::
+    x_{im} - o_x = -f_x \frac{X}{Z}, \qquad y_{im} - o_y = -f_y \frac{Y}{Z},
+
+with effective focal lengths :math:`f_x = f/s_x`, :math:`f_y = f/s_y` in pixels (eq. 2) and the
+aspect ratio :math:`\alpha = f_x/f_y = s_y/s_x`.  Points in front of the camera have
+:math:`Z > 0`.  Because of the minus signs, the camera's X axis points to the *left* of the
+image and its Y axis *up* (image rows grow downwards).
+
+OpenCV writes :math:`x = f_x X/Z + c_x` with :math:`K = [[f_x, 0, c_x], [0, f_y, c_y], [0, 0, 1]]`.
+The two models differ by a half turn about the optical axis: with :math:`D = diag(-1, -1, 1)`,
+:math:`R_{cv} = D R` and :math:`t_{cv} = D T`, while :math:`f_x, f_y, o_x = c_x, o_y = c_y` agree.
+
+Rotation angles: ``rotation_from_angles(alpha, beta, gamma)`` turns by ``alpha`` about the
+world X axis, then ``beta`` about Y, then ``gamma`` about Z (fixed axes), i.e.
+:math:`R = R_z(\gamma) R_y(\beta) R_x(\alpha)`, scipy's ``Rotation.from_euler("xyz", ...)``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ._validate import as_matrix, as_points, as_vector
+
+#: Half turn about the optical axis between the chapter's camera frame and OpenCV's.
+D = np.diag([-1.0, -1.0, 1.0])
+
+#: How far ``R^T R`` may be from the identity for ``R`` to count as a rotation.
+ROTATION_ATOL = 1e-6
+
+
+def _check_rotation(R, name="R"):
+    R = as_matrix(R, name, (3, 3))
+    err = np.abs(R.T @ R - np.eye(3)).max()
+    if err > ROTATION_ATOL:
+        raise ValueError(f"{name} must be a rotation matrix: max |R^T R - I| = {err:.3g} "
+                         f"exceeds {ROTATION_ATOL:g}")
+    det = np.linalg.det(R)
+    if det < 0:
+        raise ValueError(f"{name} must be a proper rotation (det R = +1); got det R = {det:.6f} "
+                         f"(a reflection)")
+    return R
+
+
+def rotation_from_angles(alpha, beta, gamma, degrees=False):
+    r"""Rotation matrix :math:`R = R_z(\gamma) R_y(\beta) R_x(\alpha)` from three angles.
+
+    Parameters
+    ----------
+    alpha, beta, gamma : float
+        Turns about the fixed world X, Y and Z axes, applied in that order.
+    degrees : bool
+        Angles in degrees instead of radians.
+
+    Returns
+    -------
+    (3, 3) ndarray
+        A proper rotation.
+    """
+    angles = as_vector([alpha, beta, gamma], "angles", 3)
+    return Rotation.from_euler("xyz", angles, degrees=degrees).as_matrix()
+
+
+def angles_from_rotation(R, degrees=False):
+    r"""The angles ``(alpha, beta, gamma)`` of :func:`rotation_from_angles` for a rotation ``R``.
+
+    ``beta`` lies in :math:`[-\pi/2, \pi/2]`.  At gimbal lock (:math:`\beta = \pm\pi/2`) only
+    :math:`\alpha \mp \gamma` is determined; then ``gamma`` is set to 0 and ``alpha`` carries
+    the whole turn, so ``rotation_from_angles(*angles_from_rotation(R))`` still equals ``R``.
+
+    Parameters
+    ----------
+    R : (3, 3) array_like
+        A proper rotation; a reflection is rejected.
+    degrees : bool
+
+    Returns
+    -------
+    (3,) ndarray
+    """
+    R = _check_rotation(R)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # scipy's gimbal-lock notice
+        return Rotation.from_matrix(R).as_euler("xyz", degrees=degrees)
+
+
+def look_at(eye, target, up=(0.0, 0.0, 1.0)):
+    r"""Rotation and translation of a camera at ``eye`` whose optical axis points at ``target``.
+
+    The rows of ``R`` are the camera's axes in world coordinates: X to the image's left, Y to
+    the image's top (the world's ``up`` appears upwards), Z along the optical axis.
+
+    Parameters
+    ----------
+    eye, target : (3,) array_like
+        Centre of projection and a point to look at, in world coordinates (mm).
+    up : (3,) array_like
+        World direction that should appear upwards in the image.
+
+    Returns
+    -------
+    R : (3, 3) ndarray
+    T : (3,) ndarray
+        ``T = -R @ eye``.
+    """
+    eye = as_vector(eye, "eye", 3)
+    target = as_vector(target, "target", 3)
+    up = as_vector(up, "up", 3)
+    z = target - eye
+    if np.linalg.norm(z) == 0:
+        raise ValueError("eye and target must differ")
+    z /= np.linalg.norm(z)
+    left = np.cross(up, z)
+    if np.linalg.norm(left) < 1e-9 * np.linalg.norm(up):
+        raise ValueError("the viewing direction is parallel to up; choose another up vector")
+    left /= np.linalg.norm(left)
+    y = np.cross(z, left)
+    R = np.vstack([left, y, z])
+    return R, -R @ eye
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Camera:
+    r"""A pinhole camera in the chapter's model (eq. 1).
+
+    Parameters
+    ----------
+    fx, fy : float
+        Effective focal lengths :math:`f/s_x, f/s_y` in pixels (eq. 2), both positive.
+    ox, oy : float
+        Image centre (principal point) in pixels.
+    R : (3, 3) array_like
+        World-to-camera rotation, a proper rotation.
+    T : (3,) array_like
+        World-to-camera translation in mm: :math:`P = R P_w + T`.
+
+    Notes
+    -----
+    The arrays are stored read-only, so a ``Camera`` never changes once made.
+    """
+
+    fx: float
+    fy: float
+    ox: float
+    oy: float
+    R: np.ndarray
+    T: np.ndarray
+
+    def __post_init__(self):
+        for name in ("fx", "fy", "ox", "oy"):
+            value = getattr(self, name)
+            if not np.isscalar(value) and np.ndim(value) != 0:
+                raise ValueError(f"{name} must be a number; got {type(value).__name__}")
+            value = float(value)
+            if not np.isfinite(value):
+                raise ValueError(f"{name} must be finite; got {value}")
+            object.__setattr__(self, name, value)
+        for name in ("fx", "fy"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be positive; got {getattr(self, name)}")
+        R = _check_rotation(self.R).copy()
+        T = as_vector(self.T, "T", 3).copy()
+        R.flags.writeable = False
+        T.flags.writeable = False
+        object.__setattr__(self, "R", R)
+        object.__setattr__(self, "T", T)
+
+    # -- construction ---------------------------------------------------------------------
+
+    @classmethod
+    def from_sensor(cls, focal_length, pixel_size, image_size, R, T, center=None):
+        r"""A camera from its data sheet: focal length, pixel size and image size (eq. 2).
+
+        Parameters
+        ----------
+        focal_length : float
+            Focal length ``f`` in mm.
+        pixel_size : (2,) array_like
+            ``(s_x, s_y)`` in mm per pixel (sensor width / columns, height / rows).
+        image_size : (2,) array_like
+            ``(width, height)`` in pixels.
+        R, T
+            Pose, as for :class:`Camera`.
+        center : (2,) array_like, optional
+            Image centre; defaults to the middle of the frame, ``(width/2, height/2)``.
+
+        Returns
+        -------
+        Camera
+            With :math:`f_x = f/s_x`, :math:`f_y = f/s_y`.
+        """
+        f = float(focal_length)
+        if not np.isfinite(f) or f <= 0:
+            raise ValueError(f"focal_length must be positive and finite; got {focal_length}")
+        sx, sy = as_vector(pixel_size, "pixel_size", 2)
+        if sx <= 0 or sy <= 0:
+            raise ValueError(f"pixel_size must be positive; got ({sx}, {sy})")
+        w, h = as_vector(image_size, "image_size", 2)
+        if w <= 0 or h <= 0:
+            raise ValueError(f"image_size must be positive; got ({w}, {h})")
+        ox, oy = (w / 2, h / 2) if center is None else as_vector(center, "center", 2)
+        return cls(f / sx, f / sy, ox, oy, R, T)
+
+    @classmethod
+    def from_opencv(cls, K, R, t):
+        r"""A camera from OpenCV's ``K``, ``R`` and ``t`` (``R`` may be a Rodrigues vector).
+
+        Applies :math:`R = D R_{cv}`, :math:`T = D t_{cv}` with :math:`D = diag(-1, -1, 1)`.
+
+        Raises
+        ------
+        ValueError
+            If ``K`` has skew or its last row is not ``(0, 0, 1)``: the chapter's model has
+            neither.
+        """
+        K = as_matrix(K, "K", (3, 3))
+        if K[0, 1] != 0 or K[1, 0] != 0 or not np.allclose(K[2], [0, 0, 1]):
+            raise ValueError(f"K must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]; got {K.tolist()}")
+        R = np.asarray(R, dtype=float)
+        if R.size == 3:
+            R = Rotation.from_rotvec(R.reshape(3)).as_matrix()
+        R = _check_rotation(R, "R")
+        t = as_vector(np.asarray(t, dtype=float).reshape(-1), "t", 3)
+        return cls(K[0, 0], K[1, 1], K[0, 2], K[1, 2], D @ R, D @ t)
+
+    def replace(self, **changes):
+        """A copy with some fields changed, e.g. ``cam.replace(ox=260.0)``."""
+        return dataclasses.replace(self, **changes)
+
+    # -- reading ----------------------------------------------------------------------------
+
+    @property
+    def aspect_ratio(self):
+        r"""The chapter's :math:`\alpha = f_x / f_y = s_y / s_x`."""
+        return self.fx / self.fy
+
+    @property
+    def center(self):
+        """Image centre ``(ox, oy)`` as an array."""
+        return np.array([self.ox, self.oy])
+
+    @property
+    def position(self):
+        """Centre of projection in world coordinates, :math:`-R^T T`."""
+        return -self.R.T @ self.T
+
+    def angles(self, degrees=False):
+        """Rotation angles ``(alpha, beta, gamma)`` of ``R``; see :func:`angles_from_rotation`."""
+        return angles_from_rotation(self.R, degrees=degrees)
+
+    def to_camera(self, world):
+        """Camera coordinates :math:`P = R P_w + T` of world points, shape (N, 3)."""
+        world = as_points(world, "world", 3)
+        return world @ self.R.T + self.T
+
+    def depths(self, world):
+        """Depth ``Z`` of each world point in the camera frame (positive in front)."""
+        return self.to_camera(world)[:, 2]
+
+    def project(self, world):
+        r"""Pixel coordinates of world points by eq. (1).
+
+        Parameters
+        ----------
+        world : (N, 3) array_like
+            Points in mm.
+
+        Returns
+        -------
+        (N, 2) ndarray
+            ``(x_im, y_im)`` per point.
+
+        Raises
+        ------
+        ValueError
+            If a point is not in front of the camera (``Z <= 0``): it has no image.
+        """
+        P = self.to_camera(world)
+        behind = P[:, 2] <= 0
+        if np.any(behind):
+            raise ValueError(f"{int(behind.sum())} of {len(P)} points are not in front of the "
+                             f"camera (Z <= 0); they have no image")
+        return np.column_stack([self.ox - self.fx * P[:, 0] / P[:, 2],
+                                self.oy - self.fy * P[:, 1] / P[:, 2]])
+
+    def projection_matrix(self):
+        r"""The 3 x 4 projection matrix ``M`` of eq. (31).
+
+        :math:`M = K_{ch} [R | T]` with :math:`K_{ch} = [[-f_x, 0, o_x], [0, -f_y, o_y], [0, 0, 1]]`,
+        so that :math:`(u, v, w)^T = M (X_w, Y_w, Z_w, 1)^T` and :math:`x_{im} = u/w`,
+        :math:`y_{im} = v/w` (eq. 30), with :math:`w = Z` and :math:`\det M_{:, :3} = f_x f_y > 0`.
+        """
+        K = np.array([[-self.fx, 0, self.ox], [0, -self.fy, self.oy], [0, 0, 1.0]])
+        return K @ np.column_stack([self.R, self.T])
+
+    def to_opencv(self):
+        r"""OpenCV's ``(K, R, t)`` for this camera: :math:`R_{cv} = D R`, :math:`t_{cv} = D T`.
+
+        ``cv2.projectPoints(world, cv2.Rodrigues(R)[0], t, K, None)`` then gives the same pixels
+        as :meth:`project`.
+        """
+        K = np.array([[self.fx, 0, self.ox], [0, self.fy, self.oy], [0, 0, 1.0]])
+        return K, D @ self.R, D @ self.T
+
+    def __repr__(self):
+        a = np.degrees(self.angles())
+        return (f"Camera(fx={self.fx:.4g}, fy={self.fy:.4g}, ox={self.ox:.4g}, oy={self.oy:.4g}, "
+                f"angles_deg=({a[0]:.4g}, {a[1]:.4g}, {a[2]:.4g}), "
+                f"T=({self.T[0]:.4g}, {self.T[1]:.4g}, {self.T[2]:.4g}))")
+
+    def __eq__(self, other):
+        if not isinstance(other, Camera):
+            return NotImplemented
+        return (self.fx, self.fy, self.ox, self.oy) == (other.fx, other.fy, other.ox, other.oy) \
+            and np.array_equal(self.R, other.R) and np.array_equal(self.T, other.T)
+
+    __hash__ = None
+
+
+#: The chapter's project camera (§5.2 b): f = 16 mm, 8.8 x 6.6 mm sensor, 512 x 512 pixels.
+CHAPTER_FOCAL_LENGTH = 16.0
+CHAPTER_IMAGE_SIZE = (512, 512)
+CHAPTER_PIXEL_SIZE = (8.8 / 512, 6.6 / 512)
+
+
+def chapter_camera(distance=4400.0, tilt=30.0, azimuth=40.0, target=(500.0, 500.0, 450.0)):
+    r"""The virtual camera of the chapter's programming project (§5.2 b).
+
+    f = 16 mm, a 512 x 512 image with centre (256, 256) and an 8.8 x 6.6 mm sensor, so the pixel
+    size is (8.8/512, 6.6/512) mm and :math:`f_x \approx 930.9`, :math:`f_y \approx 1241.2`,
+    :math:`\alpha = 0.75`.  It stands ``distance`` mm from ``target`` (by default the centre of
+    a point just below the centre of the 1 m cube of :func:`calibkit.calibration_cube`), looks
+    down at it with a ``tilt`` in degrees,
+    from ``azimuth`` degrees between the two chessboard faces, so that both faces and the whole
+    cube are in the image.
+
+    Returns
+    -------
+    Camera
+    """
+    target = as_vector(target, "target", 3)
+    t, a = np.radians(tilt), np.radians(azimuth)
+    direction = np.array([-np.sin(a) * np.cos(t), -np.cos(a) * np.cos(t), np.sin(t)])
+    R, T = look_at(target + distance * direction, target)
+    return Camera.from_sensor(CHAPTER_FOCAL_LENGTH, CHAPTER_PIXEL_SIZE, CHAPTER_IMAGE_SIZE, R, T)

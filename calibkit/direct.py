@@ -1,0 +1,229 @@
+r"""The direct parameter method (chapter §2.1, §2.3, §2.4, §2.6.1), given the image centre.
+
+With the centre :math:`(o_x, o_y)` known, the image points relative to it, :math:`x' = x_{im} -
+o_x`, :math:`y' = y_{im} - o_y`, satisfy one linear equation per point in eight unknowns (eq. 4),
+
+.. math:: v = (r_{21}, r_{22}, r_{23}, T_y, \alpha r_{11}, \alpha r_{12}, \alpha r_{13}, \alpha T_x)
+
+(eq. 5), solved up to scale by SVD.  The algorithm's steps 4-10 (§2.6.1) are one function each:
+
+====  ======================================================  =============================
+step  what                                                    function
+====  ======================================================  =============================
+4     build ``A`` of :math:`A v = 0` (eq. 4-6)                :func:`direct_system`
+5     solve it by SVD (eq. 18-19)                             :func:`calibkit.solve_homogeneous`
+6     scale :math:`|\gamma|` and aspect ratio α (eq. 22-24)   :func:`scale_and_aspect_ratio`
+7     :math:`R_1, R_2, T_x, T_y` up to a sign s (eq. 25)      :func:`rows_up_to_sign`
+8     the sign s, by a vote of all points (§2.4.3)            :func:`sign_of_scale`
+9     :math:`R_3 = R_1 \times R_2` (eq. 25b), orthogonality   :func:`third_row`,
+      by SVD (eq. 27-28)                                      :func:`calibkit.nearest_orthogonal`
+10    :math:`T_z, f_x` by least squares (eq. 28-29);          :func:`solve_tz_fx`
+      :math:`f_y = f_x/\alpha`
+====  ======================================================  =============================
+
+:func:`calibrate_direct` runs them all.  Steps 1-3 (centre, 3D points, image points) come from
+:mod:`calibkit.vanishing` and the data.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._validate import as_pairs, as_vector, check_not_flat
+from .camera import Camera
+from .errors import CalibrationError
+from .result import Calibration
+from .svd import nearest_orthogonal, solve_homogeneous, solve_least_squares
+
+#: The direct method's minimum number of point pairs (7 independent unknowns, §2.1).
+MIN_POINTS = 7
+
+
+def _centred(image, center):
+    return image - as_vector(center, "center", 2)
+
+
+def direct_system(world, image, center):
+    r"""Matrix ``A`` of the homogeneous system :math:`A v = 0` (eq. 4-6).
+
+    Row ``i`` is :math:`(x_i X_i, x_i Y_i, x_i Z_i, x_i, -y_i X_i, -y_i Y_i, -y_i Z_i, -y_i)`
+    with :math:`(x_i, y_i)` the image point relative to the centre.
+
+    Parameters
+    ----------
+    world : (N, 3) array_like
+        Control points (mm).
+    image : (N, 2) array_like
+        Their images (pixels).
+    center : (2,) array_like
+        The assumed image centre :math:`(o_x, o_y)`.
+
+    Returns
+    -------
+    (N, 8) ndarray
+    """
+    world, image = as_pairs(world, image, min_points=1, method="direct system")
+    xy = _centred(image, center)
+    Ph = np.column_stack([world, np.ones(len(world))])
+    return np.hstack([xy[:, :1] * Ph, -xy[:, 1:] * Ph])
+
+
+def scale_and_aspect_ratio(v):
+    r"""Scale :math:`|\gamma|` and aspect ratio α from the solution vector (eq. 22-24).
+
+    Since :math:`(r_{21}, r_{22}, r_{23})` and :math:`(r_{11}, r_{12}, r_{13})` are unit rows of R,
+    :math:`|\gamma| = \|(\bar v_1, \bar v_2, \bar v_3)\|` (eq. 22) and
+    :math:`\alpha |\gamma| = \|(\bar v_5, \bar v_6, \bar v_7)\|` (eq. 23).
+
+    Parameters
+    ----------
+    v : (8,) array_like
+
+    Returns
+    -------
+    gamma_abs, alpha : float
+    """
+    v = as_vector(v, "v", 8)
+    gamma_abs = float(np.linalg.norm(v[:3]))
+    if gamma_abs == 0:
+        raise CalibrationError("v1..v3 are all zero: the second row of R cannot be recovered")
+    return gamma_abs, float(np.linalg.norm(v[4:7]) / gamma_abs)
+
+
+def rows_up_to_sign(v, gamma_abs, alpha):
+    r"""First two rows of R and :math:`T_x, T_y`, each times the unknown sign s (eq. 25, 25a).
+
+    Returns
+    -------
+    R1, R2 : (3,) ndarray
+        :math:`s R_1^T` and :math:`s R_2^T`.
+    Tx, Ty : float
+        :math:`s T_x` and :math:`s T_y`.
+    """
+    v = as_vector(v, "v", 8) / gamma_abs
+    return v[4:7] / alpha, v[:3], float(v[7] / alpha), float(v[3])
+
+
+def sign_of_scale(world, image, center, R1, R2, Tx, Ty):
+    r"""The sign s of eq. (25) by a vote of all points (§2.4.3).
+
+    With s = +1, the camera coordinates are :math:`X = R_1 \cdot P + T_x` and
+    :math:`Y = R_2 \cdot P + T_y`.  In front of the camera (:math:`Z > 0`, :math:`f > 0`)
+    eq. (26) says X has the sign opposite to :math:`x'` and Y the sign opposite to :math:`y'`.
+    Each coordinate of each point votes; a single point near the centre could vote wrongly
+    under noise, so the majority decides.
+
+    Returns
+    -------
+    s : int
+        +1 or -1.
+    margin : float
+        Fraction of the votes that agreed with the result (1.0 on exact data).
+
+    Raises
+    ------
+    CalibrationError
+        If the vote is tied.
+    """
+    world = np.asarray(world, dtype=float)
+    xy = _centred(np.asarray(image, dtype=float), center)
+    X = world @ np.asarray(R1) + Tx
+    Y = world @ np.asarray(R2) + Ty
+    votes = -np.sign(np.concatenate([xy[:, 0] * X, xy[:, 1] * Y]))
+    votes = votes[votes != 0]
+    total = votes.sum()
+    if total == 0:
+        raise CalibrationError(f"the vote for the sign s is tied ({votes.size} votes); the image "
+                               f"points give no evidence of which side of the centre they lie")
+    s = 1 if total > 0 else -1
+    return s, float(np.mean(votes == s))
+
+
+def third_row(R1, R2):
+    r"""Third row of R as the vector product of the first two (eq. 25b).
+
+    The unknown sign cancels: :math:`(s R_1) \times (s R_2) = R_1 \times R_2`.
+    """
+    return np.cross(as_vector(R1, "R1", 3), as_vector(R2, "R2", 3))
+
+
+def solve_tz_fx(world, image, center, R, Tx):
+    r""":math:`T_z` and :math:`f_x` by least squares (eq. 28-29).
+
+    The first line of eq. (1), multiplied out, is linear in the two unknowns:
+    :math:`x' T_z + (R_1 \cdot P + T_x) f_x = -x' (R_3 \cdot P)`, one row per point.
+
+    Parameters
+    ----------
+    world, image, center
+        As for :func:`direct_system`.
+    R : (3, 3) array_like
+        The (orthogonalised) rotation.
+    Tx : float
+        :math:`T_x` with its sign.
+
+    Returns
+    -------
+    Tz, fx : float
+    """
+    world = np.asarray(world, dtype=float)
+    x = _centred(np.asarray(image, dtype=float), center)[:, 0]
+    R = np.asarray(R, dtype=float)
+    A = np.column_stack([x, world @ R[0] + Tx])
+    b = -x * (world @ R[2])
+    Tz, fx = solve_least_squares(A, b)
+    return float(Tz), float(fx)
+
+
+def calibrate_direct(world, image, center):
+    r"""Calibrate with the direct parameter method, given the image centre (§2.6.1).
+
+    Parameters
+    ----------
+    world : (N, 3) array_like
+        At least 7 control points (mm), not coplanar.
+    image : (N, 2) array_like
+        Their images (pixels).
+    center : (2,) array_like
+        The image centre, known in advance (e.g. from
+        :func:`calibkit.image_center_from_vanishing_points`).
+
+    Returns
+    -------
+    Calibration
+        ``method="direct"``; ``info`` holds ``v`` (the unit solution of eq. 6), ``gamma_abs``,
+        ``alpha``, ``sign``, ``sign_margin``, ``R_estimate`` (before orthogonalisation) and
+        ``center``.
+
+    Raises
+    ------
+    ValueError
+        Bad shapes, non-finite values, fewer than 7 points.
+    DegenerateConfigurationError
+        Coplanar or collinear points, or a rank-deficient system.
+    CalibrationError
+        If the result is not a physical camera (``f_x <= 0`` or points behind the camera).
+    """
+    world, image = as_pairs(world, image, min_points=MIN_POINTS, method="direct method")
+    center = as_vector(center, "center", 2)
+    check_not_flat(world)
+    A = direct_system(world, image, center)
+    v, singular_values = solve_homogeneous(A)
+    gamma_abs, alpha = scale_and_aspect_ratio(v)
+    R1, R2, Tx, Ty = rows_up_to_sign(v, gamma_abs, alpha)
+    s, margin = sign_of_scale(world, image, center, R1, R2, Tx, Ty)
+    R1, R2, Tx, Ty = s * R1, s * R2, s * Tx, s * Ty
+    R_estimate = np.vstack([R1, R2, third_row(R1, R2)])
+    R = nearest_orthogonal(R_estimate)
+    Tz, fx = solve_tz_fx(world, image, center, R, Tx)
+    if fx <= 0:
+        raise CalibrationError(f"the least-squares f_x is {fx:.4g} <= 0: the data do not fit a "
+                               f"camera with this centre (sign vote margin {margin:.2f})")
+    depths = world @ R[2] + Tz
+    if np.any(depths <= 0):
+        raise CalibrationError(f"{int(np.sum(depths <= 0))} of {len(world)} control points come "
+                               f"out behind the camera (Z <= 0)")
+    camera = Camera(fx, fx / alpha, center[0], center[1], R, [Tx, Ty, Tz])
+    return Calibration.from_fit(camera, world, image, singular_values, "direct", v=v,
+                                gamma_abs=gamma_abs, alpha=alpha, sign=s, sign_margin=margin,
+                                R_estimate=R_estimate, center=center)

@@ -1,0 +1,390 @@
+"""The exercise-grading core: run a student's function on test cases and report.
+
+A notebook exercise is a solution cell, where the student writes a function, followed by a locked
+grading cell whose last expression is a call such as ``check_direct_system(direct_system)``.
+That call is built on :func:`grade`, which
+
+- runs the student's function on each :class:`Case` (on copies of the arguments),
+- prints a short report to stdout: a header, one ``✓ label`` or ``✗ label: message`` line per
+  case, and ``Score: x / points``,
+- returns the points earned as a float, which nbgrader and ``python -m calibkit.course grade``
+  record.
+
+It never raises for a wrong, unfinished or misbehaving answer, and it keeps the grading cell's
+stderr empty (nbgrader scores a grade cell 0 when it writes to stderr): warnings raised while the
+student's function runs are recorded and named in the feedback, and whatever the function writes to
+stderr is swallowed.
+
+The ``check_*`` helpers compare a result with the expected one and return ``None`` when it is
+right, else a message that says what is wrong (shape, transposition, NaN, sign, reciprocal, the
+worst entry). Exercise modules build a case's ``check=`` from them, for example
+``check=functools.partial(check_array, name="image points", meaning="one row (x, y) per point")``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import io
+import os
+import sys
+import tempfile
+import warnings
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import KW_ONLY, dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Case", "grade", "check_array", "check_scalar", "check_up_to_scale"]
+
+
+@dataclass(frozen=True)
+class Case:
+    """One test case of an exercise.
+
+    Parameters
+    ----------
+    label : str
+        What the case tests, shown in the report ("16 + 16 cube points").
+    args : tuple
+        Positional arguments for the student's function (each call gets a deep copy).
+    expected : Any
+        The right result (keyword-only, like the fields below).
+    check : callable
+        ``check(actual, expected) -> str | None``: ``None`` when ``actual`` is right, else a
+        specific message.
+    kwargs : dict, optional
+        Keyword arguments for the student's function.
+    hidden : bool, optional
+        Hidden cases run only in ``grade(..., hidden=True)``, the call inside nbgrader's
+        ``### BEGIN HIDDEN TESTS`` region.
+    """
+
+    label: str
+    args: tuple
+    _: KW_ONLY
+    expected: Any
+    check: Callable[[Any, Any], str | None]
+    kwargs: dict = field(default_factory=dict)
+    hidden: bool = False
+
+
+# ----------------------------------------------------------------------------------- grading
+
+
+def grade(
+    title: str,
+    student: Any,
+    cases: Sequence[Case],
+    points: float,
+    *,
+    hidden: bool = False,
+) -> float:
+    """Run ``student`` on ``cases``, print a report and return the points earned.
+
+    Parameters
+    ----------
+    title : str
+        Name of the exercise, printed as the report's header.
+    student : callable
+        The student's function.
+    cases : sequence of Case
+        All cases of the exercise, visible and hidden.
+    points : float
+        Points of the whole exercise.
+    hidden : bool, optional
+        ``False`` (the visible call): run and count only the visible cases. ``True`` (the call in
+        the hidden-tests region): run all cases, list only the hidden ones (the visible call in
+        the same cell already listed the others) and score over all cases.
+
+    Returns
+    -------
+    float
+        ``points * passed / total``, rounded to 2 decimals; 0.0 when the function is not
+        callable or raises ``NotImplementedError`` (not attempted yet).
+    """
+    header = f"{title} (hidden tests)" if hidden else title
+    if not callable(student):
+        print(f"{header}: expected a function, got {type(student).__name__}")
+        print(f"Score: 0 / {points:g}")
+        return 0.0
+    run = [case for case in cases if hidden or not case.hidden]
+    if not run:
+        print(f"{header}: no tests to run")
+        return 0.0
+    messages = [_run_case(student, case) for case in run]
+    if all(message == _NOT_ATTEMPTED for message in messages):
+        print(f"{header}: not attempted yet")
+        return 0.0
+    passed = sum(message is None for message in messages)
+    earned = round(points * passed / len(run), 2)
+    print(header)
+    for case, message in zip(run, messages, strict=True):
+        if case.hidden or not hidden:
+            print(_report_line(case.label, message))
+    print(f"Score: {earned:g} / {points:g}")
+    return float(earned)
+
+
+_NOT_ATTEMPTED = "not attempted yet (your function raised NotImplementedError)"
+
+
+def _report_line(label: str, message: str | None) -> str:
+    return f"  ✓ {label}" if message is None else f"  ✗ {label}: {message}"
+
+
+def _run_case(student: Callable, case: Case) -> str | None:
+    """Call ``student`` on one case and return the failure message, or ``None`` if right."""
+    args, kwargs = copy.deepcopy(case.args), copy.deepcopy(case.kwargs)
+    with _isolated() as caught:
+        try:
+            actual = student(*args, **kwargs)
+        except NotImplementedError:
+            return _NOT_ATTEMPTED
+        except (Exception, SystemExit) as error:
+            return f"your function raised {_describe(error)}" + _warning_note(caught)
+    try:
+        message = case.check(actual, case.expected)
+    except Exception as error:
+        message = f"could not check the result ({_describe(error)})"
+    if message is None:
+        return None
+    return message + _warning_note(caught)
+
+
+def _describe(error: BaseException) -> str:
+    text = str(error)
+    return f"{type(error).__name__}: {text}" if text else type(error).__name__
+
+
+def _warning_note(caught: list[warnings.WarningMessage]) -> str:
+    if not caught:
+        return ""
+    kinds = sorted({f"{w.category.__name__}: {w.message}" for w in caught})
+    return " (warnings: " + "; ".join(kinds) + ")"
+
+
+@contextlib.contextmanager
+def _isolated() -> Iterator[list[warnings.WarningMessage]]:
+    """Record warnings, turn numpy floating-point errors into warnings, silence stderr."""
+    with (
+        warnings.catch_warnings(record=True) as caught,
+        np.errstate(all="warn"),
+        _silenced_stderr(),
+    ):
+        warnings.simplefilter("always")
+        yield caught
+
+
+@contextlib.contextmanager
+def _silenced_stderr() -> Iterator[None]:
+    """Swallow writes to ``sys.stderr`` and to file descriptor 2 (C extensions write there)."""
+    sys.stderr.flush()
+    try:
+        saved = os.dup(2)
+    except OSError:  # no file descriptor 2 in this process
+        saved = None
+    with contextlib.redirect_stderr(io.StringIO()), tempfile.TemporaryFile() as sink:
+        if saved is not None:
+            os.dup2(sink.fileno(), 2)
+        try:
+            yield
+        finally:
+            if saved is not None:
+                os.dup2(saved, 2)
+                os.close(saved)
+
+
+# ------------------------------------------------------------------------------ comparisons
+
+
+def check_array(
+    actual: Any,
+    expected: Any,
+    *,
+    name: str,
+    rtol: float = 1e-6,
+    atol: float = 1e-9,
+    meaning: str | None = None,
+) -> str | None:
+    """Compare an array result with the expected one.
+
+    Parameters
+    ----------
+    actual, expected : array_like
+        The student's result and the right one.
+    name : str
+        What the result is, used in the messages ("image points").
+    rtol, atol : float, optional
+        Tolerances of :func:`numpy.isclose`.
+    meaning : str, optional
+        What a row holds ("one row (x, y) per point"), added to shape messages.
+
+    Returns
+    -------
+    str or None
+        ``None`` when the values match; otherwise a message naming the problem: not an array,
+        wrong shape (a transposed result is recognised), NaN or infinite entries, a flipped
+        sign, or the worst entry with its index.
+    """
+    expected = np.asarray(expected, dtype=float)
+    values, message = _as_array(actual, expected, name, meaning)
+    if message:
+        return message
+    close = np.isclose(values, expected, rtol=rtol, atol=atol)
+    if close.all():
+        return None
+    if _flipped(values, expected, rtol, atol):
+        return f"{name}: right up to sign: the sign is flipped"
+    errors = np.abs(values - expected)
+    worst = np.unravel_index(np.argmax(errors), errors.shape)
+    where = f"[{', '.join(str(int(i)) for i in worst)}]" if worst else ""
+    return (
+        f"{name}{where} is {values[worst]:.6g}, expected {expected[worst]:.6g}; "
+        f"{np.count_nonzero(~close)} of {close.size} entries are wrong"
+    )
+
+
+def check_scalar(
+    actual: Any,
+    expected: float,
+    *,
+    name: str,
+    rtol: float = 1e-6,
+    atol: float = 1e-9,
+) -> str | None:
+    """Compare a number with the expected one.
+
+    Parameters
+    ----------
+    actual : Any
+        The student's result.
+    expected : float
+        The right value.
+    name : str
+        What the number is ("α"), used in the messages.
+    rtol, atol : float, optional
+        Tolerances of :func:`numpy.isclose`.
+
+    Returns
+    -------
+    str or None
+        ``None`` when it matches; otherwise a message: not a number, NaN or infinite, a flipped
+        sign, the reciprocal ("you returned 1/α"), or the two values.
+    """
+    value, message = _as_number(actual, name)
+    if message:
+        return message
+    if np.isclose(value, expected, rtol=rtol, atol=atol):
+        return None
+    found = f"{name} is {value:.6g}, expected {expected:.6g}"
+    if _flipped(np.array(value), np.array(expected), rtol, atol):
+        return f"{found}: right up to sign: the sign is flipped"
+    if value != 0 and not np.isclose(abs(expected), 1.0, rtol=rtol, atol=atol):
+        if np.isclose(1.0 / value, expected, rtol=rtol, atol=atol):
+            return f"{found}: you returned 1/{name}"
+    return found
+
+
+def check_up_to_scale(
+    actual: Any,
+    expected: Any,
+    *,
+    name: str,
+    tol: float = 1e-6,
+) -> str | None:
+    """Compare a homogeneous solution with the expected one, up to a nonzero scale and sign.
+
+    Parameters
+    ----------
+    actual, expected : array_like
+        The student's solution and a right one (any nonzero multiple of it is right too).
+    name : str
+        What the solution is, used in the messages ("v").
+    tol : float, optional
+        Largest allowed entry of the difference of the two unit-norm directions.
+
+    Returns
+    -------
+    str or None
+        ``None`` when the directions agree; otherwise a message: the zero vector (the trivial
+        solution), not an array, wrong shape, NaN, or the angle between the directions.
+    """
+    expected = np.asarray(expected, dtype=float)
+    values, message = _as_array(actual, expected, name, None)
+    if message:
+        return message
+    norm = np.linalg.norm(values)
+    if norm == 0:
+        return f"{name}: is all zeros; the zero vector is the trivial solution, look for a unit one"
+    mine, right = values.ravel() / norm, expected.ravel() / np.linalg.norm(expected)
+    cosine = float(mine @ right)
+    if np.max(np.abs(np.sign(cosine or 1.0) * mine - right)) <= tol:
+        return None
+    angle = np.degrees(np.arccos(min(1.0, abs(cosine))))
+    return f"{name}: wrong direction, {angle:.3g}° away from the expected one (any scale is fine)"
+
+
+def _as_array(
+    actual: Any, expected: np.ndarray, name: str, meaning: str | None
+) -> tuple[np.ndarray, str | None]:
+    """Convert ``actual`` to a float array of ``expected``'s shape, or say why it cannot be."""
+    shape = _shape_text(expected.shape)
+    described = f"{shape} — {meaning} —" if meaning else f"{shape},"
+    if actual is None:
+        return expected, f"{name}: returned None; did you forget to return it?"
+    try:
+        values = np.asarray(actual)
+    except Exception:  # a ragged list, say
+        values = np.asarray(None)
+    if values.dtype.kind not in "biuf":
+        kind = type(actual).__name__
+        return expected, f"{name}: returned a {kind}; expected an array of shape {shape}"
+    if values.shape != expected.shape:
+        got = _shape_text(values.shape)
+        if values.ndim == 2 and values.shape == expected.shape[::-1]:
+            hint = "; did you forget to transpose?"
+        else:
+            hint = ""
+        return expected, f"{name}: expected shape {described} got {got}{hint}"
+    values = values.astype(float)
+    for bad, test in (("NaN", np.isnan), ("inf", np.isinf)):
+        where = np.argwhere(test(values))
+        if where.size:
+            index = ", ".join(str(int(i)) for i in where[0])
+            return expected, f"{name}: contains {bad} (first at [{index}])"
+    return values, None
+
+
+def _as_number(actual: Any, name: str) -> tuple[float, str | None]:
+    """Convert ``actual`` to a finite float, or say why it cannot be."""
+    if actual is None:
+        return 0.0, f"{name}: returned None; did you forget to return it?"
+    values = None if isinstance(actual, bool | str | bytes) else _try_array(actual)
+    if values is None or values.dtype.kind not in "iuf" or values.size != 1:
+        kind = f"a {type(actual).__name__}"
+        if values is not None and values.dtype.kind in "iuf":
+            kind = f"an array of shape {_shape_text(values.shape)}"
+        return 0.0, f"{name}: returned {kind}; expected a number"
+    value = float(values.reshape(()))
+    if not np.isfinite(value):
+        return 0.0, f"{name}: is {value}"
+    return value, None
+
+
+def _try_array(actual: Any) -> np.ndarray | None:
+    try:
+        return np.asarray(actual)
+    except Exception:
+        return None
+
+
+def _flipped(values: np.ndarray, expected: np.ndarray, rtol: float, atol: float) -> bool:
+    """Whether ``values`` is ``-expected`` (and ``expected`` is not zero)."""
+    nonzero = not np.allclose(expected, 0.0, rtol=rtol, atol=atol)
+    return nonzero and bool(np.allclose(-values, expected, rtol=rtol, atol=atol))
+
+
+def _shape_text(shape: tuple[int, ...]) -> str:
+    return "(" + ", ".join(str(n) for n in shape) + ("," if len(shape) == 1 else "") + ")"

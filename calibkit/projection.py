@@ -1,0 +1,241 @@
+r"""The projection matrix method (chapter §3, Question 2).
+
+Estimate the 3 x 4 matrix ``M`` of eq. (30)-(31) from a homogeneous system :math:`A m = 0` of
+2N equations in its 12 entries (eq. 33), then read all ten camera parameters out of it (§3.2).
+
+The sign of M
+-------------
+``M`` and ``-M`` project identically, so the sign must come from physics.  The chapter (§3.2,
+step 2) takes :math:`m_{34} = T_z > 0`; that holds when the world origin is in front of the
+camera, which nothing guarantees (a world origin behind the camera has :math:`T_z < 0`).  By
+eq. (31) :math:`\det M_{:, :3} = f_x f_y \det R = f_x f_y > 0` for the true M, whatever the pose,
+so calibkit fixes the sign by the determinant.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._validate import as_matrix, as_pairs, check_not_flat
+from .camera import Camera
+from .errors import CalibrationError, DegenerateConfigurationError
+from .result import Calibration
+from .svd import nearest_orthogonal, solve_homogeneous
+
+#: The projection matrix method's minimum number of point pairs (11 unknowns, 2 equations each).
+MIN_POINTS = 6
+
+#: :math:`|\det M_{:, :3}| / \|M_{:, :3}\|^3` below this means the left 3 x 3 block is singular.
+SINGULAR_RTOL = 1e-12
+
+
+def projection_system(world, image):
+    r"""Matrix ``A`` of the homogeneous system :math:`A m = 0` (eq. 33), shape (2N, 12).
+
+    For each point, rows :math:`2i` and :math:`2i+1` are
+    :math:`(X, Y, Z, 1, 0, 0, 0, 0, -xX, -xY, -xZ, -x)` and
+    :math:`(0, 0, 0, 0, X, Y, Z, 1, -yX, -yY, -yZ, -y)`, with
+    :math:`m = (m_{11}, \dots, m_{14}, m_{21}, \dots, m_{34})`.
+
+    Parameters
+    ----------
+    world : (N, 3) array_like
+    image : (N, 2) array_like
+
+    Returns
+    -------
+    (2N, 12) ndarray
+    """
+    world, image = as_pairs(world, image, min_points=1, method="projection system")
+    n = len(world)
+    Ph = np.column_stack([world, np.ones(n)])
+    A = np.zeros((n, 2, 12))
+    A[:, 0, 0:4] = Ph
+    A[:, 1, 4:8] = Ph
+    A[:, 0, 8:12] = -image[:, :1] * Ph
+    A[:, 1, 8:12] = -image[:, 1:] * Ph
+    return A.reshape(2 * n, 12)
+
+
+def normalizing_transform(points):
+    r"""Hartley's normalisation: a similarity that centres the points at the origin and scales
+    them to an RMS distance of :math:`\sqrt{d}` (d = 2 or 3).
+
+    Parameters
+    ----------
+    points : (N, d) array_like
+
+    Returns
+    -------
+    (d+1, d+1) ndarray
+        Acts on homogeneous coordinates.
+    """
+    points = np.asarray(points, dtype=float)
+    d = points.shape[1]
+    mean = points.mean(axis=0)
+    rms = np.sqrt(np.mean(np.sum((points - mean) ** 2, axis=1)))
+    if rms == 0:
+        raise DegenerateConfigurationError("all points coincide", "RMS distance", 0.0, 0.0)
+    k = np.sqrt(d) / rms
+    H = np.eye(d + 1)
+    H[:d, :d] *= k
+    H[:d, d] = -k * mean
+    return H
+
+
+def _apply(H, points):
+    return points @ H[:-1, :-1].T + H[:-1, -1]
+
+
+def _fix_sign_and_scale(M):
+    """Scale M so that its third row's left part is a unit vector and det(M[:, :3]) > 0."""
+    Q = M[:, :3]
+    norm = np.linalg.norm(Q[2])
+    det = np.linalg.det(Q)
+    ratio = abs(det) / np.linalg.norm(Q) ** 3
+    if norm == 0 or ratio < SINGULAR_RTOL:
+        raise DegenerateConfigurationError(
+            f"the left 3 x 3 block of M is singular (|det| / ||M[:, :3]||^3 = {ratio:.3g}, "
+            f"threshold {SINGULAR_RTOL:g}): it is not the matrix of a camera",
+            "|det M[:, :3]| / ||M[:, :3]||^3", ratio, SINGULAR_RTOL)
+    return M * (np.sign(det) / norm)
+
+
+def estimate_projection_matrix(world, image, normalize=True):
+    r"""The projection matrix M from 3D-2D pairs by SVD (§3.1, eq. 30-33).
+
+    Parameters
+    ----------
+    world : (N, 3) array_like
+        At least 6 non-coplanar control points.
+    image : (N, 2) array_like
+    normalize : bool
+        Apply Hartley's normalisation to both point sets before building eq. (33), and undo it
+        afterwards.  Raw millimetres and pixels give columns of very different sizes
+        (:math:`xX \sim 10^5` next to ``1``) and a large condition number; normalising makes
+        the estimate independent of the units.
+
+    Returns
+    -------
+    (3, 4) ndarray
+        M scaled to eq. (31)'s own scale, :math:`\|(m_{31}, m_{32}, m_{33})\| = 1`, with the sign
+        that makes :math:`\det M_{:, :3} > 0`.
+    """
+    return _estimate(world, image, normalize)[0]
+
+
+def _estimate(world, image, normalize):
+    world, image = as_pairs(world, image, min_points=MIN_POINTS, method="projection matrix method")
+    check_not_flat(world)
+    if normalize:
+        Hw, Hi = normalizing_transform(world), normalizing_transform(image)
+        A = projection_system(_apply(Hw, world), _apply(Hi, image))
+    else:
+        A = projection_system(world, image)
+    m, singular_values = solve_homogeneous(A)
+    M = m.reshape(3, 4)
+    if normalize:
+        M = np.linalg.solve(Hi, M @ Hw)
+    return _fix_sign_and_scale(M), singular_values
+
+
+def decompose_projection_matrix(M):
+    r"""The camera parameters from an estimate :math:`\hat M = s M` (§3.2, Question 2).
+
+    With rows :math:`\hat M = [q_1, q_{41}; q_2, q_{42}; q_3, q_{43}]` (eq. 34-35):
+
+    1. :math:`|s| = \|q_3\|`, since the true third row is the unit vector :math:`R_3^T`;
+    2. the sign of s from :math:`\det(s M_{:, :3}) = s^3 f_x f_y`, i.e. the sign of
+       :math:`\det \hat M_{:, :3}` (not the chapter's :math:`T_z > 0`; see the module notes);
+       then :math:`T_z = q_{43}/s`;
+    3. :math:`R_3 = q_3 / s`;
+    4. :math:`o_x = q_1 \cdot q_3 / s^2`, :math:`o_y = q_2 \cdot q_3 / s^2` (orthogonal rows of R);
+    5. :math:`f_x = \sqrt{q_1 \cdot q_1 / s^2 - o_x^2}`, :math:`f_y = \sqrt{q_2 \cdot q_2/s^2 - o_y^2}`;
+    6. :math:`R_1 = (o_x R_3 - q_1/s)/f_x`, :math:`R_2 = (o_y R_3 - q_2/s)/f_y`,
+       :math:`T_x = (o_x T_z - q_{41}/s)/f_x`, :math:`T_y = (o_y T_z - q_{42}/s)/f_y`;
+    7. R made exactly orthogonal by SVD (eq. 16-17).
+
+    Parameters
+    ----------
+    M : (3, 4) array_like
+        Any non-zero multiple of a projection matrix, of either sign.
+
+    Returns
+    -------
+    Camera
+
+    Raises
+    ------
+    DegenerateConfigurationError
+        If :math:`M_{:, :3}` is singular, or :math:`f_x^2` or :math:`f_y^2` comes out
+        :math:`\le 0`.
+    """
+    M = as_matrix(M, "M", (3, 4))
+    M = _fix_sign_and_scale(M)                         # steps 1-2: now s = 1
+    q1, q2, q3 = M[0, :3], M[1, :3], M[2, :3]
+    Tz = M[2, 3]
+    ox, oy = q1 @ q3, q2 @ q3                           # step 4 (q3 = R3 is a unit vector)
+    fx2, fy2 = q1 @ q1 - ox**2, q2 @ q2 - oy**2         # step 5
+    if fx2 <= 0 or fy2 <= 0:
+        bad = "fx^2" if fx2 <= 0 else "fy^2"
+        raise DegenerateConfigurationError(
+            f"{bad} = {min(fx2, fy2):.4g} <= 0: M is not the matrix of a camera",
+            bad, float(min(fx2, fy2)), 0.0)
+    fx, fy = np.sqrt(fx2), np.sqrt(fy2)
+    R = np.vstack([(ox * q3 - q1) / fx, (oy * q3 - q2) / fy, q3])     # steps 3 and 6
+    Tx, Ty = (ox * Tz - M[0, 3]) / fx, (oy * Tz - M[1, 3]) / fy
+    return Camera(fx, fy, ox, oy, nearest_orthogonal(R), [Tx, Ty, Tz])   # step 7
+
+
+def calibrate_projection(world, image, normalize=True):
+    r"""Calibrate with the projection matrix method: estimate M (§3.1), decompose it (§3.2).
+
+    Parameters
+    ----------
+    world : (N, 3) array_like
+        At least 6 non-coplanar control points (mm).
+    image : (N, 2) array_like
+    normalize : bool
+        Hartley normalisation of the system (see :func:`estimate_projection_matrix`).
+
+    Returns
+    -------
+    Calibration
+        ``method="projection"``; ``singular_values`` and ``condition_number`` are those of the
+        system actually solved; ``info`` holds ``M`` and ``normalized``.  To compare the raw and
+        the normalised systems, see :func:`projection_condition_numbers`.
+
+    Raises
+    ------
+    ValueError, DegenerateConfigurationError
+        As for :func:`estimate_projection_matrix` and :func:`decompose_projection_matrix`.
+    CalibrationError
+        If some control points come out behind the camera.
+    """
+    M, singular_values = _estimate(world, image, normalize)
+    world, image = np.asarray(world, float), np.asarray(image, float)
+    camera = decompose_projection_matrix(M)
+    depths = camera.depths(world)
+    if np.any(depths <= 0):
+        raise CalibrationError(f"{int(np.sum(depths <= 0))} of {len(world)} control points come "
+                               f"out behind the camera (Z <= 0)")
+    return Calibration.from_fit(camera, world, image, singular_values, "projection", M=M,
+                                normalized=normalize)
+
+
+def projection_condition_numbers(world, image):
+    r"""Condition numbers :math:`\sigma_1/\sigma_{11}` of eq. (33), raw and Hartley-normalised.
+
+    Returns
+    -------
+    dict
+        ``{"raw": ..., "normalized": ...}``.
+    """
+    world, image = as_pairs(world, image, min_points=MIN_POINTS, method="projection matrix method")
+    Hw, Hi = normalizing_transform(world), normalizing_transform(image)
+    out = {}
+    for key, (w, i) in {"raw": (world, image),
+                        "normalized": (_apply(Hw, world), _apply(Hi, image))}.items():
+        s = np.linalg.svd(projection_system(w, i), compute_uv=False)
+        out[key] = float(s[0] / s[-2]) if s[-2] > 0 else float("inf")
+    return out

@@ -1,0 +1,302 @@
+"""Tests of the exercise-grading core, calibkit.exercises._core."""
+
+import functools
+import os
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+from calibkit.exercises import Case, check_array, check_scalar, check_up_to_scale, grade
+
+POINTS = np.arange(8.0).reshape(4, 2)
+check_points = functools.partial(
+    check_array, name="image points", meaning="one row (x, y) per point"
+)
+
+
+def double(points):
+    return 2 * points
+
+
+CASES = [
+    Case("four points", (POINTS,), expected=2 * POINTS, check=check_points),
+    Case("zeros", (np.zeros((4, 2)),), expected=np.zeros((4, 2)), check=check_points),
+    Case("ones", (np.ones((4, 2)),), expected=2 * np.ones((4, 2)), check=check_points, hidden=True),
+    Case("negative", (-POINTS,), expected=-2 * POINTS, check=check_points, hidden=True),
+]
+
+
+def run(student, *, hidden=False, capsys):
+    score = grade("Double the points", student, CASES, 4, hidden=hidden)
+    out, err = capsys.readouterr()
+    assert err == ""
+    return score, out
+
+
+# ------------------------------------------------------------------------------------- grade
+
+
+def test_correct_answer_scores_the_visible_share_and_then_everything(capsys):
+    score, out = run(double, capsys=capsys)
+    assert score == 4.0
+    assert out == "Double the points\n  ✓ four points\n  ✓ zeros\nScore: 4 / 4\n"
+    score, out = run(double, hidden=True, capsys=capsys)
+    assert score == 4.0
+    assert out == "Double the points (hidden tests)\n  ✓ ones\n  ✓ negative\nScore: 4 / 4\n"
+
+
+def test_hidden_score_is_over_all_cases_and_lists_only_hidden_lines(capsys):
+    def wrong_on_negative(points):
+        return 2 * np.abs(points)
+
+    score, _ = run(wrong_on_negative, capsys=capsys)
+    assert score == 4.0
+    score, out = run(wrong_on_negative, hidden=True, capsys=capsys)
+    assert score == 3.0
+    assert "four points" not in out and "zeros" not in out
+    assert "  ✗ negative: image points: right up to sign: the sign is flipped" in out
+    assert out.endswith("Score: 3 / 4\n")
+
+
+def test_returns_a_float_rounded_to_two_decimals(capsys):
+    cases = CASES[:1] * 3
+    score = grade("Thirds", lambda p: 2 * p if p is not None else None, cases, 1)
+    assert isinstance(score, float) and score == 1.0
+    calls = iter([True, False, False])
+    score = grade("Thirds", lambda p: 2 * p if next(calls) else p, cases, 1)
+    assert score == 0.33
+    assert capsys.readouterr().out.endswith("Score: 0.33 / 1\n")
+
+
+def test_wrong_values_name_the_worst_entry(capsys):
+    score, out = run(lambda points: points + points**2, capsys=capsys)
+    assert score == 2.0
+    assert "  ✗ four points: image points[3, 1] is 56, expected 14; 6 of 8 entries are wrong" in out
+    assert "  ✓ zeros" in out
+
+
+def test_transposed_answer_is_recognised(capsys):
+    score, out = run(lambda points: (2 * points).T, capsys=capsys)
+    assert score == 0.0
+    assert (
+        "  ✗ four points: image points: expected shape (4, 2) — one row (x, y) per point — "
+        "got (2, 4); did you forget to transpose?"
+    ) in out
+
+
+def test_sign_flip_is_recognised(capsys):
+    score, out = run(lambda points: -2 * points, capsys=capsys)
+    assert score == 2.0  # the zero case is right whatever the sign
+    assert "  ✗ four points: image points: right up to sign: the sign is flipped" in out
+
+
+def test_nan_is_reported_with_its_index(capsys):
+    def with_nan(points):
+        result = 2 * points
+        result[2, 1] = np.nan
+        return result
+
+    score, out = run(with_nan, capsys=capsys)
+    assert score == 0.0
+    assert "  ✗ four points: image points: contains NaN (first at [2, 1])" in out
+
+
+def test_an_exception_fails_the_case_without_a_traceback(capsys):
+    def raises(points):
+        return points + "a"
+
+    score, out = run(raises, capsys=capsys)
+    assert score == 0.0
+    assert "  ✗ zeros: your function raised " in out
+    assert "UFuncTypeError" in out or "TypeError" in out
+    assert "Traceback" not in out
+
+
+def test_sys_exit_in_the_student_function_is_a_failed_case(capsys):
+    score, out = run(lambda points: sys.exit(3), capsys=capsys)
+    assert score == 0.0
+    assert "  ✗ four points: your function raised SystemExit: 3" in out
+
+
+def test_unattempted_exercise_scores_zero_quietly(capsys):
+    def unattempted(points):
+        # YOUR CODE HERE
+        raise NotImplementedError()
+
+    for hidden in (False, True):
+        score, out = run(unattempted, hidden=hidden, capsys=capsys)
+        assert score == 0.0
+        assert out.endswith(": not attempted yet\n")
+        assert "Traceback" not in out
+
+
+def test_partly_attempted_exercise_says_which_cases_are_missing(capsys):
+    def only_positive(points):
+        if points.max() <= 0:
+            raise NotImplementedError
+        return 2 * points
+
+    score, out = run(only_positive, capsys=capsys)
+    assert score == 2.0
+    assert "  ✗ zeros: not attempted yet (your function raised NotImplementedError)" in out
+
+
+@pytest.mark.parametrize("student", [None, 3, "double", np.zeros(3)])
+def test_non_callable_scores_zero(student, capsys):
+    score, out = run(student, capsys=capsys)
+    assert score == 0.0
+    assert f"Double the points: expected a function, got {type(student).__name__}" in out
+
+
+def test_no_stderr_from_student_writes_and_warnings(capfd):
+    def noisy(points):
+        print("debug", file=sys.stderr)
+        os.write(2, b"written to fd 2\n")
+        warnings.warn("careful", UserWarning, stacklevel=1)
+        return 2 * points
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a warning that escaped would raise here
+        score = grade("Noisy", noisy, CASES, 4)
+    out, err = capfd.readouterr()
+    assert score == 4.0
+    assert err == ""
+    assert "debug" not in out and "fd 2" not in out
+
+
+def test_captured_warnings_are_named_in_the_feedback(capsys):
+    def log_of_zero(points):
+        return np.log(points * 0)
+
+    score, out = run(log_of_zero, capsys=capsys)
+    assert score == 0.0
+    assert (
+        "  ✗ zeros: image points: contains inf (first at [0, 0]) "
+        "(warnings: RuntimeWarning: divide by zero encountered in log)"
+    ) in out
+
+
+def test_student_cannot_change_the_cases(capsys):
+    def in_place(points):
+        points *= 2
+        return points
+
+    assert run(in_place, capsys=capsys)[0] == 4.0
+    assert run(in_place, capsys=capsys)[0] == 4.0
+    assert CASES[0].args[0][3, 1] == 7.0
+
+
+def test_a_check_that_fails_on_odd_output_is_a_failed_case(capsys):
+    def fragile(actual, expected):
+        return None if actual["x"] == expected else "wrong"
+
+    cases = [Case("dict", (), expected=1, check=fragile)]
+    assert grade("Fragile", lambda: [1], cases, 1) == 0.0
+    assert "  ✗ dict: could not check the result (TypeError: " in capsys.readouterr().out
+
+
+def test_case_fields_after_args_are_keyword_only():
+    with pytest.raises(TypeError):
+        Case("label", (), 1, check_scalar)
+
+
+# ------------------------------------------------------------------------------- check_array
+
+
+@pytest.mark.parametrize(
+    ("actual", "message"),
+    [
+        (None, "p: returned None; did you forget to return it?"),
+        ("abc", "p: returned a str; expected an array of shape (3, 2)"),
+        ([[1, "a"]] * 3, "p: returned a list; expected an array of shape (3, 2)"),
+        ([[1, 2], [3]], "p: returned a list; expected an array of shape (3, 2)"),
+        (np.zeros(6), "p: expected shape (3, 2), got (6,)"),
+        (np.zeros((2, 3)), "p: expected shape (3, 2), got (2, 3); did you forget to transpose?"),
+        (np.full((3, 2), np.inf), "p: contains inf (first at [0, 0])"),
+    ],
+)
+def test_check_array_messages(actual, message):
+    assert check_array(actual, np.ones((3, 2)), name="p") == message
+
+
+def test_check_array_accepts_lists_and_tolerances():
+    assert check_array([[1, 2], [3, 4]], np.array([[1, 2], [3, 4 + 1e-9]]), name="p") is None
+    assert check_array([1.0, 2.0], [1.0, 2.1], name="p", rtol=0.1) is None
+    assert check_array(2.0, 2.0, name="p") is None
+
+
+def test_check_array_zero_expected_is_not_a_sign_flip():
+    assert check_array([0.0, 1.0], [0.0, 0.0], name="p") == (
+        "p[1] is 1, expected 0; 1 of 2 entries are wrong"
+    )
+
+
+# ------------------------------------------------------------------------------ check_scalar
+
+
+@pytest.mark.parametrize(
+    ("actual", "message"),
+    [
+        (2.0000001, None),
+        (np.float32(2.0), None),
+        (np.array([2.0]), None),
+        (-2.0, "α is -2, expected 2: right up to sign: the sign is flipped"),
+        (0.5, "α is 0.5, expected 2: you returned 1/α"),
+        (3.0, "α is 3, expected 2"),
+        (None, "α: returned None; did you forget to return it?"),
+        ("2", "α: returned a str; expected a number"),
+        (True, "α: returned a bool; expected a number"),
+        (np.ones(3), "α: returned an array of shape (3,); expected a number"),
+        (float("nan"), "α: is nan"),
+    ],
+)
+def test_check_scalar_messages(actual, message):
+    assert check_scalar(actual, 2.0, name="α") == message
+
+
+def test_check_scalar_does_not_call_one_a_reciprocal():
+    assert (
+        check_scalar(-1.0, 1.0, name="s")
+        == "s is -1, expected 1: right up to sign: the sign is flipped"
+    )
+
+
+# ------------------------------------------------------------------------- check_up_to_scale
+
+
+@pytest.mark.parametrize("scale", [1.0, -1.0, 1e-3, 250.0])
+def test_check_up_to_scale_accepts_any_nonzero_multiple(scale):
+    assert check_up_to_scale(scale * np.array([1.0, 2.0, 2.0]), [1, 2, 2], name="v") is None
+
+
+@pytest.mark.parametrize(
+    ("actual", "message"),
+    [
+        (
+            [0.0, 0.0, 0.0],
+            "v: is all zeros; the zero vector is the trivial solution, look for a unit one",
+        ),
+        (
+            [1.0, 0.0, 0.0],
+            "v: wrong direction, 70.5° away from the expected one (any scale is fine)",
+        ),
+        ([1.0, 2.0], "v: expected shape (3,), got (2,)"),
+        ([1.0, np.nan, 2.0], "v: contains NaN (first at [1])"),
+    ],
+)
+def test_check_up_to_scale_messages(actual, message):
+    assert check_up_to_scale(actual, [1.0, 2.0, 2.0], name="v") == message
+
+
+# ---------------------------------------------------------------------- notebook submodules
+
+
+def test_missing_notebook_module_is_an_attribute_error():
+    import calibkit.exercises as exercises
+
+    with pytest.raises(AttributeError, match="no attribute 'nb99'"):
+        exercises.nb99  # noqa: B018
+    with pytest.raises(AttributeError):
+        exercises.not_a_module  # noqa: B018
