@@ -45,7 +45,7 @@ def _check_rotation(R, name="R"):
     if err > ROTATION_ATOL:
         raise ValueError(f"{name} must be a rotation matrix: max |R^T R - I| = {err:.3g} "
                          f"exceeds {ROTATION_ATOL:g}")
-    det = np.linalg.det(R)
+    det = R[0] @ (R[1, [1, 2, 0]] * R[2, [2, 0, 1]] - R[1, [2, 0, 1]] * R[2, [1, 2, 0]])
     if det < 0:
         raise ValueError(f"{name} must be a proper rotation (det R = +1); got det R = {det:.6f} "
                          f"(a reflection)")
@@ -143,6 +143,11 @@ class Camera:
         World-to-camera rotation, a proper rotation.
     T : (3,) array_like
         World-to-camera translation in mm: :math:`P = R P_w + T`.
+    k1, k2 : float, optional
+        Radial distortion, applied OpenCV's way to the normalised coordinates
+        :math:`(X/Z, Y/Z)`: both are multiplied by :math:`1 + k_1 r^2 + k_2 r^4` with
+        :math:`r^2 = (X/Z)^2 + (Y/Z)^2`.  The chapter neglects distortion (§2.1); the default 0
+        is its model.
 
     Notes
     -----
@@ -155,9 +160,11 @@ class Camera:
     oy: float
     R: np.ndarray
     T: np.ndarray
+    k1: float = 0.0
+    k2: float = 0.0
 
     def __post_init__(self):
-        for name in ("fx", "fy", "ox", "oy"):
+        for name in ("fx", "fy", "ox", "oy", "k1", "k2"):
             value = getattr(self, name)
             if not np.isscalar(value) and np.ndim(value) != 0:
                 raise ValueError(f"{name} must be a number; got {type(value).__name__}")
@@ -212,10 +219,12 @@ class Camera:
         return cls(f / sx, f / sy, ox, oy, R, T)
 
     @classmethod
-    def from_opencv(cls, K, R, t):
+    def from_opencv(cls, K, R, t, dist=None):
         r"""A camera from OpenCV's ``K``, ``R`` and ``t`` (``R`` may be a Rodrigues vector).
 
         Applies :math:`R = D R_{cv}`, :math:`T = D t_{cv}` with :math:`D = diag(-1, -1, 1)`.
+        ``dist`` are OpenCV's distortion coefficients ``(k1, k2, p1, p2[, k3])``; only the radial
+        ``k1, k2`` are modelled, so non-zero ``p1, p2, k3`` are rejected.
 
         Raises
         ------
@@ -231,7 +240,17 @@ class Camera:
             R = Rotation.from_rotvec(R.reshape(3)).as_matrix()
         R = _check_rotation(R, "R")
         t = as_vector(np.asarray(t, dtype=float).reshape(-1), "t", 3)
-        return cls(K[0, 0], K[1, 1], K[0, 2], K[1, 2], D @ R, D @ t)
+        k1 = k2 = 0.0
+        if dist is not None:
+            dist = np.asarray(dist, dtype=float).reshape(-1)
+            if dist.size not in (2, 4, 5) or not np.all(np.isfinite(dist)):
+                raise ValueError(f"dist must hold 2, 4 or 5 finite OpenCV coefficients "
+                                 f"(k1, k2[, p1, p2[, k3]]); got {dist.tolist()}")
+            if np.any(dist[2:] != 0):
+                raise ValueError(f"only radial k1, k2 are modelled; dist has non-zero p1, p2 or "
+                                 f"k3: {dist.tolist()}")
+            k1, k2 = dist[:2]
+        return cls(K[0, 0], K[1, 1], K[0, 2], K[1, 2], D @ R, D @ t, k1, k2)
 
     def replace(self, **changes):
         """A copy with some fields changed, e.g. ``cam.replace(ox=260.0)``."""
@@ -268,7 +287,7 @@ class Camera:
         return self.to_camera(world)[:, 2]
 
     def project(self, world):
-        r"""Pixel coordinates of world points by eq. (1).
+        r"""Pixel coordinates of world points by eq. (1) (and radial distortion, if any).
 
         Parameters
         ----------
@@ -290,8 +309,12 @@ class Camera:
         if np.any(behind):
             raise ValueError(f"{int(behind.sum())} of {len(P)} points are not in front of the "
                              f"camera (Z <= 0); they have no image")
-        return np.column_stack([self.ox - self.fx * P[:, 0] / P[:, 2],
-                                self.oy - self.fy * P[:, 1] / P[:, 2]])
+        xn, yn = P[:, 0] / P[:, 2], P[:, 1] / P[:, 2]
+        if self.k1 or self.k2:
+            r2 = xn**2 + yn**2
+            factor = 1 + r2 * (self.k1 + self.k2 * r2)
+            xn, yn = xn * factor, yn * factor
+        return np.column_stack([self.ox - self.fx * xn, self.oy - self.fy * yn])
 
     def projection_matrix(self):
         r"""The 3 x 4 projection matrix ``M`` of eq. (31).
@@ -299,6 +322,7 @@ class Camera:
         :math:`M = K_{ch} [R | T]` with :math:`K_{ch} = [[-f_x, 0, o_x], [0, -f_y, o_y], [0, 0, 1]]`,
         so that :math:`(u, v, w)^T = M (X_w, Y_w, Z_w, 1)^T` and :math:`x_{im} = u/w`,
         :math:`y_{im} = v/w` (eq. 30), with :math:`w = Z` and :math:`\det M_{:, :3} = f_x f_y > 0`.
+        M is linear: it ignores ``k1, k2``.
         """
         K = np.array([[-self.fx, 0, self.ox], [0, -self.fy, self.oy], [0, 0, 1.0]])
         return K @ np.column_stack([self.R, self.T])
@@ -306,22 +330,29 @@ class Camera:
     def to_opencv(self):
         r"""OpenCV's ``(K, R, t)`` for this camera: :math:`R_{cv} = D R`, :math:`t_{cv} = D T`.
 
-        ``cv2.projectPoints(world, cv2.Rodrigues(R)[0], t, K, None)`` then gives the same pixels
-        as :meth:`project`.
+        ``cv2.projectPoints(world, cv2.Rodrigues(R)[0], t, K, cam.dist_coeffs)`` then gives the
+        same pixels as :meth:`project`.
         """
         K = np.array([[self.fx, 0, self.ox], [0, self.fy, self.oy], [0, 0, 1.0]])
         return K, D @ self.R, D @ self.T
+
+    @property
+    def dist_coeffs(self):
+        """OpenCV's distortion coefficients ``(k1, k2, 0, 0)`` (p1 = p2 = 0)."""
+        return np.array([self.k1, self.k2, 0.0, 0.0])
 
     def __repr__(self):
         a = np.degrees(self.angles())
         return (f"Camera(fx={self.fx:.4g}, fy={self.fy:.4g}, ox={self.ox:.4g}, oy={self.oy:.4g}, "
                 f"angles_deg=({a[0]:.4g}, {a[1]:.4g}, {a[2]:.4g}), "
-                f"T=({self.T[0]:.4g}, {self.T[1]:.4g}, {self.T[2]:.4g}))")
+                f"T=({self.T[0]:.4g}, {self.T[1]:.4g}, {self.T[2]:.4g})"
+                + (f", k1={self.k1:.4g}, k2={self.k2:.4g})" if self.k1 or self.k2 else ")"))
 
     def __eq__(self, other):
         if not isinstance(other, Camera):
             return NotImplemented
-        return (self.fx, self.fy, self.ox, self.oy) == (other.fx, other.fy, other.ox, other.oy) \
+        return (self.fx, self.fy, self.ox, self.oy, self.k1, self.k2) == \
+            (other.fx, other.fy, other.ox, other.oy, other.k1, other.k2) \
             and np.array_equal(self.R, other.R) and np.array_equal(self.T, other.T)
 
     __hash__ = None

@@ -367,13 +367,13 @@ def _principal_direction(u):
 
 
 def group_line_directions(directions, tolerance_deg=MERTON_LINE_TOLERANCE_DEG):
-    """Group 3D line directions into three dominant, mutually near-orthogonal families.
+    r"""Group 3D line directions into three dominant, mutually near-orthogonal families.
 
     Directions are sign-free (a segment and its reverse are the same line).  The first family
     is seeded by the direction with the most others within ``tolerance_deg``; the second by the
     best supported direction within ``tolerance_deg`` of perpendicular to the first; the third
     likewise perpendicular to both.  Each family's axis is refined as the principal direction of
-    its members (the eigenvector of largest eigenvalue of :math:`\\sum u_i u_i^T`) until the
+    its members (the eigenvector of largest eigenvalue of :math:`\sum u_i u_i^T`) until the
     membership stops changing.  Finally every line joins the family whose axis is nearest, if it
     is within ``tolerance_deg``.  This is the grouping behind the vanishing points of §2.5.
 
@@ -651,10 +651,10 @@ class TsaiCamera:
         return self.intrinsic_matrix() @ np.column_stack([self.R, self.T])
 
     def project(self, world, distort=True) -> np.ndarray:
-        """Frame-buffer pixels of world points (N, 3) in mm, with or without radial distortion.
+        r"""Frame-buffer pixels of world points (N, 3) in mm, with or without radial distortion.
 
-        The distorted sensor point solves :math:`X_u = X_d (1 + \\kappa_1 r_d^2)` by fixed-point
-        iteration, which converges when :math:`|\\kappa_1| r^2` is small (about 1 % here).
+        The distorted sensor point solves :math:`X_u = X_d (1 + \kappa_1 r_d^2)` by fixed-point
+        iteration, which converges when :math:`|\kappa_1| r^2` is small (about 1 % here).
         """
         world = np.asarray(world, dtype=float)
         if world.ndim != 2 or world.shape[1] != 3:
@@ -669,7 +669,8 @@ class TsaiCamera:
                 d = new
                 if done:
                     break
-        return np.column_stack([self.sx * d[:, 0] / self.dpx + self.Cx, d[:, 1] / self.dpy + self.Cy])
+        return np.column_stack([self.sx * d[:, 0] / self.dpx + self.Cx,
+                                d[:, 1] / self.dpy + self.Cy])
 
 
 @dataclass(frozen=True)
@@ -863,9 +864,19 @@ class BailusCube:
         "baseline_mm": 32.50,
     })
 
+    def right_handed_world(self) -> np.ndarray:
+        r"""The world points with Y negated, a right-handed frame for the stored image frame.
+
+        As stored, the points lie in front of the camera only for a projection matrix with
+        :math:`\det M_{:, :3} < 0`, i.e. the world axes are a mirror image of a right-handed
+        frame (x right, y down in the image), and calibkit rightly rejects them.  Negating any
+        one axis fixes that; Y is the axis both faces share.
+        """
+        return self.world * np.array([1.0, -1.0, 1.0])
+
 
 def load_bailus(data_dir=None) -> BailusCube:
-    """Load the hand-labelled cube of bailus/tsai-calibration (``points.csv``, ``config.json``).
+    r"""Load the hand-labelled cube of bailus/tsai-calibration (``points.csv``, ``config.json``).
 
     Parameters
     ----------
@@ -881,7 +892,12 @@ def load_bailus(data_dir=None) -> BailusCube:
     -----
     ``points.csv`` has no header, CRLF line ends and seven columns ``X, Y, Z, x_left, y_left,
     x_right, y_right``.  The lens distortion is strong and the points are few: a pinhole fit
-    leaves errors of several pixels.
+    leaves errors of several pixels (about 7.5 px RMS).
+
+    The world frame is **left-handed** relative to the image frame (x right, y down): with the
+    points as stored, every 3x4 matrix that puts them in front of the camera has
+    :math:`\det M_{:, :3} < 0`, so a proper-rotation calibration fails (all points come out
+    behind the camera).  Use :meth:`BailusCube.right_handed_world` (Y negated) to calibrate.
     """
     root = _dataset_directory(BAILUS, data_dir)
     table = _read_table(root / "points.csv", 7)

@@ -144,7 +144,8 @@ def third_row(R1, R2):
 
     The unknown sign cancels: :math:`(s R_1) \times (s R_2) = R_1 \times R_2`.
     """
-    return np.cross(as_vector(R1, "R1", 3), as_vector(R2, "R2", 3))
+    (a1, a2, a3), (b1, b2, b3) = as_vector(R1, "R1", 3), as_vector(R2, "R2", 3)
+    return np.array([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1])
 
 
 def solve_tz_fx(world, image, center, R, Tx):

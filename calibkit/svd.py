@@ -177,11 +177,13 @@ def solve_homogeneous(A, rtol=RANK_RTOL):
                          f"equations; A has shape {A.shape}")
     if n < 2:
         raise ValueError(f"a homogeneous system needs at least 2 unknowns; A has shape {A.shape}")
-    if m > n:
-        # A tall system has the singular values and right singular vectors of the n x n
-        # triangular factor of its QR decomposition: no m x m (or m x n) U is ever formed.
+    if m > 50 * n:
+        # A very tall system has the singular values and right singular vectors of the n x n
+        # triangular factor of its QR decomposition, which is far cheaper than U.
         A = np.linalg.qr(A, mode="r")
-    _, s, Vt = np.linalg.svd(A, full_matrices=True)
+    # With m >= n the thin SVD already holds all n right singular vectors; with m = n - 1 the
+    # full one is needed for the last of them.
+    _, s, Vt = np.linalg.svd(A, full_matrices=m < n)
     s = np.concatenate([s, np.zeros(n - s.size)])
     ratio = s[n - 2] / s[0] if s[0] > 0 else 0.0
     if ratio <= rtol:

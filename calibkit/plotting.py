@@ -1,0 +1,467 @@
+r"""Drawing helpers shared by the course notebooks.
+
+One style for every figure (:func:`use_style`), the virtual cube and camera in 3D
+(:func:`draw_cube_3d`, Figure 1 of the chapter), the image the camera sees (:func:`draw_image`,
+Figure 7), image line segments (:func:`draw_segments`, Figure 3) and singular value spectra
+(:func:`plot_singular_values`, §2.2).
+
+Every function draws into a matplotlib ``Axes`` that the caller made and returns it, so a
+notebook decides the layout and ends the cell with ``plt.show()``.  Nothing here prints.
+
+Conventions
+-----------
+World points are in mm, image points in pixels, rows are points (see :mod:`calibkit.camera`).
+Images are drawn the way a screen shows them: x to the right, y *down*, the frame
+``0..width x 0..height`` with the origin in the top-left corner.  A camera stores no image
+size, so by default the frame is ``(2 o_x, 2 o_y)``, twice the image centre (512 x 512 for
+:func:`calibkit.chapter_camera`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: The course palette: one colour per role, used by every helper.
+COLORS = {
+    "x": "#1f77b4",        # world X axis, the chessboard on the face X_w = 0, X-segments
+    "y": "#d62728",        # world Y axis, the face Y_w = 0, Y-segments
+    "z": "#2ca02c",        # world Z axis, the top face, Z-segments
+    "points": "#ff7f0e",   # control points
+    "measured": "#9467bd",  # measured (noisy) image points
+    "camera": "#444444",   # camera centre and frustum
+    "edges": "#333333",    # the cube's edges
+    "squares": "#111111",  # black squares of the chessboards
+    "frame": "#888888",    # the image frame
+    "accent": "#8c564b",
+}
+
+#: Colour of each face's chessboard and control points.
+FACE_COLORS = {"x": COLORS["x"], "y": COLORS["y"], "z": COLORS["z"]}
+
+_CYCLE = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2",
+          "#7f7f7f"]
+
+_STYLE = {
+    "figure.figsize": (7.0, 4.5),
+    "figure.dpi": 100,
+    "savefig.dpi": 100,
+    "figure.autolayout": False,
+    "figure.constrained_layout.use": True,
+    "font.size": 11,
+    "axes.titlesize": 12,
+    "axes.labelsize": 11,
+    "legend.fontsize": 9,
+    "xtick.labelsize": 9,
+    "ytick.labelsize": 9,
+    "axes.grid": True,
+    "grid.alpha": 0.35,
+    "grid.linestyle": "-",
+    "grid.linewidth": 0.6,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "lines.linewidth": 1.6,
+    "lines.markersize": 5,
+    "image.cmap": "viridis",
+    "legend.frameon": True,
+    "legend.framealpha": 0.85,
+}
+
+
+def use_style():
+    """Set the course's matplotlib style (size, fonts, grid, colours).
+
+    Call it once in a notebook's first cell.  It changes ``matplotlib.rcParams`` only, prints
+    nothing and returns None; calling it again is harmless.
+    """
+    import matplotlib as mpl
+    from cycler import cycler
+
+    mpl.rcParams.update(_STYLE)
+    mpl.rcParams["axes.prop_cycle"] = cycler(color=_CYCLE)
+
+
+# -- helpers ----------------------------------------------------------------------------------
+
+def image_size(camera, size=None):
+    """Image frame ``(width, height)`` in pixels: ``size`` or, by default, twice the centre."""
+    if size is not None:
+        w, h = (float(v) for v in size)
+    else:
+        w, h = 2.0 * camera.ox, 2.0 * camera.oy
+    if not (w > 0 and h > 0):
+        raise ValueError(f"image size must be positive; got ({w}, {h})")
+    return w, h
+
+
+def frustum_corners(camera, depth, size=None):
+    """World coordinates of the four image corners back-projected to depth ``depth`` (mm).
+
+    Inverts eq. (1): the pixel ``(u, v)`` at depth ``Z`` is the camera point
+    ``X = -(u - o_x) Z / f_x``, ``Y = -(v - o_y) Z / f_y``.  Corners in the order top-left,
+    top-right, bottom-right, bottom-left of the image.
+
+    Returns
+    -------
+    (4, 3) ndarray
+    """
+    w, h = image_size(camera, size)
+    uv = np.array([[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]])
+    Z = float(depth)
+    P = np.column_stack([-(uv[:, 0] - camera.ox) * Z / camera.fx,
+                         -(uv[:, 1] - camera.oy) * Z / camera.fy,
+                         np.full(4, Z)])
+    return (P - camera.T) @ camera.R          # R^T (P - T), row-wise
+
+
+def _set_equal_3d(ax, points, pad=0.05):
+    """Equal scale on the three axes of a 3D ``ax`` around ``points`` (N, 3)."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    center = (lo + hi) / 2
+    half = (hi - lo).max() / 2 * (1 + pad)
+    if half == 0:
+        half = 1.0
+    ax.set_xlim(center[0] - half, center[0] + half)
+    ax.set_ylim(center[1] - half, center[1] + half)
+    ax.set_zlim(center[2] - half, center[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+
+
+def _check_3d(ax):
+    if getattr(ax, "name", "") != "3d":
+        raise ValueError("ax must be a 3D axes: make it with "
+                         "fig.add_subplot(projection='3d') or plt.subplots("
+                         "subplot_kw={'projection': '3d'})")
+
+
+# -- 3D ---------------------------------------------------------------------------------------
+
+def draw_camera_3d(ax, camera, *, depth=None, axis_length=None, size=None, color=None,
+                   label="camera"):
+    """Draw a camera in a 3D axes: its centre, its X, Y, Z axes and a small viewing frustum.
+
+    Parameters
+    ----------
+    ax : mpl_toolkits.mplot3d.Axes3D
+    camera : calibkit.Camera
+    depth : float, optional
+        Depth (mm) of the frustum's far rectangle; defaults to a quarter of the distance from
+        the camera to the world origin (at least 100 mm).
+    axis_length : float, optional
+        Length of the drawn camera axes (mm); defaults to ``0.6 * depth``.
+    size : (2,) optional
+        Image size in pixels (default: twice the centre).
+    color : optional
+        Colour of the centre and frustum.
+    label : str or None
+        Text next to the centre.
+
+    Returns
+    -------
+    list of numpy arrays
+        The points drawn, (M, 3), for setting limits.
+    """
+    _check_3d(ax)
+    color = COLORS["camera"] if color is None else color
+    c = camera.position
+    if depth is None:
+        depth = max(0.25 * float(np.linalg.norm(c)), 100.0)
+    axis_length = 0.6 * depth if axis_length is None else float(axis_length)
+    far = frustum_corners(camera, depth, size)
+    ax.scatter(*c, color=color, s=30, depthshade=False)
+    for p in far:
+        ax.plot(*np.vstack([c, p]).T, color=color, lw=0.9)
+    loop = np.vstack([far, far[:1]])
+    ax.plot(*loop.T, color=color, lw=1.2)
+    # a small mark on the top edge, so the image's "up" is visible
+    top = (far[0] + far[1]) / 2
+    ax.plot(*np.vstack([top, top + 0.15 * (top - (far[2] + far[3]) / 2)]).T, color=color,
+            lw=1.2)
+    names = ("X_c", "Y_c", "Z_c")
+    for k, key in enumerate(("x", "y", "z")):
+        end = c + axis_length * camera.R[k]
+        ax.plot(*np.vstack([c, end]).T, color=COLORS[key], lw=2.0)
+        ax.text(*end, f"${names[k]}$", color=COLORS[key], fontsize=9)
+    if label:
+        ax.text(*c, f"  {label}", color=color, fontsize=9)
+    ends = [c + axis_length * camera.R[k] for k in range(3)]
+    return [c[None], far, np.array(ends)]
+
+
+def draw_cube_3d(ax, target, camera=None, *, show_squares=True, show_points=True,
+                 show_axes=True, show_faces=False, frustum_depth=None, size=None, elev=22.0,
+                 azim=None, title=None, labels=True):
+    """The calibration cube in 3D (the chapter's Figure 1), optionally with the camera.
+
+    Draws the cube's twelve edges, the black squares of the chessboards as filled polygons,
+    the control points (coloured by face), the world axes at the origin and, when ``camera``
+    is given, the camera's centre, axes and a small viewing frustum (see
+    :func:`draw_camera_3d`).  The three axes get the same scale, so the cube looks like a cube.
+
+    Parameters
+    ----------
+    ax : mpl_toolkits.mplot3d.Axes3D
+        Make it with ``fig.add_subplot(projection="3d")``.
+    target : calibkit.Target
+    camera : calibkit.Camera, optional
+    show_squares, show_points, show_axes, show_faces : bool
+        What to draw; ``show_faces`` shades the faces that carry a board.
+    frustum_depth : float, optional
+        Passed to :func:`draw_camera_3d` as ``depth``.
+    size : (2,) optional
+        Image size for the frustum.
+    elev, azim : float
+        Viewing angles in degrees (``ax.view_init``).  By default ``azim`` is -125 (looking at
+        the two chessboard faces, as in Figure 1), or -160 with a camera, so that the camera
+        and the cube do not hide each other.
+    title : str, optional
+    labels : bool
+        Label the axes ``X_w (mm)`` etc.
+
+    Returns
+    -------
+    ax
+    """
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
+
+    _check_3d(ax)
+    s = target.size
+    extent = [target.corners]
+    ax.add_collection3d(Line3DCollection(target.edges, colors=COLORS["edges"], linewidths=1.2))
+    faces = list(dict.fromkeys(np.asarray(target.face).tolist()))
+    if show_faces:
+        quads = {"x": [[0, 0, 0], [0, s, 0], [0, s, s], [0, 0, s]],
+                 "y": [[0, 0, 0], [s, 0, 0], [s, 0, s], [0, 0, s]],
+                 "z": [[0, 0, s], [s, 0, s], [s, s, s], [0, s, s]]}
+        polys = [quads[f] for f in faces if f in quads]
+        ax.add_collection3d(Poly3DCollection(polys, facecolors="#f2efe6", edgecolors="none",
+                                             alpha=0.3))
+    if show_squares and len(target.squares):
+        ax.add_collection3d(Poly3DCollection(target.squares, facecolors=COLORS["squares"],
+                                             edgecolors=COLORS["squares"], linewidths=0.3))
+    if show_points and len(target.points):
+        face = np.asarray(target.face)
+        for f in faces:
+            p = target.points[face == f]
+            ax.scatter(p[:, 0], p[:, 1], p[:, 2], color=FACE_COLORS.get(f, COLORS["points"]),
+                       edgecolors="white", linewidths=0.6, s=30, depthshade=False,
+                       label=f"control points on face {f.upper()}", zorder=5)
+    if show_axes:
+        L = 0.35 * s
+        for k, name in enumerate(("X_w", "Y_w", "Z_w")):
+            tip = np.zeros(3)
+            tip[k] = s + L
+            ax.plot(*np.vstack([np.zeros(3), tip]).T, color=COLORS["xyz"[k]], lw=1.8)
+            ax.text(*tip, f" ${name}$", color=COLORS["xyz"[k]], fontsize=10)
+        ax.scatter(0, 0, 0, color="k", s=12, depthshade=False)
+        ax.text(0, 0, 0, "  O", fontsize=9)
+        extent.append(np.eye(3) * (s + L))
+    if camera is not None:
+        extent.extend(draw_camera_3d(ax, camera, depth=frustum_depth, size=size))
+    _set_equal_3d(ax, np.vstack(extent))
+    if azim is None:
+        azim = -125.0 if camera is None else -160.0
+    ax.view_init(elev=elev, azim=azim)
+    if labels:
+        ax.set_xlabel("$X_w$ (mm)")
+        ax.set_ylabel("$Y_w$ (mm)")
+        ax.set_zlabel("$Z_w$ (mm)")
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+# -- 2D ---------------------------------------------------------------------------------------
+
+def setup_image_axes(ax, camera=None, *, size=None, title=None, show_center=True):
+    """Make ``ax`` an image frame: 0..width by 0..height, y down, equal scale, px labels."""
+    if camera is None and size is None:
+        raise ValueError("setup_image_axes needs a camera or an image size")
+    w, h = image_size(camera, size) if size is None else (float(size[0]), float(size[1]))
+    ax.set_xlim(0, w)
+    ax.set_ylim(h, 0)                       # y grows downwards, as in an image
+    ax.set_aspect("equal")
+    ax.set_xlabel("$x_{im}$ (px)")
+    ax.set_ylabel("$y_{im}$ (px)")
+    ax.plot([0, w, w, 0, 0], [0, 0, h, h, 0], color=COLORS["frame"], lw=1.0)
+    if show_center and camera is not None:
+        ax.plot(camera.ox, camera.oy, marker="+", color=COLORS["accent"], ms=10, mew=1.5,
+                ls="none", label="image centre $(o_x, o_y)$")
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def behind_message(camera, target, points=None):
+    """None if the whole cube (and ``points``) is in front of the camera, else a message.
+
+    The cube is convex, so it is in front when its eight corners are (``Z > 0``).
+    """
+    pts = [target.corners, target.points]
+    if points is not None:
+        pts.append(np.asarray(points, dtype=float).reshape(-1, 3))
+    Z = camera.depths(np.vstack(pts))
+    n_behind = int(np.count_nonzero(Z[:8] <= 0))
+    n_points = int(np.count_nonzero(Z[8:] <= 0))
+    if n_behind == 0 and n_points == 0:
+        return None
+    return (f"Part of the cube is behind the camera (Z <= 0):\n"
+            f"{n_behind} of 8 cube corners and {n_points} of {Z.size - 8} control points.\n"
+            f"They have no image; turn or move the camera back.")
+
+
+def draw_image(ax, camera, target, points=None, *, size=None, show_squares=True,
+               show_points=True, show_edges=True, show_center=True, title=None, legend=True,
+               point_labels=False):
+    """The image of the cube as the camera sees it (the chapter's Figure 7).
+
+    The frame ``0..width x 0..height`` with y pointing down, the cube's edges, the black
+    chessboard squares filled, the control points marked (coloured by face) and the image
+    centre.  If part of the cube lies behind the camera (``Z <= 0``, where eq. (1) gives no
+    image) nothing is projected and a message is written in the frame instead.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes (2D)
+    camera : calibkit.Camera
+    target : calibkit.Target
+    points : (N, 2) array_like, optional
+        Image points to mark *instead of* the exact projections of ``target.points``, e.g.
+        noisy measurements; drawn in the "measured" colour.
+    size : (2,) optional
+        Image size in pixels; default twice the image centre.
+    show_squares, show_points, show_edges, show_center, legend, point_labels : bool
+        ``point_labels`` numbers the control points.
+    title : str, optional
+
+    Returns
+    -------
+    ax
+    """
+    from matplotlib.collections import LineCollection, PolyCollection
+
+    w, h = image_size(camera, size)
+    setup_image_axes(ax, camera, size=(w, h), title=title, show_center=show_center)
+    message = behind_message(camera, target)
+    if message is not None:
+        ax.text(w / 2, h / 2, message, ha="center", va="center", fontsize=10,
+                color=COLORS["y"], wrap=True,
+                bbox=dict(boxstyle="round", facecolor="white", edgecolor=COLORS["y"]))
+        return ax
+    if show_edges:
+        e = camera.project(target.edges.reshape(-1, 3)).reshape(-1, 2, 2)
+        ax.add_collection(LineCollection(e, colors=COLORS["edges"], linewidths=1.0))
+    if show_squares and len(target.squares):
+        q = camera.project(target.squares.reshape(-1, 3)).reshape(-1, 4, 2)
+        ax.add_collection(PolyCollection(q, facecolors=COLORS["squares"],
+                                         edgecolors=COLORS["squares"], linewidths=0.3,
+                                         alpha=0.85))
+    if show_points:
+        face = np.asarray(target.face)
+        if points is None:
+            xy = camera.project(target.points)
+            for f in dict.fromkeys(face.tolist()):
+                p = xy[face == f]
+                ax.plot(p[:, 0], p[:, 1], "o", color=FACE_COLORS.get(f, COLORS["points"]),
+                        mec="white", mew=0.6, ms=5, label=f"control points, face {f.upper()}")
+        else:
+            xy = np.asarray(points, dtype=float).reshape(-1, 2)
+            ax.plot(xy[:, 0], xy[:, 1], "o", color=COLORS["measured"], mec="white", mew=0.6,
+                    ms=5, label="measured points")
+        if point_labels:
+            for i, (x, y) in enumerate(xy):
+                ax.annotate(str(i), (x, y), xytext=(3, -3), textcoords="offset points",
+                            fontsize=7)
+    if legend:
+        ax.legend(loc="lower right")
+    return ax
+
+
+def draw_segments(ax, segments, *, color=None, extend=0.0, label=None, lw=1.4, **kwargs):
+    """Draw image line segments, optionally extended along their lines (Figure 3).
+
+    Parameters
+    ----------
+    ax : matplotlib Axes (2D)
+    segments : (K, 2, 2) array_like
+        Pairs of end points ``(x, y)`` in pixels, e.g. from :func:`calibkit.image_segments`.
+    color : optional
+    extend : float
+        Lengthen each segment by this multiple of its own length at *both* ends, drawn dashed
+        and thin: with a large value the lines reach their vanishing point.
+    label : str, optional
+        Legend label (given once for the whole family).
+    lw : float
+        Line width of the segments.
+    **kwargs
+        Passed to the ``LineCollection`` of the segments.
+
+    Returns
+    -------
+    ax
+    """
+    from matplotlib.collections import LineCollection
+
+    seg = np.asarray(segments, dtype=float)
+    if seg.ndim != 3 or seg.shape[1:] != (2, 2):
+        raise ValueError(f"segments must have shape (K, 2, 2), a pair of end points (x, y) per "
+                         f"segment; got shape {seg.shape}")
+    color = COLORS["accent"] if color is None else color
+    ax.add_collection(LineCollection(seg, colors=color, linewidths=lw, label=label, **kwargs))
+    if extend:
+        d = seg[:, 1] - seg[:, 0]
+        longer = np.stack([seg[:, 0] - extend * d, seg[:, 1] + extend * d], axis=1)
+        ax.add_collection(LineCollection(longer, colors=color, linewidths=0.6,
+                                         linestyles="--", alpha=0.7))
+    ax.autoscale_view()
+    return ax
+
+
+def plot_singular_values(ax, s, *, label=None, floor=None, marker="o", color=None,
+                         annotate=False, title=None):
+    r"""Singular values :math:`\sigma_1 \ge \dots \ge \sigma_n` against their index, log scale.
+
+    Exact zeros (and values below ``floor``) cannot be shown on a log axis; they are drawn at
+    ``floor`` with an open marker pointing down, so a rank deficiency stays visible.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    s : (n,) array_like
+        Singular values (any order; they are sorted decreasingly).
+    label : str, optional
+    floor : float, optional
+        Smallest value shown; default :math:`10^{-16} \sigma_1`.
+    marker, color : optional
+    annotate : bool
+        Write the values (3 significant digits) next to the markers.
+    title : str, optional
+
+    Returns
+    -------
+    ax
+    """
+    s = np.sort(np.abs(np.asarray(s, dtype=float).ravel()))[::-1]
+    if s.size == 0:
+        raise ValueError("s must hold at least one singular value")
+    if not np.all(np.isfinite(s)):
+        raise ValueError("s contains non-finite values (NaN or inf)")
+    top = s[0] if s[0] > 0 else 1.0
+    floor = 1e-16 * top if floor is None else float(floor)
+    i = np.arange(1, s.size + 1)
+    low = s < floor
+    shown = np.where(low, floor, s)
+    lines = ax.semilogy(i, shown, marker=marker, color=color, label=label, lw=1.2, ms=6)
+    c = lines[0].get_color()
+    if np.any(low):
+        ax.plot(i[low], shown[low], "v", mfc="white", mec=c, ms=9, ls="none")
+    if annotate:
+        for k, v in zip(i, s, strict=True):
+            ax.annotate(f"{v:.3g}", (k, max(v, floor)), xytext=(4, 4),
+                        textcoords="offset points", fontsize=8, color=c)
+    ax.set_xticks(i)
+    ax.set_xlabel("index $i$")
+    ax.set_ylabel(r"singular value $\sigma_i$")
+    if title:
+        ax.set_title(title)
+    return ax

@@ -1,0 +1,59 @@
+"""Speed of the two linear calibrations (not collected by pytest).
+
+Run: ``python tests/benchmarks/bench_calibrate.py``.  Prints medians over repeated runs and the
+ratio to the budget: 300 us for each method on the 32-point cube, 3 s for the projection matrix
+method on 10^6 points, whose peak memory is compared with the size of its 2N x 12 system.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+import tracemalloc
+
+import numpy as np
+
+import calibkit as ck
+
+
+def median_time(fn, repeat, number=1):
+    """Median wall time of ``fn()`` in seconds over ``repeat`` batches of ``number`` calls."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            fn()
+        times.append((time.perf_counter() - t0) / number)
+    return statistics.median(times)
+
+
+def main():
+    camera, cube = ck.chapter_camera(), ck.calibration_cube()
+    rng = np.random.default_rng(0)
+    image = camera.project(cube.points) + rng.normal(0, 0.5, (len(cube.points), 2))
+    budget = 300e-6
+    print(f"{'case':<44}{'median':>12}{'budget':>10}{'ratio':>8}")
+    for name, fn in [
+        ("calibrate_projection, 32 points", lambda: ck.calibrate_projection(cube.points, image)),
+        ("calibrate_direct, 32 points (centre known)",
+         lambda: ck.calibrate_direct(cube.points, image, camera.center)),
+    ]:
+        t = median_time(fn, repeat=50, number=40)
+        print(f"{name:<44}{t * 1e6:>9.0f} us{budget * 1e6:>7.0f} us{t / budget:>8.2f}")
+
+    n = 10**6
+    world = rng.uniform([0, 0, 0], [1000, 1000, 1000], (n, 3))
+    big = camera.project(world) + rng.normal(0, 0.5, (n, 2))
+    t = median_time(lambda: ck.calibrate_projection(world, big), repeat=5)
+    print(f"{'calibrate_projection, 10^6 points':<44}{t:>10.2f} s{3:>8.0f} s{t / 3:>8.2f}")
+    tracemalloc.start()
+    ck.calibrate_projection(world, big)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    system = 2 * n * 12 * 8
+    print(f"peak memory {peak / 2**20:.0f} MiB = {peak / system:.2f} x the 2N x 12 system "
+          f"({system / 2**20:.0f} MiB)")
+
+
+if __name__ == "__main__":
+    main()
