@@ -38,6 +38,16 @@ D = np.diag([-1.0, -1.0, 1.0])
 #: How far ``R^T R`` may be from the identity for ``R`` to count as a rotation.
 ROTATION_ATOL = 1e-6
 
+#: Below this ``cos(beta)`` the angles are computed by :func:`_angles_near_gimbal_lock`.
+#: scipy's ``as_euler`` declares gimbal lock whenever ``|beta -+ pi/2| <= 1e-7`` and then drops
+#: the remaining ``cos(beta)``-sized part of the turn, so its angles reproduce ``R`` only to
+#: ~1e-7 in that band.
+GIMBAL_LOCK_COS = 1e-5
+
+#: At or below this ``cos(beta)``, ``gamma`` is set to 0 (the documented convention at lock);
+#: the rotation then changes by at most ~2e-12.
+_EXACT_LOCK_COS = 1e-12
+
 
 def _check_rotation(R, name="R"):
     R = as_matrix(R, name, (3, 3))
@@ -89,9 +99,37 @@ def angles_from_rotation(R, degrees=False):
     (3,) ndarray
     """
     R = _check_rotation(R)
+    rotation = Rotation.from_matrix(R)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # scipy's gimbal-lock notice
-        return Rotation.from_matrix(R).as_euler("xyz", degrees=degrees)
+        angles = rotation.as_euler("xyz")
+    R = rotation.as_matrix()
+    cos_beta = np.hypot(R[0, 0], R[1, 0])
+    if cos_beta < GIMBAL_LOCK_COS:
+        angles = _angles_near_gimbal_lock(R, cos_beta)
+    return np.degrees(angles) if degrees else angles
+
+
+def _angles_near_gimbal_lock(R, cos_beta):
+    r"""Angles of :math:`R = R_z(\gamma) R_y(\beta) R_x(\alpha)` for :math:`\cos\beta \approx 0`.
+
+    There :math:`r_{12} - r_{23} = (1 + \sin\beta)\sin(\alpha - \gamma)`,
+    :math:`r_{13} + r_{22} = (1 + \sin\beta)\cos(\alpha - \gamma)`,
+    :math:`r_{12} + r_{23} = (\sin\beta - 1)\sin(\alpha + \gamma)` and
+    :math:`r_{13} - r_{22} = (\sin\beta - 1)\cos(\alpha + \gamma)`: the combination that ``R``
+    determines well (``alpha - gamma`` near :math:`\beta = \pi/2`, ``alpha + gamma`` near
+    :math:`-\pi/2`) comes from entries of size 1, and ``gamma`` alone, which only enters
+    through terms of size :math:`\cos\beta`, from :math:`r_{21}, r_{11} = \cos\beta (\sin\gamma,
+    \cos\gamma)`.
+    """
+    beta = np.arctan2(-R[2, 0], cos_beta)
+    gamma = 0.0 if cos_beta <= _EXACT_LOCK_COS else np.arctan2(R[1, 0], R[0, 0])
+    if beta > 0:
+        alpha = np.arctan2(R[0, 1] - R[1, 2], R[0, 2] + R[1, 1]) + gamma
+    else:
+        alpha = np.arctan2(-(R[0, 1] + R[1, 2]), R[1, 1] - R[0, 2]) - gamma
+    alpha = np.arctan2(np.sin(alpha), np.cos(alpha))     # wrap to (-pi, pi]
+    return np.array([alpha, beta, gamma])
 
 
 def look_at(eye, target, up=(0.0, 0.0, 1.0)):

@@ -33,6 +33,7 @@ import shutil
 import sys
 import tempfile
 import time
+import uuid
 from collections.abc import Iterable, Sequence
 from dataclasses import astuple, dataclass, fields, replace
 from pathlib import Path
@@ -42,21 +43,26 @@ import jupytext
 import nbformat
 from jupyter_client.manager import AsyncKernelManager
 from jupyter_client.utils import ensure_async
+from jupyter_core.paths import jupyter_runtime_dir
 from nbclient import NotebookClient
 from nbclient.exceptions import CellExecutionError, DeadKernelError
 from nbformat import NotebookNode
 from traitlets import Integer
 
 __all__ = [
+    "BuildError",
     "Limits",
     "Row",
     "build_notebook",
+    "execute_notebook",
     "grade_submissions",
     "main",
     "read_source",
     "release",
+    "release_notebook",
     "restore_locked_cells",
     "student_version",
+    "support_files",
 ]
 
 BEGIN_SOLUTION, END_SOLUTION = "### BEGIN SOLUTION", "### END SOLUTION"
@@ -70,6 +76,8 @@ JUPYTEXT_FILTERS = {
     "cell_metadata_filter": "tags,nbgrader,-all",
 }
 NOTEBOOKS = Path("notebooks")
+# Files in notebooks/ that only the test suite reads (nbval's output sanitizers).
+MAINTAINER_FILES = {"sanitize.cfg", "conftest.py"}
 
 
 # ------------------------------------------------------------------------ reading notebooks
@@ -154,6 +162,38 @@ def write_notebook(nb: NotebookNode, path: Path) -> None:
     nbformat.write(nb, str(path))
 
 
+# ---------------------------------------------------------------------------------- kernels
+
+
+# Runs as the kernel's first process: set the limits, then become the kernel itself.
+_LIMITED_LAUNCH = (
+    "import os, resource, sys; limit = int(sys.argv[1]); "
+    "resource.setrlimit(resource.RLIMIT_AS, (limit, limit)); "
+    "resource.setrlimit(resource.RLIMIT_CORE, (0, 0)); "
+    "os.execv(sys.argv[2], sys.argv[2:])"
+)
+
+
+class _KernelManager(AsyncKernelManager):
+    """A local kernel over IPC sockets, under an address-space limit if ``memory_bytes`` > 0."""
+
+    memory_bytes = Integer(0)
+
+    def __init__(self, **kwargs) -> None:
+        runtime = Path(jupyter_runtime_dir())
+        runtime.mkdir(parents=True, exist_ok=True)
+        # An absolute socket path: the kernel runs in another folder than this process.
+        super().__init__(
+            transport="ipc", ip=str(runtime / f"kernel-{uuid.uuid4().hex[:12]}"), **kwargs
+        )
+
+    def format_kernel_cmd(self, extra_arguments: list[str] | None = None) -> list[str]:
+        command = super().format_kernel_cmd(extra_arguments)
+        if not self.memory_bytes:
+            return command
+        return [sys.executable, "-c", _LIMITED_LAUNCH, str(self.memory_bytes), *command]
+
+
 # ------------------------------------------------------------------------------------ build
 
 
@@ -184,13 +224,31 @@ def build_notebook(source: Path, *, timeout: int = 600) -> float:
     source = Path(source)
     nb = read_source(source)
     start = time.monotonic()
+    try:
+        execute_notebook(nb, source.parent, timeout=timeout)
+    except BuildError as error:
+        raise BuildError(f"{source}: {error}") from None
+    _number_widget_views(nb)
+    write_notebook(nb, source.with_suffix(".ipynb"))
+    return time.monotonic() - start
+
+
+def execute_notebook(nb: NotebookNode, cwd: Path, *, timeout: int = 600) -> None:
+    """Execute ``nb`` in place, top to bottom, in a fresh ``python3`` kernel running in ``cwd``.
+
+    Raises
+    ------
+    BuildError
+        If a cell raises, takes longer than ``timeout`` seconds or kills the kernel; the message
+        names the cell by index and first line.
+    """
     client = NotebookClient(
         nb,
         timeout=timeout,
         kernel_name="python3",
+        kernel_manager_class=_KernelManager,
         record_timing=False,
-        store_widget_state=False,
-        resources={"metadata": {"path": str(source.parent.resolve())}},
+        resources={"metadata": {"path": str(Path(cwd).resolve())}},
     )
     with client.setup_kernel():
         for index, cell in enumerate(nb.cells):
@@ -204,11 +262,8 @@ def build_notebook(source: Path, *, timeout: int = 600) -> float:
                 problem = "killed the kernel"
             else:
                 continue
-            raise BuildError(f"{source}: cell {index} ({_first_line(cell)}) {problem}")
+            raise BuildError(f"cell {index} ({_first_line(cell)}) {problem}")
     nb.metadata.language_info = {"name": "python", "pygments_lexer": "ipython3"}
-    _number_widget_views(nb)
-    write_notebook(nb, source.with_suffix(".ipynb"))
-    return time.monotonic() - start
 
 
 def _first_line(cell: dict) -> str:
@@ -217,7 +272,11 @@ def _first_line(cell: dict) -> str:
 
 
 def _number_widget_views(nb: NotebookNode) -> None:
-    """Replace the random model ids of widget outputs with stable ones (no state is stored)."""
+    """Replace the random model ids of widget outputs with stable ones.
+
+    The widgets' state is not stored in the notebook (:func:`execute_notebook` runs the cells one
+    by one and never calls nbclient's ``set_widgets_metadata``), so these ids refer to nothing.
+    """
     for cell in nb.cells:
         views = [
             output["data"]["application/vnd.jupyter.widget-view+json"]
@@ -302,26 +361,36 @@ def release(outdir: Path, *, source: Path = NOTEBOOKS) -> list[Path]:
     if outdir == source or source in outdir.parents:
         raise ValueError(f"OUTDIR must be outside {source}, got {outdir}")
     outdir.mkdir(parents=True, exist_ok=True)
-    written = []
-    for path in notebook_sources(source):
-        nb = student_version(read_source(path))
-        target = outdir / f"{path.stem}.ipynb"
-        nb.metadata.jupytext = {"formats": "ipynb,py:percent", **JUPYTEXT_FILTERS}
-        write_notebook(nb, target)
-        jupytext.write(nb, target.with_suffix(".py"), fmt="py:percent")
-        written.append(target)
+    written = [release_notebook(path, outdir) for path in notebook_sources(source)]
     for path in support_files(source):
         shutil.copy2(path, outdir / path.name)
     return written
 
 
+def release_notebook(path: Path, outdir: Path) -> Path:
+    """Write the student version of the notebook source ``path`` as a pair into ``outdir``.
+
+    Returns
+    -------
+    Path
+        The ``.ipynb`` written (its ``.py`` twin is beside it).
+    """
+    nb = student_version(read_source(path))
+    target = Path(outdir) / f"{Path(path).stem}.ipynb"
+    nb.metadata.jupytext = {"formats": "ipynb,py:percent", **JUPYTEXT_FILTERS}
+    write_notebook(nb, target)
+    jupytext.write(nb, target.with_suffix(".py"), fmt="py:percent")
+    return target
+
+
 def support_files(folder: Path) -> list[Path]:
-    """Files of ``folder`` that notebooks may read: neither notebooks nor hidden nor caches."""
+    """Files of ``folder`` that notebooks may read: not notebooks, hidden, or for maintainers."""
     return sorted(
         path
         for path in Path(folder).iterdir()
         if path.is_file()
         and not path.name.startswith(".")
+        and path.name not in MAINTAINER_FILES
         and path.suffix not in {".ipynb", ".pyc"}
         and not is_notebook_source(path)
     )
@@ -365,25 +434,6 @@ class Row:
     message: str
 
 
-# Runs as the kernel's first process: set the limits, then become the kernel itself.
-_LIMITED_LAUNCH = (
-    "import os, resource, sys; limit = int(sys.argv[1]); "
-    "resource.setrlimit(resource.RLIMIT_AS, (limit, limit)); "
-    "resource.setrlimit(resource.RLIMIT_CORE, (0, 0)); "
-    "os.execv(sys.argv[2], sys.argv[2:])"
-)
-
-
-class _LimitedKernelManager(AsyncKernelManager):
-    """Starts the kernel under an address-space limit (``RLIMIT_AS``)."""
-
-    memory_bytes = Integer(0)
-
-    def format_kernel_cmd(self, extra_arguments: list[str] | None = None) -> list[str]:
-        command = super().format_kernel_cmd(extra_arguments)
-        return [sys.executable, "-c", _LIMITED_LAUNCH, str(self.memory_bytes), *command]
-
-
 class _GradingClient(NotebookClient):
     """Executes a submission cell by cell under :class:`Limits`.
 
@@ -401,7 +451,6 @@ class _GradingClient(NotebookClient):
             interrupt_on_timeout=True,
             error_on_timeout={"ename": "Timeout", "evalue": "", "traceback": []},
             record_timing=False,
-            store_widget_state=False,
             shutdown_kernel="immediate",
             resources={"metadata": {"path": str(cwd)}},
         )
@@ -411,12 +460,13 @@ class _GradingClient(NotebookClient):
         self._output_bytes = 0
 
     def create_kernel_manager(self) -> AsyncKernelManager:
-        self.km = _LimitedKernelManager(
+        self.km = _KernelManager(
             kernel_name=self.kernel_name, memory_bytes=self.limits.memory_mb * 2**20
         )
         return self.km
 
-    def output(self, outs, msg, display_id, cell_index):  # noqa: D102 (nbclient's hook)
+    def output(self, outs, msg, display_id, cell_index):
+        """Store an output, unless the cell has printed more than ``max_output_kb``: stop it."""
         self._output_bytes += len(json.dumps(msg["content"]))
         if self._output_bytes <= self.limits.max_output_kb * 1024:
             return super().output(outs, msg, display_id, cell_index)
@@ -426,6 +476,7 @@ class _GradingClient(NotebookClient):
         return None
 
     async def _async_handle_timeout(self, timeout, cell=None):
+        """Note the timeout; nbclient then interrupts the kernel."""
         self._timed_out = True
         return await super()._async_handle_timeout(timeout, cell)
 
@@ -457,7 +508,7 @@ class _GradingClient(NotebookClient):
             return "timeout" if self.timeout >= self.limits.cell_timeout else "deadline"
         return "ok"
 
-    async def _responsive(self, grace: float = 5.0) -> bool:
+    async def _responsive(self, grace: float = 3.0) -> bool:
         """Whether the kernel answers an empty request within ``grace`` seconds."""
         msg_id = await ensure_async(self.kc.execute("", silent=True, store_history=False))
         end = time.monotonic() + grace
@@ -531,7 +582,9 @@ def _cell_key(cell: dict) -> str | None:
 
 def _insert_position(cells: list, reference: list, position: int) -> int:
     """Where to put ``reference[position]`` among ``cells``: next to its old neighbours."""
-    found = {_cell_key(cell): index for index, cell in enumerate(cells)}
+    found: dict[str, int] = {}
+    for index, cell in enumerate(cells):
+        found.setdefault(_cell_key(cell), index)  # a copied cell does not move the anchor
     found.pop(None, None)
     for before in reversed(reference[:position]):
         if _cell_key(before) in found:
@@ -595,7 +648,8 @@ def grade_submissions(
                 writer.writerows(astuple(row) for row in graded)
                 handle.flush()
                 rows.extend(graded)
-                print(_progress_line(graded, time.monotonic() - start), flush=True)
+                seconds = time.monotonic() - start
+                print(f"{path}: {_totals(graded)} in {seconds:.1f} s", flush=True)
     return rows
 
 
@@ -610,36 +664,44 @@ def grade_notebook(
     name = str(submission)
 
     def invalid(message: str) -> list[Row]:
-        return [Row(name, path.name, "", 0, "", "invalid", message)]
+        return [Row(name, path.name, "", 0.0, "", "invalid", message)]
 
     if path.is_dir():
         return invalid("no notebooks in this folder")
     try:
         student = nbformat.read(str(path), as_version=4, capture_validation_error={})
-        cells = student.cells
-        if not isinstance(cells, list) or not all(isinstance(c, dict) for c in cells):
-            raise ValueError("its cells are not a list of cells")
+        if not isinstance(student.cells, list) or not all(map(_well_formed, student.cells)):
+            raise ValueError("a cell lacks its type, source or metadata")
     except Exception as error:  # anything unreadable is reported, not raised
         return invalid(f"not a readable notebook: {type(error).__name__}: {error}"[:300])
     key = match_instructor(student, path, instructor)
     if key is None:
-        return invalid("no grading cells and no matching course notebook")
+        return invalid("matches no notebook of this course, by name or by grade_id")
+    merged = restore_locked_cells(student, instructor[key])
     with tempfile.TemporaryDirectory(
         prefix="calibkit-grade-", ignore_cleanup_errors=True
     ) as folder:
-        workdir = _copy_submission(path, submission, support, Path(folder))
-        merged = restore_locked_cells(student, instructor[key])
-        client = _GradingClient(merged, limits, workdir)
         try:
+            workdir = _copy_submission(path, submission, support, Path(folder))
+            client = _GradingClient(merged, limits, workdir)
             asyncio.run(client.run(time.monotonic() + limits.notebook_timeout))
-        except Exception as error:  # the kernel could not start
-            failure = f"the kernel failed: {type(error).__name__}: {error}"[:300]
+        except Exception as error:  # an uncopyable submission, a kernel that cannot start
+            failure = f"grading failed: {type(error).__name__}: {error}"[:300]
             rows = score_cells(instructor[key], merged, {}, name, key, limits)
             return [
                 row if row.status == "manual" else replace(row, message=failure, status="error")
                 for row in rows
             ]
     return score_cells(instructor[key], merged, client.outcomes, name, key, limits)
+
+
+def _well_formed(cell: object) -> bool:
+    return (
+        isinstance(cell, dict)
+        and cell.get("cell_type") in {"code", "markdown", "raw"}
+        and isinstance(cell.get("source"), str)
+        and isinstance(cell.get("metadata", {}), dict)
+    )
 
 
 def match_instructor(
@@ -687,8 +749,8 @@ def score_cells(
         outcome = outcomes.get(index, "not run")
         if key in graded and is_autograded(cell):
             points, status, message = _score(cell, outcome, limits)
-            if status != "ok" and notes:
-                message += " (before it: " + "; ".join(notes) + ")"
+            if notes:
+                message = "; ".join([*filter(None, [message]), "before it: " + "; ".join(notes)])
             notes = []
             rows.append(Row(submission, notebook, key, points, _number(cell), status, message))
         elif cell.cell_type == "code" and (problem := _problem(cell, outcome, limits)):
@@ -712,13 +774,11 @@ def _score(cell: NotebookNode, outcome: str, limits: Limits) -> tuple[float, str
     problem = _problem(cell, outcome, limits)
     if problem:
         status = "timeout" if outcome in {"timeout", "deadline", "not run"} else "error"
-        return 0, status, problem
+        return 0.0, status, problem
     stdout = "".join(o.get("text", "") for o in cell.outputs if o.get("name") == "stdout")
-    feedback = [
-        line.strip()
-        for line in stdout.splitlines()
-        if line.strip().startswith("✗") or "not attempted yet" in line
-    ]
+    feedback = [line.strip() for line in stdout.splitlines() if line.strip().startswith("✗")]
+    if not feedback and "not attempted yet" in stdout:
+        feedback = ["not attempted yet"]
     for output in cell.outputs:
         if output.get("output_type") == "execute_result":
             try:
@@ -727,7 +787,7 @@ def _score(cell: NotebookNode, outcome: str, limits: Limits) -> tuple[float, str
                 break
             points = min(max(earned, 0.0), _number(cell))
             return round(points, 2), "ok", "; ".join(feedback)[:500]
-    return 0, "error", "the grading cell returned no score"
+    return 0.0, "error", "the grading cell returned no score"
 
 
 def _problem(cell: NotebookNode, outcome: str, limits: Limits) -> str | None:
@@ -742,7 +802,11 @@ def _problem(cell: NotebookNode, outcome: str, limits: Limits) -> str | None:
         }[outcome]
     for output in cell.outputs:
         if output.get("output_type") == "error":
-            return f"raised {output.get('ename')}: {output.get('evalue')}"[:300]
+            name, value = output.get("ename", "an error"), output.get("evalue", "")
+            text = f"raised {name}: {value}" if value else f"raised {name}"
+            if "MemoryError" in name:
+                text += f" (the memory limit is {limits.memory_mb} MB)"
+            return text[:300]
     for output in cell.outputs:
         if output.get("name") == "stderr":
             return f"wrote to stderr: {output.get('text', '').strip()[:200]}"
@@ -753,41 +817,29 @@ def _manual_row(cell: dict, answer: dict | None, submission: str, notebook: str)
     text = (answer or {}).get("source", "").strip()
     points = _number(cell)
     if not text or text == ANSWER_STUB:
-        return Row(submission, notebook, grade_id(cell), 0, points, "manual", "no answer written")
+        return Row(submission, notebook, grade_id(cell), 0.0, points, "manual", "no answer written")
     return Row(submission, notebook, grade_id(cell), "", points, "manual", "grade by hand")
 
 
-def _progress_line(rows: Sequence[Row], seconds: float) -> str:
+def _totals(rows: Sequence[Row]) -> str:
+    """``"3.5 / 6 points (1 manual, 2 ok)"``: the points and statuses of some rows."""
     earned = sum(row.points for row in rows if isinstance(row.points, int | float))
     total = sum(row.max_points for row in rows if isinstance(row.max_points, int | float))
-    first = rows[0]
-    return (
-        f"{first.submission} {first.notebook}: {earned:g} / {total:g} points "
-        f"({_status_counts(rows)}) in {seconds:.1f} s"
-    )
-
-
-def _status_counts(rows: Sequence[Row]) -> str:
     statuses = [row.status for row in rows]
-    return ", ".join(f"{statuses.count(s)} {s}" for s in sorted(set(statuses)))
+    counts = ", ".join(f"{statuses.count(s)} {s}" for s in sorted(set(statuses)))
+    return f"{earned:g} / {total:g} points ({counts or 'nothing graded'})"
 
 
 def summary_table(rows: Sequence[Row]) -> str:
-    """A plain-text table: points per submission and notebook, with the statuses."""
+    """A plain-text table: one line per submission and notebook, with its points and statuses."""
     groups: dict[tuple[str, str], list[Row]] = {}
     for row in rows:
         groups.setdefault((row.submission, row.notebook), []).append(row)
-    lines = [("submission", "notebook", "points", "statuses")]
-    for (submission, notebook), group in groups.items():
-        earned = sum(r.points for r in group if isinstance(r.points, int | float))
-        total = sum(r.max_points for r in group if isinstance(r.max_points, int | float))
-        lines.append((submission, notebook, f"{earned:g} / {total:g}", _status_counts(group)))
-    widths = [max(len(line[i]) for line in lines) for i in range(3)]
+    lines = [("submission", "notebook", "points")]
+    lines += [(sub, notebook, _totals(group)) for (sub, notebook), group in groups.items()]
+    widths = [max(len(line[i]) for line in lines) for i in range(2)]
     return "\n".join(
-        "  ".join(text.ljust(width) for text, width in zip(line[:3], widths, strict=True))
-        + "  "
-        + line[3]
-        for line in lines
+        f"{line[0].ljust(widths[0])}  {line[1].ljust(widths[1])}  {line[2]}" for line in lines
     )
 
 

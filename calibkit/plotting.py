@@ -80,6 +80,27 @@ def use_style():
     mpl.rcParams["axes.prop_cycle"] = cycler(color=_CYCLE)
 
 
+def fast_figure(nrows=1, ncols=1, figsize=(5.5, 5.0), margins=(0.13, 0.97, 0.1, 0.92),
+                **kwargs):
+    """``plt.subplots`` without the style's constrained layout, for widget callbacks.
+
+    Constrained layout measures every text label before each draw, which costs a widget a
+    good part of its 0.2 s budget; fixed ``margins = (left, right, bottom, top)`` in figure
+    fractions cost nothing.  Extra keywords go to ``plt.subplots``.
+
+    Returns
+    -------
+    fig, axes
+    """
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(nrows, ncols, figsize=figsize, layout="none", **kwargs)
+    left, right, bottom, top = margins
+    fig.subplots_adjust(left=left, right=right, bottom=bottom, top=top, wspace=0.3,
+                        hspace=0.35)
+    return fig, axes
+
+
 # -- helpers ----------------------------------------------------------------------------------
 
 def image_size(camera, size=None):
@@ -345,7 +366,7 @@ def draw_image(ax, camera, target, points=None, *, size=None, show_squares=True,
     message = behind_message(camera, target)
     if message is not None:
         ax.text(w / 2, h / 2, message, ha="center", va="center", fontsize=10,
-                color=COLORS["y"], wrap=True,
+                color=COLORS["y"],
                 bbox=dict(boxstyle="round", facecolor="white", edgecolor=COLORS["y"]))
         return ax
     if show_edges:
@@ -434,7 +455,8 @@ def plot_singular_values(ax, s, *, label=None, floor=None, marker="o", color=Non
         Smallest value shown; default :math:`10^{-16} \sigma_1`.
     marker, color : optional
     annotate : bool
-        Write the values (3 significant digits) next to the markers.
+        Write the values (3 significant digits) next to the markers; "≈ 0" for those below
+        ``floor``, whose digits are rounding noise.
     title : str, optional
 
     Returns
@@ -456,8 +478,9 @@ def plot_singular_values(ax, s, *, label=None, floor=None, marker="o", color=Non
     if np.any(low):
         ax.plot(i[low], shown[low], "v", mfc="white", mec=c, ms=9, ls="none")
     if annotate:
-        for k, v in zip(i, s, strict=True):
-            ax.annotate(f"{v:.3g}", (k, max(v, floor)), xytext=(4, 4),
+        for k, v, is_low in zip(i, s, low, strict=True):
+            text = "≈ 0" if is_low else f"{v:.3g}"      # below the floor: rounding noise
+            ax.annotate(text, (k, max(v, floor)), xytext=(4, 4),
                         textcoords="offset points", fontsize=8, color=c)
     ax.set_xticks(i)
     ax.set_xlabel("index $i$")

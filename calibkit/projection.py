@@ -92,7 +92,8 @@ def _fix_sign_and_scale(M):
     Q = M[:, :3]
     norm = np.linalg.norm(Q[2])
     det = np.linalg.det(Q)
-    ratio = abs(det) / np.linalg.norm(Q) ** 3
+    scale = np.linalg.norm(Q)
+    ratio = abs(det) / scale**3 if scale > 0 else 0.0     # M = 0 must not give 0/0 = nan
     if norm == 0 or ratio < SINGULAR_RTOL:
         raise DegenerateConfigurationError(
             f"the left 3 x 3 block of M is singular (|det| / ||M[:, :3]||^3 = {ratio:.3g}, "

@@ -6,6 +6,7 @@ import dataclasses
 from types import MappingProxyType
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from .camera import Camera
 
@@ -71,13 +72,15 @@ def parameter_errors(estimate, truth):
     """
     est, tru = _camera(estimate), _camera(truth)
     d_angles = (np.degrees(est.angles()) - np.degrees(tru.angles()) + 180.0) % 360.0 - 180.0
-    cos_r = np.clip((np.trace(est.R @ tru.R.T) - 1) / 2, -1.0, 1.0)
+    # The angle of R_est R_true^T from its quaternion: arccos((trace - 1) / 2) cannot resolve
+    # angles below ~sqrt(eps) = 1.5e-8 rad (it read a 1e-9 rad error as 0 or as 40 times more).
+    angle_r = Rotation.from_matrix(est.R @ tru.R.T).magnitude()
     errors = {
         "fx": est.fx - tru.fx, "fy": est.fy - tru.fy, "ox": est.ox - tru.ox,
         "oy": est.oy - tru.oy, "aspect_ratio": est.aspect_ratio - tru.aspect_ratio,
         "alpha": d_angles[0], "beta": d_angles[1], "gamma": d_angles[2],
         "Tx": est.T[0] - tru.T[0], "Ty": est.T[1] - tru.T[1], "Tz": est.T[2] - tru.T[2],
-        "R": float(np.degrees(np.arccos(cos_r))),
+        "R": float(np.degrees(angle_r)),
     }
     return {k: float(v) for k, v in errors.items()}
 
@@ -97,6 +100,18 @@ def _values(cam):
     return {"fx": cam.fx, "fy": cam.fy, "ox": cam.ox, "oy": cam.oy,
             "aspect_ratio": cam.aspect_ratio, "alpha": a[0], "beta": a[1], "gamma": a[2],
             "Tx": cam.T[0], "Ty": cam.T[1], "Tz": cam.T[2]}
+
+
+def _number(value, width, digits):
+    """``value`` right-aligned with ``digits`` decimals, never as "-0.0000".
+
+    A value that rounds to zero prints as zero whatever its sign: a true ``T_x = -3e-13`` (from
+    rounding in :func:`calibkit.look_at`) or an estimate's ``-1e-12`` is not negative.
+    """
+    text = f"{value:.{digits}f}"
+    if text.startswith("-") and float(text) == 0:
+        text = text[1:]
+    return f"{text:>{width}}"
 
 
 def comparison_table(truth, estimates, digits=4):
@@ -122,11 +137,9 @@ def comparison_table(truth, estimates, digits=4):
         head += f"{name:>{width}}{'error':>{width}}"
     lines = [head, "-" * len(head)]
     for key, label, unit in _ROWS:
-        row = f"{label:<16}{unit:<5}{true_vals[key]:>{width}.{digits}f}"
+        row = f"{label:<16}{unit:<5}{_number(true_vals[key], width, digits)}"
         for vals, errs in cols.values():
-            err = errs[key]
-            err = 0.0 if abs(err) < 0.5 * 10.0**-digits else err   # no "-0.0000"
-            row += f"{vals[key]:>{width}.{digits}f}{err:>{width}.{digits}f}"
+            row += _number(vals[key], width, digits) + _number(errs[key], width, digits)
         lines.append(row)
     rms = [f"{e.rms:>{width}.{digits}f}{'':>{width}}" if isinstance(e, Calibration)
            else f"{'':>{2 * width}}" for e in estimates.values()]

@@ -76,9 +76,11 @@ def vanishing_point(segments):
     spread = np.sqrt(np.mean(np.sum((pts - center) ** 2, axis=1)))
     lengths = np.linalg.norm(seg[:, 1] - seg[:, 0], axis=1)
     if lengths.min() <= 1e-12 * spread:
+        # spread == 0 (every end point the same) must not give 0/0 = nan as the measured value
+        ratio = float(lengths.min() / spread) if spread > 0 else 0.0
         raise DegenerateConfigurationError(
             f"segment {int(np.argmin(lengths))} has zero length and defines no line",
-            "segment length / spread", float(lengths.min() / spread), 1e-12)
+            "segment length / spread", ratio, 1e-12)
     p = np.column_stack([(seg[:, 0] - center) / spread, np.ones(len(seg))])
     q = np.column_stack([(seg[:, 1] - center) / spread, np.ones(len(seg))])
     lines = np.cross(p, q)

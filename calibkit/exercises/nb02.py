@@ -1,0 +1,227 @@
+r"""Exercise checks of notebook 02, the direct method's homogeneous system (§2.1, §2.3).
+
+``check_direct_system(direct_system_student)``
+    The ``(N, 8)`` matrix ``A`` of eq. (4)-(6), one row per point, exactly as eq. (4) writes it:
+    :math:`(x_i X_i, x_i Y_i, x_i Z_i, x_i, -y_i X_i, -y_i Y_i, -y_i Z_i, -y_i)` with
+    :math:`(x_i, y_i)` relative to the image centre.
+``check_solve_for_v(solve_for_v_student)``
+    The unit solution ``v`` of :math:`A v = 0` (eq. 18-19), either sign, and a ``ValueError``
+    for coplanar points, where the solution is not unique.
+
+Mix-ups that are named: raw pixel coordinates instead of coordinates relative to the centre,
+the centre added instead of subtracted, x and y swapped, a missing minus sign, the two halves
+of the row in the wrong order, the projection matrix method's ``2N x 12`` system, a non-unit
+``v``, the singular vector of the largest singular value, and a column of ``V^T`` for a row.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from ..camera import Camera, chapter_camera, look_at
+from ..direct import direct_system
+from ..svd import solve_homogeneous
+from ..target import calibration_cube
+from ._core import Case, _as_array, check_array, check_up_to_scale, grade
+from .nb00 import diagnose
+
+__all__ = ["check_direct_system", "check_solve_for_v"]
+
+SEED = 20_202
+
+ROW = "one row (xX, xY, xZ, x, -yX, -yY, -yZ, -y) per point"
+
+
+def _rows(world, x, y):
+    Ph = np.column_stack([world, np.ones(len(world))])
+    return x[:, None] * Ph, y[:, None] * Ph
+
+
+def _system_variants(world, image, center):
+    world = np.asarray(world, float)
+    image = np.asarray(image, float)
+    c = np.asarray(center, float)
+    x, y = (image - c).T
+    xP, yP = _rows(world, x, y)
+    rxP, ryP = _rows(world, *image.T)
+    axP, ayP = _rows(world, *(image + c).T)
+    return [
+        ("you used the pixel coordinates (x_im, y_im); eq. (4) needs them relative to the image "
+         "centre: x = x_im - o_x, y = y_im - o_y", np.hstack([rxP, -ryP])),
+        ("you added the image centre; eq. (4) uses x = x_im - o_x, y = y_im - o_y",
+         np.hstack([axP, -ayP])),
+        ("x and y are swapped: the first four columns multiply x = x_im - o_x, the last four "
+         "-y (eq. 4)", np.hstack([yP, -xP])),
+        ("the last four columns need a minus sign: eq. (4) is x X v1 + ... + x v4 - y X v5 - ... "
+         "- y v8 = 0", np.hstack([xP, yP])),
+        ("the minus sign is on the wrong half: the x-terms come with +, the y-terms with -",
+         np.hstack([-xP, yP])),
+        ("the two halves are in the wrong order: v = (r21, r22, r23, T_y, αr11, αr12, αr13, "
+         "αT_x) (eq. 5) puts the x-terms first", np.hstack([-yP, xP])),
+        ("the ones column is in the wrong place: within each half the order is X, Y, Z, 1",
+         np.hstack([xP[:, [3, 0, 1, 2]], -yP[:, [3, 0, 1, 2]]])),
+    ]
+
+
+def _check_system(actual, expected, *, args):
+    n = len(args[0])
+    shape = np.shape(actual) if not isinstance(actual, (tuple, dict)) else None
+    if shape == (2 * n, 12):
+        return (f"A has shape (2N, 12) = {shape}: that is the projection matrix method's "
+                f"system (eq. 33); the direct method has one row of 8 per point, shape ({n}, 8)")
+    message = check_array(actual, expected, name="A", meaning=ROW, rtol=1e-9, atol=1e-6)
+    if message is None:
+        return None
+    _, shape_problem = _as_array(actual, np.asarray(expected, float), "A", None)
+    if shape_problem:
+        return message
+    if "sign is flipped" in message:
+        return ("A: every entry has the opposite sign. -A has the same solutions, but the "
+                "exercise asks for the rows exactly as eq. (4) writes them: +x X first")
+    return diagnose(actual, _system_variants(*args), rtol=1e-9, atol=1e-6) or message
+
+
+def _random_camera(rng, eye, target, fx, fy, center):
+    R, T = look_at(eye, target)
+    return Camera(fx, fy, center[0], center[1], R, T)
+
+
+def _system_cases():
+    rng = np.random.default_rng(SEED)
+    cube = calibration_cube()
+    cases = []
+
+    def add(label, world, cam, hidden=False, noise=0.0):
+        image = cam.project(world) + noise * rng.standard_normal((len(world), 2))
+        args = (np.asarray(world, float), image, np.array(cam.center))
+        cases.append(Case(label, args, expected=direct_system(*args),
+                          check=functools.partial(_check_system, args=args), hidden=hidden))
+
+    cam = _random_camera(rng, [-2800.0, -2500.0, 2400.0], [500, 500, 450], 900.0, 1000.0,
+                         (310.0, 250.0))
+    add("10 cube points, centre (310, 250)", cube.points[rng.permutation(32)[:10]], cam)
+    cam = _random_camera(rng, [-1500.0, -3600.0, 1500.0], [450, 550, 500], 1200.0, 1150.0,
+                         (256.0, 200.0))
+    add("all 32 cube points, 0.5 px noise", cube.points, cam, noise=0.5)
+    cam = _random_camera(rng, [-3500.0, -900.0, 3000.0], [500, 500, 500], 800.0, 800.0,
+                         (400.0, 300.0))
+    add("a single point, shape (1, 3)", cube.points[[7]], cam)
+    cam = _random_camera(rng, [-3000.0, -3000.0, -1500.0], [500, 500, 500], 1400.0, 1000.0,
+                         (640.0, 360.0))
+    add("hidden: camera below the cube, 12 points", cube.points[rng.permutation(32)[:12]], cam,
+        hidden=True)
+    return cases
+
+
+def check_direct_system(student, hidden=False):
+    """Grade ``student(world, image, center) -> A`` of shape (N, 8) against eq. (4).  3 points."""
+    return grade("Build A of eq. (4)-(6)", student, _system_cases(), 3, hidden=hidden)
+
+
+# -- exercise 2: solve for v --------------------------------------------------------------------
+
+
+class _Raised:
+    """What the wrapped student function returns when it raised a ValueError."""
+
+    def __init__(self, error):
+        self.error = error
+
+    def __repr__(self):
+        return f"raised {type(self.error).__name__}"
+
+
+def _catch_value_error(student):
+    """Wrap ``student`` so a ValueError becomes a returned :class:`_Raised` (for the check)."""
+    if not callable(student):
+        return student
+
+    @functools.wraps(student)
+    def wrapped(*args, **kwargs):
+        try:
+            return student(*args, **kwargs)
+        except NotImplementedError:
+            raise
+        except ValueError as error:
+            return _Raised(error)
+
+    return wrapped
+
+
+def _check_v(actual, expected, *, args):
+    world, image, center = args
+    if isinstance(expected, _Raised):
+        if isinstance(actual, _Raised):
+            return None
+        return ("coplanar points: A has rank 5, so v is not unique; your function should "
+                "raise ValueError (look at the singular values: σ7/σ1 is tiny)")
+    if isinstance(actual, _Raised):
+        return f"your function raised {type(actual.error).__name__}: {actual.error}"
+    if isinstance(actual, tuple):
+        return f"v: returned a tuple of {len(actual)} items; return only v, of shape (8,)"
+    message = check_up_to_scale(actual, expected, name="v", tol=1e-6)
+    if message is None:
+        norm = float(np.linalg.norm(np.asarray(actual, float)))
+        if abs(norm - 1.0) > 1e-6:
+            return (f"v: right direction, but |v| = {norm:.4g}; the docstring asks for the unit "
+                    f"solution (either sign is fine): divide by the norm")
+        return None
+    _, shape_problem = _as_array(actual, np.asarray(expected, float), "v", None)
+    if shape_problem:
+        return message
+    A = direct_system(world, image, center)
+    _, _, Vt = np.linalg.svd(A)
+    unit = np.asarray(actual, float) / (np.linalg.norm(actual) or 1.0)
+    flat = [
+        ("v belongs to the *largest* singular value (the first row of V^T); the solution of "
+         "eq. (19) is the last row, e_8", Vt[0]),
+        ("v is the last *column* of V^T; the singular vectors are its rows: take Vt[-1]",
+         Vt[:, -1]),
+        ("you solved the system built from pixel coordinates, without subtracting the image "
+         "centre: eq. (4) uses x = x_im - o_x, y = y_im - o_y",
+         lambda: np.linalg.svd(direct_system(world, image, np.zeros(2)))[2][-1]),
+    ]
+    candidates = []
+    for text, v in flat:
+        candidates.append((text, v))
+        candidates.append((text, (lambda v=v: -(v() if callable(v) else v))))
+    return diagnose(unit, candidates, rtol=1e-6, atol=1e-6) or message
+
+
+def _v_cases():
+    rng = np.random.default_rng(SEED + 1)
+    cube = calibration_cube()
+    cases = []
+
+    def add(label, world, cam, noise=0.0, hidden=False):
+        image = cam.project(world) + noise * rng.standard_normal((len(world), 2))
+        args = (np.asarray(world, float), image, np.array(cam.center))
+        try:
+            expected = solve_homogeneous(direct_system(*args))[0]
+        except ValueError as error:
+            expected = _Raised(error)
+        cases.append(Case(label, args, expected=expected,
+                          check=functools.partial(_check_v, args=args), hidden=hidden))
+
+    cam = chapter_camera(distance=3800.0, tilt=25.0, azimuth=50.0)
+    add("exact data, 32 points (rank 7)", cube.points, cam)
+    cam = _random_camera(rng, [-2600.0, -3300.0, 1800.0], [500, 500, 450], 1000.0, 1100.0,
+                         (300.0, 260.0))
+    add("1 px noise, 20 points (rank 8: the smallest singular value)",
+        cube.points[rng.permutation(32)[:20]], cam, noise=1.0)
+    face = np.asarray(cube.face) == "y"
+    add("coplanar points (one face): raise ValueError", cube.points[face], cam)
+    cam = chapter_camera(distance=5000.0, tilt=35.0, azimuth=30.0)
+    add("hidden: 0.3 px noise, all points", cube.points, cam, noise=0.3, hidden=True)
+    return cases
+
+
+def check_solve_for_v(student, hidden=False):
+    """Grade ``student(world, image, center) -> v`` (unit, any sign; ValueError if coplanar).
+
+    3 points.
+    """
+    return grade("Solve A v = 0 for v, eq. (18)-(19)", _catch_value_error(student), _v_cases(),
+                 3, hidden=hidden)

@@ -1,0 +1,336 @@
+r"""Exercise checks of notebook 03, the direct method's parameters (§2.4).
+
+``check_scale(scale_and_aspect_ratio_student)``
+    From the solution ``v`` of :math:`A v = 0`, the scale :math:`|\gamma|` (eq. 22) and the
+    aspect ratio :math:`\alpha` (eq. 24), returned as the pair ``(gamma_abs, alpha)``.  2 points.
+``check_sign(sign_of_scale_student)``
+    The sign ``s`` of §2.4.3 from ``sR_1`` and ``sT_x``, by a vote of all points.  2 points.
+``check_tz_fx(solve_tz_fx_student)``
+    :math:`T_z` and :math:`f_x` by least squares (eq. 28-29), returned as ``(Tz, fx)``.
+    2 points.
+
+Mix-ups that are named: ``1/α`` for ``α``; the pair in the wrong order; the fourth or eighth
+entry of ``v`` (a translation) counted into a row norm; a missing square root; a sign test that
+asks for the *same* sign of ``X`` and ``x'`` (it is the opposite, eq. 26); a vote from the first
+point alone (a hidden case with noise makes that point vote wrongly); ``(fx, Tz)`` for
+``(Tz, fx)``; OpenCV's ``+f`` (which flips ``f_x``); a flipped right-hand side; pixel
+coordinates not centred; only two points instead of least squares.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from ..camera import chapter_camera
+from ..direct import (
+    calibrate_direct,
+    direct_system,
+    rows_up_to_sign,
+    scale_and_aspect_ratio,
+    solve_tz_fx,
+)
+from ..svd import solve_homogeneous
+from ..target import calibration_cube
+from ._core import Case, _as_number, check_scalar, grade
+
+__all__ = ["check_scale", "check_sign", "check_tz_fx"]
+
+SEED = 30_303
+
+#: Relative tolerance of the numerical checks (the data are exact or the method is fixed).
+RTOL = 1e-6
+
+
+def _close(a, b, rtol=RTOL):
+    return bool(np.isclose(a, b, rtol=rtol, atol=1e-12 * max(1.0, abs(b))))
+
+
+def _camera(distance, tilt, azimuth, fx, alpha, center):
+    """The chapter's camera moved and given other intrinsic parameters."""
+    cam = chapter_camera(distance=distance, tilt=tilt, azimuth=azimuth)
+    return cam.replace(fx=fx, fy=fx / alpha, ox=center[0], oy=center[1])
+
+
+def _pair(actual, names):
+    """``actual`` as two finite floats, or a message saying why it is not such a pair."""
+    what = f"the pair ({names[0]}, {names[1]})"
+    if actual is None:
+        return None, f"returned None; return {what}"
+    if isinstance(actual, dict | str | bytes):
+        return None, f"returned a {type(actual).__name__}; return {what} as a tuple"
+    try:
+        values = list(actual)
+    except TypeError:
+        return None, f"returned a single {type(actual).__name__}; return {what}"
+    if len(values) != 2:
+        return None, f"returned {len(values)} values; return {what}, two numbers"
+    out = []
+    for name, value in zip(names, values, strict=True):
+        number, message = _as_number(value, name)
+        if message:
+            return None, message
+        out.append(number)
+    return tuple(out), None
+
+
+def _first_match(got, variants):
+    """The message of the first ``(message, values)`` whose values all equal ``got``."""
+    for message, values in variants:
+        if all(_close(g, v) for g, v in zip(got, values, strict=True)):
+            return message
+    return None
+
+
+# -- exercise 1: |gamma| and alpha (eq. 22-24) ----------------------------------------------------
+
+
+def _check_scale(actual, expected, *, v):
+    got, message = _pair(actual, ("|γ|", "α"))
+    if message:
+        return message
+    g, a = expected
+    if _close(got[0], g) and _close(got[1], a):
+        return None
+    n123, n567 = np.linalg.norm(v[:3]), np.linalg.norm(v[4:7])
+    n1234, n5678 = np.linalg.norm(v[:4]), np.linalg.norm(v[4:8])
+    variants = [
+        ("the pair is in the wrong order: return (|γ|, α), the scale first", (a, g)),
+        ("α is upside down: you returned 1/α = ‖(v5, v6, v7)‖⁻¹ ‖(v1, v2, v3)‖ = f_y/f_x. "
+         "Since (v5, v6, v7) = γα R1 and (v1, v2, v3) = γ R2, α = ‖(v5, v6, v7)‖ / "
+         "‖(v1, v2, v3)‖ (eq. 24)", (g, 1.0 / a)),
+        ("you returned α|γ| = ‖(v5, v6, v7)‖ (eq. 23) as |γ|; |γ| is the norm of (v1, v2, v3), "
+         "the scaled second row of R (eq. 22)", (n567, a)),
+        ("v4 and v8 are translations: leave them out of both norms (eq. 22-24 use v1..v3 and "
+         "v5..v7)", (n1234, n5678 / n1234)),
+        ("|γ| should use v1, v2, v3 only (eq. 22): v4 = γ T_y is a translation, not part of "
+         "the unit row R2", (n1234, n567 / n1234)),
+        ("|γ| should use v1, v2, v3 only (eq. 22): v4 = γ T_y is a translation, not part of "
+         "the unit row R2", (n1234, a)),
+        ("α should use v5, v6, v7 only (eq. 23-24): v8 = γα T_x is a translation, not part of "
+         "the unit row R1", (g, n5678 / n123)),
+        ("a square root is missing: |γ| = sqrt(v1² + v2² + v3²) (eq. 22)", (g * g, a)),
+        ("a square root is missing: α is the ratio of two norms, not of the sums of squares "
+         "(eq. 24)", (g, a * a)),
+        ("a square root is missing in both: |γ| = sqrt(v1² + v2² + v3²) and α is the ratio of "
+         "two such norms (eq. 22, 24)", (g * g, a * a)),
+    ]
+    hint = _first_match(got, variants)
+    if hint:
+        return hint
+    if _close(-got[0], g):
+        first = "|γ| is negative: it is a norm, never negative"
+    else:
+        first = check_scalar(got[0], g, name="|γ|", rtol=RTOL)
+    second = check_scalar(got[1], a, name="α", rtol=RTOL)
+    return "; ".join(m for m in (first, second) if m)
+
+
+def _v_of(world, image, center):
+    v, _ = solve_homogeneous(direct_system(world, image, center))
+    return v
+
+
+def _scale_cases():
+    rng = np.random.default_rng(SEED)
+    cube = calibration_cube()
+    cases = []
+
+    def add(label, cam, scale, noise=0.0, hidden=False):
+        image = cam.project(cube.points) + noise * rng.standard_normal((len(cube.points), 2))
+        v = scale * _v_of(cube.points, image, cam.center)
+        cases.append(Case(label, (v,), expected=scale_and_aspect_ratio(v),
+                          check=functools.partial(_check_scale, v=v), hidden=hidden))
+
+    add("unit v of a camera with α = 0.80", _camera(5000, 25, 35, 1050, 0.8, (300, 240)), 1.0)
+    add("the same kind of v times -3.5 (any multiple solves A v = 0)",
+        _camera(4200, 35, 50, 880, 1.25, (320, 256)), -3.5)
+    add("v times 250, α = 0.60", _camera(4600, 20, 52, 1300, 0.6, (256, 300)), 250.0)
+    add("hidden: 0.5 px noise, v times -0.01, α = 1.10",
+        _camera(3900, 40, 30, 950, 1.1, (280, 230)), -0.01, noise=0.5, hidden=True)
+    return cases
+
+
+def check_scale(student, hidden=False):
+    """Grade ``student(v) -> (gamma_abs, alpha)`` against eq. (22)-(24).  2 points."""
+    return grade("Scale |γ| and aspect ratio α (eq. 22-24)", student, _scale_cases(), 2,
+                 hidden=hidden)
+
+
+# -- exercise 2: the sign s (§2.4.3) ------------------------------------------------------------
+
+
+def _check_sign(actual, expected, *, first_vote=None, first_offset=None):
+    if isinstance(actual, bool | np.bool_):
+        return "s: returned a bool; return the number +1 or -1"
+    value, message = _as_number(actual, "s")
+    if message:
+        return message + " (+1 or -1)"
+    if value not in (1.0, -1.0):
+        if value == 0:
+            return "s is 0: return +1 or -1 (a vote never ties on this data)"
+        return (f"s is {value:.6g}: s is a sign, +1 or -1 (did you return the vote's margin or "
+                f"the sum of the votes?)")
+    if value == expected:
+        return None
+    found = f"s is {value:+.0f}, expected {expected:+.0f}"
+    if first_vote is not None and value == first_vote:
+        return (f"{found}. That is what the first point says on its own: it lies only "
+                f"{first_offset:.2f} px from the centre column and the noise put it on the "
+                f"wrong side. Let every point vote and take the majority (§2.4.3). (If your "
+                f"other cases fail too, check the sign rule: X and x' have opposite signs.)")
+    return (f"{found}: the sign is flipped. In the chapter's model x' = -f_x X/Z with f_x > 0 "
+            f"and Z > 0, so X and x' = x_im - o_x have opposite signs (eq. 26); with the wrong "
+            f"s they have the same sign")
+
+
+def _sign_inputs(world, image, center, flip, cam):
+    """``(sR1, sTx)`` from the direct method's steps 4-7, with the sign s equal to ``flip``.
+
+    ``s R1`` must equal the true ``R1`` times ``s``, so that the right answer is ``s = flip``.
+    """
+    v = _v_of(world, image, center)
+    gamma_abs, alpha = scale_and_aspect_ratio(v)
+    R1, _, Tx, _ = rows_up_to_sign(v, gamma_abs, alpha)
+    s_now = 1 if np.dot(R1, cam.R[0]) > 0 else -1
+    if s_now != flip:
+        R1, Tx = -R1, -Tx
+    return R1, Tx
+
+
+def _point_near_centre_column(cam, depth_offset=0.0, x_prime=-0.4):
+    """A point on the plane Y_w = 0 whose exact image is ``x_prime`` px from ``o_x``."""
+    # On Y_w = 0 at height Z_w = 500: solve X_cam / Z_cam = -x_prime / f_x for X_w.
+    k = -x_prime / cam.fx
+    zw = 500.0 + depth_offset
+    # X_cam - k Z_cam = (R0 - k R2) . (X_w, 0, zw) + (T0 - k T2) = 0
+    a = cam.R[0] - k * cam.R[2]
+    b = cam.T[0] - k * cam.T[2]
+    xw = -(a[2] * zw + b) / a[0]
+    return np.array([xw, 0.0, zw])
+
+
+def _noisy_sign_case(cam, flip, rng, label):
+    """32 noisy cube points and, first, an extra point 0.3 px from the centre column.
+
+    ``sR1, sTx`` come from the direct method on the 32 cube points; the extra point's image is
+    put on the side of the centre column where, with these rows, its vote is wrong: a single
+    point near the centre is at the mercy of the noise, the majority is not.
+    """
+    cube = calibration_cube()
+    world = np.vstack([_point_near_centre_column(cam), cube.points])
+    image = cam.project(world) + 0.5 * rng.standard_normal((len(world), 2))
+    center = np.array(cam.center)
+    R1, Tx = _sign_inputs(world[1:], image[1:], center, flip, cam)
+    X0 = world[0] @ R1 + Tx                # flip * (X_0 with the true sign)
+    image[0, 0] = center[0] + 0.3 * np.sign(X0) * flip
+    votes = -np.sign((image[:, 0] - center[0]) * (world @ R1 + Tx))
+    if not (votes[0] == -flip and np.sum(votes == flip) > len(votes) / 2):
+        raise RuntimeError(f"the noisy sign case is not as intended: votes {votes}")
+    return Case(label, (world, image, center, R1, Tx), expected=flip, hidden=True,
+                check=functools.partial(_check_sign, first_vote=-flip, first_offset=0.3))
+
+
+def _sign_cases():
+    rng = np.random.default_rng(SEED + 1)
+    cube = calibration_cube()
+    cases = []
+
+    def add(label, cam, flip, points=None):
+        world = cube.points if points is None else cube.points[points]
+        image = cam.project(world)
+        center = np.array(cam.center)
+        R1, Tx = _sign_inputs(world, image, center, flip, cam)
+        cases.append(Case(label, (world, image, center, R1, Tx), expected=flip,
+                          check=_check_sign))
+
+    add("exact data, the SVD happened to give s = +1",
+        _camera(4800, 30, 55, 1000, 0.9, (310, 250)), 1)
+    add("exact data, s = -1", _camera(4300, 22, 38, 1200, 1.2, (256, 256)), -1)
+    add("12 points, s = -1", _camera(5200, 38, 47, 850, 0.7, (330, 270)), -1,
+        points=rng.permutation(32)[:12])
+    cases.append(_noisy_sign_case(_camera(4500, 28, 42, 1100, 0.8, (290, 245)), 1, rng,
+                                  "hidden: 0.5 px noise, the first point votes wrongly, s = +1"))
+    cases.append(_noisy_sign_case(_camera(4700, 33, 36, 950, 1.15, (270, 260)), -1, rng,
+                                  "hidden: 0.5 px noise, the first point votes wrongly, s = -1"))
+    return cases
+
+
+def check_sign(student, hidden=False):
+    """Grade ``student(world, image, center, R1, Tx) -> s`` (§2.4.3).  2 points."""
+    return grade("The sign s by a vote of the points (§2.4.3)", student, _sign_cases(), 2,
+                 hidden=hidden)
+
+
+# -- exercise 3: Tz and fx (eq. 28-29) ----------------------------------------------------------
+
+
+def _check_tz_fx(actual, expected, *, args):
+    got, message = _pair(actual, ("T_z", "f_x"))
+    if message:
+        return message
+    tz, fx = expected
+    if _close(got[0], tz) and _close(got[1], fx):
+        return None
+    world, image, center, R, Tx = args
+    variants = [
+        ("the pair is in the wrong order: return (Tz, fx), as eq. (29) stacks them", (fx, tz)),
+        ("f_x came out negative: you wrote the projection with OpenCV's x' = +f_x X/Z; the "
+         "chapter's eq. (1) has x' = -f_x X/Z, so the row is x' T_z + (R1·P + T_x) f_x = "
+         "-x' (R3·P) (eq. 28)", (tz, -fx)),
+        ("the pair is in the wrong order, and f_x has OpenCV's sign: return (Tz, fx) with "
+         "x' = -f_x X/Z (eq. 1)", (-fx, tz)),
+        ("both values have the wrong sign: the right-hand side is b_i = -x'_i (R3·P_i) with "
+         "a minus sign (eq. 28)", (-tz, -fx)),
+    ]
+    try:
+        raw = solve_tz_fx(world, image, np.zeros(2), R, Tx)
+        variants.append(("you used the pixel coordinate x_im; eq. (28) needs x' = x_im - o_x, "
+                         "relative to the image centre", raw))
+        two = solve_tz_fx(world[:2], image[:2], center, R, Tx)
+        variants.append(("that is the exact solution through the first two points; eq. (29) "
+                         "is the least-squares solution over all N points (with noise they "
+                         "differ)", two))
+    except Exception:  # a degenerate variant is simply not offered
+        pass
+    hint = _first_match(got, variants)
+    if hint:
+        return hint
+    first = check_scalar(got[0], tz, name="T_z", rtol=RTOL)
+    second = check_scalar(got[1], fx, name="f_x", rtol=RTOL)
+    return "; ".join(m for m in (first, second) if m)
+
+
+def _tz_fx_cases():
+    rng = np.random.default_rng(SEED + 2)
+    cube = calibration_cube()
+    cases = []
+
+    def add(label, cam, noise=0.0, points=None, hidden=False):
+        world = cube.points if points is None else cube.points[points]
+        image = cam.project(world) + noise * rng.standard_normal((len(world), 2))
+        center = np.array(cam.center)
+        if noise:
+            est = calibrate_direct(world, image, center).camera
+            R, Tx = np.array(est.R), float(est.T[0])
+        else:
+            R, Tx = np.array(cam.R), float(cam.T[0])
+        args = (world, image, center, R, Tx)
+        cases.append(Case(label, args, expected=solve_tz_fx(*args),
+                          check=functools.partial(_check_tz_fx, args=args), hidden=hidden))
+
+    add("exact data, f_x = 1000 px, 32 points",
+        _camera(4600, 27, 44, 1000, 0.9, (300, 250)))
+    add("exact data, centre (330, 210)", _camera(3800, 35, 52, 1250, 1.2, (330, 210)))
+    add("exact data, only 8 points", _camera(5100, 24, 39, 900, 0.75, (256, 256)),
+        points=rng.permutation(32)[:8])
+    add("hidden: 0.5 px noise, R and T_x from the direct method",
+        _camera(4400, 31, 41, 1100, 0.8, (280, 240)), noise=0.5, hidden=True)
+    return cases
+
+
+def check_tz_fx(student, hidden=False):
+    """Grade ``student(world, image, center, R, Tx) -> (Tz, fx)`` by eq. (28)-(29).  2 points."""
+    return grade("T_z and f_x by least squares (eq. 28-29)", student, _tz_fx_cases(), 2,
+                 hidden=hidden)

@@ -1,0 +1,280 @@
+r"""Exercise checks of notebook 04, vanishing points and the orthocenter (§2.5, §2.6.2, Q1).
+
+``check_vanishing_point(vanishing_point_student)``
+    The common point ``(x, y)`` of the lines through K image segments, by least squares over all
+    of them.  2 points.
+``check_orthocenter(orthocenter_student)``
+    The point where the three altitudes of a triangle meet.  2 points.
+``check_center(center_with_aspect_student)``
+    The image centre from three vanishing points under an assumed aspect ratio
+    :math:`\alpha = f_x/f_y`: stretch ``y`` by α, take the orthocenter, shrink back.  2 points.
+
+Mix-ups that are named: a homogeneous ``(3,)`` answer for the ``(2,)`` point; ``(y, x)``; the
+meeting point of only the first two lines (a hidden case has noise, where it is far off); the
+centroid, the circumcentre or the incentre instead of the orthocenter; α applied the wrong
+way round (``y`` divided by α, or ``x`` stretched), α ignored, or the result left in the
+stretched coordinates.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from ..target import calibration_cube
+from ..vanishing import (
+    image_center_from_vanishing_points,
+    image_segments,
+    orthocenter,
+    vanishing_point,
+)
+from ._core import Case, _as_array, grade
+from .nb03 import _camera
+
+__all__ = ["check_center", "check_orthocenter", "check_vanishing_point"]
+
+SEED = 40_404
+
+POINT = "(x, y) in pixels"
+
+
+def _near(actual, value, tol):
+    value = np.asarray(value, dtype=float)
+    a = np.asarray(actual, dtype=float)
+    return a.shape == value.shape and bool(np.all(np.isfinite(a))) and \
+        float(np.linalg.norm(a - value)) <= tol
+
+
+def _point(actual, expected, name, tol):
+    """``actual`` as a finite (2,) array, or a message (with a hint for the homogeneous form)."""
+    expected = np.asarray(expected, dtype=float)
+    try:
+        arr = np.asarray(actual, dtype=float)
+    except (TypeError, ValueError):
+        arr = None
+    if arr is not None and arr.shape == (3,) and np.all(np.isfinite(arr)):
+        if arr[2] != 0 and _near(arr[:2] / arr[2], expected, tol):
+            return None, (f"{name}: you returned the homogeneous vector (x̃, ỹ, w̃) of shape "
+                          f"(3,); it is the right point, but return (x, y) = (x̃/w̃, ỹ/w̃), "
+                          f"shape (2,)")
+        return None, (f"{name}: expected shape (2,) — {POINT} — got (3,); if that is a "
+                      f"homogeneous vector (x̃, ỹ, w̃), divide by w̃ and keep (x, y)")
+    values, message = _as_array(actual, expected, name, POINT)
+    return (None, message) if message else (values, None)
+
+
+def _distance_message(name, got, expected):
+    d = float(np.linalg.norm(got - expected))
+    return (f"{name} is ({got[0]:.6g}, {got[1]:.6g}), expected ({expected[0]:.6g}, "
+            f"{expected[1]:.6g}): {d:.3g} px away")
+
+
+def _diagnose(got, tol, variants):
+    for message, value in variants:
+        try:
+            value = value() if callable(value) else value
+        except Exception:
+            continue
+        if _near(got, value, tol):
+            return message
+    return None
+
+
+# -- exercise 1: a vanishing point from segments -------------------------------------------------
+
+
+def _two_lines(segments):
+    seg = np.asarray(segments, dtype=float)
+    p = np.column_stack([seg[:2, 0], np.ones(2)])
+    q = np.column_stack([seg[:2, 1], np.ones(2)])
+    lines = np.cross(p, q)
+    v = np.cross(lines[0], lines[1])
+    return v[:2] / v[2]
+
+
+def _check_vp(actual, expected, *, segments, tol):
+    got, message = _point(actual, expected, "vanishing point", tol)
+    if message:
+        return message
+    if _near(got, expected, tol):
+        return None
+    hint = _diagnose(got, tol, [
+        ("x and y are swapped: return (x, y), the column coordinate first", expected[::-1]),
+        ("that is where the first two lines meet; with noise every pair of lines meets "
+         "somewhere else. Use all the segments: stack one homogeneous line per segment and "
+         "take the SVD's least-squares solution (§2.2.4)", lambda: _two_lines(segments)),
+    ])
+    return hint or _distance_message("vanishing point", got, expected)
+
+
+def _vp_cases():
+    rng = np.random.default_rng(SEED)
+    cube = calibration_cube()
+    cases = []
+
+    def add(label, cam, family, noise=0.0, pick=None, hidden=False):
+        seg = image_segments(cam, cube.segments[family])
+        if pick is not None:
+            seg = seg[pick]
+        seg = seg + noise * rng.standard_normal(seg.shape)
+        expected = vanishing_point(seg)
+        spread = float(np.linalg.norm(expected - seg.reshape(-1, 2).mean(axis=0)))
+        # exact data: a tight tolerance; noise: any least-squares fit of all lines is fine
+        tol = 3e-2 * spread if noise else 1e-6 * max(spread, 1.0)
+        cases.append(Case(label, (seg,), expected=expected, hidden=hidden,
+                          check=functools.partial(_check_vp, segments=seg, tol=tol)))
+
+    add("the 6 X-segments of a camera 4.7 m away", _camera(4700, 26, 48, 1000, 0.9, (300, 250)),
+        0)
+    add("12 vertical (Z) segments", _camera(4200, 35, 37, 1150, 0.8, (320, 240)), 2)
+    add("just two segments", _camera(5000, 30, 55, 900, 1.2, (256, 256)), 1, pick=[0, 3])
+    add("hidden: 0.5 px noise on the end points of 12 segments",
+        _camera(4700, 26, 48, 1000, 0.9, (300, 250)), 2, noise=0.5, hidden=True)
+    add("hidden: a vanishing point about 25 000 px away (camera tilted by 3 deg)",
+        _camera(4400, 3, 42, 1000, 0.75, (256, 256)), 2, hidden=True)
+    return cases
+
+
+def check_vanishing_point(student, hidden=False):
+    """Grade ``student(segments) -> (2,)``, the least-squares vanishing point.  2 points."""
+    return grade("A vanishing point from image segments (§2.5.1)", student, _vp_cases(), 2,
+                 hidden=hidden)
+
+
+# -- exercise 2: the orthocenter -----------------------------------------------------------------
+
+
+def _centroid(V):
+    return V.mean(axis=0)
+
+
+def _circumcenter(V):
+    a, b, c = V
+    # |x - a|^2 = |x - b|^2 = |x - c|^2: two linear equations
+    M = 2 * np.array([b - a, c - a])
+    rhs = np.array([b @ b - a @ a, c @ c - a @ a])
+    return np.linalg.solve(M, rhs)
+
+
+def _incenter(V):
+    a, b, c = V
+    la, lb, lc = np.linalg.norm(b - c), np.linalg.norm(c - a), np.linalg.norm(a - b)
+    return (la * a + lb * b + lc * c) / (la + lb + lc)
+
+
+def _triangle_variants(V, expected):
+    return [
+        ("that is the centroid, the mean of the three vertices (where the medians meet). The "
+         "orthocenter is where the altitudes meet: the lines through each vertex perpendicular "
+         "to the opposite side", lambda: _centroid(V)),
+        ("that is the circumcentre, where the perpendicular bisectors of the sides meet (the "
+         "point equally far from the three vertices). The orthocenter is where the altitudes "
+         "meet: through each vertex, perpendicular to the opposite side",
+         lambda: _circumcenter(V)),
+        ("that is the incentre, where the angle bisectors meet. The orthocenter is where the "
+         "altitudes meet: through each vertex, perpendicular to the opposite side",
+         lambda: _incenter(V)),
+        ("x and y are swapped: return (x, y)", expected[::-1]),
+    ] + [(f"that is vertex v{i + 1}; the orthocenter is a vertex only for a right triangle",
+          V[i]) for i in range(3)]
+
+
+def _check_orthocenter(actual, expected, *, vertices, tol):
+    got, message = _point(actual, expected, "orthocenter", tol)
+    if message:
+        return message
+    if _near(got, expected, tol):
+        return None
+    hint = _diagnose(got, tol, _triangle_variants(vertices, expected))
+    return hint or _distance_message("orthocenter", got, expected)
+
+
+def _orthocenter_cases():
+    rng = np.random.default_rng(SEED + 1)
+    cube = calibration_cube()
+    cases = []
+
+    def add(label, V, hidden=False):
+        V = np.asarray(V, dtype=float)
+        expected = orthocenter(*V)
+        size = float(np.ptp(V, axis=0).max())
+        tol = 1e-7 * size
+        cases.append(Case(label, tuple(V), expected=expected, hidden=hidden,
+                          check=functools.partial(_check_orthocenter, vertices=V, tol=tol)))
+
+    cam = _camera(4600, 32, 44, 1100, 1.0, (300, 240))
+    add("the vanishing triangle of a camera with square pixels",
+        [vanishing_point(image_segments(cam, s)) for s in cube.segments])
+    add("an obtuse triangle: the orthocenter lies outside it", [[0, 0], [10, 0], [3, 1]])
+    add("a scalene acute triangle", [[1.0, 2.0], [9.0, 1.0], [4.0, 7.0]])
+    cam = _camera(4400, 4, 50, 950, 1.0, (300, 240))
+    add("hidden: a vanishing point about 14 000 px away",
+        [vanishing_point(image_segments(cam, s)) for s in cube.segments], hidden=True)
+    add("hidden: a random triangle", rng.uniform(-500, 500, (3, 2)), hidden=True)
+    return cases
+
+
+def check_orthocenter(student, hidden=False):
+    """Grade ``student(v1, v2, v3) -> (2,)``, the orthocenter of the triangle.  2 points."""
+    return grade("The orthocenter of a triangle (§2.5.2)", student, _orthocenter_cases(), 2,
+                 hidden=hidden)
+
+
+# -- exercise 3: the centre under an assumed aspect ratio ----------------------------------------
+
+
+def _check_center(actual, expected, *, vertices, aspect_ratio, tol):
+    got, message = _point(actual, expected, "image centre", tol)
+    if message:
+        return message
+    if _near(got, expected, tol):
+        return None
+    a = float(aspect_ratio)
+    V = np.asarray(vertices, dtype=float)
+    s = np.array([1.0, a])
+    hint = _diagnose(got, tol, [
+        ("α is applied the wrong way round: you divided y by α (or stretched x instead of y). "
+         "With α = f_x/f_y, multiplying y by α gives both axes the focal length f_x (square "
+         "pixels); take the orthocenter there, then divide its y by α",
+         lambda: image_center_from_vanishing_points(*V, aspect_ratio=1.0 / a)),
+        ("you ignored the aspect ratio: that is the orthocenter of the pixel triangle. Multiply "
+         "the y coordinates by α first, then divide the orthocenter's y by α",
+         lambda: orthocenter(*V)),
+        ("your centre is still in the stretched coordinates (x, α y): divide its y by α to come "
+         "back to pixels", lambda: orthocenter(*(V * s))),
+        ("α is applied the wrong way round (you divided y by α), and the result is left in "
+         "those coordinates. Multiply y by α, take the orthocenter, divide its y by α",
+         lambda: orthocenter(*(V / s))),
+        ("x and y are swapped: return (o_x, o_y)", expected[::-1]),
+    ])
+    return hint or _distance_message("image centre", got, expected)
+
+
+def _center_cases():
+    cube = calibration_cube()
+    cases = []
+
+    def add(label, cam, assumed=None, hidden=False):
+        V = np.array([vanishing_point(image_segments(cam, s)) for s in cube.segments])
+        a = cam.aspect_ratio if assumed is None else float(assumed)
+        expected = image_center_from_vanishing_points(*V, aspect_ratio=a)
+        tol = 1e-7 * float(np.ptp(V, axis=0).max())
+        cases.append(Case(label, (*V, a), expected=expected, hidden=hidden,
+                          check=functools.partial(_check_center, vertices=V, aspect_ratio=a,
+                                                  tol=tol)))
+
+    add("α = 0.80, the true value", _camera(4500, 30, 46, 1000, 0.8, (300, 230)))
+    add("α = 1.30, the true value", _camera(4900, 25, 38, 900, 1.3, (330, 260)))
+    add("α = 1: square pixels", _camera(4100, 36, 52, 1200, 1.0, (256, 256)))
+    add("hidden: an assumed α = 1.10 that is wrong (the camera has 0.85)",
+        _camera(4600, 28, 41, 1050, 0.85, (280, 250)), assumed=1.1, hidden=True)
+    add("hidden: α = 0.70, vanishing points far away (tilt 5 deg)",
+        _camera(4300, 5, 44, 980, 0.7, (310, 240)), hidden=True)
+    return cases
+
+
+def check_center(student, hidden=False):
+    """Grade ``student(v1, v2, v3, aspect_ratio) -> (2,)``, the image centre.  2 points."""
+    return grade("The image centre under an assumed aspect ratio (Figure 6)", student,
+                 _center_cases(), 2, hidden=hidden)

@@ -1,0 +1,345 @@
+r"""Exercise checks of notebook 05, the projection matrix method (§3, Question 2).
+
+``check_projection_system(projection_system_student)``
+    The matrix ``A`` of :math:`A m = 0` (eq. 33), shape (2N, 12), the x and y equations of each
+    point interleaved.  3 points.
+``check_decomposition(decompose_student)``
+    The camera parameters from any multiple of M (§3.2), returned as the tuple
+    ``(fx, fy, ox, oy, R, T)``.  4 points.
+
+Mix-ups that are named.  For ``A``: the rows in block order (all x equations, then all y
+equations: a valid system with the same solution, but not the layout asked for), the y row
+before the x row, a lost minus sign in the last four columns, the whole matrix negated, the
+chapter's misprint in eq. (33) (:math:`-y_1Y_1` where :math:`-y_1Z_1` belongs), a transposed
+result, one row per point.  For the decomposition: :math:`o_x` and :math:`o_y` swapped,
+:math:`f_x` and :math:`f_y` swapped, the sign of M chosen by :math:`T_z > 0` (a hidden case has
+the world origin behind the camera), OpenCV's ``+f`` rows (:math:`D R`, :math:`D T`), the scale
+:math:`|s|` not divided out, :math:`f^2` for ``f``, R left unorthogonalised (a case with a noisy
+M), a Camera or a dict instead of the tuple.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from ..camera import Camera, chapter_camera
+from ..projection import decompose_projection_matrix, estimate_projection_matrix, projection_system
+from ..target import calibration_cube
+from ._core import Case, _as_number, check_array, grade
+
+__all__ = ["check_projection_system", "check_decomposition", "camera_behind_origin"]
+
+SEED = 50_505
+
+#: Relative tolerance of the numerical checks.
+RTOL = 1e-6
+
+_M_NAMES = ["m11", "m12", "m13", "m14", "m21", "m22", "m23", "m24", "m31", "m32", "m33", "m34"]
+
+
+def _camera(distance, tilt, azimuth, fx, alpha, center):
+    """The chapter's camera moved and given other intrinsic parameters."""
+    cam = chapter_camera(distance=distance, tilt=tilt, azimuth=azimuth)
+    return cam.replace(fx=fx, fy=fx / alpha, ox=center[0], oy=center[1])
+
+
+def camera_behind_origin(camera, world, behind=2000.0):
+    """The same camera and points in a world frame whose origin is behind the camera.
+
+    The new origin is the point ``behind`` mm behind the centre of projection on the optical
+    axis; world coordinates are measured from it.  Nothing physical changes (same pixels, same
+    depths), but :math:`T_z` is now the depth of a point behind the camera: ``-behind``.
+
+    Returns
+    -------
+    camera : Camera
+        With :math:`T' = T + R d`.
+    world : (N, 3) ndarray
+        ``world - d``.
+    """
+    d = camera.position - behind * camera.R[2]
+    return camera.replace(T=camera.T + camera.R @ d), np.asarray(world, dtype=float) - d
+
+
+def _close(a, b, rtol=RTOL):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    scale = max(1.0, float(np.max(np.abs(b)))) if b.size else 1.0
+    return a.shape == b.shape and bool(np.all(np.abs(a - b) <= rtol * scale))
+
+
+# -- exercise 1: the 2N x 12 system (eq. 33) -----------------------------------------------------
+
+
+def _where(row, col):
+    eq = "x" if row % 2 == 0 else "y"
+    return f"row {row} (the {eq} equation of point {row // 2}), column {col} (coefficient of " \
+           f"{_M_NAMES[col]})"
+
+
+def _check_system(actual, expected, *, world, image):
+    n = len(world)
+    meaning = ("rows 2i and 2i+1 are the x and the y equation of point i; the 12 columns "
+               "multiply m11 ... m34")
+    try:
+        values = np.asarray(actual, dtype=float)
+    except (TypeError, ValueError):
+        values = None
+    if values is not None and values.shape == (n, 24):
+        return (f"A: expected shape ({2 * n}, 12), got ({n}, 24): each point gives two rows, "
+                f"its x equation and its y equation, not one long row")
+    if values is not None and values.shape == (2 * n, 12) and np.all(np.isfinite(values)):
+        if _close(values, expected):
+            return None
+        if values.shape == expected.T.shape and _close(values, expected.T):
+            return ("A: your matrix is the transpose of A (with 6 points both are 12 x 12): "
+                    "rows are equations, columns the 12 unknowns m11 ... m34")
+        blocks = np.vstack([expected[0::2], expected[1::2]])
+        if _close(values, blocks):
+            return ("A: your rows are in block order, all N x equations first and then all N y "
+                    "equations. That system is just as valid (the same equations, so the same "
+                    "solution m), but the docstring asks for the equations of each point "
+                    "together: row 2i is point i's x equation, row 2i+1 its y equation")
+        swapped = expected.reshape(n, 2, 12)[:, ::-1].reshape(2 * n, 12)
+        if _close(values, swapped):
+            return ("A: within each pair the y equation comes first; row 2i must be point i's x "
+                    "equation (X, Y, Z, 1, 0, 0, 0, 0, -xX, -xY, -xZ, -x) and row 2i+1 its y "
+                    "equation")
+        lost = expected.copy()
+        lost[:, 8:] *= -1
+        if _close(values, lost):
+            return ("A: the last four columns have the wrong sign. Multiplying eq. (32) out gives "
+                    "m11 X + m12 Y + m13 Z + m14 - x (m31 X + m32 Y + m33 Z + m34) = 0, so the "
+                    "coefficients of m31..m34 are -xX, -xY, -xZ, -x (and -yX, ..., -y)")
+        if _close(values, -expected):
+            return ("A: every entry has the opposite sign. -A has the same solutions, but build "
+                    "A as in eq. (33): +X, +Y, +Z, +1 in the first eight columns, minus signs in "
+                    "the last four")
+        misprint = expected.copy()
+        misprint[1::2, 10] = -image[:, 1] * world[:, 1]
+        if _close(values, misprint):
+            return ("A: column 10 of the y rows holds -yY; it must be -yZ (the coefficient of "
+                    "m33 is -y Z). The printed eq. (33) repeats Y_1 there: a misprint")
+        mixed = expected.copy()
+        mixed[0::2, 8:], mixed[1::2, 8:] = expected[1::2, 8:], expected[0::2, 8:]
+        if _close(values, mixed):
+            return ("A: the last four columns of the x rows use y and those of the y rows use x; "
+                    "the x equation has -xX, -xY, -xZ, -x")
+        wrong = ~np.isclose(values, expected, rtol=RTOL, atol=1e-9 * np.max(np.abs(expected)))
+        r, c = np.argwhere(wrong)[0]
+        return (f"A: {int(wrong.sum())} of {wrong.size} entries are wrong; the first is "
+                f"{_where(int(r), int(c))}: {values[r, c]:.6g}, expected {expected[r, c]:.6g}")
+    return check_array(actual, expected, name="A", meaning=meaning, rtol=RTOL)
+
+
+def _system_cases():
+    rng = np.random.default_rng(SEED)
+    cube = calibration_cube()
+    cases = []
+
+    def add(label, world, cam, hidden=False):
+        world = np.asarray(world, dtype=float)
+        image = cam.project(world)
+        cases.append(Case(label, (world, image), expected=projection_system(world, image),
+                          check=functools.partial(_check_system, world=world, image=image),
+                          hidden=hidden))
+
+    cam1 = _camera(5000, 25, 35, 1050, 0.8, (300, 240))
+    pick = rng.choice(len(cube.points), 6, replace=False)
+    add("6 cube points (the minimum), a camera with α = 0.80", cube.points[pick], cam1)
+    add("the 16 + 16 cube points, another camera", cube.points,
+        _camera(4200, 35, 50, 880, 1.25, (320, 256)))
+    add("a single point: two rows", cube.points[[5]], cam1)
+    cam4 = _camera(6000, 20, 45, 1300, 0.6, (256, 300))
+    add("hidden: 40 random points inside the cube", rng.uniform(100, 900, (40, 3)), cam4,
+        hidden=True)
+    cam5, world5 = camera_behind_origin(cam1, cube.points)
+    add("hidden: world coordinates from an origin behind the camera", world5, cam5, hidden=True)
+    return cases
+
+
+def check_projection_system(student, hidden=False):
+    """Grade ``student(world, image) -> A`` against eq. (33), interleaved rows.  3 points."""
+    return grade("The 2N x 12 system A m = 0 (eq. 33)", student, _system_cases(), 3,
+                 hidden=hidden)
+
+
+# -- exercise 2: the decomposition (§3.2) --------------------------------------------------------
+
+
+_FIELDS = ("fx", "fy", "ox", "oy", "R", "T")
+
+
+def _unpack(actual):
+    """``(fx, fy, ox, oy, R, T)`` as floats and arrays, or a message saying why not."""
+    want = "return the tuple (fx, fy, ox, oy, R, T)"
+    if actual is None:
+        return None, f"returned None; {want}"
+    if isinstance(actual, Camera):
+        actual = tuple(getattr(actual, f) for f in _FIELDS)
+    if isinstance(actual, dict):
+        return None, f"returned a dict; {want} in that order"
+    if isinstance(actual, str | bytes) or not hasattr(actual, "__len__"):
+        return None, f"returned a {type(actual).__name__}; {want}"
+    if len(actual) != 6:
+        return None, f"returned {len(actual)} values; {want}: six values"
+    out = []
+    for name, value in zip(_FIELDS[:4], actual[:4], strict=True):
+        number, message = _as_number(value, name)
+        if message:
+            return None, message
+        out.append(number)
+    for name, value, shape in (("R", actual[4], (3, 3)), ("T", actual[5], (3,))):
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            return None, f"{name}: returned a {type(value).__name__}; expected an array {shape}"
+        if arr.shape != shape:
+            if name == "T" and arr.size == 3:
+                arr = arr.reshape(3)
+            else:
+                return None, f"{name}: expected shape {shape}, got {arr.shape}"
+        if not np.all(np.isfinite(arr)):
+            return None, f"{name}: contains NaN or inf"
+        out.append(arr)
+    return out, None
+
+
+class _Raised:
+    """What the guarded student function raised, handed to the check instead of a result."""
+
+    def __init__(self, error):
+        self.error = error
+
+
+def _guarded(student):
+    """``student`` with a ValueError about a reflection turned into a :class:`_Raised`.
+
+    ``calibkit.nearest_orthogonal`` refuses a reflection; a student who takes the sign of M
+    from :math:`T_z > 0` meets that error in step 7 on the hidden case, and the check can then
+    say why it happened.
+    """
+    if not callable(student):
+        return student
+
+    @functools.wraps(student)
+    def run(*args, **kwargs):
+        try:
+            return student(*args, **kwargs)
+        except NotImplementedError:
+            raise
+        except ValueError as error:
+            if "reflection" in str(error):
+                return _Raised(error)
+            raise
+
+    return run
+
+
+def _tz_rule_message(tz):
+    return ("you chose the sign of s by T_z > 0 (§3.2, step 2). Here the world origin lies "
+            f"behind the camera, so the true T_z is {tz:.0f} mm < 0 and that rule picks -M: R "
+            "comes out a reflection (det R = -1) and every point behind the camera. Decide the "
+            "sign by det(M[:, :3]) = s³ f_x f_y instead: it has the sign of s for any pose")
+
+
+def _check_decomposition(actual, expected, *, scale, noisy):
+    e = expected
+    if isinstance(actual, _Raised):
+        said = f"your function raised {type(actual.error).__name__}: {actual.error}"
+        if e.T[2] < 0:
+            return f"{said}. Most likely {_tz_rule_message(e.T[2])}"
+        return (f"{said}. R came out a reflection: check the sign of s (step 2) and the minus "
+                f"signs of step 6")
+    got, message = _unpack(actual)
+    if message:
+        return message
+    fx, fy, ox, oy, R, T = got
+    if all(_close(g, getattr(e, f)) for g, f in zip(got, _FIELDS, strict=True)):
+        return None
+    D = np.diag([-1.0, -1.0, 1.0])
+    hints = []
+    if not _close(ox, e.ox) and _close(ox, e.oy) and _close(oy, e.ox):
+        hints.append("o_x and o_y are swapped: o_x = q1·q3 / s², from the first row of M, "
+                     "which belongs to x (step 4)")
+    if not _close(fx, e.fx) and _close(fx, e.fy) and _close(fy, e.fx):
+        hints.append("f_x and f_y are swapped: f_x comes from q1, the x row (step 5)")
+    if _close(R, -e.R) and _close(T, -e.T):
+        if e.T[2] < 0:
+            return "R and T have the wrong sign: " + _tz_rule_message(e.T[2])
+        return "R and T have the wrong sign: the sign of s is flipped (step 2)"
+    if np.linalg.det(R) < 0 and not hints:
+        hints.append(f"R is a reflection (det R = {np.linalg.det(R):.3f}): a sign went wrong; "
+                     "check the sign of s (step 2) and the minus signs of step 6")
+    if _close(R, D @ e.R) and _close(T, D @ e.T):
+        return ("R's first two rows and T_x, T_y have the wrong sign: that is OpenCV's +f "
+                "convention (R_cv = D R, t_cv = D T). In the chapter's eq. (31) q1 = -f_x R1 + "
+                "o_x R3, so R1 = (o_x R3 - q1/s) / f_x and T_x = (o_x T_z - q41/s) / f_x")
+    if _close(R[:2], -e.R[:2]) and not _close(R[2], -e.R[2]):
+        hints.append("the first two rows of R have the wrong sign: R1 = (o_x R3 - q1/s) / f_x "
+                     "(eq. 31 has -f_x r_1j)")
+    s2 = scale * scale
+    if abs(s2 - 1) > 1e-3 and _close(ox, e.ox * s2) and _close(oy, e.oy * s2):
+        hints.append(f"o_x and o_y come out multiplied by s² = {s2:.4g}: this M is the true "
+                     f"one times s = {scale:g}; divide q1·q3 and q2·q3 by s² = ||q3||² "
+                     f"(steps 1 and 4)")
+    elif abs(scale - 1) > 1e-3 and _close(T[2], e.T[2] * scale):
+        hints.append(f"T_z comes out multiplied by s = {scale:g}: divide q43 by s (step 2)")
+    if _close(fx, e.fx**2) or _close(fy, e.fy**2):
+        hints.append("you returned f² for f: take the square root in step 5")
+    err = float(np.max(np.abs(R.T @ R - np.eye(3))))
+    if err > 1e-6:
+        hints.append(f"R is not a rotation (max |R^T R - I| = {err:.2g})"
+                     + (": this M comes from noisy data, so its rows are not exactly "
+                        "orthogonal; step 7 makes R orthogonal by SVD (eq. 16-17)"
+                        if noisy else ""))
+    if hints:
+        return "; ".join(hints)
+    parts = []
+    for name, g in zip(_FIELDS, got, strict=True):
+        if not _close(g, getattr(e, name)):
+            ref = getattr(e, name)
+            if np.ndim(ref) == 0:
+                parts.append(f"{name} is {g:.6g}, expected {ref:.6g}")
+            else:
+                i = np.unravel_index(np.argmax(np.abs(g - ref)), np.shape(ref))
+                where = "[" + ", ".join(str(int(k)) for k in i) + "]"
+                parts.append(f"{name}{where} is {g[i]:.6g}, expected {ref[i]:.6g}")
+    return "; ".join(parts)
+
+
+def _decomposition_cases():
+    rng = np.random.default_rng(SEED + 1)
+    cube = calibration_cube()
+    cases = []
+
+    def add(label, M, truth, scale, noisy=False, hidden=False):
+        cases.append(Case(label, (M,), expected=truth,
+                          check=functools.partial(_check_decomposition, scale=scale,
+                                                  noisy=noisy), hidden=hidden))
+
+    cam1 = _camera(5000, 25, 35, 1050, 0.8, (300, 240))
+    add("M of a camera with α = 0.80, centre (300, 240)", cam1.projection_matrix(), cam1, 1.0)
+    cam2 = _camera(4200, 35, 50, 880, 1.25, (320, 256))
+    add("the same kind of M times -2.5 (M and -M project alike)",
+        -2.5 * cam2.projection_matrix(), cam2, -2.5)
+    cam3 = _camera(6000, 20, 45, 1300, 0.6, (256, 300))
+    add("M times 0.001", 1e-3 * cam3.projection_matrix(), cam3, 1e-3)
+    image = cam1.project(cube.points) + 0.5 * rng.standard_normal((len(cube.points), 2))
+    M = 7.0 * estimate_projection_matrix(cube.points, image)
+    add("M estimated from image points with 0.5 px noise (times 7)", M,
+        decompose_projection_matrix(M), 7.0, noisy=True)
+    cam5, _ = camera_behind_origin(_camera(4600, 30, 40, 990, 0.9, (270, 250)), cube.points)
+    add("hidden: the world origin lies behind the camera (T_z < 0)",
+        3.0 * cam5.projection_matrix(), cam5, 3.0, hidden=True)
+    cam6 = _camera(3800, 40, 30, 760, 1.1, (230, 290))
+    add("hidden: M times -0.02 of a camera with α = 1.10", -0.02 * cam6.projection_matrix(),
+        cam6, -0.02, hidden=True)
+    return cases
+
+
+def check_decomposition(student, hidden=False):
+    """Grade ``student(M) -> (fx, fy, ox, oy, R, T)`` against §3.2.  4 points."""
+    return grade("Camera parameters from M (§3.2)", _guarded(student), _decomposition_cases(),
+                 4, hidden=hidden)

@@ -1,0 +1,299 @@
+r"""Exercise checks of notebook 07, nonlinear refinement and uncertainty.
+
+``check_residuals(residuals_student)``
+    The residual vector of the refinement: ``residuals_student(params, R0, world, image)``
+    with ``params = (fx, fy, ox, oy, w1, w2, w3, Tx, Ty, Tz)`` and :math:`R = \exp([w]_\times) R_0`
+    returns the (2N,) vector *predicted minus measured*, ordered
+    :math:`(x_1, y_1, x_2, y_2, \dots)`.  2 points.
+``check_jacobian_row(jacobian_row_student)``
+    ``jacobian_row_student(camera, point)``: the derivatives of the predicted :math:`x_{im}` of
+    one point with respect to the ten parameters (the rotation as a small turn ``w`` about the
+    camera axes at ``w = 0``), shape (10,).  2 points.
+``check_reading(read_covariance_student)``
+    ``read_covariance_student(matrix)`` returns ``(standard_errors, correlation)`` of a
+    covariance matrix.  2 points.
+
+Mix-ups that are named: measured minus predicted (the sign of the residual); an (N, 2) array
+instead of a flat vector; all x first, then all y; OpenCV's ``+f``; :math:`R_0 \exp([w]_\times)`
+for :math:`\exp([w]_\times) R_0`; w in degrees; the derivative of :math:`y_{im}` for that of
+:math:`x_{im}`; the sign of the rotation columns; ``P = R P_w + T`` for ``q = R P_w`` in them;
+variances for standard errors; a correlation divided by the variances.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ..camera import chapter_camera
+from ..target import calibration_cube
+from ._core import Case, check_array, grade
+
+__all__ = ["check_residuals", "check_jacobian_row", "check_reading"]
+
+SEED = 70_707
+RTOL = 1e-6
+
+
+def _refine():
+    return importlib.import_module("calibkit.refine")
+
+
+def _exp(w):
+    return Rotation.from_rotvec(np.asarray(w, dtype=float)).as_matrix()
+
+
+def _camera(distance, tilt, azimuth, fx, alpha, center):
+    cam = chapter_camera(distance=distance, tilt=tilt, azimuth=azimuth)
+    return cam.replace(fx=fx, fy=fx / alpha, ox=center[0], oy=center[1])
+
+
+def _close(a, b, scale):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return a.shape == b.shape and bool(np.all(np.abs(a - b) <= RTOL * scale + 1e-12))
+
+
+def _first_variant(values, variants, scale):
+    for message, candidate in variants:
+        if _close(values, candidate, scale):
+            return message
+    return None
+
+
+# -- exercise 1: the residual vector ---------------------------------------------------------
+
+
+def _predict(params, R0, world, *, sign=-1.0, left=True, degrees=False):
+    p = np.asarray(params, dtype=float)
+    w = np.radians(p[4:7]) if degrees else p[4:7]
+    R = _exp(w) @ R0 if left else R0 @ _exp(w)
+    P = world @ R.T + p[7:10]
+    return np.column_stack([p[2] + sign * p[0] * P[:, 0] / P[:, 2],
+                            p[3] + sign * p[1] * P[:, 1] / P[:, 2]])
+
+
+def _check_residuals(actual, expected, *, params, R0, world, image):
+    n = len(world)
+    values = np.asarray(actual, dtype=float) if _is_numeric(actual) else None
+    if values is not None and values.shape == (n, 2):
+        if _close(values.ravel(), expected, 1.0):
+            return ("expected a flat vector of shape (2N,) = "
+                    f"({2 * n},), ordered (x1, y1, x2, y2, ...): use .ravel() on the (N, 2) "
+                    "array")
+        if _close(-values.ravel(), expected, 1.0):
+            return (f"expected a flat vector of shape ({2 * n},), and the sign is flipped: the "
+                    f"residual here is predicted minus measured")
+    message = check_array(actual, expected, name="residuals", rtol=0, atol=RTOL,
+                          meaning="(x1, y1, x2, y2, ...), predicted minus measured")
+    if message is None:
+        return None
+    if values is None or values.shape != expected.shape:
+        return message
+    pred = _predict(params, R0, world)
+    variants = [
+        ("right up to sign: the residual here is predicted minus measured (the sign "
+         "least_squares is given does not change the minimum, but the Jacobian must match it)",
+         -expected),
+        ("the order is all x first, then all y; interleave them: (x1, y1, x2, y2, ...) = "
+         "(predicted - image).ravel()", (pred - image).T.ravel()),
+        ("this is OpenCV's x = o_x + f_x X/Z; the chapter's eq. (1) has a minus sign: "
+         "x = o_x - f_x X/Z", (_predict(params, R0, world, sign=1.0) - image).ravel()),
+        ("the small turn is applied on the wrong side: R = exp([w]x) R0 (a turn about the "
+         "camera's axes), not R0 exp([w]x)",
+         (_predict(params, R0, world, left=False) - image).ravel()),
+        ("w was read as degrees; the rotation vector is in radians",
+         (_predict(params, R0, world, degrees=True) - image).ravel()),
+    ]
+    hint = _first_variant(values, variants, 1.0)
+    return hint or message
+
+
+def _is_numeric(actual):
+    try:
+        arr = np.asarray(actual)
+    except Exception:
+        return False
+    return arr.dtype.kind in "biuf"
+
+
+def _residual_cases():
+    rng = np.random.default_rng(SEED)
+    cube = calibration_cube().points
+    cases = []
+
+    def add(label, cam, dw, dT, noise, hidden=False):
+        image = cam.project(cube) + noise * rng.standard_normal((len(cube), 2))
+        R0 = _exp(-np.asarray(dw)) @ cam.R        # so that exp([dw]) R0 = cam.R
+        params = np.array([cam.fx * 1.01, cam.fy * 0.99, cam.ox + 3, cam.oy - 2, *dw,
+                           *(cam.T + dT)])
+        expected = (_predict(params, R0, cube) - image).ravel()
+        cases.append(Case(label, (params, R0, cube, image), expected=expected,
+                          check=functools.partial(_check_residuals, params=params, R0=R0,
+                                                  world=cube, image=image), hidden=hidden))
+
+    add("w = 0, 0.5 px noise", _camera(4400, 30, 40, 930, 0.75, (256, 256)), [0, 0, 0],
+        [5, -3, 20], 0.5)
+    add("a small turn w = (0.01, -0.02, 0.005) rad", _camera(5000, 25, 35, 1050, 0.9,
+                                                            (300, 240)),
+        [0.01, -0.02, 0.005], [0, 0, 0], 0.2)
+    add("another camera, w = (-0.03, 0.01, 0.02) rad, larger T error",
+        _camera(3800, 40, 55, 1200, 1.1, (320, 260)), [-0.03, 0.01, 0.02], [-20, 10, -50], 0.0)
+    add("hidden: exact data of a wide-angle view", _camera(2600, 35, 45, 700, 1.0, (256, 256)),
+        [0.02, 0.02, -0.01], [3, 3, 3], 0.0, hidden=True)
+    return cases
+
+
+def check_residuals(student, hidden=False):
+    """Grade ``student(params, R0, world, image) -> (2N,)`` residuals.  2 points."""
+    return grade("The residual vector of the refinement", student, _residual_cases(), 2,
+                 hidden=hidden)
+
+
+# -- exercise 2: one row of the Jacobian -------------------------------------------------------
+
+
+def _row(camera, point):
+    return _refine().reprojection_jacobian(camera, np.asarray(point, float)[None], 0)[0]
+
+
+def _check_row(actual, expected, *, camera, point):
+    message = check_array(actual, expected, name="row", rtol=RTOL, atol=1e-9,
+                          meaning="d x_im / d (fx, fy, ox, oy, w1, w2, w3, Tx, Ty, Tz)")
+    if message is None:
+        return None
+    values = np.asarray(actual, dtype=float) if _is_numeric(actual) else None
+    if values is None or values.shape != expected.shape:
+        return message
+    J = _refine().reprojection_jacobian(camera, np.asarray(point, float)[None], 0)
+    y_row = J[1]
+    q = camera.R @ point
+    P = q + camera.T
+    plus = expected.copy()
+    plus[[0, 4, 5, 6, 7, 8, 9]] *= -1
+    rot_sign = expected.copy()
+    rot_sign[4:7] *= -1
+    withP = expected.copy()
+    dP = expected[7:10]
+    withP[4:7] = np.cross(P, dP)        # q x dP with P in place of q
+    scale = np.abs(expected).max()
+    variants = [
+        ("this is the row of y_im; the exercise asks for x_im (row 2i, not 2i + 1)", y_row),
+        ("the camera-dependent entries have the opposite sign: that is OpenCV's x = o_x + f_x "
+         "X/Z; the chapter has x = o_x - f_x X/Z (eq. 1), so dx/dfx = -X/Z", plus),
+        ("the rotation entries have the wrong sign: dP/dw = -[R P_w]x, so the row is "
+         "-(dx/dP) [R P_w]x", rot_sign),
+        ("the rotation entries use P = R P_w + T; a turn about the camera centre moves "
+         "q = R P_w only, so use -[R P_w]x (T does not turn)", withP),
+    ]
+    hint = _first_variant(values, variants, scale)
+    if hint:
+        return hint
+    wrong = [name for i, name in enumerate(("fx", "fy", "ox", "oy", "w1", "w2", "w3", "Tx",
+                                            "Ty", "Tz"))
+             if abs(values[i] - expected[i]) > RTOL * scale + 1e-12]
+    return f"{message}; wrong entries: {', '.join(wrong)}"
+
+
+def _row_cases():
+    rng = np.random.default_rng(SEED + 1)
+    cube = calibration_cube().points
+    cases = []
+    for label, cam, index, hidden in [
+        ("chapter camera, a point on the face X = 0", _camera(4400, 30, 40, 930, 0.75,
+                                                              (256, 256)), 3, False),
+        ("chapter camera, a point on the face Y = 0", _camera(4400, 30, 40, 930, 0.75,
+                                                              (256, 256)), 20, False),
+        ("another camera, fx = 1200, alpha = 1.1", _camera(3800, 40, 55, 1200, 1.1,
+                                                           (320, 260)), 9, False),
+        ("hidden: a random point inside the cube", _camera(5200, 20, 30, 1000, 0.8,
+                                                           (240, 270)), None, True),
+    ]:
+        point = rng.uniform(0, 1000, 3) if index is None else cube[index]
+        cases.append(Case(label, (cam, point), expected=_row(cam, point),
+                          check=functools.partial(_check_row, camera=cam, point=point),
+                          hidden=hidden))
+    return cases
+
+
+def check_jacobian_row(student, hidden=False):
+    """Grade ``student(camera, point) -> (10,)``, the row of x_im in the Jacobian.  2 points."""
+    return grade("One row of the Jacobian (d x_im / d parameters)", student, _row_cases(), 2,
+                 hidden=hidden)
+
+
+# -- exercise 3: reading a covariance ----------------------------------------------------------
+
+
+def _split(actual):
+    if actual is None:
+        return None, "returned None; return the pair (standard_errors, correlation)"
+    if isinstance(actual, dict | str | bytes) or not isinstance(actual, tuple | list):
+        return None, (f"returned a {type(actual).__name__}; return the pair "
+                      f"(standard_errors, correlation) as a tuple")
+    if len(actual) != 2:
+        return None, (f"returned {len(actual)} values; return two: (standard_errors, "
+                      f"correlation)")
+    return actual, None
+
+
+def _check_reading(actual, expected, *, matrix):
+    pair, message = _split(actual)
+    if message:
+        return message
+    se, corr = expected
+    got_se, got_corr = pair
+    problems = []
+    m1 = check_array(got_se, se, name="standard_errors", rtol=RTOL,
+                     meaning="one per parameter, the square roots of the diagonal")
+    if m1 is not None:
+        if _is_numeric(got_se) and np.shape(got_se) == se.shape and \
+                np.allclose(got_se, se**2, rtol=RTOL):
+            m1 = ("standard_errors: these are the variances (the diagonal itself); the standard "
+                  "error is its square root")
+        elif _is_numeric(got_se) and np.shape(got_se) == se.shape and \
+                np.allclose(got_se, 3 * se, rtol=RTOL):
+            m1 = ("standard_errors: these are 3 sigma, the toolbox's +/- column; return one "
+                  "sigma")
+        problems.append(m1)
+    m2 = check_array(got_corr, corr, name="correlation", rtol=RTOL, atol=1e-9,
+                     meaning="p x p, entry (i, j) = C_ij / (sigma_i sigma_j)")
+    if m2 is not None:
+        if _is_numeric(got_corr) and np.shape(got_corr) == corr.shape:
+            d = np.diag(matrix)
+            if np.allclose(got_corr, matrix / np.outer(d, d), rtol=RTOL):
+                m2 = ("correlation: you divided by the variances; divide C_ij by the product "
+                      "of the standard errors sigma_i sigma_j (the diagonal becomes 1)")
+            elif np.allclose(got_corr, matrix / d[:, None], rtol=RTOL):
+                m2 = ("correlation: divide by sigma_i sigma_j, not by C_ii alone (the result "
+                      "must be symmetric)")
+        problems.append(m2)
+    return "; ".join(problems) if problems else None
+
+
+def _reading_cases():
+    un = importlib.import_module("calibkit.uncertainty")
+    cube = calibration_cube().points
+    cases = []
+    for label, cam, sigma, hidden in [
+        ("Cramér-Rao bound of the chapter camera, 0.5 px", _camera(4400, 30, 40, 930, 0.75,
+                                                                   (256, 256)), 0.5, False),
+        ("bound of a closer camera, 0.2 px", _camera(2600, 35, 45, 700, 1.0, (256, 256)), 0.2,
+         False),
+        ("hidden: bound with the centre known (8 parameters), 1 px",
+         _camera(5000, 25, 35, 1050, 0.9, (300, 240)), 1.0, True),
+    ]:
+        fixed = ("ox", "oy") if hidden else ()
+        cov = un.cramer_rao_bound(cam, cube, sigma, fixed=fixed)
+        M = cov.matrix
+        se = np.sqrt(np.diag(M))
+        cases.append(Case(label, (M.copy(),), expected=(se, M / np.outer(se, se)),
+                          check=functools.partial(_check_reading, matrix=M), hidden=hidden))
+    return cases
+
+
+def check_reading(student, hidden=False):
+    """Grade ``student(matrix) -> (standard_errors, correlation)``.  2 points."""
+    return grade("Reading a covariance matrix", student, _reading_cases(), 2, hidden=hidden)

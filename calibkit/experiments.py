@@ -1,0 +1,1214 @@
+r"""Noise experiments: how measurement errors travel into the calibrated camera (§4, §5.2 c.iii).
+
+The chapter's project asks what a 0.1 mm error in the 3D control points and a 0.5 px error in
+their images do to the estimated parameters.  One noisy data set answers for one draw of the
+noise; a *Monte Carlo study* repeats the calibration on many independent draws and looks at the
+distribution of each parameter's error: its mean (the **bias**), its standard deviation (the
+**spread**) and its root mean square (**RMSE**), with :math:`\mathrm{RMSE}^2 = \mathrm{bias}^2 +
+\mathrm{spread}^2`.
+
+Speed
+-----
+A study of thousands of trials has to be quick enough for a slider.  Calling
+:func:`calibkit.calibrate_projection` in a Python loop costs about 0.3 ms per trial; here every
+step of the two methods runs on *stacks* of trials at once (numpy's linear algebra accepts
+arrays of shape ``(trials, m, n)``: batched QR, SVD, solve and determinants), so a study of 2000
+trials takes a few tens of milliseconds.  The batched steps are the library's own, one for one,
+and ``tests/test_experiments.py`` checks that they give the same cameras as a loop over
+:func:`calibkit.calibrate_projection` / :func:`calibkit.calibrate_direct` /
+:func:`calibkit.refine_center_and_aspect_ratio` to 1e-9 on the same noisy data.
+
+Noise model
+-----------
+Each measured coordinate is the true one plus an independent Gaussian error: standard deviation
+``world_noise`` (mm) on every 3D coordinate of every control point (the target's construction
+tolerance, §1.1) and ``pixel_noise`` (px) on every image coordinate (the localisation error).
+The image is that of the *true* points; the methods see the noisy 3D coordinates and the noisy
+image.  :func:`add_noise` draws, for each trial, the 3N world errors and then the 2N image
+errors from one generator, so a loop that calls ``add_noise`` once per trial with the same
+generator reproduces :func:`monte_carlo`'s data exactly.
+
+For the direct method with a centre from the vanishing points (``center="refine"``), the end
+points of the image line segments get ``segment_noise`` px (default: ``pixel_noise``) from a
+second generator, ``numpy.random.default_rng([seed, 1])``, so that the control points' noise is
+the same as in a study of the other methods with the same seed (common random numbers: the
+methods are compared on identical data).
+
+A trial whose calibration would raise in the library (a point behind the camera, a negative
+focal length, a reflection, an orthocenter iteration that does not settle) is marked in
+``failed`` and its estimates are NaN; the summaries use the other trials.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from . import direct as _direct
+from . import projection as _projection
+from . import svd as _svd
+from ._validate import as_pairs, as_points, check_not_flat
+from .camera import Camera
+from .target import Target, calibration_cube
+from .vanishing import image_segments
+
+#: The parameters summarised by a study, in the order of :func:`calibkit.parameter_errors`.
+PARAMETERS = ("fx", "fy", "ox", "oy", "aspect_ratio", "alpha", "beta", "gamma", "Tx", "Ty",
+              "Tz", "R")
+
+#: Units of each parameter's error (angles in degrees, as in :func:`calibkit.parameter_errors`).
+UNITS = {"fx": "px", "fy": "px", "ox": "px", "oy": "px", "aspect_ratio": "", "alpha": "deg",
+         "beta": "deg", "gamma": "deg", "Tx": "mm", "Ty": "mm", "Tz": "mm", "R": "deg"}
+
+#: Labels for tables and figures.
+LABELS = {"fx": "$f_x$", "fy": "$f_y$", "ox": "$o_x$", "oy": "$o_y$",
+          "aspect_ratio": r"$\alpha = f_x/f_y$", "alpha": r"angle $\alpha$",
+          "beta": r"angle $\beta$", "gamma": r"angle $\gamma$", "Tx": "$T_x$", "Ty": "$T_y$",
+          "Tz": "$T_z$", "R": "rotation error"}
+
+METHODS = ("direct", "projection")
+
+#: Trials processed per batch: bounds the memory of the stacked systems (~6 MB per 1000
+#: trials for the 32-point cube).
+CHUNK = 4096
+
+_NAN = float("nan")
+
+
+# ------------------------------------------------------------------------------------ noise
+
+
+def _noise_level(value, name):
+    value = float(value)
+    if not np.isfinite(value) or value < 0:
+        raise ValueError(f"{name} must be a finite number >= 0; got {value}")
+    return value
+
+
+def _trials(trials):
+    if isinstance(trials, bool) or int(trials) != trials or trials < 1:
+        raise ValueError(f"trials must be a positive integer; got {trials!r}")
+    return int(trials)
+
+
+def add_noise(world, image, world_noise, pixel_noise, rng, trials=None):
+    r"""Noisy measurements of control points: Gaussian errors on every coordinate (§5.2 c.iii).
+
+    Parameters
+    ----------
+    world : (N, 3) array_like
+        True control points (mm).
+    image : (N, 2) array_like
+        Their true images (px).
+    world_noise : float
+        Standard deviation of the error of each 3D coordinate (mm), e.g. 0.1.
+    pixel_noise : float
+        Standard deviation of the error of each image coordinate (px), e.g. 0.5.
+    rng : numpy.random.Generator or int
+        The generator (an int seeds a new one).  For each trial it draws 3N standard normals
+        for the world points (row by row) and then 2N for the image points.
+    trials : int, optional
+        Number of independent draws.  ``None`` (default): one draw, arrays of shape (N, 3) and
+        (N, 2); otherwise stacks of shape (trials, N, 3) and (trials, N, 2), equal to
+        ``trials`` successive calls with ``trials=None``.
+
+    Returns
+    -------
+    world_noisy, image_noisy : ndarray
+    """
+    world, image = as_pairs(world, image, min_points=1, method="noise model")
+    world_noise = _noise_level(world_noise, "world_noise")
+    pixel_noise = _noise_level(pixel_noise, "pixel_noise")
+    rng = np.random.default_rng(rng)
+    n = len(world)
+    count = 1 if trials is None else _trials(trials)
+    z = rng.standard_normal((count, 5 * n))
+    w = world + world_noise * z[:, :3 * n].reshape(count, n, 3)
+    i = image + pixel_noise * z[:, 3 * n:].reshape(count, n, 2)
+    return (w[0], i[0]) if trials is None else (w, i)
+
+
+def add_segment_noise(segments, pixel_noise, rng, trials=None):
+    """Noisy image segments: Gaussian errors of ``pixel_noise`` px on every end point coordinate.
+
+    Parameters
+    ----------
+    segments : sequence of (K_i, 2, 2) array_like
+        Image segments per family (e.g. the images of ``target.segments``).
+    pixel_noise : float
+    rng : numpy.random.Generator or int
+    trials : int, optional
+        ``None``: one draw, a list of (K_i, 2, 2) arrays; else a list of (trials, K_i, 2, 2)
+        stacks.  Each trial draws the families in order.
+
+    Returns
+    -------
+    list of ndarray
+    """
+    pixel_noise = _noise_level(pixel_noise, "pixel_noise")
+    segs = [np.asarray(s, dtype=float) for s in segments]
+    for k, s in enumerate(segs):
+        if s.ndim != 3 or s.shape[1:] != (2, 2):
+            raise ValueError(f"segments[{k}] must have shape (K, 2, 2); got shape {s.shape}")
+    rng = np.random.default_rng(rng)
+    count = 1 if trials is None else _trials(trials)
+    sizes = [s.size for s in segs]
+    z = rng.standard_normal((count, sum(sizes)))
+    out, start = [], 0
+    for s, size in zip(segs, sizes, strict=True):
+        noisy = s + pixel_noise * z[:, start:start + size].reshape((count,) + s.shape)
+        out.append(noisy[0] if trials is None else noisy)
+        start += size
+    return out
+
+
+# ------------------------------------------------------------------ batched linear algebra
+
+
+#: Inverse iteration stops when no component of the unit vector changes by more than this.
+POWER_TOL = 1e-14
+
+#: Inverse iterations before a trial falls back to a full SVD.
+POWER_MAX_ITER = 60
+
+
+def _power(X, x0, transpose_too):
+    """Dominant eigenvector of ``X X^T`` (or ``X``) per trial by power iteration.
+
+    Returns the unit vectors and a mask of the trials that converged.
+    """
+    t, n, _ = X.shape
+    start = np.full(n, 1.0 / np.sqrt(n))
+    if x0 is None:
+        x = np.broadcast_to(start, (t, n))
+    else:
+        x = np.asarray(x0, dtype=float)
+        usable = np.isfinite(x).all(axis=1) & (np.linalg.norm(x, axis=1) > 0)
+        x = np.where(usable[:, None], x, start)
+    Xt = np.swapaxes(X, 1, 2) if transpose_too else None
+    done = np.zeros(t, dtype=bool)
+    for _ in range(POWER_MAX_ITER):
+        y = (Xt @ x[..., None]) if transpose_too else x[..., None]
+        y = (X @ y)[..., 0]
+        y /= np.linalg.norm(y, axis=1, keepdims=True)
+        y *= np.where(_dot(y, x) < 0, -1.0, 1.0)[:, None]
+        done = np.max(np.abs(y - x), axis=1) <= POWER_TOL
+        x = y
+        if done.all():
+            break
+    return x, done & np.isfinite(x).all(axis=1)
+
+
+def _null_vectors(A, x0=None, iterate=True):
+    r"""Unit right singular vector of the smallest singular value of each A in a stack (T, m, n).
+
+    The vector :func:`calibkit.solve_homogeneous` returns (up to its arbitrary sign): a tall
+    system is reduced to the triangular factor ``R`` of its QR decomposition (same singular
+    values and right singular vectors), then *inverse iteration* finds the smallest singular
+    vector of ``R``: power iteration on :math:`R^{-1} R^{-T} = (A^T A)^{-1}`, whose dominant
+    eigenvector it is.  Each step shrinks the error by :math:`(\sigma_n/\sigma_{n-1})^2`
+    (about 1e-4 for the cube at 0.5 px), and a step is two small matrix products instead of an
+    SVD per trial.  Trials that do not converge (or a singular ``R``) fall back to the SVD.
+
+    The iteration works on the computed inverse of ``R``, which is accurate when
+    :math:`\sigma_1/\sigma_{n-1}` is moderate (the direct method's eq. (6) on the cube:
+    about 3e3).  ``iterate=False`` takes the SVD of ``R`` for every trial, the library's own
+    computation, for a badly scaled system such as the raw eq. (33) (about 1e6).
+    """
+    m, n = A.shape[-2:]
+    if m < n:
+        _, _, Vt = np.linalg.svd(A)
+        return Vt[:, -1, :]
+    R = np.linalg.qr(A, mode="r") if m > n else A
+    if not iterate:
+        return np.linalg.svd(R)[2][:, -1, :]
+    try:
+        x, done = _power(np.linalg.inv(R), x0, transpose_too=True)
+    except np.linalg.LinAlgError:                   # an exactly singular R somewhere
+        x, done = np.zeros(A.shape[::2]), np.zeros(len(A), dtype=bool)
+    if not done.all():
+        bad = ~done
+        x = x.copy()
+        x[bad] = np.linalg.svd(R[bad])[2][:, -1, :]
+    return x
+
+
+def _null_vectors_gram(G, x0=None):
+    r"""As :func:`_null_vectors`, from the Gram matrices :math:`G = A^T A` (T, n, n).
+
+    Accurate only for a well-conditioned system (the error grows like
+    :math:`(\sigma_1/\sigma_{n-1})^2` times the machine precision): used for the
+    Hartley-normalised eq. (33), where :math:`\sigma_1/\sigma_{11}` is about 10.
+    """
+    try:
+        x, done = _power(np.linalg.inv(G), x0, transpose_too=False)
+    except np.linalg.LinAlgError:
+        x, done = np.zeros(G.shape[:2]), np.zeros(len(G), dtype=bool)
+    if not done.all():
+        bad = ~done
+        x = x.copy()
+        x[bad] = np.linalg.eigh(G[bad])[1][:, :, 0]
+    return x
+
+
+def _nearest_rotations(M):
+    """Batched :func:`calibkit.nearest_orthogonal`; also whether each result is proper."""
+    U, _, Vt = np.linalg.svd(M)
+    R = U @ Vt
+    return R, np.linalg.det(R) > 0
+
+
+def _dot(a, b):
+    return np.einsum("...i,...i->...", a, b)
+
+
+def _normalizing_transforms(points):
+    """Batched :func:`calibkit.normalizing_transform` for (T, N, d) points."""
+    t, _, d = points.shape
+    mean = points.mean(axis=1)
+    rms = np.sqrt(np.mean(np.sum((points - mean[:, None]) ** 2, axis=2), axis=1))
+    k = np.sqrt(d) / rms
+    H = np.zeros((t, d + 1, d + 1))
+    idx = np.arange(d)
+    H[:, idx, idx] = k[:, None]
+    H[:, :d, d] = -k[:, None] * mean
+    H[:, d, d] = 1.0
+    return H
+
+
+def _apply(H, points):
+    return points @ np.swapaxes(H[:, :-1, :-1], 1, 2) + H[:, None, :-1, -1]
+
+
+def projection_systems(world, image):
+    """The (2N, 12) systems of eq. (33), one per trial: (T, N, 3), (T, N, 2) -> (T, 2N, 12).
+
+    Row order as in :func:`calibkit.projection_system`: the x and y equations of each point
+    interleaved.
+    """
+    t, n, _ = world.shape
+    Ph = np.concatenate([world, np.ones((t, n, 1))], axis=2)
+    A = np.zeros((t, n, 2, 12))
+    A[:, :, 0, 0:4] = Ph
+    A[:, :, 1, 4:8] = Ph
+    A[:, :, 0, 8:12] = -image[:, :, :1] * Ph
+    A[:, :, 1, 8:12] = -image[:, :, 1:] * Ph
+    return A.reshape(t, 2 * n, 12)
+
+
+def _fix_sign_and_scale(M):
+    Q = M[:, :, :3]
+    norm = np.linalg.norm(Q[:, 2], axis=1)
+    det = np.linalg.det(Q)
+    ok = (norm > 0) & (np.abs(det) / np.linalg.norm(Q, axis=(1, 2)) ** 3
+                       >= _projection.SINGULAR_RTOL)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return M * (np.sign(det) / norm)[:, None, None], ok
+
+
+def estimate_projection_matrices(world, image, normalize=True):
+    """Batched :func:`calibkit.estimate_projection_matrix`: (T, N, 3), (T, N, 2) -> (T, 3, 4).
+
+    Returns
+    -------
+    M : (T, 3, 4) ndarray
+        Scaled to :math:`\\|(m_{31}, m_{32}, m_{33})\\| = 1` with :math:`\\det M_{:, :3} > 0`.
+    ok : (T,) bool ndarray
+        False where the left 3 x 3 block is singular.
+    """
+    if normalize:
+        Hw, Hi = _normalizing_transforms(world), _normalizing_transforms(image)
+        m = _null_vectors_gram(projection_gram(_apply(Hw, world), _apply(Hi, image)))
+    else:
+        m = _null_vectors(projection_systems(world, image), iterate=False)
+    M = m.reshape(-1, 3, 4)
+    if normalize:
+        M = np.linalg.solve(Hi, M @ Hw)
+    return _fix_sign_and_scale(M)
+
+
+def projection_gram(world, image):
+    r""":math:`A^T A` of the stacked systems of eq. (33), (T, 12, 12), without forming ``A``.
+
+    With :math:`P = (X, Y, Z, 1)` a point's two rows are :math:`(P, 0, -xP)` and
+    :math:`(0, P, -yP)`, so :math:`A^T A` is made of the 4 x 4 blocks :math:`\sum PP^T`,
+    :math:`-\sum x PP^T`, :math:`-\sum y PP^T` and :math:`\sum (x^2 + y^2) PP^T`.
+    """
+    t, n, _ = world.shape
+    P = np.concatenate([world, np.ones((t, n, 1))], axis=2)
+    x, y = image[:, :, 0], image[:, :, 1]
+    weights = np.stack([np.ones_like(x), x, y, x * x + y * y], axis=1)       # (T, 4, N)
+    S = np.einsum("twn,tni,tnj->twij", weights, P, P, optimize=True)         # (T, 4, 4, 4)
+    G = np.zeros((t, 12, 12))
+    G[:, 0:4, 0:4] = S[:, 0]
+    G[:, 4:8, 4:8] = S[:, 0]
+    G[:, 0:4, 8:12] = G[:, 8:12, 0:4] = -S[:, 1]
+    G[:, 4:8, 8:12] = G[:, 8:12, 4:8] = -S[:, 2]
+    G[:, 8:12, 8:12] = S[:, 3]
+    return G
+
+
+def decompose_projection_matrices(M):
+    """Batched :func:`calibkit.decompose_projection_matrix` (§3.2, steps 1-7).
+
+    Returns
+    -------
+    params : dict
+        ``fx, fy, ox, oy`` (T,), ``R`` (T, 3, 3), ``T`` (T, 3).
+    ok : (T,) bool ndarray
+        False where the library would raise (singular block, :math:`f^2 \\le 0`, a reflection).
+    """
+    M, ok = _fix_sign_and_scale(M)
+    q1, q2, q3 = M[:, 0, :3], M[:, 1, :3], M[:, 2, :3]
+    Tz = M[:, 2, 3]
+    ox, oy = _dot(q1, q3), _dot(q2, q3)
+    fx2, fy2 = _dot(q1, q1) - ox**2, _dot(q2, q2) - oy**2
+    ok = ok & (fx2 > 0) & (fy2 > 0)
+    with np.errstate(invalid="ignore"):
+        fx, fy = np.sqrt(fx2), np.sqrt(fy2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        R = np.stack([(ox[:, None] * q3 - q1) / fx[:, None],
+                      (oy[:, None] * q3 - q2) / fy[:, None], q3], axis=1)
+        Tx, Ty = (ox * Tz - M[:, 0, 3]) / fx, (oy * Tz - M[:, 1, 3]) / fy
+    R = np.where(ok[:, None, None], R, np.eye(3))
+    R, proper = _nearest_rotations(R)
+    return {"fx": fx, "fy": fy, "ox": ox, "oy": oy, "R": R,
+            "T": np.column_stack([Tx, Ty, Tz])}, ok & proper
+
+
+def calibrate_projection_batch(world, image, normalize=True):
+    """The projection matrix method on a stack of data sets (batched :func:`calibrate_projection`).
+
+    Parameters
+    ----------
+    world : (T, N, 3) ndarray
+    image : (T, N, 2) ndarray
+    normalize : bool
+
+    Returns
+    -------
+    params : dict
+        ``fx, fy, ox, oy`` (T,), ``R`` (T, 3, 3), ``T`` (T, 3); NaN where ``ok`` is False.
+    ok : (T,) bool ndarray
+        False where :func:`calibkit.calibrate_projection` would raise.
+    """
+    M, ok = estimate_projection_matrices(world, image, normalize)
+    M = np.where(ok[:, None, None], M, np.hstack([np.eye(3), np.ones((3, 1))]))
+    params, ok2 = decompose_projection_matrices(M)
+    ok = ok & ok2
+    depths = world @ params["R"][:, 2, :, None] + params["T"][:, 2, None, None]
+    ok &= np.all(depths[..., 0] > 0, axis=1)
+    return _mask(params, ok), ok
+
+
+def _mask(params, ok):
+    return {k: np.where(ok.reshape((-1,) + (1,) * (v.ndim - 1)), v, _NAN)
+            for k, v in params.items()}
+
+
+def _direct_solution(world, image, center, x0=None):
+    """Steps 4-6 of §2.6.1 for a stack: centred image points, unit v, |gamma| and alpha."""
+    t, n, _ = world.shape
+    xy = image - center[:, None, :]
+    Ph = np.concatenate([world, np.ones((t, n, 1))], axis=2)
+    signed = xy * np.array([1.0, -1.0])
+    A = (signed[:, :, :, None] * Ph[:, :, None, :]).reshape(t, n, 8)          # eq. (4)-(6)
+    v = _null_vectors(A, x0)                                                   # eq. (18)-(19)
+    gamma = np.linalg.norm(v[:, :3], axis=1)                                   # eq. (22)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        alpha = np.linalg.norm(v[:, 4:7], axis=1) / gamma                      # eq. (24)
+    return xy, v, gamma, alpha
+
+
+def calibrate_direct_batch(world, image, center, x0=None):
+    """The direct parameter method on a stack of data sets (batched :func:`calibrate_direct`).
+
+    Parameters
+    ----------
+    world : (T, N, 3) ndarray
+    image : (T, N, 2) ndarray
+    center : (2,) or (T, 2) array_like
+        The image centre assumed in each trial.
+    x0 : (T, 8) ndarray, optional
+        Starting vectors for the inverse iteration (e.g. the previous solution).
+
+    Returns
+    -------
+    params : dict
+        ``fx, fy, ox, oy`` (T,), ``R`` (T, 3, 3), ``T`` (T, 3); NaN where ``ok`` is False;
+        and ``v`` (T, 8), the unit solution of eq. (6).
+    ok : (T,) bool ndarray
+        False where :func:`calibkit.calibrate_direct` would raise (tied sign vote, a
+        reflection, :math:`f_x \\le 0`, points behind the camera).
+    """
+    t = len(world)
+    center = np.broadcast_to(np.asarray(center, dtype=float), (t, 2))
+    xy, v, gamma, alpha = _direct_solution(world, image, center, x0)
+    v_unit = v
+    ok = gamma > 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = v / gamma[:, None]
+        R1, R2 = v[:, 4:7] / alpha[:, None], v[:, :3]                          # eq. (25)
+        Tx, Ty = v[:, 7] / alpha, v[:, 3]
+    X = np.einsum("tni,ti->tn", world, R1) + Tx[:, None]                      # §2.4.3
+    Y = np.einsum("tni,ti->tn", world, R2) + Ty[:, None]
+    votes = -np.sign(np.concatenate([xy[:, :, 0] * X, xy[:, :, 1] * Y], axis=1))
+    total = votes.sum(axis=1)
+    ok &= total != 0
+    s = np.where(total > 0, 1.0, -1.0)
+    R1, R2, Tx, Ty = s[:, None] * R1, s[:, None] * R2, s * Tx, s * Ty
+    R_est = np.stack([R1, R2, np.cross(R1, R2)], axis=1)                       # eq. (25b)
+    R_est = np.where(np.isfinite(R_est).all(axis=(1, 2))[:, None, None], R_est, np.eye(3))
+    R, proper = _nearest_rotations(R_est)                                      # eq. (27)-(28)
+    ok &= proper
+    x = xy[:, :, 0]                                                            # eq. (28)-(29)
+    A2 = np.stack([x, np.einsum("tni,ti->tn", world, R[:, 0]) + Tx[:, None]], axis=2)
+    b = -x * np.einsum("tni,ti->tn", world, R[:, 2])
+    Tz, fx, rank_ok = _least_squares_2(A2[:, :, 0], A2[:, :, 1], b)
+    ok &= rank_ok
+    ok &= fx > 0
+    depths = np.einsum("tni,ti->tn", world, R[:, 2]) + Tz[:, None]
+    ok &= np.all(depths > 0, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fy = fx / alpha
+    params = {"fx": fx, "fy": fy, "ox": center[:, 0].copy(), "oy": center[:, 1].copy(), "R": R,
+              "T": np.column_stack([Tx, Ty, Tz])}
+    params = _mask(params, ok)
+    params["v"] = v_unit
+    return params, ok
+
+
+def _least_squares_2(a1, a2, b):
+    r"""Least squares in two unknowns for a stack, :math:`\min \|x_1 a_1 + x_2 a_2 - b\|`.
+
+    Modified Gram-Schmidt on the columns (with ``b`` carried along, which keeps it backward
+    stable), closed form instead of one SVD per trial; the rank test is the library's
+    :math:`\sigma_2/\sigma_1 > 10^{-10}` (:func:`calibkit.solve_least_squares`), from the
+    singular values of the 2 x 2 triangular factor.
+    """
+    r11 = np.linalg.norm(a1, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q1 = a1 / r11[:, None]
+        r12 = _dot(q1, a2)
+        w = a2 - r12[:, None] * q1
+        r22 = np.linalg.norm(w, axis=1)
+        q2 = w / r22[:, None]
+        c1 = _dot(q1, b)
+        c2 = _dot(q2, b - c1[:, None] * q1)
+        x2 = c2 / r22
+        x1 = (c1 - r12 * x2) / r11
+        total = r11**2 + r12**2 + r22**2              # sigma1^2 + sigma2^2
+        prod = np.abs(r11 * r22)                      # sigma1 * sigma2
+        s1 = np.sqrt((total + np.sqrt(np.maximum(total**2 - 4 * prod**2, 0.0))) / 2)
+        ok = np.isfinite(x1) & np.isfinite(x2) & (prod / s1**2 > _svd.RANK_RTOL)
+    return x1, x2, ok
+
+
+def vanishing_points_batch(segments):
+    """Batched :func:`calibkit.vanishing_point`: (T, K, 2, 2) image segments -> (T, 2) points."""
+    seg = np.asarray(segments, dtype=float)
+    t, k = seg.shape[:2]
+    pts = seg.reshape(t, -1, 2)
+    c = pts.mean(axis=1)
+    spread = np.sqrt(np.mean(np.sum((pts - c[:, None]) ** 2, axis=2), axis=1))
+    ones = np.ones((t, k, 1))
+    p = np.concatenate([(seg[:, :, 0] - c[:, None]) / spread[:, None, None], ones], axis=2)
+    q = np.concatenate([(seg[:, :, 1] - c[:, None]) / spread[:, None, None], ones], axis=2)
+    lines = np.cross(p, q)
+    lines /= np.linalg.norm(lines[:, :, :2], axis=2, keepdims=True)
+    v = _null_vectors(lines)
+    return c + spread[:, None] * v[:, :2] / v[:, 2:]
+
+
+def _orthocenters(v1, v2, v3):
+    e = np.stack([v2 - v3, v1 - v3], axis=1)
+    rhs = np.stack([_dot(e[:, 0], v1), _dot(e[:, 1], v2)], axis=1)
+    return np.linalg.solve(e, rhs[..., None])[..., 0]
+
+
+def image_centers_batch(v1, v2, v3, aspect_ratio):
+    """Batched :func:`calibkit.image_center_from_vanishing_points` ((T, 2) points, (T,) ratios)."""
+    s = np.column_stack([np.ones(len(v1)), np.broadcast_to(aspect_ratio, (len(v1),))])
+    return _orthocenters(v1 * s, v2 * s, v3 * s) / s
+
+
+def refine_center_batch(world, image, vanishing_points, aspect_ratio=1.0, tol=1e-10,
+                        max_iter=100):
+    """Batched :func:`calibkit.refine_center_and_aspect_ratio` (§2.6.2).
+
+    Each trial iterates until its own centre and aspect ratio settle, with the library's rule
+    and tolerance; settled trials stop while the others go on.  As in the library, every round
+    is a full calibration, and a trial fails if any round does: the first centre, from the
+    assumed α, can be far off (313 px for the chapter's camera with α = 1 instead of 0.75),
+    and with noisy data the calibration there sometimes has a point behind the camera or
+    :math:`f_x < 0`.
+
+    Parameters
+    ----------
+    world : (T, N, 3) ndarray
+    image : (T, N, 2) ndarray
+    vanishing_points : sequence of three (T, 2) ndarrays
+    aspect_ratio, tol, max_iter
+        As for :func:`calibkit.refine_center_and_aspect_ratio`.
+
+    Returns
+    -------
+    params : dict
+        As :func:`calibrate_direct_batch` at the final centres.
+    ok : (T,) bool ndarray
+    iterations : (T,) int ndarray
+    """
+    v1, v2, v3 = (np.asarray(v, dtype=float) for v in vanishing_points)
+    t = len(world)
+    size = np.max([np.linalg.norm(v1 - v2, axis=1), np.linalg.norm(v2 - v3, axis=1),
+                   np.linalg.norm(v1 - v3, axis=1)], axis=0)
+    alpha = np.full(t, float(aspect_ratio))
+    center = image_centers_batch(v1, v2, v3, alpha)
+    ok = np.isfinite(center).all(axis=1)
+    active = ok.copy()
+    iterations = np.zeros(t, dtype=int)
+    v = None
+    for iteration in range(1, max_iter + 1):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        # The library calibrates fully in every round (and stops if that fails); the solution
+        # vector of the previous round starts the inverse iteration.
+        params, good = calibrate_direct_batch(world[idx], image[idx], center[idx],
+                                              None if v is None else v[idx])
+        if v is None:
+            v = np.zeros((t, params["v"].shape[1]))
+        v[idx] = params["v"]
+        ok[idx[~good]] = False
+        active[idx[~good]] = False
+        idx, new_alpha = idx[good], (params["fx"] / params["fy"])[good]
+        new_center = image_centers_batch(v1[idx], v2[idx], v3[idx], new_alpha)
+        d_alpha = np.abs(new_alpha - alpha[idx]) / new_alpha
+        d_center = np.linalg.norm(new_center - center[idx], axis=1) / size[idx]
+        alpha[idx], center[idx] = new_alpha, new_center
+        iterations[idx] = iteration
+        done = (d_alpha < tol) & (d_center < tol)
+        active[idx[done]] = False
+    ok &= ~active                            # not settled after max_iter: the library raises
+    center = np.where(ok[:, None], center, 0.0)
+    params, good = calibrate_direct_batch(world, image, center, v)
+    ok &= good
+    del params["v"]
+    return _mask(params, ok), ok, iterations
+
+
+# ----------------------------------------------------------------------------- the study
+
+
+def _rotation_angles_deg(R):
+    """Angles (alpha, beta, gamma) in degrees of a stack of rotations (NaN rows stay NaN)."""
+    out = np.full((len(R), 3), _NAN)
+    good = np.isfinite(R).all(axis=(1, 2))
+    if good.any():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)     # scipy's gimbal-lock notice
+            out[good] = Rotation.from_matrix(R[good]).as_euler("xyz", degrees=True)
+    return out
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class MonteCarloResult:
+    """The estimates of every trial of a Monte Carlo study, and their errors.
+
+    Attributes
+    ----------
+    method : str
+        ``"direct"``, ``"direct (refined centre)"`` or ``"projection"``
+        (``"projection (raw)"`` without Hartley normalisation).
+    truth : Camera
+        The camera that made the data.
+    fx, fy, ox, oy : (trials,) ndarray
+        Estimates per trial (px); NaN for failed trials.
+    R : (trials, 3, 3) ndarray
+    T : (trials, 3) ndarray
+        Estimated pose per trial (mm).
+    failed : (trials,) bool ndarray
+        Trials where the library's calibration would have raised.
+    pixel_noise, world_noise : float
+        Standard deviations of the noise (px, mm).
+    n_points : int
+    seed : int or None
+    center : (2,) ndarray or None
+        The fixed centre given to the direct method (None for ``"refine"`` and the projection
+        method).
+    """
+
+    method: str
+    truth: Camera
+    fx: np.ndarray
+    fy: np.ndarray
+    ox: np.ndarray
+    oy: np.ndarray
+    R: np.ndarray
+    T: np.ndarray
+    failed: np.ndarray
+    pixel_noise: float
+    world_noise: float
+    n_points: int
+    seed: int | None = None
+    center: np.ndarray | None = None
+
+    @property
+    def trials(self):
+        """Number of trials."""
+        return len(self.fx)
+
+    @property
+    def n_failed(self):
+        """Number of failed trials."""
+        return int(np.count_nonzero(self.failed))
+
+    def errors(self):
+        """Estimate minus truth per trial, for each name of :data:`PARAMETERS`.
+
+        Same definitions and units as :func:`calibkit.parameter_errors`: angles and the
+        rotation error ``R`` (the angle of :math:`R_{est} R_{true}^T`) in degrees.
+
+        Returns
+        -------
+        dict of str -> (trials,) ndarray
+        """
+        cached = self.__dict__.get("_errors")
+        if cached is not None:
+            return cached
+        tru = self.truth
+        d = (_rotation_angles_deg(self.R) - np.degrees(tru.angles()) + 180.0) % 360.0 - 180.0
+        cos_r = np.clip((np.einsum("tij,ij->t", self.R, tru.R) - 1) / 2, -1.0, 1.0)
+        out = {"fx": self.fx - tru.fx, "fy": self.fy - tru.fy, "ox": self.ox - tru.ox,
+               "oy": self.oy - tru.oy,
+               "aspect_ratio": self.fx / self.fy - tru.aspect_ratio,
+               "alpha": d[:, 0], "beta": d[:, 1], "gamma": d[:, 2],
+               "Tx": self.T[:, 0] - tru.T[0], "Ty": self.T[:, 1] - tru.T[1],
+               "Tz": self.T[:, 2] - tru.T[2], "R": np.degrees(np.arccos(cos_r))}
+        object.__setattr__(self, "_errors", out)
+        return out
+
+    def _reduce(self, fn):
+        ok = ~self.failed
+        if not ok.any():
+            return {k: _NAN for k in PARAMETERS}
+        return {k: float(fn(v[ok])) for k, v in self.errors().items()}
+
+    @property
+    def bias(self):
+        """Mean error of each parameter over the successful trials (dict)."""
+        return self._reduce(np.mean)
+
+    @property
+    def spread(self):
+        """Standard deviation (ddof=0) of each parameter's error (dict); RMSE² = bias² + spread²."""
+        return self._reduce(np.std)
+
+    @property
+    def rmse(self):
+        """Root mean square error of each parameter (dict)."""
+        return self._reduce(lambda e: np.sqrt(np.mean(e**2)))
+
+    def summary(self, parameters=PARAMETERS, digits=3):
+        """A plain-text table: bias, spread and RMSE of each parameter's error."""
+        bias, spread, rmse = self.bias, self.spread, self.rmse
+        head = f"{'parameter':<14}{'unit':<5}{'bias':>11}{'spread':>11}{'RMSE':>11}"
+        lines = [f"{self.method}: {self.trials} trials, {self.n_points} points, "
+                 f"{self.world_noise:g} mm 3D noise, {self.pixel_noise:g} px image noise"
+                 + (f", {self.n_failed} failed" if self.n_failed else ""),
+                 head, "-" * len(head)]
+        for k in parameters:
+            vals = [_clean(x, digits) for x in (bias[k], spread[k], rmse[k])]
+            name = "alpha = fx/fy" if k == "aspect_ratio" else k
+            lines.append(f"{name:<14}{UNITS[k]:<5}"
+                         + "".join(f"{x:>11.{digits}f}" for x in vals))
+        return "\n".join(lines)
+
+
+def summary_table(results, parameters=("fx", "fy", "ox", "oy", "Tz", "R"), stats=("bias",
+                  "spread"), digits=2):
+    """A plain-text table that compares studies: one row per parameter, one column per statistic
+    and study.
+
+    Parameters
+    ----------
+    results : dict of str -> MonteCarloResult
+    parameters : sequence of str
+    stats : sequence of {"bias", "spread", "rmse"}
+    digits : int
+
+    Returns
+    -------
+    str
+    """
+    names = list(results)
+    width = max(9, digits + 7)
+    group = {n: max(len(stats) * width, len(n) + 3) for n in names}
+    head = f"{'parameter':<11}{'unit':<5}" + "".join(f"{n:>{group[n]}}" for n in names)
+    sub = " " * 16 + "".join(
+        " " * (group[n] - len(stats) * width) + "".join(f"{st:>{width}}" for st in stats)
+        for n in names)
+    lines = [head, sub, "-" * len(sub)]
+    for k in parameters:
+        row = f"{k:<11}{UNITS[k]:<5}"
+        for n in names:
+            row += " " * (group[n] - len(stats) * width)
+            for st in stats:
+                row += f"{_clean(getattr(results[n], st)[k], digits):>{width}.{digits}f}"
+        lines.append(row)
+    failed = [results[n].n_failed for n in names]
+    if any(failed):
+        lines.append(f"{'failed trials':<16}" + "".join(
+            f"{f:>{group[n]}d}" for f, n in zip(failed, names, strict=True)))
+    return "\n".join(lines)
+
+
+def _clean(x, digits):
+    """Round away a '-0.000'."""
+    return 0.0 if abs(x) < 0.5 * 10.0**-digits else x
+
+
+def _as_world(world):
+    if isinstance(world, Target):
+        return world.points, world.segments
+    return as_points(world, "world", 3), None
+
+
+def monte_carlo(camera, world, method="direct", pixel_noise=0.5, world_noise=0.1, trials=2000,
+                seed=0, center=None, *, segments=None, segment_noise=None, normalize=True):
+    r"""A Monte Carlo study of one calibration method under measurement noise (§5.2 c.iii).
+
+    ``trials`` times: perturb the true 3D points and their true images (:func:`add_noise`),
+    calibrate, and record every parameter; all trials run at once on stacked arrays.
+
+    Parameters
+    ----------
+    camera : Camera
+        The true camera; it makes the images.
+    world : (N, 3) array_like or Target
+        The true control points (mm).  A :class:`calibkit.Target` also supplies its line
+        segments for ``center="refine"``.
+    method : {"direct", "projection"}
+    pixel_noise : float
+        Standard deviation of the image error per coordinate (px).
+    world_noise : float
+        Standard deviation of the 3D error per coordinate (mm).
+    trials : int
+    seed : int or None
+        Seed of ``numpy.random.default_rng``; with the same seed, every method sees the same
+        noisy control points.
+    center : None, (2,) array_like or "refine"
+        Direct method only: the image centre it is given.  ``None``: the true centre (an
+        idealisation: the direct method *assumes* a known centre, §4); an array: that fixed
+        centre; ``"refine"``: in each trial, the orthocenter of the vanishing points of noisy
+        image segments, refined with the estimated aspect ratio
+        (:func:`calibkit.refine_center_and_aspect_ratio`, starting from α = 1).
+    segments : sequence of three (K, 2, 3) arrays, optional
+        3D segments for ``"refine"`` when ``world`` is an array.
+    segment_noise : float, optional
+        Image noise (px) on the segments' end points; default ``pixel_noise``.
+    normalize : bool
+        Projection method only: Hartley normalisation (default True).
+
+    Returns
+    -------
+    MonteCarloResult
+    """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}; got {method!r}")
+    if not isinstance(camera, Camera):
+        raise ValueError(f"camera must be a calibkit.Camera; got {type(camera).__name__}")
+    world, target_segments = _as_world(world)
+    segments = target_segments if segments is None else segments
+    trials = _trials(trials)
+    refine = isinstance(center, str)
+    if refine and center != "refine":
+        raise ValueError(f"center must be None, an (ox, oy) pair or 'refine'; got {center!r}")
+    if method == "projection" and center is not None:
+        raise ValueError("center applies to the direct method only; the projection matrix "
+                         "method estimates the centre itself")
+    minimum = _direct.MIN_POINTS if method == "direct" else _projection.MIN_POINTS
+    if len(world) < minimum:
+        raise ValueError(f"the {method} method needs at least {minimum} points; got "
+                         f"{len(world)}")
+    check_not_flat(world)
+    image = camera.project(world)
+    rng = np.random.default_rng(seed)
+    W, I = add_noise(world, image, world_noise, pixel_noise, rng, trials=trials)
+
+    fixed_center = None
+    if method == "projection":
+        label = "projection" if normalize else "projection (raw)"
+        run = lambda w, i, _s: calibrate_projection_batch(w, i, normalize)   # noqa: E731
+    elif refine:
+        if segments is None:
+            raise ValueError("center='refine' needs line segments: pass a Target as world or "
+                             "segments=target.segments")
+        label = "direct (refined centre)"
+        seg_rng = np.random.default_rng(None if seed is None else [seed, 1])
+        noise = pixel_noise if segment_noise is None else segment_noise
+        S = add_segment_noise([image_segments(camera, s) for s in segments], noise, seg_rng,
+                              trials=trials)
+        run = lambda w, i, s: refine_center_batch(                           # noqa: E731
+            w, i, [vanishing_points_batch(f[s]) for f in S])[:2]
+    else:
+        fixed_center = camera.center if center is None else np.asarray(center, dtype=float)
+        if fixed_center.shape != (2,) or not np.all(np.isfinite(fixed_center)):
+            raise ValueError(f"center must be a finite (ox, oy) pair; got {center!r}")
+        label = "direct"
+        run = lambda w, i, _s: calibrate_direct_batch(w, i, fixed_center)    # noqa: E731
+
+    parts = []
+    for start in range(0, trials, CHUNK):
+        sl = slice(start, min(start + CHUNK, trials))
+        parts.append(run(W[sl], I[sl], sl))
+    params = {k: np.concatenate([p[0][k] for p in parts])
+              for k in ("fx", "fy", "ox", "oy", "R", "T")}
+    ok = np.concatenate([p[1] for p in parts])
+    return MonteCarloResult(method=label, truth=camera, failed=~ok, pixel_noise=float(pixel_noise),
+                            world_noise=float(world_noise), n_points=len(world), seed=seed,
+                            center=fixed_center, **params)
+
+
+# ----------------------------------------------------------------------------- the sweeps
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Sweep:
+    """Summaries of a series of Monte Carlo studies against one varied quantity.
+
+    Attributes
+    ----------
+    x : (K,) ndarray
+        The varied quantity (noise level, number of points, ...).
+    x_label : str
+        Its name with unit, for a figure's axis.
+    method : str
+    bias, spread, rmse : dict of str -> (K,) ndarray
+        Per parameter of :data:`PARAMETERS`.
+    failed : (K,) int ndarray
+        Failed trials per study.
+    trials : int
+    """
+
+    x: np.ndarray
+    x_label: str
+    method: str
+    bias: dict
+    spread: dict
+    rmse: dict
+    failed: np.ndarray
+    trials: int
+
+
+def _sweep(x, x_label, results):
+    keys = PARAMETERS
+    return Sweep(x=np.asarray(x, dtype=float), x_label=x_label, method=results[0].method,
+                 bias={k: np.array([r.bias[k] for r in results]) for k in keys},
+                 spread={k: np.array([r.spread[k] for r in results]) for k in keys},
+                 rmse={k: np.array([r.rmse[k] for r in results]) for k in keys},
+                 failed=np.array([r.n_failed for r in results]), trials=results[0].trials)
+
+
+def error_vs_noise(camera, world, levels, kind="pixel", method="projection", *, pixel_noise=0.5,
+                   world_noise=0.1, trials=1000, seed=0, **kwargs):
+    """Monte Carlo summaries against the level of one noise source, the other held fixed.
+
+    Parameters
+    ----------
+    camera, world, method, trials, seed, **kwargs
+        As for :func:`monte_carlo`.
+    levels : sequence of float
+        The noise levels: px for ``kind="pixel"``, mm for ``kind="world"``.
+    kind : {"pixel", "world"}
+    pixel_noise, world_noise : float
+        The level of the noise source that is not varied.
+
+    Returns
+    -------
+    Sweep
+    """
+    if kind not in ("pixel", "world"):
+        raise ValueError(f"kind must be 'pixel' or 'world'; got {kind!r}")
+    results = []
+    for level in levels:
+        p, w = (level, world_noise) if kind == "pixel" else (pixel_noise, level)
+        results.append(monte_carlo(camera, world, method, p, w, trials, seed, **kwargs))
+    label = "image noise (px)" if kind == "pixel" else "3D noise (mm)"
+    return _sweep(levels, label, results)
+
+
+def error_vs_points(camera, squares=(3, 4, 5, 6, 8, 10), method="projection", *,
+                    pixel_noise=0.5, world_noise=0.1, trials=1000, seed=0, cube=None, **kwargs):
+    """Monte Carlo summaries against the number of control points.
+
+    The cube stays the same size; only its chessboards get finer: ``squares`` squares per side
+    give ``2 (squares - 1)^2`` inner corners on the two faces (8, 18, 32, 50, 98, 162 for the
+    default), spread over the same area of the image.
+
+    Parameters
+    ----------
+    camera : Camera
+    squares : sequence of int
+        Board sizes (at least 3, so that the direct method has 8 >= 7 points).
+    method, pixel_noise, world_noise, trials, seed, **kwargs
+        As for :func:`monte_carlo`.
+    cube : dict, optional
+        Other arguments of :func:`calibkit.calibration_cube` (size, margin, faces).
+
+    Returns
+    -------
+    Sweep
+        ``x`` holds the number of points.
+    """
+    cube = {} if cube is None else dict(cube)
+    results, counts = [], []
+    for k in squares:
+        target = calibration_cube(squares=k, **cube)
+        counts.append(len(target.points))
+        results.append(monte_carlo(camera, target, method, pixel_noise, world_noise, trials,
+                                   seed, **kwargs))
+    return _sweep(counts, "number of control points", results)
+
+
+def tolerance_grid(camera, world, world_noises, pixel_noises, parameter="fx",
+                   method="projection", *, trials=500, seed=0, **kwargs):
+    """RMSE of one parameter over a grid of 3D tolerances and 2D localisation errors.
+
+    Returns
+    -------
+    (len(world_noises), len(pixel_noises)) ndarray
+        ``grid[i, j]`` is the RMSE with ``world_noises[i]`` mm and ``pixel_noises[j]`` px.
+    """
+    if parameter not in PARAMETERS:
+        raise ValueError(f"parameter must be one of {PARAMETERS}; got {parameter!r}")
+    return np.array([[monte_carlo(camera, world, method, p, w, trials, seed, **kwargs)
+                      .rmse[parameter] for p in pixel_noises] for w in world_noises])
+
+
+def cube_study(pixel_noise=0.5, world_noise=0.1, squares=5, trials=2000, seed=0, camera=None,
+               methods=("direct (true centre)", "direct (refined centre)", "projection")):
+    """The notebook 06 widget's data: one study per method on the chapter's cube and camera.
+
+    Parameters
+    ----------
+    pixel_noise, world_noise : float
+    squares : int
+        Chessboard squares per side (``2 (squares - 1)^2`` control points).
+    trials, seed : int
+    camera : Camera, optional
+        Default :func:`calibkit.chapter_camera`.
+    methods : sequence of str
+        Any of ``"direct (true centre)"``, ``"direct (refined centre)"``, ``"projection"``.
+
+    Returns
+    -------
+    dict of str -> MonteCarloResult
+    """
+    from .camera import chapter_camera
+
+    camera = chapter_camera() if camera is None else camera
+    target = calibration_cube(squares=squares)
+    spec = {"direct (true centre)": ("direct", None),
+            "direct (refined centre)": ("direct", "refine"),
+            "projection": ("projection", None)}
+    out = {}
+    for name in methods:
+        if name not in spec:
+            raise ValueError(f"unknown method {name!r}; choose from {tuple(spec)}")
+        m, c = spec[name]
+        out[name] = monte_carlo(camera, target, m, pixel_noise, world_noise, trials, seed, c)
+    return out
+
+
+# ----------------------------------------------------------- condition number and the units
+
+
+#: Units of length and their size in mm, for the notebook 05 widget.
+UNITS_OF_LENGTH = {"µm": 1e-3, "mm": 1.0, "cm": 10.0, "dm": 100.0, "m": 1e3, "km": 1e6}
+
+
+def condition_vs_units(world, image, scales):
+    r"""Condition number of eq. (33), raw and Hartley-normalised, as the world's units change.
+
+    Writing the same points in another unit multiplies their coordinates by ``scale``
+    (mm -> m is ``scale = 1e-3``).  The raw system's columns then change size against the
+    image columns and the constant column, and its condition number :math:`\sigma_1/\sigma_{11}`
+    moves; the normalised one does not (normalisation removes any scale).
+
+    Parameters
+    ----------
+    world : (N, 3) array_like
+        Points in mm.
+    image : (N, 2) array_like
+    scales : sequence of float
+        Factors applied to the world coordinates.
+
+    Returns
+    -------
+    dict
+        ``"scale"``, ``"raw"``, ``"normalized"``: (K,) arrays.
+    """
+    world, image = as_pairs(world, image, min_points=_projection.MIN_POINTS,
+                            method="projection matrix method")
+    scales = np.asarray(scales, dtype=float).ravel()
+    if np.any(~np.isfinite(scales)) or np.any(scales <= 0):
+        raise ValueError("scales must be positive and finite")
+    c = [_projection.projection_condition_numbers(world * s, image) for s in scales]
+    return {"scale": scales, "raw": np.array([x["raw"] for x in c]),
+            "normalized": np.array([x["normalized"] for x in c])}
+
+
+# ------------------------------------------------------------------------------------ plots
+
+
+def plot_condition_vs_units(ax, curve, *, current=None, title=None):
+    """Log-log plot of :func:`condition_vs_units`: raw and normalised condition numbers.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    curve : dict
+        The output of :func:`condition_vs_units`.
+    current : float, optional
+        A scale to mark on both curves (the widget's slider).
+    title : str, optional
+
+    Returns
+    -------
+    ax
+    """
+    s = curve["scale"]
+    mm_per_unit = 1.0 / s
+    ax.loglog(mm_per_unit, curve["raw"], "-", color="#d62728", label="raw system (eq. 33)")
+    ax.loglog(mm_per_unit, curve["normalized"], "-", color="#1f77b4",
+              label="Hartley-normalised")
+    if current is not None:
+        i = int(np.argmin(np.abs(np.log(s) - np.log(current))))
+        for key, c in (("raw", "#d62728"), ("normalized", "#1f77b4")):
+            ax.plot(mm_per_unit[i], curve[key][i], "o", color=c, ms=8)
+            ax.annotate(f"{curve[key][i]:.3g}", (mm_per_unit[i], curve[key][i]),
+                        xytext=(6, 6), textcoords="offset points", color=c)
+    ticks = {name: mm for name, mm in UNITS_OF_LENGTH.items()
+             if mm_per_unit.min() <= mm <= mm_per_unit.max()}
+    for mm in ticks.values():
+        ax.axvline(mm, color="#888888", lw=0.6, ls=":")
+    top = ax.secondary_xaxis("top")
+    top.set_xticks(list(ticks.values()), list(ticks))
+    top.tick_params(labelsize=9)
+    ax.set_xlabel("size of the world unit (mm), log scale")
+    ax.set_ylabel(r"condition number $\sigma_1/\sigma_{11}$")
+    ax.set_title(title or "Condition number of eq. (33) against the world's units")
+    ax.legend(loc="best")
+    return ax
+
+
+def plot_error_histograms(axes, results, parameters=("fx", "fy", "ox", "oy", "Tz", "R"),
+                          bins=40, colors=None):
+    """Histograms of each parameter's error, one axes per parameter, one colour per study.
+
+    Parameters
+    ----------
+    axes : sequence of matplotlib Axes
+        At least ``len(parameters)``.
+    results : MonteCarloResult or dict of str -> MonteCarloResult
+    parameters : sequence of str
+    bins : int
+    colors : sequence, optional
+
+    Returns
+    -------
+    axes
+    """
+    if isinstance(results, MonteCarloResult):
+        results = {results.method: results}
+    axes = np.ravel(axes)
+    colors = colors or ["#1f77b4", "#2ca02c", "#d62728", "#ff7f0e", "#9467bd"]
+    for ax, key in zip(axes, parameters, strict=False):
+        errs = {name: r.errors()[key][~r.failed] for name, r in results.items()}
+        finite = np.concatenate([e for e in errs.values() if e.size])
+        spread = [r.spread[key] for r in results.values()]
+        if finite.size == 0 or max(spread) == 0:
+            edges = 1
+        else:
+            lo, hi = np.percentile(finite, [0.5, 99.5])
+            if hi <= lo:
+                lo, hi = lo - 1e-9, hi + 1e-9
+            edges = np.linspace(lo, hi, bins + 1)
+        for (name, e), c in zip(errs.items(), colors, strict=False):
+            r = results[name]
+            if r.spread[key] == 0 or e.size == 0:
+                ax.axvline(float(np.mean(e)) if e.size else 0.0, color=c, lw=2,
+                           label=f"{name}: fixed")
+                continue
+            ax.hist(e, bins=edges, histtype="stepfilled", alpha=0.35, color=c,
+                    label=f"{name}: bias {r.bias[key]:.2g}, sd {r.spread[key]:.2g}")
+            ax.hist(e, bins=edges, histtype="step", color=c, lw=1.0)
+        ax.axvline(0.0, color="k", lw=0.8)
+        unit = UNITS[key]
+        ax.set_xlabel(f"error of {LABELS[key]}" + (f" ({unit})" if unit else ""))
+        ax.set_ylabel("trials")
+        ax.set_title(LABELS[key])
+        ax.legend(fontsize=7, loc="upper right")
+    return axes
+
+
+def plot_sweep(ax, sweeps, parameter="fx", *, show="rmse", logx=False, logy=True,
+               title=None):
+    """Error of one parameter against the swept quantity, one line per sweep (method).
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    sweeps : Sweep or dict of str -> Sweep
+    parameter : str
+    show : {"rmse", "spread", "bias"}
+    logx, logy : bool
+    title : str, optional
+
+    Returns
+    -------
+    ax
+    """
+    if isinstance(sweeps, Sweep):
+        sweeps = {sweeps.method: sweeps}
+    for name, sw in sweeps.items():
+        y = getattr(sw, show)[parameter]
+        ax.plot(sw.x, np.abs(y) if show == "bias" else y, "o-", label=name)
+    if logx:
+        ax.set_xscale("log")
+    if logy:
+        ax.set_yscale("log")
+    unit = UNITS[parameter]
+    first = next(iter(sweeps.values()))
+    what = {"rmse": "RMSE", "spread": "spread (sd)", "bias": "|bias|"}[show]
+    ax.set_xlabel(first.x_label)
+    ax.set_ylabel(f"{what} of {LABELS[parameter]}" + (f" ({unit})" if unit else ""))
+    ax.set_title(title or f"{what} of {LABELS[parameter]} against {first.x_label}")
+    ax.legend()
+    return ax
+
+
+def plot_tolerance_grid(ax, grid, world_noises, pixel_noises, *, parameter="fx", levels=None,
+                        title=None):
+    """Contours of a :func:`tolerance_grid`: RMSE over 3D tolerance x image error.
+
+    Returns
+    -------
+    ax
+    """
+    grid = np.asarray(grid, dtype=float)
+    P, Wn = np.meshgrid(pixel_noises, world_noises)
+    filled = ax.contourf(P, Wn, grid, levels=levels or 12, cmap="viridis")
+    lines = ax.contour(P, Wn, grid, levels=filled.levels[::2], colors="white", linewidths=0.7)
+    ax.clabel(lines, fmt="%.2g", fontsize=8)
+    cb = ax.figure.colorbar(filled, ax=ax)
+    unit = UNITS[parameter]
+    cb.set_label(f"RMSE of {LABELS[parameter]}" + (f" ({unit})" if unit else ""))
+    ax.set_xlabel("image localisation error (px)")
+    ax.set_ylabel("3D tolerance of the target (mm)")
+    ax.set_title(title or f"RMSE of {LABELS[parameter]}: 3D tolerance against 2D error")
+    return ax

@@ -1,0 +1,771 @@
+r"""Nonlinear refinement: minimise the reprojection error over every camera parameter.
+
+The linear methods of the chapter (§2, §3) minimise an *algebraic* error (eq. 6, eq. 33), not the
+distance between the measured image points and the points the camera predicts.  Refinement
+starts from a linear estimate and minimises the geometric error itself,
+
+.. math::
+    E(p) = \sum_i \| x_i - \pi(p; P_i) \|^2,
+
+with :math:`\pi` the chapter's projection, eq. (1), extended by OpenCV's radial distortion:
+
+.. math::
+    a = X/Z,\quad b = Y/Z,\quad r^2 = a^2 + b^2,\quad d = 1 + k_1 r^2 + k_2 r^4,\\
+    x_{im} = o_x - f_x\, a\, d, \qquad y_{im} = o_y - f_y\, b\, d,
+
+:math:`(X, Y, Z) = R P_w + T`.  Under Gaussian image noise this least-squares estimate is the
+maximum-likelihood one, and it is what ``cv2.calibrateCamera`` computes (see
+:mod:`calibkit.camera` for the mapping between the two frames).
+
+Parameters
+----------
+The parameter vector is ``p = (fx, fy, ox, oy, w1, w2, w3, Tx, Ty, Tz[, k1[, k2]])``: the ten
+parameters of the chapter (§1.2) plus ``radial`` distortion terms.  The rotation is a *rotation
+vector* ``w`` relative to a reference rotation :math:`R_0`:
+
+.. math:: R(w) = \exp([w]_\times)\, R_0,
+
+so ``w = 0`` is the starting rotation, ``w`` is small near the solution, and there are no gimbal
+locks (unlike the angles ``alpha, beta, gamma``).  ``w`` is a small turn about the *camera's*
+axes.  Its Jacobian is exact for any ``w``:
+:math:`\partial (R(w) q) / \partial w = -[R(w) q]_\times J_l(w)` with the left Jacobian of SO(3)
+
+.. math::
+    J_l(w) = I + \frac{1 - \cos\theta}{\theta^2}[w]_\times
+             + \frac{\theta - \sin\theta}{\theta^3}[w]_\times^2, \qquad \theta = \|w\|.
+
+Functions
+---------
+:func:`refine` (one data set, ``scipy.optimize.least_squares`` with the analytic Jacobian),
+:func:`refine_batch` (many trials at once: Levenberg-Marquardt on stacked arrays),
+:func:`reprojection_jacobian` and :func:`reprojection_residuals` (the pieces, for teaching and
+for :mod:`calibkit.uncertainty`).
+
+References
+----------
+.. [1] R. Hartley and A. Zisserman, *Multiple View Geometry in Computer Vision*, 2nd ed., §4.2
+       (geometric error) and appendix A6 (Levenberg-Marquardt).
+.. [2] J. Solà, J. Deray, D. Atchuthan, "A micro Lie theory for state estimation in robotics",
+       2018 (the left Jacobian of SO(3), eq. 145).
+.. [3] OpenCV, ``calibrateCamera`` and ``projectPoints``: the radial distortion model.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.spatial.transform import Rotation
+
+from ._validate import as_pairs, check_not_flat
+from .camera import Camera, _check_rotation
+from .errors import CalibrationError
+from .result import Calibration
+
+__all__ = ["PARAMETER_NAMES", "MIN_POINTS", "parameter_names", "refine", "refine_batch",
+           "reprojection_jacobian", "reprojection_residuals", "left_jacobian",
+           "batched_projection_start"]
+
+#: Every parameter :func:`refine` can estimate, in the order of the parameter vector.
+PARAMETER_NAMES = ("fx", "fy", "ox", "oy", "w1", "w2", "w3", "Tx", "Ty", "Tz", "k1", "k2")
+
+#: Unit of each parameter (the rotation vector ``w`` is in radians).
+PARAMETER_UNITS = {"fx": "px", "fy": "px", "ox": "px", "oy": "px", "w1": "rad", "w2": "rad",
+                   "w3": "rad", "Tx": "mm", "Ty": "mm", "Tz": "mm", "k1": "", "k2": ""}
+
+#: Relative size of the rounding noise in a computed cost (a sum of 2N squares).
+_ROUNDING = 1e-13
+
+#: Refinement needs at least this many point pairs (2N equations >= the 12 unknowns of radial=2).
+MIN_POINTS = 6
+
+
+# --------------------------------------------------------------------------------- checking
+
+
+def _check_radial(radial):
+    if isinstance(radial, bool) or not isinstance(radial, numbers.Integral) \
+            or radial not in (0, 1, 2):
+        raise ValueError(f"radial must be 0, 1 or 2 (the number of radial distortion terms "
+                         f"k1, k2 to estimate); got {radial!r}")
+    return int(radial)
+
+
+def parameter_names(radial=0):
+    """Names of the refined parameters: the ten of the chapter, then ``k1`` (and ``k2``).
+
+    Parameters
+    ----------
+    radial : {0, 1, 2}
+
+    Returns
+    -------
+    tuple of str
+    """
+    return PARAMETER_NAMES[:10 + _check_radial(radial)]
+
+
+def _start_camera(calibration):
+    if isinstance(calibration, Calibration):
+        return calibration.camera, calibration.method
+    if isinstance(calibration, Camera):
+        return calibration, "camera"
+    raise TypeError(f"calibration must be a calibkit Calibration (e.g. from calibrate_direct or "
+                    f"calibrate_projection) or a Camera to start from; got "
+                    f"{type(calibration).__name__}")
+
+
+# ------------------------------------------------------------------------- rotation helpers
+
+
+def _skew(v):
+    """Cross-product matrices ``[v]_x`` of vectors ``v`` (..., 3) -> (..., 3, 3)."""
+    v = np.asarray(v, dtype=float)
+    out = np.zeros(v.shape[:-1] + (3, 3))
+    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
+    return out
+
+
+def left_jacobian(w):
+    r"""The left Jacobian :math:`J_l(w)` of SO(3) (module notes), for one or many ``w`` (..., 3).
+
+    :math:`\exp([w + \delta]_\times) \approx \exp([J_l(w)\delta]_\times) \exp([w]_\times)`, so a
+    change :math:`\delta` of the rotation vector turns the rotation by :math:`J_l(w) \delta`.
+    Near :math:`\theta = 0` the series :math:`I + [w]_\times/2 + [w]_\times^2/6` is used.
+    """
+    w = np.asarray(w, dtype=float)
+    theta = np.linalg.norm(w, axis=-1)[..., None, None]
+    K = _skew(w)
+    small = theta < 1e-5
+    t = np.where(small, 1.0, theta)
+    a = np.where(small, 0.5 - theta**2 / 24, (1 - np.cos(t)) / t**2)
+    b = np.where(small, 1 / 6 - theta**2 / 120, (t - np.sin(t)) / t**3)
+    return np.eye(3) + a * K + b * (K @ K)
+
+
+def _exp(w):
+    """Rotation matrices of rotation vectors (..., 3)."""
+    w = np.asarray(w, dtype=float)
+    return Rotation.from_rotvec(w.reshape(-1, 3)).as_matrix().reshape(w.shape[:-1] + (3, 3))
+
+
+# ------------------------------------------------------------------------- the model itself
+
+
+def _project(fx, fy, ox, oy, R, T, k1, k2, world, radial, jacobian=True):
+    """Batched projection and its Jacobian.
+
+    All camera arguments carry a leading batch axis B (scalars per trial as (B,), R (B, 3, 3),
+    T (B, 3)); ``world`` is (N, 3) or (B, N, 3).  Returns pixels (B, N, 2) and, if asked, the
+    Jacobian (B, N, 2, 10 + radial) of the pixels with respect to
+    ``(fx, fy, ox, oy, w, T, k1[, k2])``, where ``w`` is a *left* perturbation
+    ``R -> exp([w]_x) R`` at ``w = 0``.  Also returns the depths Z (B, N).
+    """
+    q = np.einsum("bij,nj->bni" if world.ndim == 2 else "bij,bnj->bni", R, world)  # R P_w
+    P = q + T[:, None, :]
+    X, Y, Z = P[..., 0], P[..., 1], P[..., 2]
+    a, b = X / Z, Y / Z
+    r2 = a * a + b * b
+    k1_, k2_ = k1[:, None], k2[:, None]
+    d = 1 + r2 * (k1_ + k2_ * r2)
+    fx_, fy_ = fx[:, None], fy[:, None]
+    pix = np.stack([ox[:, None] - fx_ * a * d, oy[:, None] - fy_ * b * d], axis=-1)
+    if not jacobian:
+        return pix, None, Z
+    B, N = Z.shape
+    p = 10 + radial
+    J = np.zeros((B, N, 2, p))
+    J[..., 0, 0] = -a * d
+    J[..., 1, 1] = -b * d
+    J[..., 0, 2] = 1.0
+    J[..., 1, 3] = 1.0
+    # pixels with respect to (a, b)
+    dd = 2 * (k1_ + 2 * k2_ * r2)                        # d(d)/d(r2) * 2
+    du_da = -fx_ * (d + a * a * dd)
+    du_db = -fx_ * a * b * dd
+    dv_da = -fy_ * a * b * dd
+    dv_db = -fy_ * (d + b * b * dd)
+    # (a, b) with respect to P = (X, Y, Z)
+    iz = 1 / Z
+    dP = np.zeros((B, N, 2, 3))                          # d(u, v)/dP
+    dP[..., 0, 0] = du_da * iz
+    dP[..., 0, 1] = du_db * iz
+    dP[..., 0, 2] = -(du_da * a + du_db * b) * iz
+    dP[..., 1, 0] = dv_da * iz
+    dP[..., 1, 1] = dv_db * iz
+    dP[..., 1, 2] = -(dv_da * a + dv_db * b) * iz
+    # P with respect to w (left perturbation at w = 0): -[R P_w]_x
+    # -dP [q]_x = q x dP (row by row), written out
+    q0, q1, q2 = q[..., 0, None], q[..., 1, None], q[..., 2, None]
+    d0, d1, d2 = dP[..., 0], dP[..., 1], dP[..., 2]
+    J[..., 4] = q1 * d2 - q2 * d1
+    J[..., 5] = q2 * d0 - q0 * d2
+    J[..., 6] = q0 * d1 - q1 * d0
+    J[..., 7:10] = dP
+    if radial >= 1:
+        J[..., 0, 10] = -fx_ * a * r2
+        J[..., 1, 10] = -fy_ * b * r2
+    if radial >= 2:
+        J[..., 0, 11] = -fx_ * a * r2 * r2
+        J[..., 1, 11] = -fy_ * b * r2 * r2
+    return pix, J, Z
+
+
+def _camera_arrays(camera):
+    """One camera as the batched arrays :func:`_project` takes (B = 1)."""
+    one = lambda v: np.array([float(v)])  # noqa: E731
+    return (one(camera.fx), one(camera.fy), one(camera.ox), one(camera.oy), camera.R[None],
+            camera.T[None], one(camera.k1), one(camera.k2))
+
+
+def reprojection_residuals(camera, world, image):
+    r"""Measured minus predicted image points, flattened to :math:`(x_1, y_1, x_2, \dots)`.
+
+    Parameters
+    ----------
+    camera : Camera
+    world : (N, 3) array_like
+    image : (N, 2) array_like
+
+    Returns
+    -------
+    (2N,) ndarray
+        ``image - camera.project(world)``, row by row; its squared norm divided by N is the
+        squared reprojection RMS.
+    """
+    world, image = as_pairs(world, image, min_points=1, method="reprojection")
+    return (image - camera.project(world)).ravel()
+
+
+def reprojection_jacobian(camera, world, radial=0):
+    r"""Jacobian of the predicted image points with respect to the parameters, at ``camera``.
+
+    Rows are :math:`(x_1, y_1, x_2, y_2, \dots)`, columns :func:`parameter_names` ``(radial)``;
+    the rotation columns are a small turn ``w`` about the camera's axes at ``w = 0``,
+    :math:`R \to \exp([w]_\times) R`, so :math:`\partial P / \partial w = -[R P_w]_\times`.
+    Row :math:`2i` holds, for instance (no distortion),
+    :math:`\partial x_i / \partial f_x = -X_i/Z_i` and :math:`\partial x_i / \partial o_x = 1`.
+
+    Parameters
+    ----------
+    camera : Camera
+        Where to evaluate it; its ``k1, k2`` are used in the model whatever ``radial`` is.
+    world : (N, 3) array_like
+    radial : {0, 1, 2}
+        How many distortion columns (``k1``, ``k2``) to include.
+
+    Returns
+    -------
+    (2N, 10 + radial) ndarray
+        Derivatives of the *predicted* points (the residual ``image - predicted`` has the
+        opposite sign).
+    """
+    radial = _check_radial(radial)
+    from ._validate import as_points
+    world = as_points(world, "world", 3)
+    _, J, Z = _project(*_camera_arrays(camera), world, radial)
+    if np.any(Z <= 0):
+        raise ValueError(f"{int(np.sum(Z <= 0))} of {Z.size} points are not in front of the "
+                         f"camera (Z <= 0); the Jacobian is undefined there")
+    return J[0].reshape(2 * len(world), 10 + radial)
+
+
+# ------------------------------------------------------------------------------ refinement
+
+
+def _unpack(x, R0, k_fixed, radial):
+    fx, fy, ox, oy = x[:4]
+    R = _exp(x[4:7]) @ R0
+    T = x[7:10]
+    k1 = x[10] if radial >= 1 else k_fixed[0]
+    k2 = x[11] if radial >= 2 else k_fixed[1]
+    return fx, fy, ox, oy, R, T, k1, k2
+
+
+def refine(calibration, world, image, radial=0, *, ftol=1e-15, xtol=1e-15, gtol=1e-15,
+           max_nfev=1000, polish=True):
+    r"""Refine a calibration by minimising the reprojection error (nonlinear least squares).
+
+    Minimises :math:`\sum_i \|x_i - \pi(p; P_i)\|^2` over ``fx, fy, ox, oy``, the rotation
+    (a rotation vector relative to the starting ``R``), ``T`` and ``radial`` distortion terms,
+    with :func:`scipy.optimize.least_squares` (MINPACK's Levenberg-Marquardt) and the analytic
+    Jacobian of :func:`reprojection_jacobian` (exact for any rotation vector; see the module
+    notes).  It reaches the same minimum as ``cv2.calibrateCamera`` with
+    ``CALIB_USE_INTRINSIC_GUESS | CALIB_ZERO_TANGENT_DIST | CALIB_FIX_K3`` (plus ``CALIB_FIX_K2``
+    for ``radial=1``, and ``CALIB_FIX_K1 | CALIB_FIX_K2`` for ``radial=0``).
+
+    Parameters
+    ----------
+    calibration : Calibration or Camera
+        The starting estimate, e.g. from :func:`calibkit.calibrate_projection` or
+        :func:`calibkit.calibrate_direct`.
+    world : (N, 3) array_like
+        At least 6 non-coplanar control points (mm).
+    image : (N, 2) array_like
+        Their measured images (pixels).
+    radial : {0, 1, 2}
+        Number of radial distortion terms to estimate: none (the chapter's pinhole model),
+        ``k1``, or ``k1, k2``.  Terms that are not estimated keep the starting camera's values
+        (0 for a linear start), as OpenCV's ``CALIB_FIX_K*`` flags do.
+    ftol, xtol, gtol : float
+        Termination tolerances of ``least_squares`` (tight by default: the minimum is wanted to
+        many digits, and each evaluation is cheap).
+    max_nfev : int
+        Largest number of function evaluations.
+    polish : bool
+        Finish with Gauss-Newton steps until the step is negligible (default).  MINPACK stops
+        once rounding in the cost hides further progress, about 1e-8 (relative) from the
+        minimum; the Gauss-Newton steps follow the gradient to the stationary point itself.
+
+    Returns
+    -------
+    Calibration
+        ``method="refined"``; ``rms`` and ``residuals`` (measured minus predicted) at the
+        minimum.  ``singular_values`` are those of the Jacobian at the minimum with each column
+        scaled to unit length (so they do not depend on the units of the parameters), and
+        ``condition_number`` is :math:`\sigma_1/\sigma_p` of it: large values mean strongly
+        correlated parameters.  ``info`` holds ``parameter_names``, ``parameters`` (the values;
+        the rotation vector is 0 because the Jacobian is taken about the final ``R``),
+        ``jacobian`` ((2N, p), derivatives of the predicted points, for
+        :mod:`calibkit.uncertainty`), ``radial``, ``start`` (the starting method),
+        ``start_rms``, ``nfev``, ``njev``, ``status``, ``message``, ``cost`` (of ``least_squares``,
+        half the sum of squares) and ``polish_steps``.
+
+    Raises
+    ------
+    TypeError
+        If ``calibration`` is neither a Calibration nor a Camera.
+    ValueError
+        Bad shapes, mismatched counts, non-finite values, fewer than 6 points, ``radial`` not in
+        {0, 1, 2}, or control points behind the starting camera.
+    DegenerateConfigurationError
+        Coplanar or collinear control points (one view of a plane does not determine the ten
+        parameters).
+    CalibrationError
+        If the optimiser ends with points behind the camera or a non-positive focal length.
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> image = cam.project(cube.points)
+    >>> start = ck.calibrate_direct(cube.points, image, (250.0, 260.0))   # a wrong centre
+    >>> refined = ck.refine(start, cube.points, image)
+    >>> bool(refined.rms < 1e-6), round(refined.camera.ox, 3)
+    (True, 256.0)
+    """
+    camera0, start_method = _start_camera(calibration)
+    radial = _check_radial(radial)
+    world, image = as_pairs(world, image, min_points=MIN_POINTS, method="refinement")
+    check_not_flat(world)
+    depths = camera0.depths(world)
+    if np.any(depths <= 0):
+        raise ValueError(f"{int(np.sum(depths <= 0))} of {len(world)} control points are behind "
+                         f"the starting camera (Z <= 0); start from a calibration of these data")
+    R0 = camera0.R.copy()
+    k_fixed = (camera0.k1, camera0.k2)
+    x0 = np.array([camera0.fx, camera0.fy, camera0.ox, camera0.oy, 0.0, 0.0, 0.0,
+                   *camera0.T, camera0.k1, camera0.k2][:10 + radial])
+    n = len(world)
+
+    def model(x):
+        fx, fy, ox, oy, R, T, k1, k2 = _unpack(x, R0, k_fixed, radial)
+        one = lambda v: np.array([v])  # noqa: E731
+        return _project(one(fx), one(fy), one(ox), one(oy), R[None], T[None], one(k1), one(k2),
+                        world, radial)
+
+    def fun(x):
+        pix, _, _ = model(x)
+        return (pix[0] - image).ravel()
+
+    def jac(x):
+        _, J, _ = model(x)
+        J = J[0].reshape(2 * n, 10 + radial)
+        J[:, 4:7] = J[:, 4:7] @ left_jacobian(x[4:7])
+        return J
+
+    result = least_squares(fun, x0, jac=jac, method="lm", x_scale="jac", ftol=ftol, xtol=xtol,
+                           gtol=gtol, max_nfev=max_nfev)
+    fx, fy, ox, oy, R, T, k1, k2 = _unpack(result.x, R0, k_fixed, radial)
+    if polish and fx > 0 and fy > 0:
+        fx, fy, ox, oy, R, T, k1, k2, polish_steps = _polish(
+            (fx, fy, ox, oy, R, T, k1, k2), world, image, radial)
+    else:
+        polish_steps = 0
+    if fx <= 0 or fy <= 0:
+        raise CalibrationError(f"refinement ended with a non-positive focal length (fx = "
+                               f"{fx:.4g}, fy = {fy:.4g}); start from a better estimate")
+    R = _check_rotation(R)
+    camera = Camera(fx, fy, ox, oy, R, T, k1, k2)
+    depths = camera.depths(world)
+    if np.any(depths <= 0):
+        raise CalibrationError(f"refinement ended with {int(np.sum(depths <= 0))} of {n} control "
+                               f"points behind the camera (Z <= 0)")
+    return _calibration(camera, world, image, radial, start=start_method,
+                        start_rms=_rms(image - camera0.project(world)), nfev=int(result.nfev),
+                        njev=int(result.njev) if result.njev is not None else None,
+                        status=int(result.status), message=str(result.message),
+                        cost=float(result.cost), polish_steps=polish_steps)
+
+
+def _polish(params, world, image, radial, max_steps=30, xtol=1e-12):
+    r"""Gauss-Newton steps from a least-squares result until the step is negligible.
+
+    MINPACK stops when a trial step no longer lowers the *computed* cost, which rounding
+    decides once the parameters are within about 1e-8 (relative) of the minimum.  Plain
+    Gauss-Newton steps, :math:`\delta = -J^+ r`, use the gradient instead and converge to the
+    stationary point itself (linearly, at a rate set by the residuals).  A step is kept unless it
+    raises the cost beyond rounding.
+    """
+    fx, fy, ox, oy, R, T, k1, k2 = params
+    one = lambda v: np.array([float(v)])  # noqa: E731
+    n, p = len(world), 10 + radial
+
+    def evaluate(fx, fy, ox, oy, R, T, k1, k2):
+        pix, J, Z = _project(one(fx), one(fy), one(ox), one(oy), R[None], T[None], one(k1),
+                             one(k2), world, radial)
+        return (pix[0] - image).ravel(), J[0].reshape(2 * n, p), np.all(Z > 0)
+
+    r, J, _ = evaluate(fx, fy, ox, oy, R, T, k1, k2)
+    cost = r @ r
+    for step in range(max_steps):
+        scale = np.linalg.norm(J, axis=0)
+        scale = np.where(scale > 0, scale, 1.0)
+        delta = -np.linalg.lstsq(J / scale, r, rcond=None)[0] / scale
+        new = (fx + delta[0], fy + delta[1], ox + delta[2], oy + delta[3],
+               _exp(delta[4:7]) @ R, T + delta[7:10],
+               k1 + delta[10] if radial >= 1 else k1, k2 + delta[11] if radial >= 2 else k2)
+        r_new, J_new, in_front = evaluate(*new)
+        cost_new = r_new @ r_new
+        if not in_front or new[0] <= 0 or new[1] <= 0 or cost_new > cost * (1 + _ROUNDING):
+            return fx, fy, ox, oy, R, T, k1, k2, step
+        fx, fy, ox, oy, R, T, k1, k2 = new
+        r, J, cost = r_new, J_new, cost_new
+        x = np.array([fx, fy, ox, oy, 0, 0, 0, *T, k1, k2][:p])
+        if np.linalg.norm(delta * scale) <= xtol * (np.linalg.norm(x * scale) + xtol):
+            return fx, fy, ox, oy, R, T, k1, k2, step + 1
+    return fx, fy, ox, oy, R, T, k1, k2, max_steps
+
+
+def _rms(residuals):
+    return float(np.sqrt(np.mean(np.sum(residuals**2, axis=-1))))
+
+
+def _calibration(camera, world, image, radial, **info):
+    """A ``method="refined"`` Calibration with the Jacobian at ``camera`` in its info."""
+    J = reprojection_jacobian(camera, world, radial)
+    norms = np.linalg.norm(J, axis=0)
+    s = np.linalg.svd(J / np.where(norms > 0, norms, 1.0), compute_uv=False)
+    cond = float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
+    residuals = image - camera.project(world)
+    names = parameter_names(radial)
+    values = np.array([camera.fx, camera.fy, camera.ox, camera.oy, 0.0, 0.0, 0.0, *camera.T,
+                       camera.k1, camera.k2][:len(names)])
+    from types import MappingProxyType
+    return Calibration(camera=camera, rms=_rms(residuals), residuals=residuals,
+                       singular_values=s, condition_number=cond, method="refined",
+                       info=MappingProxyType(dict(parameter_names=names, parameters=values,
+                                                  jacobian=J, radial=radial, **info)))
+
+
+# ---------------------------------------------------------------------- batched refinement
+
+
+def _as_images(images):
+    images = np.asarray(images, dtype=float)
+    if images.ndim != 3 or images.shape[2] != 2:
+        raise ValueError(f"images must have shape (trials, N, 2): one (N, 2) set of image points "
+                         f"(x, y) per trial; got shape {images.shape}")
+    if not np.all(np.isfinite(images)):
+        bad = int(np.count_nonzero(~np.isfinite(images).all(axis=(1, 2))))
+        raise ValueError(f"images contains non-finite values (NaN or inf) in {bad} trial(s)")
+    return images
+
+
+def _as_world(world, trials, n):
+    world = np.asarray(world, dtype=float)
+    if world.shape not in ((n, 3), (trials, n, 3)):
+        raise ValueError(f"world must have shape (N, 3) (shared by every trial) or "
+                         f"(trials, N, 3) = ({trials}, {n}, 3) to match images; got shape "
+                         f"{world.shape}")
+    if not np.all(np.isfinite(world)):
+        raise ValueError("world contains non-finite values (NaN or inf)")
+    return world
+
+
+_BATCH_KEYS = ("fx", "fy", "ox", "oy", "R", "T")
+
+
+def _start_arrays(start, trials, world, images):
+    """Stacked starting parameters from Cameras, Calibrations or a dict of arrays."""
+    if start is None:
+        start = batched_projection_start(world, images)
+    if isinstance(start, Camera | Calibration):
+        start = [start] * trials
+    if isinstance(start, dict):
+        missing = [k for k in _BATCH_KEYS if k not in start]
+        if missing:
+            raise ValueError(f"cameras_or_params is a dict but lacks {missing}; it needs stacked "
+                             f"fx, fy, ox, oy (trials,), R (trials, 3, 3), T (trials, 3) and "
+                             f"optionally k1, k2 (trials,)")
+        out = {}
+        for key, shape in (("fx", (trials,)), ("fy", (trials,)), ("ox", (trials,)),
+                           ("oy", (trials,)), ("R", (trials, 3, 3)), ("T", (trials, 3)),
+                           ("k1", (trials,)), ("k2", (trials,))):
+            value = np.asarray(start.get(key, np.zeros(trials)), dtype=float)
+            if value.shape != shape:
+                raise ValueError(f"cameras_or_params[{key!r}] must have shape {shape} (one per "
+                                 f"trial); got shape {value.shape}")
+            if not np.all(np.isfinite(value)):
+                raise ValueError(f"cameras_or_params[{key!r}] contains non-finite values")
+            out[key] = value.copy()
+        err = np.abs(np.einsum("bji,bjk->bik", out["R"], out["R"]) - np.eye(3)).max(axis=(1, 2))
+        if np.any(err > 1e-6) or np.any(np.linalg.det(out["R"]) < 0):
+            bad = int(np.flatnonzero((err > 1e-6) | (np.linalg.det(out["R"]) < 0))[0])
+            raise ValueError(f"cameras_or_params['R'][{bad}] is not a proper rotation matrix")
+        if np.any(out["fx"] <= 0) or np.any(out["fy"] <= 0):
+            raise ValueError("cameras_or_params: fx and fy must be positive in every trial")
+        return out
+    try:
+        cams = [_start_camera(c)[0] for c in start]
+    except TypeError as error:
+        raise TypeError(f"cameras_or_params must be a Camera, a sequence of Cameras or "
+                        f"Calibrations (one per trial), a dict of stacked arrays, or None; "
+                        f"{error}") from None
+    if len(cams) != trials:
+        raise ValueError(f"cameras_or_params holds {len(cams)} cameras; images has {trials} "
+                         f"trials")
+    return {"fx": np.array([c.fx for c in cams]), "fy": np.array([c.fy for c in cams]),
+            "ox": np.array([c.ox for c in cams]), "oy": np.array([c.oy for c in cams]),
+            "R": np.array([c.R for c in cams]), "T": np.array([c.T for c in cams]),
+            "k1": np.array([c.k1 for c in cams]), "k2": np.array([c.k2 for c in cams])}
+
+
+def _batch_residuals(s, world, images, radial, jacobian):
+    pix, J, Z = _project(s["fx"], s["fy"], s["ox"], s["oy"], s["R"], s["T"], s["k1"], s["k2"],
+                         world, radial, jacobian)
+    r = pix - images
+    bad = np.any(Z <= 0, axis=1)
+    return r, J, bad
+
+
+def _step(s, delta, radial):
+    new = {k: v.copy() for k, v in s.items()}
+    new["fx"] = s["fx"] + delta[:, 0]
+    new["fy"] = s["fy"] + delta[:, 1]
+    new["ox"] = s["ox"] + delta[:, 2]
+    new["oy"] = s["oy"] + delta[:, 3]
+    new["R"] = _exp(delta[:, 4:7]) @ s["R"]
+    new["T"] = s["T"] + delta[:, 7:10]
+    if radial >= 1:
+        new["k1"] = s["k1"] + delta[:, 10]
+    if radial >= 2:
+        new["k2"] = s["k2"] + delta[:, 11]
+    return new
+
+
+def refine_batch(cameras_or_params, world, images, radial=0, *, max_iterations=100,
+                 xtol=1e-10):
+    r"""Refine many calibrations at once: Levenberg-Marquardt on stacked arrays.
+
+    The same minimisation as :func:`refine`, for ``trials`` data sets at a time, with no Python
+    loop over the trials: the Jacobians are one (trials, 2N, p) array, the normal equations
+    :math:`(J^T J + \lambda\, \mathrm{diag}(J^T J))\, \delta = -J^T r` are solved for all trials
+    by one batched ``numpy.linalg.solve``, and each trial keeps its own damping
+    :math:`\lambda` (divided by 3 after a successful step, multiplied by 4 after a failed one).
+    The rotation is re-linearised at every step (:math:`R \leftarrow \exp([\delta_w]_\times) R`).
+    Once the decrease the linear model predicts is below the rounding of the cost, steps are
+    taken unless the cost grows beyond rounding (they are then Gauss-Newton steps, which follow
+    the gradient).  A trial stops when an accepted step is below ``xtol`` relative to the
+    parameters, each scaled by the norm of its Jacobian column.
+
+    Parameters
+    ----------
+    cameras_or_params : Camera, Calibration, sequence of them, dict, or None
+        Starting estimates: one per trial (a sequence, or a dict of stacked arrays ``fx, fy, ox,
+        oy`` (trials,), ``R`` (trials, 3, 3), ``T`` (trials, 3), optionally ``k1, k2`` -- e.g. the
+        output of this function), one shared by all trials, or ``None`` for the projection
+        matrix method of every trial (:func:`batched_projection_start`).
+    world : (N, 3) or (trials, N, 3) array_like
+        Control points, shared by all trials or one set per trial.
+    images : (trials, N, 2) array_like
+        Measured image points of each trial.
+    radial : {0, 1, 2}
+        Distortion terms to estimate, as for :func:`refine` (others keep the starting values).
+    max_iterations : int
+        Largest number of LM iterations.
+    xtol : float
+        Termination tolerance (see above).
+
+    Returns
+    -------
+    dict
+        Stacked results: ``fx, fy, ox, oy, k1, k2, rms`` (trials,), ``R`` (trials, 3, 3),
+        ``T`` (trials, 3), ``converged`` (trials,) bool, ``iterations`` (trials,) int.
+
+    Raises
+    ------
+    ValueError
+        Bad shapes, non-finite values, fewer than 6 points, ``radial`` not in {0, 1, 2}, a
+        starting ``R`` that is not a rotation, or control points behind a starting camera.
+    """
+    radial = _check_radial(radial)
+    images = _as_images(images)
+    trials, n = images.shape[:2]
+    if n < MIN_POINTS:
+        raise ValueError(f"the refinement needs at least {MIN_POINTS} point pairs; images has "
+                         f"{n} per trial")
+    world = _as_world(world, trials, n)
+    s = _start_arrays(cameras_or_params, trials, world, images)
+    p = 10 + radial
+    r, J, bad = _batch_residuals(s, world, images, radial, True)
+    if np.any(bad):
+        raise ValueError(f"control points are behind the starting camera (Z <= 0) in "
+                         f"{int(bad.sum())} of {trials} trial(s), first trial "
+                         f"{int(np.flatnonzero(bad)[0])}")
+    cost = np.sum(r**2, axis=(1, 2))
+    lam = np.full(trials, 1e-4)
+    active = np.ones(trials, dtype=bool)
+    iterations = np.zeros(trials, dtype=int)
+    idx = np.arange(p)
+    for _ in range(max_iterations):
+        if not active.any():
+            break
+        a = np.flatnonzero(active)
+        Ja = J[a].reshape(len(a), 2 * n, p)
+        ra = r[a].reshape(len(a), 2 * n)
+        H = np.matmul(Ja.transpose(0, 2, 1), Ja)
+        g = np.matmul(Ja.transpose(0, 2, 1), ra[..., None])[..., 0]
+        diag = H[:, idx, idx].copy()
+        diag = np.where(diag > 0, diag, 1.0)
+        A = H.copy()
+        A[:, idx, idx] += lam[a, None] * diag
+        delta = -np.linalg.solve(A, g[..., None])[..., 0]
+        # reduction of the cost the linear model predicts for this step
+        predicted = -(2 * np.sum(delta * g, axis=1) + np.einsum("bi,bij,bj->b", delta, H, delta))
+        sa = {k: v[a] for k, v in s.items()}
+        trial = _step(sa, delta, radial)
+        wa = world if world.ndim == 2 else world[a]
+        r_new, J_new, bad_new = _batch_residuals(trial, wa, images[a], radial, True)
+        cost_new = np.sum(r_new**2, axis=(1, 2))
+        # Near the minimum the decrease the linear model predicts falls below what rounding
+        # lets the cost resolve ("flat"); then the step is a plain Gauss-Newton step, taken
+        # unless the cost grows beyond rounding, and iterations go on until the step is tiny.
+        flat = predicted <= _ROUNDING * cost[a]
+        grew = cost_new > cost[a] * (1 + np.where(flat, _ROUNDING, 0.0))
+        ok = ~grew & ~bad_new & (trial["fx"] > 0) & (trial["fy"] > 0)
+        iterations[a] += 1
+        # convergence: a step that is tiny relative to the parameters, each parameter scaled by
+        # the norm of its Jacobian column (the scaling MINPACK uses)
+        scale = np.sqrt(diag)
+        x_scaled = np.column_stack([sa["fx"], sa["fy"], sa["ox"], sa["oy"],
+                                    np.zeros((len(a), 3)), sa["T"], sa["k1"],
+                                    sa["k2"]])[:, :p] * scale
+        step_small = np.linalg.norm(delta * scale, axis=1) <= xtol * (
+            np.linalg.norm(x_scaled, axis=1) + xtol)
+        acc = a[ok]
+        for k in s:
+            s[k][acc] = trial[k][ok]
+        r[acc], J[acc], cost[acc] = r_new[ok], J_new[ok], cost_new[ok]
+        lam[acc] = np.maximum(lam[acc] / 10, 1e-12)
+        rej = a[~ok]
+        lam[rej] = lam[rej] * 10
+        done = (step_small & ok) | (lam[a] > 1e16)
+        active[a[done]] = False
+    converged = ~active
+    out = {k: v for k, v in s.items()}
+    out["rms"] = np.sqrt(cost / n)
+    out["converged"] = converged
+    out["iterations"] = iterations
+    return out
+
+
+# ---------------------------------------------------------------- batched linear start
+
+
+def batched_projection_start(world, images, normalize=True):
+    r"""The projection matrix method (§3) for many trials at once.
+
+    The same estimate as :func:`calibkit.calibrate_projection` per trial (SVD of eq. 33, by
+    default after Hartley-normalising both point sets, then the decomposition of §3.2),
+    computed with batched ``numpy.linalg.svd``; used as the start of :func:`refine_batch` when
+    none is given.
+
+    Parameters
+    ----------
+    world : (N, 3) or (trials, N, 3) array_like
+    images : (trials, N, 2) array_like
+    normalize : bool
+        Hartley normalisation, as for :func:`calibkit.calibrate_projection`.
+
+    Returns
+    -------
+    dict
+        Stacked ``fx, fy, ox, oy`` (trials,), ``R`` (trials, 3, 3), ``T`` (trials, 3), and
+        ``k1 = k2 = 0``.
+
+    Raises
+    ------
+    CalibrationError
+        If a trial's estimate is not a camera (a singular M or ``f^2 <= 0``).
+    """
+    images = _as_images(images)
+    trials, n = images.shape[:2]
+    world = _as_world(world, trials, n)
+    W = np.broadcast_to(world, (trials, n, 3))
+
+    def normalizer(pts):
+        mean = pts.mean(axis=1)
+        rms = np.sqrt(np.mean(np.sum((pts - mean[:, None]) ** 2, axis=2), axis=1))
+        d = pts.shape[2]
+        k = np.sqrt(d) / rms
+        H = np.zeros((len(pts), d + 1, d + 1))
+        H[:, np.arange(d), np.arange(d)] = k[:, None]
+        H[:, :d, d] = -k[:, None] * mean
+        H[:, d, d] = 1
+        return H
+
+    if normalize:
+        Hw, Hi = normalizer(W), normalizer(images)
+        w = W * Hw[:, None, 0, 0, None] + Hw[:, None, :3, 3]
+        x = images * Hi[:, None, 0, 0, None] + Hi[:, None, :2, 2]
+    else:
+        w, x = W, images
+    Ph = np.concatenate([w, np.ones((trials, n, 1))], axis=2)
+    A = np.zeros((trials, n, 2, 12))
+    A[:, :, 0, 0:4] = Ph
+    A[:, :, 1, 4:8] = Ph
+    A[:, :, 0, 8:12] = -x[..., :1] * Ph
+    A[:, :, 1, 8:12] = -x[..., 1:] * Ph
+    _, _, Vt = np.linalg.svd(A.reshape(trials, 2 * n, 12), full_matrices=False)
+    M = Vt[:, -1].reshape(trials, 3, 4)
+    if normalize:
+        M = np.linalg.solve(Hi, M @ Hw)
+    Q = M[:, :, :3]
+    det = np.linalg.det(Q)
+    norm = np.linalg.norm(Q[:, 2], axis=1)
+    if np.any(det == 0) or np.any(norm == 0):
+        raise CalibrationError("a trial's projection matrix has a singular left 3 x 3 block")
+    M = M * (np.sign(det) / norm)[:, None, None]
+    q1, q2, q3 = M[:, 0, :3], M[:, 1, :3], M[:, 2, :3]
+    Tz = M[:, 2, 3]
+    ox, oy = np.sum(q1 * q3, axis=1), np.sum(q2 * q3, axis=1)
+    fx2, fy2 = np.sum(q1 * q1, axis=1) - ox**2, np.sum(q2 * q2, axis=1) - oy**2
+    if np.any(fx2 <= 0) or np.any(fy2 <= 0):
+        raise CalibrationError(f"f^2 <= 0 in {int(np.sum((fx2 <= 0) | (fy2 <= 0)))} trial(s): "
+                               f"the estimated M is not the matrix of a camera")
+    fx, fy = np.sqrt(fx2), np.sqrt(fy2)
+    Rm = np.stack([(ox[:, None] * q3 - q1) / fx[:, None], (oy[:, None] * q3 - q2) / fy[:, None],
+                   q3], axis=1)
+    U, _, Vt = np.linalg.svd(Rm)
+    R = U @ Vt
+    if np.any(np.linalg.det(R) < 0):
+        raise CalibrationError(f"the rotation estimate is a reflection in "
+                               f"{int(np.sum(np.linalg.det(R) < 0))} trial(s)")
+    Tx, Ty = (ox * Tz - M[:, 0, 3]) / fx, (oy * Tz - M[:, 1, 3]) / fy
+    zeros = np.zeros(trials)
+    return {"fx": fx, "fy": fy, "ox": ox, "oy": oy, "R": R,
+            "T": np.column_stack([Tx, Ty, Tz]), "k1": zeros, "k2": zeros.copy()}

@@ -1,0 +1,499 @@
+# %% [markdown]
+# # 03 — From the vector v to the camera: scale, sign and the remaining parameters
+#
+# Notebook 02 ended with a unit vector $\bar v$ that solves $A v = 0$. It holds the camera,
+# but scrambled: eight numbers, multiplied by an unknown factor, in which a rotation, a
+# translation and the aspect ratio are mixed together (eq. 5). This notebook unscrambles it,
+# one physical fact at a time, and so finishes the direct parameter method of §2.6.1.
+#
+# **You will learn to**
+#
+# - read the scale $|\gamma|$ and the aspect ratio $\alpha$ off $\bar v$ with the unit length of
+#   a rotation's rows (eq. 22-24);
+# - recover the first two rows of $R$ and $T_x, T_y$, all up to one common sign $s$ (eq. 25);
+# - decide that sign by letting every point vote, using $Z > 0$ and $f_x > 0$ (§2.4.3);
+# - complete $R$ with a vector product and make it exactly orthogonal with the SVD (§2.4.4);
+# - find $T_z$ and $f_x$ by least squares (eq. 28-29), and run the complete method against the
+#   ground truth;
+# - see what happens to all of this when the image centre you assume is wrong (§5.2 c.ii).
+#
+# **You need** notebooks 00 (the camera model and its signs), 01 (the SVD) and 02 (the system
+# $A v = 0$ of eq. 4-6).
+
+# %%
+# %matplotlib inline
+import ipywidgets as widgets
+import matplotlib.pyplot as plt
+import numpy as np
+
+import calibkit as ck
+
+ck.plotting.use_style()
+np.set_printoptions(precision=4, suppress=True)
+
+# %% [markdown]
+# ## 1. Where notebook 02 left us
+#
+# We take the chapter's camera and cube, project the 32 control points, build $A$ with the
+# known image centre $(256, 256)$ and solve $A v = 0$ by SVD. The SVD hands back a unit vector,
+# but whether it hands back $\bar v$ or $-\bar v$ is up to the linear-algebra library. To get
+# the same numbers on every machine we pick the one whose largest entry is positive; nothing
+# below depends on that choice, as we will see.
+
+# %%
+camera = ck.chapter_camera()
+cube = ck.calibration_cube()
+world = cube.points
+image = camera.project(world)
+center = camera.center
+
+A = ck.direct_system(world, image, center)
+v, singular_values = ck.solve_homogeneous(A)
+if v[np.argmax(np.abs(v))] < 0:
+    v = -v
+print("v =", np.round(v, 6) + 0.0)
+print(f"sigma_8 / sigma_1 < 1e-9: {singular_values[-1] / singular_values[0] < 1e-9}")
+
+# %% [markdown]
+# Eq. (5) says what these eight numbers *should* be:
+# $(r_{21}, r_{22}, r_{23}, T_y, \alpha r_{11}, \alpha r_{12}, \alpha r_{13}, \alpha T_x)$. Our
+# $\bar v$ is that vector times some factor $\gamma$ (eq. 20). Since we know the true camera
+# here, we can check — a luxury a real calibration does not have.
+
+# %%
+R, T, alpha_true = camera.R, camera.T, camera.aspect_ratio
+v_eq5 = np.concatenate([R[1], [T[1]], alpha_true * R[0], [alpha_true * T[0]]])
+gamma = v @ v_eq5 / (v_eq5 @ v_eq5)          # the best factor between the two
+print("eq. (5) vector =", np.round(v_eq5, 3) + 0.0)
+print(f"gamma = {gamma:.6f}")
+print(f"v = gamma * (eq. 5 vector), max error < 1e-9: {np.abs(v - gamma * v_eq5).max() < 1e-9}")
+
+# %% [markdown]
+# So $\gamma \approx -0.001345$: tiny, because $\bar v$ has unit length while $T_y$ alone is
+# $-742$ mm, and negative, because of the sign the SVD happened to return. Our task is to find
+# $\gamma$ *without* knowing the camera, and then undo it.
+
+# %% [markdown]
+# ## 2. The scale $|\gamma|$ and the aspect ratio $\alpha$ (§2.4.1)
+#
+# The rows of a rotation matrix have unit length (eq. 21). The first three entries of
+# $\bar v$ are $\gamma (r_{21}, r_{22}, r_{23}) = \gamma R_2^T$, so their length is $|\gamma|$
+# (eq. 22). Entries five to seven are $\gamma\alpha R_1^T$, with length $\alpha|\gamma|$
+# (eq. 23). Dividing one by the other removes $\gamma$ (eq. 24):
+#
+# $$|\gamma| = \|(\bar v_1, \bar v_2, \bar v_3)\|, \qquad
+# \alpha = \frac{\|(\bar v_5, \bar v_6, \bar v_7)\|}{\|(\bar v_1, \bar v_2, \bar v_3)\|}.$$
+#
+# The fourth and eighth entries are translations; they play no part here.
+
+# %%
+gamma_abs = np.linalg.norm(v[:3])
+alpha = np.linalg.norm(v[4:7]) / gamma_abs
+print(f"|gamma| = {gamma_abs:.6f}   (|gamma| from the truth: {abs(gamma):.6f})")
+print(f"alpha   = {alpha:.6f}   (true f_x/f_y = {alpha_true:.6f})")
+
+# %% [markdown]
+# The aspect ratio comes out as 0.75 from nothing but the image and the cube. Mind which way
+# up it is. The chapter's pixels are wider than tall, $s_x = 8.8/512$ mm $= 17.2\,\mu m$ against
+# $s_y = 6.6/512$ mm $= 12.9\,\mu m$, so one millimetre on the sensor spans fewer pixels
+# across than down: $f_x = f/s_x < f_y = f/s_y$ and $\alpha = f_x/f_y = s_y/s_x = 0.75$. Its
+# reciprocal, 1.333, is the classic slip.
+
+# %% [markdown]
+# ## Exercise 1 — scale and aspect ratio (2 points)
+#
+# Write eq. (22) and (24) yourself. The grader hands you solution vectors of other cameras,
+# scaled by arbitrary factors, positive and negative (every multiple of $\bar v$ solves
+# $A v = 0$).
+
+# %% nbgrader={"grade": false, "grade_id": "nb03_scale_solution", "locked": false, "schema_version": 3, "solution": true}
+def scale_and_aspect_ratio_student(v):
+    """The scale |gamma| and the aspect ratio alpha from a solution of A v = 0 (eq. 22-24).
+
+    Parameters
+    ----------
+    v : (8,) ndarray
+        A nonzero solution of eq. (6): gamma * (r21, r22, r23, Ty, alpha r11, alpha r12,
+        alpha r13, alpha Tx) for an unknown gamma (any sign, any size).
+
+    Returns
+    -------
+    (gamma_abs, alpha) : a tuple of two floats
+        gamma_abs = ||(v1, v2, v3)|| >= 0 (eq. 22) and alpha = f_x / f_y =
+        ||(v5, v6, v7)|| / ||(v1, v2, v3)|| (eq. 24).  (v1 is v[0] in Python.)
+    """
+    ### BEGIN SOLUTION
+    gamma_abs = float(np.linalg.norm(v[:3]))
+    return gamma_abs, float(np.linalg.norm(v[4:7]) / gamma_abs)
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": true, "grade_id": "nb03_scale_check", "locked": true, "points": 2, "schema_version": 3, "solution": false}
+ck.exercises.nb03.check_scale(scale_and_aspect_ratio_student)
+### BEGIN HIDDEN TESTS
+ck.exercises.nb03.check_scale(scale_and_aspect_ratio_student, hidden=True)
+### END HIDDEN TESTS
+
+# %% [markdown]
+# ## 3. Two rows of $R$ and two components of $T$, up to a sign (§2.4.2)
+#
+# We know $|\gamma|$ but not the sign of $\gamma$. Write $\gamma = s|\gamma|$ with $s = \pm 1$
+# (eq. 25). Dividing $\bar v$ by $|\gamma|$, and entries five to eight also by $\alpha$, leaves
+# the two rows and the two translations, each multiplied by the same unknown $s$ (eq. 25a).
+# `ck.rows_up_to_sign` does exactly this; from here on the narrative uses calibkit's step
+# functions.
+
+# %%
+gamma_abs, alpha = ck.scale_and_aspect_ratio(v)
+sR1, sR2, sTx, sTy = ck.rows_up_to_sign(v, gamma_abs, alpha)
+print("s R1 =", np.round(sR1, 4) + 0.0, "   true R1 =", np.round(R[0], 4) + 0.0)
+print("s R2 =", np.round(sR2, 4) + 0.0, "   true R2 =", np.round(R[1], 4) + 0.0)
+print(f"s Tx = {sTx:9.3f} mm        true Tx = {T[0]:9.3f} mm")
+print(f"s Ty = {sTy:9.3f} mm        true Ty = {T[1]:9.3f} mm")
+
+# %% [markdown]
+# Every number has the right size and the wrong sign: here $s = -1$. Nothing in $A v = 0$ can
+# tell — $-\bar v$ solves it just as well. We need a fact about cameras that the homogeneous
+# system does not contain.
+
+# %% [markdown]
+# ## 4. The sign $s$ (§2.4.3)
+#
+# That fact is eq. (26): $x' = -f_x X / Z$. A point in front of the camera has $Z > 0$ and the
+# focal length is positive, so the camera coordinate $X$ and the image coordinate
+# $x' = x_{im} - o_x$ always have **opposite signs** (a point right of the image centre is to
+# the camera's left, the minus sign of notebook 00).
+#
+# So guess $s = +1$, compute $X = (sR_1) \cdot P_w + sT_x$ for a point, and compare with its
+# $x'$. Opposite signs: the guess was right. Same sign: $s = -1$. One point is enough on
+# perfect data. It is not enough on real data — more on that in a moment — so every point
+# votes, with its $x$ coordinate and also with its $y$ coordinate ($y'$ and $Y$ are opposite
+# too).
+
+# %%
+x_prime = image[:, 0] - center[0]
+X_if_plus = world @ sR1 + sTx                 # X of each point if s were +1
+opposite = np.sign(x_prime) != np.sign(X_if_plus)
+print(f"points whose X (for s = +1) has the sign opposite to x': {opposite.sum()} of "
+      f"{len(world)}")
+s, margin = ck.sign_of_scale(world, image, center, sR1, sR2, sTx, sTy)
+print(f"the vote of all x and y coordinates: s = {s:+d}, {100 * margin:.0f}% of the votes agree")
+
+# %% [markdown]
+# Not a single point agrees with $s = +1$: the vote is unanimous for $s = -1$. The picture
+# shows why — each dot is a control point, its image coordinate $x'$ against its camera
+# coordinate $X$. The correct sign puts every point in the two quadrants where the signs
+# differ.
+
+# %%
+fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
+for ax, sign in zip(axes, (+1, -1), strict=True):
+    X = sign * X_if_plus
+    ax.axhspan(0, 900, xmin=0.5, xmax=1.0, color="#f3d3d3", zorder=0)
+    ax.axhspan(-900, 0, xmin=0.0, xmax=0.5, color="#f3d3d3", zorder=0)
+    for face in ("x", "y"):
+        on = cube.face == face
+        ax.scatter(X[on], x_prime[on], color=ck.plotting.FACE_COLORS[face], s=18,
+                   label=f"points on the face {face.upper()}_w = 0")
+    ax.axhline(0, color="k", lw=0.7)
+    ax.axvline(0, color="k", lw=0.7)
+    ax.set_xlim(-900, 900)
+    ax.set_ylim(-150, 150)
+    ax.set_xlabel("camera coordinate X (mm)")
+    ax.set_title(f"s = {sign:+d}: {np.sum(np.sign(X) != np.sign(x_prime))} of 32 points agree")
+axes[0].set_ylabel("image coordinate x' = x_im - o_x (px)")
+axes[1].legend(loc="lower left")
+fig.suptitle("the sign vote: shaded quadrants (same sign of X and x') are forbidden by eq. (26)")
+plt.show()
+
+# %% [markdown]
+# Why not trust one point? A point imaged close to the centre column has $X$ close to 0, and
+# half a pixel of localisation error can push its $x'$ to the other side; the same goes for
+# $y'$ near the centre row. Its vote is then a coin toss. Look at our own points:
+
+# %%
+print(f"smallest |x'| among the 32 points: {np.abs(x_prime).min():.1f} px")
+print(f"smallest |y'| among the 32 points: {np.abs(image[:, 1] - center[1]).min():.1f} px")
+
+# %% [markdown]
+# No point lies near the centre column, but one lies just half a pixel below the centre row:
+# with 0.5 px of noise, its $y$ vote is right only about 83% of the time. Had we asked that
+# one point, we would have had a one-in-six chance of a camera turned upside down. With 32
+# points there are 64 votes, and noise that flips one or two of them does not change the
+# majority. The chapter's "check the projection equation" with one point is fine on paper;
+# with measurements, count.
+
+# ## Exercise 2 — the sign (2 points)
+#
+# Decide $s$ from the rows you are given. Use the $x$ equation of (26), as the chapter does:
+# every point votes with the sign of $x'$ against the sign of $X$ computed with the given
+# $sR_1$ and $sT_x$. The grader includes data with noise.
+
+# %% nbgrader={"grade": false, "grade_id": "nb03_sign_solution", "locked": false, "schema_version": 3, "solution": true}
+def sign_of_scale_student(world, image, center, R1, Tx):
+    """The sign s of eq. (25) by a vote of all points (§2.4.3).
+
+    Parameters
+    ----------
+    world : (N, 3) ndarray
+        Control points in mm.
+    image : (N, 2) ndarray
+        Their images in pixels (possibly with noise).
+    center : (2,) ndarray
+        The image centre (o_x, o_y).
+    R1 : (3,) ndarray
+        s * R1, the first row of R times the unknown sign s (from eq. 25a).
+    Tx : float
+        s * T_x.
+
+    Returns
+    -------
+    s : int
+        +1 or -1: the factor that turns the given R1 and Tx into the true ones.  In front of the
+        camera X = R1 . P_w + T_x and x' = x_im - o_x have opposite signs (eq. 26).
+    """
+    ### BEGIN SOLUTION
+    X = world @ R1 + Tx
+    x = image[:, 0] - center[0]
+    votes = -np.sign(x * X)          # +1 where the given sign is right
+    return 1 if votes.sum() > 0 else -1
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": true, "grade_id": "nb03_sign_check", "locked": true, "points": 2, "schema_version": 3, "solution": false}
+ck.exercises.nb03.check_sign(sign_of_scale_student)
+### BEGIN HIDDEN TESTS
+ck.exercises.nb03.check_sign(sign_of_scale_student, hidden=True)
+### END HIDDEN TESTS
+
+# %% [markdown]
+# ## 5. The third row and orthogonality (§2.4.4)
+#
+# With $s$ known, $R_1$ and $R_2$ are the true rows, and the third row is their vector product,
+# $R_3 = R_1 \times R_2$ (eq. 25b). The sign would not even matter here:
+# $(sR_1) \times (sR_2) = s^2 R_1 \times R_2$.
+#
+# On exact data the three rows form a rotation. On measured data they do not quite: $R_1$ and
+# $R_2$ came out of eq. (6) without any constraint that they be perpendicular. Let us add the
+# chapter's 0.5 px of noise to the image points (§5.2 c.iii) and look.
+
+# %%
+rng = np.random.default_rng(3)
+noisy = image + rng.normal(0.0, 0.5, image.shape)
+
+v_n, _ = ck.solve_homogeneous(ck.direct_system(world, noisy, center))
+g_n, a_n = ck.scale_and_aspect_ratio(v_n)
+R1_n, R2_n, Tx_n, Ty_n = ck.rows_up_to_sign(v_n, g_n, a_n)
+s_n, _ = ck.sign_of_scale(world, noisy, center, R1_n, R2_n, Tx_n, Ty_n)
+R1_n, R2_n, Tx_n, Ty_n = s_n * R1_n, s_n * R2_n, s_n * Tx_n, s_n * Ty_n
+R_hat = np.vstack([R1_n, R2_n, ck.third_row(R1_n, R2_n)])
+R_fixed = ck.nearest_orthogonal(R_hat)
+
+print(f"noisy data: alpha = {a_n:.4f}, s = {s_n:+d}")
+print(f"R_hat:   max |R_hat^T R_hat - I| = {np.abs(R_hat.T @ R_hat - np.eye(3)).max():.4f}, "
+      f"angle between R1 and R2 = {np.degrees(np.arccos(R1_n @ R2_n)):.3f} deg")
+print(f"U V^T:   max |R^T R - I| < 1e-9: {np.abs(R_fixed.T @ R_fixed - np.eye(3)).max() < 1e-9}, "
+      f"det R = {np.linalg.det(R_fixed):.6f}")
+print(f"the correction moved R by {np.degrees(np.arccos((np.trace(R_fixed @ R_hat.T) - 1) / 2)):.3f} "
+      f"deg (as a rotation angle)")
+
+# %% [markdown]
+# The estimated rows are 0.17° away from perpendicular. Eq. (27)-(28) replace the singular
+# values of $\hat R$ by ones, $R = U V^T$: the nearest rotation, here a change of 0.15°. Tiny — but every later step assumes a true rotation, and the next one uses $R_3$
+# directly.
+
+# %% [markdown]
+# ## 6. $T_z$ and $f_x$ by least squares (§2.4.5, eq. 28-29)
+#
+# Two unknowns remain, and the first line of eq. (1) contains both. Multiply it out:
+#
+# $$x'\,(R_3 \cdot P_w + T_z) = -f_x\,(R_1 \cdot P_w + T_x)
+# \quad\Longrightarrow\quad
+# x'\,T_z + (R_1 \cdot P_w + T_x)\,f_x = -x'\,(R_3 \cdot P_w).$$
+#
+# Everything except $T_z$ and $f_x$ is known, so each point gives one linear equation in two
+# unknowns: an $N \times 2$ least-squares problem (eq. 28), solved with the SVD (eq. 29). Then
+# $f_y = f_x/\alpha$.
+
+# %%
+A2 = np.column_stack([x_prime, world @ R[0] + T[0]])     # exact data, true R and T_x
+b2 = -x_prime * (world @ R[2])
+Tz, fx = ck.solve_least_squares(A2, b2)
+print(f"T_z = {Tz:.3f} mm   (true {T[2]:.3f})")
+print(f"f_x = {fx:.3f} px    (true {camera.fx:.3f}),  f_y = f_x / alpha = {fx / alpha:.3f} px "
+      f"(true {camera.fy:.3f})")
+print(f"condition number of the 32 x 2 matrix: {ck.condition_number(A2):.1f}")
+
+# %% [markdown]
+# Exact. The condition number is about 150, mostly because the two columns carry different
+# units — pixels and millimetres; rescaling a column does not change the least-squares answer,
+# only this number. Notice the order of the unknowns: $(T_z, f_x)$, as eq. (29) writes them.
+
+# %% [markdown]
+# ## Exercise 3 — $T_z$ and $f_x$ (2 points)
+#
+# Build the $N \times 2$ system of eq. (28) and solve it by least squares (for example
+# `np.linalg.lstsq`, or `ck.solve_least_squares`). The grader's last case is noisy, with $R$ and
+# $T_x$ from the direct method itself.
+
+# %% nbgrader={"grade": false, "grade_id": "nb03_tz_fx_solution", "locked": false, "schema_version": 3, "solution": true}
+def solve_tz_fx_student(world, image, center, R, Tx):
+    """T_z and f_x by least squares over all points (eq. 28-29).
+
+    Parameters
+    ----------
+    world : (N, 3) ndarray
+        Control points in mm.
+    image : (N, 2) ndarray
+        Their images in pixels.
+    center : (2,) ndarray
+        The image centre (o_x, o_y).
+    R : (3, 3) ndarray
+        The rotation (rows R1, R2, R3), already orthogonal.
+    Tx : float
+        T_x with its correct sign.
+
+    Returns
+    -------
+    (Tz, fx) : a tuple of two floats, in this order
+        The least-squares solution of x' T_z + (R1 . P + T_x) f_x = -x' (R3 . P), one equation
+        per point, with x' = x_im - o_x and the chapter's sign convention (f_x > 0).
+    """
+    ### BEGIN SOLUTION
+    x = image[:, 0] - center[0]
+    M = np.column_stack([x, world @ R[0] + Tx])
+    b = -x * (world @ R[2])
+    Tz, fx = np.linalg.lstsq(M, b, rcond=None)[0]
+    return float(Tz), float(fx)
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": true, "grade_id": "nb03_tz_fx_check", "locked": true, "points": 2, "schema_version": 3, "solution": false}
+ck.exercises.nb03.check_tz_fx(solve_tz_fx_student)
+### BEGIN HIDDEN TESTS
+ck.exercises.nb03.check_tz_fx(solve_tz_fx_student, hidden=True)
+### END HIDDEN TESTS
+
+# %% [markdown]
+# ## 7. The complete direct method against the ground truth
+#
+# Steps 4 to 10 of §2.6.1 — build $A$, solve it, $|\gamma|$ and $\alpha$, the rows up to $s$,
+# the sign, $R_3$ and orthogonality, $T_z$ and $f_x$ — are `ck.calibrate_direct`. It also
+# checks the physics at the end: $f_x > 0$ and every point in front of the camera. We run it on
+# the exact image and on the noisy one, and compare with the truth parameter by parameter, as
+# the chapter's project asks (§5.2 c.i). The image centre is still given.
+
+# %%
+exact_fit = ck.calibrate_direct(world, image, center)
+noisy_fit = ck.calibrate_direct(world, noisy, center)
+print(ck.comparison_table(camera, {"exact data": exact_fit, "0.5 px noise": noisy_fit},
+                          digits=3))
+
+# %% [markdown]
+# On exact data every parameter is recovered to the printed precision. With half a pixel of
+# noise the focal lengths are off by about 9 px (1%), the angles by about 0.6°, $T_z$ by
+# 3 cm of 4 m, while $\alpha$ stays within 0.002 of 0.75. The reprojection RMS, 0.82 px, is
+# what half a pixel of noise per coordinate should give ($0.5\sqrt 2 \approx 0.71$, plus the
+# fit's own error). Notebook 06 studies noise properly.
+
+# %% [markdown]
+# ## 8. A wrong image centre (§5.2 c.ii)
+#
+# Everything so far used the true image centre. §2.6.2 asks: can we just pick one — the middle
+# of the frame, say — and let the method sort out the rest? The centre enters right at the start,
+# in $x' = x_{im} - o_x$, so a wrong centre changes every equation. How much does it change the
+# answer?
+#
+# `ck.studies.center_shift_sweep` runs the direct method on the exact image with the centre
+# moved by up to 40 px along $x$ or $y$, and records each parameter's error.
+
+# %%
+shifts = np.linspace(-40, 40, 33)
+sweep_x = ck.studies.center_shift_sweep(world, image, camera, shifts, axis="x")
+sweep_y = ck.studies.center_shift_sweep(world, image, camera, shifts, axis="y")
+
+fig, axes = plt.subplots(2, 2, figsize=(10, 7))
+ck.studies.plot_center_shift_sweep(axes, [sweep_x, sweep_y])
+fig.suptitle("direct method on exact data, with the assumed centre moved off the true one")
+plt.show()
+
+# %% [markdown]
+# Three things stand out.
+#
+# - **The errors are large.** A centre 20 px off (4% of the frame) moves $T_x$ by about 9 cm,
+#   turns $R$ by more than a degree and shifts the focal lengths by 12-16 px.
+# - **The reprojection RMS barely notices.** Even at 40 px the fitted camera reproduces the
+#   image to about 0.4 px — within what a corner detector delivers. The wrong centre is
+#   absorbed by a slightly turned and shifted camera that explains the image almost as well.
+#   The data alone cannot warn you.
+# - **The aspect ratio hardly moves.** Look at the numbers below: $\alpha$ changes in the fourth
+#   decimal. That will matter in notebook 04.
+
+# %%
+def cell(value, width, digits):
+    """A number rounded to the digits shown, without a "-0.0" for rounding noise."""
+    return f"{round(value, digits) + 0.0:{width}.{digits}f}"
+
+
+print(f"{'shift (px)':>14} {'fx (px)':>9} {'fy (px)':>9} {'alpha':>8} {'R (deg)':>8} "
+      f"{'Tx (mm)':>9} {'Tz (mm)':>9} {'RMS (px)':>9}")
+for shift in [(10, 0), (20, 0), (40, 0), (0, 20), (20, 20)]:
+    e = ck.studies.center_shift_errors(world, image, camera, shift)
+    print(f"{str(shift):>14} {cell(e['fx'], 9, 2)} {cell(e['fy'], 9, 2)} "
+          f"{cell(e['aspect_ratio'], 8, 4)} {cell(e['R'], 8, 2)} {cell(e['Tx'], 9, 1)} "
+          f"{cell(e['Tz'], 9, 1)} {cell(e['rms'], 9, 3)}")
+
+# %% [markdown]
+# So the answer to §2.6.2's first question is *no*: the direct method needs the image centre
+# from somewhere else, and it needs it accurately. The chapter's source for it is the subject of
+# the next notebook.
+#
+# ### Shift the centre yourself
+#
+# The bar chart shows every parameter's error for one assumed centre; the widget below lets you
+# move it. Try a pure $x$ shift and a pure $y$ shift and see which parameters react to which;
+# push to 40 px in both directions and watch the RMS in the title stay small. Here it is once
+# for a shift of (+20, -10) px.
+
+# %%
+limits = ck.studies.center_shift_limits(world, image, camera, 40)
+
+
+def show_center_shift(dx=20.0, dy=-10.0):
+    """Bar chart of the direct method's errors with the centre moved by (dx, dy) px."""
+    errors = ck.studies.center_shift_errors(world, image, camera, (dx, dy))
+    fig, axes = plt.subplots(1, 3, figsize=(10, 3.4))
+    ck.studies.plot_center_shift_bars(axes, errors, (dx, dy), limits)
+    plt.show()
+
+
+show_center_shift()
+
+
+# %% tags=["nbval-ignore-output"]
+def shift_slider(value, text):
+    return widgets.FloatSlider(value=value, min=-40, max=40, step=1, description=text,
+                               continuous_update=False)
+
+
+shift_widget = widgets.interact(show_center_shift, dx=shift_slider(20, "dx (px)"),
+                                dy=shift_slider(-10, "dy (px)"))
+
+# %% [markdown]
+# ## Summary
+#
+# - The solution of $A v = 0$ is the camera times an unknown $\gamma$. The unit rows of $R$
+#   give $|\gamma|$ and the aspect ratio: $|\gamma| = \|(\bar v_1, \bar v_2, \bar v_3)\|$,
+#   $\alpha = \|(\bar v_5, \bar v_6, \bar v_7)\| / |\gamma|$ (eq. 22-24); for the chapter's
+#   camera $\alpha = 0.75$, not $1.33$.
+# - That leaves $R_1, R_2, T_x, T_y$ up to one sign $s$ (eq. 25). The sign comes from physics:
+#   in front of the camera $X$ and $x'$ have opposite signs (eq. 26). Let all points vote.
+# - $R_3 = R_1 \times R_2$, and the SVD makes $R$ an exact rotation (eq. 27-28); $T_z$ and
+#   $f_x$ follow from an $N \times 2$ least-squares problem (eq. 28-29), $f_y = f_x/\alpha$.
+# - The whole method recovers the camera exactly from exact data, and to about 1% from data
+#   with half a pixel of noise — **if the image centre is right**. A centre 20 px off spoils the
+#   pose and focal lengths, while the reprojection error stays deceptively small.
+#
+# **What comes next.** Notebook 04 finds the image centre before calibrating, from the
+# vanishing points of the cube's edges and the orthocenter theorem (§2.5), and then untangles
+# the centre from the aspect ratio (§2.6.2).

@@ -1,0 +1,529 @@
+# %% [markdown]
+# # 05 — The projection matrix method: every parameter from one linear system
+#
+# The direct parameter method of notebooks 02-04 splits calibration into pieces: first the
+# image centre (from vanishing points), then a homogeneous system in eight unknowns, then a
+# small least-squares problem. Each piece leans on the one before, and the very first piece
+# needs the aspect ratio, which only the later pieces can tell us (§2.6.2).
+#
+# The chapter's second method (§3) cuts that knot. It writes the whole camera as one 3 x 4
+# matrix $M$, estimates its twelve entries from a single homogeneous system, and only then
+# reads the ten camera parameters out of it.
+#
+# **You will learn to**
+#
+# - write the camera of eq. (1) as a projection matrix (eq. 30-31) and check it on the cube;
+# - build the 2N x 12 system of eq. (32)-(33) and solve it by SVD (exercise 1);
+# - see why raw millimetres and pixels make that system badly conditioned, and how Hartley's
+#   normalisation fixes it (and makes the answer independent of the units);
+# - derive and implement the seven steps that turn $M$ into $f_x, f_y, o_x, o_y, R, T$
+#   (§3.2, Question 2, exercise 2);
+# - pick the sign of $M$ with a rule that cannot fail: the determinant, not $T_z > 0$.
+#
+# **You need** notebooks 00 (the camera model), 01 (SVD and homogeneous systems) and 02-04
+# (the direct method and the image centre). As everywhere in the course, points are rows:
+# `world` is `(N, 3)` in mm, `image` is `(N, 2)` in pixels.
+
+# %%
+# %matplotlib inline
+import ipywidgets as widgets
+import matplotlib.pyplot as plt
+import numpy as np
+
+import calibkit as ck
+from calibkit import experiments as ex
+
+ck.plotting.use_style()
+
+camera = ck.chapter_camera()
+cube = ck.calibration_cube()
+world = cube.points
+image = camera.project(world)
+print(camera)
+print(f"{len(world)} control points, image x from {image[:, 0].min():.0f} to "
+      f"{image[:, 0].max():.0f} px, y from {image[:, 1].min():.0f} to {image[:, 1].max():.0f} px")
+
+# %% [markdown]
+# ## 1. The camera as one matrix (eq. 30-31)
+#
+# Eq. (1) divides by the depth $Z$. Homogeneous coordinates postpone that division: append a 1
+# to the world point, multiply by a 3 x 4 matrix, and divide the first two results by the
+# third only at the end (eq. 30):
+#
+# $$\begin{pmatrix} u \\ v \\ w \end{pmatrix} = M \begin{pmatrix} X_w \\ Y_w \\ Z_w \\ 1
+# \end{pmatrix}, \qquad x_{im} = \frac{u}{w}, \quad y_{im} = \frac{v}{w}.$$
+#
+# Multiplying out eq. (1) shows which matrix does it. With the rows of $R$ written
+# $R_1^T, R_2^T, R_3^T$,
+#
+# $$M = \begin{pmatrix} -f_x & 0 & o_x \\ 0 & -f_y & o_y \\ 0 & 0 & 1 \end{pmatrix}
+# \begin{pmatrix} R & T \end{pmatrix}
+# = \begin{pmatrix} -f_x R_1^T + o_x R_3^T & -f_x T_x + o_x T_z \\
+#                   -f_y R_2^T + o_y R_3^T & -f_y T_y + o_y T_z \\
+#                   R_3^T & T_z \end{pmatrix},$$
+#
+# which is eq. (31) entry by entry. Its third row is $(R_3^T, T_z)$, so $w$ is exactly the
+# depth $Z$ of the point. `Camera.projection_matrix()` builds it; let us check both claims on
+# the 32 cube points.
+
+# %%
+M = camera.projection_matrix()
+print(np.array2string(M, precision=4, suppress_small=True, max_line_width=100))
+uvw = np.column_stack([world, np.ones(len(world))]) @ M.T
+pixels = uvw[:, :2] / uvw[:, 2:]
+print("u/w, v/w equal eq. (1) to 1e-9 px:", np.allclose(pixels, image, rtol=0, atol=1e-9))
+print("w equals the depth Z:             ", np.allclose(uvw[:, 2], camera.depths(world)))
+
+# %% [markdown]
+# The entries span seven orders of magnitude: a third row of unit size next to $m_{14}$ and
+# $m_{24}$ near $10^6$. Remember that; it comes back in section 4.
+#
+# **Counting unknowns.** $M$ has 12 entries, but $M$ and $cM$ give the same pixels for any
+# $c \ne 0$ (the factor cancels in $u/w$), so only 11 numbers are determined by the data. The
+# camera has 10: four intrinsic ($f_x, f_y, o_x, o_y$) and six extrinsic (three angles, three
+# translations). The eleventh freedom of a general 3 x 4 matrix is a *skew* between the pixel
+# axes, which the chapter's model does not have. With exact data the estimated $M$ has no skew;
+# with noisy data it has a little, and step 7 of the decomposition (section 5) throws it away.
+
+# %% [markdown]
+# ## 2. Two equations per point (eq. 32-33)
+#
+# Write out $x_i = u_i/w_i$ and clear the denominator:
+#
+# $$x_i\,(m_{31}X_i + m_{32}Y_i + m_{33}Z_i + m_{34}) = m_{11}X_i + m_{12}Y_i + m_{13}Z_i + m_{14}.$$
+#
+# Every term is linear in the entries of $M$. Move everything to one side and the point gives
+# one row of a homogeneous system in $m = (m_{11}, \dots, m_{14}, m_{21}, \dots, m_{34})$:
+#
+# $$(X_i, Y_i, Z_i, 1, 0, 0, 0, 0, -x_iX_i, -x_iY_i, -x_iZ_i, -x_i)\; m = 0,$$
+#
+# and $y_i$ gives a second one, $(0, 0, 0, 0, X_i, Y_i, Z_i, 1, -y_iX_i, -y_iY_i, -y_iZ_i,
+# -y_i)\, m = 0$. Stacking them for all points gives $A m = 0$ with $A$ of size 2N x 12
+# (eq. 33). Eleven unknowns up to scale, two equations per point: six points are the minimum.
+#
+# A warning about the printed eq. (33): its second row repeats $-y_1Y_1$ in the eleventh column.
+# The coefficient of $m_{33}$ is $-y_1Z_1$; the derivation above shows why.
+#
+# ### Exercise 1 (3 points): build the system
+#
+# Write `projection_system_student(world, image)`. Keep the two equations of each point
+# together: row `2*i` is point `i`'s x equation and row `2*i + 1` its y equation. (Putting all
+# x equations first and all y equations after them gives a system with the same solution, but
+# not the one the docstring asks for, and the check will tell you so.)
+
+# %% nbgrader={"grade": false, "grade_id": "nb05_system_solution", "locked": false, "schema_version": 3, "solution": true}
+def projection_system_student(world, image):
+    """The matrix A of A m = 0 (eq. 33) for the projection matrix method.
+
+    Parameters
+    ----------
+    world : (N, 3) array
+        Control points (X, Y, Z) in mm.
+    image : (N, 2) array
+        Their image points (x, y) in pixels.
+
+    Returns
+    -------
+    (2N, 12) array
+        Row 2i:   (X, Y, Z, 1, 0, 0, 0, 0, -xX, -xY, -xZ, -x) for point i,
+        row 2i+1: (0, 0, 0, 0, X, Y, Z, 1, -yX, -yY, -yZ, -y),
+        so that A @ m = 0 for m = M.ravel() = (m11, ..., m14, m21, ..., m34).
+    """
+    ### BEGIN SOLUTION
+    world = np.asarray(world, dtype=float)
+    image = np.asarray(image, dtype=float)
+    n = len(world)
+    P = np.column_stack([world, np.ones(n)])          # homogeneous world points
+    A = np.zeros((n, 2, 12))
+    A[:, 0, 0:4] = P
+    A[:, 0, 8:12] = -image[:, [0]] * P
+    A[:, 1, 4:8] = P
+    A[:, 1, 8:12] = -image[:, [1]] * P
+    return A.reshape(2 * n, 12)
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": true, "grade_id": "nb05_system_check", "locked": true, "points": 3, "schema_version": 3, "solution": false}
+ck.exercises.nb05.check_projection_system(projection_system_student)
+### BEGIN HIDDEN TESTS
+ck.exercises.nb05.check_projection_system(projection_system_student, hidden=True)
+### END HIDDEN TESTS
+
+# %% [markdown]
+# From here on we use the library's `ck.projection_system`, which builds the same matrix. The
+# true $M$ must solve the system, and the system must have rank 11: one direction in the
+# 12-dimensional space of unknowns, the scale, is left free.
+
+# %%
+A = ck.projection_system(world, image)
+m_true = M.ravel()
+residual = np.linalg.norm(A @ m_true) / (np.linalg.norm(A) * np.linalg.norm(m_true))
+print("A has shape", A.shape)
+print("the true m solves A m = 0 (relative residual < 1e-12):", residual < 1e-12)
+print("numerical rank of A:", ck.numerical_rank(A))
+
+# %% [markdown]
+# ## 3. Solving by SVD (§2.2.4)
+#
+# As for the direct method's eq. (6), the solution is the right singular vector of the
+# smallest singular value: the last row of $V^T$ in $A = UDV^T$. It has unit length and an
+# arbitrary sign, so what we get is $\hat M = sM$ for some unknown scale $s$ — the same
+# projection, as the counting above predicted.
+
+# %%
+m_hat, singular_values = ck.solve_homogeneous(A)
+M_hat = m_hat.reshape(3, 4)
+ratio = M_hat / M
+print("every entry of M_hat / M is the same number s:", np.allclose(ratio, ratio[0, 0]))
+print(f"|s| = {abs(ratio[0, 0]):.4e}   (1 / ||m_true|| = {1 / np.linalg.norm(m_true):.4e})")
+
+# %%
+fig, ax = plt.subplots(figsize=(7, 4))
+ck.plotting.plot_singular_values(ax, singular_values, label="raw system (mm, px)")
+ax.set_title("Singular values of eq. (33) for the 16 + 16 cube points")
+ax.legend()
+plt.show()
+
+# %% [markdown]
+# Eleven singular values run from about $1.4 \cdot 10^6$ down to about 1, and the twelfth sits
+# at the level of rounding errors (drawn at the floor of the plot): the rank is 11 and the null
+# vector is well defined. But look at the spread of the eleven. Their condition number
+# $\sigma_1/\sigma_{11}$ (eq. 8, over the non-zero singular values) is about $10^6$: in double
+# precision the answer keeps roughly ten of its sixteen digits. That is the next section's
+# subject.
+
+# %% [markdown]
+# ## 4. Hartley's normalisation and the condition number
+#
+# Why is the system so badly scaled? Its columns hold numbers of very different sizes: $X$,
+# $Y$, $Z$ of up to 1000 mm, a column of ones, and products $xX$ of up to $4 \cdot 10^5$.
+# The singular values inherit that spread.
+#
+# Hartley's remedy: before building $A$, move and scale both point sets so that each is
+# centred at the origin with an RMS distance of $\sqrt 3$ (world) or $\sqrt 2$ (image) from it.
+# Both changes are similarities, $\tilde P = H_w P$ and $\tilde p = H_i p$ in homogeneous
+# coordinates. Estimate $\tilde M$ from the normalised points, then undo the change:
+# $M = H_i^{-1} \tilde M H_w$. `ck.projection_condition_numbers` measures both systems.
+
+# %%
+cond = ck.projection_condition_numbers(world, image)
+print(f"condition number, raw system:        {cond['raw']:.3g}")
+print(f"condition number, normalised system: {cond['normalized']:.3g}")
+print(f"digits lost to the conditioning: about {np.log10(cond['raw']):.1f} raw, "
+      f"{np.log10(cond['normalized']):.1f} normalised")
+
+# %% [markdown]
+# From about $1.4 \cdot 10^6$ down to about 8. In double precision both still leave plenty of
+# digits for data that are only good to half a pixel, so is the normalisation cosmetic? No,
+# for a second reason: with noisy data the raw system's answer **depends on the units** in
+# which we wrote the cube. The SVD minimises $\|A m\|$, and rescaling the world columns changes
+# which small residuals count most. The normalised system is the same whatever the unit, so
+# its answer is too. One noisy data set (0.1 mm, 0.5 px), written in three units:
+
+# %%
+rng = np.random.default_rng(2024)
+world_noisy, image_noisy = ex.add_noise(world, image, 0.1, 0.5, rng)
+print(f"{'units':<6}{'system':<12}{'fx (px)':>10}{'ox (px)':>10}{'Tz (mm)':>10}")
+for unit, mm in (("mm", 1.0), ("m", 1e3), ("km", 1e6)):
+    for normalize in (False, True):
+        cam = ck.calibrate_projection(world_noisy / mm, image_noisy, normalize=normalize).camera
+        label = "normalised" if normalize else "raw"
+        print(f"{unit:<6}{label:<12}{cam.fx:>10.2f}{cam.ox:>10.2f}{cam.T[2] * mm:>10.1f}")
+
+# %% [markdown]
+# The raw estimate of $f_x$ moves by more than four pixels between millimetres and kilometres;
+# the normalised one does not move at all. A result that depends on the choice of unit is a
+# result we cannot trust, so the library normalises by default (`normalize=True`).
+#
+# How does the condition number change with the unit? Writing the cube in another unit
+# multiplies every world coordinate by the same factor; the image columns stay as they are.
+# The figure sweeps the unit from a micrometre to a kilometre.
+
+# %%
+units_mm = np.logspace(-3, 6, 73)                   # size of the world unit in mm: um ... km
+curve = ex.condition_vs_units(world, image, 1.0 / units_mm)
+fig, ax = plt.subplots(figsize=(7.5, 4.5))
+ex.plot_condition_vs_units(ax, curve, current=1.0)
+plt.show()
+
+# %% [markdown]
+# The raw curve has a shallow minimum of about $10^4$ for a unit of a couple of decimetres,
+# where the world coordinates are of order one — but even there the image columns (hundreds of
+# pixels) and the $xX$ products are far from the column of ones: no choice of world unit makes
+# all the columns alike. Away from the minimum the raw condition number grows in proportion to
+# the unit (or its inverse), to $10^7$ in kilometres. The normalised curve is flat at 8.4:
+# normalisation removes any scale before the system is built.
+#
+# **Try it.** Slide the unit from micrometres to kilometres and watch the two numbers.
+
+# %% tags=["nbval-ignore-output"]
+unit_names = list(ex.UNITS_OF_LENGTH)
+
+
+def show_condition(unit="mm"):
+    mm = ex.UNITS_OF_LENGTH[unit]
+    now = ex.condition_vs_units(world, image, [1.0 / mm])
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    ex.plot_condition_vs_units(ax, curve, current=1.0 / mm,
+                               title=f"World in {unit}: raw {now['raw'][0]:.3g}, "
+                                     f"normalised {now['normalized'][0]:.3g}")
+    plt.show()
+
+
+unit_slider = widgets.SelectionSlider(options=unit_names, value="mm", description="world unit",
+                                      continuous_update=False)
+condition_widget = widgets.interact(show_condition, unit=unit_slider)
+
+# %% [markdown]
+# ## 5. From M to the camera (§3.2)
+#
+# We now hold $\hat M = sM$ with an unknown $s$ (eq. 34-35). Name its rows
+#
+# $$\hat M = \begin{pmatrix} q_1 & q_{41} \\ q_2 & q_{42} \\ q_3 & q_{43} \end{pmatrix},$$
+#
+# with $q_1, q_2, q_3$ three-component row vectors, and compare them with eq. (31):
+#
+# $$q_3 = s R_3^T,\quad q_{43} = s T_z,\qquad q_1 = s(-f_x R_1^T + o_x R_3^T),\quad
+# q_{41} = s(-f_x T_x + o_x T_z),$$
+#
+# and the same for $q_2, q_{42}$ with $f_y, o_y, R_2, T_y$. Everything else follows from one
+# fact about rotations: the rows $R_1, R_2, R_3$ are unit vectors, orthogonal to each other
+# (eq. 21). The chapter's algorithm has seven steps:
+#
+# 1. $|s|$ from the length of $q_3$;
+# 2. the sign of $s$, and $T_z$;
+# 3. $R_3$;
+# 4. $o_x, o_y$ from the dot products $q_1 \cdot q_3$ and $q_2 \cdot q_3$;
+# 5. $f_x, f_y$ from $q_1 \cdot q_1$ and $q_2 \cdot q_2$;
+# 6. $R_1, R_2, T_x, T_y$;
+# 7. make $R$ exactly orthogonal by SVD (eq. 16-17).
+#
+# Steps 1 and 3 are immediate: $\|q_3\| = |s|\,\|R_3\| = |s|$, and once $s$ is known,
+# $R_3 = q_3/s$ and $T_z = q_{43}/s$. Step 2 needs a physical argument. The chapter takes
+# $m_{34} = T_z > 0$: the world origin is in front of the camera, so $s$ has the sign of
+# $q_{43}$. Section 6 shows when that breaks and what to use instead. The rest is Question 2.
+#
+# ### Question 2 (written, 3 points)
+#
+# Derive the formulas of steps 4, 5 and 6: express $o_x, o_y$, then $f_x, f_y$, then $R_1, R_2,
+# T_x, T_y$ through $q_1, q_2, q_3, q_{41}, q_{42}$, $s$ and what the earlier steps found. Say
+# which property of $R$ each step uses, and why step 7 is needed at all.
+
+# %% [markdown] nbgrader={"grade": true, "grade_id": "nb05_q2_derivation", "locked": false, "points": 3, "schema_version": 3, "solution": true}
+# **Model answer.** Divide by $s$ first: $q_1/s = -f_x R_1^T + o_x R_3^T$, $q_2/s = -f_y R_2^T
+# + o_y R_3^T$, $q_3/s = R_3^T$.
+#
+# *Step 4 (centre).* Dot $q_1$ with $q_3$. Since $R_1 \cdot R_3 = 0$ and $R_3 \cdot R_3 = 1$,
+# $q_1 \cdot q_3 / s^2 = -f_x\, R_1\cdot R_3 + o_x\, R_3 \cdot R_3 = o_x$. So
+# $o_x = q_1 \cdot q_3 / s^2$ and, in the same way, $o_y = q_2 \cdot q_3 / s^2$ (uses:
+# orthogonal rows, unit $R_3$). The sign of $s$ does not matter here.
+#
+# *Step 5 (focal lengths).* Dot $q_1$ with itself: $q_1 \cdot q_1/s^2 = f_x^2\, R_1\cdot R_1
+# - 2 f_x o_x\, R_1 \cdot R_3 + o_x^2\, R_3\cdot R_3 = f_x^2 + o_x^2$. With $f_x > 0$,
+# $f_x = \sqrt{q_1 \cdot q_1/s^2 - o_x^2}$, and $f_y = \sqrt{q_2 \cdot q_2/s^2 - o_y^2}$
+# (uses: unit rows, orthogonal rows).
+#
+# *Step 6 (the other rows and the translation).* Solve the row equations for what is left:
+# $R_1^T = (o_x R_3^T - q_1/s)/f_x$, $R_2^T = (o_y R_3^T - q_2/s)/f_y$, and from the fourth
+# column, $T_x = (o_x T_z - q_{41}/s)/f_x$, $T_y = (o_y T_z - q_{42}/s)/f_y$. Here the sign of
+# $s$ matters: the wrong sign flips $R$ and $T$.
+#
+# *Step 7.* Steps 4-6 used only some of the constraints of a rotation. With exact data the
+# result is a rotation anyway; with noisy data $\hat M$ is a general 3 x 4 matrix (11
+# parameters, including a skew), so the computed $R_1, R_2$ are not exactly unit and
+# orthogonal to each other and to $R_3$. Replacing $R$ by the nearest orthogonal matrix
+# $UV^T$ (from $R = UDV^T$, eq. 16-17) restores a proper rotation.
+
+# %% [markdown]
+# ### Exercise 2 (4 points): the decomposition
+#
+# Implement the seven steps. Your function receives *any* non-zero multiple of a projection
+# matrix — possibly negative, possibly tiny — and returns the parameters of the chapter's
+# camera as a tuple. Take the sign of $s$ from $m_{34} = T_z > 0$ if you like (that is the
+# chapter's step 2); the hidden tests include a pose where that is not enough, and section 6
+# explains why. For step 7 you may use `ck.nearest_orthogonal`.
+
+# %% nbgrader={"grade": false, "grade_id": "nb05_decomposition_solution", "locked": false, "schema_version": 3, "solution": true}
+def decompose_student(M):
+    """Camera parameters from an estimate M_hat = s M of the projection matrix (§3.2).
+
+    Parameters
+    ----------
+    M : (3, 4) array
+        Any non-zero multiple (positive or negative) of eq. (31)'s projection matrix.
+
+    Returns
+    -------
+    tuple (fx, fy, ox, oy, R, T)
+        fx, fy > 0 effective focal lengths (px); ox, oy the image centre (px);
+        R a (3, 3) proper rotation (det R = +1); T a (3,) translation (mm), with the chapter's
+        model x_im - o_x = -f_x X/Z, (X, Y, Z) = R P_w + T.
+    """
+    ### BEGIN SOLUTION
+    M = np.asarray(M, dtype=float)
+    # steps 1-2: |s| = ||q3||; the sign of s from det(M[:, :3]) = s^3 fx fy (always valid)
+    s = np.sign(np.linalg.det(M[:, :3])) * np.linalg.norm(M[2, :3])
+    q1, q2, q3 = M[0, :3] / s, M[1, :3] / s, M[2, :3] / s
+    q41, q42, q43 = M[0, 3] / s, M[1, 3] / s, M[2, 3] / s
+    R3, Tz = q3, q43                                   # step 3
+    ox, oy = q1 @ R3, q2 @ R3                          # step 4
+    fx = np.sqrt(q1 @ q1 - ox**2)                      # step 5
+    fy = np.sqrt(q2 @ q2 - oy**2)
+    R1 = (ox * R3 - q1) / fx                           # step 6
+    R2 = (oy * R3 - q2) / fy
+    Tx = (ox * Tz - q41) / fx
+    Ty = (oy * Tz - q42) / fy
+    R = ck.nearest_orthogonal(np.vstack([R1, R2, R3]))  # step 7
+    return fx, fy, ox, oy, R, np.array([Tx, Ty, Tz])
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": true, "grade_id": "nb05_decomposition_check", "locked": true, "points": 4, "schema_version": 3, "solution": false}
+ck.exercises.nb05.check_decomposition(decompose_student)
+### BEGIN HIDDEN TESTS
+ck.exercises.nb05.check_decomposition(decompose_student, hidden=True)
+### END HIDDEN TESTS
+
+# %% [markdown]
+# The library's `ck.decompose_projection_matrix` does the same. Applied to the $\hat M$ of
+# section 3 (whose sign was whatever the SVD returned), it gives back the chapter's camera:
+
+# %%
+recovered = ck.decompose_projection_matrix(M_hat)
+print(ck.comparison_table(camera, {"from M_hat": recovered}, digits=4))
+
+# %% [markdown]
+# And step 7 is not decoration. From the noisy data of section 4, the rows that step 6
+# produces are visibly not orthonormal:
+
+# %%
+M_noisy = ck.estimate_projection_matrix(world_noisy, image_noisy)    # scaled: ||q3|| = 1
+q1, q2, q3 = M_noisy[:, :3]
+ox_n, oy_n = q1 @ q3, q2 @ q3
+R_step6 = np.vstack([(ox_n * q3 - q1) / np.sqrt(q1 @ q1 - ox_n**2),
+                     (oy_n * q3 - q2) / np.sqrt(q2 @ q2 - oy_n**2), q3])
+deviation = np.abs(R_step6 @ R_step6.T - np.eye(3)).max()
+print(f"max |R R^T - I| after step 6: {deviation:.1e}")
+print(f"angle between R1 and R2: {np.degrees(np.arccos(R_step6[0] @ R_step6[1])):.3f} deg")
+
+# %% [markdown]
+# ## 6. The sign of M: $T_z > 0$ or the determinant?
+#
+# The chapter fixes the sign of $s$ by requiring $m_{34} = T_z > 0$. $T_z$ is the depth of the
+# **world origin** in the camera frame, so the rule says: the world origin lies in front of
+# the camera. For the cube, whose origin is a corner of the target, that is true. But the
+# world frame is ours to choose, and often it is not on the target: a survey marker on the
+# wall behind the tripod, the base of a robot arm the camera is mounted on, the corner of a
+# room. Let us measure the cube's points from an origin 2 m *behind* the camera (and a little
+# to the side and up). Nothing physical changes — the same camera, the same pixels — only the
+# coordinates.
+
+# %%
+d = camera.position - 2000.0 * camera.R[2] + 400.0 * camera.R[0] + 300.0 * camera.R[1]
+world_b = world - d                                 # the same points, measured from d
+camera_b = camera.replace(T=camera.T + camera.R @ d)
+print("same pixels:", np.allclose(camera_b.project(world_b), image, atol=1e-9))
+print(f"T = ({camera_b.T[0]:.1f}, {camera_b.T[1]:.1f}, {camera_b.T[2]:.1f}) mm: T_z < 0, "
+      f"the new world origin is behind the camera")
+
+fig = plt.figure(figsize=(7.5, 6))
+ax = fig.add_subplot(projection="3d")
+ck.plotting.draw_cube_3d(ax, cube, camera=camera, show_axes=False, elev=60, azim=-120,
+                         frustum_depth=1500)
+ax.scatter(*d, color="k", s=60, marker="X", depthshade=False)
+ax.text(*d, "  new world origin", fontsize=10)
+ax.plot(*np.vstack([d, camera.position]).T, "k--", lw=1)
+shown = np.vstack([cube.corners, d, camera.position])
+middle, half = (shown.max(0) + shown.min(0)) / 2, (shown.max(0) - shown.min(0)).max() / 2
+ax.set_xlim(middle[0] - half, middle[0] + half)
+ax.set_ylim(middle[1] - half, middle[1] + half)
+ax.set_zlim(middle[2] - half, middle[2] + half)
+ax.set_title("A world origin 2 m behind the camera: $T_z < 0$")
+plt.show()
+
+# %% [markdown]
+# Estimate $M$ from these coordinates and decompose it the chapter's way, with the sign of
+# $s$ taken from $q_{43}$. We write that recipe out here, without step 7 and without any
+# checks, to see what it returns:
+
+# %%
+def decompose_by_tz_rule(M):
+    """Steps 1-6 of §3.2 with the chapter's sign rule m34 = T_z > 0 (no checks, no step 7)."""
+    s = np.sign(M[2, 3]) * np.linalg.norm(M[2, :3])
+    q1, q2, q3, q4 = M[0, :3] / s, M[1, :3] / s, M[2, :3] / s, M[:, 3] / s
+    ox, oy = q1 @ q3, q2 @ q3
+    fx, fy = np.sqrt(q1 @ q1 - ox**2), np.sqrt(q2 @ q2 - oy**2)
+    R = np.vstack([(ox * q3 - q1) / fx, (oy * q3 - q2) / fy, q3])
+    T = np.array([(ox * q4[2] - q4[0]) / fx, (oy * q4[2] - q4[1]) / fy, q4[2]])
+    return fx, fy, ox, oy, R, T
+
+
+M_b = ck.estimate_projection_matrix(world_b, image)
+fx, fy, ox, oy, R_tz, T_tz = decompose_by_tz_rule(M_b)
+depths = world_b @ R_tz[2] + T_tz[2]
+print(f"f_x = {fx:.2f}, f_y = {fy:.2f}, centre ({ox:.2f}, {oy:.2f})   <- all fine")
+print(f"det R = {np.linalg.det(R_tz):+.3f}                               <- a reflection")
+print(f"depths of the control points: {depths.min():.0f} to {depths.max():.0f} mm  "
+      f"<- all behind the camera")
+P = world_b @ R_tz.T + T_tz
+reproj = np.column_stack([ox - fx * P[:, 0] / P[:, 2], oy - fy * P[:, 1] / P[:, 2]])
+print("and yet it reproduces every pixel (to 1e-6 px):", np.allclose(reproj, image, atol=1e-6))
+
+# %% [markdown]
+# That is the trap: $-M$ projects exactly like $M$, so the pixels cannot tell the two apart,
+# and the wrong camera has zero reprojection error. It is a mirror image of the right one:
+# $R$ flipped to $-R$ (determinant $-1$, not a rotation at all), $T$ flipped to $-T$, every
+# point at negative depth. Force $R$ to be a rotation by flipping one row back and the error
+# moves elsewhere: a negative focal length. No physical camera fits.
+#
+# The robust rule looks at the determinant of the left 3 x 3 block. From eq. (31),
+#
+# $$\det \hat M_{:, :3} = s^3 \det\begin{pmatrix} -f_x & 0 & o_x \\ 0 & -f_y & o_y \\ 0 & 0 & 1
+# \end{pmatrix} \det R = s^3 f_x f_y,$$
+#
+# and $f_x f_y > 0$ for every camera, whatever its pose. So the sign of $s$ is the sign of the
+# determinant — the rule calibkit uses (see `calibkit/projection.py`):
+
+# %%
+print(f"q43 = {M_b[2, 3]:+.1f}   (the T_z rule would flip M)")
+print(f"det M[:, :3] = {np.linalg.det(M_b[:, :3]):+.3e}   (positive: keep M as it is)")
+right = ck.calibrate_projection(world_b, image)
+print(ck.comparison_table(camera_b, {"det rule": right}, digits=3))
+
+# %% [markdown]
+# The two rules agree whenever the world origin is in front of the camera, which is why the
+# chapter's rule works for its cube. The determinant rule never needs that assumption.
+
+# %% [markdown]
+# ## 7. The whole method
+#
+# `ck.calibrate_projection(world, image)` runs sections 2-6: normalise, build eq. (33), solve
+# by SVD, undo the normalisation, fix the sign by the determinant, decompose, and check that
+# every point is in front of the camera. On the noisy data of section 4:
+
+# %%
+result = ck.calibrate_projection(world_noisy, image_noisy)
+print(ck.comparison_table(camera, {"projection": result}, digits=3))
+
+# %% [markdown]
+# Half a pixel of image noise moves the image centre by some 30 pixels and the translation by
+# more than 100 mm in this draw, while the reprojection error stays below a pixel: the data
+# are explained well by a camera that is noticeably wrong. Is this draw typical? Which parameters suffer most, and is the direct method better or worse? A
+# single noisy data set cannot say; notebook 06 answers with thousands of them.
+#
+# ## Summary
+#
+# - The camera of eq. (1) is the 3 x 4 matrix $M = K[R\,|\,T]$ of eq. (31); each point gives
+#   two linear equations in its 12 entries (eq. 32-33), and SVD gives $M$ up to scale from six
+#   or more points.
+# - Raw millimetres and pixels make that system badly conditioned (about $10^6$ for the cube)
+#   and make the noisy answer depend on the units. Hartley's normalisation brings the condition
+#   number to about 8 and removes the dependence.
+# - Seven steps turn $\hat M = sM$ into the ten parameters, using only that the rows of $R$
+#   are orthonormal (Question 2); step 7 restores an exact rotation from noisy data.
+# - Choose the sign of $s$ by $\det \hat M_{:, :3} = s^3 f_x f_y$. The chapter's
+#   $T_z > 0$ holds only when the world origin is in front of the camera; otherwise it gives a
+#   mirrored camera that still reproduces every pixel.
+#
+# **What comes next.** Notebook 06 puts the two methods side by side, first on exact data and
+# then under the chapter's 0.1 mm and 0.5 px of noise, with thousands of trials.

@@ -1,0 +1,523 @@
+# %% [markdown]
+# # 07 — Beyond the linear methods: refinement, distortion, and how good is good
+#
+# The two methods of the chapter end with a camera that solves a *linear* system as well as
+# possible: eq. (6) for the direct method, eq. (33) for the projection matrix. Neither system
+# measures what we care about, the distance in the image between where a control point was
+# seen and where the camera says it should be. This notebook minimises that distance
+# directly, adds the lens distortion the chapter set aside (§2.1, §2.6.2 question 3), and then
+# asks how precise the result is — and whether any method could do better.
+#
+# **You will learn to**
+#
+# - write the reprojection error as a residual vector of the ten camera parameters, with the
+#   rotation as a small turn (a rotation vector);
+# - differentiate it (the Jacobian) and minimise it with Levenberg-Marquardt, starting from
+#   either linear method;
+# - add radial distortion $k_1, k_2$ and see its signature in the residuals;
+# - check the result against OpenCV's `calibrateCamera`;
+# - turn the residuals into standard errors and a covariance matrix, and read them;
+# - compare every method with the Cramér-Rao bound, the best precision any unbiased method can
+#   reach, by a Monte Carlo experiment.
+#
+# **You need** notebooks 00 (the camera model), 03 (the direct method), 05 (the projection
+# matrix) and 06 (Monte Carlo experiments).
+
+# %%
+# %matplotlib inline
+import cv2
+import matplotlib.pyplot as plt
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+import calibkit as ck
+from calibkit.refine import parameter_names, refine, reprojection_jacobian, reprojection_residuals
+from calibkit.uncertainty import covariance, efficiency_study, uncertainty_table
+
+ck.plotting.use_style()
+np.set_printoptions(precision=4, suppress=True)
+
+# %% [markdown]
+# ## 1. Two linear answers to one question
+#
+# The chapter's camera looks at the cube from 4.4 m (§5.2 b). We measure the 32 control points
+# with 0.5 px of Gaussian noise in each coordinate (§5.2 c.iii) and calibrate twice: the
+# direct method, given the true centre, and the projection matrix method.
+
+# %%
+camera = ck.chapter_camera()
+world = ck.calibration_cube().points
+rng = np.random.default_rng(7)
+image = camera.project(world) + rng.normal(0.0, 0.5, (len(world), 2))
+
+direct = ck.calibrate_direct(world, image, camera.center)
+projection = ck.calibrate_projection(world, image)
+print(f"reprojection RMS, direct (true centre): {direct.rms:.3f} px")
+print(f"reprojection RMS, projection matrix:    {projection.rms:.3f} px")
+
+# %% [markdown]
+# Both fit the points to about half a pixel, yet they disagree with each other and with the
+# truth. Which is better? The *reprojection RMS* is the natural judge: the square root of the
+# mean squared distance between a measured point $x_i$ and its prediction
+# $\pi(p; P_i)$ by eq. (1). Under Gaussian image noise, the camera that makes it smallest is
+# the maximum-likelihood estimate. Neither linear method looks for that camera; each minimises
+# its own algebraic error. So let us look for it ourselves.
+
+# %% [markdown]
+# ## 2. The residual vector
+#
+# Stack the prediction errors of all points into one vector of length $2N$,
+#
+# $$r(p) = \big(\hat x_1 - x_1,\ \hat y_1 - y_1,\ \hat x_2 - x_2,\ \dots\big),\qquad
+#   E(p) = \|r(p)\|^2 = N \cdot \mathrm{RMS}^2,$$
+#
+# where $(\hat x_i, \hat y_i)$ is the prediction by eq. (1). The parameters $p$ are the ten of
+# §1.2: $f_x, f_y, o_x, o_y$, three for the rotation, and $T$.
+#
+# **The rotation.** Nine entries of $R$ are too many, and the angles $\alpha, \beta, \gamma$
+# have gimbal lock. Instead we keep a reference rotation $R_0$ (the starting estimate) and
+# describe the rotation as a small extra turn,
+#
+# $$R(w) = \exp([w]_\times)\, R_0,$$
+#
+# where $w$ is a *rotation vector*: its direction is the axis, its length the angle in
+# radians, and $[w]_\times$ is the matrix of the cross product with $w$. At $w = 0$ we are at
+# $R_0$; near the answer $w$ is small, and its three components are turns about the camera's
+# own X, Y and Z axes. scipy builds $\exp([w]_\times)$ for us:
+# `Rotation.from_rotvec(w).as_matrix()`.
+
+# %%
+w = np.array([0.0, 0.0, np.radians(90.0)])      # a quarter turn about the Z axis
+print(np.round(Rotation.from_rotvec(w).as_matrix(), 6) + 0.0)
+
+# %% [markdown]
+# ## Exercise 1 — the residual vector (2 points)
+#
+# Write $r(p)$. The grader calls your function with parameter vectors of other cameras, some
+# with $w \neq 0$.
+
+# %% nbgrader={"grade": false, "grade_id": "nb07_residuals_solution", "locked": false, "schema_version": 3, "solution": true}
+def residuals_student(params, R0, world, image):
+    """The residual vector of the refinement, predicted minus measured.
+
+    Parameters
+    ----------
+    params : (10,) ndarray
+        (fx, fy, ox, oy, w1, w2, w3, Tx, Ty, Tz): the rotation is R = exp([w]x) R0, with w a
+        rotation vector in radians.
+    R0 : (3, 3) ndarray
+        The reference rotation.
+    world : (N, 3) ndarray
+        Control points (mm).
+    image : (N, 2) ndarray
+        Their measured images (px).
+
+    Returns
+    -------
+    (2N,) ndarray
+        (x̂1 - x1, ŷ1 - y1, x̂2 - x2, ...), the predictions by eq. (1) (with its minus signs).
+    """
+    ### BEGIN SOLUTION
+    fx, fy, ox, oy = params[:4]
+    R = Rotation.from_rotvec(params[4:7]).as_matrix() @ R0
+    P = world @ R.T + params[7:10]
+    predicted = np.column_stack([ox - fx * P[:, 0] / P[:, 2], oy - fy * P[:, 1] / P[:, 2]])
+    return (predicted - image).ravel()
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": true, "grade_id": "nb07_residuals_check", "locked": true, "points": 2, "schema_version": 3, "solution": false}
+ck.exercises.nb07.check_residuals(residuals_student)
+### BEGIN HIDDEN TESTS
+ck.exercises.nb07.check_residuals(residuals_student, hidden=True)
+### END HIDDEN TESTS
+
+# %% [markdown]
+# calibkit's version is `reprojection_residuals(camera, world, image)` in `calibkit.refine` (it
+# returns *measured* minus predicted, the convention of `Calibration.residuals`; the sign does
+# not move the minimum). At the projection estimate, $E$ is:
+
+# %%
+r = reprojection_residuals(projection.camera, world, image)
+print(f"E = {r @ r:.3f} px^2 = N * RMS^2 = {len(world) * projection.rms**2:.3f} px^2")
+
+# %% [markdown]
+# ## 3. The Jacobian
+#
+# To walk downhill on $E$ we need how each residual changes with each parameter: the
+# $2N \times 10$ Jacobian $J = \partial \hat x / \partial p$. It follows from the chain rule
+# through $P = (X, Y, Z) = R P_w + T$. For the $x$ row of one point,
+#
+# $$\frac{\partial \hat x}{\partial f_x} = -\frac{X}{Z},\quad
+#   \frac{\partial \hat x}{\partial o_x} = 1,\quad
+#   \frac{\partial \hat x}{\partial P} = \Big(-\frac{f_x}{Z},\ 0,\ \frac{f_x X}{Z^2}\Big),$$
+#
+# and $\partial P / \partial T = I$. A small turn $w$ moves $q = R P_w$ (not $T$) by
+# $w \times q$, so $\partial P / \partial w = -[q]_\times$, and the rotation entries are
+# $\frac{\partial \hat x}{\partial P}(-[q]_\times)$, which equals $q \times \frac{\partial \hat
+# x}{\partial P}$ written as a row. Analytic derivatives are exact and cheap; we check them
+# against finite differences, as one always should.
+
+# %%
+J = reprojection_jacobian(projection.camera, world)
+R0, h = projection.camera.R, 1e-6
+p0 = np.array([projection.camera.fx, projection.camera.fy, projection.camera.ox,
+               projection.camera.oy, 0.0, 0.0, 0.0, *projection.camera.T])
+
+
+def predict(p):
+    """Predicted image points (2N,) of the parameter vector p, with R = exp([w]x) R0."""
+    cam = ck.Camera(*p[:4], Rotation.from_rotvec(p[4:7]).as_matrix() @ R0, p[7:10])
+    return cam.project(world).ravel()
+
+
+numeric = np.empty_like(J)
+for j in range(10):
+    e = np.zeros(10)
+    e[j] = h * max(1.0, abs(p0[j]))
+    numeric[:, j] = (predict(p0 + e) - predict(p0 - e)) / (2 * e[j])
+worst = np.max(np.abs(J - numeric) / np.abs(numeric).max(axis=0))
+print("columns:", parameter_names(0))
+print(f"analytic and finite-difference Jacobians agree, worst relative error < 1e-6: "
+      f"{worst < 1e-6}")
+
+# %% [markdown]
+# ## Exercise 2 — one row of the Jacobian (2 points)
+#
+# Write the row of $\hat x$ for one point, in the order
+# $(f_x, f_y, o_x, o_y, w_1, w_2, w_3, T_x, T_y, T_z)$, at $w = 0$ (the turn is about the
+# camera's current rotation `camera.R`).
+
+# %% nbgrader={"grade": false, "grade_id": "nb07_jacobian_solution", "locked": false, "schema_version": 3, "solution": true}
+def jacobian_row_student(camera, point):
+    """Derivatives of the predicted x_im of one world point with respect to the parameters.
+
+    Parameters
+    ----------
+    camera : calibkit.Camera
+        Without distortion; the rotation parameters are a small turn w about its axes,
+        R = exp([w]x) camera.R, at w = 0.
+    point : (3,) ndarray
+        The world point (mm).
+
+    Returns
+    -------
+    (10,) ndarray
+        d x_im / d (fx, fy, ox, oy, w1, w2, w3, Tx, Ty, Tz).
+    """
+    ### BEGIN SOLUTION
+    q = camera.R @ point
+    X, Y, Z = q + camera.T
+    dP = np.array([-camera.fx / Z, 0.0, camera.fx * X / Z**2])
+    return np.concatenate([[-X / Z, 0.0, 1.0, 0.0], np.cross(q, dP), dP])
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": true, "grade_id": "nb07_jacobian_check", "locked": true, "points": 2, "schema_version": 3, "solution": false}
+ck.exercises.nb07.check_jacobian_row(jacobian_row_student)
+### BEGIN HIDDEN TESTS
+ck.exercises.nb07.check_jacobian_row(jacobian_row_student, hidden=True)
+### END HIDDEN TESTS
+
+# %% [markdown]
+# ## 4. Levenberg-Marquardt
+#
+# With $r$ and $J$, a Gauss-Newton step solves the linearised problem
+# $\min_\delta \|r + J\delta\|^2$, i.e. $J^T J\, \delta = -J^T r$ — the least-squares problem
+# of §2.2.3 again, now once per iteration. Levenberg-Marquardt adds
+# $\lambda\,\mathrm{diag}(J^T J)$ to $J^T J$: a large $\lambda$ takes short, safe steps
+# downhill, a small one full Gauss-Newton steps, and $\lambda$ adapts to how well the
+# linearisation predicted the last step. `calibkit.refine.refine` hands $r$ and $J$ to
+# `scipy.optimize.least_squares` (MINPACK's implementation) and returns a `Calibration`.
+#
+# Start from either linear estimate: both end at the same camera.
+
+# %%
+from_direct = refine(direct, world, image)
+from_projection = refine(projection, world, image)
+same = max(abs(from_direct.camera.fx - from_projection.camera.fx),
+           abs(from_direct.camera.ox - from_projection.camera.ox))
+print(f"refined RMS: {from_projection.rms:.4f} px (direct start: {from_direct.rms:.4f} px)")
+print(f"the two starts reach the same minimum (f_x and o_x within 1e-6 px): {same < 1e-6}")
+print(f"function evaluations: {from_projection.info['nfev']} (projection start), "
+      f"{from_direct.info['nfev']} (direct start)")
+print()
+print(ck.comparison_table(camera, {"direct": direct, "projection": projection,
+                                   "refined": from_projection}, digits=2))
+
+# %% [markdown]
+# The refined RMS, 0.542 px, is lower than either linear one, as it must be: it is the
+# minimum of the very quantity both report. Being closest to the *data* does not make it
+# closest to the *truth* in one sample: look at $o_y$, 35-36 px off for both the projection
+# and the refined estimate. From 4.4 m the cube simply does not pin the centre down better
+# than that; section 6 puts a number on it. (The direct method was *given* the true centre,
+# so its $o_x, o_y$ have no error — an advantage no real calibration has — and yet its $f_x$
+# is 53 px off.)
+#
+# Refinement also repairs a poor start. Give the direct method a centre 16 px off the truth,
+# as an inaccurate orthocenter could (notebook 04), and refine:
+
+# %%
+wrong = ck.calibrate_direct(world, image, camera.center + [-16.0, 14.0])
+repaired = refine(wrong, world, image)
+print(f"direct method with a centre 16 px off: RMS {wrong.rms:.3f} px, "
+      f"o = ({wrong.camera.ox:.1f}, {wrong.camera.oy:.1f})")
+print(f"after refinement:                      RMS {repaired.rms:.3f} px, "
+      f"o = ({repaired.camera.ox:.1f}, {repaired.camera.oy:.1f})")
+
+# %%
+fig, axes = plt.subplots(1, 2, figsize=(10, 4.6))
+for ax, result, title in [(axes[0], wrong, "direct method, centre 16 px off"),
+                          (axes[1], repaired, "after refinement")]:
+    ck.plotting.setup_image_axes(ax, camera, title=f"{title}: RMS {result.rms:.2f} px")
+    ax.plot(*image.T, ".", color=ck.plotting.COLORS["measured"], label="measured points")
+    ax.quiver(*image.T, *(-result.residuals.T), angles="xy", scale_units="xy", scale=0.02,
+              color=ck.plotting.COLORS["accent"], width=0.004, label="residual x 50")
+    ax.legend(loc="lower left")
+plt.show()
+
+# %% [markdown]
+# The residuals are drawn 50 times longer. The two panels differ less than one might expect
+# (0.64 against 0.54 px): the pose absorbs most of a wrong centre, which is why a wrong
+# centre is hard to see in the residuals of the direct method, and why it pays to let the
+# centre move. After refinement the camera is the same one as from the other starts.
+
+# %% [markdown]
+# ## 5. Radial distortion
+#
+# Real lenses bend rays more at the edge of the field than at its centre. The simplest model,
+# OpenCV's, scales the normalised coordinates $a = X/Z$, $b = Y/Z$ by a factor that grows with
+# the distance from the optical axis:
+#
+# $$a_d = a\,(1 + k_1 r^2 + k_2 r^4),\quad b_d = b\,(1 + k_1 r^2 + k_2 r^4),\quad
+#   r^2 = a^2 + b^2,$$
+#
+# and then $x_{im} = o_x - f_x a_d$, $y_{im} = o_y - f_y b_d$. $k_1 < 0$ pulls the edges in
+# (barrel), $k_1 > 0$ pushes them out (pincushion). `Camera(..., k1=, k2=)` projects this way,
+# and `refine(..., radial=1)` (or `2`) estimates $k_1$ (and $k_2$) with the rest.
+#
+# The chapter's camera sees the cube in a narrow field ($r \le 0.14$), where distortion is
+# weak and hard to tell apart from the focal length. A camera 2.5 m away sees more of it.
+
+# %%
+near = ck.chapter_camera(distance=2500.0).replace(k1=-0.4)
+image_near = near.project(world) + rng.normal(0.0, 0.2, (len(world), 2))
+start = ck.calibrate_projection(world, image_near)
+pinhole = refine(start, world, image_near, radial=0)
+radial1 = refine(start, world, image_near, radial=1)
+print(f"true k1 = {near.k1:.2f}; largest r on the cube = "
+      f"{np.max(np.hypot(*(near.to_camera(world)[:, :2] / near.depths(world)[:, None]).T)):.3f}")
+print(f"pinhole refinement:   RMS {pinhole.rms:.3f} px")
+print(f"with k1:              RMS {radial1.rms:.3f} px, k1 = {radial1.camera.k1:.3f}")
+
+# %%
+fig, axes = plt.subplots(1, 2, figsize=(10, 4.6))
+for ax, result, title in [(axes[0], pinhole, "pinhole model"), (axes[1], radial1, "with $k_1$")]:
+    ck.plotting.setup_image_axes(ax, near, title=f"{title}: RMS {result.rms:.2f} px")
+    ax.plot(*image_near.T, ".", color=ck.plotting.COLORS["measured"], label="measured points")
+    ax.quiver(*image_near.T, *(-result.residuals.T), angles="xy", scale_units="xy",
+              scale=0.01, color=ck.plotting.COLORS["accent"], width=0.004,
+              label="residual x 100")
+    ax.legend(loc="lower left")
+plt.show()
+
+# %% [markdown]
+# Without $k_1$ the residuals (drawn 100 times longer) are three times the noise and
+# systematic: neighbouring points err the same way, largest on the left face, the one
+# farthest from the image centre. The pinhole model has no way to bend its lines. With $k_1$
+# they shrink to the noise (0.2 px per coordinate), and $k_1$ comes out at $-0.44$, near the
+# true $-0.4$.
+#
+# ### The same minimum as OpenCV
+#
+# `cv2.calibrateCamera` minimises the same error with the same model when told to: our target
+# is not flat, so it needs an initial guess (`CALIB_USE_INTRINSIC_GUESS`, and we also pass the
+# pose, `CALIB_USE_EXTRINSIC_GUESS`), no tangential terms (`CALIB_ZERO_TANGENT_DIST`), no
+# $k_3$ and here no $k_2$ (`CALIB_FIX_K3`, `CALIB_FIX_K2`). OpenCV's frame differs from the
+# chapter's by a half turn about the optical axis; `Camera.to_opencv` and `from_opencv` map
+# between them.
+
+# %%
+K, R_cv, t_cv = start.camera.to_opencv()
+flags = (cv2.CALIB_USE_INTRINSIC_GUESS | cv2.CALIB_USE_EXTRINSIC_GUESS
+         | cv2.CALIB_ZERO_TANGENT_DIST | cv2.CALIB_FIX_K3 | cv2.CALIB_FIX_K2)
+rms_cv, K_cv, dist_cv, rvecs, tvecs = cv2.calibrateCamera(
+    [world], [image_near], (512, 512), K.copy(), np.zeros(5), [cv2.Rodrigues(R_cv)[0]],
+    [t_cv.reshape(3, 1)], flags=flags,
+    criteria=(cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 1000, 1e-16))
+opencv_camera = ck.Camera.from_opencv(K_cv, rvecs[0], tvecs[0], dist_cv.ravel()[:4])
+ours = np.array([radial1.camera.fx, radial1.camera.fy, radial1.camera.ox, radial1.camera.oy,
+                 *radial1.camera.T, radial1.camera.k1])
+theirs = np.array([opencv_camera.fx, opencv_camera.fy, opencv_camera.ox, opencv_camera.oy,
+                   *opencv_camera.T, opencv_camera.k1])
+print(f"OpenCV RMS {rms_cv:.4f} px, ours {radial1.rms:.4f} px; "
+      f"equal to 1e-6 (relative): {abs(rms_cv - radial1.rms) < 1e-6 * rms_cv}")
+print(f"every parameter equal to 1e-4 (relative): "
+      f"{np.all(np.abs(ours - theirs) <= 1e-4 * np.abs(theirs))}")
+
+# %% [markdown]
+# ## 6. How good is good: standard errors
+#
+# A refined camera is an estimate; another photograph, with other noise, would give another.
+# How far would it move? Linearise: a small change $n$ of the measurements moves the
+# least-squares solution by $\delta = -(J^TJ)^{-1}J^T n$. If each coordinate carries
+# independent noise of variance $\sigma^2$, the covariance of the estimate is
+#
+# $$\Sigma = \sigma^2 (J^T J)^{-1}.$$
+#
+# We do not know $\sigma$, but the residuals do: $\hat\sigma^2 = \|r\|^2/(2N - p)$, with
+# $2N - p$ degrees of freedom ($2N = 64$ coordinates, $p = 10$ parameters, so 54). The square
+# roots of the diagonal of $\Sigma$ are the *standard errors*. Classic calibration toolboxes
+# (Bouguet's, Heikkilä's) print three of them, $\pm 3\sigma$, beside each parameter;
+# `uncertainty_table` does the same, with the rotation as the chapter's angles.
+
+# %%
+cov = covariance(from_projection, world, image)
+print(f"estimated noise: {cov.sigma:.3f} px per coordinate (the truth: 0.5 px)")
+print()
+print(uncertainty_table(from_projection, world, image, digits=3))
+
+# %% [markdown]
+# The noise estimate, 0.417 px, is low for a true 0.5 px: with 54 degrees of freedom
+# $\hat\sigma$ itself is uncertain by about 10 %, and this sample is unlucky. Now read the first
+# line: $f_x = 903.7 \pm 68.8$ px, nearly 8 % at three sigma, so the 27 px error of this
+# estimate is unremarkable. The chapter's camera is 4.4 m from a 1 m cube, and from there a
+# slightly longer lens and a slightly larger distance produce almost the same image. That is
+# a *correlation*, and the covariance matrix shows it.
+
+# %%
+corr = cov.correlation()
+fig, ax = plt.subplots(figsize=(6.2, 5.2))
+im = ax.imshow(corr, cmap="RdBu_r", vmin=-1, vmax=1)
+ax.set_xticks(range(10), cov.names)
+ax.set_yticks(range(10), cov.names)
+ax.set_title("correlation of the refined parameters")
+ax.grid(False)
+fig.colorbar(im, ax=ax, label="correlation coefficient")
+plt.show()
+print(f"correlation of fx and Tz: {corr[0, 9]:.3f}")
+print(f"correlation of ox and Tx: {corr[2, 7]:.3f}")
+
+# %% [markdown]
+# ## Exercise 3 — reading a covariance (2 points)
+#
+# Given a covariance matrix, return the standard errors and the correlation matrix.
+
+# %% nbgrader={"grade": false, "grade_id": "nb07_reading_solution", "locked": false, "schema_version": 3, "solution": true}
+def read_covariance_student(matrix):
+    """Standard errors and correlation matrix of a covariance matrix.
+
+    Parameters
+    ----------
+    matrix : (p, p) ndarray
+        A covariance matrix (symmetric, positive definite).
+
+    Returns
+    -------
+    standard_errors : (p,) ndarray
+        sigma_i = sqrt(C_ii).
+    correlation : (p, p) ndarray
+        C_ij / (sigma_i sigma_j); its diagonal is 1.
+    """
+    ### BEGIN SOLUTION
+    se = np.sqrt(np.diag(matrix))
+    return se, matrix / np.outer(se, se)
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": true, "grade_id": "nb07_reading_check", "locked": true, "points": 2, "schema_version": 3, "solution": false}
+ck.exercises.nb07.check_reading(read_covariance_student)
+### BEGIN HIDDEN TESTS
+ck.exercises.nb07.check_reading(read_covariance_student, hidden=True)
+### END HIDDEN TESTS
+
+# %% [markdown] nbgrader={"grade": true, "grade_id": "nb07_correlation_answer", "locked": false, "points": 2, "schema_version": 3, "solution": true}
+# **Question (2 points).** The correlation of $f_x$ and $T_z$ is close to $+1$. Explain in two
+# or three sentences why, and name one change to the experiment that would lower it.
+#
+# **Model answer.** The cube is small compared with its distance, so the image depends mostly
+# on the ratio $f_x / T_z$ (eq. 1 with $Z \approx T_z$ for every point): a longer focal length
+# and a proportionally larger distance give nearly the same image. Only the depth differences
+# across the cube, about 1 m out of 4.4 m, break the tie. Bringing the camera closer (or using
+# a deeper target, or a wider lens) makes the relative depth differences larger and the
+# correlation smaller.
+
+# %% [markdown]
+# ## 7. The Cramér-Rao bound: could any method do better?
+#
+# The same formula evaluated at the **true** camera with the **true** noise,
+# $\sigma^2 (J^T J)^{-1}$, is the Cramér-Rao bound: no unbiased estimator, however clever, has
+# a smaller variance. An estimator's *efficiency* is bound over mean squared error, per
+# parameter; 1 is the best possible. Maximum likelihood — our refinement — reaches 1 as the
+# noise goes to zero. The linear methods do not aim at it.
+#
+# For the comparison the rotation must be described the same way everywhere: an estimate's
+# rotation error is the rotation vector $w$ of $R_{est} R_{true}^T$, the small turn (about the
+# camera's axes) that carries the truth to the estimate — the $w$ of the bound.
+#
+# A Monte Carlo run: 4000 noisy images of the cube, each calibrated by the direct method (true
+# centre, 1000 of them), the projection matrix method with and without Hartley normalisation,
+# and the refinement. The refinement of all trials runs at once, as stacked arrays
+# (`refine_batch`), which is several times faster than calling OpenCV once per trial.
+
+# %%
+study = efficiency_study(camera, world, sigma=0.5, trials=4000, seed=2024, linear_trials=1000)
+print(study.table(digits=2))
+
+# %% [markdown]
+# Read the columns. The refined estimate comes close to the bound everywhere (its column is
+# near 1; with 4000 trials an efficiency is uncertain by about $\pm 0.02$, and the "refined
+# cv" column uses a control variate — the first-order deviation of each trial, whose mean
+# square is exactly the bound — to cut that to about $\pm 0.005$). The projection method is
+# nearly as good for $f_x, f_y, T_z$ but loses 20-25 % on $o_x, T_x$ and 70 % on the roll
+# $w_3$. The direct method, scored against the fairer bound that knows the centre, is far
+# behind on most parameters even though it was handed the true centre (its $f_x$ is also
+# biased, by about $-40$ px; see the histogram below). Normalisation helps the projection
+# method, a little.
+#
+# The last column divides the *predicted* standard error (from each trial's own residuals
+# and Jacobian) by the observed spread: within a few per cent of 1, so the $\pm 3\sigma$ table
+# of section 6 can be trusted.
+#
+# One honest caveat. At 0.5 px the chapter's camera is not yet in the regime where the
+# linearisation is exact: $f_x$ is uncertain by 3 %. A longer run (110 000 trials) puts the
+# refined efficiency at 0.96-0.99 for nine parameters but 0.93 for the roll $w_3$, whose
+# bound is 25 times tighter than that of the other two turns, so that second-order terms of
+# their errors show in it. At 0.1 px every efficiency is 1 within the sampling error.
+
+# %%
+d_ref = study.deviations["refined"][:, 0]
+d_proj = study.deviations["projection"][:, 0]
+d_dir = study.deviations["direct (true centre)"][:, 0]
+s_crb = study.bound.as_dict()["fx"]
+bins = np.linspace(-150, 150, 61)
+grid = np.linspace(-150, 150, 301)
+fig, ax = plt.subplots(figsize=(8, 4.4))
+ax.hist(d_dir, bins, density=True, histtype="step", lw=1.6, label="direct (true centre)")
+ax.hist(d_proj, bins, density=True, histtype="step", lw=1.6, label="projection")
+ax.hist(d_ref, bins, density=True, histtype="step", lw=1.6, label="refined")
+ax.plot(grid, np.exp(-0.5 * (grid / s_crb) ** 2) / (s_crb * np.sqrt(2 * np.pi)), "k--",
+        label=f"Cramér-Rao bound, $\\sigma$ = {s_crb:.1f} px")
+ax.set_xlabel("$f_x$ estimate minus truth (px)")
+ax.set_ylabel("probability density (1/px)")
+ax.set_title("spread of $f_x$ over 4000 trials (1000 for the direct method), 0.5 px noise")
+ax.legend()
+plt.show()
+
+# %% [markdown]
+# ## Summary
+#
+# - The linear methods minimise algebraic errors. Minimising the reprojection error over all
+#   ten parameters (plus distortion) gives the maximum-likelihood camera; either linear method
+#   is a good enough start, and a wrong image centre is repaired on the way.
+# - The rotation is refined as a small turn $w$ on top of a reference rotation, with the
+#   Jacobian $-[R P_w]_\times$: no angles, no gimbal lock.
+# - Radial distortion leaves a radial pattern in the residuals; $k_1$ (and $k_2$) remove it.
+#   The result equals OpenCV's `calibrateCamera` on the same model.
+# - $\hat\sigma^2 (J^T J)^{-1}$ gives standard errors that match the observed spread; at the
+#   truth it is the Cramér-Rao bound, which the refinement nearly reaches at 0.5 px and the
+#   linear methods do not.
+#
+# **What comes next.** Notebook 08 leaves the virtual cube: a college building photographed
+# three times, a real two-plane target with a real lens, and a synthetic data set with a
+# known truth in Tsai's distortion model.

@@ -1,0 +1,165 @@
+"""Tests of the exercise checks of notebook 07 (calibkit.exercises.nb07): right, wrong,
+convention-confused and unattempted answers get the expected points and messages."""
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from calibkit.exercises import nb07
+
+
+def run(check, student, capsys, hidden=False):
+    score = check(student, hidden=hidden)
+    out, err = capsys.readouterr()
+    assert err == ""
+    return score, out
+
+
+def exp(w):
+    return Rotation.from_rotvec(w).as_matrix()
+
+
+# ------------------------------------------------------------------------- the residuals
+
+
+def predicted(params, R0, world, sign=-1.0, left=True):
+    p = np.asarray(params, float)
+    R = exp(p[4:7]) @ R0 if left else R0 @ exp(p[4:7])
+    P = world @ R.T + p[7:10]
+    return np.column_stack([p[2] + sign * p[0] * P[:, 0] / P[:, 2],
+                            p[3] + sign * p[1] * P[:, 1] / P[:, 2]])
+
+
+def residuals_right(params, R0, world, image):
+    return (predicted(params, R0, world) - image).ravel()
+
+
+def test_residuals_right_answer(capsys):
+    score, out = run(nb07.check_residuals, residuals_right, capsys)
+    assert score == 2.0 and "Score: 2 / 2" in out
+    score, out = run(nb07.check_residuals, residuals_right, capsys, hidden=True)
+    assert score == 2.0 and "(hidden tests)" in out
+
+
+def test_residuals_sign_shape_order_and_conventions(capsys):
+    cases = {
+        lambda p, R0, w, im: (im - predicted(p, R0, w)).ravel():
+            "the residual here is predicted minus measured",
+        lambda p, R0, w, im: predicted(p, R0, w) - im: "use .ravel() on the (N, 2) array",
+        lambda p, R0, w, im: (predicted(p, R0, w) - im).T.ravel(): "all x first, then all y",
+        lambda p, R0, w, im: (predicted(p, R0, w, sign=1.0) - im).ravel():
+            "this is OpenCV's x = o_x + f_x X/Z",
+        lambda p, R0, w, im: (predicted(p, R0, w, left=False) - im).ravel():
+            "not R0 exp([w]x)",
+    }
+    for student, message in cases.items():
+        score, out = run(nb07.check_residuals, student, capsys)
+        assert score < 2.0, message
+        assert message in out, out
+
+
+def test_residuals_unattempted_and_broken(capsys):
+    def todo(*args):
+        raise NotImplementedError()
+
+    score, out = run(nb07.check_residuals, todo, capsys)
+    assert score == 0.0 and "not attempted yet" in out
+    score, out = run(nb07.check_residuals, lambda *a: None, capsys)
+    assert score == 0.0 and "returned None" in out
+    score, out = run(nb07.check_residuals, lambda *a: 1 / 0, capsys)
+    assert score == 0.0 and "ZeroDivisionError" in out
+
+
+# --------------------------------------------------------------------- the Jacobian row
+
+
+def row_right(camera, point):
+    q = camera.R @ point
+    X, Y, Z = q + camera.T
+    dP = np.array([-camera.fx / Z, 0.0, camera.fx * X / Z**2])
+    return np.concatenate([[-X / Z, 0.0, 1.0, 0.0], np.cross(q, dP), dP])
+
+
+def test_jacobian_row_right_answer(capsys):
+    score, out = run(nb07.check_jacobian_row, row_right, capsys)
+    assert score == 2.0, out
+    assert run(nb07.check_jacobian_row, row_right, capsys, hidden=True)[0] == 2.0
+
+
+def test_jacobian_row_mistakes(capsys):
+    def opencv(camera, point):
+        r = row_right(camera, point)
+        r[[0, 4, 5, 6, 7, 8, 9]] *= -1
+        return r
+
+    def rotation_sign(camera, point):
+        r = row_right(camera, point)
+        r[4:7] *= -1
+        return r
+
+    def with_T(camera, point):
+        r = row_right(camera, point)
+        r[4:7] = np.cross(camera.R @ point + camera.T, r[7:10])
+        return r
+
+    def y_row(camera, point):
+        q = camera.R @ point
+        X, Y, Z = q + camera.T
+        dP = np.array([0.0, -camera.fy / Z, camera.fy * Y / Z**2])
+        return np.concatenate([[0.0, -Y / Z, 0.0, 1.0], np.cross(q, dP), dP])
+
+    def wrong_fx(camera, point):
+        r = row_right(camera, point)
+        r[0] = 0.0
+        return r
+
+    for student, message in [(opencv, "that is OpenCV's x = o_x + f_x X/Z"),
+                             (rotation_sign, "the rotation entries have the wrong sign"),
+                             (with_T, "T does not turn"),
+                             (y_row, "this is the row of y_im"),
+                             (wrong_fx, "wrong entries: fx")]:
+        score, out = run(nb07.check_jacobian_row, student, capsys)
+        assert score == 0.0, (message, out)
+        assert message in out, out
+    score, out = run(nb07.check_jacobian_row, lambda c, p: row_right(c, p)[:7], capsys)
+    assert score == 0.0 and "expected shape (10,)" in out
+
+
+# ----------------------------------------------------------------- reading a covariance
+
+
+def reading_right(matrix):
+    se = np.sqrt(np.diag(matrix))
+    return se, matrix / np.outer(se, se)
+
+
+def test_reading_right_answer(capsys):
+    score, out = run(nb07.check_reading, reading_right, capsys)
+    assert score == 2.0, out
+    assert run(nb07.check_reading, reading_right, capsys, hidden=True)[0] == 2.0
+
+
+def test_reading_mistakes(capsys):
+    def variances(matrix):
+        return np.diag(matrix), reading_right(matrix)[1]
+
+    def three_sigma(matrix):
+        se, c = reading_right(matrix)
+        return 3 * se, c
+
+    def by_variances(matrix):
+        d = np.diag(matrix)
+        return np.sqrt(d), matrix / np.outer(d, d)
+
+    def one_sided(matrix):
+        return np.sqrt(np.diag(matrix)), matrix / np.diag(matrix)[:, None]
+
+    for student, message in [(variances, "these are the variances"),
+                             (three_sigma, "these are 3 sigma"),
+                             (by_variances, "you divided by the variances"),
+                             (one_sided, "must be symmetric")]:
+        score, out = run(nb07.check_reading, student, capsys)
+        assert score == 0.0 and message in out, out
+    score, out = run(nb07.check_reading, lambda m: {"se": 1}, capsys)
+    assert score == 0.0 and "return the pair (standard_errors, correlation) as a tuple" in out
+    score, out = run(nb07.check_reading, lambda m: reading_right(m)[0], capsys)
+    assert score == 0.0 and "return the pair" in out
