@@ -11,26 +11,60 @@ camera (§5.2).  See :mod:`calibkit.camera` for the conventions.
 True
 """
 
-from .camera import (Camera, angles_from_rotation, chapter_camera, look_at,
-                     rotation_from_angles)
-from .direct import (calibrate_direct, direct_system, rows_up_to_sign, scale_and_aspect_ratio,
-                     sign_of_scale, solve_tz_fx, third_row)
+from .camera import Camera, angles_from_rotation, chapter_camera, look_at, rotation_from_angles
+from .direct import (
+    calibrate_direct,
+    direct_system,
+    rows_up_to_sign,
+    scale_and_aspect_ratio,
+    sign_of_scale,
+    solve_tz_fx,
+    third_row,
+)
 from .errors import CalibrationError, DegenerateConfigurationError
-from .projection import (calibrate_projection, decompose_projection_matrix,
-                         estimate_projection_matrix, normalizing_transform,
-                         projection_condition_numbers, projection_system)
+from .projection import (
+    calibrate_projection,
+    decompose_projection_matrix,
+    estimate_projection_matrix,
+    normalizing_transform,
+    projection_condition_numbers,
+    projection_system,
+)
+from .refine import refine, refine_batch
 from .result import Calibration, comparison_table, parameter_errors
-from .svd import (condition_number, nearest_orthogonal, numerical_rank, pseudo_inverse,
-                  solve_homogeneous, solve_least_squares)
+from .svd import (
+    condition_number,
+    nearest_orthogonal,
+    numerical_rank,
+    pseudo_inverse,
+    solve_homogeneous,
+    solve_least_squares,
+)
 from .target import Target, calibration_cube
-from .vanishing import (CenterRefinement, focal_length_from_vanishing_points,
-                        image_center_from_vanishing_points, image_segments, orthocenter,
-                        refine_center_and_aspect_ratio, vanishing_point)
+from .uncertainty import (
+    ParameterCovariance,
+    covariance,
+    cramer_rao_bound,
+    efficiency_study,
+    standard_errors,
+    uncertainty_table,
+)
+from .vanishing import (
+    CenterRefinement,
+    focal_length_from_vanishing_points,
+    image_center_from_vanishing_points,
+    image_segments,
+    orthocenter,
+    refine_center_and_aspect_ratio,
+    vanishing_point,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "Calibration", "CalibrationError", "Camera", "CenterRefinement",
+    "Calibration", "CalibrationError", "Camera", "CenterRefinement", "ParameterCovariance",
+    "covariance", "cramer_rao_bound", "efficiency_study", "refine", "refine_batch",
+    "standard_errors", "uncertainty_table",
     "DegenerateConfigurationError", "Target", "angles_from_rotation", "calibrate_direct",
     "calibrate_projection", "calibration_cube", "chapter_camera", "comparison_table",
     "condition_number", "decompose_projection_matrix", "direct_system",

@@ -15,9 +15,16 @@ from pathlib import Path
 
 import numpy as np
 
-from . import (DegenerateConfigurationError, calibrate_projection, calibration_cube,
-               chapter_camera, comparison_table, image_segments, refine_center_and_aspect_ratio,
-               vanishing_point)
+from . import (
+    DegenerateConfigurationError,
+    calibrate_projection,
+    calibration_cube,
+    chapter_camera,
+    comparison_table,
+    image_segments,
+    refine_center_and_aspect_ratio,
+    vanishing_point,
+)
 
 
 def run_project(world_noise=0.0, pixel_noise=0.0, seed=0):

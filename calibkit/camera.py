@@ -357,7 +357,8 @@ class Camera:
     def projection_matrix(self):
         r"""The 3 x 4 projection matrix ``M`` of eq. (31).
 
-        :math:`M = K_{ch} [R | T]` with :math:`K_{ch} = [[-f_x, 0, o_x], [0, -f_y, o_y], [0, 0, 1]]`,
+        :math:`M = K_{ch} [R | T]` with
+        :math:`K_{ch} = [[-f_x, 0, o_x], [0, -f_y, o_y], [0, 0, 1]]`,
         so that :math:`(u, v, w)^T = M (X_w, Y_w, Z_w, 1)^T` and :math:`x_{im} = u/w`,
         :math:`y_{im} = v/w` (eq. 30), with :math:`w = Z` and :math:`\det M_{:, :3} = f_x f_y > 0`.
         M is linear: it ignores ``k1, k2``.
@@ -368,8 +369,11 @@ class Camera:
     def to_opencv(self):
         r"""OpenCV's ``(K, R, t)`` for this camera: :math:`R_{cv} = D R`, :math:`t_{cv} = D T`.
 
-        ``cv2.projectPoints(world, cv2.Rodrigues(R)[0], t, K, cam.dist_coeffs)`` then gives the
-        same pixels as :meth:`project`.
+        ``cv2.projectPoints(world, rvec, t, K, cam.dist_coeffs)`` with
+        ``rvec = Rotation.from_matrix(R).as_rotvec()`` then gives the same pixels as
+        :meth:`project`.  (Prefer scipy's ``as_rotvec`` to ``cv2.Rodrigues`` here: ``R_cv`` is
+        near a half turn whenever the chapter's ``R`` is near the identity, and OpenCV's
+        matrix-to-vector conversion loses up to 1e-3 rad there.)
         """
         K = np.array([[self.fx, 0, self.ox], [0, self.fy, self.oy], [0, 0, 1.0]])
         return K, D @ self.R, D @ self.T

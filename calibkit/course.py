@@ -743,11 +743,11 @@ def score_cells(
     """One row per graded cell of ``instructor``, scored from the executed ``merged``."""
     rows, notes = [], []
     positions = {grade_id(cell): index for index, cell in enumerate(merged.cells)}
-    graded = {grade_id(cell) for cell in instructor.cells if is_autograded(cell) or is_manual(cell)}
+    autograded = {grade_id(cell) for cell in instructor.cells if is_autograded(cell)}
     for index, cell in enumerate(merged.cells):
         key = grade_id(cell)
         outcome = outcomes.get(index, "not run")
-        if key in graded and is_autograded(cell):
+        if key in autograded:  # restored from the instructor's version, so really a grading cell
             points, status, message = _score(cell, outcome, limits)
             if notes:
                 message = "; ".join([*filter(None, [message]), "before it: " + "; ".join(notes)])
@@ -854,7 +854,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="python -m calibkit.course", description=__doc__.split("\n")[0]
+        prog="python -m calibkit.course",
+        description="Build, release and grade the course notebooks.",
     )
     commands = parser.add_subparsers(required=True, metavar="COMMAND")
 
@@ -866,12 +867,18 @@ def _parser() -> argparse.ArgumentParser:
         metavar="NOTEBOOK.py",
         help="notebook sources (default: notebooks/*.py)",
     )
-    build.add_argument("--timeout", type=int, default=600, help="seconds per cell (600)")
+    build.add_argument("--timeout", type=int, default=600, metavar="SECONDS", help="per cell (600)")
     build.set_defaults(run=_run_build)
 
     rel = commands.add_parser("release", help="write the student version of every notebook")
     rel.add_argument("outdir", type=Path, metavar="OUTDIR")
-    rel.add_argument("--source", type=Path, default=NOTEBOOKS, help="instructor notebooks")
+    rel.add_argument(
+        "--source",
+        type=Path,
+        default=NOTEBOOKS,
+        metavar="DIR",
+        help="instructor notebooks (notebooks)",
+    )
     rel.set_defaults(run=_run_release)
 
     grade = commands.add_parser("grade", help="grade submitted notebooks into a CSV file")
@@ -883,7 +890,13 @@ def _parser() -> argparse.ArgumentParser:
         help="a submitted .ipynb, or a folder of one student's notebooks",
     )
     grade.add_argument("--csv", type=Path, required=True, metavar="FILE", help="grades to write")
-    grade.add_argument("--source", type=Path, default=NOTEBOOKS, help="instructor notebooks")
+    grade.add_argument(
+        "--source",
+        type=Path,
+        default=NOTEBOOKS,
+        metavar="DIR",
+        help="instructor notebooks (notebooks)",
+    )
     default = Limits()
     grade.add_argument(
         "--timeout",

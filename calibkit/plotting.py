@@ -439,7 +439,7 @@ def draw_segments(ax, segments, *, color=None, extend=0.0, label=None, lw=1.4, *
 
 
 def plot_singular_values(ax, s, *, label=None, floor=None, marker="o", color=None,
-                         annotate=False, title=None):
+                         annotate=False, title=None, plain_ticks=False):
     r"""Singular values :math:`\sigma_1 \ge \dots \ge \sigma_n` against their index, log scale.
 
     Exact zeros (and values below ``floor``) cannot be shown on a log axis; they are drawn at
@@ -458,6 +458,9 @@ def plot_singular_values(ax, s, *, label=None, floor=None, marker="o", color=Non
         Write the values (3 significant digits) next to the markers; "≈ 0" for those below
         ``floor``, whose digits are rounding noise.
     title : str, optional
+    plain_ticks : bool
+        Label the log axis ``1e-08`` instead of :math:`10^{-8}`: mathtext tick labels cost a
+        widget redraw about 40 ms.
 
     Returns
     -------
@@ -483,8 +486,107 @@ def plot_singular_values(ax, s, *, label=None, floor=None, marker="o", color=Non
             ax.annotate(text, (k, max(v, floor)), xytext=(4, 4),
                         textcoords="offset points", fontsize=8, color=c)
     ax.set_xticks(i)
+    if plain_ticks:
+        from matplotlib.ticker import LogFormatter
+
+        ax.yaxis.set_major_formatter(LogFormatter())
     ax.set_xlabel("index $i$")
     ax.set_ylabel(r"singular value $\sigma_i$")
     if title:
         ax.set_title(title)
     return ax
+
+
+def draw_vanishing_triangle(ax, segments, vanishing_points, *, center=None, camera=None,
+                            size=None, aspect_ratio=1.0, title=None, legend=True):
+    r"""Three families of image segments, their vanishing points, triangle and altitudes.
+
+    The chapter's Figures 3 and 4: each family of parallel cube edges is drawn with dashed
+    extensions to its vanishing point; the three vanishing points form a triangle whose
+    altitudes meet in the orthocenter, the estimate of the image centre (§2.5.2).  With an
+    ``aspect_ratio`` other than 1 the altitudes are those of the triangle in the stretched
+    coordinates :math:`(x, \alpha y)` (Figure 6), mapped back to pixels.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes (2D)
+    segments : sequence of three (K_i, 2, 2) arrays
+        Image segments of the X, Y and Z families, in pixels.
+    vanishing_points : (3, 2) array_like
+        Their vanishing points, in the same order.
+    center : (2,) array_like, optional
+        A centre to mark (e.g. the estimate the calibration used).
+    camera : calibkit.Camera, optional
+        Draws the image frame and marks the camera's true centre.
+    size : (2,) optional
+        Image size in pixels, for the frame (default twice the camera's centre).
+    aspect_ratio : float
+        The assumed :math:`\alpha` of the orthocenter construction.
+    title : str, optional
+    legend : bool
+
+    Returns
+    -------
+    (2,) ndarray
+        The centre estimate: the orthocenter, in pixels.
+    """
+    from .vanishing import image_center_from_vanishing_points
+
+    V = np.asarray(vanishing_points, dtype=float)
+    if V.shape != (3, 2):
+        raise ValueError(f"vanishing_points must have shape (3, 2); got {V.shape}")
+    if len(segments) != 3:
+        raise ValueError(f"segments must hold three families (X, Y, Z); got {len(segments)}")
+    a = float(aspect_ratio)
+    estimate = image_center_from_vanishing_points(*V, aspect_ratio=a)
+    keys = ("x", "y", "z")
+    for k, (family, vp) in enumerate(zip(segments, V, strict=True)):
+        seg = np.asarray(family, dtype=float)
+        draw_segments(ax, seg, color=COLORS[keys[k]], lw=1.4,
+                      label=f"{keys[k].upper()}-edges, vanishing point $v_{k + 1}$")
+        ends = seg.reshape(-1, 2)
+        rays = np.stack([ends, np.broadcast_to(vp, ends.shape)], axis=1)
+        from matplotlib.collections import LineCollection
+
+        ax.add_collection(LineCollection(rays, colors=COLORS[keys[k]], linewidths=0.5,
+                                         linestyles="--", alpha=0.5))
+        ax.plot(*vp, "o", color=COLORS[keys[k]], ms=8, mec="black")
+        ax.annotate(f"$v_{k + 1}$", vp, xytext=(6, 6), textcoords="offset points")
+    loop = np.vstack([V, V[:1]])
+    ax.plot(loop[:, 0], loop[:, 1], "-", color=COLORS["camera"], lw=1.2, label="triangle")
+    S = V * [1.0, a]                                   # stretched coordinates
+    for i in range(3):
+        p, q = S[(i + 1) % 3], S[(i + 2) % 3]
+        d = q - p
+        foot = p + d * ((S[i] - p) @ d) / (d @ d)
+        line = np.vstack([S[i], foot]) / [1.0, a]
+        ax.plot(line[:, 0], line[:, 1], ":", color=COLORS["accent"], lw=1.2,
+                label="altitudes" if i == 0 else None)
+    ax.plot(*estimate, "*", color=COLORS["accent"], ms=14, mec="black",
+            label=f"orthocenter ({estimate[0]:.1f}, {estimate[1]:.1f})")
+    pts = [V, estimate[None]]
+    if camera is not None:
+        w, h = image_size(camera, size)
+        ax.plot([0, w, w, 0, 0], [0, 0, h, h, 0], color=COLORS["frame"], lw=1.0,
+                label="image frame")
+        ax.plot(camera.ox, camera.oy, "+", color="black", ms=12, mew=2,
+                label=f"true centre ({camera.ox:.0f}, {camera.oy:.0f})")
+        pts.append(np.array([[0.0, 0.0], [w, h]]))
+    if center is not None:
+        c = np.asarray(center, dtype=float)
+        ax.plot(*c, "x", color=COLORS["measured"], ms=10, mew=2,
+                label=f"centre used ({c[0]:.1f}, {c[1]:.1f})")
+        pts.append(c[None])
+    allp = np.vstack(pts)
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    pad = 0.08 * (hi - lo).max()
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(hi[1] + pad, lo[1] - pad)              # y down, as in an image
+    ax.set_aspect("equal")
+    ax.set_xlabel("$x_{im}$ (px)")
+    ax.set_ylabel("$y_{im}$ (px)")
+    if title:
+        ax.set_title(title)
+    if legend:
+        ax.legend(loc="best", fontsize=8)
+    return estimate

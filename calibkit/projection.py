@@ -151,7 +151,8 @@ def decompose_projection_matrix(M):
        then :math:`T_z = q_{43}/s`;
     3. :math:`R_3 = q_3 / s`;
     4. :math:`o_x = q_1 \cdot q_3 / s^2`, :math:`o_y = q_2 \cdot q_3 / s^2` (orthogonal rows of R);
-    5. :math:`f_x = \sqrt{q_1 \cdot q_1 / s^2 - o_x^2}`, :math:`f_y = \sqrt{q_2 \cdot q_2/s^2 - o_y^2}`;
+    5. :math:`f_x = \sqrt{q_1 \cdot q_1 / s^2 - o_x^2}`,
+       :math:`f_y = \sqrt{q_2 \cdot q_2 / s^2 - o_y^2}`;
     6. :math:`R_1 = (o_x R_3 - q_1/s)/f_x`, :math:`R_2 = (o_y R_3 - q_2/s)/f_y`,
        :math:`T_x = (o_x T_z - q_{41}/s)/f_x`, :math:`T_y = (o_y T_z - q_{42}/s)/f_y`;
     7. R made exactly orthogonal by SVD (eq. 16-17).

@@ -42,7 +42,11 @@ How it is drawn
   sample takes the grey level of the nearest polygon that contains it, and the pixel is the mean
   of its samples: a box filter over the pixel's area, like a sensor element that integrates the
   light falling on it.  Polygons are rasterised only inside their bounding box, row by row
-  (the span of a convex polygon on a row of samples is one interval).
+  (the span of a convex polygon on a row of samples is one interval).  The sampling itself
+  limits how well the picture encodes an edge's position: on the chapter's image,
+  :func:`calibkit.features.refine_corners` finds the clean corners to 0.03 px RMS with 4 x 4
+  samples, 0.015 px with the default 8 x 8 (0.1 s) and 0.011 px with 16 x 16, where the fit's
+  own limit is reached.
 * **Pixel coordinates.**  Pixel ``image[i, j]`` covers :math:`x \in [j - 1/2, j + 1/2]`,
   :math:`y \in [i - 1/2, i + 1/2]`: integer coordinates are pixel *centres*, with x to the
   right and y down, as in :meth:`calibkit.Camera.project` and OpenCV.

@@ -130,7 +130,8 @@ def comparison_table(truth, estimates, digits=4):
     str
     """
     true_vals = _values(_camera(truth))
-    cols = {name: (_values(_camera(e)), parameter_errors(e, truth)) for name, e in estimates.items()}
+    cols = {name: (_values(_camera(e)), parameter_errors(e, truth))
+            for name, e in estimates.items()}
     width = max(12, digits + 9, *(len(name) + 2 for name in estimates))
     head = f"{'parameter':<16}{'unit':<5}{'truth':>{width}}"
     for name in cols:

@@ -227,6 +227,8 @@ def plot_center_shift_bars(axes, errors, shift, limits=None):
     -------
     axes
     """
+    from matplotlib.ticker import MaxNLocator
+
     axes = np.asarray(axes).ravel()
     units = {"px": "error (px)", "deg": "error (deg)", "mm": "error (mm)"}
     titles = {"px": "focal lengths", "deg": "rotation", "mm": "translation"}
@@ -238,6 +240,7 @@ def plot_center_shift_bars(axes, errors, shift, limits=None):
         ax.axhline(0.0, color="k", lw=0.6)
         ax.set_ylabel(units[group])
         ax.set_title(titles[group], fontsize=10)
+        ax.yaxis.set_major_locator(MaxNLocator(5))
         if limits is not None:
             ax.set_ylim(-limits[group], limits[group])
         for i, v in enumerate(values):
@@ -434,7 +437,7 @@ def plot_vanishing_lines(ax, segments, vanishing_points, *, frame=(512.0, 512.0)
     ax.set_aspect("equal")
     ax.set_xlabel("$x_{im}$ (px)")
     ax.set_ylabel("$y_{im}$ (px)")
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="center right", fontsize=8)
     if title:
         ax.set_title(title)
     return ax
@@ -768,9 +771,11 @@ def plot_tilt_sweep(ax, sweep, current=None):
     if current is not None and np.isfinite(current["center_error"]):
         ax.plot(current["tilt"], current["center_error"], "*", color=COLORS["points"], ms=14,
                 mec="k", label=f"this view: {current['center_error']:.1f} px", zorder=5)
-    from matplotlib.ticker import FuncFormatter
+    from matplotlib.ticker import FuncFormatter, NullFormatter
 
+    # plain tick labels, none on the minor ticks: mathtext labels cost redraw time
     ax.yaxis.set_major_formatter(FuncFormatter(lambda y, _: f"{y:g}"))
+    ax.yaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("camera tilt (deg)")
     ax.set_ylabel("centre error (px)")
     ax.set_title(f"centre error, {sweep['noise_px']:g} px noise on the end points")
@@ -778,7 +783,7 @@ def plot_tilt_sweep(ax, sweep, current=None):
     return ax
 
 
-def plot_tilted_view(ax, view, frame=(512.0, 512.0), max_extent=6000.0):
+def plot_tilted_view(ax, view, frame=(512.0, 512.0), max_extent=6000.0, sweep=None):
     r"""The vanishing triangle of a :func:`tilted_view` with the true and estimated centre.
 
     Drawn in square-pixel coordinates :math:`(x_{im}, \alpha y_{im})` (see
@@ -794,18 +799,25 @@ def plot_tilted_view(ax, view, frame=(512.0, 512.0), max_extent=6000.0):
     frame : (2,) array_like
         Image size in pixels.
     max_extent : float
+    sweep : dict, optional
+        A :func:`tilt_sweep`; its median error at the view's tilt (interpolated) is added to
+        the title, so one noisy draw is seen against the typical one.
 
     Returns
     -------
     ax
     """
     cam = view["camera"]
+    typical = ""
+    if sweep is not None:
+        median = float(np.interp(view["tilt"], sweep["tilt"], sweep["median"]))
+        typical = f"\n(median of {sweep['trials']} draws at this tilt: {median:.0f} px)"
     a = cam.aspect_ratio
     if view["vanishing_points"] is None:
         _frame(ax, frame, a)
         ax.text(0.5, 0.5, view["message"], transform=ax.transAxes, ha="center", va="center",
                 wrap=True, fontsize=9)
-        ax.set_title(f"tilt {view['tilt']:.1f}°: no triangle")
+        ax.set_title(f"tilt {view['tilt']:.1f}°: no triangle{typical}")
         return ax
     V = _stretch(view["vanishing_points"], a)
     c = _stretch(cam.center, a)
@@ -816,6 +828,7 @@ def plot_tilted_view(ax, view, frame=(512.0, 512.0), max_extent=6000.0):
     names = [f"{_VNAMES[i]} at ({p[0]:.0f}, {p[1]:.0f}) px"
              for i, p in enumerate(view["vanishing_points"])]
     _mark_outside(ax, V, names, xlim, ylim)
-    ax.set_title(f"tilt {view['tilt']:.1f}°: centre error {view['center_error']:.1f} px")
+    ax.set_title(f"tilt {view['tilt']:.1f}°: this draw's centre error "
+                 f"{view['center_error']:.1f} px{typical}")
     ax.legend(loc="upper left", fontsize=8)
     return ax

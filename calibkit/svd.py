@@ -45,7 +45,7 @@ def condition_number(A):
         precision the matrix is numerically singular.
     """
     s = np.linalg.svd(_as_matrix(A), compute_uv=False)
-    if s[-1] == 0 or s.size < min(np.shape(A)):
+    if s[-1] == 0:
         return float("inf")
     return float(s[0] / s[-1])
 
@@ -222,7 +222,7 @@ def nearest_orthogonal(M, proper=True):
         raise ValueError(f"M must be square; got shape {M.shape}")
     U, _, Vt = np.linalg.svd(M)
     R = U @ Vt
-    if proper and np.linalg.det(R) < 0:
+    if proper and np.linalg.det(M) <= 0:
         raise ValueError(
             f"M has det {np.linalg.det(M):.3g} <= 0: the nearest orthogonal matrix is a "
             f"reflection, not a rotation (a sign is wrong upstream)")

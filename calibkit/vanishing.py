@@ -106,7 +106,8 @@ def orthocenter(v1, v2, v3):
     r"""Orthocenter of the triangle :math:`v_1 v_2 v_3`: the common point of its altitudes.
 
     The altitude through :math:`v_1` is perpendicular to :math:`v_2 - v_3`, so the orthocenter
-    ``h`` solves :math:`(h - v_1) \cdot (v_2 - v_3) = 0` and :math:`(h - v_2) \cdot (v_1 - v_3) = 0`.
+    ``h`` solves :math:`(h - v_1) \cdot (v_2 - v_3) = 0` and
+    :math:`(h - v_2) \cdot (v_1 - v_3) = 0`.
 
     Raises
     ------

@@ -416,13 +416,13 @@ def slider(value, lo, hi, step, text):
                                continuous_update=False)
 
 
-widgets.interact(pose_widget,
+pose_ui = widgets.interact(pose_widget,
                  distance=slider(4400, 500, 9000, 100, "distance mm"),
                  tilt=slider(30, -60, 89, 1, "tilt °"),
                  azimuth=slider(40, -180, 180, 1, "azimuth °"),
                  pan=slider(0, -180, 180, 1, "pan °"),
                  pitch=slider(0, -90, 90, 1, "pitch °"),
-                 roll=slider(0, -180, 180, 1, "roll °"));
+                 roll=slider(0, -180, 180, 1, "roll °"))
 
 # %% [markdown]
 # ## Summary

@@ -240,18 +240,18 @@ for log_eps in (-8, -4, -1):
 def spectrum_widget(log10_eps=-6.0, matrix="singular"):
     spec = ck.widgets.perturbed_spectrum(log10_eps, matrix)
     fig, ax = ck.plotting.fast_figure(figsize=(6, 4), margins=(0.14, 0.97, 0.13, 0.88))
-    ck.plotting.plot_singular_values(ax, spec.singular_values, annotate=True)
+    ck.plotting.plot_singular_values(ax, spec.singular_values, annotate=True, plain_ticks=True)
     ax.set_ylim(1e-17, 1e2)
     ax.set_title(rf"{matrix} + $10^{{{log10_eps:.1f}}}$ E: C = {spec.condition_number:.2e}, "
                  f"rank {spec.rank}")
     plt.show()
 
 
-widgets.interact(spectrum_widget,
+spectrum_ui = widgets.interact(spectrum_widget,
                  log10_eps=widgets.FloatSlider(value=-6, min=-15, max=0, step=0.5,
                                                description="log10 eps"),
                  matrix=widgets.Dropdown(options=sorted(ck.widgets.BASE_MATRICES),
-                                         value="singular"));
+                                         value="singular"))
 
 # %% [markdown]
 # ## 4. Application 1: least squares (§2.2.3, eq. 13-15)
@@ -272,7 +272,7 @@ A_line = np.column_stack([np.ones_like(t), t])
 
 c_normal = np.linalg.pinv(A_line.T @ A_line) @ A_line.T @ y     # eq. (15)
 c_svd = ck.solve_least_squares(A_line, y)                       # from the SVD of A itself
-print("eq. (15):            c0 = {:.3f}, c1 = {:.3f}".format(*c_normal))
+print(f"eq. (15):            c0 = {c_normal[0]:.3f}, c1 = {c_normal[1]:.3f}")
 print("ck.solve_least_squares agrees:", np.allclose(c_normal, c_svd))
 print(f"residual norm |A c - y| = {np.linalg.norm(A_line @ c_svd - y):.3f}")
 print(f"condition number: A {ck.condition_number(A_line):.1f}, "
@@ -281,7 +281,7 @@ print(f"condition number: A {ck.condition_number(A_line):.1f}, "
 fig, ax = plt.subplots(figsize=(6.5, 4))
 ax.plot(t, y, "o", label="measurements")
 ax.plot(t, A_line @ c_svd, "-", label=f"least-squares line $y = {c_svd[0]:.2f} + {c_svd[1]:.2f} t$")
-ax.vlines(t, y, A_line @ c_svd, color="C1", lw=0.8, label="residuals")
+ax.vlines(t, y, A_line @ c_svd, color="0.45", lw=0.9, label="residuals")
 ax.set(xlabel="t (s)", ylabel="y (mm)", title="least squares: 12 equations, 2 unknowns")
 ax.legend()
 plt.show()
@@ -353,7 +353,7 @@ print("solution, scaled to a = 2:", np.round(x_plane, 3) + 0.0)
 
 noisy = np.column_stack([plane_points + rng.standard_normal((20, 3)), np.ones(20)])
 x_noisy, s_noisy = ck.solve_homogeneous(noisy)
-print("with 1 mm noise: sigma_4 / sigma_1 = {:.1e} (no longer 0)".format(s_noisy[3] / s_noisy[0]))
+print(f"with 1 mm noise: sigma_4 / sigma_1 = {s_noisy[3] / s_noisy[0]:.1e} (no longer 0)")
 print("solution, scaled to a = 2:", np.round(x_noisy / x_noisy[0] * 2, 2) + 0.0)
 
 # %% [markdown]

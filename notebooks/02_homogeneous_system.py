@@ -338,9 +338,10 @@ slope = np.polyfit(np.log(levels[:10]), np.log(ratios[:10, 0]), 1)[0]
 print(f"slope of sigma_8 against the noise (log-log, below 0.3 px): {slope:.2f}")
 
 # %% [markdown]
-# $\sigma_8$ grows in proportion to the noise (slope 1 on the log-log plot). Around 10 px it
-# approaches $\sigma_7$ and the "smallest" singular vector is no longer clearly defined — a
-# sign that the data no longer determine the camera.
+# $\sigma_8$ grows in proportion to the noise (slope 1 on the log-log plot), while $\sigma_7$,
+# which belongs to the geometry, hardly moves. At 10 px the gap between them has shrunk to a
+# factor of about 4, and $\sigma_7$ itself starts to drop: the data are becoming too poor to
+# single out one solution $v$.
 #
 # ## 6. Explore: points, coplanarity, noise
 #
@@ -374,7 +375,7 @@ plt.show()
 def spectrum_widget(n_points=32, coplanar=False, noise=0.5, seed=0):
     spec = ck.widgets.direct_spectrum(n_points, coplanar, noise, seed)
     fig, ax = ck.plotting.fast_figure(figsize=(6.5, 4.2), margins=(0.13, 0.97, 0.12, 0.86))
-    ck.plotting.plot_singular_values(ax, spec.singular_values, annotate=True)
+    ck.plotting.plot_singular_values(ax, spec.singular_values, annotate=True, plain_ticks=True)
     ax.set_ylim(1e-18, 1e2)
     s = spec.singular_values
     gap = f"σ8/σ7 = {s[7] / s[6]:.2e}" if s[6] > 0 else "σ7 = 0"
@@ -384,12 +385,12 @@ def spectrum_widget(n_points=32, coplanar=False, noise=0.5, seed=0):
     plt.show()
 
 
-widgets.interact(spectrum_widget,
+spectrum_ui = widgets.interact(spectrum_widget,
                  n_points=widgets.IntSlider(value=32, min=4, max=32, description="points"),
                  coplanar=widgets.Checkbox(value=False, description="one face only"),
                  noise=widgets.FloatSlider(value=0.5, min=0.0, max=5.0, step=0.1,
                                            description="noise px", continuous_update=False),
-                 seed=widgets.IntSlider(value=0, min=0, max=20, description="seed"));
+                 seed=widgets.IntSlider(value=0, min=0, max=20, description="seed"))
 
 # %% [markdown]
 # ## Summary

@@ -458,9 +458,9 @@ except ck.DegenerateConfigurationError as exc:
 # worse, because they fail silently. Their vanishing point is far away and extremely sensitive
 # to noise: at a tilt of 2° the vertical lines meet about 36 000 px below the image, and half a
 # pixel of noise moves that anywhere from 30 000 to 45 000 px (the middle half of the draws).
-# Let us measure. For each tilt, we add
-# 0.5 px of noise to every segment end point, 100 times, find the centre with the orthocenter
-# (true $\alpha$), and record how far it lands from the truth.
+# Let us measure. For each tilt, we add 0.5 px of noise to every segment end point, 100 times,
+# find the centre with the orthocenter (true $\alpha$), and record how far it lands from the
+# truth.
 
 # %%
 tilts = np.array([0, 0.5, 1, 2, 3, 4, 5, 7.5, 10, 12.5, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60,
@@ -470,6 +470,14 @@ for t in (0, 1, 2, 5, 10, 30, 60, 85):
     i = int(np.flatnonzero(tilts == t)[0])
     print(f"tilt {t:4.1f} deg: median centre error {sweep['median'][i]:6.1f} px "
           f"(middle half {sweep['q25'][i]:.1f} to {sweep['q75'][i]:.1f} px)")
+
+# %%
+fig, ax = plt.subplots(figsize=(8, 4.5))
+ck.studies.plot_tilt_sweep(ax, sweep)
+ax.axvline(30.0, color=ck.plotting.COLORS["frame"], ls="--", lw=1.0)
+ax.annotate("the chapter's pose", (30.0, sweep["median"][tilts == 30][0]), xytext=(36, 12),
+            arrowprops=dict(arrowstyle="->"), fontsize=9)
+plt.show()
 
 # %% [markdown]
 # The error is smallest, below 20 px, for tilts around 10-15°, and grows towards both ends:
@@ -483,21 +491,22 @@ for t in (0, 1, 2, 5, 10, 30, 60, 85):
 # segments — the same order that notebook 03 showed to spoil the rest of the calibration. The
 # orthocenter is a clever idea and a fragile measurement; a target that shows long edges in all
 # three directions, seen obliquely, helps it most.
-#
+
+# %% [markdown]
 # ### Tilt the camera yourself
 #
-# Left: the vanishing triangle in square-pixel coordinates $(x_{im}, \alpha y_{im})$ with the
-# image frame, from one fixed draw of the 0.5 px noise; a vertex that runs off the plot is
-# marked by an arrow with its position. Right: the error curve from above, with this view's
-# error marked. Here first at a tilt of 2°.
+# The widget draws the vanishing triangle for one tilt, from one fixed draw of the 0.5 px
+# noise, in square-pixel coordinates $(x_{im}, \alpha y_{im})$ together with the image frame; a
+# vertex that runs off the plot is marked by an arrow with its position in pixels. The title
+# compares this draw's centre error with the median of the curve above. Watch $v_3$ leave
+# as you approach 0°, and $v_1$, $v_2$ as you approach 90°. Here it is first at a tilt of 2°.
 
 # %%
 def show_tilt(tilt=2.0):
-    """The noisy vanishing triangle at one tilt, and the centre error against the tilt."""
+    """The noisy vanishing triangle at one tilt, with its centre error."""
     view = ck.studies.tilted_view(tilt, noise_px=0.5, seed=1)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
-    ck.studies.plot_tilted_view(axes[0], view)
-    ck.studies.plot_tilt_sweep(axes[1], sweep, current=view)
+    fig, ax = plt.subplots(figsize=(6.5, 5.2), layout="none")
+    ck.studies.plot_tilted_view(ax, view, sweep=sweep)
     plt.show()
 
 

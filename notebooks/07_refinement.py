@@ -399,6 +399,14 @@ print(f"correlation of fx and Tz: {corr[0, 9]:.3f}")
 print(f"correlation of ox and Tx: {corr[2, 7]:.3f}")
 
 # %% [markdown]
+# Three blocks stand out. $f_x, f_y, T_z$: the zoom-against-distance tie above. $o_x, w_2, T_x$:
+# moving the centre sideways, panning the camera a little and shifting it sideways all slide
+# the image of a distant cube the same way; $o_y, w_1, T_y$ are the same story vertically.
+# Only the roll $w_3$, a turn about the optical axis, has nothing to trade with. Strong
+# correlations are why the individual standard errors are large although the image is
+# fitted to half a pixel.
+
+# %% [markdown]
 # ## Exercise 3 — reading a covariance (2 points)
 #
 # Given a covariance matrix, return the standard errors and the correlation matrix.

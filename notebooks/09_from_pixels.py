@@ -26,17 +26,23 @@
 
 # %%
 # %matplotlib inline
-import time
-
 import cv2
 import ipywidgets as widgets
 import matplotlib.pyplot as plt
 import numpy as np
 
 import calibkit as ck
-from calibkit.features import (corner_error_experiment, detect_corners, fit_edge_lines,
-                               match_corners, match_nearest, parabola_peak,
-                               project_with_matrix, refine_corners, saddle_response)
+from calibkit.features import (
+    corner_error_experiment,
+    detect_corners,
+    fit_edge_lines,
+    match_corners,
+    match_nearest,
+    parabola_peak,
+    project_with_matrix,
+    refine_corners,
+    saddle_response,
+)
 from calibkit.render import LEVELS, degrade, render_target, visible_faces
 
 ck.plotting.use_style()
@@ -103,7 +109,7 @@ plt.show()
 # %%
 levels = [(0.0, 0.0), (1.0, 2.0), (2.0, 8.0)]
 fig, axes = plt.subplots(1, 3, figsize=(11, 3.9))
-for ax, (blur, noise) in zip(axes, levels):
+for ax, (blur, noise) in zip(axes, levels, strict=True):
     ax.imshow(degrade(image, blur, noise, seed=1), cmap="gray", vmin=0, vmax=255)
     ax.grid(False)
     ax.plot(*truth[k], "+", color=ck.plotting.COLORS["points"], ms=14, mew=2)
@@ -152,7 +158,8 @@ plt.show()
 # %% [markdown]
 # All 32 control points are found, to within half a pixel — and so are 29 other points: the
 # T junctions where a square meets the edge of its board, the board's own corners, the cube's
-# corners. They answer the saddle test too, but only about half as strongly. We do not try to
+# corners. They answer the saddle test too, but at most half as strongly as the weakest
+# chessboard corner. We do not try to
 # make the detector perfect; the matching step below decides which candidate is which control
 # point, and says what it could not place.
 #
@@ -277,9 +284,11 @@ axes[1].legend()
 plt.show()
 
 # %% [markdown]
-# From half a pixel to about two hundredths: the saddle fit is several times more accurate than
+# From about 0.3 px to under two hundredths: the saddle fit is several times more accurate than
 # `cornerSubPix` on these corners (`tests/test_features.py` checks that ours is never worse).
-# Blur and noise of 2 grey levels barely change it: the fit averages 121 samples.
+# Blur and noise of 2 grey levels barely change it: the fit averages 121 samples. Part of the
+# last hundredth of a pixel is the renderer's own: with 16 x 16 samples per pixel instead of
+# 8 x 8, the clean RMS drops from 0.015 to 0.011 px.
 #
 # One warning before we use this on photographs. A real corner — of a window, a roof, a
 # building's edge — is usually an **L**: one bright wedge on a dark ground. It is not
@@ -330,7 +339,7 @@ print(f"largest prediction error of the seed matrix: "
 fig, ax = plt.subplots(figsize=(6.5, 6.5))
 ax.imshow(image, cmap="gray", vmin=0, vmax=255)
 pred = first.predicted
-for (x, y), r in zip(pred, first.radius):
+for (x, y), r in zip(pred, first.radius, strict=True):
     ax.add_patch(plt.Circle((x, y), r, fill=False, ec="c", lw=1))
 ax.plot(*candidates.T, "x", color="orange", ms=5, label="refined candidates")
 ax.plot(*clicks.T, "s", mfc="none", mec="m", ms=9, mew=1.5, label="hand-picked clicks")
@@ -456,7 +465,7 @@ print(f"image centre by the orthocenter (alpha = {alpha:.4f}): ({centre[0]:.2f},
 # %%
 fig, ax = plt.subplots(figsize=(6.5, 6.5))
 ax.imshow(image, cmap="gray", vmin=0, vmax=255)
-for fitted, colour in zip(lines, (ck.plotting.COLORS[c] for c in "xyz")):
+for fitted, colour in zip(lines, [ck.plotting.COLORS[c] for c in "xyz"], strict=True):
     ck.plotting.draw_segments(ax, fitted, color=colour, lw=1.2)
 ax.set(xlim=(90, 430), ylim=(480, 130), xlabel="x (px)", ylabel="y (px)",
        title="Fitted edge lines (X, Y and Z families)")
@@ -514,7 +523,7 @@ print(f"  0.5 px of noise per axis (the chapter's §5.2 c value): {mc[sigmas == 
 fig, ax = plt.subplots(figsize=(7, 4.5))
 ax.loglog(sigmas * np.sqrt(2), mc, "o-", label="Gaussian noise on exact corners (Monte Carlo)")
 ax.loglog(rows[:, 0], rows[:, 1], "s", ms=8, label="rendered, blurred, noisy, refined")
-for (blur, noise), (c, f, _) in zip(settings, rows):
+for (blur, noise), (c, f, _) in zip(settings, rows, strict=True):
     ax.annotate(f"{blur:g}/{noise:g}", (c, f), textcoords="offset points", xytext=(6, -10),
                 fontsize=8)
 ax.set(xlabel="corner RMS error (px)", ylabel="RMS error of fx (%)",
@@ -547,7 +556,7 @@ def show_corner_error(blur=1.5, noise=5.0, seed=0):
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.12, top=0.9, wspace=0.25)
     x0, x1, y0, y1 = 110, 410, 170, 420
     axes[0].imshow(run.image[y0:y1 + 1, x0:x1 + 1], cmap="gray", vmin=0, vmax=255,
-                   extent=(x0 - 0.5, x1 + 0.5, y1 + 0.5, y0 - 0.5))
+                   extent=(x0 - 0.5, x1 + 0.5, y1 + 0.5, y0 - 0.5), interpolation="nearest")
     axes[0].quiver(*run.truth[ok].T, *run.errors[ok].T, angles="xy", scale_units="xy",
                    scale=1 / 300, color="c", width=0.006)
     axes[0].set(xlim=(x0 - 0.5, x1 + 0.5), ylim=(y1 + 0.5, y0 - 0.5), xlabel="x (px)",
@@ -567,13 +576,13 @@ def show_corner_error(blur=1.5, noise=5.0, seed=0):
 show_corner_error()
 
 # %% tags=["nbval-ignore-output"]
-widgets.interact(show_corner_error,
-                 blur=widgets.FloatSlider(value=1.5, min=0.0, max=3.0, step=0.1,
-                                          description="blur px", continuous_update=False),
-                 noise=widgets.FloatSlider(value=5.0, min=0.0, max=30.0, step=0.5,
-                                           description="noise", continuous_update=False),
-                 seed=widgets.IntSlider(value=0, min=0, max=20, description="seed",
-                                        continuous_update=False));
+_ = widgets.interact(show_corner_error,
+                     blur=widgets.FloatSlider(value=1.5, min=0.0, max=3.0, step=0.1,
+                                              description="blur px", continuous_update=False),
+                     noise=widgets.FloatSlider(value=5.0, min=0.0, max=30.0, step=0.5,
+                                               description="noise", continuous_update=False),
+                     seed=widgets.IntSlider(value=0, min=0, max=20, description="seed",
+                                            continuous_update=False))
 
 # %% [markdown]
 # Things to try: set the blur to 0 and raise the noise — the errors grow in proportion to it;

@@ -4,7 +4,8 @@ The planted course has one notebook with two exercises (``double``, 2 points, an
 3 points) graded by checks built on :func:`calibkit.exercises.grade`, and one written answer.
 Its locked setup cell reads ``factor.txt``, a data file that release and grade must bring along.
 """
-# ruff: noqa: E501  (jupytext's cell headers in the planted notebook are long lines)
+# The cell headers of the planted notebook below are long, as jupytext writes them.
+# ruff: noqa: E501
 
 import contextlib
 import copy

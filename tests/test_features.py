@@ -11,10 +11,18 @@ import pytest
 
 import calibkit as ck
 from calibkit.errors import CalibrationError, DegenerateConfigurationError
-from calibkit.features import (corner_error_experiment, detect_corners, fit_edge_lines,
-                               locate_control_points, match_corners, match_nearest,
-                               parabola_peak, project_with_matrix, refine_corners,
-                               saddle_response)
+from calibkit.features import (
+    corner_error_experiment,
+    detect_corners,
+    fit_edge_lines,
+    locate_control_points,
+    match_corners,
+    match_nearest,
+    parabola_peak,
+    project_with_matrix,
+    refine_corners,
+    saddle_response,
+)
 from calibkit.render import render_target
 
 #: Hand-picked control points: two corners of the first and last rows of each face's 4 x 4 grid.
@@ -384,9 +392,9 @@ def test_merton_refinement_near_the_published_corners(view):
 
     These are corners of buildings, windows and texture, not chessboard saddles: the saddle fit
     rejects about nine in ten of them; the gradient method converges on about a third within a
-    5 x 5 window and the rest drift more than 2 px and are reported as NaN.  The converged ones
-    differ from the published positions by about 1.3 px RMS: a Harris corner detected at a
-    larger scale is not the edge intersection that the gradient method finds.
+    5 x 5 window, and the rest drift farther than the window's 2 px and are reported as NaN.
+    The converged ones differ from the published positions by about 1.3 px RMS: a Harris corner
+    detected at a larger scale is not the edge intersection that the gradient method finds.
     """
     path = _merton_dir()
     image = _grey(path / "images" / f"{view:03d}.jpg")
@@ -398,11 +406,18 @@ def test_merton_refinement_near_the_published_corners(view):
     ok_s = np.all(np.isfinite(saddle), axis=1)
     d_g = np.hypot(*(gradient[ok_g] - published[ok_g]).T)
     d_s = np.hypot(*(saddle[ok_s] - published[ok_s]).T)
-    print(f"\nMerton view {view}, {len(published)} corners: gradient method converged "
+    # OpenCV, same 5 x 5 window, for comparison (printed only)
+    opencv = _opencv_subpix(image, published, 2)
+    d_cv = np.hypot(*(opencv - published).T)
+    moved_cv = np.sqrt(np.mean(d_cv[d_cv >= 1e-3] ** 2))
+    print(f"\nMerton view {view}: cv2.cornerSubPix (same 5 x 5 window) returns "
+          f"{np.mean(d_cv < 1e-3):.0%} of the corners unchanged (it resets a corner that "
+          f"drifts out of the window to its start) and moves the others by {moved_cv:.3f} px RMS")
+    print(f"Merton view {view}, {len(published)} corners: gradient method converged "
           f"{ok_g.mean():.0%}, RMS difference {np.sqrt(np.mean(d_g**2)):.3f} px, median "
           f"{np.median(d_g):.3f} px; saddle fit converged {ok_s.mean():.0%}, RMS difference "
           f"{np.sqrt(np.mean(d_s**2)):.3f} px")
     assert ok_s.mean() < 0.25                      # most real corners are not saddles
     assert ok_g.mean() > 0.25
     assert np.median(d_g) < 1.5                    # within the Harris detection scale
-    assert np.all(d_g <= 2 * np.sqrt(2))           # never beyond the window
+    assert np.all(d_g <= 2.0)                      # a corner never leaves its window

@@ -17,10 +17,14 @@ from calibkit.svd import RANK_RTOL
 SETTINGS = settings(deadline=None, max_examples=100)
 
 
+def entries(lo, hi):
+    """Floats in [lo, hi], with magnitudes below 1e-6 snapped to 0 (no underflow in norms)."""
+    return st.floats(lo, hi, allow_nan=False).map(lambda t: 0.0 if abs(t) < 1e-6 else t)
+
+
 def well_conditioned(m, n, max_cond=1e6):
     """(m, n) matrices with entries in [-10, 10] and a condition number below ``max_cond``."""
-    elements = st.floats(-10, 10, allow_nan=False, allow_subnormal=False)
-    return arrays(float, (m, n), elements=elements).filter(
+    return arrays(float, (m, n), elements=entries(-10, 10)).filter(
         lambda A: np.abs(A).max() > 1e-2 and np.linalg.svd(A, compute_uv=False)[-1] > 0
         and np.linalg.cond(A) < max_cond)
 
@@ -135,7 +139,7 @@ def test_pseudo_inverse_scales_inversely(scale):
 @given(st.integers(1, 5).flatmap(lambda n: st.tuples(st.just(n), st.integers(n, n + 6)))
        .flatmap(lambda nm: st.tuples(
            well_conditioned(nm[1], nm[0], max_cond=1e4),
-           arrays(float, (nm[1],), elements=st.floats(-100, 100, allow_subnormal=False)))))
+           arrays(float, (nm[1],), elements=entries(-100, 100)))))
 def test_solve_least_squares_matches_lstsq(Ab):
     A, b = Ab
     x = ck.solve_least_squares(A, b)
@@ -213,7 +217,7 @@ def test_solve_least_squares_underdetermined():
 
 @SETTINGS
 @given(st.integers(2, 8).flatmap(lambda n: st.tuples(
-    st.integers(n - 1, n + 30), arrays(float, (n,), elements=st.floats(-1, 1, allow_subnormal=False)),
+    st.integers(n - 1, n + 30), arrays(float, (n,), elements=entries(-1, 1)),
     st.integers(0, 2**32 - 1))))
 def test_solve_homogeneous_finds_known_null_vector(args):
     m, null, seed = args
@@ -312,7 +316,7 @@ def test_matrix_functions_bad_input(func, A, message):
 # -- nearest orthogonal matrix (eq. 16-17, 27-28) -------------------------------------------
 
 @SETTINGS
-@given(arrays(float, (3, 3), elements=st.floats(-2, 2, allow_subnormal=False)))
+@given(arrays(float, (3, 3), elements=entries(-2, 2)))
 def test_nearest_orthogonal_is_procrustes_solution(M):
     assume(np.linalg.det(M) > 1e-3)
     R = ck.nearest_orthogonal(M)
@@ -324,7 +328,7 @@ def test_nearest_orthogonal_is_procrustes_solution(M):
 
 
 @SETTINGS
-@given(arrays(float, (3, 3), elements=st.floats(-2, 2, allow_subnormal=False)),
+@given(arrays(float, (3, 3), elements=entries(-2, 2)),
        st.integers(0, 2**32 - 1))
 def test_nearest_orthogonal_beats_any_other_rotation(M, seed):
     assume(np.linalg.det(M) > 1e-3)

@@ -1,0 +1,165 @@
+"""Tests of calibkit.exercises.nb00: projecting with eq. (1), focal lengths from eq. (2)."""
+
+import numpy as np
+import pytest
+
+from calibkit.exercises import nb00
+
+
+def _camera_coords(world, R, T):
+    return world @ R.T + T
+
+
+def project_right(world, fx, fy, ox, oy, R, T):
+    X, Y, Z = _camera_coords(world, R, T).T
+    return np.column_stack([ox - fx * X / Z, oy - fy * Y / Z])
+
+
+def project_opencv_sign(world, fx, fy, ox, oy, R, T):
+    X, Y, Z = _camera_coords(world, R, T).T
+    return np.column_stack([ox + fx * X / Z, oy + fy * Y / Z])
+
+
+def project_swapped_f(world, fx, fy, ox, oy, R, T):
+    return project_right(world, fy, fx, ox, oy, R, T)
+
+
+def project_no_center(world, fx, fy, ox, oy, R, T):
+    return project_right(world, fx, fy, 0.0, 0.0, R, T)
+
+
+def project_R_transposed(world, fx, fy, ox, oy, R, T):
+    return project_right(world, fx, fy, ox, oy, R.T, T)
+
+
+def project_y_sign(world, fx, fy, ox, oy, R, T):
+    X, Y, Z = _camera_coords(world, R, T).T
+    return np.column_stack([ox - fx * X / Z, oy + fy * Y / Z])
+
+
+def project_columns_swapped(world, fx, fy, ox, oy, R, T):
+    return project_right(world, fx, fy, ox, oy, R, T)[:, ::-1]
+
+
+def project_transposed(world, fx, fy, ox, oy, R, T):
+    return project_right(world, fx, fy, ox, oy, R, T).T
+
+
+def project_unattempted(world, fx, fy, ox, oy, R, T):
+    raise NotImplementedError()
+
+
+def run(check, student, capsys, hidden=False):
+    score = check(student, hidden=hidden)
+    out, err = capsys.readouterr()
+    assert err == ""
+    return score, out
+
+
+@pytest.mark.parametrize("hidden", [False, True])
+def test_right_projection_gets_full_marks(capsys, hidden):
+    score, out = run(nb00.check_project_points, project_right, capsys, hidden)
+    assert score == 3.0
+    assert "✗" not in out and out.rstrip().endswith("Score: 3 / 3")
+
+
+@pytest.mark.parametrize(("student", "message"), [
+    (project_opencv_sign, "right up to the chapter's minus sign: you used OpenCV's x = +f X/Z"),
+    (project_swapped_f, "f_x and f_y are swapped"),
+    (project_no_center, "you forgot the image centre"),
+    (project_R_transposed, "you used R^T: world to camera is P = R P_w + T"),
+    (project_y_sign, "x_im is right but y_im has the wrong sign"),
+    (project_columns_swapped, "the two columns are swapped"),
+    (project_transposed, "expected shape (8, 2) — one row (x_im, y_im) per world point — got "
+                         "(2, 8); did you forget to transpose?"),
+])
+def test_convention_mix_ups_are_named(capsys, student, message):
+    score, out = run(nb00.check_project_points, student, capsys)
+    assert score == 0.0
+    assert message in out
+
+
+def test_hidden_case_scores_over_all_cases(capsys):
+    def right_except_big_fx(world, fx, fy, ox, oy, R, T):
+        result = project_right(world, fx, fy, ox, oy, R, T)
+        return result + 1.0 if fx > fy else result
+
+    score, out = run(nb00.check_project_points, right_except_big_fx, capsys, hidden=True)
+    assert score == 2.25                      # 3 of the 4 cases
+    assert "hidden: camera below the cube" in out and "8 cube points" not in out
+
+
+def test_unattempted_projection_scores_zero(capsys):
+    score, out = run(nb00.check_project_points, project_unattempted, capsys)
+    assert score == 0.0
+    assert out == "Project world points with eq. (1): not attempted yet\n"
+
+
+def test_projection_raising_or_nan_scores_zero_with_the_reason(capsys):
+    def raises(world, fx, fy, ox, oy, R, T):
+        return world @ R                          # (N, 3): wrong shape, no exception
+
+    def nan(world, fx, fy, ox, oy, R, T):
+        return np.full((len(world), 2), np.nan)
+
+    score, out = run(nb00.check_project_points, raises, capsys)
+    assert score == 0.0 and "expected shape (8, 2)" in out and "got (8, 3)" in out
+    score, out = run(nb00.check_project_points, nan, capsys)
+    assert score == 0.0 and "contains NaN (first at [0, 0])" in out
+
+
+# -- eq. (2) ------------------------------------------------------------------------------------
+
+
+def focal_right(f, sensor, image):
+    return f / (sensor[0] / image[0]), f / (sensor[1] / image[1])
+
+
+@pytest.mark.parametrize("hidden", [False, True])
+def test_right_focal_lengths_get_full_marks(capsys, hidden):
+    score, out = run(nb00.check_effective_focal_lengths, focal_right, capsys, hidden)
+    assert score == 2.0 and "✗" not in out
+
+
+def test_a_numpy_array_is_accepted(capsys):
+    score, _ = run(nb00.check_effective_focal_lengths,
+                   lambda f, s, i: np.array(focal_right(f, s, i)), capsys)
+    assert score == 2.0
+
+
+@pytest.mark.parametrize(("student", "message"), [
+    (lambda f, s, i: focal_right(f, s, i)[::-1], "f_x and f_y are swapped"),
+    (lambda f, s, i: (s[0] / i[0] / f, s[1] / i[1] / f), "you returned 1/f_x and 1/f_y"),
+    (lambda f, s, i: (f * s[0] / i[0], f * s[1] / i[1]), "you multiplied"),
+    (lambda f, s, i: (s[0] / i[0], s[1] / i[1]), "you returned the pixel sizes"),
+    (lambda f, s, i: (f / s[0], f / s[1]), "you divided by the sensor size"),
+    (lambda f, s, i: (f * i[1] / s[0], f * i[0] / s[1]), "the wrong image dimension"),
+])
+def test_focal_length_mix_ups_are_named(capsys, student, message):
+    score, out = run(nb00.check_effective_focal_lengths, student, capsys)
+    assert score < 2.0
+    assert message in out
+
+
+def test_focal_lengths_in_the_wrong_form(capsys):
+    score, out = run(nb00.check_effective_focal_lengths, lambda f, s, i: f / s[0] * i[0], capsys)
+    assert score == 0.0 and "(f_x, f_y): expected shape (2,)" in out
+    score, out = run(nb00.check_effective_focal_lengths,
+                     lambda f, s, i: {"fx": 1.0, "fy": 2.0}, capsys)
+    assert score == 0.0 and "returned a dict" in out
+
+
+def test_unattempted_focal_lengths_score_zero(capsys):
+    def unattempted(f, s, i):
+        raise NotImplementedError()
+
+    score, out = run(nb00.check_effective_focal_lengths, unattempted, capsys)
+    assert score == 0.0 and out.endswith("not attempted yet\n")
+
+
+def test_cases_differ_from_the_notebook_and_are_in_front_of_their_cameras():
+    for case in nb00._projection_cases():
+        world, fx, fy, ox, oy, R, T = case.args
+        assert np.all(_camera_coords(world, R, T)[:, 2] > 0)
+        assert (fx, fy) != pytest.approx((930.909, 1241.212), rel=1e-3)
+    assert any(case.hidden for case in nb00._focal_cases())

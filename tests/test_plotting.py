@@ -1,0 +1,220 @@
+"""Tests of calibkit.plotting: the shared drawing helpers of the notebooks."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+import calibkit as ck  # noqa: E402
+from calibkit import plotting  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    plt.close("all")
+
+
+@pytest.fixture(scope="module")
+def camera():
+    return ck.chapter_camera()
+
+
+@pytest.fixture(scope="module")
+def cube():
+    return ck.calibration_cube()
+
+
+# -- use_style ----------------------------------------------------------------------------------
+
+
+def test_use_style_sets_the_course_style_and_prints_nothing(capsys):
+    with matplotlib.rc_context():
+        assert plotting.use_style() is None
+        assert matplotlib.rcParams["axes.grid"] is True
+        assert tuple(matplotlib.rcParams["figure.figsize"]) == (7.0, 4.5)
+        colors = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
+        assert colors[:3] == [plotting.COLORS["x"], plotting.COLORS["y"], plotting.COLORS["z"]]
+        plotting.use_style()  # idempotent
+    out, err = capsys.readouterr()
+    assert out == "" and err == ""
+
+
+# -- 3D -----------------------------------------------------------------------------------------
+
+
+def test_frustum_corners_project_to_the_image_corners(camera):
+    corners = plotting.frustum_corners(camera, 1000.0)
+    assert corners.shape == (4, 3)
+    np.testing.assert_allclose(camera.depths(corners), 1000.0)
+    np.testing.assert_allclose(camera.project(corners), [[0, 0], [512, 0], [512, 512], [0, 512]],
+                               atol=1e-9)
+
+
+def test_frustum_corners_honour_an_explicit_image_size(camera):
+    corners = plotting.frustum_corners(camera, 500.0, size=(640, 480))
+    np.testing.assert_allclose(camera.project(corners)[2], [640, 480], atol=1e-9)
+
+
+def test_draw_cube_3d_draws_edges_squares_points_and_equal_axes(cube):
+    fig = plt.figure()
+    ax = fig.add_subplot(projection="3d")
+    assert plotting.draw_cube_3d(ax, cube, title="cube") is ax
+    # one scatter per face, 16 points each
+    offsets = [len(c.get_offsets()) for c in ax.collections if hasattr(c, "_offsets3d")]
+    assert sorted(offsets)[-2:] == [16, 16]
+    fig.canvas.draw()                                   # 3D polygons get their paths here
+    polys = [c for c in ax.collections if type(c).__name__ == "Poly3DCollection"]
+    assert sum(len(p.get_paths()) for p in polys) == len(cube.squares)
+    spans = [np.diff(ax.get_xlim())[0], np.diff(ax.get_ylim())[0], np.diff(ax.get_zlim())[0]]
+    np.testing.assert_allclose(spans, spans[0])
+    assert ax.get_title() == "cube"
+    assert "mm" in ax.get_xlabel() and "mm" in ax.get_zlabel()
+
+
+def test_draw_cube_3d_with_a_camera_includes_the_camera_in_the_view(cube, camera):
+    fig = plt.figure()
+    ax = fig.add_subplot(projection="3d")
+    plotting.draw_cube_3d(ax, cube, camera)
+    c = camera.position
+    for k, lim in enumerate((ax.get_xlim(), ax.get_ylim(), ax.get_zlim())):
+        assert lim[0] <= c[k] <= lim[1]
+    spans = [np.diff(ax.get_xlim())[0], np.diff(ax.get_ylim())[0], np.diff(ax.get_zlim())[0]]
+    np.testing.assert_allclose(spans, spans[0])
+    fig.canvas.draw()
+
+
+def test_draw_cube_3d_rejects_a_2d_axes(cube):
+    _, ax = plt.subplots()
+    with pytest.raises(ValueError, match="3D axes"):
+        plotting.draw_cube_3d(ax, cube)
+
+
+# -- 2D -----------------------------------------------------------------------------------------
+
+
+def test_draw_image_sets_up_the_frame_with_y_down(camera, cube):
+    _, ax = plt.subplots()
+    assert plotting.draw_image(ax, camera, cube, title="Figure 7") is ax
+    assert ax.get_xlim() == (0.0, 512.0)
+    assert ax.get_ylim() == (512.0, 0.0)            # inverted: y grows downwards
+    assert ax.yaxis_inverted()
+    assert "px" in ax.get_xlabel() and "px" in ax.get_ylabel()
+    assert ax.get_title() == "Figure 7"
+
+
+def test_draw_image_marks_the_projected_points_and_fills_the_squares(camera, cube):
+    _, ax = plt.subplots()
+    plotting.draw_image(ax, camera, cube)
+    marked = np.vstack([np.column_stack(line.get_data()) for line in ax.get_lines()
+                        if line.get_label().startswith("control points")])
+    expected = camera.project(cube.points)
+    assert marked.shape == expected.shape
+    np.testing.assert_allclose(np.sort(marked, axis=0), np.sort(expected, axis=0))
+    polys = [c for c in ax.collections if type(c).__name__ == "PolyCollection"]
+    assert len(polys[0].get_paths()) == len(cube.squares)
+
+
+def test_draw_image_marks_given_points_instead(camera, cube):
+    _, ax = plt.subplots()
+    measured = camera.project(cube.points) + 1.0
+    plotting.draw_image(ax, camera, cube, points=measured)
+    lines = [line for line in ax.get_lines() if line.get_label() == "measured points"]
+    np.testing.assert_allclose(np.column_stack(lines[0].get_data()), measured)
+
+
+@pytest.mark.parametrize("pose", [dict(pan=180.0), dict(distance=700.0)])
+def test_draw_image_writes_a_message_when_the_cube_is_behind_the_camera(cube, pose):
+    cam = ck.widgets.posed_camera(**pose)
+    assert np.any(cam.depths(cube.corners) <= 0)
+    _, ax = plt.subplots()
+    plotting.draw_image(ax, cam, cube)                # must not raise
+    texts = [t.get_text() for t in ax.texts]
+    assert any("behind the camera" in t for t in texts)
+    assert not [c for c in ax.collections if type(c).__name__ == "PolyCollection"]
+
+
+def test_behind_message_counts_corners_and_points(camera, cube):
+    assert plotting.behind_message(camera, cube) is None
+    message = plotting.behind_message(ck.widgets.posed_camera(pan=180.0), cube)
+    assert "8 of 8 cube corners and 32 of 32 control points" in message
+
+
+def test_setup_image_axes_needs_a_camera_or_a_size():
+    _, ax = plt.subplots()
+    with pytest.raises(ValueError, match="camera or an image size"):
+        plotting.setup_image_axes(ax)
+    plotting.setup_image_axes(ax, size=(640, 480))
+    assert ax.get_ylim() == (480.0, 0.0)
+
+
+def test_draw_segments_adds_the_segments_and_their_extensions(camera, cube):
+    _, ax = plt.subplots()
+    segments = ck.image_segments(camera, cube.segments[0])
+    plotting.draw_segments(ax, segments, extend=1.0, label="X segments")
+    solid, dashed = ax.collections
+    assert len(solid.get_segments()) == len(segments)
+    np.testing.assert_allclose(solid.get_segments()[0], segments[0])
+    d = segments[0, 1] - segments[0, 0]
+    np.testing.assert_allclose(dashed.get_segments()[0], [segments[0, 0] - d, segments[0, 1] + d])
+    assert solid.get_label() == "X segments"
+
+
+def test_draw_segments_rejects_3d_segments(cube):
+    _, ax = plt.subplots()
+    with pytest.raises(ValueError, match=r"shape \(K, 2, 2\)"):
+        plotting.draw_segments(ax, cube.segments[0])
+
+
+def test_plot_singular_values_uses_a_log_axis_and_shows_zeros_at_the_floor():
+    _, ax = plt.subplots()
+    plotting.plot_singular_values(ax, [0.0, 10.0, 1.0], label="s", annotate=True)
+    assert ax.get_yscale() == "log"
+    x, y = ax.get_lines()[0].get_data()
+    np.testing.assert_array_equal(x, [1, 2, 3])
+    np.testing.assert_allclose(y, [10.0, 1.0, 1e-15])      # sorted; zero drawn at the floor
+    assert len(ax.get_lines()) == 2                          # the open marker of the zero
+    assert [t.get_text() for t in ax.texts] == ["10", "1", "≈ 0"]
+    assert "sigma" in ax.get_ylabel()
+
+
+@pytest.mark.parametrize(("s", "message"), [([], "at least one"), ([1.0, np.nan], "non-finite")])
+def test_plot_singular_values_rejects_bad_input(s, message):
+    _, ax = plt.subplots()
+    with pytest.raises(ValueError, match=message):
+        plotting.plot_singular_values(ax, s)
+
+
+def test_fast_figure_has_no_layout_engine():
+    fig, ax = plotting.fast_figure(figsize=(4, 3))
+    assert fig.get_layout_engine() is None
+    assert tuple(fig.get_size_inches()) == (4.0, 3.0)
+
+
+def test_draw_vanishing_triangle_marks_the_orthocenter(camera, cube):
+    segments = [ck.image_segments(camera, s) for s in cube.segments]
+    vps = [ck.vanishing_point(s) for s in segments]
+    _, ax = plt.subplots()
+    estimate = plotting.draw_vanishing_triangle(ax, segments, vps, camera=camera,
+                                                center=camera.center)
+    np.testing.assert_allclose(estimate, ck.orthocenter(*vps))
+    assert ax.yaxis_inverted()
+    labels = [line.get_label() for line in ax.get_lines()]
+    assert "altitudes" in labels and "triangle" in labels
+    # with the true aspect ratio the orthocenter is the image centre (Figure 6)
+    _, ax = plt.subplots()
+    estimate = plotting.draw_vanishing_triangle(ax, segments, vps,
+                                                aspect_ratio=camera.aspect_ratio)
+    np.testing.assert_allclose(estimate, camera.center, atol=1e-6)
+
+
+def test_draw_vanishing_triangle_checks_its_input(camera, cube):
+    segments = [ck.image_segments(camera, s) for s in cube.segments]
+    _, ax = plt.subplots()
+    with pytest.raises(ValueError, match=r"shape \(3, 2\)"):
+        plotting.draw_vanishing_triangle(ax, segments, np.zeros((2, 2)))
+    with pytest.raises(ValueError, match="three families"):
+        plotting.draw_vanishing_triangle(ax, segments[:2], np.zeros((3, 2)))
