@@ -42,6 +42,7 @@ focal length, a reflection, an orthocenter iteration that does not settle) is ma
 from __future__ import annotations
 
 import dataclasses
+import functools
 import warnings
 
 import numpy as np
@@ -202,6 +203,18 @@ def _power(X, x0, transpose_too):
     return x, done & np.isfinite(x).all(axis=1)
 
 
+def _quiet(fn):
+    """Run ``fn`` with numpy's floating-point warnings off: the batched methods mark the trials
+    that overflow or divide by zero as failed, one by one, instead of warning about them."""
+
+    @functools.wraps(fn)
+    def run(*args, **kwargs):
+        with np.errstate(all="ignore"):
+            return fn(*args, **kwargs)
+
+    return run
+
+
 def _null_vectors(A, x0=None, iterate=True):
     r"""Unit right singular vector of the smallest singular value of each A in a stack (T, m, n).
 
@@ -309,6 +322,7 @@ def _fix_sign_and_scale(M):
         return M * (np.sign(det) / norm)[:, None, None], ok
 
 
+@_quiet
 def estimate_projection_matrices(world, image, normalize=True):
     """Batched :func:`calibkit.estimate_projection_matrix`: (T, N, 3), (T, N, 2) -> (T, 3, 4).
 
@@ -351,6 +365,7 @@ def projection_gram(world, image):
     return G
 
 
+@_quiet
 def decompose_projection_matrices(M):
     """Batched :func:`calibkit.decompose_projection_matrix` (§3.2, steps 1-7).
 
@@ -379,6 +394,7 @@ def decompose_projection_matrices(M):
             "T": np.column_stack([Tx, Ty, Tz])}, ok & proper
 
 
+@_quiet
 def calibrate_projection_batch(world, image, normalize=True):
     """The projection matrix method on a stack of data sets (batched :func:`calibrate_projection`).
 
@@ -423,6 +439,7 @@ def _direct_solution(world, image, center, x0=None):
     return xy, v, gamma, alpha
 
 
+@_quiet
 def calibrate_direct_batch(world, image, center, x0=None):
     """The direct parameter method on a stack of data sets (batched :func:`calibrate_direct`).
 
@@ -507,6 +524,7 @@ def _least_squares_2(a1, a2, b):
     return x1, x2, ok
 
 
+@_quiet
 def vanishing_points_batch(segments):
     """Batched :func:`calibkit.vanishing_point`: (T, K, 2, 2) image segments -> (T, 2) points."""
     seg = np.asarray(segments, dtype=float)
@@ -529,12 +547,14 @@ def _orthocenters(v1, v2, v3):
     return np.linalg.solve(e, rhs[..., None])[..., 0]
 
 
+@_quiet
 def image_centers_batch(v1, v2, v3, aspect_ratio):
     """Batched :func:`calibkit.image_center_from_vanishing_points` ((T, 2) points, (T,) ratios)."""
     s = np.column_stack([np.ones(len(v1)), np.broadcast_to(aspect_ratio, (len(v1),))])
     return _orthocenters(v1 * s, v2 * s, v3 * s) / s
 
 
+@_quiet
 def refine_center_batch(world, image, vanishing_points, aspect_ratio=1.0, tol=1e-10,
                         max_iter=100):
     """Batched :func:`calibkit.refine_center_and_aspect_ratio` (§2.6.2).
@@ -778,7 +798,8 @@ def _as_world(world):
 
 
 def monte_carlo(camera, world, method="direct", pixel_noise=0.5, world_noise=0.1, trials=2000,
-                seed=0, center=None, *, segments=None, segment_noise=None, normalize=True):
+                seed=0, center=None, *, segments=None, segment_noise=None, normalize=True,
+                initial_aspect_ratio=1.0):
     r"""A Monte Carlo study of one calibration method under measurement noise (§5.2 c.iii).
 
     ``trials`` times: perturb the true 3D points and their true images (:func:`add_noise`),
@@ -812,6 +833,9 @@ def monte_carlo(camera, world, method="direct", pixel_noise=0.5, world_noise=0.1
         Image noise (px) on the segments' end points; default ``pixel_noise``.
     normalize : bool
         Projection method only: Hartley normalisation (default True).
+    initial_aspect_ratio : float
+        ``center="refine"`` only: the α assumed for the first orthocenter (the chapter suggests
+        1, or the data sheet's value).
 
     Returns
     -------
@@ -852,8 +876,11 @@ def monte_carlo(camera, world, method="direct", pixel_noise=0.5, world_noise=0.1
         noise = pixel_noise if segment_noise is None else segment_noise
         S = add_segment_noise([image_segments(camera, s) for s in segments], noise, seg_rng,
                               trials=trials)
+        alpha0 = float(initial_aspect_ratio)
+        if not np.isfinite(alpha0) or alpha0 <= 0:
+            raise ValueError(f"initial_aspect_ratio must be positive; got {initial_aspect_ratio}")
         run = lambda w, i, s: refine_center_batch(                           # noqa: E731
-            w, i, [vanishing_points_batch(f[s]) for f in S])[:2]
+            w, i, [vanishing_points_batch(f[s]) for f in S], alpha0)[:2]
     else:
         fixed_center = camera.center if center is None else np.asarray(center, dtype=float)
         if fixed_center.shape != (2,) or not np.all(np.isfinite(fixed_center)):
@@ -1092,23 +1119,49 @@ def plot_condition_vs_units(ax, curve, *, current=None, title=None):
             ax.plot(mm_per_unit[i], curve[key][i], "o", color=c, ms=8)
             ax.annotate(f"{curve[key][i]:.3g}", (mm_per_unit[i], curve[key][i]),
                         xytext=(6, 6), textcoords="offset points", color=c)
-    ticks = {name: mm for name, mm in UNITS_OF_LENGTH.items()
-             if mm_per_unit.min() <= mm <= mm_per_unit.max()}
-    for mm in ticks.values():
-        ax.axvline(mm, color="#888888", lw=0.6, ls=":")
-    top = ax.secondary_xaxis("top")
-    top.set_xticks(list(ticks.values()), list(ticks))
-    top.tick_params(labelsize=9)
+    along = ax.get_xaxis_transform()          # x in data units, y in axes units
+    for name, mm in UNITS_OF_LENGTH.items():
+        if mm_per_unit.min() <= mm <= mm_per_unit.max():
+            ax.axvline(mm, color="#888888", lw=0.6, ls=":")
+            ax.text(mm, 1.01, name, transform=along, ha="center", va="bottom", fontsize=9)
+    ax.minorticks_off()                       # log minor ticks cost a slider's redraw dearly
     ax.set_xlabel("size of the world unit (mm), log scale")
     ax.set_ylabel(r"condition number $\sigma_1/\sigma_{11}$")
-    ax.set_title(title or "Condition number of eq. (33) against the world's units")
-    ax.legend(loc="best")
+    ax.set_title(title or "Condition number of eq. (33) against the world's units", pad=18)
+    ax.legend(loc="upper center")
     return ax
 
 
+#: One colour per method in every figure of the studies.
+METHOD_COLORS = {"direct (true centre)": "#1f77b4", "direct": "#1f77b4",
+                 "direct (refined centre)": "#2ca02c", "projection": "#d62728",
+                 "projection (raw)": "#ff7f0e"}
+
+_FALLBACK_COLORS = ["#9467bd", "#8c564b", "#e377c2", "#7f7f7f"]
+
+
+def method_color(name, index=0):
+    """The colour of a method (by its name in :data:`METHOD_COLORS`, else a spare one)."""
+    return METHOD_COLORS.get(name, _FALLBACK_COLORS[index % len(_FALLBACK_COLORS)])
+
+
+def _short(x):
+    """A number with as many digits as a legend needs: -183, -41, 0.16, 0.0021."""
+    return f"{x:.0f}" if abs(x) >= 10 else f"{x:.2g}"
+
+
+def _error_label(key):
+    unit = UNITS[key]
+    text = "rotation error" if key == "R" else f"error of {LABELS[key]}"
+    return text + (f" ({unit})" if unit else "")
+
+
 def plot_error_histograms(axes, results, parameters=("fx", "fy", "ox", "oy", "Tz", "R"),
-                          bins=40, colors=None):
+                          bins=40, colors=None, legend=True):
     """Histograms of each parameter's error, one axes per parameter, one colour per study.
+
+    A study whose error is identically zero (the direct method's centre, when it is given)
+    is drawn as a vertical line.  The bins cover the central 99 % of all the studies' errors.
 
     Parameters
     ----------
@@ -1117,7 +1170,12 @@ def plot_error_histograms(axes, results, parameters=("fx", "fy", "ox", "oy", "Tz
     results : MonteCarloResult or dict of str -> MonteCarloResult
     parameters : sequence of str
     bins : int
-    colors : sequence, optional
+    colors : dict of str -> colour, optional
+        Default :data:`METHOD_COLORS`.
+    legend : bool or "short"
+        A legend in every axes with each study's bias and spread, labelled by the study's name
+        (True) or, to save room, by the numbers only ("short"; the colours of
+        :data:`METHOD_COLORS` name the methods).
 
     Returns
     -------
@@ -1126,34 +1184,68 @@ def plot_error_histograms(axes, results, parameters=("fx", "fy", "ox", "oy", "Tz
     if isinstance(results, MonteCarloResult):
         results = {results.method: results}
     axes = np.ravel(axes)
-    colors = colors or ["#1f77b4", "#2ca02c", "#d62728", "#ff7f0e", "#9467bd"]
+    colors = {} if colors is None else dict(colors)
     for ax, key in zip(axes, parameters, strict=False):
         errs = {name: r.errors()[key][~r.failed] for name, r in results.items()}
-        finite = np.concatenate([e for e in errs.values() if e.size])
-        spread = [r.spread[key] for r in results.values()]
-        if finite.size == 0 or max(spread) == 0:
-            edges = 1
-        else:
+        finite = np.concatenate([e for e in errs.values() if e.size] or [np.zeros(0)])
+        if finite.size and np.ptp(finite) > 0:
             lo, hi = np.percentile(finite, [0.5, 99.5])
-            if hi <= lo:
-                lo, hi = lo - 1e-9, hi + 1e-9
-            edges = np.linspace(lo, hi, bins + 1)
-        for (name, e), c in zip(errs.items(), colors, strict=False):
-            r = results[name]
-            if r.spread[key] == 0 or e.size == 0:
+            edges = np.linspace(lo, hi, bins + 1) if hi > lo else None
+        else:
+            edges = None
+        for i, (name, e) in enumerate(errs.items()):
+            r, c = results[name], colors.get(name, method_color(name, i))
+            prefix = "" if legend == "short" else f"{name}: "
+            if e.size == 0 or edges is None or r.spread[key] == 0:
                 ax.axvline(float(np.mean(e)) if e.size else 0.0, color=c, lw=2,
-                           label=f"{name}: fixed")
+                           label=f"{prefix}fixed" if r.spread[key] == 0 else name)
                 continue
-            ax.hist(e, bins=edges, histtype="stepfilled", alpha=0.35, color=c,
-                    label=f"{name}: bias {r.bias[key]:.2g}, sd {r.spread[key]:.2g}")
-            ax.hist(e, bins=edges, histtype="step", color=c, lw=1.0)
+            counts, _ = np.histogram(e, bins=edges)
+            ax.stairs(counts, edges, fill=True, alpha=0.3, color=c,
+                      label=f"{prefix}bias {_short(r.bias[key])}, sd {_short(r.spread[key])}")
+            ax.stairs(counts, edges, color=c, lw=1.0)
         ax.axvline(0.0, color="k", lw=0.8)
-        unit = UNITS[key]
-        ax.set_xlabel(f"error of {LABELS[key]}" + (f" ({unit})" if unit else ""))
+        ax.set_xlabel(_error_label(key))
         ax.set_ylabel("trials")
         ax.set_title(LABELS[key])
-        ax.legend(fontsize=7, loc="upper right")
+        if legend:
+            ax.legend(fontsize=7, loc="upper right")
     return axes
+
+
+def plot_study_figure(results, parameters=("fx", "ox", "Tz", "R"), *, title=None, bins=40,
+                      width=15.0, height=3.8):
+    """One row of error histograms for a few studies, with one legend naming the methods.
+
+    A light layout (no constrained layout, short legends) so that the notebook 06 widget
+    redraws quickly.
+
+    Parameters
+    ----------
+    results : dict of str -> MonteCarloResult
+    parameters : sequence of str
+    title : str, optional
+    bins : int
+    width, height : float
+        Figure size in inches.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
+
+    fig, axes = plt.subplots(1, len(parameters), figsize=(width, height), layout="none",
+                             squeeze=False)
+    fig.subplots_adjust(left=0.045, right=0.99, bottom=0.16, top=0.76, wspace=0.25)
+    plot_error_histograms(axes[0], results, parameters, bins=bins, legend="short")
+    handles = [Patch(color=method_color(name, i), alpha=0.6, label=name)
+               for i, name in enumerate(results)]
+    fig.legend(handles=handles, loc="upper right", ncols=len(handles), fontsize=9)
+    if title:
+        fig.suptitle(title, x=0.01, ha="left", fontsize=11)
+    return fig
 
 
 def plot_sweep(ax, sweeps, parameter="fx", *, show="rmse", logx=False, logy=True,
@@ -1175,9 +1267,10 @@ def plot_sweep(ax, sweeps, parameter="fx", *, show="rmse", logx=False, logy=True
     """
     if isinstance(sweeps, Sweep):
         sweeps = {sweeps.method: sweeps}
-    for name, sw in sweeps.items():
+    for i, (name, sw) in enumerate(sweeps.items()):
         y = getattr(sw, show)[parameter]
-        ax.plot(sw.x, np.abs(y) if show == "bias" else y, "o-", label=name)
+        ax.plot(sw.x, np.abs(y) if show == "bias" else y, "o-", label=name,
+                color=method_color(name, i))
     if logx:
         ax.set_xscale("log")
     if logy:
@@ -1204,10 +1297,12 @@ def plot_tolerance_grid(ax, grid, world_noises, pixel_noises, *, parameter="fx",
     P, Wn = np.meshgrid(pixel_noises, world_noises)
     filled = ax.contourf(P, Wn, grid, levels=levels or 12, cmap="viridis")
     lines = ax.contour(P, Wn, grid, levels=filled.levels[::2], colors="white", linewidths=0.7)
-    ax.clabel(lines, fmt="%.2g", fontsize=8)
+    ax.clabel(lines, fmt="%.0f" if np.nanmax(grid) >= 10 else "%.2g", fontsize=8)
     cb = ax.figure.colorbar(filled, ax=ax)
     unit = UNITS[parameter]
     cb.set_label(f"RMSE of {LABELS[parameter]}" + (f" ({unit})" if unit else ""))
+    ax.set_xlim(min(pixel_noises), max(pixel_noises))
+    ax.set_ylim(min(world_noises), max(world_noises))
     ax.set_xlabel("image localisation error (px)")
     ax.set_ylabel("3D tolerance of the target (mm)")
     ax.set_title(title or f"RMSE of {LABELS[parameter]}: 3D tolerance against 2D error")

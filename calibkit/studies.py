@@ -27,7 +27,7 @@ study                                  what it measures                         
 
 Conventions are the library's (see :mod:`calibkit.camera`): image points in pixels with y
 pointing down, :math:`\alpha = f_x / f_y`.  The orthocenter theorem holds for square pixels, so
-vanishing points are compared in *stretched* coordinates :math:`(x, \alpha y)`, in which both
+vanishing points are compared in the rescaled coordinates :math:`(x, \alpha y)`, in which both
 axes have the focal length :math:`f_x` (see :func:`calibkit.image_center_from_vanishing_points`).
 """
 
@@ -460,9 +460,9 @@ def plot_orthocenter_triangle(ax, vanishing_points, *, center=None, aspect_ratio
     center : (2,) array_like, optional
         The true image centre (pixels), marked for comparison.
     aspect_ratio : float
-        The assumed α used to stretch the y axis.
+        The assumed α by which the y axis is scaled.
     frame : (2,) array_like
-        Image size (pixels), drawn as a (stretched) rectangle.
+        Image size (pixels), drawn as a (rescaled) rectangle.
     limits : (xlim, ylim), optional
         Default: the frame, the triangle and the orthocenter.
     title : str, optional
@@ -473,7 +473,7 @@ def plot_orthocenter_triangle(ax, vanishing_points, *, center=None, aspect_ratio
     Returns
     -------
     dict
-        The :func:`altitudes` of the stretched triangle (``orthocenter`` in stretched
+        The :func:`altitudes` of the rescaled triangle (``orthocenter`` in rescaled
         coordinates) and ``center_estimate``, the orthocenter brought back to pixels.
     """
     a = float(aspect_ratio)
@@ -512,10 +512,11 @@ def plot_orthocenter_triangle(ax, vanishing_points, *, center=None, aspect_ratio
     ax.set_aspect("equal")
     if plain:
         ax.set_xlabel("x_im (px)")
-        ax.set_ylabel("y_im (px)" if a == 1.0 else f"{a:g} · y_im (px, stretched)")
+        ax.set_ylabel("y_im (px)" if a == 1.0 else f"{a:g} · y_im (px, y scaled by α)")
     else:
         ax.set_xlabel("$x_{im}$ (px)")
-        ax.set_ylabel("$y_{im}$ (px)" if a == 1.0 else rf"${a:g}\,y_{{im}}$ (px, stretched)")
+        ax.set_ylabel("$y_{im}$ (px)" if a == 1.0
+                      else rf"${a:g}\,y_{{im}}$ (px, $y$ scaled by $\alpha$)")
     if legend:
         ax.legend(loc="lower left", fontsize=8)
     if title:

@@ -95,9 +95,9 @@ def vanishing_point(segments):
     ratio = np.inf if v[2] == 0 else np.linalg.norm(v[:2]) / abs(v[2])
     if ratio > INFINITY_RATIO:
         raise DegenerateConfigurationError(
-            f"the image lines are parallel: their vanishing point is at infinity (distance "
-            f"{ratio:.3g} x the segments' spread, threshold {INFINITY_RATIO:g}); turn the camera "
-            f"so that these 3D lines are not parallel to the image plane",
+            f"the image lines are parallel: their vanishing point is at infinity (farther than "
+            f"{INFINITY_RATIO:g} x the segments' spread); turn the camera so that these 3D lines "
+            f"are not parallel to the image plane",
             "vanishing point distance / spread", float(ratio), INFINITY_RATIO)
     return center + spread * v[:2] / v[2]
 

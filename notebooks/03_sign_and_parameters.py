@@ -37,8 +37,8 @@ np.set_printoptions(precision=4, suppress=True)
 # We take the chapter's camera and cube, project the 32 control points, build $A$ with the
 # known image centre $(256, 256)$ and solve $A v = 0$ by SVD. The SVD hands back a unit vector,
 # but whether it hands back $\bar v$ or $-\bar v$ is up to the linear-algebra library. To get
-# the same numbers on every machine we pick the one whose largest entry is positive; nothing
-# below depends on that choice, as we will see.
+# the same numbers on every machine we pick the one whose largest entry is positive. The camera
+# we end up with does not depend on that choice; section 4 shows why.
 
 # %%
 camera = ck.chapter_camera()
@@ -70,7 +70,7 @@ print(f"v = gamma * (eq. 5 vector), max error < 1e-9: {np.abs(v - gamma * v_eq5)
 
 # %% [markdown]
 # So $\gamma \approx -0.001345$: tiny, because $\bar v$ has unit length while $T_y$ alone is
-# $-742$ mm, and negative, because of the sign the SVD happened to return. Our task is to find
+# $-742$ mm, and negative, because of the sign we picked for $\bar v$. Our task is to find
 # $\gamma$ *without* knowing the camera, and then undo it.
 
 # %% [markdown]
@@ -223,6 +223,7 @@ print(f"smallest |y'| among the 32 points: {np.abs(image[:, 1] - center[1]).min(
 # majority. The chapter's "check the projection equation" with one point is fine on paper;
 # with measurements, count.
 
+# %% [markdown]
 # ## Exercise 2 — the sign (2 points)
 #
 # Decide $s$ from the rows you are given. Use the $x$ equation of (26), as the chapter does:
@@ -299,8 +300,8 @@ print(f"the correction moved R by {np.degrees(np.arccos((np.trace(R_fixed @ R_ha
 
 # %% [markdown]
 # The estimated rows are 0.17° away from perpendicular. Eq. (27)-(28) replace the singular
-# values of $\hat R$ by ones, $R = U V^T$: the nearest rotation, here a change of 0.15°. Tiny — but every later step assumes a true rotation, and the next one uses $R_3$
-# directly.
+# values of $\hat R$ by ones, $R = U V^T$: the nearest rotation, here a change of 0.15°.
+# Tiny — but every later step assumes a true rotation, and the next one uses $R_3$ directly.
 
 # %% [markdown]
 # ## 6. $T_z$ and $f_x$ by least squares (§2.4.5, eq. 28-29)
@@ -393,8 +394,9 @@ print(ck.comparison_table(camera, {"exact data": exact_fit, "0.5 px noise": nois
 # On exact data every parameter is recovered to the printed precision. With half a pixel of
 # noise the focal lengths are off by about 9 px (1%), the angles by about 0.6°, $T_z$ by
 # 3 cm of 4 m, while $\alpha$ stays within 0.002 of 0.75. The reprojection RMS, 0.82 px, is
-# what half a pixel of noise per coordinate should give ($0.5\sqrt 2 \approx 0.71$, plus the
-# fit's own error). Notebook 06 studies noise properly.
+# close to the size of the noise itself, $0.5\sqrt 2 \approx 0.71$ px per point: the camera
+# explains the image about as well as the noise allows. (The direct method does not minimise
+# this number, so it can end up a little above it.) Notebook 06 studies noise properly.
 
 # %% [markdown]
 # ## 8. A wrong image centre (§5.2 c.ii)
@@ -462,7 +464,7 @@ limits = ck.studies.center_shift_limits(world, image, camera, 40)
 def show_center_shift(dx=20.0, dy=-10.0):
     """Bar chart of the direct method's errors with the centre moved by (dx, dy) px."""
     errors = ck.studies.center_shift_errors(world, image, camera, (dx, dy))
-    # layout="none" with fixed margins: the automatic layout would double the redraw time
+    # layout="none" with fixed margins: the automatic layout costs redraw time
     fig, axes = plt.subplots(1, 3, figsize=(10, 3.4), layout="none")
     fig.subplots_adjust(left=0.07, right=0.99, bottom=0.1, top=0.8, wspace=0.35)
     ck.studies.plot_center_shift_bars(axes, errors, (dx, dy), limits)

@@ -247,22 +247,21 @@ print(f"true image centre:                 ({camera.ox:.1f}, {camera.oy:.1f}) px
 
 # %% [markdown]
 # More than 300 px off — outside the image. The vanishing points are right; what is wrong is
-# the meaning of "perpendicular". A pixel of this camera is 0.75 times as tall as it is wide
-# (in the sense that $f_y$ pixels span what $f_x$ pixels span horizontally), so the pixel grid
-# squeezes the physical image plane vertically, and the lines we draw perpendicular on that
-# squeezed picture are not the altitudes of the real triangle.
+# the meaning of "perpendicular". This camera's pixels are only 0.75 times as tall as they are
+# wide ($s_y = 0.75\,s_x$), so a picture drawn at one unit per pixel in both directions shows the
+# physical image plane stretched vertically by $1/0.75$. Lines drawn perpendicular in that
+# stretched picture are not the altitudes of the real triangle.
 #
-# The cure: multiply every $y$ coordinate by $\alpha$. In the coordinates $(x_{im}, \alpha y_{im})$
-# both axes have the focal length $f_x$ — the pixels are square — so the theorem holds there;
+# The cure: multiply every $y$ coordinate by $\alpha$, which undoes the stretch. In the
+# coordinates $(x_{im}, \alpha y_{im})$ both axes have the focal length $f_x$ — the pixels are
+# square — so the theorem holds there;
 # then divide the orthocenter's $y$ by $\alpha$ again. `ck.image_center_from_vanishing_points`
 # does this for an assumed $\alpha$. Left: $\alpha = 1$ assumed; right: the true $\alpha$.
 
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(12, 5.8))
 for ax, a in zip(axes, (1.0, camera.aspect_ratio), strict=True):
-    found = ck.studies.plot_orthocenter_triangle(
-        ax, vps, center=camera.center, aspect_ratio=a,
-        title=f"assumed α = {a:.2f}")
+    found = ck.studies.plot_orthocenter_triangle(ax, vps, center=camera.center, aspect_ratio=a)
     c = found["center_estimate"]
     ax.set_title(f"assumed α = {a:.2f}: centre ({c[0]:.1f}, {c[1]:.1f}) px, "
                  f"{np.linalg.norm(c - camera.center):.1f} px off")
@@ -293,8 +292,8 @@ plt.show()
 # %% [markdown]
 # ## Exercise 3 — the centre under an assumed aspect ratio (2 points)
 #
-# Stretch, take the orthocenter, shrink back. You may use `ck.orthocenter` (or your own
-# function from Exercise 2) for the middle step.
+# Scale $y$ by $\alpha$, take the orthocenter, scale back. You may use `ck.orthocenter` (or
+# your own function from Exercise 2) for the middle step.
 
 # %% nbgrader={"grade": false, "grade_id": "nb04_center_solution", "locked": false, "schema_version": 3, "solution": true}
 def center_with_aspect_student(v1, v2, v3, aspect_ratio):
@@ -314,8 +313,8 @@ def center_with_aspect_student(v1, v2, v3, aspect_ratio):
         then divide its y by alpha.
     """
     ### BEGIN SOLUTION
-    stretch = np.array([1.0, aspect_ratio])
-    return ck.orthocenter(v1 * stretch, v2 * stretch, v3 * stretch) / stretch
+    scale = np.array([1.0, aspect_ratio])
+    return ck.orthocenter(v1 * scale, v2 * scale, v3 * scale) / scale
     ### END SOLUTION
 
 
@@ -370,7 +369,7 @@ fig.suptitle("§2.6.2: alternating the orthocenter and the direct method, starti
 plt.show()
 
 # %% [markdown]
-# With noise the loop converges just as fast, but to a point that is not the truth: 17 px from
+# With noise the loop settles almost as quickly, but on a point that is not the truth: 17 px from
 # the true centre, with $\alpha$ off by about 0.0014. That remaining error comes mostly from the
 # vanishing points — the iteration cannot remove what the data do not contain. Section 6
 # shows how strongly it depends on the camera's pose.
@@ -428,7 +427,7 @@ for a in (0.6, 0.75, 0.9, 1.0):
 # $\alpha$ and $f_x$ — four of them. Three mutually orthogonal vanishing points give one
 # equation per pair, $(v_i - o)_x (v_j - o)_x + \alpha^2 (v_i - o)_y (v_j - o)_y = -f_x^2$:
 # three equations. One degree of freedom is left over. The experiment shows it: *every* assumed
-# $\alpha$ yields a centre (the orthocenter of the stretched triangle) and a focal length on
+# $\alpha$ yields a centre (the orthocenter of the rescaled triangle) and a focal length on
 # which all three pairs agree perfectly, so the vanishing points cannot tell 0.6 from 0.75 from
 # 1.0 — while the centre they imply moves by hundreds of pixels. The missing number must come
 # from elsewhere: the manufacturer's pixel size ($\alpha = s_y/s_x$), the control points through

@@ -83,7 +83,7 @@ def test_scale_cases_include_negative_and_noisy_v():
     assert all(abs(a - 1.0) > 0.05 for a in alphas)     # so that 1/α is never α
 
 
-# -- exercise 2: the sign ----------------------------------------------------------------------------
+# -- exercise 2: the sign -------------------------------------------------------------------------
 
 
 def sign_right(world, image, center, R1, Tx):
@@ -155,7 +155,7 @@ def test_the_noisy_sign_cases_make_the_first_point_vote_wrongly():
         assert np.sign(R1 @ cam_rows[0]) == case.expected
 
 
-# -- exercise 3: Tz and fx ---------------------------------------------------------------------------
+# -- exercise 3: Tz and fx ------------------------------------------------------------------------
 
 
 def tz_fx_right(world, image, center, R, Tx):

@@ -24,7 +24,7 @@ def not_attempted(*args):
     raise NotImplementedError()
 
 
-# -- exercise 1: a vanishing point --------------------------------------------------------------------
+# -- exercise 1: a vanishing point ----------------------------------------------------------------
 
 
 def homogeneous_lines(segments):
@@ -97,7 +97,7 @@ def test_vanishing_point_not_attempted(capsys):
     assert score == 0.0 and "not attempted yet" in out
 
 
-# -- exercise 2: the orthocenter ------------------------------------------------------------------------
+# -- exercise 2: the orthocenter ------------------------------------------------------------------
 
 
 def orthocenter_right(v1, v2, v3):
@@ -138,7 +138,7 @@ def test_orthocenter_not_attempted(capsys):
     assert score == 0.0 and "not attempted yet" in out
 
 
-# -- exercise 3: the centre under an aspect ratio -------------------------------------------------------
+# -- exercise 3: the centre under an aspect ratio -------------------------------------------------
 
 
 def center_right(v1, v2, v3, aspect_ratio):
@@ -169,9 +169,9 @@ def not_back(v1, v2, v3, aspect_ratio):
 
 @pytest.mark.parametrize("student, message", [
     (divide_y, "α is applied the wrong way round: you divided y by α"),
-    (stretch_x, "α is applied the wrong way round: you divided y by α (or stretched x"),
+    (stretch_x, "α is applied the wrong way round: you divided y by α (or scaled x"),
     (lambda v1, v2, v3, a: ck.orthocenter(v1, v2, v3), "you ignored the aspect ratio"),
-    (not_back, "your centre is still in the stretched coordinates"),
+    (not_back, "your centre is still in the rescaled coordinates"),
 ])
 def test_center_mistakes_are_named(student, message, capsys):
     visible, hidden, out = both(nb04.check_center, student, capsys)

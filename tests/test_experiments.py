@@ -357,7 +357,8 @@ def test_plots_draw_labelled_axes():
     studies = ex.cube_study(trials=100, seed=0)
     ex.plot_error_histograms(axes, studies)
     for ax in axes.ravel():
-        assert ax.get_xlabel().startswith("error of") and ax.get_ylabel() == "trials"
+        assert ax.get_xlabel().startswith(("error of", "rotation error"))
+        assert ax.get_ylabel() == "trials"
     fig2, ax = plt.subplots()
     ex.plot_condition_vs_units(ax, ex.condition_vs_units(WORLD, IMAGE, np.logspace(-6, 3, 10)),
                                current=1.0)

@@ -165,7 +165,7 @@ def test_centers_for_aspect_ratios(chapter):
         studies.centers_for_aspect_ratios(vps[:2], [1.0])
 
 
-# -- §2.6.2: the refinement -------------------------------------------------------------------------
+# -- §2.6.2: the refinement -----------------------------------------------------------------------
 
 
 def test_refinement_history_and_table(chapter):
@@ -186,7 +186,7 @@ def test_refinement_history_and_table(chapter):
     assert len(studies.refinement_table(hist, rows=2).splitlines()) == 3
 
 
-# -- §5.2 c.iii: the tilt -----------------------------------------------------------------------------
+# -- §5.2 c.iii: the tilt -------------------------------------------------------------------------
 
 
 def test_tilted_view_at_the_chapter_pose():
@@ -231,7 +231,7 @@ def test_tilt_sweep_without_noise_counts_the_failures():
     assert np.isnan(sweep["median"][0]) and sweep["median"][1] < 1e-6
 
 
-# -- plots ----------------------------------------------------------------------------------------------
+# -- plots ----------------------------------------------------------------------------------------
 
 
 def test_plot_center_shift_figures(chapter):
@@ -257,7 +257,7 @@ def test_plot_orthocenter_triangle_returns_the_centre(chapter):
                                               aspect_ratio=camera.aspect_ratio, title="t")
     assert found["center_estimate"] == pytest.approx(camera.center, abs=1e-9)
     assert found["orthocenter"] == pytest.approx(camera.center * [1, camera.aspect_ratio])
-    assert "stretched" in ax.get_ylabel()
+    assert "scaled by" in ax.get_ylabel()
     fig, ax = plt.subplots()
     studies.plot_orthocenter_triangle(ax, vps, aspect_ratio=1.0, plain=True)
     assert ax.get_ylabel() == "y_im (px)"

@@ -115,9 +115,9 @@ def test_parallel_image_lines_raise(k):
     cam = ck.Camera(800.0, 800.0, 256.0, 256.0, R, T)
     segs = ck.image_segments(cam, CUBE.segments[k])
     with pytest.raises(DegenerateConfigurationError, match=re.escape(
-            "the image lines are parallel: their vanishing point is at infinity (distance inf "
-            "x the segments' spread, threshold 1e+08); turn the camera so that these 3D lines "
-            "are not parallel to the image plane")) as exc:
+            "the image lines are parallel: their vanishing point is at infinity (farther than "
+            "1e+08 x the segments' spread); turn the camera so that these 3D lines are not "
+            "parallel to the image plane")) as exc:
         ck.vanishing_point(segs)
     assert exc.value.quantity == "vanishing point distance / spread"
     assert exc.value.value > INFINITY_RATIO and exc.value.threshold == INFINITY_RATIO

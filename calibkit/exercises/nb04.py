@@ -7,13 +7,14 @@ r"""Exercise checks of notebook 04, vanishing points and the orthocenter (§2.5,
     The point where the three altitudes of a triangle meet.  2 points.
 ``check_center(center_with_aspect_student)``
     The image centre from three vanishing points under an assumed aspect ratio
-    :math:`\alpha = f_x/f_y`: stretch ``y`` by α, take the orthocenter, shrink back.  2 points.
+    :math:`\alpha = f_x/f_y`: multiply ``y`` by α, take the orthocenter, divide its ``y`` by α.
+    2 points.
 
 Mix-ups that are named: a homogeneous ``(3,)`` answer for the ``(2,)`` point; ``(y, x)``; the
 meeting point of only the first two lines (a hidden case has noise, where it is far off); the
 centroid, the circumcentre or the incentre instead of the orthocenter; α applied the wrong
-way round (``y`` divided by α, or ``x`` stretched), α ignored, or the result left in the
-stretched coordinates.
+way round (``y`` divided by α, or ``x`` scaled instead), α ignored, or the result left in the
+rescaled coordinates.
 """
 
 from __future__ import annotations
@@ -234,14 +235,14 @@ def _check_center(actual, expected, *, vertices, aspect_ratio, tol):
     V = np.asarray(vertices, dtype=float)
     s = np.array([1.0, a])
     hint = _diagnose(got, tol, [
-        ("α is applied the wrong way round: you divided y by α (or stretched x instead of y). "
+        ("α is applied the wrong way round: you divided y by α (or scaled x instead of y). "
          "With α = f_x/f_y, multiplying y by α gives both axes the focal length f_x (square "
          "pixels); take the orthocenter there, then divide its y by α",
          lambda: image_center_from_vanishing_points(*V, aspect_ratio=1.0 / a)),
         ("you ignored the aspect ratio: that is the orthocenter of the pixel triangle. Multiply "
          "the y coordinates by α first, then divide the orthocenter's y by α",
          lambda: orthocenter(*V)),
-        ("your centre is still in the stretched coordinates (x, α y): divide its y by α to come "
+        ("your centre is still in the rescaled coordinates (x, α y): divide its y by α to come "
          "back to pixels", lambda: orthocenter(*(V * s))),
         ("α is applied the wrong way round (you divided y by α), and the result is left in "
          "those coordinates. Multiply y by α, take the orthocenter, divide its y by α",

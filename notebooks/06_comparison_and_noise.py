@@ -1,0 +1,479 @@
+# %% [markdown]
+# # 06 — The two methods side by side, and what noise does to them
+#
+# We now have two ways to calibrate a camera from a 3D target: the direct parameter method
+# (§2, notebooks 02-04) and the projection matrix method (§3, notebook 05). On perfect data
+# they must agree (§4). Real data are not perfect: the target is built to some tolerance and
+# the image points are found to some fraction of a pixel. The chapter's project (§5.2 c.iii)
+# asks what 0.1 mm of 3D error and 0.5 px of image error do to the result. This notebook
+# answers that question with thousands of simulated calibrations, and turns the chapter's
+# guidelines (§4.1) into a checklist.
+#
+# **You will learn to**
+#
+# - state what each method assumes, and compare them on exact data (§4);
+# - run a Monte Carlo study, and read a parameter's error as a **bias** and a **spread**;
+# - see how the error grows with the noise and shrinks with the number of control points;
+# - weigh the target's 3D tolerance against the image localisation error;
+# - write a Monte Carlo experiment yourself (exercise 1) and compare the methods in words
+#   (exercise 2).
+#
+# **You need** notebooks 03-04 (the direct method, vanishing points and the refinement of the
+# image centre) and 05 (the projection matrix method).
+
+# %%
+# %matplotlib inline
+import ipywidgets as widgets
+import matplotlib.pyplot as plt
+import numpy as np
+
+import calibkit as ck
+from calibkit import experiments as ex
+
+ck.plotting.use_style()
+
+camera = ck.chapter_camera()
+cube = ck.calibration_cube()
+world = cube.points
+image = camera.project(world)
+segments = [ck.image_segments(camera, s) for s in cube.segments]   # the three line families
+print(camera)
+print(f"{len(world)} control points; {sum(len(s) for s in segments)} image segments in three "
+      f"families for the vanishing points")
+
+# %% [markdown]
+# ## 1. Three ways to calibrate, and what each assumes (§4)
+#
+# The direct method needs the image centre before it starts, so "the direct method" is really
+# two methods, depending on where the centre comes from:
+#
+# | | (a) direct, true centre | (b) direct, centre from vanishing points | (c) projection matrix |
+# |---|---|---|---|
+# | image centre | **given** (an idealisation) | orthocenter of three vanishing points, refined with the estimated α (§2.6.2) | estimated with everything else |
+# | aspect ratio | estimated (eq. 24) | a first guess (here 1), then estimated | estimated |
+# | extra data | — | three families of parallel lines, mutually orthogonal, none parallel to the image (finite vanishing points) | — |
+# | points needed | 7, not coplanar | 7, not coplanar | 6, not coplanar |
+# | linear systems | N x 8, then N x 2 | the same, repeated until the centre settles | 2N x 12 |
+# | model | 10 parameters | 10 parameters | 11 (the general $M$ has a skew), cut to 10 by step 7 |
+#
+# Every method assumes a lens without distortion. Method (a) is the chapter's algorithm as
+# stated in §2.6.1: it *assumes* a known centre. It is a fair baseline only if you have the
+# centre from somewhere else; on a real camera you rarely do, and a wrong centre biases
+# everything (notebook 03). Method (b) is what the chapter proposes to get the centre. Method
+# (c) assumes least and estimates most.
+#
+# First, exact data. All three must recover the camera (§4, "results should be exactly the
+# same if everything is accurate").
+
+# %%
+vanishing = [ck.vanishing_point(s) for s in segments]
+exact = {
+    "(a) true o": ck.calibrate_direct(world, image, camera.center),
+    "(b) refined o": ck.refine_center_and_aspect_ratio(world, image, vanishing).calibration,
+    "(c) projection": ck.calibrate_projection(world, image),
+}
+print(ck.comparison_table(camera, exact, digits=3))
+
+# %% [markdown]
+# All errors are zero to the printed precision. Now the chapter's noise: 0.1 mm on every 3D
+# coordinate, 0.5 px on every image coordinate (and on the end points of the line segments
+# that give the vanishing points). One noisy data set, all three methods:
+
+# %%
+rng = np.random.default_rng(6)
+world_noisy, image_noisy = ex.add_noise(world, image, 0.1, 0.5, rng)
+segments_noisy = ex.add_segment_noise(segments, 0.5, rng)
+vanishing_noisy = [ck.vanishing_point(s) for s in segments_noisy]
+one_draw = {
+    "(a) true o": ck.calibrate_direct(world_noisy, image_noisy, camera.center),
+    "(b) refined o": ck.refine_center_and_aspect_ratio(world_noisy, image_noisy,
+                                                       vanishing_noisy).calibration,
+    "(c) projection": ck.calibrate_projection(world_noisy, image_noisy),
+}
+print(ck.comparison_table(camera, one_draw, digits=2))
+
+# %% [markdown]
+# Which method won? In this draw the projection matrix method has the best $T_z$ but misses
+# the centre's $o_y$ by 52 pixels; the refined direct method has the best $f_x$; and method
+# (a) looks good on the centre only because it was handed the right answer. Another seed would
+# tell another story. A single
+# draw of the noise is an anecdote; to compare methods we need the *distribution* of each
+# error.
+
+# %% [markdown]
+# ## 2. A Monte Carlo study
+#
+# The recipe is short: repeat the experiment many times with independent noise, and collect
+# the results.
+#
+# 1. Draw the noise: each 3D coordinate gets a Gaussian error of 0.1 mm, each image coordinate
+#    one of 0.5 px (`ex.add_noise`).
+# 2. Calibrate the noisy data with each method.
+# 3. Record every parameter's error, estimate minus truth.
+#
+# From the $K$ errors $e_1, \dots, e_K$ of one parameter we read three numbers: the **bias**
+# $\bar e = \frac1K \sum e_k$ (does the method err on one side?), the **spread**
+# $\sigma = \sqrt{\frac1K \sum (e_k - \bar e)^2}$ (how far does one calibration scatter?) and
+# the **RMS error** $\sqrt{\frac1K \sum e_k^2}$, which combines them:
+# $\mathrm{RMSE}^2 = \bar e^2 + \sigma^2$.
+#
+# `ex.monte_carlo` does this for thousands of trials at once: instead of a Python loop over
+# calibrations it stacks the trials and runs every step of the method on the whole stack
+# (numpy's SVD, QR and solve accept arrays of matrices), which makes a study of 2000 trials
+# quick enough for a slider. The test suite checks that it gives the same cameras as
+# `ck.calibrate_direct`, `ck.refine_center_and_aspect_ratio` and `ck.calibrate_projection`
+# called in a loop on the same noisy data. `ex.cube_study` runs all three methods with the
+# same noise.
+
+# %%
+studies = ex.cube_study(pixel_noise=0.5, world_noise=0.1, trials=2000, seed=0)
+print(ex.summary_table(studies, stats=("bias", "spread")))
+
+# %% [markdown]
+# (For `R`, the "error" is the angle of the rotation that takes the estimate to the truth,
+# always positive, so its bias is simply its mean size.)
+
+# %%
+fig, axes = plt.subplots(2, 3, figsize=(13, 7))
+ex.plot_error_histograms(axes, studies, parameters=("fx", "fy", "ox", "oy", "Tz", "R"))
+fig.suptitle("2000 calibrations with 0.1 mm 3D and 0.5 px image noise: the error of each "
+             "parameter")
+plt.show()
+
+# %% [markdown]
+# What the study says:
+#
+# - **Focal lengths and distance.** The projection matrix method is unbiased: its $f_x$ error
+#   is centred on zero with a spread of about 30 px (3 %). The direct method is biased
+#   *low*, by about 40 px in $f_x$ and 180 mm in $T_z$, with a spread that is larger too. The
+#   bias comes from the last step of the direct method: the least squares of eq. (28) has the
+#   noisy image coordinate $x'$ in its coefficients, and least squares with errors in the
+#   coefficients shrinks the fitted $f_x$ (the bias grows with the square of the noise; see
+#   section 3).
+# - **Image centre.** The vanishing points pin the centre down to about 20-25 px here, no
+#   better than the projection matrix method does. Method (a) has no error in the centre at
+#   all — by construction.
+# - **Rotation.** Method (a) has the best rotation (0.4° on average): knowing the centre is
+#   worth a lot. Without that gift, (b) and (c) both miss by about 1.6°.
+# - **Failures.** A few trials of (b) fail: the first centre, from the guess α = 1 instead of
+#   0.75, is about 300 px off, and with noise the direct method at that centre sometimes puts
+#   a point behind the camera; `ck.refine_center_and_aspect_ratio` then raises. Starting from
+#   the data sheet's α removes most of these.
+#
+# Relative errors of several per cent in $f_x$ and $T_z$ from half a pixel of noise may look
+# alarming. They have a simple cause: the cube is 1 m across and 4.4 m away, so moving the
+# camera back while zooming in changes the image very little. The two errors move together:
+
+# %%
+fig, ax = plt.subplots(figsize=(6.5, 4.5))
+for name in ("direct (true centre)", "projection"):
+    e = studies[name].errors()
+    ax.plot(e["Tz"], e["fx"], ".", ms=2, alpha=0.4, color=ex.method_color(name), label=name)
+ax.set_xlabel("error of $T_z$ (mm)")
+ax.set_ylabel("error of $f_x$ (px)")
+ax.set_title("Focal length and distance err together")
+ax.legend(markerscale=5)
+plt.show()
+for name in ("direct (true centre)", "projection"):
+    r = studies[name]
+    e = r.errors()
+    ratio = r.fx / r.T[:, 2]
+    truth = camera.fx / camera.T[2]
+    print(f"{name:<22} correlation of the f_x and T_z errors {np.corrcoef(e['fx'], e['Tz'])[0, 1]:.4f}; "
+          f"f_x/T_z known to {100 * np.std(ratio) / truth:.2f} %, f_x alone to "
+          f"{100 * np.std(r.fx) / camera.fx:.1f} %")
+
+# %% [markdown]
+# The ratio $f_x/T_z$, which sets the size of the cube's image, is known to a few tenths of a
+# per cent, ten to twenty times better than $f_x$ alone. Only the perspective differences
+# across the cube's depth separate the two, and those are small from 4.4 m. A closer camera
+# or a deeper target would separate them better.
+
+# %% [markdown]
+# ## 3. Error against the noise level
+#
+# How do the errors scale with the image noise? Each point of the figure is a study of 500
+# trials (the 3D noise stays at 0.1 mm).
+
+# %%
+levels = [0.1, 0.2, 0.5, 1.0, 2.0]
+methods = {"direct (true centre)": ("direct", None),
+           "direct (refined centre)": ("direct", "refine"),
+           "projection": ("projection", None)}
+noise_sweeps = {name: ex.error_vs_noise(camera, cube, levels, "pixel", m, trials=500, seed=1,
+                                        center=c)
+                for name, (m, c) in methods.items()}
+fig, axes = plt.subplots(1, 3, figsize=(14, 4.3))
+ex.plot_sweep(axes[0], noise_sweeps, "fx", logx=True, title="RMSE of $f_x$")
+ex.plot_sweep(axes[1], {k: v for k, v in noise_sweeps.items() if "true" not in k}, "ox",
+              logx=True, title="RMSE of $o_x$")
+ex.plot_sweep(axes[2], noise_sweeps, "fx", show="bias", logx=True, title="|bias| of $f_x$")
+plt.show()
+print("failed trials of (b) at each level:", noise_sweeps["direct (refined centre)"].failed)
+
+# %% [markdown]
+# On log-log axes a straight line of slope 1 means "error proportional to noise". The
+# projection matrix method follows it closely: twice the noise, twice the error; 0.1 px would
+# give about 6 px in $f_x$. Its bias stays negligible. The direct method's bias grows with the
+# *square* of the noise (slope 2 in the right panel): harmless at 0.1 px, dominant from
+# 0.5 px on, and at 2 px it is off by 40 % on average. Method (b) also fails more and more
+# often (the counts above): with 2 px of noise the refinement breaks down in one trial out of
+# seven.
+
+# %% [markdown]
+# ## 4. Error against the number of control points
+#
+# More control points average the noise down. To keep the rest of the experiment fixed we
+# keep the cube and refine its chessboards: $k$ squares per side give $2(k-1)^2$ inner corners
+# on the two faces, spread over the same part of the image.
+
+# %%
+point_sweeps = {name: ex.error_vs_points(camera, (3, 4, 5, 6, 8, 10), m, trials=500, seed=2,
+                                         center=c)
+                for name, (m, c) in methods.items()}
+fig, axes = plt.subplots(1, 2, figsize=(11, 4.3))
+ex.plot_sweep(axes[0], point_sweeps, "fx", logx=True, title="RMSE of $f_x$")
+ex.plot_sweep(axes[1], {k: v for k, v in point_sweeps.items() if "true" not in k}, "ox",
+              logx=True, title="RMSE of $o_x$")
+n = point_sweeps["projection"].x
+guide = point_sweeps["projection"].rmse["fx"][2] * np.sqrt(n[2] / n)
+axes[0].plot(n, guide, "k:", label=r"$\propto 1/\sqrt{N}$")
+axes[0].legend()
+plt.show()
+print("number of points:           ", n.astype(int))
+print("failed trials of (b), of 500:", point_sweeps["direct (refined centre)"].failed)
+
+# %% [markdown]
+# The projection matrix method improves like $1/\sqrt N$, the rate of an average of $N$
+# independent errors: 162 points instead of 32 cut its $f_x$ error from about 30 to 11 px.
+# The direct method improves much less, because its bias does not average out. Its centre
+# from the vanishing points does not improve at all with more control points — it depends on
+# the line segments, not on the corners. And with only 8 points method (b) fails in about
+# 40 % of the trials: a cautionary tale for the chapter's minimum of 7.
+
+# %% [markdown]
+# ## 5. 3D tolerance against 2D localisation error
+#
+# The chapter's rule of thumb (§1.1): build the target one or two orders of magnitude more
+# accurately than the accuracy you want. How do the two error sources compare? The grid
+# below is the RMSE of $f_x$ (projection matrix method, 300 trials per cell) for 3D errors up
+# to 8 mm and image errors up to 2 px.
+
+# %%
+world_levels = np.array([0.0, 0.5, 1.0, 2.0, 4.0, 8.0])
+pixel_levels = np.array([0.05, 0.25, 0.5, 1.0, 1.5, 2.0])
+grid = ex.tolerance_grid(camera, world, world_levels, pixel_levels, "fx", "projection",
+                         trials=300, seed=3)
+mm_per_px = camera.T[2] / camera.fx                     # a pixel, seen at the cube's distance
+fig, ax = plt.subplots(figsize=(7, 5))
+ex.plot_tolerance_grid(ax, grid, world_levels, pixel_levels, parameter="fx")
+ax.plot(pixel_levels, mm_per_px * pixel_levels, "w--", lw=1.5)
+ax.text(0.1, 7.3, f"dashed: 3D error = {mm_per_px:.1f} mm/px x image error", color="white",
+        fontsize=9)
+plt.show()
+print(f"one pixel at {camera.T[2] / 1000:.1f} m covers {mm_per_px:.1f} mm of the cube")
+print(f"RMSE of f_x: 0.1 mm and 0.5 px -> {ex.monte_carlo(camera, world, 'projection', 0.5, 0.1, 2000, 4).rmse['fx']:.1f} px; "
+      f"0 mm and 0.5 px -> {ex.monte_carlo(camera, world, 'projection', 0.5, 0.0, 2000, 4).rmse['fx']:.1f} px")
+
+# %% [markdown]
+# The contours are roughly ellipses: the two sources add like independent errors,
+# $\mathrm{RMSE}^2 \approx (a\,\sigma_{2D})^2 + (b\,\sigma_{3D})^2$. Along the dashed line they
+# contribute equally, and that line is where a 3D error equals the image error times the size
+# of a pixel on the cube, $Z/f_x \approx 4.3$ mm. So at this distance the chapter's 0.1 mm of
+# tolerance is worth only 0.02 px — negligible next to 0.5 px of localisation error, as the
+# two printed numbers confirm. The rule of thumb in numbers: the 3D tolerance matters once it
+# approaches $\sigma_{2D} \cdot Z/f$; keep it well below that.
+
+# %% [markdown]
+# ## 6. Try it: noise and point count
+#
+# The same histograms, live. Move the sliders and watch the distributions: each redraw runs
+# fresh Monte Carlo studies of 2000 trials per method (`ex.cube_study`). Method (b) is the
+# slowest to simulate (it repeats the direct method until the centre settles); untick it for
+# a quicker redraw. First the figure for the chapter's values, for readers without a running
+# kernel:
+
+# %%
+def show_study(pixel_noise=0.5, world_noise=0.1, squares=5, refined=True):
+    methods = ["direct (true centre)", "projection"]
+    if refined:
+        methods.insert(1, "direct (refined centre)")
+    found = ex.cube_study(pixel_noise, world_noise, squares, trials=2000, seed=0,
+                          methods=methods)
+    n_points = 2 * (squares - 1) ** 2
+    failed = sum(r.n_failed for r in found.values())
+    ex.plot_study_figure(found, ("fx", "ox", "Tz", "R"),
+                         title=f"{n_points} control points, {world_noise:g} mm 3D noise, "
+                               f"{pixel_noise:g} px image noise, 2000 trials per method"
+                               + (f" ({failed} failed)" if failed else ""))
+    plt.show()
+
+
+show_study()
+
+# %% tags=["nbval-ignore-output"]
+study_widget = widgets.interact(
+    show_study,
+    pixel_noise=widgets.FloatSlider(value=0.5, min=0.0, max=3.0, step=0.1,
+                                    description="image (px)", continuous_update=False),
+    world_noise=widgets.FloatSlider(value=0.1, min=0.0, max=5.0, step=0.1,
+                                    description="3D (mm)", continuous_update=False),
+    squares=widgets.IntSlider(value=5, min=3, max=10, description="squares/side",
+                              continuous_update=False),
+    refined=widgets.Checkbox(value=True, description="include (b), refined centre"))
+
+# %% [markdown]
+# Things to try: set the image noise to 0 and raise the 3D noise until the histograms look
+# like those at 0.5 px (about 2 mm, section 5). Go to 3 squares per side (8 points) and watch
+# method (b) fail. Raise the image noise to 2 px and watch the direct method's $f_x$ slide
+# away from zero while the projection method's stays centred.
+
+# %% [markdown]
+# ## 7. Exercise 1 (3 points): a Monte Carlo experiment by hand
+#
+# `ex.monte_carlo` is fast because it is batched, but the experiment itself is a plain loop.
+# Write it: run the projection matrix method on `trials` noisy copies of the data and return
+# the RMS error of one parameter. Follow the docstring exactly — in particular make the
+# generator **once** and call `ck.experiments.add_noise` once per trial — and your number
+# will equal the library's for the same seed, to many digits.
+
+# %% nbgrader={"grade": false, "grade_id": "nb06_monte_carlo_solution", "locked": false, "schema_version": 3, "solution": true}
+def rms_error_student(camera, world, parameter, trials, seed, pixel_noise=0.5,
+                      world_noise=0.1):
+    """RMS error of one parameter of the projection matrix method under noise.
+
+    Parameters
+    ----------
+    camera : ck.Camera
+        The true camera; image = camera.project(world) is the true image.
+    world : (N, 3) array
+        The true control points (mm).
+    parameter : str
+        A key of ck.parameter_errors: "fx", "fy", "ox", "oy", "aspect_ratio", "alpha",
+        "beta", "gamma" (angles in degrees), "Tx", "Ty", "Tz" (mm) or "R" (degrees).
+    trials : int
+    seed : int
+        rng = np.random.default_rng(seed), made once before the loop.
+    pixel_noise, world_noise : float
+        Standard deviations of the image (px) and 3D (mm) noise.
+
+    Returns
+    -------
+    float
+        sqrt(mean(e**2)) over the trials, where for each trial
+        world_n, image_n = ck.experiments.add_noise(world, image, world_noise, pixel_noise, rng),
+        result = ck.calibrate_projection(world_n, image_n) and
+        e = ck.parameter_errors(result, camera)[parameter].
+    """
+    ### BEGIN SOLUTION
+    image = camera.project(world)
+    rng = np.random.default_rng(seed)
+    errors = np.empty(trials)
+    for k in range(trials):
+        world_n, image_n = ck.experiments.add_noise(world, image, world_noise, pixel_noise, rng)
+        result = ck.calibrate_projection(world_n, image_n)
+        errors[k] = ck.parameter_errors(result, camera)[parameter]
+    return float(np.sqrt(np.mean(errors**2)))
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": true, "grade_id": "nb06_monte_carlo_check", "locked": true, "points": 3, "schema_version": 3, "solution": false}
+ck.exercises.nb06.check_rms_error(rms_error_student)
+### BEGIN HIDDEN TESTS
+ck.exercises.nb06.check_rms_error(rms_error_student, hidden=True)
+### END HIDDEN TESTS
+
+# %% [markdown]
+# The library's batched study gives the same number, and the loop's 0.3 ms per calibration
+# is why it is batched: 2000 trials in a loop take most of a second, too slow for a slider.
+
+# %%
+for name in ("fx", "beta"):
+    value = ex.monte_carlo(camera, world, "projection", 0.5, 0.1, trials=200, seed=1).rmse[name]
+    print(f"RMS error of {name} over 200 trials, seed 1: {value:.3f} {ex.UNITS[name]}")
+
+# %% [markdown]
+# ## 8. Exercise 2 (written, 3 points): compare the methods
+#
+# In a short paragraph or a list, compare the direct parameter method (with the centre from
+# vanishing points) and the projection matrix method for the chapter's setup: what each
+# assumes, which parameters each estimates better under 0.1 mm / 0.5 px of noise and why,
+# and which you would use to calibrate a real camera with this cube. Use numbers from the
+# studies above.
+
+# %% [markdown] nbgrader={"grade": true, "grade_id": "nb06_written_comparison", "locked": false, "points": 3, "schema_version": 3, "solution": true}
+# **Model answer.**
+#
+# *Assumptions.* Both assume a pinhole camera without lens distortion and a non-coplanar
+# target. The direct method needs the image centre first; from vanishing points that requires
+# three families of mutually orthogonal parallel lines with finite vanishing points, and an
+# initial aspect ratio, which it then refines by alternating with the calibration (§2.6.2).
+# The projection matrix method needs only six or more point pairs; it estimates all ten
+# parameters at once (from an eleven-parameter $M$ that allows skew) and needs a sign rule
+# that holds for any pose (the determinant).
+#
+# *Accuracy at 0.1 mm / 0.5 px.* The projection matrix method is unbiased in $f_x$, $f_y$
+# and $T_z$ (bias below 1 px and 1 mm, spread about 30 px and 140 mm), while the direct
+# method's are biased low by about 40 px and 180 mm, because its final least squares has
+# noisy coefficients; its RMS error in $f_x$ is therefore almost twice as large (about 56
+# against 30 px), and the gap widens with the noise (the bias grows with its square). The
+# centre is found to 20-30 px by either route. The rotation is similar for both (about 1.6°)
+# unless the true centre is handed to the direct method, which then gets 0.4°: the centre,
+# not the method, limits the rotation. The ratio $f_x/T_z$ is well determined by both; $f_x$
+# and $T_z$ separately are not, because the target is small and far away. With more points the
+# projection method improves like $1/\sqrt N$ and the direct method hardly does.
+#
+# *Robustness.* The refinement of the direct method fails in some trials (the first centre,
+# from α = 1, is about 300 px off), often with few points or more noise; the projection method
+# did not fail in any of these studies.
+#
+# *Choice.* For this cube: the projection matrix method, with Hartley normalisation and the
+# determinant sign rule, perhaps followed by a non-linear refinement of the reprojection error
+# (notebook 07). The direct method is worth its extra assumptions only when the image centre is
+# known independently.
+
+# %% [markdown]
+# ## 9. The chapter's guidelines as a checklist (§4.1)
+#
+# The chapter ends its comparison with advice for calibrating in practice. Here it is as a
+# checklist, with where this course did each step — and what the studies above add.
+#
+# - [x] **Pick a well-known technique, or a few.** The direct parameter method (notebooks
+#   02-04) and the projection matrix method (05); compare them (this notebook).
+# - [x] **Design and build a target with known 3D points.** The cube with 16 + 16 corners
+#   (notebook 00). Make its tolerance small next to (localisation error) x (distance / focal
+#   length): about 4 mm per pixel here, so 0.1 mm is plenty (section 5).
+# - [x] **Know which parameters you need.** If a projection matrix is all you need (to
+#   project points, or for stereo), the decomposition can be skipped (§4).
+# - [x] **Run the algorithms on ideal simulated data:** a virtual camera with known
+#   parameters, images generated from the 3D data, then calibration (notebooks 00-05 and
+#   section 1 here). Every method must return the truth to rounding error.
+# - [x] **Add noise to the simulated data to test robustness** — not once, but as a Monte Carlo
+#   study with bias and spread (sections 2-6).
+# - [ ] **Run the algorithms on real images of the target.** Notebook 08 calibrates from
+#   published real data, and notebook 09 finds the control points in the pixels.
+# - [ ] **If the results are poor:** check the distribution of the control points (more points
+#   and a deeper target separate $f$ from $T_z$, section 4), check the 3D and 2D accuracy
+#   (section 5), check the robustness of the algorithm (the direct method's bias, the
+#   refinement's failures), and if need be develop your own.
+
+# %% [markdown]
+# ## Summary
+#
+# - On exact data the three approaches agree with the truth; they differ in what they assume:
+#   a known centre (a), orthogonal line families and an initial aspect ratio (b), nothing
+#   beyond six non-coplanar points (c).
+# - A Monte Carlo study turns "the error" into a distribution: bias, spread, and RMSE² = bias²
+#   + spread². `ex.monte_carlo` runs thousands of trials at once.
+# - At the chapter's 0.1 mm / 0.5 px the projection matrix method is unbiased, with about 3 %
+#   spread in $f_x$ and $T_z$; the direct method is biased low, more so as the noise grows.
+#   Focal length and distance err together; their ratio is known far better than either.
+# - Errors grow in proportion to the image noise and fall like $1/\sqrt N$ with the number of
+#   points (for the projection method).
+# - A 3D tolerance counts like an image error of tolerance / (distance / focal length) pixels:
+#   here 0.1 mm is 0.02 px.
+#
+# **What comes next.** Both methods stop at the solution of a linear system, which is not the
+# same as the camera that best explains the pixels. Notebook 07 refines the linear result by
+# minimising the reprojection error, adds lens distortion, and asks how precise the result can
+# be at best; notebooks 08 and 09 then turn to real data.
