@@ -22,6 +22,9 @@ from .direct import (
     third_row,
 )
 from .errors import CalibrationError, DegenerateConfigurationError
+from .features import (CornerExperiment, CornerMatches, corner_error_experiment, detect_corners,
+                       fit_edge_lines, locate_control_points, match_corners, match_nearest,
+                       parabola_peak, project_with_matrix, refine_corners, saddle_response)
 from .projection import (
     calibrate_projection,
     decompose_projection_matrix,
@@ -31,6 +34,7 @@ from .projection import (
     projection_system,
 )
 from .refine import refine, refine_batch
+from .render import degrade, render_target, visible_faces
 from .result import Calibration, comparison_table, parameter_errors
 from .svd import (
     condition_number,
@@ -64,7 +68,10 @@ __version__ = "0.1.0"
 __all__ = [
     "Calibration", "CalibrationError", "Camera", "CenterRefinement", "ParameterCovariance",
     "covariance", "cramer_rao_bound", "efficiency_study", "refine", "refine_batch",
-    "standard_errors", "uncertainty_table",
+    "standard_errors", "uncertainty_table", "CornerExperiment", "CornerMatches",
+    "corner_error_experiment", "detect_corners", "fit_edge_lines", "locate_control_points",
+    "match_corners", "match_nearest", "parabola_peak", "project_with_matrix", "refine_corners",
+    "saddle_response", "degrade", "render_target", "visible_faces",
     "DegenerateConfigurationError", "Target", "angles_from_rotation", "calibrate_direct",
     "calibrate_projection", "calibration_cube", "chapter_camera", "comparison_table",
     "condition_number", "decompose_projection_matrix", "direct_system",
