@@ -22,9 +22,20 @@ from .direct import (
     third_row,
 )
 from .errors import CalibrationError, DegenerateConfigurationError
-from .features import (CornerExperiment, CornerMatches, corner_error_experiment, detect_corners,
-                       fit_edge_lines, locate_control_points, match_corners, match_nearest,
-                       parabola_peak, project_with_matrix, refine_corners, saddle_response)
+from .features import (
+    CornerExperiment,
+    CornerMatches,
+    corner_error_experiment,
+    detect_corners,
+    fit_edge_lines,
+    locate_control_points,
+    match_corners,
+    match_nearest,
+    parabola_peak,
+    project_with_matrix,
+    refine_corners,
+    saddle_response,
+)
 from .projection import (
     calibrate_projection,
     decompose_projection_matrix,

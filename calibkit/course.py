@@ -45,8 +45,8 @@ from jupyter_client.manager import AsyncKernelManager
 from jupyter_client.utils import ensure_async
 from jupyter_core.paths import jupyter_runtime_dir
 from nbclient import NotebookClient
-from nbclient.output_widget import OutputWidget
 from nbclient.exceptions import CellExecutionError, DeadKernelError
+from nbclient.output_widget import OutputWidget
 from nbformat import NotebookNode
 from traitlets import Integer
 

@@ -354,8 +354,9 @@ def projection_gram(world, image):
     t, n, _ = world.shape
     P = np.concatenate([world, np.ones((t, n, 1))], axis=2)
     x, y = image[:, :, 0], image[:, :, 1]
-    weights = np.stack([np.ones_like(x), x, y, x * x + y * y], axis=1)       # (T, 4, N)
-    S = np.einsum("twn,tni,tnj->twij", weights, P, P, optimize=True)         # (T, 4, 4, 4)
+    Pt = np.swapaxes(P, 1, 2)
+    S = [Pt @ P] + [(Pt * w[:, None, :]) @ P for w in (x, y, x * x + y * y)]  # 4 x (T, 4, 4)
+    S = np.stack(S, axis=1)
     G = np.zeros((t, 12, 12))
     G[:, 0:4, 0:4] = S[:, 0]
     G[:, 4:8, 4:8] = S[:, 0]

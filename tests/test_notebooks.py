@@ -22,6 +22,7 @@ from calibkit.course import (
     release_notebook,
     support_files,
 )
+from calibkit.datasets import data_directory
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 PAIRS = sorted(NOTEBOOKS.glob("*.ipynb"))
@@ -94,8 +95,18 @@ def test_widget_cells_ignore_output(path):
             assert "nbval-ignore-output" in cell.metadata.get("tags", []), cell.source[:60]
 
 
+def skip_without_data(path):
+    """Skip a notebook that reads the real data (calibkit.datasets) when they are absent."""
+    if "datasets" in path.with_suffix(".py").read_text():
+        try:
+            data_directory()
+        except FileNotFoundError as error:
+            pytest.skip(f"{path.name} needs the real data: {error}")
+
+
 @per_notebook
 def test_student_release_runs_top_to_bottom(path, tmp_path):
+    skip_without_data(path)
     released = release_notebook(path.with_suffix(".py"), tmp_path)
     for data in support_files(NOTEBOOKS):
         (tmp_path / data.name).write_bytes(data.read_bytes())
@@ -104,6 +115,7 @@ def test_student_release_runs_top_to_bottom(path, tmp_path):
 
 @per_notebook
 def test_instructor_version_scores_full_marks(path, tmp_path):
+    skip_without_data(path)
     limits = Limits(cell_timeout=600, notebook_timeout=3600)
     rows = grade_submissions([path], tmp_path / "grades.csv", source=NOTEBOOKS, limits=limits)
     graded = [row for row in rows if row.status != "manual"]
