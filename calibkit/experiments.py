@@ -53,6 +53,7 @@ from . import projection as _projection
 from . import svd as _svd
 from ._validate import as_pairs, as_points, check_not_flat
 from .camera import Camera
+from .refine import refine_batch
 from .target import Target, calibration_cube
 from .vanishing import image_segments
 
@@ -70,7 +71,7 @@ LABELS = {"fx": "$f_x$", "fy": "$f_y$", "ox": "$o_x$", "oy": "$o_y$",
           "beta": r"angle $\beta$", "gamma": r"angle $\gamma$", "Tx": "$T_x$", "Ty": "$T_y$",
           "Tz": "$T_z$", "R": "rotation error"}
 
-METHODS = ("direct", "projection")
+METHODS = ("direct", "projection", "refined")
 
 #: Trials processed per batch: bounds the memory of the stacked systems (~6 MB per 1000
 #: trials for the 32-point cube).
@@ -168,6 +169,12 @@ def add_segment_noise(segments, pixel_noise, rng, trials=None):
 
 # ------------------------------------------------------------------ batched linear algebra
 
+
+#: Newton's polar iteration stops when no entry of R changes by more than this.
+POLAR_TOL = 1e-15
+
+#: Polar iterations before a trial falls back to an SVD.
+POLAR_MAX_ITER = 30
 
 #: Inverse iteration stops when no component of the unit vector changes by more than this.
 POWER_TOL = 1e-14
@@ -268,10 +275,31 @@ def _null_vectors_gram(G, x0=None):
 
 
 def _nearest_rotations(M):
-    """Batched :func:`calibkit.nearest_orthogonal`; also whether each result is proper."""
-    U, _, Vt = np.linalg.svd(M)
-    R = U @ Vt
-    return R, np.linalg.det(R) > 0
+    r"""Batched :func:`calibkit.nearest_orthogonal`; also whether each result is proper.
+
+    The nearest orthogonal matrix :math:`UV^T` (eq. 16-17) is the orthogonal factor of the
+    polar decomposition :math:`M = QH`, which Newton's iteration
+    :math:`X \leftarrow (X + X^{-T})/2` reaches in a few steps from a matrix that is nearly
+    orthogonal already (our estimates of R are); for 3 x 3 matrices :math:`X^{-T}` is the
+    cofactor matrix over the determinant, three cross products.  Trials that do not converge
+    fall back to the SVD.
+    """
+    X = np.array(M, dtype=float)
+    done = np.zeros(len(X), dtype=bool)
+    for _ in range(POLAR_MAX_ITER):
+        det = np.einsum("ti,ti->t", X[:, 0], np.cross(X[:, 1], X[:, 2]))
+        cof = np.stack([np.cross(X[:, 1], X[:, 2]), np.cross(X[:, 2], X[:, 0]),
+                        np.cross(X[:, 0], X[:, 1])], axis=1)
+        Y = 0.5 * (X + cof / det[:, None, None])
+        done = np.max(np.abs(Y - X), axis=(1, 2)) <= POLAR_TOL
+        X = Y
+        if done.all():
+            break
+    done &= np.isfinite(X).all(axis=(1, 2))
+    if not done.all():
+        U, _, Vt = np.linalg.svd(np.where(np.isfinite(M), M, 0.0)[~done])
+        X[~done] = U @ Vt
+    return X, np.linalg.det(X) > 0
 
 
 def _dot(a, b):
@@ -418,6 +446,19 @@ def calibrate_projection_batch(world, image, normalize=True):
     ok = ok & ok2
     depths = world @ params["R"][:, 2, :, None] + params["T"][:, 2, None, None]
     ok &= np.all(depths[..., 0] > 0, axis=1)
+    return _mask(params, ok), ok
+
+
+def _refined_batch(world, image, normalize, radial):
+    """The projection matrix method, then :func:`calibkit.refine_batch`, on a stack of trials."""
+    start, ok = calibrate_projection_batch(world, image, normalize)
+    if not np.any(ok):
+        return start, ok
+    refined = refine_batch({k: v[ok] for k, v in start.items()}, world[ok], image[ok], radial)
+    params = {k: v.copy() for k, v in start.items()}
+    for k in params:
+        params[k][ok] = refined[k]
+    ok[ok] = refined["converged"]
     return _mask(params, ok), ok
 
 
@@ -800,7 +841,7 @@ def _as_world(world):
 
 def monte_carlo(camera, world, method="direct", pixel_noise=0.5, world_noise=0.1, trials=2000,
                 seed=0, center=None, *, segments=None, segment_noise=None, normalize=True,
-                initial_aspect_ratio=1.0):
+                initial_aspect_ratio=1.0, radial=0):
     r"""A Monte Carlo study of one calibration method under measurement noise (§5.2 c.iii).
 
     ``trials`` times: perturb the true 3D points and their true images (:func:`add_noise`),
@@ -813,7 +854,9 @@ def monte_carlo(camera, world, method="direct", pixel_noise=0.5, world_noise=0.1
     world : (N, 3) array_like or Target
         The true control points (mm).  A :class:`calibkit.Target` also supplies its line
         segments for ``center="refine"``.
-    method : {"direct", "projection"}
+    method : {"direct", "projection", "refined"}
+        ``"refined"``: the projection matrix method, then the nonlinear refinement of all ten
+        parameters (and ``radial`` distortion terms) by :func:`calibkit.refine_batch`.
     pixel_noise : float
         Standard deviation of the image error per coordinate (px).
     world_noise : float
@@ -837,6 +880,8 @@ def monte_carlo(camera, world, method="direct", pixel_noise=0.5, world_noise=0.1
     initial_aspect_ratio : float
         ``center="refine"`` only: the α assumed for the first orthocenter (the chapter suggests
         1, or the data sheet's value).
+    radial : {0, 1, 2}
+        ``method="refined"`` only: how many radial distortion terms to estimate.
 
     Returns
     -------
@@ -852,7 +897,10 @@ def monte_carlo(camera, world, method="direct", pixel_noise=0.5, world_noise=0.1
     refine = isinstance(center, str)
     if refine and center != "refine":
         raise ValueError(f"center must be None, an (ox, oy) pair or 'refine'; got {center!r}")
-    if method == "projection" and center is not None:
+    if method != "refined" and radial != 0:
+        raise ValueError(f"radial applies to method='refined' only; got radial={radial!r} with "
+                         f"method={method!r}")
+    if method != "direct" and center is not None:
         raise ValueError("center applies to the direct method only; the projection matrix "
                          "method estimates the centre itself")
     minimum = _direct.MIN_POINTS if method == "direct" else _projection.MIN_POINTS
@@ -868,6 +916,9 @@ def monte_carlo(camera, world, method="direct", pixel_noise=0.5, world_noise=0.1
     if method == "projection":
         label = "projection" if normalize else "projection (raw)"
         run = lambda w, i, _s: calibrate_projection_batch(w, i, normalize)   # noqa: E731
+    elif method == "refined":
+        label = "refined" if radial == 0 else f"refined (radial={radial})"
+        run = lambda w, i, _s: _refined_batch(w, i, normalize, radial)      # noqa: E731
     elif refine:
         if segments is None:
             raise ValueError("center='refine' needs line segments: pass a Target as world or "

@@ -710,62 +710,18 @@ def batched_projection_start(world, images, normalize=True):
     Raises
     ------
     CalibrationError
-        If a trial's estimate is not a camera (a singular M or ``f^2 <= 0``).
+        If a trial's estimate is not a camera (a singular M, ``f^2 <= 0`` or points behind it).
     """
+    from .experiments import calibrate_projection_batch  # experiments imports this module
+
     images = _as_images(images)
     trials, n = images.shape[:2]
     world = _as_world(world, trials, n)
-    W = np.broadcast_to(world, (trials, n, 3))
-
-    def normalizer(pts):
-        mean = pts.mean(axis=1)
-        rms = np.sqrt(np.mean(np.sum((pts - mean[:, None]) ** 2, axis=2), axis=1))
-        d = pts.shape[2]
-        k = np.sqrt(d) / rms
-        H = np.zeros((len(pts), d + 1, d + 1))
-        H[:, np.arange(d), np.arange(d)] = k[:, None]
-        H[:, :d, d] = -k[:, None] * mean
-        H[:, d, d] = 1
-        return H
-
-    if normalize:
-        Hw, Hi = normalizer(W), normalizer(images)
-        w = W * Hw[:, None, 0, 0, None] + Hw[:, None, :3, 3]
-        x = images * Hi[:, None, 0, 0, None] + Hi[:, None, :2, 2]
-    else:
-        w, x = W, images
-    Ph = np.concatenate([w, np.ones((trials, n, 1))], axis=2)
-    A = np.zeros((trials, n, 2, 12))
-    A[:, :, 0, 0:4] = Ph
-    A[:, :, 1, 4:8] = Ph
-    A[:, :, 0, 8:12] = -x[..., :1] * Ph
-    A[:, :, 1, 8:12] = -x[..., 1:] * Ph
-    _, _, Vt = np.linalg.svd(A.reshape(trials, 2 * n, 12), full_matrices=False)
-    M = Vt[:, -1].reshape(trials, 3, 4)
-    if normalize:
-        M = np.linalg.solve(Hi, M @ Hw)
-    Q = M[:, :, :3]
-    det = np.linalg.det(Q)
-    norm = np.linalg.norm(Q[:, 2], axis=1)
-    if np.any(det == 0) or np.any(norm == 0):
-        raise CalibrationError("a trial's projection matrix has a singular left 3 x 3 block")
-    M = M * (np.sign(det) / norm)[:, None, None]
-    q1, q2, q3 = M[:, 0, :3], M[:, 1, :3], M[:, 2, :3]
-    Tz = M[:, 2, 3]
-    ox, oy = np.sum(q1 * q3, axis=1), np.sum(q2 * q3, axis=1)
-    fx2, fy2 = np.sum(q1 * q1, axis=1) - ox**2, np.sum(q2 * q2, axis=1) - oy**2
-    if np.any(fx2 <= 0) or np.any(fy2 <= 0):
-        raise CalibrationError(f"f^2 <= 0 in {int(np.sum((fx2 <= 0) | (fy2 <= 0)))} trial(s): "
-                               f"the estimated M is not the matrix of a camera")
-    fx, fy = np.sqrt(fx2), np.sqrt(fy2)
-    Rm = np.stack([(ox[:, None] * q3 - q1) / fx[:, None], (oy[:, None] * q3 - q2) / fy[:, None],
-                   q3], axis=1)
-    U, _, Vt = np.linalg.svd(Rm)
-    R = U @ Vt
-    if np.any(np.linalg.det(R) < 0):
-        raise CalibrationError(f"the rotation estimate is a reflection in "
-                               f"{int(np.sum(np.linalg.det(R) < 0))} trial(s)")
-    Tx, Ty = (ox * Tz - M[:, 0, 3]) / fx, (oy * Tz - M[:, 1, 3]) / fy
-    zeros = np.zeros(trials)
-    return {"fx": fx, "fy": fy, "ox": ox, "oy": oy, "R": R,
-            "T": np.column_stack([Tx, Ty, Tz]), "k1": zeros, "k2": zeros.copy()}
+    params, ok = calibrate_projection_batch(np.broadcast_to(world, (trials, n, 3)), images,
+                                            normalize)
+    if not np.all(ok):
+        raise CalibrationError(f"the projection matrix method fails in {int(np.sum(~ok))} "
+                               f"trial(s): the estimated M is not the matrix of a camera with "
+                               f"every point in front of it")
+    params["k1"], params["k2"] = np.zeros(trials), np.zeros(trials)
+    return params

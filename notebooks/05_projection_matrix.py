@@ -469,12 +469,21 @@ P = world_b @ R_tz.T + T_tz
 reproj = np.column_stack([ox - fx * P[:, 0] / P[:, 2], oy - fy * P[:, 1] / P[:, 2]])
 print("and yet it reproduces every pixel (to 1e-6 px):", np.allclose(reproj, image, atol=1e-6))
 
+# Make it a rotation by flipping the third row back (and T_z with it): the points are in front
+# again, but now eq. (1) needs negative focal lengths to give the same pixels.
+flip = np.array([1.0, 1.0, -1.0])
+P_fix = world_b @ (flip[:, None] * R_tz).T + flip * T_tz
+fx_needed = np.median(-(image[:, 0] - ox) * P_fix[:, 2] / P_fix[:, 0])
+fy_needed = np.median(-(image[:, 1] - oy) * P_fix[:, 2] / P_fix[:, 1])
+print(f"with det R = {np.linalg.det(flip[:, None] * R_tz):+.3f}: the pixels need "
+      f"f_x = {fx_needed:.2f} and f_y = {fy_needed:.2f}   <- negative")
+
 # %% [markdown]
 # That is the trap: $-M$ projects exactly like $M$, so the pixels cannot tell the two apart,
 # and the wrong camera has zero reprojection error. It is a mirror image of the right one:
 # $R$ flipped to $-R$ (determinant $-1$, not a rotation at all), $T$ flipped to $-T$, every
-# point at negative depth. Force $R$ to be a rotation by flipping one row back and the error
-# moves elsewhere: a negative focal length. No physical camera fits.
+# point at negative depth. Force $R$ to be a rotation by flipping its third row back and the
+# error moves elsewhere: negative focal lengths. No physical camera fits.
 #
 # The robust rule looks at the determinant of the left 3 x 3 block. From eq. (31),
 #
@@ -508,8 +517,9 @@ print(ck.comparison_table(camera, {"projection": result}, digits=3))
 # %% [markdown]
 # Half a pixel of image noise moves the image centre by some 30 pixels and the translation by
 # more than 100 mm in this draw, while the reprojection error stays below a pixel: the data
-# are explained well by a camera that is noticeably wrong. Is this draw typical? Which parameters suffer most, and is the direct method better or worse? A
-# single noisy data set cannot say; notebook 06 answers with thousands of them.
+# are explained well by a camera that is noticeably wrong. Is this draw typical? Which
+# parameters suffer most, and is the direct method better or worse? A single noisy data set
+# cannot say; notebook 06 answers with thousands of them.
 #
 # ## Summary
 #

@@ -96,9 +96,8 @@ print(ck.comparison_table(camera, one_draw, digits=2))
 # Which method won? In this draw the projection matrix method has the best $T_z$ but misses
 # the centre's $o_y$ by 52 pixels; the refined direct method has the best $f_x$; and method
 # (a) looks good on the centre only because it was handed the right answer. Another seed would
-# tell another story. A single
-# draw of the noise is an anecdote; to compare methods we need the *distribution* of each
-# error.
+# tell another story. A single draw of the noise is an anecdote; to compare methods we need
+# the *distribution* of each error.
 
 # %% [markdown]
 # ## 2. A Monte Carlo study
@@ -247,8 +246,8 @@ print("failed trials of (b), of 500:", point_sweeps["direct (refined centre)"].f
 # The projection matrix method improves like $1/\sqrt N$, the rate of an average of $N$
 # independent errors: 162 points instead of 32 cut its $f_x$ error from about 30 to 11 px.
 # The direct method improves much less, because its bias does not average out. Its centre
-# from the vanishing points does not improve at all with more control points — it depends on
-# the line segments, not on the corners. And with only 8 points method (b) fails in about
+# from the vanishing points hardly improves with more control points (from about 32 to 21 px
+# between 8 and 162 points): it depends mostly on the line segments, not on the corners. And with only 8 points method (b) fails in about
 # 40 % of the trials: a cautionary tale for the chapter's minimum of 7.
 
 # %% [markdown]
@@ -384,8 +383,9 @@ ck.exercises.nb06.check_rms_error(rms_error_student, hidden=True)
 ### END HIDDEN TESTS
 
 # %% [markdown]
-# The library's batched study gives the same number, and the loop's 0.3 ms per calibration
-# is why it is batched: 2000 trials in a loop take most of a second, too slow for a slider.
+# The library's batched study gives the same number. The loop's 0.3 ms per calibration is
+# why it is batched: 2000 trials in a loop take more than half a second per method, too slow
+# for a slider.
 
 # %%
 for name in ("fx", "beta"):

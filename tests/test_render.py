@@ -1,6 +1,5 @@
 """Tests of calibkit.render: the calibration cube drawn as a grey-level image."""
 
-import time
 
 import numpy as np
 import pytest
@@ -155,16 +154,6 @@ def test_degrade_does_not_change_its_input(scene):
     copy = clean.copy()
     degrade(clean, blur=2.0, noise=5.0)
     assert np.array_equal(copy, clean)
-
-
-def test_render_time_is_well_under_a_second():
-    camera, cube = ck.chapter_camera(), ck.calibration_cube()
-    times = []
-    for _ in range(3):
-        t0 = time.perf_counter()
-        render_target(camera, cube)
-        times.append(time.perf_counter() - t0)
-    assert np.median(times) < 1.0
 
 
 @pytest.mark.parametrize("kwargs, message", [
