@@ -1290,13 +1290,17 @@ def plot_study_figure(results, parameters=("fx", "ox", "Tz", "R"), *, title=None
 
     fig, axes = plt.subplots(1, len(parameters), figsize=(width, height), layout="none",
                              squeeze=False)
-    fig.subplots_adjust(left=0.045, right=0.99, bottom=0.16, top=0.76, wspace=0.25)
+    # margins in inches, so that the labels fit whatever the width
+    fig.subplots_adjust(left=0.7 / width, right=1 - 0.15 / width, bottom=0.6 / height,
+                        top=1 - 1.0 / height, wspace=0.25)
     plot_error_histograms(axes[0], results, parameters, bins=bins, legend="short")
     handles = [Patch(color=method_color(name, i), alpha=0.6, label=name)
                for i, name in enumerate(results)]
-    fig.legend(handles=handles, loc="upper right", ncols=len(handles), fontsize=9)
+    fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.1 / width, 1 - 0.3 / height),
+               ncols=len(handles), fontsize=9, frameon=False)
     if title:
-        fig.suptitle(title, x=0.01, ha="left", fontsize=11)
+        fig.suptitle(title, x=0.1 / width, y=1 - 0.05 / height, ha="left", va="top",
+                     fontsize=11)
     return fig
 
 

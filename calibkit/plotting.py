@@ -49,6 +49,9 @@ _STYLE = {
     "figure.constrained_layout.use": True,
     "font.size": 11,
     "axes.titlesize": 12,
+    # A fixed title height: with the default (None) matplotlib measures every tick label of
+    # every axes to place each title, which costs a four-panel widget ~0.1 s per redraw.
+    "axes.titley": 1.0,
     "axes.labelsize": 11,
     "legend.fontsize": 9,
     "xtick.labelsize": 9,

@@ -286,14 +286,16 @@ print(f"RMSE of f_x: 0.1 mm and 0.5 px -> {ex.monte_carlo(camera, world, 'projec
 # %% [markdown]
 # ## 6. Try it: noise and point count
 #
-# The same histograms, live. Move the sliders and watch the distributions: each redraw runs
-# fresh Monte Carlo studies of 2000 trials per method (`ex.cube_study`). Method (b) is the
-# slowest to simulate (it repeats the direct method until the centre settles); untick it for
-# a quicker redraw. First the figure for the chapter's values, for readers without a running
-# kernel:
+# The histograms of $f_x$ and $o_x$, live: $f_x$ shows the direct method's bias, $o_x$ what
+# the projection method pays for estimating the centre. Move the sliders and watch the
+# distributions: each redraw runs fresh Monte Carlo studies of 2000 trials per method
+# (`ex.cube_study`) and redraws in about 0.15 s. Method (b) is off at first: it is the slowest
+# to simulate (it repeats the direct method until the centre settles), and ticking it adds
+# about 0.2 s to every redraw. First the figure for the chapter's values, for readers without
+# a running kernel:
 
 # %%
-def show_study(pixel_noise=0.5, world_noise=0.1, squares=5, refined=True):
+def show_study(pixel_noise=0.5, world_noise=0.1, squares=5, refined=False):
     methods = ["direct (true centre)", "projection"]
     if refined:
         methods.insert(1, "direct (refined centre)")
@@ -301,7 +303,7 @@ def show_study(pixel_noise=0.5, world_noise=0.1, squares=5, refined=True):
                           methods=methods)
     n_points = 2 * (squares - 1) ** 2
     failed = sum(r.n_failed for r in found.values())
-    ex.plot_study_figure(found, ("fx", "ox", "Tz", "R"),
+    ex.plot_study_figure(found, ("fx", "ox"), width=10.0,
                          title=f"{n_points} control points, {world_noise:g} mm 3D noise, "
                                f"{pixel_noise:g} px image noise, 2000 trials per method"
                                + (f" ({failed} failed)" if failed else ""))
@@ -319,7 +321,7 @@ study_widget = widgets.interact(
                                     description="3D (mm)", continuous_update=False),
     squares=widgets.IntSlider(value=5, min=3, max=10, description="squares/side",
                               continuous_update=False),
-    refined=widgets.Checkbox(value=True, description="include (b), refined centre"))
+    refined=widgets.Checkbox(value=False, description="include (b), refined centre"))
 
 # %% [markdown]
 # Things to try: set the image noise to 0 and raise the 3D noise until the histograms look
