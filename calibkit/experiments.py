@@ -1266,8 +1266,8 @@ def plot_error_histograms(axes, results, parameters=("fx", "fy", "ox", "oy", "Tz
 
 
 def plot_study_figure(results, parameters=("fx", "ox", "Tz", "R"), *, title=None, bins=40,
-                      width=15.0, height=3.8):
-    """One row of error histograms for a few studies, with one legend naming the methods.
+                      width=15.0, height=4.4):
+    """One row of error histograms for a few studies, with one legend of methods and numbers.
 
     A light layout (no constrained layout, short legends) so that the notebook 06 widget
     redraws quickly.
@@ -1292,12 +1292,18 @@ def plot_study_figure(results, parameters=("fx", "ox", "Tz", "R"), *, title=None
                              squeeze=False)
     # margins in inches, so that the labels fit whatever the width
     fig.subplots_adjust(left=0.7 / width, right=1 - 0.15 / width, bottom=0.6 / height,
-                        top=1 - 1.0 / height, wspace=0.25)
-    plot_error_histograms(axes[0], results, parameters, bins=bins, legend="short")
-    handles = [Patch(color=method_color(name, i), alpha=0.6, label=name)
-               for i, name in enumerate(results)]
+                        top=1 - (0.75 + 0.17 * len(results)) / height, wspace=0.25)
+    # one legend for the whole figure, each method's bias and spread in its entry: much
+    # cheaper to draw than a legend per axes
+    plot_error_histograms(axes[0], results, parameters, bins=bins, legend=False)
+    handles = []
+    for i, (name, r) in enumerate(results.items()):
+        stats = "; ".join(f"{key} fixed" if r.spread[key] == 0 else
+                          f"{key} bias {_short(r.bias[key])}, sd {_short(r.spread[key])}"
+                          for key in parameters)
+        handles.append(Patch(color=method_color(name, i), alpha=0.6, label=f"{name} ({stats})"))
     fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.1 / width, 1 - 0.3 / height),
-               ncols=len(handles), fontsize=9, frameon=False)
+               ncols=1, fontsize=8.5, frameon=False)
     if title:
         fig.suptitle(title, x=0.1 / width, y=1 - 0.05 / height, ha="left", va="top",
                      fontsize=11)

@@ -263,7 +263,7 @@ unit_names = list(ex.UNITS_OF_LENGTH)
 def show_condition(unit="mm"):
     mm = ex.UNITS_OF_LENGTH[unit]
     now = ex.condition_vs_units(world, image, [1.0 / mm])
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    fig, ax = ck.plotting.fast_figure(figsize=(7.5, 4.5), margins=(0.12, 0.97, 0.12, 0.9))
     ex.plot_condition_vs_units(ax, curve, current=1.0 / mm,
                                title=f"World in {unit}: raw {now['raw'][0]:.3g}, "
                                      f"normalised {now['normalized'][0]:.3g}")
