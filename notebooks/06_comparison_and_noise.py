@@ -286,8 +286,8 @@ print(f"RMSE of f_x: 0.1 mm and 0.5 px -> {ex.monte_carlo(camera, world, 'projec
 # %% [markdown]
 # ## 6. Try it: noise and point count
 #
-# The histograms of $f_x$ and $o_x$, live: $f_x$ shows the direct method's bias, $o_x$ what
-# the projection method pays for estimating the centre. Move the sliders and watch the
+# The histogram of $f_x$, live: it shows at once the direct method's bias and the projection
+# method's wider spread (section 2 has the other parameters). Move the sliders and watch the
 # distributions: each redraw runs fresh Monte Carlo studies of 2000 trials per method
 # (`ex.cube_study`) and redraws in about 0.15 s. Method (b) is off at first: it is the slowest
 # to simulate (it repeats the direct method until the centre settles), and ticking it adds
@@ -303,7 +303,7 @@ def show_study(pixel_noise=0.5, world_noise=0.1, squares=5, refined=False):
                           methods=methods)
     n_points = 2 * (squares - 1) ** 2
     failed = sum(r.n_failed for r in found.values())
-    ex.plot_study_figure(found, ("fx", "ox"), width=10.0,
+    ex.plot_study_figure(found, ("fx",), width=8.0,
                          title=f"{n_points} control points, {world_noise:g} mm 3D noise, "
                                f"{pixel_noise:g} px image noise, 2000 trials per method"
                                + (f" ({failed} failed)" if failed else ""))
