@@ -78,7 +78,7 @@ JUPYTEXT_FILTERS = {
 }
 NOTEBOOKS = Path("notebooks")
 # Files in notebooks/ that only the test suite reads (nbval's output sanitizers).
-MAINTAINER_FILES = {"sanitize.cfg", "conftest.py"}
+MAINTAINER_FILES = {"sanitize.cfg"}
 
 
 # ------------------------------------------------------------------------ reading notebooks

@@ -1,4 +1,4 @@
-"""pytest configuration for the notebooks: skip the real-data notebook when the data are absent.
+"""pytest configuration: skip the real-data notebook when the data are absent.
 
 ``08_real_data.ipynb`` reads third-party data that are not part of the repository (see
 ``calibkit.datasets``).  When :func:`calibkit.datasets.data_directory` cannot find them, every
@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-HERE = Path(__file__).resolve().parent
+NOTEBOOKS = Path(__file__).resolve().parent / "notebooks"
 
 #: Notebooks that need the real data directory.
 REAL_DATA_NOTEBOOKS = frozenset({"08_real_data.ipynb"})
@@ -29,7 +29,7 @@ HOW_TO_GET_THE_DATA = (
 
 def _needs_data(item) -> bool:
     path = Path(str(getattr(item, "path", getattr(item, "fspath", ""))))
-    return path.name in REAL_DATA_NOTEBOOKS and path.resolve().parent == HERE
+    return path.name in REAL_DATA_NOTEBOOKS and path.resolve().parent == NOTEBOOKS
 
 
 def pytest_collection_modifyitems(config, items):
