@@ -593,3 +593,42 @@ def draw_vanishing_triangle(ax, segments, vanishing_points, *, center=None, came
     if legend:
         ax.legend(loc="best", fontsize=8)
     return estimate
+
+
+def plot_corner_errors(run, window=(110, 410, 170, 420), magnify=300):
+    """The figure of notebook 09's widget: corner error vectors on the image, and their scatter.
+
+    Parameters
+    ----------
+    run : calibkit.CornerExperiment
+        The result of :func:`calibkit.corner_error_experiment`.
+    window : (x0, x1, y0, y1)
+        Part of the image shown (pixels); only the boards' part keeps the redraw fast.
+    magnify : float
+        Scale of the error vectors drawn on the image.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    ok = np.isfinite(run.refined[:, 0])
+    fig, axes = fast_figure(1, 2, figsize=(10, 4.4), margins=(0.07, 0.98, 0.12, 0.9))
+    x0, x1, y0, y1 = window
+    axes[0].imshow(run.image[y0:y1 + 1, x0:x1 + 1], cmap="gray", vmin=0, vmax=255,
+                   extent=(x0 - 0.5, x1 + 0.5, y1 + 0.5, y0 - 0.5), interpolation="nearest")
+    axes[0].quiver(*run.truth[ok].T, *run.errors[ok].T, angles="xy", scale_units="xy",
+                   scale=1 / magnify, color="c", width=0.006)
+    axes[0].set(xlim=(x0 - 0.5, x1 + 0.5), ylim=(y1 + 0.5, y0 - 0.5), xlabel="x (px)",
+                ylabel="y (px)", title=f"Corner errors, magnified {magnify:g} times")
+    axes[0].grid(False)
+    axes[1].plot(*run.errors[ok].T, "o", ms=5)
+    axes[1].add_patch(plt.Circle((0, 0), run.rms, fill=False, ec="r", label="RMS"))
+    lim = max(0.05, 1.3 * np.abs(run.errors[ok]).max())
+    axes[1].set(xlim=(-lim, lim), ylim=(-lim, lim), aspect="equal", xlabel="dx (px)",
+                ylabel="dy (px)",
+                title=f"RMS {run.rms:.3f} px; fx {100 * run.focal_errors['fx']:+.2f} %, "
+                      f"fy {100 * run.focal_errors['fy']:+.2f} %")
+    axes[1].legend(loc="upper right")
+    return fig

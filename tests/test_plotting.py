@@ -218,3 +218,16 @@ def test_draw_vanishing_triangle_checks_its_input(camera, cube):
         plotting.draw_vanishing_triangle(ax, segments, np.zeros((2, 2)))
     with pytest.raises(ValueError, match="three families"):
         plotting.draw_vanishing_triangle(ax, segments[:2], np.zeros((3, 2)))
+
+
+def test_plot_corner_errors_draws_the_widget_figure(camera, cube):
+    from calibkit.render import render_target
+
+    run = ck.corner_error_experiment(render_target(camera, cube), camera, cube.points, 1.0, 2.0,
+                                     seed=3)
+    fig = plotting.plot_corner_errors(run)
+    left, right = fig.axes
+    assert left.get_title() == "Corner errors, magnified 300 times"
+    assert right.get_title().startswith(f"RMS {run.rms:.3f} px; fx ")
+    assert fig.get_layout_engine() is None      # fixed margins, for a fast redraw
+    plt.close(fig)

@@ -18,8 +18,6 @@ import io
 import statistics
 import time
 
-import numpy as np
-
 import calibkit as ck
 from calibkit.features import corner_error_experiment, detect_corners, refine_corners
 from calibkit.render import render_target
@@ -45,22 +43,7 @@ def widget_redraw(image, camera, cube):
     import matplotlib.pyplot as plt
 
     run = corner_error_experiment(image, camera, cube.points, 1.5, 5.0, seed=1)
-    ok = np.isfinite(run.refined[:, 0])
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4.4), layout="none")
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.12, top=0.9, wspace=0.25)
-    x0, x1, y0, y1 = 110, 410, 170, 420
-    axes[0].imshow(run.image[y0:y1 + 1, x0:x1 + 1], cmap="gray", vmin=0, vmax=255,
-                   extent=(x0 - 0.5, x1 + 0.5, y1 + 0.5, y0 - 0.5), interpolation="nearest")
-    axes[0].quiver(*run.truth[ok].T, *run.errors[ok].T, angles="xy", scale_units="xy",
-                   scale=1 / 300, color="c", width=0.006)
-    axes[0].set(xlim=(x0 - 0.5, x1 + 0.5), ylim=(y1 + 0.5, y0 - 0.5), xlabel="x (px)",
-                ylabel="y (px)", title="Corner errors, magnified 300 times")
-    axes[1].plot(*run.errors[ok].T, "o", ms=5)
-    axes[1].add_patch(plt.Circle((0, 0), run.rms, fill=False, ec="r", label="RMS"))
-    lim = max(0.05, 1.3 * np.abs(run.errors[ok]).max())
-    axes[1].set(xlim=(-lim, lim), ylim=(-lim, lim), aspect="equal", xlabel="dx (px)",
-                ylabel="dy (px)", title=f"RMS {run.rms:.3f} px")
-    axes[1].legend(loc="upper right")
+    fig = ck.plotting.plot_corner_errors(run)
     fig.savefig(io.BytesIO(), format="png")
     plt.close(fig)
 
