@@ -211,6 +211,20 @@ class MertonView:
     line2d_ids: np.ndarray
 
     @property
+    def image_extent(self) -> tuple[float, float, float, float]:
+        """``extent`` for ``imshow(photo, extent=...)`` that puts the photo in the data's frame.
+
+        The published corners lie one pixel up and left of the features they mark: corner
+        ``(x, y)`` is photo pixel ``(x + 1, y + 1)`` (``tests/test_features.py`` measures
+        0.93-0.95 px in x and y against Harris maxima in all three photos), although
+        ``2D/README-2D`` calls the top-left pixel (0, 0).  So the photo is drawn one pixel up
+        and left, and the corners, the published P and every camera fitted to them stay as
+        stored.
+        """
+        w, h = self.image_size
+        return (-1.5, w - 1.5, h - 1.5, -1.5)
+
+    @property
     def matched_lines3d(self) -> np.ndarray:
         """The 3D segments that have a match in this view, shape (M, 2, 3)."""
         return self.lines3d[self.line3d_ids]

@@ -1160,6 +1160,8 @@ def plot_condition_vs_units(ax, curve, *, current=None, title=None):
     -------
     ax
     """
+    from .plotting import power_of_ten_formatter
+
     s = curve["scale"]
     mm_per_unit = 1.0 / s
     ax.loglog(mm_per_unit, curve["raw"], "-", color="#d62728", label="raw system (eq. 33)")
@@ -1176,7 +1178,10 @@ def plot_condition_vs_units(ax, curve, *, current=None, title=None):
         if mm_per_unit.min() <= mm <= mm_per_unit.max():
             ax.axvline(mm, color="#888888", lw=0.6, ls=":")
             ax.text(mm, 1.01, name, transform=along, ha="center", va="bottom", fontsize=9)
-    ax.minorticks_off()                       # log minor ticks cost a slider's redraw dearly
+    # no minor ticks, and 10³ in plain text rather than mathtext: both cost a redraw dearly
+    ax.minorticks_off()
+    ax.xaxis.set_major_formatter(power_of_ten_formatter())
+    ax.yaxis.set_major_formatter(power_of_ten_formatter())
     ax.set_xlabel("size of the world unit (mm), log scale")
     ax.set_ylabel(r"condition number $\sigma_1/\sigma_{11}$")
     ax.set_title(title or "Condition number of eq. (33) against the world's units", pad=18)
@@ -1285,14 +1290,15 @@ def plot_study_figure(results, parameters=("fx", "ox", "Tz", "R"), *, title=None
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib.pyplot as plt
     from matplotlib.patches import Patch
 
-    fig, axes = plt.subplots(1, len(parameters), figsize=(width, height), layout="none",
-                             squeeze=False)
+    from .plotting import fast_figure
+
     # margins in inches, so that the labels fit whatever the width
-    fig.subplots_adjust(left=0.7 / width, right=1 - 0.15 / width, bottom=0.6 / height,
-                        top=1 - (0.75 + 0.17 * len(results)) / height, wspace=0.25)
+    fig, axes = fast_figure(1, len(parameters), figsize=(width, height), squeeze=False,
+                            margins=(0.7 / width, 1 - 0.15 / width, 0.6 / height,
+                                     1 - (0.75 + 0.17 * len(results)) / height))
+    fig.subplots_adjust(wspace=0.25)
     # one legend for the whole figure, each method's bias and spread in its entry: much
     # cheaper to draw than a legend per axes
     plot_error_histograms(axes[0], results, parameters, bins=bins, legend=False)

@@ -7,7 +7,8 @@ with numpy and scipy.ndimage:
 1. :func:`detect_corners` -- candidate chessboard corners, to the nearest pixel: peaks of a
    saddle response (the negative Hessian determinant of the smoothed image).
 2. :func:`refine_corners` -- sub-pixel positions: an iterated quadratic (saddle) fit of the
-   smoothed image, or the gradient-orthogonality least squares of ``cv2.cornerSubPix``.
+   smoothed image, the gradient-orthogonality least squares of ``cv2.cornerSubPix``, or the
+   sub-pixel maximum of Harris's corner response; failures are NaN with a reason.
 3. :func:`match_corners` -- which detection is which control point: a first projection matrix
    from a few hand-picked 3D-2D pairs (:func:`calibkit.estimate_projection_matrix`, §3.1)
    predicts every control point; each takes the one detection within a radius, when there is
@@ -39,14 +40,31 @@ Harris corners of the Oxford Merton College images) is *not* point-symmetric and
 There the quadratic fit over the window is dominated by the bright wedge: on a synthetic L
 corner of 150 grey levels, started exactly at the corner, the first step jumps about 3 px
 towards the dark side (window 5, sigma 0.7-1.5), the iteration runs away, and
-``method="saddle"`` reports NaN.  On a textured photograph it either runs away too or settles on
-some other stationary point of the smoothed image, one or two pixels off: of the 1827 published
-Merton corners about one in ten converges.  ``method="gradient"`` (the least squares of Förstner
-and of ``cv2.cornerSubPix``) finds the point that every image gradient in the window points away
-from, :math:`\sum_i g_i g_i^T (q - p_i) = 0`: the common point of the edges, for an L corner
-and an X corner alike, though on a blurred L corner it is pulled into the bright wedge by a
-fraction of the blur (0.1-0.3 px for sigma 0.7-1.5 on the synthetic corner).  Use it on real
-corners; use the saddle fit on chessboards, where it is several times more accurate.
+``method="saddle"`` reports NaN.  ``method="gradient"`` (the least squares of Förstner and of
+``cv2.cornerSubPix``) finds the point that every image gradient in the window points away from,
+:math:`\sum_i g_i g_i^T (q - p_i) = 0`: the common point of the edges, for an L corner and an X
+corner alike, though on a blurred L corner it is pulled into the bright wedge by a fraction of
+the blur (0.1-0.3 px for sigma 0.7-1.5 on the synthetic corner).  ``method="harris"`` finds
+something else again: the sub-pixel maximum of Harris's response
+:math:`\det A - 0.04 (\operatorname{tr} A)^2` of the structure tensor :math:`A` (gradients at
+``sigma``, integrated over ``integration`` px), by the same iterated quadratic fit as the saddle
+method but on the response, which must be a maximum.  That is the point a Harris detector
+reports: inside the corner's wedge, about ``sigma`` from each edge, and also on blob-like
+texture that has no edges at all.
+
+The published corners of the Oxford Merton College images are Harris corners of that kind
+(``tests/test_features.py`` measures all of this, per view).  Their frame is one pixel off
+the JPEGs' (published ``(x, y)`` is image pixel ``(x + 1, y + 1)``).  Started there,
+the Harris refinement (window 2, sigma 1, integration 1.5) converges on about nine in ten and
+returns 0.38-0.39 px RMS (median 0.2 px) from them, the same point from starts rounded or moved
+by up to 1 px; the rest are reported (``return_status=True``: "not a maximum", "moved too far").
+Edge-intersection refinement, ours or ``cv2.cornerSubPix``, moves them 1.2-2.5 px (more with
+larger windows) and the two do not agree with each other there either; the gradient method
+converges on only a third to a half.  Against the three-view geometry (triangulate, re-estimate
+each P, repeat) the Harris-refined corners are about as consistent as the published ones
+(0.22-0.25 px against 0.19-0.22 px) and the gradient-refined ones less so (0.36-0.39 px).  So:
+saddle fit on chessboards, where it is several times more accurate; gradient method on clean
+L corners and junctions of a target; Harris refinement to reproduce or polish detector corners.
 
 References
 ----------
@@ -55,6 +73,8 @@ References
 .. [2] L. Lucchese and S. K. Mitra, "Using saddle points for subpixel feature detection in camera
        calibration targets", Asia-Pacific Conference on Circuits and Systems, 2002.
 .. [3] OpenCV, ``cornerSubPix``, https://docs.opencv.org/ (Feature Detection).
+.. [4] C. Harris and M. Stephens, "A combined corner and edge detector", Alvey Vision
+       Conference, 1988.
 """
 
 from __future__ import annotations
@@ -71,7 +91,7 @@ from .projection import estimate_projection_matrix
 __all__ = [
     "CornerExperiment", "CornerMatches", "corner_error_experiment", "detect_corners",
     "fit_edge_lines", "locate_control_points", "match_corners", "match_nearest", "parabola_peak",
-    "project_with_matrix", "refine_corners", "saddle_response",
+    "project_with_matrix", "REFINE_STATUS", "refine_corners", "saddle_response",
 ]
 
 
@@ -216,8 +236,33 @@ def _window_grid(window):
     return uu.ravel(), vv.ravel()
 
 
+#: Reasons :func:`refine_corners` gives with ``return_status=True``, one per corner.
+REFINE_STATUS = {
+    "converged": "moved by less than tol in the last iteration",
+    "invalid start": "the starting point is not finite",
+    "not a saddle": "the quadratic fit has det H >= 0 (method 'saddle')",
+    "not a maximum": "the quadratic fit of the corner response is no maximum (method 'harris')",
+    "no corner": "the gradients in the window span one direction or none: an edge or a flat "
+                 "patch (method 'gradient')",
+    "left the image": "the window around the estimate reached past the image border",
+    "moved too far": "the estimate moved more than window px from its start",
+    "did not settle": "still moving after max_iter iterations",
+}
+
+
+def _harris_response(img, sigma, integration, k=0.04):
+    r"""Harris's corner response :math:`\det A - k (\operatorname{tr} A)^2` of the structure
+    tensor :math:`A = G_{integration} * (\nabla I \nabla I^T)`, gradients at scale ``sigma``."""
+    ix = ndimage.gaussian_filter(img, sigma, order=(0, 1), mode="nearest")
+    iy = ndimage.gaussian_filter(img, sigma, order=(1, 0), mode="nearest")
+    axx = ndimage.gaussian_filter(ix * ix, integration, mode="nearest")
+    axy = ndimage.gaussian_filter(ix * iy, integration, mode="nearest")
+    ayy = ndimage.gaussian_filter(iy * iy, integration, mode="nearest")
+    return axx * ayy - axy**2 - k * (axx + ayy) ** 2
+
+
 def refine_corners(image, initial, window=5, sigma=1.0, method="saddle", max_iter=30,
-                   tol=1e-4):
+                   tol=1e-4, integration=None, return_status=False):
     r"""Sub-pixel positions of corners near ``initial`` (chapter §1.1: "refine them").
 
     Parameters
@@ -225,31 +270,45 @@ def refine_corners(image, initial, window=5, sigma=1.0, method="saddle", max_ite
     image : (h, w) array_like
         Grey levels.
     initial : (K, 2) array_like
-        Starting points ``(x, y)``, within about ``window / 2`` px of the corners.
+        Starting points ``(x, y)``, within about ``window / 2`` px of the corners (within
+        about ``sigma`` for ``"harris"``, whose response peak is about that wide).
     window : int
         Half-width of the fitting window, px: ``(2 window + 1)^2`` samples.  It should hold the
         corner's four squares but no neighbouring corner: at most about half the smallest square
         side.
     sigma : float
         Gaussian pre-smoothing, px (it also makes the cubic interpolation of the samples
-        accurate).  Use about the image's own blur, at least 0.7.
-    method : {"saddle", "gradient"}
+        accurate).  Use about the image's own blur, at least 0.7.  For ``"harris"`` it is the
+        differentiation scale.
+    method : {"saddle", "gradient", "harris"}
         ``"saddle"``: the stationary point of a quadratic fitted to the smoothed image
         (chessboard X corners; see the module notes).  ``"gradient"``: the point to which the
         image gradients in the window are orthogonal, :math:`\sum_i w_i g_i g_i^T (q - p_i) = 0`
-        (any corner where straight edges meet, as ``cv2.cornerSubPix``).
+        (any corner where straight edges meet, as ``cv2.cornerSubPix``).  ``"harris"``: the
+        sub-pixel maximum of Harris's corner response (the quadratic fit of the saddle method,
+        applied to the response instead of the image): the point a Harris detector reports,
+        inside the corner's wedge rather than at its vertex (see the module notes).
     max_iter : int
         Maximum number of re-centrings.
     tol : float
         Stop when every corner moves by less than ``tol`` px.
+    integration : float, optional
+        ``"harris"`` only: the integration scale of the structure tensor, px (default
+        ``1.5 sigma``).
+    return_status : bool
+        Also return, per corner, why it was refined or not: a key of :data:`REFINE_STATUS`.
 
     Returns
     -------
-    (K, 2) ndarray
+    points : (K, 2) ndarray
         Refined ``(x, y)``.  A row is NaN where refinement failed: the fit is not a saddle
-        (``det H >= 0``, saddle method) or is singular, the point left the image, moved more
-        than ``window`` px from its start, or did not settle in ``max_iter`` iterations.  Nothing
+        (``det H >= 0``, saddle method), not a maximum (harris method) or singular (gradient
+        method: an edge or a flat patch), the window left the image, the point moved more than
+        ``window`` px from its start, or did not settle in ``max_iter`` iterations.  Nothing
         is returned that did not converge.
+    status : (K,) ndarray of str
+        Only with ``return_status=True``: ``"converged"`` or the reason for the NaN row (see
+        :data:`REFINE_STATUS`).
 
     Notes
     -----
@@ -265,24 +324,31 @@ def refine_corners(image, initial, window=5, sigma=1.0, method="saddle", max_ite
     if int(window) != window or window < 2:
         raise ValueError(f"window must be an integer >= 2 (half-width in px); got {window!r}")
     sigma = _positive(sigma, "sigma")
-    if method not in ("saddle", "gradient"):
-        raise ValueError(f"method must be 'saddle' or 'gradient'; got {method!r}")
+    if method not in ("saddle", "gradient", "harris"):
+        raise ValueError(f"method must be 'saddle', 'gradient' or 'harris'; got {method!r}")
+    integration = 1.5 * sigma if integration is None else _positive(integration, "integration")
     if len(pts) == 0:
-        return np.zeros((0, 2))
+        empty = np.zeros((0, 2))
+        return (empty, np.zeros(0, dtype="<U14")) if return_status else empty
     h, w = img.shape
     uu, vv = _window_grid(window)
     weights = np.exp(-(uu**2 + vv**2) / (2 * (window / 2.0) ** 2))
     ok = np.all(np.isfinite(pts), axis=1)
+    status = np.where(ok, "did not settle", "invalid start").astype("<U14")
     cur = np.where(ok[:, None], pts, 0.0)
-    if method == "saddle":
-        coeffs = [ndimage.spline_filter(ndimage.gaussian_filter(img, sigma, mode="nearest"))]
+    if method in ("saddle", "harris"):
+        surface = (ndimage.gaussian_filter(img, sigma, mode="nearest") if method == "saddle"
+                   else _harris_response(img, sigma, integration))
+        coeffs = [ndimage.spline_filter(surface)]
         A = np.column_stack([uu**2, uu * vv, vv**2, uu, vv, np.ones_like(uu)])
         Aw = A * weights[:, None]
         solver = np.linalg.solve(A.T @ Aw, Aw.T)          # (6, n): weighted least squares
+        not_good = "not a saddle" if method == "saddle" else "not a maximum"
     else:
         coeffs = [ndimage.spline_filter(ndimage.gaussian_filter(img, sigma, order=o,
                                                                 mode="nearest"))
                   for o in ((0, 1), (1, 0))]               # d/dx (columns), d/dy (rows)
+        not_good = "no corner"
     active = ok.copy()
     converged = np.zeros(len(pts), bool)
     for _ in range(int(max_iter)):
@@ -296,11 +362,14 @@ def refine_corners(image, initial, window=5, sigma=1.0, method="saddle", max_ite
         coords = np.array([ys.ravel(), xs.ravel()])
         samples = [ndimage.map_coordinates(c, coords, order=3, prefilter=False,
                                            mode="nearest").reshape(xs.shape) for c in coeffs]
-        if method == "saddle":
+        if method in ("saddle", "harris"):
             a, b, c, d, e, _g = solver @ samples[0].T        # (6, k)
             det = 4 * a * c - b * b
             scale = np.abs(a) + np.abs(b) + np.abs(c)
-            good = (det < -1e-12 * scale**2) & inside
+            if method == "saddle":
+                fit_ok = det < -1e-12 * scale**2
+            else:                                            # a maximum: H negative definite
+                fit_ok = (det > 1e-12 * scale**2) & (a < 0)
             with np.errstate(divide="ignore", invalid="ignore"):
                 step = np.column_stack([(-2 * c * d + b * e) / det, (b * d - 2 * a * e) / det])
         else:
@@ -310,20 +379,26 @@ def refine_corners(image, initial, window=5, sigma=1.0, method="saddle", max_ite
             bx = (gx * samples[0] * uu + gx * gy * vv).sum(1)
             by = (gx * gy * uu + (samples[1] * weights) * gy * vv).sum(1)
             det = sxx * syy - sxy**2
-            good = (det > 1e-12 * (sxx + syy) ** 2) & inside
+            fit_ok = det > 1e-12 * (sxx + syy) ** 2
             with np.errstate(divide="ignore", invalid="ignore"):
                 step = np.column_stack([(syy * bx - sxy * by) / det, (sxx * by - sxy * bx) / det])
+        good = fit_ok & inside
         step[~good] = 0.0
         cur[idx] += step
         moved = np.hypot(*(cur[idx] - pts[idx]).T)
-        fail = ~good | (moved > window)
+        too_far = good & (moved > window)
+        status[idx[~inside]] = "left the image"
+        status[idx[inside & ~fit_ok]] = not_good
+        status[idx[too_far]] = "moved too far"
+        fail = ~good | too_far
         active[idx[fail]] = False
         done = ~fail & (np.hypot(*step.T) < tol)
         converged[idx[done]] = True
+        status[idx[done]] = "converged"
         active[idx[done]] = False
     out = cur.copy()
     out[~converged] = np.nan
-    return out
+    return (out, status) if return_status else out
 
 
 # -------------------------------------------------------------------------------- matching

@@ -20,6 +20,7 @@ size, so by default the frame is ``(2 o_x, 2 o_y)``, twice the image centre (512
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.figure import Figure
 
 #: The course palette: one colour per role, used by every helper.
 COLORS = {
@@ -85,11 +86,15 @@ def use_style():
 
 def fast_figure(nrows=1, ncols=1, figsize=(5.5, 5.0), margins=(0.13, 0.97, 0.1, 0.92),
                 **kwargs):
-    """``plt.subplots`` without the style's constrained layout, for widget callbacks.
+    """``plt.subplots`` for widget callbacks: fixed margins, and one draw when shown.
 
-    Constrained layout measures every text label before each draw, which costs a widget a
-    good part of its 0.2 s budget; fixed ``margins = (left, right, bottom, top)`` in figure
-    fractions cost nothing.  Extra keywords go to ``plt.subplots``.
+    Two things cost a widget a good part of its 0.2 s budget, and both are switched off here.
+    Constrained layout measures every text label before each draw; fixed ``margins = (left,
+    right, bottom, top)`` in figure fractions cost nothing.  And the inline backend saves every
+    figure with ``bbox_inches="tight"``, which draws it once to measure and once more to save;
+    the figure made here is a :class:`WidgetFigure`, which a notebook shows in its fixed frame
+    with a single draw, so the margins must leave room for every label.  Extra keywords go to
+    ``plt.subplots``.
 
     Returns
     -------
@@ -97,11 +102,77 @@ def fast_figure(nrows=1, ncols=1, figsize=(5.5, 5.0), margins=(0.13, 0.97, 0.1, 
     """
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(nrows, ncols, figsize=figsize, layout="none", **kwargs)
+    _show_widget_figures_untrimmed()
+    fig, axes = plt.subplots(nrows, ncols, figsize=figsize, layout="none",
+                             FigureClass=WidgetFigure, **kwargs)
     left, right, bottom, top = margins
     fig.subplots_adjust(left=left, right=right, bottom=bottom, top=top, wspace=0.3,
                         hspace=0.35)
     return fig, axes
+
+
+class WidgetFigure(Figure):
+    """A figure that IPython shows in its own frame, not trimmed to a tight bounding box.
+
+    Made by :func:`fast_figure`; otherwise a plain ``matplotlib.figure.Figure``.
+    """
+
+
+def _show_widget_figures_untrimmed():
+    """Give :class:`WidgetFigure` IPython's PNG printer for figures, minus the tight bbox.
+
+    The inline backend registers ``print_figure(fig, "png", bbox_inches="tight", ...)`` (or
+    its retina variant) for ``Figure``; the same printer with ``bbox_inches=None`` is
+    registered for the subclass.  Outside IPython, or when the backend shows no PNG, this does
+    nothing (and takes back an earlier registration).
+    """
+    import functools
+    import sys
+
+    if "IPython" not in sys.modules:
+        return
+    from IPython import get_ipython
+
+    shell = get_ipython()
+    if shell is None or not hasattr(shell, "display_formatter"):
+        return
+    png = shell.display_formatter.formatters["image/png"]
+    printer = png.type_printers.get(Figure)
+    if isinstance(printer, functools.partial):
+        # compress_level 1 instead of PIL's 6: half the encoding time, a few % more bytes
+        png.for_type(WidgetFigure, functools.partial(
+            printer.func, *printer.args, **{**printer.keywords, "bbox_inches": None,
+                                            "pil_kwargs": {"compress_level": 1}}))
+    else:
+        png.type_printers.pop(WidgetFigure, None)
+
+
+_SUPERSCRIPTS = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076"
+                              "\u2077\u2078\u2079")
+
+
+def power_of_ten_formatter():
+    """Tick labels ``10⁻³, 10⁰, 10³`` for a log axis, in plain Unicode text.
+
+    matplotlib's default log labels are mathtext, which it parses on every draw: on a widget's
+    log-log plot that is about a third of the redraw.  Ticks that are not powers of ten get no
+    label.
+
+    Returns
+    -------
+    matplotlib.ticker.FuncFormatter
+    """
+    from matplotlib.ticker import FuncFormatter
+
+    def label(value, _pos=None):
+        if not (np.isfinite(value) and value > 0):
+            return ""
+        exponent = int(np.round(np.log10(value)))
+        if not np.isclose(value, 10.0 ** exponent, rtol=1e-9, atol=0.0):
+            return ""
+        return "10" + str(exponent).translate(_SUPERSCRIPTS)
+
+    return FuncFormatter(label)
 
 
 # -- helpers ----------------------------------------------------------------------------------

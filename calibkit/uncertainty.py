@@ -418,6 +418,28 @@ class EfficiencyStudy:
         Number of trials per method.
     converged : int
         Refined trials that met the convergence test.
+    refined_variance_efficiency_cv : dict
+        :math:`\mathrm{CRB}_{ii} / \mathrm{var}_i`: the same with the variance about the mean
+        (the *spread*) instead of the mean square error about the truth, with the same control
+        variate: :math:`\mathrm{var}_i = \mathrm{MSE}_i - \bar b_i^2`,
+        :math:`\bar b_i = \mathrm{mean}_t(d_{ti} - \delta^{lin}_{ti})`.
+    image_efficiency_cv : float
+        A summary that does not depend on how the parameters are named:
+        :math:`p\sigma^2 / E\|x(\hat\theta) - x(\theta_0)\|^2`, the error of the predicted
+        image points of the refined camera, control variate :math:`\|J\delta^{lin}_t\|^2`
+        (whose mean is exactly :math:`p\sigma^2`).  1 means that the estimate's image is as
+        good as the bound allows in every direction of the model, whatever the coordinates.
+
+    Notes
+    -----
+    Per-parameter efficiencies at finite noise depend on the coordinates (the *chart*) in which
+    the parameters are written, beyond first order.  Coordinates that agree to first order at
+    the truth have the same bound but differ by second-order terms: for the rotation, small
+    turns applied in the order x, y, z about the camera axes differ from the rotation vector
+    ``w`` by :math:`w_1 w_2 / 2` in the third component.  On the chapter cube at 0.5 px the roll
+    bound (0.05 deg) is 20-25 times tighter than that of the tilts, so such products are
+    comparable with the roll's spread and move its efficiency by several per cent either way
+    (see ``tests/test_uncertainty.py``); :attr:`image_efficiency_cv` does not depend on them.
     """
 
     names: tuple
@@ -431,11 +453,43 @@ class EfficiencyStudy:
     sigma: float
     trials: dict
     converged: int
+    refined_variance_efficiency_cv: dict = None
+    image_efficiency_cv: float = None
 
     def predicted_over_observed(self):
         """``{name: predicted / observed}`` for the refined estimate (1 is perfect)."""
         obs = self.observed["refined"]
         return {n: float(p / o) for n, p, o in zip(self.names, self.predicted, obs, strict=True)}
+
+    def spread_over_bound(self):
+        r"""``{name: observed std / CRB std}`` of the refined estimate, about its mean.
+
+        :math:`\sqrt{\mathrm{var}_i / \mathrm{CRB}_{ii}}` from
+        :attr:`refined_variance_efficiency_cv` (1 is the bound).
+        """
+        return {n: float(1 / np.sqrt(e)) for n, e in self.refined_variance_efficiency_cv.items()}
+
+    def spread_table(self, digits=3):
+        """The refined estimate against the bound: MSE, variance and standard-deviation ratios."""
+        head = (f"{'parameter':<10}{'CRB std':>10}{'CRB / MSE':>11}{'CRB / var':>11}"
+                f"{'std / CRB std':>15}{'pred/obs':>10}")
+        lines = ["refined estimate against the Cramer-Rao bound (control variate)", head,
+                 "-" * len(head)]
+        crb, ratio, spread = self.bound.as_dict(), self.predicted_over_observed(), \
+            self.spread_over_bound()
+        for n in self.names:
+            scale = np.degrees(1.0) if n.startswith("w") else 1.0
+            lines.append(f"{n:<10}{crb[n] * scale:>10.{digits}f}"
+                         f"{self.refined_efficiency_cv[n]:>11.{digits}f}"
+                         f"{self.refined_variance_efficiency_cv[n]:>11.{digits}f}"
+                         f"{spread[n]:>15.{digits}f}{ratio[n]:>10.{digits}f}")
+        lines.append(f"image-space efficiency p sigma^2 / E|x(est) - x(true)|^2 = "
+                     f"{self.image_efficiency_cv:.{digits}f} (independent of the parameters' "
+                     f"coordinates)")
+        lines.append(f"(per-parameter ratios depend on the coordinates at second order; w1..w3: "
+                     f"rotation vector of R_est R_true^T, CRB std in degrees; sigma = "
+                     f"{self.sigma:g} px; {self.trials['refined']} refined trials)")
+        return "\n".join(lines)
 
     def table(self, digits=3):
         """Efficiencies of every method and the predicted/observed ratio, as text."""
@@ -544,8 +598,18 @@ def efficiency_study(camera, world, sigma=0.5, trials=10000, seed=0, linear_tria
     crb = np.diag(bound.matrix)
     mse_cv = crb + np.mean(deviations["refined"] ** 2 - linear**2, axis=0)
     eff_cv = {n: float(crb[i] / mse_cv[i]) for i, n in enumerate(names)}
+    bias_cv = np.mean(deviations["refined"] - linear, axis=0)        # E[linear] = 0 exactly
+    var_cv = mse_cv - bias_cv**2
+    eff_var_cv = {n: float(crb[i] / var_cv[i]) for i, n in enumerate(names)}
+    pix = _project(refined["fx"], refined["fy"], refined["ox"], refined["oy"], refined["R"],
+                   refined["T"], refined["k1"], refined["k2"], world, 0, jacobian=False)[0]
+    image_err = np.sum((pix - exact) ** 2, axis=(1, 2))
+    image_lin = np.sum((linear @ J.T) ** 2, axis=1)                   # mean exactly p sigma^2
+    p_sigma2 = len(names) * float(sigma) ** 2
+    image_eff = p_sigma2 / (p_sigma2 + float(np.mean(image_err - image_lin)))
     observed = {m: np.sqrt(np.mean(d**2, axis=0)) for m, d in deviations.items()}
     predicted = np.sqrt(np.mean(_predicted_variances(refined, world, images), axis=0))
     return EfficiencyStudy(names, bound, bound_c, deviations, effs, eff_cv, observed,
-                           predicted, float(sigma), counts, int(np.sum(refined["converged"])))
+                           predicted, float(sigma), counts, int(np.sum(refined["converged"])),
+                           eff_var_cv, image_eff)
 

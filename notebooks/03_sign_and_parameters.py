@@ -464,9 +464,9 @@ limits = ck.studies.center_shift_limits(world, image, camera, 40)
 def show_center_shift(dx=20.0, dy=-10.0):
     """Bar chart of the direct method's errors with the centre moved by (dx, dy) px."""
     errors = ck.studies.center_shift_errors(world, image, camera, (dx, dy))
-    # layout="none" with fixed margins: the automatic layout costs redraw time
-    fig, axes = plt.subplots(1, 3, figsize=(10, 3.4), layout="none")
-    fig.subplots_adjust(left=0.07, right=0.99, bottom=0.1, top=0.8, wspace=0.35)
+    fig, axes = ck.plotting.fast_figure(1, 3, figsize=(10, 3.4),   # fixed margins: a fast redraw
+                                        margins=(0.07, 0.99, 0.1, 0.8))
+    fig.subplots_adjust(wspace=0.35)
     ck.studies.plot_center_shift_bars(axes, errors, (dx, dy), limits)
     plt.show()
 

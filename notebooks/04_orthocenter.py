@@ -504,7 +504,7 @@ plt.show()
 def show_tilt(tilt=2.0):
     """The noisy vanishing triangle at one tilt, with its centre error."""
     view = ck.studies.tilted_view(tilt, noise_px=0.5, seed=1)
-    fig, ax = plt.subplots(figsize=(6.5, 5.2), layout="none")
+    fig, ax = ck.plotting.fast_figure(figsize=(6.5, 5.2), margins=(0.14, 0.97, 0.1, 0.87))
     ck.studies.plot_tilted_view(ax, view, sweep=sweep)
     plt.show()
 

@@ -129,14 +129,17 @@ for v, m in views.items():
 #
 # Here are the three photos with the measured corners (orange circles) and the refined
 # camera's predictions (cyan crosses). At this scale they coincide. (The photos are drawn at a
-# reduced resolution, `dpi=75`, to keep the notebook small.)
+# reduced resolution, `dpi=75`, to keep the notebook small.) One detail of the drawing: the
+# published corners sit one pixel up and left of the features they mark (corner $(x, y)$ is
+# photo pixel $(x + 1, y + 1)$, measured in `tests/test_features.py`), so we draw each photo
+# shifted by that pixel, `extent=m.image_extent`, and use the data as published.
 
 # %%
 photos = {v: mpimg.imread(m.image_path) for v, m in views.items()}
 fig, axes = plt.subplots(1, 3, figsize=(13, 3.5), dpi=75)   # photos are heavy: low dpi
 for ax, (v, m) in zip(axes, views.items(), strict=True):
     predicted = merton[v]["refined (pinhole)"].camera.project(m.world)
-    ax.imshow(photos[v])
+    ax.imshow(photos[v], extent=m.image_extent)
     ax.plot(*m.image.T, "o", ms=3, mfc="none", color=ck.plotting.COLORS["points"],
             label="measured corners")
     ax.plot(*predicted.T, "+", ms=3, color="cyan", label="refined prediction")
@@ -157,7 +160,7 @@ predicted = res.camera.project(m.world)
 x0, x1, y0, y1 = 560, 680, 300, 390
 inside = (m.image[:, 0] > x0) & (m.image[:, 0] < x1) & (m.image[:, 1] > y0) & (m.image[:, 1] < y1)
 fig, ax = plt.subplots(figsize=(7, 5.2))
-ax.imshow(photos[1])
+ax.imshow(photos[1], extent=m.image_extent)
 ax.plot(*m.image[inside].T, "o", ms=9, mfc="none", mew=1.5, color=ck.plotting.COLORS["points"],
         label="measured corners")
 ax.plot(*predicted[inside].T, "+", ms=9, mew=1.5, color="cyan", label="refined prediction")
@@ -200,7 +203,7 @@ for v in views:
 families, vps, centre = orthocenters[1]
 proj = merton[1]["projection matrix"].camera
 fig, axes = plt.subplots(1, 2, figsize=(13, 4.8), width_ratios=[1.3, 1], dpi=75)
-axes[0].imshow(photos[1])
+axes[0].imshow(photos[1], extent=views[1].image_extent)
 for k, segments in enumerate(families):
     ck.plotting.draw_segments(axes[0], segments, color=colors[k], lw=1.2,
                               label=f"family {k + 1} ({len(segments)} segments)")

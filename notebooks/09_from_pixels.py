@@ -293,11 +293,16 @@ plt.show()
 # One warning before we use this on photographs. A real corner — of a window, a roof, a
 # building's edge — is usually an **L**: one bright wedge on a dark ground. It is not
 # point-symmetric and has no saddle; the quadratic fit runs away from it and `refine_corners`
-# returns NaN for it. `refine_corners(..., method="gradient")` is the right tool there: it finds
-# the point where the edges meet, as `cornerSubPix` does. On the Oxford Merton College
-# photographs it converges for about a third of the published (Harris) corners, and the
-# converged ones differ from the published positions by about 1.3 px RMS — Harris corners
-# found at a coarser scale are not edge intersections (see `tests/test_features.py`).
+# returns NaN for it. `refine_corners(..., method="gradient")` is the tool for a corner where
+# straight edges meet: it finds the point that every gradient in the window points away from, as
+# `cornerSubPix` does. A feature detector's corner is something else again. The corners published
+# with the Oxford Merton College photographs are Harris corners: maxima of a structure-tensor
+# response, which sit inside a corner's bright wedge rather than at its tip, and often on plain
+# stone texture. `method="harris"` refines exactly that response; started at the published corners
+# it converges on nine in ten and lands 0.38 px RMS (median 0.2 px) from them, and reports the
+# rest with a reason (`return_status=True`), while the edge-intersection methods, ours and
+# OpenCV's, move them by 1.2 px or more (`tests/test_features.py` measures both). Pick the method
+# for the kind of corner you have.
 
 # %% [markdown]
 # ## 4. Which corner is which? Hand-picked seeds

@@ -174,6 +174,11 @@ def test_merton_shapes_and_values(data_dir, view):
     w, h = m.image_size
     assert np.all((m.image >= 0) & (m.image < [w, h]))
     assert np.all((m.lines2d >= 0) & (m.lines2d < [w, h]))
+    # drawn with this extent, photo column j (row i) is centred on x = j - 1 (y = i - 1): the
+    # published corner (x, y) lands on photo pixel (x + 1, y + 1), see test_features.py
+    left, right, bottom, top = m.image_extent
+    assert (right - left, bottom - top) == (w, h)
+    assert (left + 0.5 + 1, top + 0.5 + 1) == (0.0, 0.0)
 
 
 @pytest.mark.parametrize("view", [1, 2, 3])

@@ -157,6 +157,35 @@ def test_l_corner_is_not_a_saddle_but_the_gradient_method_finds_it():
     assert np.all(found - corner > 0)
 
 
+def test_harris_refinement_finds_the_response_maximum_inside_the_wedge():
+    image, corner = _l_corner()
+    found, status = refine_corners(image, [[21.0, 21.0], [21.8, 20.3]], window=2,
+                                   method="harris", return_status=True)
+    assert status.tolist() == ["converged", "converged"]
+    assert np.allclose(found[0], found[1], atol=1e-3)          # the same point from both starts
+    # a Harris maximum lies inside the bright wedge, about sigma from each edge (1.1 px here,
+    # 1.6 px from the vertex along the bisector)
+    assert np.all((found[0] - corner > 0.8) & (found[0] - corner < 1.5))
+    # its basin is narrow (the peak is about sigma wide): from the vertex itself, 1.6 px off,
+    # the refinement fails, and says why
+    out, status = refine_corners(image, [corner], window=2, method="harris", return_status=True)
+    assert np.all(np.isnan(out)) and status[0] in ("not a maximum", "moved too far")
+
+
+def test_refinement_reports_why_a_corner_failed():
+    image, _ = _l_corner()
+    edge_only = np.repeat(image[:, -1:], image.shape[1], axis=1)    # one straight edge
+    _, status = refine_corners(edge_only, [[20.0, 20.0]], method="gradient", return_status=True)
+    assert status.tolist() == ["no corner"]
+    out, status = refine_corners(image, [[1.0, 1.0], [np.nan, 3.0], [20.0, 20.0]],
+                                 return_status=True)
+    assert status.tolist() == ["left the image", "invalid start", "moved too far"]   # runs away
+    assert np.all(np.isnan(out))
+    assert set(status) <= set(ck.features.REFINE_STATUS)
+    _, status = refine_corners(image, np.zeros((0, 2)), return_status=True)
+    assert status.shape == (0,)
+
+
 def test_refinement_fails_loudly_far_from_any_corner():
     flat = np.full((50, 50), 120.0)
     assert np.all(np.isnan(refine_corners(flat, [[25.0, 25.0]])))
@@ -180,7 +209,8 @@ def test_refine_keeps_order_and_handles_empty_input(chapter):
     ({"initial": np.zeros(2)}, "initial must have shape (K, 2)"),
     ({"window": 1}, "window must be an integer >= 2"),
     ({"sigma": 0.0}, "sigma must be a positive number"),
-    ({"method": "harris"}, "method must be 'saddle' or 'gradient'"),
+    ({"method": "sift"}, "method must be 'saddle', 'gradient' or 'harris'"),
+    ({"method": "harris", "integration": -1.0}, "integration must be a positive number"),
 ])
 def test_refine_bad_arguments(kwargs, message):
     args = {"image": np.zeros((20, 20)), "initial": np.zeros((1, 2)), **kwargs}
@@ -386,38 +416,166 @@ def _grey(path):
     return rgb[..., :3] @ [0.299, 0.587, 0.114] if rgb.ndim == 3 else rgb
 
 
-@pytest.mark.parametrize("view", [1, 2, 3])
-def test_merton_refinement_near_the_published_corners(view):
-    """Refinement started at VGG's published corners (affine multiscale Harris corners).
-
-    These are corners of buildings, windows and texture, not chessboard saddles: the saddle fit
-    rejects about nine in ten of them; the gradient method converges on about a third within a
-    5 x 5 window, and the rest drift farther than the window's 2 px and are reported as NaN.
-    The converged ones differ from the published positions by about 1.3 px RMS: a Harris corner
-    detected at a larger scale is not the edge intersection that the gradient method finds.
-    """
+def _merton(view):
     path = _merton_dir()
     image = _grey(path / "images" / f"{view:03d}.jpg")
     published = np.loadtxt(path / "2D" / f"{view:03d}.corners")
     assert image.shape == (768, 1024) and published.shape[1] == 2
-    gradient = refine_corners(image, published, window=2, sigma=0.7, method="gradient")
-    saddle = refine_corners(image, published, window=3, sigma=1.0, method="saddle")
+    return image, published
+
+
+def _frame_offset(image, published):
+    """Where the published corners sit in the JPEG's pixel frame, measured: the median move of
+    a Harris refinement (window 3, large enough to reach across the offset) started at them."""
+    found = refine_corners(image, published, window=3, sigma=1.0, method="harris")
+    ok = np.all(np.isfinite(found), axis=1)
+    return np.median(found[ok] - published[ok], axis=0), ok.mean()
+
+
+def _harris(image, start):
+    return refine_corners(image, start, window=2, sigma=1.0, method="harris",
+                          return_status=True)
+
+
+@pytest.mark.parametrize("view", [1, 2, 3])
+def test_merton_refinement_near_the_published_corners(view):
+    """Refinement started at VGG's published corners (affine multiscale Harris corners).
+
+    Two facts about the published corners, both measured here.  (1) They are in a frame shifted
+    by one pixel from the JPEGs': published ``(x, y)`` is image pixel ``(x + 1, y + 1)`` (the
+    README's "top-left pixel is (0, 0)" holds one pixel off).  (2) They are Harris maxima, not
+    edge intersections: the Harris refinement (sigma 1, integration 1.5 px) started at them
+    returns to them, 0.38-0.39 px RMS (median 0.21-0.23 px) on nine in ten of them; the rest are no
+    Harris maximum within 2 px (texture of the stone walls) and come back as NaN with a reason.
+    The gradient method and ``cv2.cornerSubPix`` find edge intersections instead, 1.2-1.5 px
+    away (5 x 5 window; more with larger windows), and disagree with each other by 0.7-0.8 px.
+    """
+    image, published = _merton(view)
+    offset, reached = _frame_offset(image, published)
+    print(f"\nMerton view {view}: published corners sit at image pixel + ({offset[0]:+.3f}, "
+          f"{offset[1]:+.3f}) px (median over the {reached:.0%} that a window-3 Harris "
+          f"refinement reaches from the raw positions)")
+    assert np.all(np.abs(offset - 1.0) < 0.1)      # measured 0.93-0.95 in all three views
+    shift = np.round(offset)                        # a frame offset is a whole pixel
+    start = published + shift
+
+    refined, status = _harris(image, start)
+    ok = status == "converged"
+    assert np.array_equal(ok, np.all(np.isfinite(refined), axis=1))
+    assert set(status[~ok]) <= {"not a maximum", "moved too far", "did not settle"}
+    diff = refined[ok] - start[ok]
+    dist = np.hypot(*diff.T)
+    reasons = ", ".join(f"{k} {v}" for k, v in zip(*np.unique(status[~ok], return_counts=True),
+                                                       strict=True))
+    print(f"Merton view {view}, {len(published)} corners: Harris refinement from the published "
+          f"corners converged {ok.mean():.0%} ({reasons}); RMS difference "
+          f"{_rms(diff):.3f} px, median {np.median(dist):.3f} px, mean "
+          f"({diff[:, 0].mean():+.3f}, {diff[:, 1].mean():+.3f}) px")
+    # measured per view: 89-92 % converged, RMS 0.38-0.39 px, median 0.21-0.23 px, mean < 0.03
+    assert ok.mean() > 0.8
+    assert _rms(diff) < 0.45
+    assert np.median(dist) < 0.3
+    assert np.all(np.abs(diff.mean(axis=0)) < 0.06)    # no frame offset left over
+
+    # started near them: rounded to whole pixels, and +-1 px off; the same point comes back
+    rounded, _ = _harris(image, np.round(start))
+    both = ok & np.all(np.isfinite(rounded), axis=1)
+    rng = np.random.default_rng(view)
+    perturbed, _ = _harris(image, start + rng.uniform(-1, 1, start.shape))
+    both_p = ok & np.all(np.isfinite(perturbed), axis=1)
+    same_r = np.hypot(*(rounded[both] - refined[both]).T) < 0.01
+    same_p = np.hypot(*(perturbed[both_p] - refined[both_p]).T) < 0.01
+    print(f"Merton view {view}: from the rounded corners {np.mean(np.isfinite(rounded[:, 0])):.0%}"
+          f" converge, {same_r.mean():.0%} of them to the same point (RMS difference to "
+          f"published {_rms(rounded[both] - start[both]):.3f} px); from +-1 px "
+          f"{np.mean(np.isfinite(perturbed[:, 0])):.0%} converge, {same_p.mean():.0%} to the same "
+          f"point")
+    assert np.mean(np.isfinite(rounded[:, 0])) > 0.8 and same_r.mean() > 0.95
+    assert np.mean(np.isfinite(perturbed[:, 0])) > 0.6 and same_p.mean() > 0.95
+
+    # the edge-intersection methods, on the same starts: they find other points
+    gradient = refine_corners(image, start, window=2, sigma=0.7, method="gradient")
     ok_g = np.all(np.isfinite(gradient), axis=1)
+    opencv = _opencv_subpix(image, start, 2)
+    saddle = refine_corners(image, start, window=3, sigma=1.0, method="saddle")
     ok_s = np.all(np.isfinite(saddle), axis=1)
-    d_g = np.hypot(*(gradient[ok_g] - published[ok_g]).T)
-    d_s = np.hypot(*(saddle[ok_s] - published[ok_s]).T)
-    # OpenCV, same 5 x 5 window, for comparison (printed only)
-    opencv = _opencv_subpix(image, published, 2)
-    d_cv = np.hypot(*(opencv - published).T)
-    moved_cv = np.sqrt(np.mean(d_cv[d_cv >= 1e-3] ** 2))
-    print(f"\nMerton view {view}: cv2.cornerSubPix (same 5 x 5 window) returns "
-          f"{np.mean(d_cv < 1e-3):.0%} of the corners unchanged (it resets a corner that "
-          f"drifts out of the window to its start) and moves the others by {moved_cv:.3f} px RMS")
-    print(f"Merton view {view}, {len(published)} corners: gradient method converged "
-          f"{ok_g.mean():.0%}, RMS difference {np.sqrt(np.mean(d_g**2)):.3f} px, median "
-          f"{np.median(d_g):.3f} px; saddle fit converged {ok_s.mean():.0%}, RMS difference "
-          f"{np.sqrt(np.mean(d_s**2)):.3f} px")
+    print(f"Merton view {view}: gradient method (5 x 5) converged {ok_g.mean():.0%}, "
+          f"{_rms(gradient[ok_g] - start[ok_g]):.3f} px RMS from the published corners; "
+          f"cv2.cornerSubPix (5 x 5) {_rms(opencv - start):.3f} px RMS "
+          f"({np.mean(np.hypot(*(opencv - start).T) < 1e-3):.0%} left unchanged); the two differ "
+          f"by {_rms(gradient[ok_g] - opencv[ok_g]):.3f} px RMS; saddle fit converged "
+          f"{ok_s.mean():.0%}")
     assert ok_s.mean() < 0.25                      # most real corners are not saddles
-    assert ok_g.mean() > 0.25
-    assert np.median(d_g) < 1.5                    # within the Harris detection scale
-    assert np.all(d_g <= 2.0)                      # a corner never leaves its window
+    assert _rms(gradient[ok_g] - start[ok_g]) > 1.0   # edge intersections, not Harris maxima
+    assert _rms(opencv - start) > 1.0
+
+
+def _triangulate(Ps, obs):
+    """Linear triangulation of every point seen (finite) in at least two views."""
+    X = np.full((len(obs), 3), np.nan)
+    for i, rows in enumerate(obs):
+        A = [r for P, (x, y) in zip(Ps, rows, strict=True) if np.isfinite(x)
+             for r in (x * P[2] - P[0], y * P[2] - P[1])]
+        if len(A) >= 4:
+            A = np.array(A) / np.linalg.norm(A, axis=1, keepdims=True)
+            h = np.linalg.svd(A)[2][-1]
+            X[i] = h[:3] / h[3]
+    return X
+
+
+def _three_view_rms(Ps, obs, rounds=10):
+    """Reprojection RMS per view after alternating triangulation and §3 projection matrices."""
+    for _ in range(rounds + 1):
+        X = _triangulate(Ps, obs)
+        seen = [np.isfinite(obs[:, k, 0]) & np.isfinite(X[:, 0]) for k in range(3)]
+        Ps = [ck.estimate_projection_matrix(X[s], obs[s, k]) for k, s in enumerate(seen)]
+    X = _triangulate(Ps, obs)
+    return [_rms(project_with_matrix(P, X[s]) - obs[s, k])
+            for k, (P, s) in enumerate(zip(Ps, seen, strict=True))]
+
+
+def test_merton_refined_corners_against_the_three_view_geometry():
+    """An independent yardstick: how well do the corners fit one scene seen by three cameras?
+
+    The published P and 3D points were fitted to the published corners, so comparing with them
+    favours the published corners.  Here every set of corners gets the same treatment instead:
+    3D points triangulated from all views, each view's projection matrix re-estimated from them
+    (§3), repeated; the reprojection RMS measures how consistent the corners are with one rigid
+    scene (a frame offset is absorbed by P).  On the same corners (converged in every view that
+    sees them): published 0.19-0.22 px, Harris refinement 0.22-0.25 px, gradient method
+    0.37-0.39 px.  The Harris refinement is about as consistent as VGG's own sub-pixel corners;
+    moving the corners to edge intersections makes them less so.
+    """
+    from calibkit.datasets import load_merton
+
+    views = [load_merton(v, _merton_dir().parent) for v in (1, 2, 3)]
+    n = len(views[0].points3d)
+
+    def table(corners):
+        obs = np.full((n, 3, 2), np.nan)
+        for k, m in enumerate(views):
+            obs[m.point_ids, k] = corners[k][m.corner_ids]
+        return obs
+
+    images = [_grey(m.image_path) for m in views]
+    shift = [np.round(_frame_offset(img, m.corners)[0]) for img, m in zip(images, views,
+                                                                          strict=True)]
+    harris = [_harris(img, m.corners + s)[0] - s
+              for img, m, s in zip(images, views, shift, strict=True)]
+    gradient = [refine_corners(img, m.corners + s, window=2, sigma=0.7, method="gradient") - s
+                for img, m, s in zip(images, views, shift, strict=True)]
+    published = table([m.corners for m in views])
+    results = {}
+    for name, corners in (("Harris", harris), ("gradient", gradient)):
+        obs = table(corners)
+        both = published.copy()
+        both[~np.isfinite(obs)] = np.nan
+        Ps = [m.P for m in views]
+        results[name] = (_three_view_rms(Ps, obs), _three_view_rms(Ps, both))
+        print(f"\nthree-view consistency, corners converged by the {name} refinement: "
+              + "; ".join(f"view {k + 1} refined {a:.3f} px vs published {b:.3f} px"
+                          for k, (a, b) in enumerate(zip(*results[name], strict=True))))
+    h_ref, h_pub = map(np.array, results["Harris"])
+    g_ref, g_pub = map(np.array, results["gradient"])
+    assert np.all(h_ref < 1.25 * h_pub)            # measured ratio 1.10-1.14
+    assert np.all(g_ref > h_ref)                   # edge intersections fit the scene worse

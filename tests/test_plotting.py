@@ -192,6 +192,70 @@ def test_fast_figure_has_no_layout_engine():
     fig, ax = plotting.fast_figure(figsize=(4, 3))
     assert fig.get_layout_engine() is None
     assert tuple(fig.get_size_inches()) == (4.0, 3.0)
+    assert isinstance(fig, plotting.WidgetFigure)
+
+
+_INLINE_SCRIPT = """
+import base64, io
+from IPython.core.interactiveshell import InteractiveShell
+from PIL import Image
+InteractiveShell.enable_gui = lambda self, gui=None: None      # no event loop needed
+shell = InteractiveShell.instance()
+shell.run_line_magic("matplotlib", "inline")
+import matplotlib.pyplot as plt
+from calibkit import plotting
+plotting.use_style()
+
+def png_size(fig):
+    data, _ = shell.display_formatter.format(fig)
+    png = data["image/png"]                        # base64 text, as a kernel sends it
+    return Image.open(io.BytesIO(base64.b64decode(png))).size
+
+def draw(fig, ax):
+    ax.plot([0, 1], [0, 1])
+    ax.set_title("a title")
+    ax.text(1.4, 0.5, "far outside the axes")     # only a tight bounding box reaches it
+
+fig, ax = plotting.fast_figure(figsize=(4, 3))
+draw(fig, ax)
+plain, ax2 = plt.subplots(figsize=(4, 3), layout="none")
+draw(plain, ax2)
+print(png_size(fig), png_size(plain))
+from matplotlib_inline.backend_inline import set_matplotlib_formats
+set_matplotlib_formats("svg")                   # the notebook asks for SVG figures, no PNG
+plotting.fast_figure()
+from matplotlib.figure import Figure
+png = shell.display_formatter.formatters["image/png"]
+print(Figure in png.type_printers, plotting.WidgetFigure in png.type_printers)
+"""
+
+
+def test_widget_figures_are_shown_in_their_own_frame_by_the_inline_backend():
+    # IPython's inline backend saves figures with bbox_inches="tight" (a second draw); a
+    # WidgetFigure gets the same printer without it, so its PNG is exactly figsize x dpi
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _INLINE_SCRIPT], capture_output=True,
+                         text=True, timeout=120, check=True).stdout.split("\n")
+    widget, plain = (tuple(int(v) for v in part.strip(" ()").split(","))
+                     for part in out[0].split(") ("))
+    assert widget == (400, 300)
+    assert plain[0] > 400                # the tight box grew to take in the far text
+    assert out[1] == "False False"       # no PNG printer for Figure: none for WidgetFigure
+
+
+def test_power_of_ten_labels_are_plain_text():
+    label = plotting.power_of_ten_formatter()
+    assert [label(v) for v in (1e-3, 1.0, 10.0, 1e12)] == ["10⁻³", "10⁰", "10¹", "10¹²"]
+    assert [label(v) for v in (2e3, 0.0, -10.0, float("nan"))] == ["", "", "", ""]
+    fig, ax = plt.subplots()
+    ax.loglog([1e-2, 1e3], [1, 1e6])
+    ax.xaxis.set_major_formatter(plotting.power_of_ten_formatter())
+    fig.canvas.draw()
+    shown = [t.get_text() for t in ax.get_xticklabels() if t.get_text()]
+    assert "10⁰" in shown and not any("$" in t for t in shown)
+    plt.close(fig)
 
 
 def test_draw_vanishing_triangle_marks_the_orthocenter(camera, cube):

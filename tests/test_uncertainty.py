@@ -184,11 +184,70 @@ def test_predicted_standard_errors_match_the_observed_spread(study):
 @pytest.mark.xfail(strict=True, reason=(
     "requirement not met at 0.5 px on the chapter cube for the roll w3 (the turn about the "
     "optical axis, as the rotation vector of R_est R_true^T): measured efficiency 0.929 +/- "
-    "0.002 (control variate, 110 000 trials; plain 100 000 trials: 0.925 +/- 0.004); the other "
-    "nine are 0.955-0.992.  A second-order effect: at 0.25 px w3 reaches 0.979, at 0.1 px 1"))
+    "0.002 (control variate, 110 000 trials; 60 000 trials, seeds 7, 101-105: 0.9265 +/- "
+    "0.0024, CRB/var 0.9269, so not bias); the other nine are 0.95-0.99.  A second-order effect "
+    "of the rotation coordinates: the tilts' bounds are 20-25 times wider, and about 60 % of the "
+    "excess is the w1 w2 product term of the chart (0.990 in x-y-z ordered small turns, 0.790 in "
+    "z-y-x turns, same bound); at 0.25 px w3 reaches 0.98, at 0.1 px 1"))
 def test_refined_estimate_reaches_the_bound_at_half_a_pixel(study):
     eff = study.refined_efficiency_cv
     assert min(eff.values()) >= 0.95, eff
+
+
+def test_refined_spread_std_is_within_5_percent_of_the_bound_std(study):
+    # the issue's "spread within 5 % of the bound" read as standard deviations about the mean;
+    # its "(efficiency at least 0.95)" is the stricter test above, which w3 does not meet
+    spread = study.spread_over_bound()
+    assert max(spread.values()) <= 1.05, spread
+    assert spread["w3"] == max(spread.values())
+
+
+def test_variance_efficiency_is_the_spread_about_the_mean(study):
+    d = study.deviations["refined"]
+    crb = np.diag(study.bound.matrix)
+    plain = crb / np.var(d, axis=0)
+    for i, name in enumerate(study.names):
+        cv = study.refined_variance_efficiency_cv[name]
+        assert cv >= study.refined_efficiency_cv[name]          # var <= MSE
+        assert abs(cv - plain[i]) < 0.05, (name, cv, plain[i])  # plain: sampling error ~0.015
+        assert study.spread_over_bound()[name] == pytest.approx(cv ** -0.5)
+    # the bias is no part of w3's shortfall: its square is below 1 % of the CRB
+    assert study.refined_variance_efficiency_cv["w3"] - study.refined_efficiency_cv["w3"] < 0.01
+    table = study.spread_table()
+    assert "CRB / var" in table and "image-space efficiency" in table
+    assert len(table.splitlines()) == 3 + 10 + 2
+
+
+def test_image_space_efficiency_is_near_one(study, cube, truth):
+    # chart-free: the refined camera's predicted image points against the bound, p sigma^2
+    assert 0.97 <= study.image_efficiency_cv <= 1.01, study.image_efficiency_cv
+
+
+def test_roll_efficiency_depends_on_the_rotation_coordinates_at_half_a_pixel(study, cube, truth):
+    # Coordinates that agree with the rotation vector w to first order at the truth have the
+    # same bound, but differ at second order: R_est R_true^T = Rx(a) Ry(b) Rz(c) gives
+    # c = w3 - w1 w2 / 2 + ..., and Rz(c) Ry(b) Rx(a) gives c = w3 + w1 w2 / 2 + ...  With the
+    # tilts' bounds 20-25 times wider than the roll's, that moves the roll's efficiency.
+    rng = np.random.default_rng(7)                       # the noise of the study fixture
+    exact = truth.project(cube)
+    noise = rng.normal(0.0, 0.5, (10000,) + exact.shape).reshape(10000, -1)
+    J = rf.reprojection_jacobian(truth, cube)
+    linear = noise @ np.linalg.solve(J.T @ J, J.T).T
+    w = study.deviations["refined"][:, 4:7]
+    turn = Rotation.from_rotvec(w)
+    c_xyz = turn.as_euler("XYZ")[:, 2]
+    c_zyx = turn.as_euler("ZYX")[:, 0]
+    np.testing.assert_allclose(c_xyz, w[:, 2] - w[:, 0] * w[:, 1] / 2, atol=2e-5)
+    crb = study.bound.matrix[6, 6]
+
+    def eff(e):
+        return crb / (crb + np.mean(e**2 - linear[:, 6] ** 2))
+
+    assert eff(w[:, 2]) == pytest.approx(study.refined_efficiency_cv["w3"], abs=1e-12)
+    assert eff(c_xyz) > 0.97 > 0.95 > eff(w[:, 2]) > 0.9 > 0.85 > eff(c_zyx)
+    # the left and the right rotation vector differ by a fixed rotation of the axes, exactly
+    right = Rotation.from_matrix(truth.R.T @ turn.as_matrix() @ truth.R).as_rotvec()
+    np.testing.assert_allclose(right, w @ truth.R, atol=1e-14)
 
 
 def test_control_variate_agrees_with_the_plain_estimate(study):
