@@ -101,6 +101,7 @@ def measure(browser, url, token, name, presses, shot):
         page.goto(f"{url}/lab/workspaces/{Path(name).stem}/tree/{name}?reset&token={token}")
         idle = ".jp-Notebook-ExecutionIndicator[data-status='idle']"
         page.wait_for_selector(idle, timeout=120_000)
+        time.sleep(2)                                       # let the kernel settle
         page.click(".jp-Notebook")
         page.keyboard.press("Escape")
         page.keyboard.press("Control+Shift+C")             # the command palette
