@@ -290,6 +290,16 @@ def test_check_up_to_scale_messages(actual, message):
     assert check_up_to_scale(actual, [1.0, 2.0, 2.0], name="v") == message
 
 
+def test_check_up_to_scale_of_a_unit_solution_frees_only_the_sign():
+    right = np.array([1.0, 2.0, 2.0]) / 3
+    assert check_up_to_scale(-right, 3 * right, name="v", unit=True) is None
+    assert check_up_to_scale(3 * right, right, name="v", unit=True) == (
+        "v: right direction, but |v| = 3; the docstring asks for a unit vector (either sign is "
+        "fine, another scale is not): divide by its norm")
+    assert check_up_to_scale([1.0, 0.0, 0.0], right, name="v", unit=True).startswith(
+        "v: wrong direction")
+
+
 # ---------------------------------------------------------------------- notebook submodules
 
 

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from grading import run
 
 from calibkit.exercises import nb00
 
@@ -47,13 +48,6 @@ def project_transposed(world, fx, fy, ox, oy, R, T):
 
 def project_unattempted(world, fx, fy, ox, oy, R, T):
     raise NotImplementedError()
-
-
-def run(check, student, capsys, hidden=False):
-    score = check(student, hidden=hidden)
-    out, err = capsys.readouterr()
-    assert err == ""
-    return score, out
 
 
 @pytest.mark.parametrize("hidden", [False, True])

@@ -2,15 +2,9 @@
 
 import numpy as np
 import pytest
+from grading import run
 
 from calibkit.exercises import nb01
-
-
-def run(check, student, capsys, hidden=False):
-    score = check(student, hidden=hidden)
-    out, err = capsys.readouterr()
-    assert err == ""
-    return score, out
 
 
 def unattempted(*args):

@@ -2,16 +2,10 @@
 
 import numpy as np
 import pytest
+from grading import run
 
 import calibkit as ck
 from calibkit.exercises import nb02
-
-
-def run(check, student, capsys, hidden=False):
-    score = check(student, hidden=hidden)
-    out, err = capsys.readouterr()
-    assert err == ""
-    return score, out
 
 
 def unattempted(*args):

@@ -2,28 +2,10 @@
 
 import numpy as np
 import pytest
+from grading import both, not_attempted, run
 
 import calibkit as ck
 from calibkit.exercises import nb03
-
-
-def run(check, student, capsys, hidden=False):
-    score = check(student, hidden=hidden)
-    out, err = capsys.readouterr()
-    assert err == ""
-    return score, out
-
-
-def both(check, student, capsys):
-    """Scores of the visible and the hidden call, and both reports."""
-    visible, out_v = run(check, student, capsys)
-    hidden, out_h = run(check, student, capsys, hidden=True)
-    return visible, hidden, out_v + out_h
-
-
-def not_attempted(*args):
-    raise NotImplementedError()
-
 
 # -- exercise 1: |gamma| and alpha ----------------------------------------------------------------
 

@@ -2,26 +2,16 @@
 
 import numpy as np
 import pytest
+from grading import not_attempted, run
 
 import calibkit as ck
 from calibkit.exercises import nb04
-
-
-def run(check, student, capsys, hidden=False):
-    score = check(student, hidden=hidden)
-    out, err = capsys.readouterr()
-    assert err == ""
-    return score, out
 
 
 def both(check, student, capsys):
     visible, out_v = run(check, student, capsys)
     hidden, out_h = run(check, student, capsys, hidden=True)
     return visible, hidden, out_v + out_h
-
-
-def not_attempted(*args):
-    raise NotImplementedError()
 
 
 # -- exercise 1: a vanishing point ----------------------------------------------------------------

@@ -3,17 +3,10 @@ convention-confused and unattempted answers get the expected points and messages
 
 import numpy as np
 import pytest
+from grading import run
 
 import calibkit as ck
 from calibkit.exercises import nb05
-
-
-def run(check, student, capsys, hidden=False):
-    score = check(student, hidden=hidden)
-    out, err = capsys.readouterr()
-    assert err == ""
-    return score, out
-
 
 # ------------------------------------------------------------------ the 2N x 12 system (eq. 33)
 

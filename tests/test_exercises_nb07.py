@@ -2,16 +2,10 @@
 convention-confused and unattempted answers get the expected points and messages."""
 
 import numpy as np
+from grading import run
 from scipy.spatial.transform import Rotation
 
 from calibkit.exercises import nb07
-
-
-def run(check, student, capsys, hidden=False):
-    score = check(student, hidden=hidden)
-    out, err = capsys.readouterr()
-    assert err == ""
-    return score, out
 
 
 def exp(w):

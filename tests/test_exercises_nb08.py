@@ -1,15 +1,9 @@
 """Tests of the exercise checks of notebook 08 (calibkit.exercises.nb08); no data needed."""
 
 import numpy as np
+from grading import run
 
 from calibkit.exercises import nb08
-
-
-def run(check, student, capsys, hidden=False):
-    score = check(student, hidden=hidden)
-    out, err = capsys.readouterr()
-    assert err == ""
-    return score, out
 
 
 def k_right(kappa1, f):

@@ -293,6 +293,7 @@ def check_up_to_scale(
     *,
     name: str,
     tol: float = 1e-6,
+    unit: bool = False,
 ) -> str | None:
     """Compare a homogeneous solution with the expected one, up to a nonzero scale and sign.
 
@@ -304,12 +305,16 @@ def check_up_to_scale(
         What the solution is, used in the messages ("v").
     tol : float, optional
         Largest allowed entry of the difference of the two unit-norm directions.
+    unit : bool, optional
+        The exercise asks for the unit solution: then only the sign is free, and a right
+        direction of another length gets a message that says so.
 
     Returns
     -------
     str or None
         ``None`` when the directions agree; otherwise a message: the zero vector (the trivial
-        solution), not an array, wrong shape, NaN, or the angle between the directions.
+        solution), not an array, wrong shape, NaN, the angle between the directions, or (with
+        ``unit``) the length.
     """
     expected = np.asarray(expected, dtype=float)
     values, message = _as_array(actual, expected, name, None)
@@ -321,6 +326,10 @@ def check_up_to_scale(
     mine, right = values.ravel() / norm, expected.ravel() / np.linalg.norm(expected)
     cosine = float(mine @ right)
     if np.max(np.abs(np.sign(cosine or 1.0) * mine - right)) <= tol:
+        if unit and abs(norm - 1.0) > tol:
+            return (f"{name}: right direction, but |{name}| = {norm:.4g}; the docstring asks for "
+                    f"a unit vector (either sign is fine, another scale is not): divide by its "
+                    f"norm")
         return None
     angle = np.degrees(np.arccos(min(1.0, abs(cosine))))
     return f"{name}: wrong direction, {angle:.3g}° away from the expected one (any scale is fine)"

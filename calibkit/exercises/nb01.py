@@ -114,12 +114,8 @@ def _check_homogeneous(actual, expected, *, A):
     if tup:
         return tup
     message = check_up_to_scale(actual, expected, name="x", tol=1e-6)
-    if message is None:
-        norm = float(np.linalg.norm(np.asarray(actual, float)))
-        if abs(norm - 1.0) > 1e-6:
-            return (f"x: right direction, but |x| = {norm:.4g}; the docstring asks for a unit "
-                    f"vector (either sign is fine, another scale is not): divide by its norm")
-        return None
+    if message is None:                       # the right line: is it the unit vector on it?
+        return check_up_to_scale(actual, expected, name="x", tol=1e-6, unit=True)
     _, shape_problem = _as_array(actual, np.asarray(expected, float), "x", None)
     if shape_problem:
         return message

@@ -162,12 +162,8 @@ def _check_v(actual, expected, *, args):
     if isinstance(actual, tuple):
         return f"v: returned a tuple of {len(actual)} items; return only v, of shape (8,)"
     message = check_up_to_scale(actual, expected, name="v", tol=1e-6)
-    if message is None:
-        norm = float(np.linalg.norm(np.asarray(actual, float)))
-        if abs(norm - 1.0) > 1e-6:
-            return (f"v: right direction, but |v| = {norm:.4g}; the docstring asks for the unit "
-                    f"solution (either sign is fine): divide by the norm")
-        return None
+    if message is None:                       # the right line: is it the unit vector on it?
+        return check_up_to_scale(actual, expected, name="v", tol=1e-6, unit=True)
     _, shape_problem = _as_array(actual, np.asarray(expected, float), "v", None)
     if shape_problem:
         return message

@@ -1,0 +1,21 @@
+"""Helpers shared by the tests of ``calibkit.exercises``: grade a student function."""
+
+
+def run(check, student, capsys, hidden=False):
+    """``(score, report)`` of ``check(student)``; a grading call never writes to stderr."""
+    score = check(student, hidden=hidden)
+    out, err = capsys.readouterr()
+    assert err == ""
+    return score, out
+
+
+def both(check, student, capsys):
+    """Scores of the visible and the hidden call, and both reports."""
+    visible, out_v = run(check, student, capsys)
+    hidden, out_h = run(check, student, capsys, hidden=True)
+    return visible, hidden, out_v + out_h
+
+
+def not_attempted(*args):
+    """A student function as the student release hands it out."""
+    raise NotImplementedError()
