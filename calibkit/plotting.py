@@ -88,13 +88,15 @@ def fast_figure(nrows=1, ncols=1, figsize=(5.5, 5.0), margins=(0.13, 0.97, 0.1, 
                 **kwargs):
     """``plt.subplots`` for widget callbacks: fixed margins, and one draw when shown.
 
-    Two things cost a widget a good part of its 0.2 s budget, and both are switched off here.
+    Three things cost a widget a good part of its 0.2 s budget, and all are cut down here.
     Constrained layout measures every text label before each draw; fixed ``margins = (left,
     right, bottom, top)`` in figure fractions cost nothing.  And the inline backend saves every
     figure with ``bbox_inches="tight"``, which draws it once to measure and once more to save;
     the figure made here is a :class:`WidgetFigure`, which a notebook shows in its fixed frame
-    with a single draw, so the margins must leave room for every label.  Extra keywords go to
-    ``plt.subplots``.
+    with a single draw, so the margins must leave room for every label.  And every tick is a
+    handful of artists made afresh at each draw: linear axes get at most seven, at the usual
+    round steps (``MaxNLocator(6)``).
+    Extra keywords go to ``plt.subplots``.
 
     Returns
     -------
@@ -105,10 +107,19 @@ def fast_figure(nrows=1, ncols=1, figsize=(5.5, 5.0), margins=(0.13, 0.97, 0.1, 
     _show_widget_figures_untrimmed()
     fig, axes = plt.subplots(nrows, ncols, figsize=figsize, layout="none",
                              FigureClass=WidgetFigure, **kwargs)
+    from matplotlib.ticker import MaxNLocator
+
+    for ax in np.ravel(axes):           # at most 7 ticks per axis: every tick costs a redraw
+        ax.xaxis.set_major_locator(MaxNLocator(6, steps=_TICK_STEPS))   # (a log scale brings
+        ax.yaxis.set_major_locator(MaxNLocator(6, steps=_TICK_STEPS))   # its own locator)
     left, right, bottom, top = margins
     fig.subplots_adjust(left=left, right=right, bottom=bottom, top=top, wspace=0.3,
                         hspace=0.35)
     return fig, axes
+
+
+#: Tick spacings of :func:`fast_figure`'s axes, times a power of ten (matplotlib's automatic ones).
+_TICK_STEPS = [1, 2, 2.5, 5, 10]
 
 
 class WidgetFigure(Figure):
@@ -695,11 +706,10 @@ def plot_corner_errors(run, window=(110, 410, 170, 420), magnify=300):
                 ylabel="y (px)", title=f"Corner errors, magnified {magnify:g} times")
     axes[0].grid(False)
     axes[1].plot(*run.errors[ok].T, "o", ms=5)
-    axes[1].add_patch(plt.Circle((0, 0), run.rms, fill=False, ec="r", label="RMS"))
+    axes[1].add_patch(plt.Circle((0, 0), run.rms, fill=False, ec="r"))
     lim = max(0.05, 1.3 * np.abs(run.errors[ok]).max())
     axes[1].set(xlim=(-lim, lim), ylim=(-lim, lim), aspect="equal", xlabel="dx (px)",
                 ylabel="dy (px)",
-                title=f"RMS {run.rms:.3f} px; fx {100 * run.focal_errors['fx']:+.2f} %, "
-                      f"fy {100 * run.focal_errors['fy']:+.2f} %")
-    axes[1].legend(loc="upper right")
+                title=f"RMS {run.rms:.3f} px (red circle); fx {100 * run.focal_errors['fx']:+.2f} "
+                      f"%, fy {100 * run.focal_errors['fy']:+.2f} %")
     return fig

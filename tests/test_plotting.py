@@ -292,6 +292,6 @@ def test_plot_corner_errors_draws_the_widget_figure(camera, cube):
     fig = plotting.plot_corner_errors(run)
     left, right = fig.axes
     assert left.get_title() == "Corner errors, magnified 300 times"
-    assert right.get_title().startswith(f"RMS {run.rms:.3f} px; fx ")
+    assert right.get_title().startswith(f"RMS {run.rms:.3f} px (red circle); fx ")
     assert fig.get_layout_engine() is None      # fixed margins, for a fast redraw
     plt.close(fig)
