@@ -13,6 +13,12 @@ is taken in the page: from the keydown event to the decoded new image in the wid
 area (a MutationObserver and ``img.decode()``).  Prints the medians of the redraw and of the
 kernel's share, against the 0.2 s budget.  The page (with the moved widget) is saved as
 ``<out>/<notebook>.png`` when ``--out`` is given.
+
+On a 2-core machine the browser is not a bystander: headless Chromium renders in software and
+spent 0.13-0.3 s of CPU per redraw here (``/proc`` counters), on the same two cores as the
+kernel, whose callback (run in a kernel subshell thread by JupyterLab 4) then takes 1.2-2 times
+as long as in ``bench_widgets.py``.  Results vary from run to run by as much; compare runs, not
+single presses.
 """
 
 from __future__ import annotations
@@ -119,13 +125,15 @@ def measure(browser, url, token, name, presses, shot):
         for k in range(presses):
             handle.focus()
             page.keyboard.press("ArrowRight" if k % 2 == 0 else "ArrowLeft")
+            # no polling while the widget redraws: every call into the page costs the browser
+            # time, and on a 2-core machine that slows the kernel (polling every 20 ms, as
+            # browser_check.py does, adds about 0.05 s to the redraw it measures)
             deadline = time.time() + 10
-            while time.time() < deadline:
-                redraw = page.evaluate("window.__redraw")
-                if redraw is not None:
-                    times.append(redraw)
-                    break
-                time.sleep(0.02)
+            time.sleep(1.0)
+            while (redraw := page.evaluate("window.__redraw")) is None and time.time() < deadline:
+                time.sleep(0.5)
+            if redraw is not None:
+                times.append(redraw)
             time.sleep(0.5)
         if shot:
             page.screenshot(path=str(shot))
