@@ -489,9 +489,13 @@ print(study.table(digits=2))
 #
 # One honest caveat. At 0.5 px the chapter's camera is not yet in the regime where the
 # linearisation is exact: $f_x$ is uncertain by 3 %. A longer run (110 000 trials) puts the
-# refined efficiency at 0.96-0.99 for nine parameters but 0.93 for the roll $w_3$, whose
+# refined efficiency at 0.95-0.99 for nine parameters but 0.93 for the roll $w_3$, whose
 # bound is 25 times tighter than that of the other two turns, so that second-order terms of
-# their errors show in it. At 0.1 px every efficiency is 1 within the sampling error.
+# their errors show in it. How much shows depends on how the turn is written down: as three
+# small turns about $x$, then $y$, then $z$, the roll's efficiency is 0.99; in the opposite
+# order, 0.79 — the same bound, different second-order terms. A yardstick that does not depend
+# on the coordinates, the error of the predicted image points, puts the refinement at 0.99 of
+# the bound. At 0.1 px every efficiency is 1 within the sampling error.
 
 # %%
 d_ref = study.deviations["refined"][:, 0]
