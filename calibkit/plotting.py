@@ -86,16 +86,19 @@ def use_style():
 
 def fast_figure(nrows=1, ncols=1, figsize=(5.5, 5.0), margins=(0.13, 0.97, 0.1, 0.92),
                 **kwargs):
-    """``plt.subplots`` for widget callbacks: fixed margins, and one draw when shown.
+    """``plt.subplots`` for widget callbacks: fixed margins, few ticks, and one draw when shown.
 
-    Three things cost a widget a good part of its 0.2 s budget, and all are cut down here.
-    Constrained layout measures every text label before each draw; fixed ``margins = (left,
-    right, bottom, top)`` in figure fractions cost nothing.  And the inline backend saves every
-    figure with ``bbox_inches="tight"``, which draws it once to measure and once more to save;
-    the figure made here is a :class:`WidgetFigure`, which a notebook shows in its fixed frame
-    with a single draw, so the margins must leave room for every label.  And every tick is a
-    handful of artists made afresh at each draw: linear axes get at most seven, at the usual
-    round steps (``MaxNLocator(6)``).
+    Three things cost a widget a good part of its 0.2 s budget, and all are cut down here:
+
+    - constrained layout measures every text label before each draw; fixed ``margins =
+      (left, right, bottom, top)``, in figure fractions, cost nothing;
+    - the inline backend saves every figure with ``bbox_inches="tight"``, which draws it once
+      to measure and once more to save; the figure made here is a :class:`WidgetFigure`,
+      which a notebook shows in its fixed frame with a single draw, so the margins must leave
+      room for every label;
+    - every tick is a handful of artists made afresh at each draw: linear axes get at most
+      seven, at the usual round steps (a log scale brings its own locator).
+
     Extra keywords go to ``plt.subplots``.
 
     Returns
@@ -103,15 +106,14 @@ def fast_figure(nrows=1, ncols=1, figsize=(5.5, 5.0), margins=(0.13, 0.97, 0.1, 
     fig, axes
     """
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     _show_widget_figures_untrimmed()
     fig, axes = plt.subplots(nrows, ncols, figsize=figsize, layout="none",
                              FigureClass=WidgetFigure, **kwargs)
-    from matplotlib.ticker import MaxNLocator
-
-    for ax in np.ravel(axes):           # at most 7 ticks per axis: every tick costs a redraw
-        ax.xaxis.set_major_locator(MaxNLocator(6, steps=_TICK_STEPS))   # (a log scale brings
-        ax.yaxis.set_major_locator(MaxNLocator(6, steps=_TICK_STEPS))   # its own locator)
+    for ax in np.ravel(axes):
+        ax.xaxis.set_major_locator(MaxNLocator(6, steps=_TICK_STEPS))
+        ax.yaxis.set_major_locator(MaxNLocator(6, steps=_TICK_STEPS))
     left, right, bottom, top = margins
     fig.subplots_adjust(left=left, right=right, bottom=bottom, top=top, wspace=0.3,
                         hspace=0.35)
@@ -150,7 +152,7 @@ def _show_widget_figures_untrimmed():
     png = shell.display_formatter.formatters["image/png"]
     printer = png.type_printers.get(Figure)
     if isinstance(printer, functools.partial):
-        # compress_level 1 instead of PIL's 6: half the encoding time, a few % more bytes
+        # compress_level 1 instead of PIL's 6: half the encoding time, 5-15 % more bytes
         png.for_type(WidgetFigure, functools.partial(
             printer.func, *printer.args, **{**printer.keywords, "bbox_inches": None,
                                             "pil_kwargs": {"compress_level": 1}}))

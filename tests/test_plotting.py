@@ -193,6 +193,15 @@ def test_fast_figure_has_no_layout_engine():
     assert fig.get_layout_engine() is None
     assert tuple(fig.get_size_inches()) == (4.0, 3.0)
     assert isinstance(fig, plotting.WidgetFigure)
+    ax.set(xlim=(0, 512), ylim=(-0.083, 0.083))
+    def shown(ticks, lo, hi):
+        return [t for t in ticks if lo <= t <= hi]
+
+    assert shown(ax.get_xticks(), 0, 512) == [0, 100, 200, 300, 400, 500]   # round steps
+    assert len(shown(ax.get_yticks(), -0.083, 0.083)) <= 7
+    ax.set_xscale("log")                                              # a log axis: its own
+    assert type(ax.xaxis.get_major_locator()).__name__ == "LogLocator"
+    plt.close(fig)
 
 
 _INLINE_SCRIPT = """
