@@ -121,6 +121,16 @@ def estimate_projection_matrix(world, image, normalize=True):
     (3, 4) ndarray
         M scaled to eq. (31)'s own scale, :math:`\|(m_{31}, m_{32}, m_{33})\| = 1`, with the sign
         that makes :math:`\det M_{:, :3} > 0`.
+
+    Raises
+    ------
+    DegenerateConfigurationError
+        If the points do not determine M: coplanar world points, or a system of eq. (33)
+        whose null space has more than one dimension.
+    CalibrationError
+        With ``normalize=False``, if only the raw system fails the rank test: the points
+        determine M, but the raw columns are too unequal in size to solve (world coordinates
+        of tens of metres in mm, say).
     """
     return _estimate(world, image, normalize)[0]
 
@@ -133,11 +143,35 @@ def _estimate(world, image, normalize):
         A = projection_system(_apply(Hw, world), _apply(Hi, image))
     else:
         A = projection_system(world, image)
-    m, singular_values = solve_homogeneous(A)
+    try:
+        m, singular_values = solve_homogeneous(A)
+    except DegenerateConfigurationError as raw_error:
+        if normalize:
+            raise
+        _refuse_ill_conditioned_raw_system(world, image, raw_error)
     M = m.reshape(3, 4)
     if normalize:
         M = np.linalg.solve(Hi, M @ Hw)
     return _fix_sign_and_scale(M), singular_values
+
+
+def _refuse_ill_conditioned_raw_system(world, image, raw_error):
+    """Tell a degenerate point set from a raw eq. (33) that is merely too ill-conditioned.
+
+    The raw system's rank test compares its smallest singular values with the largest; with
+    the world origin tens of metres from the points the columns differ so much in size that a
+    well-posed set fails it too.  The normalised system of the same points decides which it is.
+    """
+    try:
+        _estimate(world, image, True)
+    except DegenerateConfigurationError:
+        raise raw_error from None                # the points themselves are degenerate
+    raise CalibrationError(
+        f"the raw system of eq. (33) is too ill-conditioned to solve here "
+        f"({raw_error.quantity} = {raw_error.value:.3g}, threshold {raw_error.threshold:g}), "
+        f"although the points determine M: its columns differ in size by many orders of "
+        f"magnitude (world coordinates up to {np.abs(world).max():.3g}). Normalise the points "
+        f"first (normalize=True), or move the world origin near them") from raw_error
 
 
 def decompose_projection_matrix(M):
@@ -212,7 +246,8 @@ def calibrate_projection(world, image, normalize=True):
     ValueError, DegenerateConfigurationError
         As for :func:`estimate_projection_matrix` and :func:`decompose_projection_matrix`.
     CalibrationError
-        If some control points come out behind the camera.
+        If some control points come out behind the camera, or (``normalize=False``) the raw
+        system is too ill-conditioned to solve.
     """
     M, singular_values = _estimate(world, image, normalize)
     world, image = np.asarray(world, float), np.asarray(image, float)

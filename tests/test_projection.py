@@ -350,6 +350,27 @@ def test_rank_deficient_system_raises(chapter):
     assert exc.value.value < 1e-10 and exc.value.threshold == 1e-10
 
 
+def test_raw_system_too_ill_conditioned_is_not_called_degenerate(chapter):
+    """The same cube and camera with the world origin 30 m away: the raw system's columns
+    differ so much in size that it fails the rank test, though the points determine M."""
+    cam, world, _ = chapter
+    shift = np.array([3e4, 3e4, 0.0])
+    far = cam.replace(T=cam.T - cam.R @ shift)
+    world = world + shift
+    image = far.project(world)
+    with pytest.raises(CalibrationError, match=(
+            r"^the raw system of eq\. \(33\) is too ill-conditioned to solve here "
+            r"\(sigma_11/sigma_1 = .* threshold 1e-10\), although the points determine M: its "
+            r"columns differ in size by many orders of magnitude \(world coordinates up to "
+            r"3\.07e\+04\)\. Normalise the points first \(normalize=True\), or move the world "
+            r"origin near them$")) as exc:
+        ck.calibrate_projection(world, image, normalize=False)
+    assert not isinstance(exc.value, DegenerateConfigurationError)
+    assert isinstance(exc.value.__cause__, DegenerateConfigurationError)
+    estimate = ck.calibrate_projection(world, image)              # normalised: exact
+    np.testing.assert_allclose(estimate.camera.fx, cam.fx, rtol=1e-12)
+
+
 def test_mirrored_image_raises_points_behind(chapter):
     """A mirror image has det M[:, :3] < 0 for the M that puts the points in front; making the
     determinant positive puts them all behind, and the method refuses."""
