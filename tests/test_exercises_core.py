@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from calibkit.exercises import Case, check_array, check_scalar, check_up_to_scale, grade
+from calibkit.exercises._core import diagnose, same_line
 
 POINTS = np.arange(8.0).reshape(4, 2)
 check_points = functools.partial(
@@ -310,3 +311,21 @@ def test_missing_notebook_module_is_an_attribute_error():
         exercises.nb99  # noqa: B018
     with pytest.raises(AttributeError):
         exercises.not_a_module  # noqa: B018
+
+
+def test_same_line_ignores_sign_and_length():
+    v = np.array([1.0, 2.0, 2.0])
+    assert same_line(-5 * v, v) and same_line(v / 3, -v)
+    assert not same_line(v + [0.0, 0.0, 1e-3], v)
+    assert not same_line(np.zeros(3), v) and not same_line(v, [1.0, 2.0])
+    assert not same_line("not a vector", v)
+
+
+def test_diagnose_takes_the_first_match_lazily_and_a_custom_match():
+    def boom():
+        raise RuntimeError("never shown")
+
+    candidates = [("failing", boom), ("negated", lambda: [-1.0, -2.0]), ("plain", [1.0, 2.0])]
+    assert diagnose([1.0, 2.0], candidates) == "plain"
+    assert diagnose([2.0, 4.0], candidates, match=same_line) == "negated"
+    assert diagnose([0.0, 1.0], candidates, match=same_line) is None

@@ -75,7 +75,9 @@ def test_homogeneous_non_unit_vector_is_rejected_and_the_docstring_named(capsys)
 
 @pytest.mark.parametrize(("student", "message"), [
     (lambda A: np.linalg.svd(A)[2][0], "the right singular vector of the *largest* singular"),
+    (lambda A: -2 * np.linalg.svd(A)[2][0], "the right singular vector of the *largest*"),
     (lambda A: np.linalg.svd(A)[2][:, -1], "x is the last *column* of V^T"),
+    (lambda A: np.linalg.svd(A)[2][-2], "x belongs to the second-smallest singular value"),
     (lambda A: (homogeneous_right(A), np.linalg.svd(A)[1]), "returned a tuple of 2 items"),
     (lambda A: np.zeros(A.shape[1]), "the zero vector is the trivial solution"),
     (lambda A: np.linalg.svd(A)[0][:, -1], "x: expected shape"),

@@ -287,6 +287,50 @@ def check_scalar(
     return found
 
 
+def matches(values, candidate, rtol=1e-6, atol=1e-9):
+    """Whether ``values`` equals ``candidate`` (same shape, all close); False on any error."""
+    try:
+        candidate = np.asarray(candidate, dtype=float)
+        values = np.asarray(values, dtype=float)
+        return values.shape == candidate.shape and bool(
+            np.allclose(values, candidate, rtol=rtol, atol=atol))
+    except Exception:
+        return False
+
+
+def same_line(values, candidate, tol=1e-6):
+    """Whether two nonzero vectors span the same line (either sign, any length); False on error."""
+    try:
+        values = np.asarray(values, dtype=float)
+        candidate = np.asarray(candidate, dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            unit = values / (np.linalg.norm(values) or 1.0)
+            other = candidate / np.linalg.norm(candidate)
+    except Exception:
+        return False
+    return matches(unit, other, tol, tol) or matches(unit, -other, tol, tol)
+
+
+def diagnose(actual, candidates, rtol=1e-6, atol=1e-9, match=None):
+    """The message of the first ``(message, value)`` in ``candidates`` that ``actual`` equals.
+
+    ``value`` may be a callable (evaluated lazily) so that costly or failing alternatives cost
+    nothing unless reached.  ``match(actual, value)`` decides what "equals" means; by default
+    :func:`matches` with ``rtol`` and ``atol``.  Returns None when nothing matches.
+    """
+    if match is None:
+        def match(a, v):
+            return matches(a, v, rtol, atol)
+    for message, value in candidates:
+        try:
+            value = value() if callable(value) else value
+        except Exception:
+            continue
+        if match(actual, value):
+            return message
+    return None
+
+
 def check_up_to_scale(
     actual: Any,
     expected: Any,

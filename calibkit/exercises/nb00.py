@@ -20,40 +20,11 @@ import numpy as np
 
 from ..camera import Camera, look_at
 from ..target import calibration_cube
-from ._core import Case, _as_array, check_array, grade
+from ._core import Case, _as_array, check_array, diagnose, grade
 
 __all__ = ["check_project_points", "check_effective_focal_lengths"]
 
 SEED = 20_000  # different from every seed the notebooks use
-
-
-# -- shared helpers (also used by nb01, nb02) ----------------------------------------------------
-
-def matches(values, candidate, rtol=1e-6, atol=1e-9):
-    """Whether ``values`` equals ``candidate`` (same shape, all close); False on any error."""
-    try:
-        candidate = np.asarray(candidate, dtype=float)
-        values = np.asarray(values, dtype=float)
-        return values.shape == candidate.shape and bool(
-            np.allclose(values, candidate, rtol=rtol, atol=atol))
-    except Exception:
-        return False
-
-
-def diagnose(actual, candidates, rtol=1e-6, atol=1e-9):
-    """The message of the first ``(message, value)`` in ``candidates`` that ``actual`` equals.
-
-    ``value`` may be a callable (evaluated lazily) so that costly or failing alternatives cost
-    nothing unless reached.  Returns None when nothing matches.
-    """
-    for message, value in candidates:
-        try:
-            value = value() if callable(value) else value
-        except Exception:
-            continue
-        if matches(actual, value, rtol, atol):
-            return message
-    return None
 
 
 # -- exercise 1: eq. (1) ------------------------------------------------------------------------

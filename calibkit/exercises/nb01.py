@@ -21,8 +21,16 @@ import functools
 import numpy as np
 
 from ..svd import nearest_orthogonal, solve_homogeneous, solve_least_squares
-from ._core import Case, _as_array, check_array, check_up_to_scale, grade
-from .nb00 import diagnose, matches
+from ._core import (
+    Case,
+    _as_array,
+    check_array,
+    check_up_to_scale,
+    diagnose,
+    grade,
+    matches,
+    same_line,
+)
 
 __all__ = ["check_least_squares", "check_homogeneous", "check_nearest_orthogonal"]
 
@@ -119,23 +127,15 @@ def _check_homogeneous(actual, expected, *, A):
     _, shape_problem = _as_array(actual, np.asarray(expected, float), "x", None)
     if shape_problem:
         return message
-    _, s, Vt = np.linalg.svd(A)
-    unit = np.asarray(actual, float) / (np.linalg.norm(actual) or 1.0)
-
-    def same_line(v):
-        v = np.asarray(v, float)
-        return matches(unit, v / np.linalg.norm(v), 1e-6, 1e-6) or \
-            matches(unit, -v / np.linalg.norm(v), 1e-6, 1e-6)
-
-    if same_line(Vt[0]):
-        return ("x is the right singular vector of the *largest* singular value (the first "
-                "row of V^T); the solution belongs to the smallest one, the last row of V^T")
-    if same_line(Vt[:, -1]):
-        return ("x is the last *column* of V^T (numpy returns V^T, whose rows are the "
-                "singular vectors): take the last row, Vt[-1]")
-    if Vt.shape[0] > 1 and same_line(Vt[-2]):
-        return "x belongs to the second-smallest singular value; take the smallest (Vt[-1])"
-    return message
+    Vt = np.linalg.svd(A)[2]
+    return diagnose(actual, [
+        ("x is the right singular vector of the *largest* singular value (the first row of "
+         "V^T); the solution belongs to the smallest one, the last row of V^T", Vt[0]),
+        ("x is the last *column* of V^T (numpy returns V^T, whose rows are the singular "
+         "vectors): take the last row, Vt[-1]", Vt[:, -1]),
+        ("x belongs to the second-smallest singular value; take the smallest (Vt[-1])",
+         Vt[-2]),
+    ], match=same_line) or message
 
 
 def _homogeneous_cases():

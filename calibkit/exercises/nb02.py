@@ -24,8 +24,15 @@ from ..camera import Camera, chapter_camera, look_at
 from ..direct import direct_system
 from ..svd import solve_homogeneous
 from ..target import calibration_cube
-from ._core import Case, _as_array, check_array, check_up_to_scale, grade
-from .nb00 import diagnose
+from ._core import (
+    Case,
+    _as_array,
+    check_array,
+    check_up_to_scale,
+    diagnose,
+    grade,
+    same_line,
+)
 
 __all__ = ["check_direct_system", "check_solve_for_v"]
 
@@ -167,10 +174,8 @@ def _check_v(actual, expected, *, args):
     _, shape_problem = _as_array(actual, np.asarray(expected, float), "v", None)
     if shape_problem:
         return message
-    A = direct_system(world, image, center)
-    _, _, Vt = np.linalg.svd(A)
-    unit = np.asarray(actual, float) / (np.linalg.norm(actual) or 1.0)
-    flat = [
+    Vt = np.linalg.svd(direct_system(world, image, center))[2]
+    return diagnose(actual, [
         ("v belongs to the *largest* singular value (the first row of V^T); the solution of "
          "eq. (19) is the last row, e_8", Vt[0]),
         ("v is the last *column* of V^T; the singular vectors are its rows: take Vt[-1]",
@@ -178,12 +183,7 @@ def _check_v(actual, expected, *, args):
         ("you solved the system built from pixel coordinates, without subtracting the image "
          "centre: eq. (4) uses x = x_im - o_x, y = y_im - o_y",
          lambda: np.linalg.svd(direct_system(world, image, np.zeros(2)))[2][-1]),
-    ]
-    candidates = []
-    for text, v in flat:
-        candidates.append((text, v))
-        candidates.append((text, (lambda v=v: -(v() if callable(v) else v))))
-    return diagnose(unit, candidates, rtol=1e-6, atol=1e-6) or message
+    ], match=same_line) or message
 
 
 def _v_cases():

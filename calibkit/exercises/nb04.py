@@ -30,7 +30,7 @@ from ..vanishing import (
     orthocenter,
     vanishing_point,
 )
-from ._core import Case, _as_array, grade
+from ._core import Case, _as_array, diagnose, grade
 from .nb03 import _camera
 
 __all__ = ["check_center", "check_orthocenter", "check_vanishing_point"]
@@ -72,14 +72,7 @@ def _distance_message(name, got, expected):
 
 
 def _diagnose(got, tol, variants):
-    for message, value in variants:
-        try:
-            value = value() if callable(value) else value
-        except Exception:
-            continue
-        if _near(got, value, tol):
-            return message
-    return None
+    return diagnose(got, variants, match=lambda a, v: _near(a, v, tol))
 
 
 # -- exercise 1: a vanishing point from segments -------------------------------------------------
