@@ -96,6 +96,14 @@ def _trials(trials):
     return int(trials)
 
 
+@functools.lru_cache(maxsize=8)
+def _standard_normals(seed, count, size):
+    """``default_rng(seed).standard_normal((count, size))``, read-only and kept (8 at most)."""
+    z = np.random.default_rng(seed).standard_normal((count, size))
+    z.flags.writeable = False
+    return z
+
+
 def add_noise(world, image, world_noise, pixel_noise, rng, trials=None):
     r"""Noisy measurements of control points: Gaussian errors on every coordinate (§5.2 c.iii).
 
@@ -111,7 +119,9 @@ def add_noise(world, image, world_noise, pixel_noise, rng, trials=None):
         Standard deviation of the error of each image coordinate (px), e.g. 0.5.
     rng : numpy.random.Generator or int
         The generator (an int seeds a new one).  For each trial it draws 3N standard normals
-        for the world points (row by row) and then 2N for the image points.
+        for the world points (row by row) and then 2N for the image points.  The draws of an
+        int seed are kept for the next calls with the same seed and sizes (a widget's study
+        at another noise level needs the same draws, only scaled).
     trials : int, optional
         Number of independent draws.  ``None`` (default): one draw, arrays of shape (N, 3) and
         (N, 2); otherwise stacks of shape (trials, N, 3) and (trials, N, 2), equal to
@@ -124,10 +134,12 @@ def add_noise(world, image, world_noise, pixel_noise, rng, trials=None):
     world, image = as_pairs(world, image, min_points=1, method="noise model")
     world_noise = _noise_level(world_noise, "world_noise")
     pixel_noise = _noise_level(pixel_noise, "pixel_noise")
-    rng = np.random.default_rng(rng)
     n = len(world)
     count = 1 if trials is None else _trials(trials)
-    z = rng.standard_normal((count, 5 * n))
+    if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
+        z = _standard_normals(int(rng), count, 5 * n)
+    else:
+        z = np.random.default_rng(rng).standard_normal((count, 5 * n))
     w = world + world_noise * z[:, :3 * n].reshape(count, n, 3)
     i = image + pixel_noise * z[:, 3 * n:].reshape(count, n, 2)
     return (w[0], i[0]) if trials is None else (w, i)
@@ -909,8 +921,7 @@ def monte_carlo(camera, world, method="direct", pixel_noise=0.5, world_noise=0.1
                          f"{len(world)}")
     check_not_flat(world)
     image = camera.project(world)
-    rng = np.random.default_rng(seed)
-    W, I = add_noise(world, image, world_noise, pixel_noise, rng, trials=trials)
+    W, I = add_noise(world, image, world_noise, pixel_noise, seed, trials=trials)
 
     fixed_center = None
     if method == "projection":
@@ -1214,7 +1225,7 @@ def _error_label(key):
 
 
 def plot_error_histograms(axes, results, parameters=("fx", "fy", "ox", "oy", "Tz", "R"),
-                          bins=40, colors=None, legend=True):
+                          bins=40, colors=None, legend=True, round_range=False):
     """Histograms of each parameter's error, one axes per parameter, one colour per study.
 
     A study whose error is identically zero (the direct method's centre, when it is given)
@@ -1233,11 +1244,17 @@ def plot_error_histograms(axes, results, parameters=("fx", "fy", "ox", "oy", "Tz
         A legend in every axes with each study's bias and spread, labelled by the study's name
         (True) or, to save room, by the numbers only ("short"; the colours of
         :data:`METHOD_COLORS` name the methods).
+    round_range : bool
+        Bins over ``-L..L`` and counts up to ``C``, both round numbers
+        (:func:`calibkit.plotting.round_up`): axes that stay the same over many moves of a
+        widget's slider (a :class:`calibkit.plotting.LiveFigure` then keeps its frame).
 
     Returns
     -------
     axes
     """
+    from .plotting import round_up
+
     if isinstance(results, MonteCarloResult):
         results = {results.method: results}
     axes = np.ravel(axes)
@@ -1247,9 +1264,13 @@ def plot_error_histograms(axes, results, parameters=("fx", "fy", "ox", "oy", "Tz
         finite = np.concatenate([e for e in errs.values() if e.size] or [np.zeros(0)])
         if finite.size and np.ptp(finite) > 0:
             lo, hi = np.percentile(finite, [0.5, 99.5])
+            if round_range:
+                half = round_up(max(abs(lo), abs(hi)))
+                lo, hi = -half, half
             edges = np.linspace(lo, hi, bins + 1) if hi > lo else None
         else:
             edges = None
+        top = 0
         for i, (name, e) in enumerate(errs.items()):
             r, c = results[name], colors.get(name, method_color(name, i))
             prefix = "" if legend == "short" else f"{name}: "
@@ -1258,10 +1279,13 @@ def plot_error_histograms(axes, results, parameters=("fx", "fy", "ox", "oy", "Tz
                            label=f"{prefix}fixed" if r.spread[key] == 0 else name)
                 continue
             counts, _ = np.histogram(e, bins=edges)
+            top = max(top, counts.max())
             ax.stairs(counts, edges, fill=True, alpha=0.3, color=c,
                       label=f"{prefix}bias {_short(r.bias[key])}, sd {_short(r.spread[key])}")
             ax.stairs(counts, edges, color=c, lw=1.0)
         ax.axvline(0.0, color="k", lw=0.8)
+        if round_range and edges is not None:
+            ax.set(xlim=(edges[0], edges[-1]), ylim=(0, round_up(1.05 * max(top, 1))))
         ax.set_xlabel(_error_label(key))
         ax.set_ylabel("trials")
         ax.set_title(LABELS[key])
@@ -1271,7 +1295,7 @@ def plot_error_histograms(axes, results, parameters=("fx", "fy", "ox", "oy", "Tz
 
 
 def plot_study_figure(results, parameters=("fx", "ox", "Tz", "R"), *, title=None, bins=40,
-                      width=15.0, height=4.4):
+                      width=15.0, height=4.4, live=None):
     """One row of error histograms for a few studies, with one legend of methods and numbers.
 
     A light layout (no constrained layout, short legends) so that the notebook 06 widget
@@ -1285,6 +1309,10 @@ def plot_study_figure(results, parameters=("fx", "ox", "Tz", "R"), *, title=None
     bins : int
     width, height : float
         Figure size in inches.
+    live : calibkit.plotting.LiveFigure, optional
+        A widget's figure of ``len(parameters)`` axes, ``width`` x ``height`` inches, to draw
+        into instead of a new one; the histograms then get round ranges
+        (``round_range=True`` of :func:`plot_error_histograms`), which keep its frame.
 
     Returns
     -------
@@ -1295,13 +1323,23 @@ def plot_study_figure(results, parameters=("fx", "ox", "Tz", "R"), *, title=None
     from .plotting import fast_figure
 
     # margins in inches, so that the labels fit whatever the width
-    fig, axes = fast_figure(1, len(parameters), figsize=(width, height), squeeze=False,
-                            margins=(0.7 / width, 1 - 0.15 / width, 0.6 / height,
-                                     1 - (0.75 + 0.17 * len(results)) / height))
+    margins = dict(left=0.7 / width, right=1 - 0.15 / width, bottom=0.6 / height,
+                   top=1 - (0.75 + 0.17 * len(results)) / height)
+    if live is None:
+        fig, axes = fast_figure(1, len(parameters), figsize=(width, height), squeeze=False,
+                                margins=tuple(margins.values()))
+    else:
+        fig, axes = live.figure, np.reshape(live.axes, (1, -1))
+        if axes.shape[1] != len(parameters) or tuple(fig.get_size_inches()) != (width, height):
+            raise ValueError(f"live must have {len(parameters)} axes and size ({width}, "
+                             f"{height}) inches; it has {axes.shape[1]} and "
+                             f"{tuple(fig.get_size_inches().tolist())}")
+        fig.subplots_adjust(**margins)
     fig.subplots_adjust(wspace=0.25)
     # one legend for the whole figure, each method's bias and spread in its entry: much
     # cheaper to draw than a legend per axes
-    plot_error_histograms(axes[0], results, parameters, bins=bins, legend=False)
+    plot_error_histograms(axes[0], results, parameters, bins=bins, legend=False,
+                          round_range=live is not None)
     handles = []
     for i, (name, r) in enumerate(results.items()):
         stats = "; ".join(f"{key} fixed" if r.spread[key] == 0 else

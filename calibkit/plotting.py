@@ -160,6 +160,171 @@ def _show_widget_figures_untrimmed():
         png.type_printers.pop(WidgetFigure, None)
 
 
+class LiveFigure:
+    """A widget's figure that keeps its frame drawn and redraws only what a slider changes.
+
+    Most of a redraw is the frame: axes, ticks, tick labels, axis labels, each a text that Agg
+    renders glyph by glyph.  Between two slider moves it rarely changes, so a ``LiveFigure``
+    keeps a picture of it (matplotlib's *blitting*), and :meth:`show` draws only the content,
+    the artists that the plotting code added since the last show (bars, lines, images, texts,
+    titles, legends), on top of that picture.  The picture is taken again whenever the frame
+    changes: axes limits, scales, positions, axis labels or tick labels.
+
+    A widget callback uses it as it would a fresh figure::
+
+        live = LiveFigure(1, 3, figsize=(10, 3.4))
+
+        def show(dx=0.0):
+            draw_something(live.axes, dx)       # sets limits and labels, adds the data
+            live.show()                          # displays the PNG; the data are taken off
+
+    After a show the content is removed, the titles are emptied, and the colour cycle and
+    autoscaling start again, so that the next call starts from the empty frame; settings of the axes
+    themselves (limits, labels, aspect) stay until they are set again.  The axes are drawn
+    below the content (``set_axisbelow(True)``), as blitting draws them, so the picture equals
+    a full draw of the same figure.  The figure is not known to pyplot: ``plt.show()`` and the
+    inline backend never show it; only :meth:`show` does.
+
+    Parameters are those of :func:`fast_figure`.
+
+    Attributes
+    ----------
+    figure : matplotlib.figure.Figure
+    axes : Axes or ndarray of Axes
+        As ``plt.subplots`` returns them.
+    frames_drawn : int
+        How many times the frame was drawn (once, if the slider never changes it).
+    """
+
+    def __init__(self, nrows=1, ncols=1, figsize=(5.5, 5.0),
+                 margins=(0.13, 0.97, 0.1, 0.92), **kwargs):
+        import matplotlib as mpl
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.ticker import MaxNLocator
+
+        self.figure = Figure(figsize=figsize, dpi=mpl.rcParams["figure.dpi"], layout="none")
+        FigureCanvasAgg(self.figure)
+        self.axes = self.figure.subplots(nrows, ncols, **kwargs)
+        for ax in self.figure.axes:
+            ax.xaxis.set_major_locator(MaxNLocator(6, steps=_TICK_STEPS))
+            ax.yaxis.set_major_locator(MaxNLocator(6, steps=_TICK_STEPS))
+            ax.set_axisbelow(True)
+        left, right, bottom, top = margins
+        self.figure.subplots_adjust(left=left, right=right, bottom=bottom, top=top, wspace=0.3,
+                                    hspace=0.35)
+        self.frames_drawn = 0
+        self._frame = None          # (key, saved region)
+
+    def _content(self):
+        """The artists drawn over the frame, per axes and then the figure's own."""
+        fig = self.figure
+        content = []
+        for ax in fig.axes:
+            frame = {ax.patch, ax.xaxis, ax.yaxis, *ax.spines.values()}
+            content.append((ax, [a for a in ax.get_children() if a not in frame]))
+        content.append((None, [a for a in fig.get_children()
+                               if a is not fig.patch and a not in fig.axes]))
+        return content
+
+    def _drawn_over_frame(self, content):
+        """The content and the spines: Agg's strokes cannot be drawn twice on the same pixels."""
+        return [(ax, artists + ([*ax.spines.values()] if ax is not None else []))
+                for ax, artists in content]
+
+    def _frame_key(self):
+        """Everything the frame's picture depends on."""
+        key = [self.figure.get_size_inches().tolist(), self.figure.dpi]
+        for ax in self.figure.axes:
+            key += [ax.get_position().bounds, ax.axison, ax.get_xlim(), ax.get_ylim(),
+                    ax.get_xscale(), ax.get_yscale(), ax.get_xlabel(), ax.get_ylabel()]
+            for axis in (ax.xaxis, ax.yaxis):
+                locs = axis.get_majorticklocs()
+                key += [tuple(locs), tuple(axis.get_major_formatter().format_ticks(locs))]
+        return key
+
+    def render(self):
+        """The figure as an (height, width, 4) RGBA array (content drawn over the frame)."""
+        canvas = self.figure.canvas
+        over = self._drawn_over_frame(self._content())
+        key = self._frame_key()
+        if self._frame is None or self._frame[0] != key:
+            visible = [(a, a.get_visible()) for _, artists in over for a in artists]
+            for a, _ in visible:
+                a.set_visible(False)
+            canvas.draw()
+            for a, v in visible:
+                a.set_visible(v)
+            self._frame = (key, canvas.copy_from_bbox(self.figure.bbox))
+            self.frames_drawn += 1
+        canvas.restore_region(self._frame[1])
+        renderer = canvas.get_renderer()
+        for ax, artists in over:
+            if ax is not None:
+                ax._update_title_position(renderer)   # as Axes.draw does before drawing
+            for a in sorted(artists, key=lambda a: a.get_zorder()):   # Axes.draw's order
+                a.draw(renderer)
+        return np.asarray(canvas.buffer_rgba())
+
+    def png(self):
+        """The figure as PNG bytes; then the content is removed for the next call."""
+        import io
+
+        from PIL import Image
+
+        rgba = self.render()
+        buffer = io.BytesIO()
+        # compress_level 1, as for WidgetFigure: half the encoding time of PIL's default
+        Image.fromarray(rgba).save(buffer, format="png", compress_level=1)
+        self.clear()
+        return buffer.getvalue()
+
+    def show(self):
+        """Display the figure in the notebook (in a widget's output, if called there)."""
+        from IPython.display import Image, display
+
+        display(Image(data=self.png(), format="png"))
+
+    def clear(self):
+        """Take the content off, empty the titles, restart the colour cycle and autoscaling."""
+        from matplotlib.transforms import Bbox
+
+        titles = set()
+        for ax in self.figure.axes:
+            titles |= {ax.title, ax._left_title, ax._right_title}
+        titles |= {self.figure._suptitle, self.figure._supxlabel, self.figure._supylabel}
+        for ax, artists in self._content():
+            for a in artists:
+                if a in titles:
+                    a.set_text("")
+                else:
+                    a.remove()
+            if ax is not None:
+                ax.containers.clear()
+                ax.dataLim.set(Bbox.null())
+                ax.ignore_existing_data_limits = True
+                ax.set_autoscale_on(True)
+                ax.set_prop_cycle(None)            # the next line is C0 again
+
+
+def round_up(value, steps=(1, 2, 5)):
+    """The smallest ``step x 10^k`` (``k`` an integer) that is at least ``value`` > 0.
+
+    ``steps`` lie in [1, 10).
+
+    A widget's axis range rounded up this way stays the same over many slider moves, so that
+    a :class:`LiveFigure` keeps its frame, and the reader a fixed scale to compare with.
+    """
+    value = float(value)
+    if not (np.isfinite(value) and value > 0):
+        raise ValueError(f"round_up needs a positive finite value; got {value}")
+    exponent = np.floor(np.log10(value))
+    for k in (exponent - 1, exponent):           # k - 1: log10 may round up at a power of ten
+        for step in sorted(steps):
+            if step * 10.0 ** k >= value * (1 - 1e-12):
+                return float(step * 10.0 ** k)
+    return float(10.0 ** (exponent + 1))
+
+
 _SUPERSCRIPTS = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076"
                               "\u2077\u2078\u2079")
 
@@ -679,7 +844,7 @@ def draw_vanishing_triangle(ax, segments, vanishing_points, *, center=None, came
     return estimate
 
 
-def plot_corner_errors(run, window=(110, 410, 170, 420), magnify=300):
+def plot_corner_errors(run, window=(110, 410, 170, 420), magnify=300, live=None):
     """The figure of notebook 09's widget: corner error vectors on the image, and their scatter.
 
     Parameters
@@ -690,15 +855,24 @@ def plot_corner_errors(run, window=(110, 410, 170, 420), magnify=300):
         Part of the image shown (pixels); only the boards' part keeps the redraw fast.
     magnify : float
         Scale of the error vectors drawn on the image.
+    live : LiveFigure, optional
+        A ``LiveFigure(1, 2, figsize=(10, 4.4))`` to draw into (a widget's), instead of a new
+        figure.  The scatter's range is a round number (:func:`round_up`), so that it stays
+        the same over many slider moves.
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle
 
     ok = np.isfinite(run.refined[:, 0])
-    fig, axes = fast_figure(1, 2, figsize=(10, 4.4), margins=(0.07, 0.98, 0.12, 0.9))
+    margins = dict(left=0.07, right=0.98, bottom=0.12, top=0.9)
+    if live is None:
+        fig, axes = fast_figure(1, 2, figsize=(10, 4.4), margins=tuple(margins.values()))
+    else:
+        fig, axes = live.figure, np.ravel(live.axes)
+        fig.subplots_adjust(**margins)
     x0, x1, y0, y1 = window
     axes[0].imshow(run.image[y0:y1 + 1, x0:x1 + 1], cmap="gray", vmin=0, vmax=255,
                    extent=(x0 - 0.5, x1 + 0.5, y1 + 0.5, y0 - 0.5), interpolation="nearest")
@@ -708,8 +882,9 @@ def plot_corner_errors(run, window=(110, 410, 170, 420), magnify=300):
                 ylabel="y (px)", title=f"Corner errors, magnified {magnify:g} times")
     axes[0].grid(False)
     axes[1].plot(*run.errors[ok].T, "o", ms=5)
-    axes[1].add_patch(plt.Circle((0, 0), run.rms, fill=False, ec="r"))
+    axes[1].add_patch(Circle((0, 0), run.rms, fill=False, ec="r"))
     lim = max(0.05, 1.3 * np.abs(run.errors[ok]).max())
+    lim = lim if live is None else round_up(lim)
     axes[1].set(xlim=(-lim, lim), ylim=(-lim, lim), aspect="equal", xlabel="dx (px)",
                 ylabel="dy (px)",
                 title=f"RMS {run.rms:.3f} px (red circle); fx {100 * run.focal_errors['fx']:+.2f} "

@@ -459,16 +459,16 @@ for shift in [(10, 0), (20, 0), (40, 0), (0, 20), (20, 20)]:
 
 # %%
 limits = ck.studies.center_shift_limits(world, image, camera, 40)
+# one figure for every slider move: its axes are drawn once, then only the bars change
+shift_figure = ck.plotting.LiveFigure(1, 3, figsize=(10, 3.4), margins=(0.07, 0.99, 0.1, 0.8))
+shift_figure.figure.subplots_adjust(wspace=0.35)
 
 
 def show_center_shift(dx=20.0, dy=-10.0):
     """Bar chart of the direct method's errors with the centre moved by (dx, dy) px."""
     errors = ck.studies.center_shift_errors(world, image, camera, (dx, dy))
-    fig, axes = ck.plotting.fast_figure(1, 3, figsize=(10, 3.4),   # fixed margins: a fast redraw
-                                        margins=(0.07, 0.99, 0.1, 0.8))
-    fig.subplots_adjust(wspace=0.35)
-    ck.studies.plot_center_shift_bars(axes, errors, (dx, dy), limits)
-    plt.show()
+    ck.studies.plot_center_shift_bars(shift_figure.axes, errors, (dx, dy), limits)
+    shift_figure.show()
 
 
 show_center_shift()

@@ -295,6 +295,9 @@ print(f"RMSE of f_x: 0.1 mm and 0.5 px -> {ex.monte_carlo(camera, world, 'projec
 # a running kernel:
 
 # %%
+study_figure = ck.plotting.LiveFigure(figsize=(8.0, 4.4))   # axes drawn again only on a new range
+
+
 def show_study(pixel_noise=0.5, world_noise=0.1, squares=5, refined=False):
     methods = ["direct (true centre)", "projection"]
     if refined:
@@ -303,11 +306,11 @@ def show_study(pixel_noise=0.5, world_noise=0.1, squares=5, refined=False):
                           methods=methods)
     n_points = 2 * (squares - 1) ** 2
     failed = sum(r.n_failed for r in found.values())
-    ex.plot_study_figure(found, ("fx",), width=8.0,
+    ex.plot_study_figure(found, ("fx",), width=8.0, live=study_figure,
                          title=f"{n_points} control points, {world_noise:g} mm 3D noise, "
                                f"{pixel_noise:g} px image noise, 2000 trials per method"
                                + (f" ({failed} failed)" if failed else ""))
-    plt.show()
+    study_figure.show()
 
 
 show_study()

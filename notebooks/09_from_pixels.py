@@ -553,10 +553,13 @@ plt.show()
 # times. First the same figure once, at blur 1.5 px and noise 5.
 
 # %%
+corner_figure = ck.plotting.LiveFigure(1, 2, figsize=(10, 4.4))   # axes drawn once
+
+
 def show_corner_error(blur=1.5, noise=5.0, seed=0):
     run = corner_error_experiment(image, camera, cube.points, blur, noise, seed=seed)
-    ck.plotting.plot_corner_errors(run)
-    plt.show()
+    ck.plotting.plot_corner_errors(run, live=corner_figure)
+    corner_figure.show()
 
 
 show_corner_error()

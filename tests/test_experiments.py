@@ -63,6 +63,23 @@ def test_add_noise_stack_equals_one_call_per_trial():
         assert np.array_equal(w, W[t]) and np.array_equal(i, I[t])
 
 
+
+def test_add_noise_with_an_int_seed_reuses_its_draws_exactly():
+    # an int seed's standard normals are kept: the same as a fresh generator's, every time
+    W, I = ex.add_noise(WORLD, IMAGE, 0.1, 0.5, 11, trials=6)
+    W2, I2 = ex.add_noise(WORLD, IMAGE, 0.2, 1.0, 11, trials=6)          # the kept draws
+    Wg, Ig = ex.add_noise(WORLD, IMAGE, 0.1, 0.5, np.random.default_rng(11), trials=6)
+    np.testing.assert_array_equal(W, Wg)
+    np.testing.assert_array_equal(I, Ig)
+    np.testing.assert_allclose(W2 - WORLD, 2 * (W - WORLD), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(I2 - IMAGE, 2 * (I - IMAGE), rtol=1e-12, atol=1e-12)
+    W[0, 0, 0] = 1e9                                     # the caller's arrays are its own
+    W3, _ = ex.add_noise(WORLD, IMAGE, 0.1, 0.5, 11, trials=6)
+    np.testing.assert_array_equal(W3, Wg)
+    W4, _ = ex.add_noise(WORLD, IMAGE, 0.1, 0.5, np.int64(11), trials=6)
+    np.testing.assert_array_equal(W4, Wg)
+
+
 def test_add_noise_has_the_requested_standard_deviations():
     W, I = ex.add_noise(WORLD, IMAGE, 0.1, 0.5, 1, trials=4000)
     assert np.std(W - WORLD) == pytest.approx(0.1, rel=0.02)

@@ -254,6 +254,98 @@ def test_widget_figures_are_shown_in_their_own_frame_by_the_inline_backend():
     assert out[1] == "False False"       # no PNG printer for Figure: none for WidgetFigure
 
 
+
+def _bars(live, heights, ylim=(-3, 3), title="a title", ylabel="error (px)"):
+    axes = np.ravel(live.axes)
+    for ax, h in zip(axes, heights, strict=True):
+        ax.bar([0, 1, 2], h, color=["C0", "C1", "C2"])
+        ax.axhline(0.0, color="k", lw=0.6)
+        ax.set(ylim=ylim, ylabel=ylabel, title=title)
+        ax.annotate(f"{h[0]:+.1f}", (0, h[0]), ha="center")
+    live.figure.suptitle(f"heights {heights[0][0]:.2f}")
+
+
+def _full_draw(live):
+    """What a plain draw of the LiveFigure's current state looks like."""
+    live.figure.canvas.draw()
+    return np.asarray(live.figure.canvas.buffer_rgba()).copy()
+
+
+def test_live_figure_shows_what_a_full_draw_shows():
+    live = plotting.LiveFigure(1, 2, figsize=(6, 3))
+    assert live.figure.get_layout_engine() is None
+    for k, h in enumerate([0.5, -1.2, 2.4]):            # same frame, new content each time
+        _bars(live, [[h, 1, -1], [-h, 2, 0.5]])
+        expected = _full_draw(live)
+        shown = live.render().copy()
+        assert shown.shape == expected.shape == (300, 600, 4)
+        np.testing.assert_array_equal(shown, expected, err_msg=f"draw {k}")   # pixel for pixel
+        live.clear()
+    assert live.frames_drawn == 1                       # the frame was drawn once
+
+
+def test_live_figure_redraws_its_frame_only_when_the_frame_changes():
+    from PIL import Image
+    import io
+
+    live = plotting.LiveFigure(1, 2, figsize=(6, 3))
+    _bars(live, [[1, 1, 1], [1, 1, 1]])
+    first = live.png()
+    assert Image.open(io.BytesIO(first)).size == (600, 300)
+    _bars(live, [[2, 1, 1], [1, 1, 1]])
+    live.png()
+    assert live.frames_drawn == 1
+    settings = {}
+    for change in ({"ylim": (-5, 5)}, {"ylabel": "error (mm)"}, {"title": "other"}):
+        settings.update(change)
+        _bars(live, [[2, 1, 1], [1, 1, 1]], **settings)
+        expected = _full_draw(live)
+        shown = live.render().copy()
+        np.testing.assert_array_equal(shown, expected, err_msg=str(change))
+        live.clear()
+    assert live.frames_drawn == 3                       # new limits, new label; not a title
+    _bars(live, [[2, 1, 1], [1, 1, 1]], **settings)
+    live.axes[0].set_xticks([0, 1, 2], ["a", "b", "c"])  # new tick labels: a new frame
+    live.png()
+    assert live.frames_drawn == 4
+
+
+def test_live_figure_starts_every_call_from_the_empty_frame():
+    live = plotting.LiveFigure(figsize=(4, 3))
+    ax = live.axes
+    ax.plot([0, 10], [0, 100])
+    ax.set_title("t")
+    live.figure.legend(["line"])
+    live.png()
+    assert not ax.lines and not ax.get_title() and not live.figure.legends
+    assert not ax.containers
+    line, = ax.plot([0, 1], [0, 1])                     # autoscaled to the new data alone
+    assert ax.get_xlim()[1] < 2 and ax.get_ylim()[1] < 2
+    assert line.get_color() == "C0" or line.get_color() == plt.rcParams[
+        "axes.prop_cycle"].by_key()["color"][0]            # the colour cycle starts again
+    assert plt.get_fignums() == []                      # pyplot never sees the figure
+
+
+def test_live_figure_shows_a_png_in_ipython():
+    import subprocess
+    import sys
+
+    script = ("from IPython.core.interactiveshell import InteractiveShell\n"
+              "InteractiveShell.enable_gui = lambda self, gui=None: None\n"
+              "shell = InteractiveShell.instance()\n"
+              "shell.run_line_magic('matplotlib', 'inline')\n"
+              "from calibkit import plotting\n"
+              "live = plotting.LiveFigure(figsize=(4, 3))\n"
+              "shown = []\n"
+              "shell.display_pub.publish = lambda data, **kw: shown.append(data)\n"
+              "live.axes.plot([0, 1], [0, 1])\n"
+              "live.show()\n"
+              "print(sorted(shown[0]), shown[0]['image/png'][:8] != '')\n")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=120, check=True).stdout
+    assert out.strip() == "['image/png', 'text/plain'] True"
+
+
 def test_power_of_ten_labels_are_plain_text():
     label = plotting.power_of_ten_formatter()
     assert [label(v) for v in (1e-3, 1.0, 10.0, 1e12)] == ["10⁻³", "10⁰", "10¹", "10¹²"]
