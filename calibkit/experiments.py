@@ -1253,6 +1253,8 @@ def plot_error_histograms(axes, results, parameters=("fx", "fy", "ox", "oy", "Tz
     -------
     axes
     """
+    from matplotlib.colors import to_rgba
+
     from .plotting import round_up
 
     if isinstance(results, MonteCarloResult):
@@ -1280,9 +1282,8 @@ def plot_error_histograms(axes, results, parameters=("fx", "fy", "ox", "oy", "Tz
                 continue
             counts, _ = np.histogram(e, bins=edges)
             top = max(top, counts.max())
-            ax.stairs(counts, edges, fill=True, alpha=0.3, color=c,
+            ax.stairs(counts, edges, fill=True, facecolor=to_rgba(c, 0.3), edgecolor=c, lw=1.0,
                       label=f"{prefix}bias {_short(r.bias[key])}, sd {_short(r.spread[key])}")
-            ax.stairs(counts, edges, color=c, lw=1.0)
         ax.axvline(0.0, color="k", lw=0.8)
         if round_range and edges is not None:
             ax.set(xlim=(edges[0], edges[-1]), ylim=(0, round_up(1.05 * max(top, 1))))
@@ -1296,10 +1297,10 @@ def plot_error_histograms(axes, results, parameters=("fx", "fy", "ox", "oy", "Tz
 
 def plot_study_figure(results, parameters=("fx", "ox", "Tz", "R"), *, title=None, bins=40,
                       width=15.0, height=4.4, live=None):
-    """One row of error histograms for a few studies, with one legend of methods and numbers.
+    """One row of error histograms for a few studies, with a line of numbers per method.
 
-    A light layout (no constrained layout, short legends) so that the notebook 06 widget
-    redraws quickly.
+    A light layout (fixed margins, no legend: each method's bias and spread in a line of text
+    in its colour) so that the notebook 06 widget redraws quickly.
 
     Parameters
     ----------
@@ -1318,8 +1319,6 @@ def plot_study_figure(results, parameters=("fx", "ox", "Tz", "R"), *, title=None
     -------
     matplotlib.figure.Figure
     """
-    from matplotlib.patches import Patch
-
     from .plotting import fast_figure
 
     # margins in inches, so that the labels fit whatever the width
@@ -1336,18 +1335,16 @@ def plot_study_figure(results, parameters=("fx", "ox", "Tz", "R"), *, title=None
                              f"{tuple(fig.get_size_inches().tolist())}")
         fig.subplots_adjust(**margins)
     fig.subplots_adjust(wspace=0.25)
-    # one legend for the whole figure, each method's bias and spread in its entry: much
-    # cheaper to draw than a legend per axes
+    # no legend: a line of text per method, in its colour, with its bias and spread, is much
+    # cheaper to draw than a legend per axes, or even one for the figure
     plot_error_histograms(axes[0], results, parameters, bins=bins, legend=False,
                           round_range=live is not None)
-    handles = []
     for i, (name, r) in enumerate(results.items()):
         stats = "; ".join(f"{key} fixed" if r.spread[key] == 0 else
                           f"{key} bias {_short(r.bias[key])}, sd {_short(r.spread[key])}"
                           for key in parameters)
-        handles.append(Patch(color=method_color(name, i), alpha=0.6, label=f"{name} ({stats})"))
-    fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.1 / width, 1 - 0.3 / height),
-               ncols=1, fontsize=8.5, frameon=False)
+        fig.text(0.1 / width, 1 - (0.35 + 0.17 * i) / height, f"\u25a0 {name} ({stats})",
+                 color=method_color(name, i), fontsize=8.5, va="top")
     if title:
         fig.suptitle(title, x=0.1 / width, y=1 - 0.05 / height, ha="left", va="top",
                      fontsize=11)

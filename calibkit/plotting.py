@@ -168,7 +168,9 @@ class LiveFigure:
     keeps a picture of it (matplotlib's *blitting*), and :meth:`show` draws only the content,
     the artists that the plotting code added since the last show (bars, lines, images, texts,
     titles, legends), on top of that picture.  The picture is taken again whenever the frame
-    changes: axes limits, scales, positions, axis labels or tick labels.
+    changes: axes limits, scales, positions, axis labels or tick labels.  The last
+    :attr:`KEPT_FRAMES` pictures are kept, so that a slider moved back and forth between
+    two ranges does not draw the frame at every move.
 
     A widget callback uses it as it would a fresh figure::
 
@@ -196,6 +198,9 @@ class LiveFigure:
         How many times the frame was drawn (once, if the slider never changes it).
     """
 
+    #: Frame pictures kept (each ``width x height x 4`` bytes).
+    KEPT_FRAMES = 8
+
     def __init__(self, nrows=1, ncols=1, figsize=(5.5, 5.0),
                  margins=(0.13, 0.97, 0.1, 0.92), **kwargs):
         import matplotlib as mpl
@@ -213,7 +218,7 @@ class LiveFigure:
         self.figure.subplots_adjust(left=left, right=right, bottom=bottom, top=top, wspace=0.3,
                                     hspace=0.35)
         self.frames_drawn = 0
-        self._frame = None          # (key, saved region)
+        self._frames = {}           # frame key -> saved region, oldest first
 
     def _content(self):
         """The artists drawn over the frame, per axes and then the figure's own."""
@@ -233,30 +238,34 @@ class LiveFigure:
 
     def _frame_key(self):
         """Everything the frame's picture depends on."""
-        key = [self.figure.get_size_inches().tolist(), self.figure.dpi]
+        key = [tuple(self.figure.get_size_inches()), self.figure.dpi]
         for ax in self.figure.axes:
             key += [ax.get_position().bounds, ax.axison, ax.get_xlim(), ax.get_ylim(),
                     ax.get_xscale(), ax.get_yscale(), ax.get_xlabel(), ax.get_ylabel()]
             for axis in (ax.xaxis, ax.yaxis):
                 locs = axis.get_majorticklocs()
                 key += [tuple(locs), tuple(axis.get_major_formatter().format_ticks(locs))]
-        return key
+        return tuple(key)
 
     def render(self):
         """The figure as an (height, width, 4) RGBA array (content drawn over the frame)."""
         canvas = self.figure.canvas
         over = self._drawn_over_frame(self._content())
         key = self._frame_key()
-        if self._frame is None or self._frame[0] != key:
+        if key in self._frames:
+            self._frames[key] = self._frames.pop(key)      # now the newest
+        else:
             visible = [(a, a.get_visible()) for _, artists in over for a in artists]
             for a, _ in visible:
                 a.set_visible(False)
             canvas.draw()
             for a, v in visible:
                 a.set_visible(v)
-            self._frame = (key, canvas.copy_from_bbox(self.figure.bbox))
+            self._frames[key] = canvas.copy_from_bbox(self.figure.bbox)
             self.frames_drawn += 1
-        canvas.restore_region(self._frame[1])
+            while len(self._frames) > self.KEPT_FRAMES:
+                del self._frames[next(iter(self._frames))]
+        canvas.restore_region(self._frames[key])
         renderer = canvas.get_renderer()
         for ax, artists in over:
             if ax is not None:

@@ -361,6 +361,19 @@ def image_view_limits(points, frame=(512.0, 512.0), pad=0.08, max_extent=None, c
     return (lo[0] - m, hi[0] + m), (hi[1] + m, lo[1] - m)
 
 
+def _round_square_view(xlim, ylim):
+    """A square view with a round side and corner that contains ``xlim`` x ``ylim``."""
+    from .plotting import round_up
+
+    (x0, x1), (y1, y0) = xlim, ylim            # ylim runs from the bottom of the screen up
+    side = round_up(max(x1 - x0, y1 - y0), steps=(1, 1.5, 2, 3, 5, 7.5))
+    step = side / 10
+    corner = np.floor(np.array([x0 + x1 - side, y0 + y1 - side]) / 2 / step) * step
+    if corner[0] + side < x1 or corner[1] + side < y1:   # the floor moved it too far
+        side += step
+    return (corner[0], corner[0] + side), (corner[1] + side, corner[1])
+
+
 def _frame(ax, frame, aspect_ratio=1.0, label="image frame"):
     w, h = (float(v) for v in frame)
     a = float(aspect_ratio)
@@ -784,7 +797,8 @@ def plot_tilt_sweep(ax, sweep, current=None):
     return ax
 
 
-def plot_tilted_view(ax, view, frame=(512.0, 512.0), max_extent=6000.0, sweep=None):
+def plot_tilted_view(ax, view, frame=(512.0, 512.0), max_extent=6000.0, sweep=None,
+                     round_limits=False):
     r"""The vanishing triangle of a :func:`tilted_view` with the true and estimated centre.
 
     Drawn in square-pixel coordinates :math:`(x_{im}, \alpha y_{im})` (see
@@ -803,6 +817,11 @@ def plot_tilted_view(ax, view, frame=(512.0, 512.0), max_extent=6000.0, sweep=No
     sweep : dict, optional
         A :func:`tilt_sweep`; its median error at the view's tilt (interpolated) is added to
         the title, so one noisy draw is seen against the typical one.
+    round_limits : bool
+        Widen the square view to a round side (1, 1.5, 2, 3, 5 or 7.5 times a power of ten)
+        with its corner on a tenth of it: the limits then stay the same over several slider
+        moves, which lets a :class:`calibkit.plotting.LiveFigure` keep its frame (one new
+        frame in about seven moves of the notebook 04 widget).
 
     Returns
     -------
@@ -824,6 +843,8 @@ def plot_tilted_view(ax, view, frame=(512.0, 512.0), max_extent=6000.0, sweep=No
     c = _stretch(cam.center, a)
     xlim, ylim = image_view_limits(np.vstack([V, c]), (frame[0], a * frame[1]),
                                    max_extent=max_extent, center=c, square=True)
+    if round_limits:
+        xlim, ylim = _round_square_view(xlim, ylim)
     plot_orthocenter_triangle(ax, view["vanishing_points"], center=cam.center, aspect_ratio=a,
                               frame=frame, limits=(xlim, ylim), legend=False, plain=True)
     names = [f"{_VNAMES[i]} at ({p[0]:.0f}, {p[1]:.0f}) px"

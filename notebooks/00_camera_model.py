@@ -405,10 +405,12 @@ plt.show()
 
 
 # %% tags=["nbval-ignore-output"]
+pose_figure = ck.plotting.LiveFigure(figsize=(5.5, 5.5))   # axes drawn once: a fast redraw
+
+
 def pose_widget(distance=4400.0, tilt=30.0, azimuth=40.0, pan=0.0, pitch=0.0, roll=0.0):
-    fig, ax = ck.plotting.fast_figure(figsize=(5.5, 5.5))    # fixed margins: a fast redraw
-    show_pose(ax, distance, tilt, azimuth, pan, pitch, roll)
-    plt.show()
+    show_pose(pose_figure.axes, distance, tilt, azimuth, pan, pitch, roll)
+    pose_figure.show()
 
 
 def slider(value, lo, hi, step, text):

@@ -372,17 +372,21 @@ plt.show()
 # Now the widget:
 
 # %% tags=["nbval-ignore-output"]
+spectrum_figure = ck.plotting.LiveFigure(figsize=(6.5, 4.2), margins=(0.13, 0.97, 0.12, 0.86))
+
+
 def spectrum_widget(n_points=32, coplanar=False, noise=0.5, seed=0):
     spec = ck.widgets.direct_spectrum(n_points, coplanar, noise, seed)
-    fig, ax = ck.plotting.fast_figure(figsize=(6.5, 4.2), margins=(0.13, 0.97, 0.12, 0.86))
+    ax = spectrum_figure.axes            # its axes are drawn again only for a new range
     ck.plotting.plot_singular_values(ax, spec.singular_values, annotate=True, plain_ticks=True)
     s = spec.singular_values
-    ax.set_ylim(1e-17 * s[0], 10 * s[0])      # from sigma_1 down to rounding noise
+    top = 10.0 ** np.ceil(np.log10(10 * s[0]))  # whole decades, from above sigma_1 ...
+    ax.set_ylim(1e-19 * top, top)               # ... down past rounding noise (1e-16 sigma_1)
     gap = f"σ8/σ7 = {s[7] / s[6]:.2e}" if s[6] > 0 else "σ7 = 0"
     ax.set_title(f"{len(spec.world)} points{' (coplanar)' if coplanar else ''}, "
                  f"noise {noise:g} px: rank {spec.rank}, {gap}"
                  + (f"\n{spec.note}" if spec.note else ""), fontsize=10)
-    plt.show()
+    spectrum_figure.show()
 
 
 spectrum_ui = widgets.interact(spectrum_widget,

@@ -501,12 +501,15 @@ plt.show()
 # as you approach 0°, and $v_1$, $v_2$ as you approach 90°. Here it is first at a tilt of 2°.
 
 # %%
+tilt_figure = ck.plotting.LiveFigure(figsize=(6.5, 5.2), margins=(0.14, 0.97, 0.1, 0.87))
+
+
 def show_tilt(tilt=2.0):
     """The noisy vanishing triangle at one tilt, with its centre error."""
     view = ck.studies.tilted_view(tilt, noise_px=0.5, seed=1)
-    fig, ax = ck.plotting.fast_figure(figsize=(6.5, 5.2), margins=(0.14, 0.97, 0.1, 0.87))
-    ck.studies.plot_tilted_view(ax, view, sweep=sweep)
-    plt.show()
+    # round limits: the axes are drawn again only every few moves, the triangle every time
+    ck.studies.plot_tilted_view(tilt_figure.axes, view, sweep=sweep, round_limits=True)
+    tilt_figure.show()
 
 
 show_tilt()

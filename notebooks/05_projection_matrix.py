@@ -260,14 +260,16 @@ plt.show()
 unit_names = list(ex.UNITS_OF_LENGTH)
 
 
+condition_figure = ck.plotting.LiveFigure(figsize=(7.5, 4.5), margins=(0.12, 0.97, 0.12, 0.9))
+
+
 def show_condition(unit="mm"):
     mm = ex.UNITS_OF_LENGTH[unit]
     now = ex.condition_vs_units(world, image, [1.0 / mm])
-    fig, ax = ck.plotting.fast_figure(figsize=(7.5, 4.5), margins=(0.12, 0.97, 0.12, 0.9))
-    ex.plot_condition_vs_units(ax, curve, current=1.0 / mm,
+    ex.plot_condition_vs_units(condition_figure.axes, curve, current=1.0 / mm,   # axes drawn once
                                title=f"World in {unit}: raw {now['raw'][0]:.3g}, "
                                      f"normalised {now['normalized'][0]:.3g}")
-    plt.show()
+    condition_figure.show()
 
 
 unit_slider = widgets.SelectionSlider(options=unit_names, value="mm", description="world unit",

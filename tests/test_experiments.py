@@ -361,6 +361,49 @@ def test_condition_vs_units():
 # ------------------------------------------------------------------------------ the figures
 
 
+
+def test_plot_study_figure_names_each_method_with_its_numbers():
+    from calibkit.plotting import LiveFigure
+
+    studies = ex.cube_study(trials=200, seed=0, methods=("direct (true centre)", "projection"))
+    fig = ex.plot_study_figure(studies, ("fx", "ox"), width=8.0, title="a study")
+    lines = [t for t in fig.texts if t is not fig._suptitle]
+    texts = [t.get_text() for t in lines]
+    assert fig._suptitle.get_text() == "a study" and not fig.legends
+    assert texts[0].startswith("\u25a0 direct (true centre) (fx bias ")
+    assert "ox fixed" in texts[0]                          # the direct method is given it
+    sd = ex._short(studies["projection"].spread["fx"])
+    assert texts[1].startswith("\u25a0 projection (fx bias ") and f"sd {sd}" in texts[1]
+    assert [t.get_color() for t in lines] == [ex.method_color(n, i)
+                                              for i, n in enumerate(studies)]
+    # into a LiveFigure: round ranges, so that the frame stays over slider moves
+    live = LiveFigure(figsize=(8.0, 4.4))
+    ex.plot_study_figure(studies, ("fx",), width=8.0, live=live)
+    lo, hi = live.axes.get_xlim()
+    assert lo == -hi and ck.plotting.round_up(hi) == hi
+    top = live.axes.get_ylim()[1]
+    assert ck.plotting.round_up(top) == top
+    live.png()
+    with pytest.raises(ValueError, match=re.escape("live must have 2 axes and size (8.0, 4.4) "
+                                                   "inches; it has 1 and (8.0, 4.4)")):
+        ex.plot_study_figure(studies, ("fx", "ox"), width=8.0, live=live)
+
+
+def test_round_range_histograms_cover_the_errors_with_round_limits():
+    fig, axes = plt.subplots(1, 2)
+    studies = ex.cube_study(trials=300, seed=1, methods=("projection",))
+    ex.plot_error_histograms(axes, studies, ("fx", "Tz"), round_range=True)
+    for ax, key in zip(axes, ("fx", "Tz"), strict=True):
+        e = studies["projection"].errors()[key]
+        lo, hi = ax.get_xlim()
+        assert lo == -hi and ck.plotting.round_up(hi) == hi
+        inside = np.mean((e >= lo) & (e <= hi))
+        assert inside >= 0.99                                 # the central 99 % at least
+        assert hi < 2.5 * np.percentile(np.abs(e), 99.5) * 1.0001
+        patch = ax.patches[0]
+        assert patch.get_facecolor()[3] == pytest.approx(0.3) and patch.get_edgecolor()[3] == 1
+
+
 def test_plots_draw_labelled_axes():
     fig, axes = plt.subplots(2, 3)
     studies = ex.cube_study(trials=100, seed=0)

@@ -285,8 +285,9 @@ def test_live_figure_shows_what_a_full_draw_shows():
 
 
 def test_live_figure_redraws_its_frame_only_when_the_frame_changes():
-    from PIL import Image
     import io
+
+    from PIL import Image
 
     live = plotting.LiveFigure(1, 2, figsize=(6, 3))
     _bars(live, [[1, 1, 1], [1, 1, 1]])
@@ -308,6 +309,16 @@ def test_live_figure_redraws_its_frame_only_when_the_frame_changes():
     live.axes[0].set_xticks([0, 1, 2], ["a", "b", "c"])  # new tick labels: a new frame
     live.png()
     assert live.frames_drawn == 4
+    for ylim in [(-3, 3), (-5, 5)] * 3:                 # back and forth: kept frames
+        _bars(live, [[2, 1, 1], [1, 1, 1]], ylim=ylim)
+        expected = _full_draw(live)
+        np.testing.assert_array_equal(live.render(), expected, err_msg=str(ylim))
+        live.clear()
+    assert live.frames_drawn == 6        # two new ones (the a, b, c ticks stay), then kept
+    for k in range(live.KEPT_FRAMES + 2):               # no more than KEPT_FRAMES are kept
+        _bars(live, [[2, 1, 1], [1, 1, 1]], ylim=(-10 - k, 10 + k))
+        live.png()
+    assert len(live._frames) == live.KEPT_FRAMES
 
 
 def test_live_figure_starts_every_call_from_the_empty_frame():
@@ -344,6 +355,17 @@ def test_live_figure_shows_a_png_in_ipython():
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                          timeout=120, check=True).stdout
     assert out.strip() == "['image/png', 'text/plain'] True"
+
+
+
+def test_round_up_to_one_two_five():
+    assert [plotting.round_up(v) for v in (0.05, 0.051, 0.12, 0.3, 999.9, 1000, 1001, 7)] == \
+        [0.05, 0.1, 0.2, 0.5, 1000.0, 1000.0, 2000.0, 10.0]
+    assert plotting.round_up(3.1e-7) == pytest.approx(5e-7)
+    assert plotting.round_up(1.6, steps=(1, 1.5, 2, 3, 5, 7.5)) == 2.0
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="round_up needs a positive finite value; got"):
+            plotting.round_up(bad)
 
 
 def test_power_of_ten_labels_are_plain_text():
@@ -395,4 +417,12 @@ def test_plot_corner_errors_draws_the_widget_figure(camera, cube):
     assert left.get_title() == "Corner errors, magnified 300 times"
     assert right.get_title().startswith(f"RMS {run.rms:.3f} px (red circle); fx ")
     assert fig.get_layout_engine() is None      # fixed margins, for a fast redraw
+    lim = right.get_xlim()[1]
     plt.close(fig)
+    live = plotting.LiveFigure(1, 2, figsize=(10, 4.4))
+    assert plotting.plot_corner_errors(run, live=live) is live.figure
+    right = live.axes[1]
+    assert right.get_xlim()[1] == plotting.round_up(lim) >= lim     # a round range
+    assert right.get_title().startswith(f"RMS {run.rms:.3f} px")
+    expected = _full_draw(live)
+    np.testing.assert_array_equal(live.render(), expected)

@@ -291,6 +291,31 @@ def test_plot_tilted_view_and_sweep(tilt):
     assert "no triangle" in ax.get_title()
 
 
+
+def test_plot_tilted_view_round_limits_contain_the_exact_ones():
+    from calibkit.plotting import round_up
+
+    changes, last = 0, None
+    for tilt in np.arange(20.0, 40.01, 0.5):
+        view = studies.tilted_view(tilt, noise_px=0.5, seed=1)
+        fig, (a, b) = plt.subplots(1, 2)
+        studies.plot_tilted_view(a, view)
+        studies.plot_tilted_view(b, view, round_limits=True)
+        (x0, x1), (y1, y0) = a.get_xlim(), a.get_ylim()
+        (u0, u1), (v1, v0) = b.get_xlim(), b.get_ylim()
+        assert u0 <= x0 and u1 >= x1 and v0 <= y0 and v1 >= y1      # contains the exact view
+        side = u1 - u0
+        assert v1 - v0 == pytest.approx(side)                         # still square
+        assert side < 1.85 * max(x1 - x0, y1 - y0)       # steps of 1.67 at most, + a tenth
+        steps = (1, 1.5, 2, 3, 5, 7.5)
+        assert round_up(side, steps) == pytest.approx(side) or \
+            round_up(side / 1.1, steps) == pytest.approx(side / 1.1)   # round, or + a tenth
+        changes += (u0, u1, v0, v1) != last
+        last = (u0, u1, v0, v1)
+        plt.close(fig)
+    assert changes <= 10                              # 41 moves of half a degree
+
+
 def test_plot_refinement_history_and_aspect_sweep(chapter):
     camera, cube, world, image = chapter
     vps = studies.camera_vanishing_points(camera, cube)
