@@ -1319,14 +1319,15 @@ def plot_study_figure(results, parameters=("fx", "ox", "Tz", "R"), *, title=None
     -------
     matplotlib.figure.Figure
     """
-    from .plotting import fast_figure
+    import matplotlib.pyplot as plt
 
     # margins in inches, so that the labels fit whatever the width
     margins = dict(left=0.7 / width, right=1 - 0.15 / width, bottom=0.6 / height,
                    top=1 - (0.75 + 0.17 * len(results)) / height)
     if live is None:
-        fig, axes = fast_figure(1, len(parameters), figsize=(width, height), squeeze=False,
-                                margins=tuple(margins.values()))
+        fig, axes = plt.subplots(1, len(parameters), figsize=(width, height), squeeze=False,
+                                 layout="none")
+        fig.subplots_adjust(**margins)
     else:
         fig, axes = live.figure, np.reshape(live.axes, (1, -1))
         if axes.shape[1] != len(parameters) or tuple(fig.get_size_inches()) != (width, height):

@@ -7,6 +7,7 @@ Figure 7), image line segments (:func:`draw_segments`, Figure 3) and singular va
 
 Every function draws into a matplotlib ``Axes`` that the caller made and returns it, so a
 notebook decides the layout and ends the cell with ``plt.show()``.  Nothing here prints.
+A widget draws into a :class:`LiveFigure` instead, which redraws only what a slider changes.
 
 Conventions
 -----------
@@ -84,93 +85,29 @@ def use_style():
     mpl.rcParams["axes.prop_cycle"] = cycler(color=_CYCLE)
 
 
-def fast_figure(nrows=1, ncols=1, figsize=(5.5, 5.0), margins=(0.13, 0.97, 0.1, 0.92),
-                **kwargs):
-    """``plt.subplots`` for widget callbacks: fixed margins, few ticks, and one draw when shown.
-
-    Three things cost a widget a good part of its 0.2 s budget, and all are cut down here:
-
-    - constrained layout measures every text label before each draw; fixed ``margins =
-      (left, right, bottom, top)``, in figure fractions, cost nothing;
-    - the inline backend saves every figure with ``bbox_inches="tight"``, which draws it once
-      to measure and once more to save; the figure made here is a :class:`WidgetFigure`,
-      which a notebook shows in its fixed frame with a single draw, so the margins must leave
-      room for every label;
-    - every tick is a handful of artists made afresh at each draw: linear axes get at most
-      seven, at the usual round steps (a log scale brings its own locator).
-
-    Extra keywords go to ``plt.subplots``.
-
-    Returns
-    -------
-    fig, axes
-    """
-    import matplotlib.pyplot as plt
-    from matplotlib.ticker import MaxNLocator
-
-    _show_widget_figures_untrimmed()
-    fig, axes = plt.subplots(nrows, ncols, figsize=figsize, layout="none",
-                             FigureClass=WidgetFigure, **kwargs)
-    for ax in np.ravel(axes):
-        ax.xaxis.set_major_locator(MaxNLocator(6, steps=_TICK_STEPS))
-        ax.yaxis.set_major_locator(MaxNLocator(6, steps=_TICK_STEPS))
-    left, right, bottom, top = margins
-    fig.subplots_adjust(left=left, right=right, bottom=bottom, top=top, wspace=0.3,
-                        hspace=0.35)
-    return fig, axes
-
-
-#: Tick spacings of :func:`fast_figure`'s axes, times a power of ten (matplotlib's automatic ones).
+#: Tick spacings of a :class:`LiveFigure`'s linear axes, times a power of ten (matplotlib's own).
 _TICK_STEPS = [1, 2, 2.5, 5, 10]
-
-
-class WidgetFigure(Figure):
-    """A figure that IPython shows in its own frame, not trimmed to a tight bounding box.
-
-    Made by :func:`fast_figure`; otherwise a plain ``matplotlib.figure.Figure``.
-    """
-
-
-def _show_widget_figures_untrimmed():
-    """Give :class:`WidgetFigure` IPython's PNG printer for figures, minus the tight bbox.
-
-    The inline backend registers ``print_figure(fig, "png", bbox_inches="tight", ...)`` (or
-    its retina variant) for ``Figure``; the same printer with ``bbox_inches=None`` is
-    registered for the subclass.  Outside IPython, or when the backend shows no PNG, this does
-    nothing (and takes back an earlier registration).
-    """
-    import functools
-    import sys
-
-    if "IPython" not in sys.modules:
-        return
-    from IPython import get_ipython
-
-    shell = get_ipython()
-    if shell is None or not hasattr(shell, "display_formatter"):
-        return
-    png = shell.display_formatter.formatters["image/png"]
-    printer = png.type_printers.get(Figure)
-    if isinstance(printer, functools.partial):
-        # compress_level 1 instead of PIL's 6: half the encoding time, 5-15 % more bytes
-        png.for_type(WidgetFigure, functools.partial(
-            printer.func, *printer.args, **{**printer.keywords, "bbox_inches": None,
-                                            "pil_kwargs": {"compress_level": 1}}))
-    else:
-        png.type_printers.pop(WidgetFigure, None)
 
 
 class LiveFigure:
     """A widget's figure that keeps its frame drawn and redraws only what a slider changes.
 
-    Most of a redraw is the frame: axes, ticks, tick labels, axis labels, each a text that Agg
-    renders glyph by glyph.  Between two slider moves it rarely changes, so a ``LiveFigure``
-    keeps a picture of it (matplotlib's *blitting*), and :meth:`show` draws only the content,
-    the artists that the plotting code added since the last show (bars, lines, images, texts,
-    titles, legends), on top of that picture.  The picture is taken again whenever the frame
-    changes: axes limits, scales, positions, axis labels or tick labels.  The last
-    :attr:`KEPT_FRAMES` pictures are kept, so that a slider moved back and forth between
-    two ranges does not draw the frame at every move.
+    A slider move has 0.2 s for everything, and a plain matplotlib figure spends most of it
+    on things that do not change:
+
+    - the frame: axes, ticks, tick labels, axis labels, each a text that Agg renders glyph
+      by glyph.  A ``LiveFigure`` keeps a picture of it (matplotlib's *blitting*), and
+      :meth:`show` draws only the content, the artists that the plotting code added since the
+      last show (bars, lines, images, texts, titles, legends), on top of that picture.  The
+      picture is taken again whenever the frame changes: axes limits, scales, positions,
+      axis labels or tick labels.  The last :attr:`KEPT_FRAMES` pictures are kept, so that a
+      slider moved back and forth between two ranges does not draw the frame at every move;
+    - the layout: constrained layout measures every label before each draw, and the inline
+      backend saves figures with ``bbox_inches="tight"``, which draws them twice.  Here the
+      margins are fixed (``margins = (left, right, bottom, top)`` in figure fractions, which
+      must leave room for every label) and the PNG is the figure's own frame;
+    - ticks: linear axes get at most seven, at the usual round steps (a log scale brings its
+      own locator).
 
     A widget callback uses it as it would a fresh figure::
 
@@ -181,13 +118,23 @@ class LiveFigure:
             live.show()                          # displays the PNG; the data are taken off
 
     After a show the content is removed, the titles are emptied, and the colour cycle and
-    autoscaling start again, so that the next call starts from the empty frame; settings of the axes
-    themselves (limits, labels, aspect) stay until they are set again.  The axes are drawn
-    below the content (``set_axisbelow(True)``), as blitting draws them, so the picture equals
-    a full draw of the same figure.  The figure is not known to pyplot: ``plt.show()`` and the
-    inline backend never show it; only :meth:`show` does.
+    autoscaling start again, so that the next call starts from the empty frame; settings of
+    the axes themselves (limits, labels, aspect) stay until they are set again.  The axes are
+    drawn below the content (``set_axisbelow(True)``), as blitting draws them, so the picture
+    equals a full draw of the same figure.  The figure is not known to pyplot: ``plt.show()``
+    and the inline backend never show it; only :meth:`show` does.
 
-    Parameters are those of :func:`fast_figure`.
+    Parameters
+    ----------
+    nrows, ncols : int
+        The grid of axes, as for ``plt.subplots``.
+    figsize : (float, float)
+        Inches; the PNG is ``figsize x rcParams["figure.dpi"]`` pixels.
+    margins : (left, right, bottom, top)
+        Figure fractions of the subplot area (``wspace``, ``hspace`` are 0.3 and 0.35; change
+        them with ``live.figure.subplots_adjust``).
+    **kwargs
+        To ``Figure.subplots`` (``squeeze``, ``sharex``, ...).
 
     Attributes
     ----------
@@ -878,7 +825,10 @@ def plot_corner_errors(run, window=(110, 410, 170, 420), magnify=300, live=None)
     ok = np.isfinite(run.refined[:, 0])
     margins = dict(left=0.07, right=0.98, bottom=0.12, top=0.9)
     if live is None:
-        fig, axes = fast_figure(1, 2, figsize=(10, 4.4), margins=tuple(margins.values()))
+        import matplotlib.pyplot as plt
+
+        fig, axes = plt.subplots(1, 2, figsize=(10, 4.4), layout="none")
+        fig.subplots_adjust(**margins)
     else:
         fig, axes = live.figure, np.ravel(live.axes)
         fig.subplots_adjust(**margins)

@@ -403,9 +403,13 @@ show_pose(axes[0])
 show_pose(axes[1], distance=700.0)
 plt.show()
 
+# %% [markdown]
+# The widget draws into a `ck.plotting.LiveFigure`, as every widget of the course does: a figure
+# whose axes, ticks and labels are drawn once and kept, so that a slider move redraws only the
+# cube and the picture follows the slider at once.
 
 # %% tags=["nbval-ignore-output"]
-pose_figure = ck.plotting.LiveFigure(figsize=(5.5, 5.5))   # axes drawn once: a fast redraw
+pose_figure = ck.plotting.LiveFigure(figsize=(5.5, 5.5))   # axes drawn once, then the cube
 
 
 def pose_widget(distance=4400.0, tilt=30.0, azimuth=40.0, pan=0.0, pitch=0.0, roll=0.0):

@@ -237,12 +237,13 @@ for log_eps in (-8, -4, -1):
 # small perturbations hardly matter there.
 
 # %% tags=["nbval-ignore-output"]
+# axes drawn once, then only the spectrum at each move
 spectrum_figure = ck.plotting.LiveFigure(figsize=(6, 4), margins=(0.14, 0.9, 0.13, 0.88))
 
 
 def spectrum_widget(log10_eps=-6.0, matrix="singular"):
     spec = ck.widgets.perturbed_spectrum(log10_eps, matrix)
-    ax = spectrum_figure.axes            # its axes are drawn once, then only the spectrum
+    ax = spectrum_figure.axes
     ck.plotting.plot_singular_values(ax, spec.singular_values, annotate=True, plain_ticks=True)
     ax.set_ylim(1e-17, 1e2)
     ax.set_title(rf"{matrix} + $10^{{{log10_eps:.1f}}}$ E: C = {spec.condition_number:.2e}, "

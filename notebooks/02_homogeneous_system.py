@@ -372,12 +372,13 @@ plt.show()
 # Now the widget:
 
 # %% tags=["nbval-ignore-output"]
+# axes drawn again only for a new range, the spectrum at each move
 spectrum_figure = ck.plotting.LiveFigure(figsize=(6.5, 4.2), margins=(0.13, 0.97, 0.12, 0.86))
 
 
 def spectrum_widget(n_points=32, coplanar=False, noise=0.5, seed=0):
     spec = ck.widgets.direct_spectrum(n_points, coplanar, noise, seed)
-    ax = spectrum_figure.axes            # its axes are drawn again only for a new range
+    ax = spectrum_figure.axes
     ck.plotting.plot_singular_values(ax, spec.singular_values, annotate=True, plain_ticks=True)
     s = spec.singular_values
     top = 10.0 ** np.ceil(np.log10(10 * s[0]))  # whole decades, from above sigma_1 ...

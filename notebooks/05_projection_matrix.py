@@ -260,13 +260,14 @@ plt.show()
 unit_names = list(ex.UNITS_OF_LENGTH)
 
 
+# axes drawn once, then only the curves and the current unit at each move
 condition_figure = ck.plotting.LiveFigure(figsize=(7.5, 4.5), margins=(0.12, 0.97, 0.12, 0.9))
 
 
 def show_condition(unit="mm"):
     mm = ex.UNITS_OF_LENGTH[unit]
     now = ex.condition_vs_units(world, image, [1.0 / mm])
-    ex.plot_condition_vs_units(condition_figure.axes, curve, current=1.0 / mm,   # axes drawn once
+    ex.plot_condition_vs_units(condition_figure.axes, curve, current=1.0 / mm,
                                title=f"World in {unit}: raw {now['raw'][0]:.3g}, "
                                      f"normalised {now['normalized'][0]:.3g}")
     condition_figure.show()

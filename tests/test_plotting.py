@@ -188,12 +188,14 @@ def test_plot_singular_values_rejects_bad_input(s, message):
         plotting.plot_singular_values(ax, s)
 
 
-def test_fast_figure_has_no_layout_engine():
-    fig, ax = plotting.fast_figure(figsize=(4, 3))
+def test_live_figure_has_fixed_margins_and_few_round_ticks():
+    live = plotting.LiveFigure(figsize=(4, 3), margins=(0.2, 0.9, 0.15, 0.85))
+    fig, ax = live.figure, live.axes
     assert fig.get_layout_engine() is None
     assert tuple(fig.get_size_inches()) == (4.0, 3.0)
-    assert isinstance(fig, plotting.WidgetFigure)
+    np.testing.assert_allclose(ax.get_position().extents, [0.2, 0.15, 0.9, 0.85])
     ax.set(xlim=(0, 512), ylim=(-0.083, 0.083))
+
     def shown(ticks, lo, hi):
         return [t for t in ticks if lo <= t <= hi]
 
@@ -201,58 +203,6 @@ def test_fast_figure_has_no_layout_engine():
     assert len(shown(ax.get_yticks(), -0.083, 0.083)) <= 7
     ax.set_xscale("log")                                              # a log axis: its own
     assert type(ax.xaxis.get_major_locator()).__name__ == "LogLocator"
-    plt.close(fig)
-
-
-_INLINE_SCRIPT = """
-import base64, io
-from IPython.core.interactiveshell import InteractiveShell
-from PIL import Image
-InteractiveShell.enable_gui = lambda self, gui=None: None      # no event loop needed
-shell = InteractiveShell.instance()
-shell.run_line_magic("matplotlib", "inline")
-import matplotlib.pyplot as plt
-from calibkit import plotting
-plotting.use_style()
-
-def png_size(fig):
-    data, _ = shell.display_formatter.format(fig)
-    png = data["image/png"]                        # base64 text, as a kernel sends it
-    return Image.open(io.BytesIO(base64.b64decode(png))).size
-
-def draw(fig, ax):
-    ax.plot([0, 1], [0, 1])
-    ax.set_title("a title")
-    ax.text(1.4, 0.5, "far outside the axes")     # only a tight bounding box reaches it
-
-fig, ax = plotting.fast_figure(figsize=(4, 3))
-draw(fig, ax)
-plain, ax2 = plt.subplots(figsize=(4, 3), layout="none")
-draw(plain, ax2)
-print(png_size(fig), png_size(plain))
-from matplotlib_inline.backend_inline import set_matplotlib_formats
-set_matplotlib_formats("svg")                   # the notebook asks for SVG figures, no PNG
-plotting.fast_figure()
-from matplotlib.figure import Figure
-png = shell.display_formatter.formatters["image/png"]
-print(Figure in png.type_printers, plotting.WidgetFigure in png.type_printers)
-"""
-
-
-def test_widget_figures_are_shown_in_their_own_frame_by_the_inline_backend():
-    # IPython's inline backend saves figures with bbox_inches="tight" (a second draw); a
-    # WidgetFigure gets the same printer without it, so its PNG is exactly figsize x dpi
-    import subprocess
-    import sys
-
-    out = subprocess.run([sys.executable, "-c", _INLINE_SCRIPT], capture_output=True,
-                         text=True, timeout=120, check=True).stdout.split("\n")
-    widget, plain = (tuple(int(v) for v in part.strip(" ()").split(","))
-                     for part in out[0].split(") ("))
-    assert widget == (400, 300)
-    assert plain[0] > 400                # the tight box grew to take in the far text
-    assert out[1] == "False False"       # no PNG printer for Figure: none for WidgetFigure
-
 
 
 def _bars(live, heights, ylim=(-3, 3), title="a title", ylabel="error (px)"):

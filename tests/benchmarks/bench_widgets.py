@@ -4,13 +4,12 @@ Run: ``python tests/benchmarks/bench_widgets.py [--moves 9] [NN ...]``.  Each no
 widget (00-06, 09) is run cell by cell in an IPython shell with the inline backend, as a kernel
 runs it, except that ``widgets.interact`` is not called; then its widget callback is called
 once per slider move, with a new value each time (repeated values would find matplotlib's text
-caches warm), and the figure goes through IPython's real PNG formatter.  Prints the median wall
-and CPU time per move against the 0.2 s budget, twice: as the course draws widget figures
-(:class:`calibkit.plotting.WidgetFigure`, shown in its fixed frame) and with the inline
-backend's default ``bbox_inches="tight"`` (a second draw), and their ratio.
+caches warm, and a :class:`calibkit.plotting.LiveFigure` its frame), and the PNG goes through
+IPython's display machinery.  Prints the median wall and CPU time per move against the 0.2 s
+budget, and how many of the moves drew the figure's frame anew.
 
-In JupyterLab the browser adds 0.02-0.04 s to these numbers on this machine:
-``bench_widgets_browser.py`` measures the whole round trip.
+In JupyterLab the kernel and the browser add to these numbers (1.3-2 times on this 2-core
+machine): ``bench_widgets_browser.py`` measures the whole round trip.
 """
 
 from __future__ import annotations
@@ -70,29 +69,24 @@ def load(ip, path):
         plt.close("all")
 
 
-def time_moves(ip, name, moves, tight):
-    """Median wall and CPU seconds per slider move; ``tight``: the inline default instead."""
-    from calibkit import plotting
+def time_moves(ip, name, moves):
+    """Median wall and CPU seconds per slider move, and the frames drawn during the moves."""
+    from calibkit.plotting import LiveFigure
 
     callback, values = MOVES[name]
     fn = ip.user_ns[callback]
-    register = plotting._show_widget_figures_untrimmed
-    if tight:
-        ip.display_formatter.formatters["image/png"].type_printers.pop(plotting.WidgetFigure,
-                                                                        None)
-        plotting._show_widget_figures_untrimmed = lambda: None
+    live = [v for v in ip.user_ns.values() if isinstance(v, LiveFigure)]
     wall, cpu = [], []
-    try:
-        with contextlib.redirect_stdout(io.StringIO()):
-            fn(**values(moves + 1))                       # warm-up, a value not timed
-            for k in range(1, moves + 1):
-                w0, c0 = time.perf_counter(), time.process_time()
-                fn(**values(k))
-                wall.append(time.perf_counter() - w0)
-                cpu.append(time.process_time() - c0)
-    finally:
-        plotting._show_widget_figures_untrimmed = register
-    return statistics.median(wall), statistics.median(cpu)
+    with contextlib.redirect_stdout(io.StringIO()):
+        fn(**values(moves + 1))                       # warm-up, a value not timed
+        before = sum(f.frames_drawn for f in live)
+        for k in range(1, moves + 1):
+            w0, c0 = time.perf_counter(), time.process_time()
+            fn(**values(k))
+            wall.append(time.perf_counter() - w0)
+            cpu.append(time.process_time() - c0)
+    frames = sum(f.frames_drawn for f in live) - before
+    return statistics.median(wall), statistics.median(cpu), frames
 
 
 def main(argv=None):
@@ -102,14 +96,13 @@ def main(argv=None):
                         help="notebook prefixes, e.g. 03 06 (default: all with a widget)")
     args = parser.parse_args(argv)
     ip = shell()
-    print(f"{'notebook':<28}{'wall':>9}{'cpu':>9}{'tight bbox':>12}{'ratio':>7}{'budget':>9}")
+    print(f"{'notebook':<28}{'wall':>9}{'cpu':>9}{'budget':>9}{'new frames':>12}")
     for name in args.notebooks:
         path = next(NOTEBOOKS.glob(f"{name}_*.py"))
         load(ip, path)
-        wall, cpu = time_moves(ip, name, args.moves, tight=False)
-        tight, _ = time_moves(ip, name, args.moves, tight=True)
-        print(f"{path.stem:<28}{wall:>7.3f} s{cpu:>7.3f} s{tight:>10.3f} s{wall / tight:>7.2f}"
-              f"{'0.20 s':>9}", flush=True)
+        wall, cpu, frames = time_moves(ip, name, args.moves)
+        print(f"{path.stem:<28}{wall:>7.3f} s{cpu:>7.3f} s{'0.20 s':>9}{frames:>7} / {args.moves}",
+              flush=True)
 
 
 if __name__ == "__main__":

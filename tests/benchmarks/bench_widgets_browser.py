@@ -14,11 +14,13 @@ area (a MutationObserver and ``img.decode()``).  Prints the medians of the redra
 kernel's share, against the 0.2 s budget.  The page (with the moved widget) is saved as
 ``<out>/<notebook>.png`` when ``--out`` is given.
 
-On a 2-core machine the browser is not a bystander: headless Chromium renders in software and
-spent 0.13-0.3 s of CPU per redraw here (``/proc`` counters), on the same two cores as the
-kernel, whose callback (run in a kernel subshell thread by JupyterLab 4) then takes 1.2-2 times
-as long as in ``bench_widgets.py``.  Results vary from run to run by as much; compare runs, not
-single presses.
+On a 2-core machine the browser is not a bystander: headless Chromium renders in software, on
+the same two cores as the kernel.  The kernel's callback (run in a kernel subshell thread by
+JupyterLab 4) takes 1.3-2 times as long as in ``bench_widgets.py``; a kernel driven without a
+browser (``jupyter_client``) already took 1.0-1.6 times as long, from run to run, on this
+virtual machine.  Compare runs, not single presses: the first press after "Run All" is often the
+slowest (cold caches, and a frame that a :class:`calibkit.plotting.LiveFigure` has not drawn
+yet).
 """
 
 from __future__ import annotations
