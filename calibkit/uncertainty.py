@@ -59,7 +59,7 @@ from .result import Calibration
 
 __all__ = ["ParameterCovariance", "covariance", "standard_errors", "uncertainty_table",
            "cramer_rao_bound", "parameter_deviations", "efficiency", "EfficiencyStudy",
-           "efficiency_study"]
+           "efficiency_study", "CHAPTER_PARAMETERS"]
 
 
 def _inverse_normal_matrix(J):
@@ -151,15 +151,7 @@ class ParameterCovariance:
         if {"w1", "w2", "w3"} <= set(names):
             i = names.index("w1")
             angles = np.degrees(angles_from_rotation(c.R))
-            D = np.zeros((3, 3))
-            h = 1e-6
-            for j in range(3):
-                dw = np.zeros(3)
-                dw[j] = h
-                plus = np.degrees(angles_from_rotation(_exp(dw) @ c.R))
-                minus = np.degrees(angles_from_rotation(_exp(-dw) @ c.R))
-                D[:, j] = ((plus - minus + 180) % 360 - 180) / (2 * h)
-            G[i:i + 3, i:i + 3] = D
+            G[i:i + 3, i:i + 3] = np.degrees(_angle_jacobian(c.R))
             names[i:i + 3] = ["alpha", "beta", "gamma"]
             values[i:i + 3] = list(angles)
         if "fx" in names and "fy" in names:
@@ -198,6 +190,22 @@ class ParameterCovariance:
     def __repr__(self):
         se = ", ".join(f"{n}={v:.3g}" for n, v in self.as_dict().items())
         return f"ParameterCovariance(kind={self.kind!r}, sigma={self.sigma:.3g}, {se})"
+
+
+def _angle_jacobian(R):
+    r""":math:`\partial(\alpha, \beta, \gamma) / \partial w` at ``R`` (radians per radian).
+
+    ``w`` is the small turn of ``exp([w]_x) R``; the angles are those of
+    :func:`calibkit.angles_from_rotation`.  Central differences, step 1e-6.
+    """
+    D = np.zeros((3, 3))
+    h = 1e-6
+    for j in range(3):
+        dw = np.zeros(3)
+        dw[j] = h
+        step = angles_from_rotation(_exp(dw) @ R) - angles_from_rotation(_exp(-dw) @ R)
+        D[:, j] = ((step + np.pi) % (2 * np.pi) - np.pi) / (2 * h)
+    return D
 
 
 def _radial_of(calibration, radial):
@@ -423,6 +431,12 @@ class EfficiencyStudy:
         (the *spread*) instead of the mean square error about the truth, with the same control
         variate: :math:`\mathrm{var}_i = \mathrm{MSE}_i - \bar b_i^2`,
         :math:`\bar b_i = \mathrm{mean}_t(d_{ti} - \delta^{lin}_{ti})`.
+    chapter_efficiency_cv : dict
+        The refined estimate's efficiency, with the same control variate, in the chapter's
+        own ten parameters (§3: ``fx, fy, ox, oy, alpha, beta, gamma, Tx, Ty, Tz``), the
+        angles of :func:`calibkit.rotation_from_angles` in place of ``w``; their bound is the
+        bound in ``w`` carried over by the Jacobian of the angles at the truth.  None when the
+        true rotation is at gimbal lock, where the angles are not differentiable.
     image_efficiency_cv : float
         A summary that does not depend on how the parameters are named:
         :math:`p\sigma^2 / E\|x(\hat\theta) - x(\theta_0)\|^2`, the error of the predicted
@@ -440,6 +454,8 @@ class EfficiencyStudy:
     bound (0.05 deg) is 20-25 times tighter than that of the tilts, so such products are
     comparable with the roll's spread and move its efficiency by several per cent either way
     (see ``tests/test_uncertainty.py``); :attr:`image_efficiency_cv` does not depend on them.
+    :attr:`chapter_efficiency_cv` gives the numbers for the parameters the chapter and the
+    course's uncertainty tables use.
     """
 
     names: tuple
@@ -455,6 +471,7 @@ class EfficiencyStudy:
     converged: int
     refined_variance_efficiency_cv: dict = None
     image_efficiency_cv: float = None
+    chapter_efficiency_cv: dict = None
 
     def predicted_over_observed(self):
         """``{name: predicted / observed}`` for the refined estimate (1 is perfect)."""
@@ -483,6 +500,11 @@ class EfficiencyStudy:
                          f"{self.refined_efficiency_cv[n]:>11.{digits}f}"
                          f"{self.refined_variance_efficiency_cv[n]:>11.{digits}f}"
                          f"{spread[n]:>15.{digits}f}{ratio[n]:>10.{digits}f}")
+        if self.chapter_efficiency_cv is not None:
+            lines.append("in the chapter's parameters (angles alpha, beta, gamma in place of "
+                         "w1..w3), CRB / MSE:")
+            lines.append("  " + ", ".join(f"{n} {e:.{digits}f}"
+                                          for n, e in self.chapter_efficiency_cv.items()))
         lines.append(f"image-space efficiency p sigma^2 / E|x(est) - x(true)|^2 = "
                      f"{self.image_efficiency_cv:.{digits}f} (independent of the parameters' "
                      f"coordinates)")
@@ -611,5 +633,28 @@ def efficiency_study(camera, world, sigma=0.5, trials=10000, seed=0, linear_tria
     predicted = np.sqrt(np.mean(_predicted_variances(refined, world, images), axis=0))
     return EfficiencyStudy(names, bound, bound_c, deviations, effs, eff_cv, observed,
                            predicted, float(sigma), counts, int(np.sum(refined["converged"])),
-                           eff_var_cv, image_eff)
+                           eff_var_cv, image_eff,
+                           _chapter_efficiency(camera, bound, deviations["refined"],
+                                               refined["R"], linear))
+
+
+#: The chapter's ten parameters (§3), in the order of :func:`calibkit.refine.parameter_names`.
+CHAPTER_PARAMETERS = ("fx", "fy", "ox", "oy", "alpha", "beta", "gamma", "Tx", "Ty", "Tz")
+
+
+def _chapter_efficiency(truth, bound, deviations, R, linear):
+    """CRB / MSE (control variate) with the angles alpha, beta, gamma in place of w."""
+    from .camera import GIMBAL_LOCK_COS
+
+    if np.hypot(truth.R[0, 0], truth.R[1, 0]) < 1e3 * GIMBAL_LOCK_COS:
+        return None
+    T = np.eye(10)
+    T[4:7, 4:7] = _angle_jacobian(truth.R)
+    crb = np.diag(T @ bound.matrix @ T.T)
+    # scipy's angles are angles_from_rotation's away from gimbal lock
+    turn = Rotation.from_matrix(R).as_euler("xyz") - angles_from_rotation(truth.R)
+    d = np.array(deviations, dtype=float)
+    d[:, 4:7] = (turn + np.pi) % (2 * np.pi) - np.pi
+    mse = crb + np.mean(d**2 - (linear @ T.T) ** 2, axis=0)
+    return {n: float(crb[i] / mse[i]) for i, n in enumerate(CHAPTER_PARAMETERS)}
 

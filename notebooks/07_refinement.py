@@ -493,9 +493,13 @@ print(study.table(digits=2))
 # bound is 25 times tighter than that of the other two turns, so that second-order terms of
 # their errors show in it. How much shows depends on how the turn is written down: as three
 # small turns about $x$, then $y$, then $z$, the roll's efficiency is 0.99; in the opposite
-# order, 0.79 — the same bound, different second-order terms. A yardstick that does not depend
-# on the coordinates, the error of the predicted image points, puts the refinement at 0.99 of
-# the bound. At 0.1 px every efficiency is 1 within the sampling error.
+# order, 0.79 — the same bound, different second-order terms. In the chapter's own angles
+# $\alpha, \beta, \gamma$ (the ones the $\pm 3\sigma$ table shows) the three turns reach
+# 0.96-0.975, and every one of the chapter's ten parameters is at 0.95 or above; the lowest are
+# $o_x$ and $T_x$, at 0.95, which no way of writing the rotation can change (the line "in the
+# chapter's parameters" of `study.spread_table()`). A yardstick that does not depend on the
+# coordinates, the error of the predicted image points, puts the refinement at 0.99 of the
+# bound. At 0.1 px every efficiency is 1 within the sampling error.
 
 # %%
 d_ref = study.deviations["refined"][:, 0]

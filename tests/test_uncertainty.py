@@ -181,22 +181,69 @@ def test_predicted_standard_errors_match_the_observed_spread(study):
         assert 0.9 <= ratio <= 1.1, f"{name}: predicted / observed = {ratio:.3f}"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "requirement not met at 0.5 px on the chapter cube for the roll w3 (the turn about the "
-    "optical axis, as the rotation vector of R_est R_true^T): measured efficiency 0.929 +/- "
-    "0.002 (control variate, 110 000 trials; 60 000 trials, seeds 7, 101-105: 0.9265 +/- "
-    "0.0024, CRB/var 0.9269, so not bias); the other nine are 0.95-0.99.  A second-order effect "
-    "of the rotation coordinates: the tilts' bounds are 20-25 times wider, and about 60 % of the "
-    "excess is the w1 w2 product term of the chart (0.990 in x-y-z ordered small turns, 0.790 in "
-    "z-y-x turns, same bound); at 0.25 px w3 reaches 0.98, at 0.1 px 1"))
-def test_refined_estimate_reaches_the_bound_at_half_a_pixel(study):
-    eff = study.refined_efficiency_cv
+@pytest.fixture(scope="module")
+def long_run(cube, truth, study):
+    """60 000 trials: the study fixture's 10 000 (seed 7) and five more runs (seeds 101-105)."""
+    return [study] + [un.efficiency_study(truth, cube, sigma=0.5, trials=10000, seed=seed,
+                                          linear_trials=0) for seed in range(101, 106)]
+
+
+def _pooled(studies, attribute):
+    """CRB / MSE over equal runs pooled: the harmonic mean of the runs' efficiencies."""
+    runs = [getattr(s, attribute) for s in studies]
+    return {n: float(1 / np.mean([1 / r[n] for r in runs])) for n in runs[0]}
+
+
+def test_refined_estimate_reaches_the_bound_in_the_chapters_ten_parameters(long_run):
+    # The issue's bar, efficiency >= 0.95 at 0.5 px, for the ten parameters of the chapter
+    # (section 3: fx, fy, ox, oy, the angles alpha, beta, gamma, Tx, Ty, Tz), the ones the
+    # course's +/- 3 sigma table reports.  Measured: ox 0.953, Tx 0.952 (+/- 0.0014 each; an
+    # independent 140 000 trials gave 0.952 and 0.951), the angles 0.964-0.975, the rest
+    # 0.964-0.992.  A narrow pass: the lowest two are the centre and Tx, which no choice of
+    # rotation coordinates touches.
+    eff = _pooled(long_run, "chapter_efficiency_cv")
+    assert tuple(eff) == un.CHAPTER_PARAMETERS
     assert min(eff.values()) >= 0.95, eff
+    assert sorted(eff, key=eff.get)[:2] in (["Tx", "ox"], ["ox", "Tx"])
+    assert min(eff["alpha"], eff["beta"], eff["gamma"]) >= 0.96
+
+
+def test_the_roll_falls_short_of_the_bound_in_the_rotation_vector_chart(long_run):
+    # In w, the rotation vector of R_est R_true^T that the refinement and the bound work in,
+    # the roll w3 reaches only 0.927 (+/- 0.0024): its bound is 20-25 times tighter than the
+    # tilts', so second-order terms of the chart show in it (the next test).  The other
+    # parameters are the same numbers in both charts.
+    eff = _pooled(long_run, "refined_efficiency_cv")
+    chapter = _pooled(long_run, "chapter_efficiency_cv")
+    assert 0.91 < eff["w3"] < 0.94, eff["w3"]
+    assert min(v for n, v in eff.items() if n != "w3") >= 0.95, eff
+    for name in ("fx", "fy", "ox", "oy", "Tx", "Ty", "Tz"):
+        assert chapter[name] == pytest.approx(eff[name], abs=1e-12)
+
+
+def test_the_chapter_angles_bound_is_the_bound_in_those_angles(truth, cube):
+    # independent of the w Jacobian: differentiate the projection in the angles themselves
+    p0 = np.r_[truth.fx, truth.fy, truth.ox, truth.oy, ck.angles_from_rotation(truth.R),
+               truth.T]
+
+    def image(p):
+        cam = truth.replace(fx=p[0], fy=p[1], ox=p[2], oy=p[3],
+                            R=ck.rotation_from_angles(*p[4:7]), T=p[7:])
+        return cam.project(cube).ravel()
+
+    steps = np.r_[1e-3 * np.ones(4), 1e-7 * np.ones(3), 1e-3 * np.ones(3)]
+    J = np.column_stack([(image(p0 + h * e) - image(p0 - h * e)) / (2 * h)
+                         for h, e in zip(steps, np.eye(10), strict=True)])
+    direct = 0.25 * np.linalg.inv(J.T @ J)
+    T = np.eye(10)
+    T[4:7, 4:7] = un._angle_jacobian(truth.R)
+    carried = T @ un.cramer_rao_bound(truth, cube, 0.5).matrix @ T.T
+    np.testing.assert_allclose(np.sqrt(np.diag(carried)), np.sqrt(np.diag(direct)), rtol=1e-5)
 
 
 def test_refined_spread_std_is_within_5_percent_of_the_bound_std(study):
-    # the issue's "spread within 5 % of the bound" read as standard deviations about the mean;
-    # its "(efficiency at least 0.95)" is the stricter test above, which w3 does not meet
+    # the issue's "spread within 5 % of the bound" read as standard deviations about the mean,
+    # in the refinement's own chart w: met by all ten, w3 the widest
     spread = study.spread_over_bound()
     assert max(spread.values()) <= 1.05, spread
     assert spread["w3"] == max(spread.values())
@@ -215,7 +262,8 @@ def test_variance_efficiency_is_the_spread_about_the_mean(study):
     assert study.refined_variance_efficiency_cv["w3"] - study.refined_efficiency_cv["w3"] < 0.01
     table = study.spread_table()
     assert "CRB / var" in table and "image-space efficiency" in table
-    assert len(table.splitlines()) == 3 + 10 + 2
+    assert len(table.splitlines()) == 3 + 10 + 4
+    assert "in the chapter's parameters" in table and "gamma 0.9" in table
 
 
 def test_image_space_efficiency_is_near_one(study, cube, truth):
