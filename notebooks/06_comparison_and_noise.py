@@ -290,8 +290,8 @@ print(f"RMSE of f_x: 0.1 mm and 0.5 px -> {ex.monte_carlo(camera, world, 'projec
 # method's wider spread (section 2 has the other parameters). Move the sliders and watch the
 # distributions: each redraw runs fresh Monte Carlo studies of 2000 trials per method
 # (`ex.cube_study`) and redraws in about 0.15 s. Method (b) is off at first: it is the slowest
-# to simulate (it repeats the direct method until the centre settles), and ticking it adds
-# about 0.2 s to every redraw. First the figure for the chapter's values, for readers without
+# to simulate (it repeats the direct method, a dozen times or more, until the centre settles),
+# and ticking it adds about 0.3 s to every redraw. First the figure for the chapter's values, for readers without
 # a running kernel:
 
 # %%
