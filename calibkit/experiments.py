@@ -1327,15 +1327,13 @@ def plot_study_figure(results, parameters=("fx", "ox", "Tz", "R"), *, title=None
     if live is None:
         fig, axes = plt.subplots(1, len(parameters), figsize=(width, height), squeeze=False,
                                  layout="none")
-        fig.subplots_adjust(**margins)
     else:
         fig, axes = live.figure, np.reshape(live.axes, (1, -1))
         if axes.shape[1] != len(parameters) or tuple(fig.get_size_inches()) != (width, height):
             raise ValueError(f"live must have {len(parameters)} axes and size ({width}, "
                              f"{height}) inches; it has {axes.shape[1]} and "
                              f"{tuple(fig.get_size_inches().tolist())}")
-        fig.subplots_adjust(**margins)
-    fig.subplots_adjust(wspace=0.25)
+    fig.subplots_adjust(**margins, wspace=0.25)
     # no legend: a line of text per method, in its colour, with its bias and spread, is much
     # cheaper to draw than a legend per axes, or even one for the figure
     plot_error_histograms(axes[0], results, parameters, bins=bins, legend=False,

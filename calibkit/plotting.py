@@ -100,7 +100,9 @@ class LiveFigure:
       :meth:`show` draws only the content, the artists that the plotting code added since the
       last show (bars, lines, images, texts, titles, legends), on top of that picture.  The
       picture is taken again whenever the frame changes: axes limits, scales, positions,
-      axis labels or tick labels.  The last :attr:`KEPT_FRAMES` pictures are kept, so that a
+      axis labels or tick labels (only these are compared: a change to the axes of another
+      kind, such as ``tick_params`` or the grid, belongs in the constructor's caller, before
+      the first show).  The last :attr:`KEPT_FRAMES` pictures are kept, so that a
       slider moved back and forth between two ranges does not draw the frame at every move;
     - the layout: constrained layout measures every label before each draw, and the inline
       backend saves figures with ``bbox_inches="tight"``, which draws them twice.  Here the
@@ -195,7 +197,10 @@ class LiveFigure:
         return tuple(key)
 
     def render(self):
-        """The figure as an (height, width, 4) RGBA array (content drawn over the frame)."""
+        """The figure as an (height, width, 4) RGBA array, content drawn over the frame.
+
+        The array is a view of the canvas: copy it to keep it past the next draw.
+        """
         canvas = self.figure.canvas
         over = self._drawn_over_frame(self._content())
         key = self._frame_key()
@@ -229,7 +234,7 @@ class LiveFigure:
 
         rgba = self.render()
         buffer = io.BytesIO()
-        # compress_level 1, as for WidgetFigure: half the encoding time of PIL's default
+        # compress_level 1: half the encoding time of PIL's default 6, 5-15 % more bytes
         Image.fromarray(rgba).save(buffer, format="png", compress_level=1)
         self.clear()
         return buffer.getvalue()
@@ -823,15 +828,13 @@ def plot_corner_errors(run, window=(110, 410, 170, 420), magnify=300, live=None)
     from matplotlib.patches import Circle
 
     ok = np.isfinite(run.refined[:, 0])
-    margins = dict(left=0.07, right=0.98, bottom=0.12, top=0.9)
     if live is None:
         import matplotlib.pyplot as plt
 
         fig, axes = plt.subplots(1, 2, figsize=(10, 4.4), layout="none")
-        fig.subplots_adjust(**margins)
     else:
         fig, axes = live.figure, np.ravel(live.axes)
-        fig.subplots_adjust(**margins)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.12, top=0.9)
     x0, x1, y0, y1 = window
     axes[0].imshow(run.image[y0:y1 + 1, x0:x1 + 1], cmap="gray", vmin=0, vmax=255,
                    extent=(x0 - 0.5, x1 + 0.5, y1 + 0.5, y0 - 0.5), interpolation="nearest")

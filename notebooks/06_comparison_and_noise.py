@@ -247,8 +247,9 @@ print("failed trials of (b), of 500:", point_sweeps["direct (refined centre)"].f
 # independent errors: 162 points instead of 32 cut its $f_x$ error from about 30 to 11 px.
 # The direct method improves much less, because its bias does not average out. Its centre
 # from the vanishing points hardly improves with more control points (from about 32 to 21 px
-# between 8 and 162 points): it depends mostly on the line segments, not on the corners. And with only 8 points method (b) fails in about
-# 40 % of the trials: a cautionary tale for the chapter's minimum of 7.
+# between 8 and 162 points): it depends mostly on the line segments, not on the corners. And
+# with only 8 points method (b) fails in about 40 % of the trials: a cautionary tale for the
+# chapter's minimum of 7.
 
 # %% [markdown]
 # ## 5. 3D tolerance against 2D localisation error
@@ -289,21 +290,19 @@ print(f"RMSE of f_x: 0.1 mm and 0.5 px -> {ex.monte_carlo(camera, world, 'projec
 # The histogram of $f_x$, live: it shows at once the direct method's bias and the projection
 # method's wider spread (section 2 has the other parameters). Move the sliders and watch the
 # distributions: each redraw runs fresh Monte Carlo studies of 2000 trials per method
-# (`ex.cube_study`) and redraws in about 0.15 s. Method (b) is off at first: it is the slowest
-# to simulate (it repeats the direct method, a dozen times or more, until the centre settles),
-# and ticking it adds about 0.3 s to every redraw. First the figure for the chapter's values, for readers without
-# a running kernel:
+# (`ex.cube_study`) and redraws in about 0.15 s. Method (b) is not in it: it repeats the
+# direct method a dozen times or more per trial until the centre settles, which takes 0.3-0.4 s
+# for 2000 trials, too slow to follow a slider; sections 3 and 4 show how it fares with noise
+# and with the number of points. First the figure for the chapter's values, for readers
+# without a running kernel:
 
 # %%
 study_figure = ck.plotting.LiveFigure(figsize=(8.0, 4.4))   # axes drawn again only on a new range
 
 
-def show_study(pixel_noise=0.5, world_noise=0.1, squares=5, refined=False):
-    methods = ["direct (true centre)", "projection"]
-    if refined:
-        methods.insert(1, "direct (refined centre)")
+def show_study(pixel_noise=0.5, world_noise=0.1, squares=5):
     found = ex.cube_study(pixel_noise, world_noise, squares, trials=2000, seed=0,
-                          methods=methods)
+                          methods=["direct (true centre)", "projection"])
     n_points = 2 * (squares - 1) ** 2
     failed = sum(r.n_failed for r in found.values())
     ex.plot_study_figure(found, ("fx",), width=8.0, live=study_figure,
@@ -323,14 +322,14 @@ study_widget = widgets.interact(
     world_noise=widgets.FloatSlider(value=0.1, min=0.0, max=5.0, step=0.1,
                                     description="3D (mm)", continuous_update=False),
     squares=widgets.IntSlider(value=5, min=3, max=10, description="squares/side",
-                              continuous_update=False),
-    refined=widgets.Checkbox(value=False, description="include (b), refined centre"))
+                              continuous_update=False))
 
 # %% [markdown]
 # Things to try: set the image noise to 0 and raise the 3D noise until the histograms look
 # like those at 0.5 px (about 2 mm, section 5). Go to 3 squares per side (8 points) and watch
-# method (b) fail. Raise the image noise to 2 px and watch the direct method's $f_x$ slide
-# away from zero while the projection method's stays centred.
+# both spreads triple (the projection method's from about 30 to 85 px) and the direct
+# method's bias quadruple. Raise the image noise to 2 px and watch the direct method's $f_x$
+# slide away from zero while the projection method's stays centred.
 
 # %% [markdown]
 # ## 7. Exercise 1 (3 points): a Monte Carlo experiment by hand

@@ -301,11 +301,14 @@ def test_live_figure_shows_a_png_in_ipython():
               "shell.display_pub.publish = lambda data, **kw: shown.append(data)\n"
               "live.axes.plot([0, 1], [0, 1])\n"
               "live.show()\n"
-              "print(sorted(shown[0]), shown[0]['image/png'][:8] != '')\n")
+              "import base64, io\n"
+              "from PIL import Image\n"
+              "png = Image.open(io.BytesIO(base64.b64decode(shown[0]['image/png'])))\n"
+              "print(sorted(shown[0]), png.format, png.size, len(shown))\n")
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                          timeout=120, check=True).stdout
-    assert out.strip() == "['image/png', 'text/plain'] True"
-
+    # one PNG of exactly figsize x dpi (no tight bounding box), as a kernel would send it
+    assert out.strip() == "['image/png', 'text/plain'] PNG (400, 300) 1"
 
 
 def test_round_up_to_one_two_five():

@@ -1,6 +1,7 @@
 """Tests of calibkit.uncertainty: covariance, standard errors, the Cramér-Rao bound, and a seeded
 Monte Carlo check of the bound on the chapter cube."""
 
+import dataclasses
 import importlib
 import re
 
@@ -264,6 +265,14 @@ def test_variance_efficiency_is_the_spread_about_the_mean(study):
     assert "CRB / var" in table and "image-space efficiency" in table
     assert len(table.splitlines()) == 3 + 10 + 4
     assert "in the chapter's parameters" in table and "gamma 0.9" in table
+    at_lock = dataclasses.replace(study, chapter_efficiency_cv=None)
+    assert len(at_lock.spread_table().splitlines()) == 3 + 10 + 2
+
+
+def test_no_chapter_efficiency_at_gimbal_lock(truth):
+    # beta = 90 deg: the angles alpha, gamma are not differentiable there
+    locked = truth.replace(R=ck.rotation_from_angles(20.0, 90.0, 0.0, degrees=True))
+    assert un._chapter_efficiency(locked, None, None, None, None) is None
 
 
 def test_image_space_efficiency_is_near_one(study, cube, truth):
