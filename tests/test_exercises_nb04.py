@@ -2,17 +2,10 @@
 
 import numpy as np
 import pytest
-from grading import not_attempted, run
+from grading import both, not_attempted, run
 
 import calibkit as ck
 from calibkit.exercises import nb04
-
-
-def both(check, student, capsys):
-    visible, out_v = run(check, student, capsys)
-    hidden, out_h = run(check, student, capsys, hidden=True)
-    return visible, hidden, out_v + out_h
-
 
 # -- exercise 1: a vanishing point ----------------------------------------------------------------
 

@@ -1,6 +1,7 @@
 """Tests of the exercise check of notebook 06 (calibkit.exercises.nb06): the Monte Carlo loop
 written by a student, right, wrong, convention-confused and unattempted."""
 
+import grading
 import numpy as np
 import pytest
 
@@ -49,10 +50,7 @@ def loop(kind="right"):
 
 
 def run(student, capsys, hidden=False):
-    score = nb06.check_rms_error(student, hidden=hidden)
-    out, err = capsys.readouterr()
-    assert err == ""
-    return score, out
+    return grading.run(nb06.check_rms_error, student, capsys, hidden)
 
 
 def test_right_loop_gets_all_points(capsys):
