@@ -21,7 +21,7 @@ from .direct import (
     solve_tz_fx,
     third_row,
 )
-from .errors import CalibrationError, DegenerateConfigurationError
+from .errors import CalibrationError, DegenerateConfigurationError, MirrorImageError, SkewWarning
 from .features import (
     CornerExperiment,
     CornerMatches,
@@ -83,7 +83,8 @@ __all__ = [
     "corner_error_experiment", "detect_corners", "fit_edge_lines", "locate_control_points",
     "match_corners", "match_nearest", "parabola_peak", "project_with_matrix", "refine_corners",
     "saddle_response", "degrade", "render_target", "visible_faces",
-    "DegenerateConfigurationError", "Target", "angles_from_rotation", "calibrate_direct",
+    "DegenerateConfigurationError", "MirrorImageError", "SkewWarning", "Target",
+    "angles_from_rotation", "calibrate_direct",
     "calibrate_projection", "calibration_cube", "chapter_camera", "comparison_table",
     "condition_number", "decompose_projection_matrix", "direct_system",
     "estimate_projection_matrix", "focal_length_from_vanishing_points",

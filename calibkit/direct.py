@@ -31,12 +31,35 @@ import numpy as np
 
 from ._validate import as_pairs, as_vector, check_not_flat
 from .camera import Camera
-from .errors import CalibrationError
+from .errors import (
+    MIRROR_IMAGE_FIX,
+    CalibrationError,
+    DegenerateConfigurationError,
+    MirrorImageError,
+)
 from .result import Calibration
 from .svd import nearest_orthogonal, solve_homogeneous, solve_least_squares
 
 #: The direct method's minimum number of point pairs (7 independent unknowns, §2.1).
 MIN_POINTS = 7
+
+#: An image coordinate relative to the centre within this fraction of the largest one counts
+#: as zero (a point on the image row or column through the centre).
+ON_AXIS_RTOL = 1e-9
+
+#: Added to a rank-deficiency error when points lie on the image row y' = 0 or column x' = 0.
+ON_AXIS_MESSAGE = ("{k} of {n} image points lie on the image {line} through the centre, where "
+                   "eq. (3) gives no equation for {row} (it reads {reads}): a board whose plane "
+                   "contains the optical centre is seen edge-on there; move the camera off that "
+                   "plane")
+_ON_AXIS = {1: ("row y' = 0", "the first row of R", "x' Y = 0"),
+            0: ("column x' = 0", "the second row of R", "y' X = 0")}
+
+#: The sign vote and f_x (or the depths) disagree the way a reflection makes them.
+DIRECT_MIRROR_MESSAGE = ("the sign vote (margin {margin:.2f}) gives f_x = {fx:.4g} and {behind} "
+                         "of {n} points behind the camera, while the reflected frame "
+                         "(det R = -1) fits with f_x = {mirror_fx:.4g} and every point in "
+                         "front: " + MIRROR_IMAGE_FIX)
 
 
 def _centred(image, center):
@@ -176,6 +199,54 @@ def solve_tz_fx(world, image, center, R, Tx):
     return float(Tz), float(fx)
 
 
+def explain_rank_deficiency(error, image, center):
+    """``error`` (a rank-deficient eq. 6) with the points on the row or column through the centre.
+
+    A point imaged on the row :math:`y' = 0` lies in the camera's plane :math:`Y = 0`; its row
+    of eq. (4) only says so and holds for any first row of R.  (Likewise :math:`x' = 0`.)  When
+    many points lie there, the others alone must fix v, and often cannot.
+
+    Returns
+    -------
+    DegenerateConfigurationError
+        ``error`` itself when no point lies on those lines, else a copy whose message says how
+        many do and why it matters.
+    """
+    xy = _centred(image, center)
+    tol = ON_AXIS_RTOL * np.abs(xy).max()
+    notes = []
+    for axis in (1, 0):
+        k = int(np.count_nonzero(np.abs(xy[:, axis]) <= tol))
+        if k:
+            line, row, reads = _ON_AXIS[axis]
+            notes.append(ON_AXIS_MESSAGE.format(k=k, n=len(xy), line=line, row=row, reads=reads))
+    if not notes:
+        return error
+    return DegenerateConfigurationError(f"{error}; " + "; ".join(notes), error.quantity,
+                                        error.value, error.threshold)
+
+
+def reflection_fit(world, image, center, R, Tx):
+    r""":math:`f_x` of the reflected frame :math:`[\pm R_1; \pm R_2; -R_3]`, if it fits.
+
+    A mirror-image configuration leaves the first two rows of R (eq. 25) intact but reverses
+    the third, :math:`R_1 \times R_2` (eq. 25b): eq. (28) then gives :math:`f_x < 0` or points
+    behind the camera.  With :math:`R_3` negated (:math:`\det R = -1`) the same data fit with
+    :math:`f_x > 0` and every point in front.
+
+    Returns
+    -------
+    float or None
+        That :math:`f_x` for the first sign that fits, else None.
+    """
+    for s in (1.0, -1.0):
+        Rm = np.vstack([s * R[0], s * R[1], -R[2]])
+        Tz, fx = solve_tz_fx(world, image, center, Rm, s * Tx)
+        if fx > 0 and np.all(world @ Rm[2] + Tz > 0):
+            return fx
+    return None
+
+
 def calibrate_direct(world, image, center):
     r"""Calibrate with the direct parameter method, given the image centre (§2.6.1).
 
@@ -201,7 +272,12 @@ def calibrate_direct(world, image, center):
     ValueError
         Bad shapes, non-finite values, fewer than 7 points.
     DegenerateConfigurationError
-        Coplanar or collinear points, or a rank-deficient system.
+        Coplanar or collinear points, or a rank-deficient system (the message says how many
+        points lie on the image row or column through the centre, if any do).
+    MirrorImageError
+        If only a reflection fits (``f_x <= 0`` or points behind the camera, and the frame with
+        :math:`\det R = -1` fits): the world frame is left-handed, or the image axes are
+        flipped or swapped.
     CalibrationError
         If the result is not a physical camera (``f_x <= 0`` or points behind the camera).
     """
@@ -209,7 +285,10 @@ def calibrate_direct(world, image, center):
     center = as_vector(center, "center", 2)
     check_not_flat(world)
     A = direct_system(world, image, center)
-    v, singular_values = solve_homogeneous(A)
+    try:
+        v, singular_values = solve_homogeneous(A)
+    except DegenerateConfigurationError as error:
+        raise explain_rank_deficiency(error, image, center) from None
     gamma_abs, alpha = scale_and_aspect_ratio(v)
     R1, R2, Tx, Ty = rows_up_to_sign(v, gamma_abs, alpha)
     s, margin = sign_of_scale(world, image, center, R1, R2, Tx, Ty)
@@ -217,10 +296,16 @@ def calibrate_direct(world, image, center):
     R_estimate = np.vstack([R1, R2, third_row(R1, R2)])
     R = nearest_orthogonal(R_estimate)
     Tz, fx = solve_tz_fx(world, image, center, R, Tx)
+    depths = world @ R[2] + Tz
+    if fx <= 0 or np.any(depths <= 0):
+        mirror_fx = reflection_fit(world, image, center, R, Tx)
+        if mirror_fx is not None:
+            raise MirrorImageError(DIRECT_MIRROR_MESSAGE.format(
+                margin=margin, fx=fx, behind=int(np.sum(depths <= 0)), n=len(world),
+                mirror_fx=mirror_fx))
     if fx <= 0:
         raise CalibrationError(f"the least-squares f_x is {fx:.4g} <= 0: the data do not fit a "
                                f"camera with this centre (sign vote margin {margin:.2f})")
-    depths = world @ R[2] + Tz
     if np.any(depths <= 0):
         raise CalibrationError(f"{int(np.sum(depths <= 0))} of {len(world)} control points come "
                                f"out behind the camera (Z <= 0)")

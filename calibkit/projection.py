@@ -9,16 +9,36 @@ The sign of M
 step 2) takes :math:`m_{34} = T_z > 0`; that holds when the world origin is in front of the
 camera, which nothing guarantees (a world origin behind the camera has :math:`T_z < 0`).  By
 eq. (31) :math:`\det M_{:, :3} = f_x f_y \det R = f_x f_y > 0` for the true M, whatever the pose,
-so calibkit fixes the sign by the determinant.
+so calibkit fixes the sign by the determinant.  That holds for a *right-handed* world frame
+(and the image axes of eq. 1); in a mirror image of the scene (a left-handed world frame, or
+flipped or swapped image axes) the sign with :math:`\det M_{:, :3} > 0` puts every control point
+behind the camera, and the methods raise :class:`calibkit.MirrorImageError` saying so.
+
+Skew
+----
+The chapter's M (eq. 31) has no skew: its left block is :math:`K R` with
+:math:`K = [[-f_x, 0, o_x], [0, -f_y, o_y], [0, 0, 1]]`.  An estimated M is a general 3 x 4
+matrix; its RQ decomposition reads a skew :math:`K_{12}` (pixels) that the decomposition of
+§3.2 drops.  :func:`calibrate_projection` reports M's own reprojection RMS and that skew, and
+warns (:class:`calibkit.SkewWarning`) when dropping it costs accuracy.
 """
 
 from __future__ import annotations
 
-import numpy as np
+import warnings
 
-from ._validate import as_matrix, as_pairs, check_not_flat
+import numpy as np
+from scipy.linalg import rq
+
+from ._validate import as_matrix, as_pairs, as_points, check_not_flat
 from .camera import Camera
-from .errors import CalibrationError, DegenerateConfigurationError
+from .errors import (
+    MIRROR_IMAGE_FIX,
+    CalibrationError,
+    DegenerateConfigurationError,
+    MirrorImageError,
+    SkewWarning,
+)
 from .result import Calibration
 from .svd import nearest_orthogonal, solve_homogeneous
 
@@ -27,6 +47,23 @@ MIN_POINTS = 6
 
 #: :math:`|\det M_{:, :3}| / \|M_{:, :3}\|^3` below this means the left 3 x 3 block is singular.
 SINGULAR_RTOL = 1e-12
+
+#: :func:`calibrate_projection` warns (:class:`calibkit.SkewWarning`) when the zero-skew camera's
+#: RMS exceeds M's own by this factor *and* by :data:`SKEW_WARN_PX` pixels.
+SKEW_WARN_RATIO = 1.5
+SKEW_WARN_PX = 0.5
+
+#: Every control point behind the camera for the sign of M with a proper rotation.
+MIRROR_MESSAGE = ("all {n} control points come out behind the camera for the sign of M that "
+                  "gives a proper rotation (det M[:, :3] > 0), and only a reflection "
+                  "(det R = -1) puts them in front: " + MIRROR_IMAGE_FIX)
+
+#: Some control points on either side of the camera.
+BEHIND_MESSAGE = "{k} of {n} control points come out behind the camera (Z <= 0)"
+
+SKEW_MESSAGE = ("M fits the data to {m_rms:.2f} px RMS, but the zero-skew camera read out of it "
+                "(eq. 31 has no skew) fits to {rms:.2f} px: M has a skew of {skew:.2f} px. "
+                "ck.refine(result, world, image) finds the best zero-skew camera")
 
 
 def projection_system(world, image):
@@ -174,7 +211,7 @@ def _refuse_ill_conditioned_raw_system(world, image, raw_error):
         f"first (normalize=True), or move the world origin near them") from raw_error
 
 
-def decompose_projection_matrix(M):
+def decompose_projection_matrix(M, world=None):
     r"""The camera parameters from an estimate :math:`\hat M = s M` (§3.2, Question 2).
 
     With rows :math:`\hat M = [q_1, q_{41}; q_2, q_{42}; q_3, q_{43}]` (eq. 34-35):
@@ -195,6 +232,11 @@ def decompose_projection_matrix(M):
     ----------
     M : (3, 4) array_like
         Any non-zero multiple of a projection matrix, of either sign.
+    world : (N, 3) array_like, optional
+        Points known to be in front of the camera (the control points M was estimated from).
+        M alone cannot say where the scene is: a mirror image of the scene gives the same
+        intrinsic parameters and a camera facing away from it.  With ``world`` the camera is
+        checked against them.
 
     Returns
     -------
@@ -205,6 +247,11 @@ def decompose_projection_matrix(M):
     DegenerateConfigurationError
         If :math:`M_{:, :3}` is singular, or :math:`f_x^2` or :math:`f_y^2` comes out
         :math:`\le 0`.
+    MirrorImageError
+        If every point of ``world`` is behind the camera: only a reflection fits (a left-handed
+        world frame, or flipped or swapped image axes).
+    CalibrationError
+        If some, not all, points of ``world`` are behind the camera.
     """
     M = as_matrix(M, "M", (3, 4))
     M = _fix_sign_and_scale(M)                         # steps 1-2: now s = 1
@@ -220,7 +267,78 @@ def decompose_projection_matrix(M):
     fx, fy = np.sqrt(fx2), np.sqrt(fy2)
     R = np.vstack([(ox * q3 - q1) / fx, (oy * q3 - q2) / fy, q3])     # steps 3 and 6
     Tx, Ty = (ox * Tz - M[0, 3]) / fx, (oy * Tz - M[1, 3]) / fy
-    return Camera(fx, fy, ox, oy, nearest_orthogonal(R), [Tx, Ty, Tz])   # step 7
+    camera = Camera(fx, fy, ox, oy, nearest_orthogonal(R), [Tx, Ty, Tz])   # step 7
+    if world is not None:
+        check_in_front(camera, as_points(world, "world", 3))
+    return camera
+
+
+def check_in_front(camera, world):
+    r"""Raise unless every control point has positive depth; name a mirror image as such.
+
+    With the sign of M fixed by :math:`\det M_{:, :3} > 0` (a proper rotation), a scene seen
+    in a mirror comes out *entirely* behind the camera, and ``-M`` (:math:`\det R = -1`) would
+    put it entirely in front: that is a reflection, not a camera.  Points on both sides of the
+    camera are a different failure (noise, outliers, wrong correspondences).
+    """
+    behind = camera.depths(world) <= 0
+    if behind.all():
+        raise MirrorImageError(MIRROR_MESSAGE.format(n=len(world)))
+    if behind.any():
+        raise CalibrationError(BEHIND_MESSAGE.format(k=int(behind.sum()), n=len(world)))
+
+
+def check_handedness(world, image):
+    r"""Raise :class:`calibkit.MirrorImageError` if the data are a mirror image of a camera view.
+
+    Estimates M (normalised eq. 33) with the sign of a proper rotation,
+    :math:`\det M_{:, :3} > 0`, scaled so that its third row gives depths; if every point is
+    behind it, only a reflection fits.  Data the linear method cannot handle (degenerate, too
+    few points) pass: the caller's own checks report them.
+    """
+    try:
+        M, _ = _estimate(world, image, True)
+    except CalibrationError:
+        return
+    depths = np.column_stack([world, np.ones(len(world))]) @ M[2]
+    if np.all(depths <= 0):
+        raise MirrorImageError("the linear estimate of M from these data: "
+                               + MIRROR_MESSAGE.format(n=len(world)))
+
+
+def skew_of_projection_matrix(M):
+    r"""The skew of M in pixels, from the RQ decomposition of its left 3 x 3 block.
+
+    :math:`M_{:, :3} = K Q` with K upper triangular and Q orthogonal; the signs are chosen so
+    that K's diagonal is :math:`(-, -, +)` as in the chapter's model (eq. 31).  The skew is
+    :math:`K_{12} / K_{33}`: zero for every M of eq. (31), and the coefficient of
+    :math:`Y/Z` in :math:`x_{im}` otherwise.
+
+    Parameters
+    ----------
+    M : (3, 4) array_like
+
+    Returns
+    -------
+    float
+    """
+    M = as_matrix(M, "M", (3, 4))
+    K, _ = rq(M[:, :3])
+    K = K * (np.array([-1.0, -1.0, 1.0]) * np.sign(np.diag(K)))     # columns: K D, D Q
+    return float(K[0, 1] / K[2, 2])
+
+
+def matrix_reprojection_rms(M, world, image):
+    """Reprojection RMS (pixels) of the 3 x 4 matrix M itself on the data."""
+    h = np.column_stack([world, np.ones(len(world))]) @ np.asarray(M, float).T
+    residuals = image - h[:, :2] / h[:, 2:]
+    return float(np.sqrt(np.mean(np.sum(residuals**2, axis=1))))
+
+
+def _warn_if_skew_matters(rms, m_rms, skew):
+    if rms > SKEW_WARN_RATIO * m_rms and rms - m_rms > SKEW_WARN_PX:
+        warnings.warn(SKEW_MESSAGE.format(m_rms=m_rms, rms=rms, skew=skew), SkewWarning,
+                      stacklevel=3)
 
 
 def calibrate_projection(world, image, normalize=True):
@@ -238,26 +356,38 @@ def calibrate_projection(world, image, normalize=True):
     -------
     Calibration
         ``method="projection"``; ``singular_values`` and ``condition_number`` are those of the
-        system actually solved; ``info`` holds ``M`` and ``normalized``.  To compare the raw and
-        the normalised systems, see :func:`projection_condition_numbers`.
+        system actually solved; ``info`` holds ``M``, ``normalized``, ``M_rms`` (the
+        reprojection RMS of M itself, pixels) and ``skew`` (M's skew in pixels, see
+        :func:`skew_of_projection_matrix`).  To compare the raw and the normalised systems, see
+        :func:`projection_condition_numbers`.
 
     Raises
     ------
     ValueError, DegenerateConfigurationError
         As for :func:`estimate_projection_matrix` and :func:`decompose_projection_matrix`.
+    MirrorImageError
+        If every control point comes out behind the camera: the world frame is left-handed or
+        the image axes are flipped or swapped.
     CalibrationError
         If some control points come out behind the camera, or (``normalize=False``) the raw
         system is too ill-conditioned to solve.
+
+    Warns
+    -----
+    SkewWarning
+        If the zero-skew camera's RMS is more than 1.5 times M's own and more than 0.5 px
+        above it (:data:`SKEW_WARN_RATIO`, :data:`SKEW_WARN_PX`): M has skew that the
+        chapter's model drops.  :func:`calibkit.refine` finds the best zero-skew camera.
     """
     M, singular_values = _estimate(world, image, normalize)
     world, image = np.asarray(world, float), np.asarray(image, float)
-    camera = decompose_projection_matrix(M)
-    depths = camera.depths(world)
-    if np.any(depths <= 0):
-        raise CalibrationError(f"{int(np.sum(depths <= 0))} of {len(world)} control points come "
-                               f"out behind the camera (Z <= 0)")
-    return Calibration.from_fit(camera, world, image, singular_values, "projection", M=M,
-                                normalized=normalize)
+    camera = decompose_projection_matrix(M, world)
+    m_rms = matrix_reprojection_rms(M, world, image)
+    result = Calibration.from_fit(camera, world, image, singular_values, "projection", M=M,
+                                  normalized=normalize, M_rms=m_rms,
+                                  skew=skew_of_projection_matrix(M))
+    _warn_if_skew_matters(result.rms, result.info["M_rms"], result.info["skew"])
+    return result
 
 
 def projection_condition_numbers(world, image):

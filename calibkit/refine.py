@@ -61,6 +61,7 @@ from scipy.spatial.transform import Rotation
 from ._validate import as_pairs, check_not_flat
 from .camera import Camera, _check_rotation
 from .errors import CalibrationError
+from .projection import check_handedness
 from .result import Calibration
 
 __all__ = ["PARAMETER_NAMES", "MIN_POINTS", "parameter_names", "refine", "refine_batch",
@@ -344,6 +345,11 @@ def refine(calibration, world, image, radial=0, *, ftol=1e-15, xtol=1e-15, gtol=
     DegenerateConfigurationError
         Coplanar or collinear control points (one view of a plane does not determine the ten
         parameters).
+    MirrorImageError
+        If the data are a mirror image of a camera's view (a left-handed world frame, or
+        flipped or swapped image axes), which no camera with a proper rotation fits: checked
+        with the linear estimate of M (:func:`calibkit.projection.check_handedness`) before
+        the optimisation, whatever the start.
     CalibrationError
         If the optimiser ends with points behind the camera or a non-positive focal length.
 
@@ -361,6 +367,7 @@ def refine(calibration, world, image, radial=0, *, ftol=1e-15, xtol=1e-15, gtol=
     radial = _check_radial(radial)
     world, image = as_pairs(world, image, min_points=MIN_POINTS, method="refinement")
     check_not_flat(world)
+    check_handedness(world, image)
     depths = camera0.depths(world)
     if np.any(depths <= 0):
         raise ValueError(f"{int(np.sum(depths <= 0))} of {len(world)} control points are behind "

@@ -303,22 +303,59 @@ def test_rank_deficient_system_raises(chapter):
     image[:, 0] = cam.ox
     with pytest.raises(DegenerateConfigurationError, match=(
             r"^the homogeneous system is rank deficient: sigma_7/sigma_1 = .* \(threshold "
-            r"1e-10\), so its solution is not unique up to scale$")) as exc:
+            r"1e-10\), so its solution is not unique up to scale; 32 of 32 image points lie on "
+            r"the image column x' = 0 through the centre, where eq\. \(3\) gives no equation "
+            r"for the second row of R \(it reads y' X = 0\): a board whose plane contains the "
+            r"optical centre is seen edge-on there; move the camera off that plane$")) as exc:
         ck.calibrate_direct(world, image, cam.center)
     assert exc.value.quantity == "sigma_7/sigma_1"
     assert exc.value.value < 1e-10 and exc.value.threshold == 1e-10
 
 
-def test_mirrored_image_raises_negative_fx(chapter):
+def test_board_in_the_cameras_plane_y_zero_is_named():
+    """Regression (issue 11): with T_y = 0 and R's second row (0, 1, 0) the face Y_w = 0 lies in
+    the camera's plane Y = 0; its 16 points image onto the row y' = 0, where eq. (3) only says
+    Y = 0, and the other 16 are coplanar.  The projection matrix method has no such blind spot."""
+    cam = ck.Camera(300, 300, 100, 100, R=[[0, 0, -1], [0, 1, 0], [1, 0, 0]], T=(500, 0, 1500))
+    image = cam.project(CUBE.points)
+    with pytest.raises(DegenerateConfigurationError, match=(
+            r"^the homogeneous system is rank deficient: sigma_7/sigma_1 = .* \(threshold "
+            r"1e-10\), so its solution is not unique up to scale; 16 of 32 image points lie on "
+            r"the image row y' = 0 through the centre, where eq\. \(3\) gives no equation "
+            r"for the first row of R \(it reads x' Y = 0\): a board whose plane contains the "
+            r"optical centre is seen edge-on there; move the camera off that plane$")) as exc:
+        ck.calibrate_direct(CUBE.points, image, cam.center)
+    assert exc.value.quantity == "sigma_7/sigma_1" and exc.value.value < 1e-10
+    assert_recovers(ck.calibrate_projection(CUBE.points, image), cam)
+    moved = cam.replace(T=(500, 1.0, 1500))         # 1 mm off that plane: well posed again
+    assert_recovers(ck.calibrate_direct(CUBE.points, moved.project(CUBE.points), cam.center),
+                    moved)
+
+
+def test_mirrored_image_is_named_a_mirror(chapter):
     """A mirror image (x' -> -x') fits eq. (4) with a reflected frame; the sign vote cannot make
-    f_x positive, and the method says so rather than return a reflection."""
+    f_x positive, and the method names the reflection rather than return one.  (More mirror
+    cases: tests/test_handedness.py.)"""
     cam, world, image = chapter
     mirrored = image.copy()
     mirrored[:, 0] = 2 * cam.ox - mirrored[:, 0]
-    with pytest.raises(CalibrationError, match=re.escape(
-            "the least-squares f_x is -930.9 <= 0: the data do not fit a camera with this "
-            "centre (sign vote margin 1.00)")):
+    with pytest.raises(ck.MirrorImageError, match="^" + re.escape(
+            "the sign vote (margin 1.00) gives f_x = -930.9 and 32 of 32 points behind the "
+            "camera, while the reflected frame (det R = -1) fits with f_x = 930.9 and every "
+            "point in front: the world frame is left-handed, or the image axes are flipped: "
+            "negate one world coordinate, or swap x and y") + "$"):
         ck.calibrate_direct(world, mirrored, cam.center)
+
+
+def test_inconsistent_data_still_raise_negative_fx(chapter):
+    """f_x <= 0 that no reflection explains (here: image x' scaled by -1 for half of the points
+    only) keeps the plain message."""
+    cam, world, image = chapter
+    bad = image.copy()
+    bad[::2, 0] = 2 * cam.ox - bad[::2, 0]
+    with pytest.raises(CalibrationError) as exc:
+        ck.calibrate_direct(world, bad, cam.center)
+    assert not isinstance(exc.value, ck.MirrorImageError)
 
 
 def test_half_turned_image_is_a_valid_camera(chapter):

@@ -124,6 +124,9 @@ def noisy(trials, seed, pixel_noise=0.5, world_noise=0.1, world=WORLD, camera=CA
                         np.random.default_rng(seed), trials=trials)
 
 
+# 3 px (and 40 px) of noise give M tens of pixels of skew, and calibrate_projection says so
+# (SkewWarning); these tests compare cameras, not warnings.
+@pytest.mark.filterwarnings("ignore::calibkit.SkewWarning")
 @pytest.mark.parametrize("pixel_noise", [0.0, 0.5, 3.0])
 @pytest.mark.parametrize("normalize", [True, False])
 def test_projection_batch_equals_calibrate_projection_in_a_loop(pixel_noise, normalize):
@@ -206,6 +209,7 @@ def test_monte_carlo_data_are_those_of_add_noise_with_the_seed():
         assert_same_camera(as_params(refined), t, ref)
 
 
+@pytest.mark.filterwarnings("ignore::calibkit.SkewWarning")
 def test_failed_trials_are_those_where_the_library_raises():
     # Eight points and a huge image error: some trials give no physical camera.
     target = ck.calibration_cube(squares=3)

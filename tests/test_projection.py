@@ -371,14 +371,18 @@ def test_raw_system_too_ill_conditioned_is_not_called_degenerate(chapter):
     np.testing.assert_allclose(estimate.camera.fx, cam.fx, rtol=1e-12)
 
 
-def test_mirrored_image_raises_points_behind(chapter):
+def test_mirrored_image_is_named_a_mirror(chapter):
     """A mirror image has det M[:, :3] < 0 for the M that puts the points in front; making the
-    determinant positive puts them all behind, and the method refuses."""
+    determinant positive puts them all behind, and the method names the reflection.  (More
+    mirror cases: tests/test_handedness.py.)"""
     cam, world, image = chapter
     mirrored = image.copy()
     mirrored[:, 0] = 2 * cam.ox - mirrored[:, 0]
-    with pytest.raises(CalibrationError, match=re.escape(
-            "32 of 32 control points come out behind the camera (Z <= 0)")):
+    with pytest.raises(ck.MirrorImageError, match="^" + re.escape(
+            "all 32 control points come out behind the camera for the sign of M that gives a "
+            "proper rotation (det M[:, :3] > 0), and only a reflection (det R = -1) puts them "
+            "in front: the world frame is left-handed, or the image axes are flipped: negate "
+            "one world coordinate, or swap x and y") + "$"):
         ck.calibrate_projection(world, mirrored)
 
 
