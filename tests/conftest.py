@@ -1,6 +1,13 @@
-"""Shared pytest fixtures."""
+"""Shared pytest fixtures, and the Hypothesis profile for fresh-seed runs."""
 
 import pytest
+from hypothesis import settings
+
+# Every run draws new examples (Hypothesis' default random seed).  Locally a failure found once
+# is replayed from the example database in .hypothesis/; ``--hypothesis-profile=ci`` runs
+# without that database, as a fresh clone does, and prints the blob that reproduces a failure
+# (``@reproduce_failure``), since a random seed does not come back by itself.
+settings.register_profile("ci", database=None, print_blob=True)
 
 
 @pytest.fixture(scope="session")

@@ -4,6 +4,15 @@ Every strategy draws a *physical* configuration: focal lengths 300-3000 px, aspe
 0.5-2, a principal point inside a plausible frame, any rotation, and the 1 m calibration cube
 entirely in front of the camera.  The ranges are the ones where exact data must give every
 parameter to 1e-9 relative; the numbers behind those choices are in the docstrings.
+
+Every draw is a valid case by construction: no strategy filters and no test ``assume``s most
+draws away (Hypothesis' ``filter_too_much`` health check would then fail at random, and no
+health check is suppressed).  Views that are degenerate for a method are left out by
+construction and tested on their own: the optical centre stays :data:`BOARD_PLANE_MARGIN` away
+from the plane of each board, because a board whose plane holds the optical centre is seen
+edge-on, and when that plane is also the camera's plane ``X = 0`` or ``Y = 0`` its points image
+onto the column ``x' = 0`` or the row ``y' = 0`` and the direct method's system is rank
+deficient (``test_direct.py::test_board_in_the_cameras_plane_y_zero_is_named``).
 """
 
 from __future__ import annotations
@@ -19,6 +28,31 @@ CUBE_CENTRE = np.full(3, CUBE.size / 2)
 
 #: Relative accuracy demanded of every parameter recovered from exact data.
 RTOL = 1e-9
+
+#: The optical centre stays at least this far (mm) from the plane of each board of the cube.
+#: Measured on the worst case (a board in the camera's plane Y = 0, T_y -> 0): the direct
+#: method loses accuracy only within ~1 um of the plane (1e-7 relative at 1e-6 mm, 3e-11 at
+#: 1e-3 mm, 8e-13 at 0.1 mm), so 10 mm leaves a wide margin.
+BOARD_PLANE_MARGIN = 10.0
+
+#: The boards of :data:`CUBE`: (axis, offset) for the planes X_w = 0 and Y_w = 0.
+CUBE_BOARD_PLANES = ((0, 0.0), (1, 0.0))
+
+
+def off_the_board_planes(R, T, planes=CUBE_BOARD_PLANES, margin=BOARD_PLANE_MARGIN):
+    """``T`` with the optical centre moved (rotation kept) at least ``margin`` from each plane.
+
+    ``planes`` lists ``(axis, offset)`` for boards lying in ``P_w[axis] = offset``.  A centre
+    closer than ``margin`` is pushed out to ``margin`` on its own side (a map from draws to valid
+    views, not a filter); it moves by at most ``margin`` in each of two axes, so depths and
+    offsets from the optical axis change by less than 15 mm.
+    """
+    C = -R.T @ T
+    for axis, offset in planes:
+        gap = C[axis] - offset
+        if abs(gap) < margin:
+            C[axis] = offset + (margin if gap >= 0 else -margin)
+    return -R @ C
 
 
 def floats(lo, hi):
@@ -46,44 +80,48 @@ def rotations(draw, near_gimbal_lock=False):
 
 
 @st.composite
-def intrinsics(draw):
-    """``(fx, fy, ox, oy)``: fx in [300, 3000] px, alpha = fx/fy in [0.5, 2], centre in
-    [100, 2000]^2 px (so that "relative to the centre" is meaningful)."""
+def intrinsics(draw, aspect=(0.5, 2.0)):
+    """``(fx, fy, ox, oy)``: fx in [300, 3000] px, alpha = fx/fy in ``aspect`` ([0.5, 2] by
+    default), centre in [100, 2000]^2 px (so that "relative to the centre" is meaningful)."""
     fx = draw(floats(300.0, 3000.0))
-    aspect = draw(floats(0.5, 2.0))
+    aspect = draw(floats(*aspect))
     ox = draw(floats(100.0, 2000.0))
     oy = draw(floats(100.0, 2000.0))
     return fx, fx / aspect, ox, oy
 
 
 @st.composite
-def cube_views(draw, near_gimbal_lock=False, max_distance=10000.0):
+def cube_views(draw, near_gimbal_lock=False, max_distance=10000.0, rotation=None):
     """A camera looking at :data:`CUBE`, and the cube's control points: ``(camera, world)``.
 
     The cube's centre sits at depth ``d`` in [2, 10] m, up to 0.3 d off the optical axis, so
-    every point has depth > d - 866 mm > 0.  Beyond ~10 m the cube covers a few dozen pixels,
-    the view is nearly affine and ``f_x`` and ``T_z`` become hard to separate (eq. 28 loses
-    digits in proportion to ``d / depth range``), which is physics, not a bug.
+    every point has depth > d - 866 mm - 15 mm > 0.  Beyond ~10 m the cube covers a few dozen
+    pixels, the view is nearly affine and ``f_x`` and ``T_z`` become hard to separate (eq. 28
+    loses digits in proportion to ``d / depth range``), which is physics, not a bug.  The
+    optical centre keeps :data:`BOARD_PLANE_MARGIN` from both boards' planes
+    (:func:`off_the_board_planes`).  ``rotation``, a strategy of rotation matrices, replaces
+    :func:`rotations`.
     """
     fx, fy, ox, oy = draw(intrinsics())
-    R = draw(rotations(near_gimbal_lock=near_gimbal_lock))
+    R = draw(rotation if rotation is not None else rotations(near_gimbal_lock=near_gimbal_lock))
     d = draw(floats(2000.0, max_distance))
     u, v = draw(floats(-0.3, 0.3)), draw(floats(-0.3, 0.3))
-    T = np.array([u * d, v * d, d]) - R @ CUBE_CENTRE
+    T = off_the_board_planes(R, np.array([u * d, v * d, d]) - R @ CUBE_CENTRE)
     return ck.Camera(fx, fy, ox, oy, R, T), CUBE.points.copy()
 
 
 @st.composite
-def oblique_cube_views(draw, max_distance=10000.0):
+def oblique_cube_views(draw, max_distance=10000.0, aspect=(0.5, 2.0)):
     """Like :func:`cube_views`, but the way Figure 7 sees the cube: from outside both boards
     (camera at ``X_w < 0``, ``Y_w < 0``), obliquely, so that neither board is seen edge-on and
     no axis is parallel to the image plane: all three vanishing points are finite.
 
     The camera sits at azimuth 205-245 deg and elevation +-(15-40) deg from the cube's centre,
     at 3-10 m, looking at it (up to 0.05 d off-axis) with any roll, so that
-    ``|d_Z| = |R[2, k]| >= sin 15 deg = 0.26`` for every axis ``k``.
+    ``|d_Z| = |R[2, k]| >= sin 15 deg = 0.26`` for every axis ``k``.  The optical centre is
+    then at least 470 mm from both boards' planes.  ``aspect`` bounds alpha = fx/fy.
     """
-    fx, fy, ox, oy = draw(intrinsics())
+    fx, fy, ox, oy = draw(intrinsics(aspect=aspect))
     az = np.radians(draw(floats(205.0, 245.0)))
     el = np.radians(draw(floats(15.0, 40.0)) * draw(st.sampled_from([-1.0, 1.0])))
     z = -np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
@@ -107,6 +145,8 @@ def views_with_origin_behind(draw):
 
     The origin lies ``b`` in [0.1, 3] m behind the camera (up to ``b`` off-axis) and the cube's
     centre at depth ``d`` in [2, 6] m, so the world points are up to ~10 m from the origin.
+    The optical centre keeps :data:`BOARD_PLANE_MARGIN` from both boards' (moved) planes, which
+    changes ``T`` by less than 15 mm: ``T_z < -85 mm`` still.
     The direct method's system (eq. 4) is built from raw world coordinates, so its accuracy
     degrades as the world origin moves away from the points (see test_direct.py's
     ``test_regression_far_world_origin_costs_digits_in_direct_method``).
@@ -119,8 +159,41 @@ def views_with_origin_behind(draw):
     u, v = draw(floats(-0.3, 0.3)), draw(floats(-0.3, 0.3))
     T = np.array([p, q, -b])                       # the world origin in camera coordinates
     centre = R.T @ (np.array([u * d, v * d, d]) - T)
-    world = CUBE.points - CUBE_CENTRE + centre
-    return ck.Camera(fx, fy, ox, oy, R, T), world
+    shift = centre - CUBE_CENTRE
+    T = off_the_board_planes(R, T, [(axis, offset + shift[axis])
+                                    for axis, offset in CUBE_BOARD_PLANES])
+    return ck.Camera(fx, fy, ox, oy, R, T), CUBE.points + shift
+
+
+@st.composite
+def views_with_a_board_in_a_camera_plane(draw):
+    """The degenerate views :func:`cube_views` leaves out: a board lies in the camera's plane
+    ``X = 0`` or ``Y = 0``.  Returns ``(camera, world, axis)`` with ``axis`` 0 (the board images
+    onto the column ``x' = 0``) or 1 (the row ``y' = 0``).
+
+    The board ``P_w[a] = 0`` (a = 0 or 1) has normal ``n = e_a``; row ``axis`` of R is
+    ``+-n``, the optical axis ``z`` (row 2) any unit vector perpendicular to ``n``, and the
+    optical centre lies in the board's plane at 2-10 m from the cube's centre along ``-z``
+    (up to 0.3 d sideways within the plane), so every point has depth > d - 866 mm > 0.
+    """
+    fx, fy, ox, oy = draw(intrinsics())
+    a = draw(st.sampled_from([0, 1]))
+    axis = draw(st.sampled_from([0, 1]))
+    n = np.eye(3)[a] * draw(st.sampled_from([-1.0, 1.0]))
+    e1, e2 = np.eye(3)[1 - a], np.eye(3)[2]                # an orthonormal basis of n's plane
+    phi = draw(floats(-np.pi, np.pi))
+    z = np.cos(phi) * e1 + np.sin(phi) * e2
+    rows = [None, None, z]
+    rows[axis] = n
+    rows[1 - axis] = np.cross(n, z) if axis == 1 else np.cross(z, n)   # det R = +1
+    R = np.vstack(rows)
+    d = draw(floats(2000.0, 10000.0))
+    side = draw(floats(-0.3, 0.3)) * d
+    on_plane = CUBE_CENTRE.copy()
+    on_plane[a] = 0.0
+    C = on_plane - d * z + side * np.cross(n, z)          # sideways, still in the plane
+    camera = ck.Camera(fx, fy, ox, oy, R, -R @ C)
+    return camera, CUBE.points.copy(), axis
 
 
 def parameter_deviations(estimate, truth):

@@ -5,7 +5,7 @@ import re
 import cv2
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 from strategies import CUBE, angles, cube_views, floats, rotations
@@ -306,10 +306,27 @@ def cv2_rodrigues_is_faithful(R_cv, atol=1e-12):
     It does not near half turns: measured over random axes, within 1e-4 rad of 180 deg it is
     off by up to ~2e-5, and for half turns about axes near the optical axis (the chapter's R
     within ~0.03 rad of the identity, since R_cv = D R and D is a half turn) by up to ~3e-3.
-    scipy's ``as_rotvec`` is exact there.  The OpenCV comparisons skip such turns: they test
-    calibkit's mapping, not cv2.Rodrigues.
+    scipy's ``as_rotvec`` is exact there.  It is not exact near the identity either (measured
+    over 5000 random axes per range: up to 1e-5 for turns below 1e-5 rad, 3e-12 below 1e-3 rad,
+    3e-13 below 0.01 rad).  The OpenCV comparisons leave such turns out by construction
+    (:func:`opencv_friendly_rotations`): they test calibkit's mapping, not cv2.Rodrigues.
     """
     return np.abs(cv2.Rodrigues(cv2.Rodrigues(R_cv)[0])[0] - R_cv).max() <= atol
+
+
+#: OpenCV's rotation turns by this much or more, and by pi minus this or less.
+CV2_TURN_MARGIN = 0.01
+
+
+@st.composite
+def opencv_friendly_rotations(draw):
+    """Chapter rotations R whose OpenCV twin ``R_cv = D R`` turns by 0.01 to pi - 0.01 rad
+    about any axis, where cv2.Rodrigues round-trips to 3e-13 or better (measured over 5000
+    random axes per range; see :func:`cv2_rodrigues_is_faithful`)."""
+    az, el = draw(floats(-np.pi, np.pi)), draw(floats(-np.pi / 2, np.pi / 2))
+    axis = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+    theta = draw(floats(CV2_TURN_MARGIN, np.pi - CV2_TURN_MARGIN))
+    return D @ Rotation.from_rotvec(theta * axis).as_matrix()
 
 
 def test_cv2_rodrigues_pitfall_near_identity_rotation():
@@ -325,11 +342,11 @@ def test_cv2_rodrigues_pitfall_near_identity_rotation():
 
 
 @SETTINGS
-@given(cube_views())
+@given(cube_views(rotation=opencv_friendly_rotations()))
 def test_project_matches_cv2_projectPoints(view):
     cam, world = view
     K, R_cv, t_cv = cam.to_opencv()
-    assume(cv2_rodrigues_is_faithful(R_cv))
+    assert cv2_rodrigues_is_faithful(R_cv)
     rvec, _ = cv2.Rodrigues(R_cv)
     pixels, _ = cv2.projectPoints(world, rvec, t_cv, K, None)
     np.testing.assert_allclose(pixels.reshape(-1, 2), cam.project(world), rtol=1e-9,
@@ -345,16 +362,21 @@ def test_project_with_radial_distortion_matches_cv2(k1, k2):
 
 
 @SETTINGS
-@given(cube_views(), st.sampled_from(["matrix", "rvec (3,)", "rvec (3, 1)", "t (3, 1)"]))
-def test_from_opencv_round_trip(view, form):
-    cam = view[0]
+@given(st.sampled_from(["matrix", "rvec (3,)", "rvec (3, 1)", "t (3, 1)"]).flatmap(
+    lambda form: st.tuples(cube_views() if form in ("matrix", "t (3, 1)")
+                           else cube_views(rotation=opencv_friendly_rotations()), st.just(form))))
+def test_from_opencv_round_trip(view_and_form):
+    """R_cv as a matrix takes any rotation; as a cv2.Rodrigues vector, only the turns that
+    cv2.Rodrigues itself round-trips (:func:`opencv_friendly_rotations`)."""
+    (cam, _), form = view_and_form
     K, R_cv, t_cv = cam.to_opencv()
-    assume(form == "matrix" or cv2_rodrigues_is_faithful(R_cv))
     if form == "matrix":
         back = ck.Camera.from_opencv(K, R_cv, t_cv)
     elif form == "rvec (3,)":
+        assert cv2_rodrigues_is_faithful(R_cv)
         back = ck.Camera.from_opencv(K, cv2.Rodrigues(R_cv)[0].ravel(), t_cv)
     elif form == "rvec (3, 1)":
+        assert cv2_rodrigues_is_faithful(R_cv)
         back = ck.Camera.from_opencv(K, cv2.Rodrigues(R_cv)[0], t_cv)
     else:
         back = ck.Camera.from_opencv(K, R_cv, t_cv.reshape(3, 1))
@@ -459,13 +481,14 @@ def test_chapter_camera_sees_up_as_up():
 # -- look_at ----------------------------------------------------------------------------------
 
 @SETTINGS
-@given(st.tuples(floats(-5000, 5000), floats(-5000, 5000), floats(-5000, 5000)),
-       st.tuples(floats(-500, 500), floats(-500, 500), floats(-500, 500)))
-def test_look_at_points_the_optical_axis_at_the_target(eye, target):
-    eye, target = np.array(eye), np.array(target)
-    d = target - eye
-    if np.linalg.norm(d) < 100 or np.linalg.norm(np.cross(d, [0, 0, 1])) < 1e-3 * np.linalg.norm(d):
-        return
+@given(st.tuples(floats(-500, 500), floats(-500, 500), floats(-500, 500)),
+       floats(100, 8000), floats(-np.pi, np.pi), floats(-1.5, 1.5))
+def test_look_at_points_the_optical_axis_at_the_target(target, distance, azimuth, elevation):
+    """The eye at ``distance`` from the target in any direction up to 1.5 rad of elevation (so
+    never along the up vector, which look_at refuses: test_look_at_bad_input)."""
+    target = np.array(target)
+    eye = target + distance * np.array([np.cos(elevation) * np.cos(azimuth),
+                                        np.cos(elevation) * np.sin(azimuth), np.sin(elevation)])
     R, T = ck.look_at(eye, target)
     np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
     assert np.linalg.det(R) == pytest.approx(1.0)

@@ -10,6 +10,7 @@ from strategies import (
     assert_recovers,
     cube_views,
     parameter_deviations,
+    views_with_a_board_in_a_camera_plane,
     views_with_origin_behind,
 )
 
@@ -330,6 +331,21 @@ def test_board_in_the_cameras_plane_y_zero_is_named():
     moved = cam.replace(T=(500, 1.0, 1500))         # 1 mm off that plane: well posed again
     assert_recovers(ck.calibrate_direct(CUBE.points, moved.project(CUBE.points), cam.center),
                     moved)
+
+
+@SETTINGS
+@given(views_with_a_board_in_a_camera_plane())
+def test_every_board_in_a_camera_plane_is_named(view):
+    """The views cube_views leaves out, by construction: a board in the camera's plane X = 0 or
+    Y = 0.  The direct method raises and counts the board's 16 points on that image line; the
+    projection matrix method calibrates them."""
+    cam, world, axis = view
+    image = cam.project(world)
+    line = "row y' = 0" if axis == 1 else "column x' = 0"
+    with pytest.raises(DegenerateConfigurationError,
+                       match=re.escape(f"16 of 32 image points lie on the image {line}")):
+        ck.calibrate_direct(world, image, cam.center)
+    assert_recovers(ck.calibrate_projection(world, image), cam)
 
 
 def test_mirrored_image_is_named_a_mirror(chapter):

@@ -5,7 +5,7 @@ import re
 import numpy as np
 import pytest
 import scipy.linalg
-from hypothesis import assume, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.spatial.transform import Rotation
@@ -22,11 +22,19 @@ def entries(lo, hi):
     return st.floats(lo, hi, allow_nan=False).map(lambda t: 0.0 if abs(t) < 1e-6 else t)
 
 
-def well_conditioned(m, n, max_cond=1e6):
-    """(m, n) matrices with entries in [-10, 10] and a condition number below ``max_cond``."""
-    return arrays(float, (m, n), elements=entries(-10, 10)).filter(
-        lambda A: np.abs(A).max() > 1e-2 and np.linalg.svd(A, compute_uv=False)[-1] > 0
-        and np.linalg.cond(A) < max_cond)
+def orthogonal(n):
+    """Orthogonal (n, n) matrices: the Q of the QR decomposition of a drawn matrix (Householder
+    QR gives an orthogonal Q for any matrix, the zero matrix included)."""
+    return arrays(float, (n, n), elements=entries(-1, 1)).map(lambda G: np.linalg.qr(G)[0])
+
+
+def well_conditioned(m, n):
+    """(m, n) matrices ``U diag(s) V^T`` of full rank: U, V orthogonal, singular values s in
+    [0.1, 10], so the condition number is at most 100 by construction."""
+    k = min(m, n)
+    return st.tuples(orthogonal(m), orthogonal(n),
+                     arrays(float, (k,), elements=st.floats(0.1, 10.0))).map(
+        lambda t: (t[0][:, :k] * t[2]) @ t[1][:k])
 
 
 def low_rank(m, n, r, seed):
@@ -138,7 +146,7 @@ def test_pseudo_inverse_scales_inversely(scale):
 @SETTINGS
 @given(st.integers(1, 5).flatmap(lambda n: st.tuples(st.just(n), st.integers(n, n + 6)))
        .flatmap(lambda nm: st.tuples(
-           well_conditioned(nm[1], nm[0], max_cond=1e4),
+           well_conditioned(nm[1], nm[0]),
            arrays(float, (nm[1],), elements=entries(-100, 100)))))
 def test_solve_least_squares_matches_lstsq(Ab):
     A, b = Ab
@@ -215,19 +223,31 @@ def test_solve_least_squares_underdetermined():
 
 # -- homogeneous systems (§2.2.4, eq. 18-19) ------------------------------------------------
 
+@st.composite
+def systems_with_a_known_null_vector(draw):
+    """``(A, null)``: an (m, n) matrix, m >= n - 1, whose null space is exactly ``null``.
+
+    ``null`` is a drawn vector with one entry set to +-1 (so its norm is at least 1), made
+    unit; the rows of A combine the n - 1 vectors orthogonal to it with singular values in
+    [0.1, 10], so sigma_{n-1}/sigma_1 >= 0.01 by construction.
+    """
+    n = draw(st.integers(2, 8))
+    m = draw(st.integers(n - 1, n + 30))
+    null = draw(arrays(float, (n,), elements=entries(-1, 1)))
+    null[draw(st.integers(0, n - 1))] = draw(st.sampled_from([-1.0, 1.0]))
+    null /= np.linalg.norm(null)
+    basis = np.linalg.qr(np.column_stack([null, draw(orthogonal(n))[:, :n - 1]]))[0]
+    complement = basis[:, 1:]                        # (n, n - 1), orthogonal to `null`
+    U = draw(orthogonal(m))[:, :n - 1]
+    s = draw(arrays(float, (n - 1,), elements=st.floats(0.1, 10.0)))
+    return (U * s) @ complement.T, null
+
+
 @SETTINGS
-@given(st.integers(2, 8).flatmap(lambda n: st.tuples(
-    st.integers(n - 1, n + 30), arrays(float, (n,), elements=entries(-1, 1)),
-    st.integers(0, 2**32 - 1))))
+@given(systems_with_a_known_null_vector())
 def test_solve_homogeneous_finds_known_null_vector(args):
-    m, null, seed = args
-    assume(np.linalg.norm(null) > 0.1)
-    null = null / np.linalg.norm(null)
-    n = null.size
-    rng = np.random.default_rng(seed)
-    B = rng.standard_normal((m, n))
-    A = B - np.outer(B @ null, null)                # every row orthogonal to `null`
-    assume(np.linalg.svd(A, compute_uv=False)[n - 2] > 1e-6 * np.abs(A).max())
+    A, null = args
+    m, n = A.shape
     x, s = ck.solve_homogeneous(A)
     assert np.linalg.norm(x) == pytest.approx(1.0, abs=1e-12)
     assert min(np.linalg.norm(x - null), np.linalg.norm(x + null)) < 1e-9
@@ -315,10 +335,18 @@ def test_matrix_functions_bad_input(func, A, message):
 
 # -- nearest orthogonal matrix (eq. 16-17, 27-28) -------------------------------------------
 
+def positive_determinant_matrices():
+    """(3, 3) matrices ``Q1 diag(s) Q2`` with rotations Q1, Q2 and s in [0.05, 3]: det > 0 and
+    the smallest singular value >= 0.05 by construction."""
+    rotation = orthogonal(3).map(lambda Q: Q * np.sign(np.linalg.det(Q)))
+    return st.tuples(rotation, rotation, arrays(float, (3,), elements=st.floats(0.05, 3.0))).map(
+        lambda t: (t[0] * t[2]) @ t[1])
+
+
 @SETTINGS
-@given(arrays(float, (3, 3), elements=entries(-2, 2)))
+@given(positive_determinant_matrices())
 def test_nearest_orthogonal_is_procrustes_solution(M):
-    assume(np.linalg.det(M) > 1e-3)
+    assert np.linalg.det(M) > 0
     R = ck.nearest_orthogonal(M)
     np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
     assert np.linalg.det(R) == pytest.approx(1.0, abs=1e-12)
@@ -328,10 +356,8 @@ def test_nearest_orthogonal_is_procrustes_solution(M):
 
 
 @SETTINGS
-@given(arrays(float, (3, 3), elements=entries(-2, 2)),
-       st.integers(0, 2**32 - 1))
+@given(positive_determinant_matrices(), st.integers(0, 2**32 - 1))
 def test_nearest_orthogonal_beats_any_other_rotation(M, seed):
-    assume(np.linalg.det(M) > 1e-3)
     R = ck.nearest_orthogonal(M)
     others = Rotation.random(20, random_state=seed).as_matrix()
     # also small perturbations of the answer itself

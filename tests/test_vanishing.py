@@ -5,7 +5,7 @@ import re
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from strategies import CUBE, analytic_vanishing_point, assert_recovers, floats, oblique_cube_views
 
@@ -27,15 +27,20 @@ def chapter():
     return cam, vanishing_points(cam)
 
 
-def triangles():
-    """Triangles that are not too thin (2 x area > 1% of the longest edge squared), 1-2000 wide."""
-    pt = st.tuples(floats(-1000, 1000), floats(-1000, 1000))
-
-    def fat(t):
-        longest = max(np.sum((a - b) ** 2) for a, b in itertools.combinations(t, 2))
-        (ax, ay), (bx, by) = t[1] - t[0], t[2] - t[0]
-        return longest > 1 and abs(ax * by - ay * bx) > 1e-2 * longest
-    return st.tuples(pt, pt, pt).map(lambda t: [np.array(p) for p in t]).filter(fat)
+@st.composite
+def triangles(draw):
+    """Triangles that are not too thin, built so: a vertex ``a`` in [-1000, 1000]^2, an edge
+    ``b - a`` of length L in [1, 2000] in any direction, and ``c = a + t (b - a) + h L n`` with
+    n the edge's unit normal, t in [-1, 2] and |h| in [0.15, 2].  Then the longest edge is at
+    most sqrt(8) L and 2 x area = |h| L^2 >= 0.15 L^2 > 1.8% of the longest edge squared."""
+    a = np.array([draw(floats(-1000, 1000)), draw(floats(-1000, 1000))])
+    length, angle = draw(floats(1, 2000)), draw(floats(-np.pi, np.pi))
+    u = np.array([np.cos(angle), np.sin(angle)])
+    t = draw(floats(-1, 2))
+    h = draw(floats(0.15, 2)) * draw(st.sampled_from([-1.0, 1.0]))
+    b = a + length * u
+    c = a + t * length * u + h * length * np.array([-u[1], u[0]])
+    return [a, b, c]
 
 
 # -- vanishing points (§2.5.1) ---------------------------------------------------------------
@@ -382,14 +387,17 @@ def test_chapter_refinement_from_other_starts(chapter, start):
 
 
 @settings(deadline=None, max_examples=30)
-@given(oblique_cube_views())
+@given(oblique_cube_views(aspect=(0.95, 1.05)))
 def test_refinement_converges_for_random_views(view):
     """From alpha = 1 the iteration converges when the first orthocenter is not too far off
-    (measured: always within 0.4 f_x; beyond, the direct method at that centre may fail)."""
+    (measured: always within 0.4 f_x; beyond, the direct method at that centre may fail).  With
+    the true aspect ratio within 5% of 1 the first orthocenter lies within 0.16 f_x of the centre
+    (measured over 400 oblique views; 0.31 f_x for 10%, 3.8 f_x for [0.5, 2]): these views
+    converge by construction.  Any aspect ratio: test_refinement_is_right_or_raises."""
     cam, world = view
     vps = vanishing_points(cam)
     start = ck.image_center_from_vanishing_points(*vps)
-    assume(np.linalg.norm(start - cam.center) < 0.25 * cam.fx)
+    assert np.linalg.norm(start - cam.center) < 0.4 * cam.fx
     ref = ck.refine_center_and_aspect_ratio(world, cam.project(world), vps)
     assert np.linalg.norm(ref.center - cam.center) <= 1e-9 * cam.fx
     assert ref.aspect_ratio == pytest.approx(cam.aspect_ratio, rel=1e-9)
