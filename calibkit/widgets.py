@@ -1,9 +1,10 @@
-r"""Pure functions behind the interactive widgets of notebooks 00-02.
+r"""The course's interact, and the pure functions behind the widgets of notebooks 00-02.
 
-A widget in the course is ``ipywidgets.interact`` over a small callback that calls one of these
-functions and draws what it returns.  The functions compute; they neither draw nor print, so
-they are tested on their own (``tests/test_widgets.py``) and are fast enough for a redraw well
-under 0.2 s.
+A widget in the course is :func:`interact` (``ipywidgets.interact`` with the callback's output
+handed over as data, so that headless runs finish) over a small callback that calls one of
+these functions and draws what it returns.  The functions compute; they neither draw nor print,
+so they are tested on their own (``tests/test_widgets.py``) and are fast enough for a redraw
+well under 0.2 s.
 
 ==========================  ===========================================================  ====
 function                    what the widget shows                                        nb
@@ -18,7 +19,11 @@ function                    what the widget shows                               
 
 from __future__ import annotations
 
+import base64
 import dataclasses
+import functools
+import io
+import sys
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -27,6 +32,134 @@ from .camera import Camera, chapter_camera
 from .direct import direct_system
 from .svd import RANK_RTOL
 from .target import Target, calibration_cube
+
+# -- the widgets themselves ---------------------------------------------------------------------
+
+
+def interact(function, **controls):
+    """Show ``controls`` and what ``function(**values)`` displays; redraw it at every change.
+
+    The same controls, abbreviations and redraws as ``ipywidgets.interact``, and the same
+    return value (``function``, with the widget as ``function.widget``), but the callback's
+    output reaches the widget as data rather than by capture.
+
+    ``ipywidgets.interact`` runs the callback inside ``with out:`` for an ``Output`` widget
+    ``out``, which asks the front end to route the cell's output messages into that widget.
+    nbclient (behind ``jupyter nbconvert --execute``, nbgrader and ``calibkit.course``) mirrors
+    an Output widget by sending each captured output back to the kernel on the shell channel,
+    while it waits on that same channel for the cell's reply; now and then the reply is lost
+    and the run hangs until its timeout (jupyter/nbclient#312, jupyter/nbconvert#1921).  Here
+    the callback runs with its stdout, stderr and displays recorded in order, and the record is
+    set as the Output widget's ``outputs`` from the kernel, as ``Output.append_display_data``
+    does: a live front end shows it the same way, and nbclient has nothing to echo.
+
+    Parameters
+    ----------
+    function : callable
+        The callback; its keyword arguments are the controls.
+    **controls
+        Widgets or abbreviations, as for ``ipywidgets.interact``.
+
+    Returns
+    -------
+    callable
+        ``function`` itself, with the ``ipywidgets.interactive`` box as ``.widget``.
+    """
+    from IPython.display import display
+
+    box = _data_interactive()(function, **controls)
+    display(box)
+    function.widget = box
+    return function
+
+
+@functools.cache
+def _data_interactive():
+    import ipywidgets
+
+    class interactive(ipywidgets.interactive):   # noqa: N801 -- the same name, the same repr
+        """``ipywidgets.interactive`` whose update sets the output instead of capturing it."""
+
+        def update(self, *args):
+            self.kwargs = {w._kwarg: w.get_interact_value() for w in self.kwargs_widgets}
+            outputs, self.result = record_outputs(self.f, **self.kwargs)
+            self.out.outputs = tuple(outputs)
+
+    return interactive
+
+
+def record_outputs(function, **kwargs):
+    """Call ``function(**kwargs)`` and record what it prints and displays, in order.
+
+    Returns
+    -------
+    outputs : list of dict
+        nbformat outputs (``stream``, ``display_data``, ``error``), as an Output widget's
+        ``outputs`` holds them; matplotlib figures left open are shown (inline backend) and
+        recorded too.  An exception becomes an ``error`` output, as a cell shows it.
+    result
+        What ``function`` returned (None if it raised).
+    """
+    from IPython import get_ipython
+    from IPython.core.displaypub import DisplayPublisher
+
+    outputs = []
+
+    class Publisher(DisplayPublisher):
+        def publish(self, data, metadata=None, *args, **kw):
+            data = {k: base64.b64encode(v).decode("ascii") if isinstance(v, bytes) else v
+                    for k, v in data.items()}
+            outputs.append({"output_type": "display_data", "data": data,
+                            "metadata": metadata or {}})
+
+        def clear_output(self, wait=False):
+            outputs.clear()
+
+    class Stream(io.TextIOBase):
+        def __init__(self, name):
+            self.name = name
+
+        def writable(self):
+            return True
+
+        def write(self, text):
+            if outputs and outputs[-1]["output_type"] == "stream" \
+                    and outputs[-1]["name"] == self.name:
+                outputs[-1]["text"] += text
+            else:
+                outputs.append({"output_type": "stream", "name": self.name, "text": text})
+            return len(text)
+
+    shell = get_ipython()
+    saved = sys.stdout, sys.stderr, getattr(shell, "display_pub", None)
+    sys.stdout, sys.stderr = Stream("stdout"), Stream("stderr")
+    if shell is not None:
+        shell.display_pub = Publisher(shell=shell)
+    result = None
+    try:
+        result = function(**kwargs)
+        _show_open_figures()
+    except Exception as error:                       # shown to the student, as a cell would
+        import traceback
+
+        outputs.append({"output_type": "error", "ename": type(error).__name__,
+                        "evalue": str(error),
+                        "traceback": "".join(traceback.format_exception(error)).splitlines()})
+    finally:
+        sys.stdout, sys.stderr = saved[0], saved[1]
+        if shell is not None:
+            shell.display_pub = saved[2]
+    return outputs, result
+
+
+def _show_open_figures():
+    """Show figures the callback left open, as ``ipywidgets.interact`` does (inline backend)."""
+    if "matplotlib" not in sys.modules:
+        return
+    from ipywidgets.widgets.interaction import show_inline_matplotlib_plots
+
+    show_inline_matplotlib_plots()
+
 
 # -- notebook 00: the camera and its image -------------------------------------------------------
 

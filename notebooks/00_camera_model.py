@@ -297,6 +297,15 @@ axes[1].legend(loc="lower right")
 plt.show()
 
 # %% [markdown]
+# **The world frame must be right-handed as well.** The cube's $X_w, Y_w, Z_w$ (with $Z_w$ up)
+# form a right-handed frame, and so does the camera's, so the $R$ between them is a rotation,
+# $\det R = +1$. Data in a *left-handed* world frame (one coordinate negated, as some public data
+# sets store their points), or with the image axes flipped ($y \to -y$) or swapped
+# ($(x, y) \to (y, x)$), are a mirror image of what any camera records: only a reflection,
+# $\det R = -1$, fits them. calibkit's calibrations then raise `ck.MirrorImageError`, which says
+# so and what to do: negate one world coordinate, or swap $x$ and $y$. Notebook 05 shows one.
+
+# %% [markdown]
 # ## Exercise 1 — project world points with eq. (1) (3 points)
 #
 # Write eq. (1) yourself. You get the intrinsic parameters as numbers and the pose as arrays;
@@ -422,7 +431,7 @@ def slider(value, lo, hi, step, text):
                                continuous_update=False)
 
 
-pose_ui = widgets.interact(pose_widget,
+pose_ui = ck.widgets.interact(pose_widget,
                  distance=slider(4400, 500, 9000, 100, "distance mm"),
                  tilt=slider(30, -60, 89, 1, "tilt °"),
                  azimuth=slider(40, -180, 180, 1, "azimuth °"),

@@ -251,7 +251,7 @@ def spectrum_widget(log10_eps=-6.0, matrix="singular"):
     spectrum_figure.show()
 
 
-spectrum_ui = widgets.interact(spectrum_widget,
+spectrum_ui = ck.widgets.interact(spectrum_widget,
                  log10_eps=widgets.FloatSlider(value=-6, min=-15, max=0, step=0.5,
                                                description="log10 eps"),
                  matrix=widgets.Dropdown(options=sorted(ck.widgets.BASE_MATRICES),

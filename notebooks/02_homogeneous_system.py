@@ -390,7 +390,7 @@ def spectrum_widget(n_points=32, coplanar=False, noise=0.5, seed=0):
     spectrum_figure.show()
 
 
-spectrum_ui = widgets.interact(spectrum_widget,
+spectrum_ui = ck.widgets.interact(spectrum_widget,
                  n_points=widgets.IntSlider(value=32, min=4, max=32, description="points"),
                  coplanar=widgets.Checkbox(value=False, description="one face only"),
                  noise=widgets.FloatSlider(value=0.5, min=0.0, max=5.0, step=0.1,

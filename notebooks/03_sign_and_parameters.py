@@ -480,7 +480,7 @@ def shift_slider(value, text):
                                continuous_update=False)
 
 
-shift_widget = widgets.interact(show_center_shift, dx=shift_slider(20, "dx (px)"),
+shift_widget = ck.widgets.interact(show_center_shift, dx=shift_slider(20, "dx (px)"),
                                 dy=shift_slider(-10, "dy (px)"))
 
 # %% [markdown]

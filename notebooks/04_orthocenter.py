@@ -515,7 +515,7 @@ def show_tilt(tilt=2.0):
 show_tilt()
 
 # %% tags=["nbval-ignore-output"]
-tilt_widget = widgets.interact(
+tilt_widget = ck.widgets.interact(
     show_tilt, tilt=widgets.FloatSlider(value=2.0, min=0.0, max=85.0, step=0.5,
                                         description="tilt (deg)", continuous_update=False))
 

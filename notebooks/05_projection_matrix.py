@@ -275,7 +275,7 @@ def show_condition(unit="mm"):
 
 unit_slider = widgets.SelectionSlider(options=unit_names, value="mm", description="world unit",
                                       continuous_update=False)
-condition_widget = widgets.interact(show_condition, unit=unit_slider)
+condition_widget = ck.widgets.interact(show_condition, unit=unit_slider)
 
 # %% [markdown]
 # ## 5. From M to the camera (§3.2)
@@ -507,6 +507,30 @@ print(ck.comparison_table(camera_b, {"det rule": right}, digits=3))
 # chapter's rule works for its cube. The determinant rule never needs that assumption.
 
 # %% [markdown]
+# It needs another one: a **right-handed** world frame (notebook 00, section 6). Negate one
+# coordinate, as some public data sets store their points, and the scene becomes its own mirror
+# image. The pixels have not changed, so some $M$ still reproduces them exactly, but the left
+# block of that $M$ is now $K R'$ with $R'$ a reflection: the $M$ that puts the points in front
+# has $\det M_{:, :3} < 0$, and the sign with a positive determinant puts every one of them
+# behind the camera. No camera fits, and calibkit says which mistake that usually is:
+
+# %%
+world_mirror = world * [1.0, 1.0, -1.0]            # Z_w negated: a left-handed world frame
+M_mirror = ck.estimate_projection_matrix(world_mirror, image)      # det M[:, :3] > 0 ...
+depths_mirror = np.column_stack([world_mirror, np.ones(len(world))]) @ M_mirror[2]
+print(f"det M[:, :3] > 0: {np.linalg.det(M_mirror[:, :3]) > 0}, points in front: "
+      f"{int(np.sum(depths_mirror > 0))} of {len(world)}")
+try:
+    ck.calibrate_projection(world_mirror, image)
+except ck.MirrorImageError as error:
+    print("MirrorImageError:", error)
+
+# %% [markdown]
+# Two rules together: the world origin may lie anywhere, and the world frame must be
+# right-handed. Flipped or swapped image axes (`image[:, ::-1]`, or $y \to$ height $- y$) are
+# the same mirror seen from the image side, and raise the same error.
+
+# %% [markdown]
 # ## 7. The whole method
 #
 # `ck.calibrate_projection(world, image)` runs sections 2-6: normalise, build eq. (33), solve
@@ -516,6 +540,39 @@ print(ck.comparison_table(camera_b, {"det rule": right}, digits=3))
 # %%
 result = ck.calibrate_projection(world_noisy, image_noisy)
 print(ck.comparison_table(camera, {"projection": result}, digits=3))
+
+# %% [markdown]
+# The camera is read out of $M$ by steps 1-7, which assume eq. (31): a camera without skew. An
+# estimated $M$ is a general 3 x 4 matrix, and its left block factors (RQ decomposition) as
+# an upper triangular $K$ times a rotation, with a skew $K_{12}$ that the chapter's model
+# drops. `result.info` keeps what is dropped: the reprojection RMS of $M$ itself and its skew
+# in pixels. For these noisy data both are small:
+
+# %%
+print(f"RMS of the camera {result.rms:.3f} px, of M itself {result.info['M_rms']:.3f} px, "
+      f"skew of M {result.info['skew']:.2f} px")
+
+# %% [markdown]
+# A camera whose pixel grid really is sheared (a skew of 20 px, i.e. $x_{im}$ gains
+# $20\,Y/Z$) gives an $M$ that fits exactly and a zero-skew camera that does not.
+# `calibrate_projection` then warns with a `ck.SkewWarning`, which names both numbers;
+# `ck.refine` (notebook 07) finds the best zero-skew camera for such data. (We catch the warning
+# here to print it.)
+
+# %%
+import warnings
+
+K_skew = np.array([[-camera.fx, 20.0, camera.ox], [0.0, -camera.fy, camera.oy], [0, 0, 1]])
+h = np.column_stack([world, np.ones(len(world))]) @ (K_skew @ np.column_stack([camera.R,
+                                                                              camera.T])).T
+image_skew = h[:, :2] / h[:, 2:]
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    skewed = ck.calibrate_projection(world, image_skew)
+for w in caught:
+    print(f"{w.category.__name__}: {w.message}")
+print(f"skew read from M: {skewed.info['skew']:.2f} px; after ck.refine: "
+      f"{ck.refine(skewed, world, image_skew).rms:.2f} px RMS")
 
 # %% [markdown]
 # Half a pixel of image noise moves the image centre by some 30 pixels and the translation by
@@ -536,7 +593,10 @@ print(ck.comparison_table(camera, {"projection": result}, digits=3))
 #   are orthonormal (Question 2); step 7 restores an exact rotation from noisy data.
 # - Choose the sign of $s$ by $\det \hat M_{:, :3} = s^3 f_x f_y$. The chapter's
 #   $T_z > 0$ holds only when the world origin is in front of the camera; otherwise it gives a
-#   mirrored camera that still reproduces every pixel.
+#   mirrored camera that still reproduces every pixel.  The determinant rule needs a right-handed world
+#   frame; a left-handed one (or flipped image axes) raises `ck.MirrorImageError`.
+# - The chapter's $M$ has no skew; `result.info` reports the skew of the estimated $M$ and
+#   its own RMS, and `ck.SkewWarning` says when dropping the skew costs accuracy.
 #
 # **What comes next.** Notebook 06 puts the two methods side by side, first on exact data and
 # then under the chapter's 0.1 mm and 0.5 px of noise, with thousands of trials.

@@ -315,7 +315,7 @@ def show_study(pixel_noise=0.5, world_noise=0.1, squares=5):
 show_study()
 
 # %% tags=["nbval-ignore-output"]
-study_widget = widgets.interact(
+study_widget = ck.widgets.interact(
     show_study,
     pixel_noise=widgets.FloatSlider(value=0.5, min=0.0, max=3.0, step=0.1,
                                     description="image (px)", continuous_update=False),

@@ -239,8 +239,8 @@ same = max(abs(from_direct.camera.fx - from_projection.camera.fx),
            abs(from_direct.camera.ox - from_projection.camera.ox))
 print(f"refined RMS: {from_projection.rms:.4f} px (direct start: {from_direct.rms:.4f} px)")
 print(f"the two starts reach the same minimum (f_x and o_x within 1e-6 px): {same < 1e-6}")
-print(f"function evaluations: {from_projection.info['nfev']} (projection start), "
-      f"{from_direct.info['nfev']} (direct start)")
+print("both runs converged (least_squares status > 0):",
+      from_projection.info["status"] > 0 and from_direct.info["status"] > 0)
 print()
 print(ck.comparison_table(camera, {"direct": direct, "projection": projection,
                                    "refined": from_projection}, digits=2))

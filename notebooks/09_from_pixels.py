@@ -565,7 +565,7 @@ def show_corner_error(blur=1.5, noise=5.0, seed=0):
 show_corner_error()
 
 # %% tags=["nbval-ignore-output"]
-_ = widgets.interact(show_corner_error,
+_ = ck.widgets.interact(show_corner_error,
                      blur=widgets.FloatSlider(value=1.5, min=0.0, max=3.0, step=0.1,
                                               description="blur px", continuous_update=False),
                      noise=widgets.FloatSlider(value=5.0, min=0.0, max=30.0, step=0.5,

@@ -157,3 +157,79 @@ def test_direct_spectrum_matches_calibkit_direct_system():
 def test_direct_spectrum_rejects_bad_arguments(kwargs, message):
     with pytest.raises(ValueError, match=message):
         widgets.direct_spectrum(**kwargs)
+
+
+# -- interact: the output as data, never captured ------------------------------------------------
+
+
+def test_record_outputs_keeps_the_order_of_prints_and_displays():
+    """In an IPython shell (a fresh process: the shell is global), prints and displays come
+    back as separate outputs in the order they happened; PNG bytes as base64 text."""
+    import subprocess
+    import sys
+
+    script = (
+        "from IPython.core.interactiveshell import InteractiveShell\n"
+        "InteractiveShell.instance()\n"
+        "from IPython.display import Image, display\n"
+        "from calibkit.widgets import record_outputs\n"
+        "png = bytes.fromhex('89504e470d0a1a0a0000000d4948445200000001000000010806000000'\n"
+        "                    '1f15c4890000000d49444154789c63f8ffff3f0005fe02fea7d6a4'\n"
+        "                    '4f0000000049454e44ae426082')\n"
+        "def callback(x):\n"
+        "    print('before', x)\n"
+        "    display(Image(data=png, format='png'))\n"
+        "    print('after')\n"
+        "    return 2 * x\n"
+        "outputs, result = record_outputs(callback, x=3)\n"
+        "print(result, [o['output_type'] for o in outputs], [o.get('text') for o in outputs],\n"
+        "      outputs[1]['data']['image/png'][:8])\n")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == ("6 ['stream', 'display_data', 'stream'] ['before 3\\n', None, "
+                           "'after\\n'] iVBORw0K")
+
+
+def test_record_outputs_without_a_shell_keeps_the_prints():
+    outputs, result = widgets.record_outputs(lambda: print("one") or print("two") or 7)
+    assert result == 7
+    assert outputs == [{"output_type": "stream", "name": "stdout", "text": "one\ntwo\n"}]
+
+
+def test_record_outputs_turns_an_exception_into_an_error_output():
+    def callback():
+        print("drawn so far")
+        raise ValueError("the cube is behind the camera")
+
+    outputs, result = widgets.record_outputs(callback)
+    assert result is None
+    assert outputs[0] == {"output_type": "stream", "name": "stdout", "text": "drawn so far\n"}
+    error = outputs[-1]
+    assert (error["output_type"], error["ename"], error["evalue"]) == (
+        "error", "ValueError", "the cube is behind the camera")
+    assert error["traceback"][-1] == "ValueError: the cube is behind the camera"
+
+
+def test_interact_sets_the_output_and_never_captures(monkeypatch):
+    """The hang came from ``with out:`` (an Output widget capturing the cell's messages):
+    interact must set ``out.outputs`` instead, at the first draw and at every change."""
+    import ipywidgets
+
+    entered = []
+    monkeypatch.setattr(ipywidgets.Output, "__enter__", lambda self: entered.append(self))
+
+    def callback(n=2, label="a"):
+        print(f"{label} * {n}")
+
+    returned = widgets.interact(callback, n=ipywidgets.IntSlider(value=2, min=0, max=9),
+                                label=["a", "b"])
+    assert returned is callback
+    box = callback.widget
+    assert isinstance(box, ipywidgets.interactive)
+    assert [type(c).__name__ for c in box.children] == ["IntSlider", "Dropdown", "Output"]
+    assert box.out.outputs == ({"output_type": "stream", "name": "stdout", "text": "a * 2\n"},)
+    box.children[0].value = 5
+    box.children[1].value = "b"
+    assert box.out.outputs == ({"output_type": "stream", "name": "stdout", "text": "b * 5\n"},)
+    assert box.kwargs == {"n": 5, "label": "b"}
+    assert entered == [] and box.out.msg_id == ""
