@@ -1,4 +1,12 @@
-"""Input checks shared by the calibkit modules (private)."""
+"""Input checks shared by the calibkit modules (private), and the library's rule for stacks.
+
+The chapter's methods take one data set or a stack of them with leading batch axes, as
+``numpy.linalg`` does: world points ``(..., N, 3)``, image points ``(..., N, 2)``.  **One data
+set raises** when a step fails (bad geometry, a result that is not a camera); **a stack marks
+the items that would raise as NaN** (every number of their result) and goes on with the others,
+so ``numpy.isfinite(result.camera.fx)`` tells which items succeeded.  Bad *input* (wrong shapes,
+non-finite values, too few points) raises in both cases.
+"""
 
 from __future__ import annotations
 
@@ -11,32 +19,47 @@ from .errors import DegenerateConfigurationError
 FLATNESS_RTOL = 1e-3
 
 
-def as_points(points, name, dim, *, min_points=1):
-    """Return ``points`` as a float array of shape (N, dim), or raise a clear ValueError."""
+def as_points(points, name, dim, *, min_points=1, stack=False):
+    """Return ``points`` as a float array of shape (N, dim), or raise a clear ValueError.
+
+    ``stack=True`` also accepts leading batch axes, (..., N, dim).
+    """
     arr = np.asarray(points, dtype=float)
-    if arr.ndim != 2 or arr.shape[1] != dim:
+    if (arr.ndim < 2 if stack else arr.ndim != 2) or arr.shape[-1] != dim:
         axes = "(N, 3) world points (X, Y, Z)" if dim == 3 else "(N, 2) image points (x, y)"
         raise ValueError(f"{name} must have shape {axes}; got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        bad = int(np.count_nonzero(~np.isfinite(arr).all(axis=1)))
+        bad = int(np.count_nonzero(~np.isfinite(arr).all(axis=-1)))
         raise ValueError(f"{name} contains non-finite values (NaN or inf) in {bad} row(s)")
-    if arr.shape[0] < min_points:
+    if arr.shape[-2] < min_points:
         raise ValueError(
-            f"{name} has {arr.shape[0]} points; at least {min_points} are needed")
+            f"{name} has {arr.shape[-2]} points; at least {min_points} are needed")
     return arr
 
 
-def as_pairs(world, image, *, min_points, method):
-    """Check a set of 3D-2D correspondences and return them as float arrays."""
-    world = as_points(world, "world", 3)
-    image = as_points(image, "image", 2)
-    if world.shape[0] != image.shape[0]:
+def as_pairs(world, image, *, min_points, method, stack=False):
+    """Check a set of 3D-2D correspondences and return them as float arrays.
+
+    ``stack=True`` also accepts stacks (..., N, 3) and (..., N, 2) whose batch axes broadcast
+    (e.g. one set of world points shared by a stack of images).
+    """
+    world = as_points(world, "world", 3, stack=stack)
+    image = as_points(image, "image", 2, stack=stack)
+    if world.shape[-2] != image.shape[-2]:
         raise ValueError(
-            f"world and image must hold the same number of points; got {world.shape[0]} world "
-            f"and {image.shape[0]} image points")
-    if world.shape[0] < min_points:
+            f"world and image must hold the same number of points; got {world.shape[-2]} world "
+            f"and {image.shape[-2]} image points")
+    if world.shape[-2] < min_points:
         raise ValueError(
-            f"the {method} needs at least {min_points} point pairs; got {world.shape[0]}")
+            f"the {method} needs at least {min_points} point pairs; got {world.shape[-2]}")
+    if world.shape[:-2] != image.shape[:-2]:
+        try:
+            batch = np.broadcast_shapes(world.shape[:-2], image.shape[:-2])
+        except ValueError:
+            raise ValueError(f"world and image must have the same batch axes (or ones that "
+                             f"broadcast); got shapes {world.shape} and {image.shape}") from None
+        world = np.broadcast_to(world, batch + world.shape[-2:])
+        image = np.broadcast_to(image, batch + image.shape[-2:])
     return world, image
 
 
@@ -64,9 +87,16 @@ def check_not_flat(world):
     """Raise DegenerateConfigurationError if the 3D points are collinear or coplanar.
 
     Measures the singular values of the centred points: sigma2/sigma1 for a line,
-    sigma3/sigma1 for a plane (both relative, so independent of the units).
+    sigma3/sigma1 for a plane (both relative, so independent of the units).  For a stack
+    (..., N, 3) nothing is raised: returns the mask of the flat items (the stack rule);
+    for one set, returns False.
     """
-    s = np.linalg.svd(world - world.mean(axis=0), compute_uv=False)
+    centred = world - world.mean(axis=-2, keepdims=True)
+    if world.ndim > 2:
+        # sigma_i^2 are the eigenvalues of the 3 x 3 scatter matrix: cheap for a whole stack
+        lam = np.linalg.eigvalsh(np.swapaxes(centred, -1, -2) @ centred)
+        return ~(lam[..., 0] >= FLATNESS_RTOL**2 * lam[..., 2])
+    s = np.linalg.svd(centred, compute_uv=False)
     if s[0] == 0 or s[1] / s[0] < FLATNESS_RTOL:
         ratio = 0.0 if s[0] == 0 else s[1] / s[0]
         raise DegenerateConfigurationError(
@@ -79,3 +109,19 @@ def check_not_flat(world):
             f"{s[2] / s[0]:.3g} (threshold {FLATNESS_RTOL:g}); use control points on two "
             f"faces of the cube", "sigma3/sigma1 of the centred world points",
             s[2] / s[0], FLATNESS_RTOL)
+    return np.False_
+
+
+def nan_where(bad, values):
+    r"""The library's rule for stacks: the items of ``values`` where ``bad`` is True become NaN.
+
+    ``bad`` has the stack's shape (...,); ``values`` has it followed by the item's own axes.
+    For one data set (``bad`` a 0-d array) the step has raised already, so ``values`` is
+    returned unchanged.
+    """
+    bad = np.asarray(bad)
+    if bad.ndim == 0 or not bad.any():
+        return values
+    values = np.array(values, dtype=float)
+    values[bad] = np.nan
+    return values

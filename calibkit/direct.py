@@ -23,24 +23,46 @@ step  what                                                    function
 
 :func:`calibrate_direct` runs them all.  Steps 1-3 (centre, 3D points, image points) come from
 :mod:`calibkit.vanishing` and the data.
+
+Every step takes one data set or a stack of them with leading batch axes (``world (..., N,
+3)``, ``image (..., N, 2)``, ``center (..., 2)``, ``v (..., 8)``); one data set raises where a
+step fails, a stack returns NaN for those items (the library's rule, :mod:`calibkit._validate`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ._validate import as_pairs, as_vector, check_not_flat
+from ._validate import as_pairs, as_vector, check_not_flat, nan_where
 from .camera import Camera
 from .errors import CalibrationError
-from .result import Calibration
-from .svd import nearest_orthogonal, solve_homogeneous, solve_least_squares
+from .projection import homogeneous
+from .result import Calibration, Cameras, dot
+from .svd import _nearest_orthogonal, _solve_homogeneous, _solve_least_squares
 
 #: The direct method's minimum number of point pairs (7 independent unknowns, §2.1).
 MIN_POINTS = 7
 
 
 def _centred(image, center):
-    return image - as_vector(center, "center", 2)
+    """Image points relative to the centre; ``center`` (2,) or one per data set (..., 2)."""
+    return image - _as_center(center)[..., None, :]
+
+
+def _as_center(center):
+    center = np.asarray(center, dtype=float)
+    if center.ndim <= 1:
+        return as_vector(center, "center", 2)
+    if center.shape[-1] != 2 or not np.all(np.isfinite(center)):
+        raise ValueError(f"center must have shape (2,) or (..., 2) and be finite; got shape "
+                         f"{center.shape}")
+    return center
+
+
+def _vector(v, size, name="v"):
+    """``v`` as (size,) (checked as before) or a stack (..., size)."""
+    v = np.asarray(v, dtype=float)
+    return as_vector(v, name, size) if v.ndim <= 1 else v
 
 
 def direct_system(world, image, center):
@@ -62,10 +84,10 @@ def direct_system(world, image, center):
     -------
     (N, 8) ndarray
     """
-    world, image = as_pairs(world, image, min_points=1, method="direct system")
+    world, image = as_pairs(world, image, min_points=1, method="direct system", stack=True)
     xy = _centred(image, center)
-    Ph = np.column_stack([world, np.ones(len(world))])
-    return np.hstack([xy[:, :1] * Ph, -xy[:, 1:] * Ph])
+    Ph = homogeneous(world)
+    return np.concatenate([xy[..., :1] * Ph, -xy[..., 1:] * Ph], axis=-1)
 
 
 def scale_and_aspect_ratio(v):
@@ -83,11 +105,14 @@ def scale_and_aspect_ratio(v):
     -------
     gamma_abs, alpha : float
     """
-    v = as_vector(v, "v", 8)
-    gamma_abs = float(np.linalg.norm(v[:3]))
-    if gamma_abs == 0:
-        raise CalibrationError("v1..v3 are all zero: the second row of R cannot be recovered")
-    return gamma_abs, float(np.linalg.norm(v[4:7]) / gamma_abs)
+    v = _vector(v, 8)
+    gamma_abs = np.linalg.norm(v[..., :3], axis=-1)
+    if v.ndim == 1:
+        if gamma_abs == 0:
+            raise CalibrationError("v1..v3 are all zero: the second row of R cannot be recovered")
+        return float(gamma_abs), float(np.linalg.norm(v[4:7]) / gamma_abs)
+    gamma_abs = nan_where(gamma_abs == 0, gamma_abs)
+    return gamma_abs, np.linalg.norm(v[..., 4:7], axis=-1) / gamma_abs
 
 
 def rows_up_to_sign(v, gamma_abs, alpha):
@@ -100,8 +125,11 @@ def rows_up_to_sign(v, gamma_abs, alpha):
     Tx, Ty : float
         :math:`s T_x` and :math:`s T_y`.
     """
-    v = as_vector(v, "v", 8) / gamma_abs
-    return v[4:7] / alpha, v[:3], float(v[7] / alpha), float(v[3])
+    v = _vector(v, 8) / np.asarray(gamma_abs)[..., None]
+    alpha = np.asarray(alpha)
+    if v.ndim == 1:
+        return v[4:7] / alpha, v[:3], float(v[7] / alpha), float(v[3])
+    return v[..., 4:7] / alpha[..., None], v[..., :3], v[..., 7] / alpha, v[..., 3]
 
 
 def sign_of_scale(world, image, center, R1, R2, Tx, Ty):
@@ -127,16 +155,20 @@ def sign_of_scale(world, image, center, R1, R2, Tx, Ty):
     """
     world = np.asarray(world, dtype=float)
     xy = _centred(np.asarray(image, dtype=float), center)
-    X = world @ np.asarray(R1) + Tx
-    Y = world @ np.asarray(R2) + Ty
-    votes = -np.sign(np.concatenate([xy[:, 0] * X, xy[:, 1] * Y]))
-    votes = votes[votes != 0]
-    total = votes.sum()
-    if total == 0:
-        raise CalibrationError(f"the vote for the sign s is tied ({votes.size} votes); the image "
+    X = dot(world, np.asarray(R1)[..., None, :]) + np.asarray(Tx)[..., None]
+    Y = dot(world, np.asarray(R2)[..., None, :]) + np.asarray(Ty)[..., None]
+    votes = -np.sign(np.concatenate([xy[..., 0] * X, xy[..., 1] * Y], axis=-1))
+    total = votes.sum(axis=-1)
+    cast = np.count_nonzero(votes, axis=-1)                  # votes of exactly 0 abstain
+    if total.ndim == 0 and total == 0:
+        raise CalibrationError(f"the vote for the sign s is tied ({cast} votes); the image "
                                f"points give no evidence of which side of the centre they lie")
-    s = 1 if total > 0 else -1
-    return s, float(np.mean(votes == s))
+    s = np.where(total > 0, 1, -1)
+    with np.errstate(invalid="ignore"):
+        margin = np.sum(votes == s[..., None], axis=-1) / cast
+    if total.ndim == 0:
+        return int(s), float(margin)
+    return nan_where(total == 0, s), margin
 
 
 def third_row(R1, R2):
@@ -144,8 +176,9 @@ def third_row(R1, R2):
 
     The unknown sign cancels: :math:`(s R_1) \times (s R_2) = R_1 \times R_2`.
     """
-    (a1, a2, a3), (b1, b2, b3) = as_vector(R1, "R1", 3), as_vector(R2, "R2", 3)
-    return np.array([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1])
+    a, b = _vector(R1, 3, "R1"), _vector(R2, 3, "R2")
+    (a1, a2, a3), (b1, b2, b3) = np.moveaxis(a, -1, 0), np.moveaxis(b, -1, 0)
+    return np.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], axis=-1)
 
 
 def solve_tz_fx(world, image, center, R, Tx):
@@ -168,12 +201,14 @@ def solve_tz_fx(world, image, center, R, Tx):
     Tz, fx : float
     """
     world = np.asarray(world, dtype=float)
-    x = _centred(np.asarray(image, dtype=float), center)[:, 0]
+    x = _centred(np.asarray(image, dtype=float), center)[..., 0]
     R = np.asarray(R, dtype=float)
-    A = np.column_stack([x, world @ R[0] + Tx])
-    b = -x * (world @ R[2])
-    Tz, fx = solve_least_squares(A, b)
-    return float(Tz), float(fx)
+    A = np.stack([x, dot(world, R[..., None, 0, :]) + np.asarray(Tx)[..., None]], axis=-1)
+    b = -x * dot(world, R[..., None, 2, :])
+    Tz, fx = np.moveaxis(_solve_least_squares(A, b), -1, 0)
+    if A.ndim == 2:
+        return float(Tz), float(fx)
+    return Tz, fx
 
 
 def calibrate_direct(world, image, center):
@@ -181,11 +216,11 @@ def calibrate_direct(world, image, center):
 
     Parameters
     ----------
-    world : (N, 3) array_like
-        At least 7 control points (mm), not coplanar.
-    image : (N, 2) array_like
+    world : (..., N, 3) array_like
+        At least 7 control points (mm), not coplanar; or a stack of such sets.
+    image : (..., N, 2) array_like
         Their images (pixels).
-    center : (2,) array_like
+    center : (2,) or (..., 2) array_like
         The image centre, known in advance (e.g. from
         :func:`calibkit.image_center_from_vanishing_points`).
 
@@ -194,7 +229,8 @@ def calibrate_direct(world, image, center):
     Calibration
         ``method="direct"``; ``info`` holds ``v`` (the unit solution of eq. 6), ``gamma_abs``,
         ``alpha``, ``sign``, ``sign_margin``, ``R_estimate`` (before orthogonalisation) and
-        ``center``.
+        ``center``.  For a stack every field is stacked (``camera`` is a
+        :class:`calibkit.result.Cameras`), NaN for the items that fail.
 
     Raises
     ------
@@ -205,26 +241,38 @@ def calibrate_direct(world, image, center):
     CalibrationError
         If the result is not a physical camera (``f_x <= 0`` or points behind the camera).
     """
-    world, image = as_pairs(world, image, min_points=MIN_POINTS, method="direct method")
-    center = as_vector(center, "center", 2)
-    check_not_flat(world)
+    world, image = as_pairs(world, image, min_points=MIN_POINTS, method="direct method",
+                            stack=True)
+    center = _as_center(center)
+    stack = world.ndim > 2
+    if stack:
+        center = np.broadcast_to(center, world.shape[:-2] + (2,))
+    flat = check_not_flat(world)
     A = direct_system(world, image, center)
-    v, singular_values = solve_homogeneous(A)
+    v, singular_values = _solve_homogeneous(A)
+    v = nan_where(flat, v)
     gamma_abs, alpha = scale_and_aspect_ratio(v)
     R1, R2, Tx, Ty = rows_up_to_sign(v, gamma_abs, alpha)
     s, margin = sign_of_scale(world, image, center, R1, R2, Tx, Ty)
-    R1, R2, Tx, Ty = s * R1, s * R2, s * Tx, s * Ty
-    R_estimate = np.vstack([R1, R2, third_row(R1, R2)])
-    R = nearest_orthogonal(R_estimate)
+    # the sign s multiplies a stack of scalars and ([..., None]) a stack of rows
+    R1, R2 = s[..., None] * R1 if stack else s * R1, s[..., None] * R2 if stack else s * R2
+    Tx, Ty = s * Tx, s * Ty
+    R_estimate = np.stack([R1, R2, third_row(R1, R2)], axis=-2)
+    R = _nearest_orthogonal(R_estimate)
     Tz, fx = solve_tz_fx(world, image, center, R, Tx)
-    if fx <= 0:
+    if not stack and fx <= 0:
         raise CalibrationError(f"the least-squares f_x is {fx:.4g} <= 0: the data do not fit a "
                                f"camera with this centre (sign vote margin {margin:.2f})")
-    depths = world @ R[2] + Tz
-    if np.any(depths <= 0):
-        raise CalibrationError(f"{int(np.sum(depths <= 0))} of {len(world)} control points come "
+    depths = dot(world, R[..., None, 2, :]) + np.asarray(Tz)[..., None]
+    behind = np.sum(~(depths > 0), axis=-1)
+    if not stack and behind:
+        raise CalibrationError(f"{int(behind)} of {len(world)} control points come "
                                f"out behind the camera (Z <= 0)")
-    camera = Camera(fx, fx / alpha, center[0], center[1], R, [Tx, Ty, Tz])
+    if stack:
+        camera = Cameras(fx, fx / alpha, center[..., 0], center[..., 1], R,
+                         np.stack([Tx, Ty, Tz], axis=-1)).failing(~(fx > 0) | (behind > 0))
+    else:
+        camera = Camera(fx, fx / alpha, center[0], center[1], R, [Tx, Ty, Tz])
     return Calibration.from_fit(camera, world, image, singular_values, "direct", v=v,
                                 gamma_abs=gamma_abs, alpha=alpha, sign=s, sign_margin=margin,
                                 R_estimate=R_estimate, center=center)

@@ -10,17 +10,25 @@ step 2) takes :math:`m_{34} = T_z > 0`; that holds when the world origin is in f
 camera, which nothing guarantees (a world origin behind the camera has :math:`T_z < 0`).  By
 eq. (31) :math:`\det M_{:, :3} = f_x f_y \det R = f_x f_y > 0` for the true M, whatever the pose,
 so calibkit fixes the sign by the determinant.
+
+One data set or many
+--------------------
+Every step takes one data set or a stack of them, as ``numpy.linalg`` does: ``world (..., N,
+3)``, ``image (..., N, 2)``, ``M (..., 3, 4)``.  One data set raises where a step fails; in a
+stack those items come back as NaN (the library's one rule, see :mod:`calibkit._validate`).
+The Monte Carlo studies of :mod:`calibkit.experiments` run these very functions on thousands
+of noisy data sets at once.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ._validate import as_matrix, as_pairs, check_not_flat
+from ._validate import as_pairs, check_not_flat, nan_where
 from .camera import Camera
 from .errors import CalibrationError, DegenerateConfigurationError
-from .result import Calibration
-from .svd import nearest_orthogonal, solve_homogeneous
+from .result import Calibration, Cameras, dot
+from .svd import _nearest_orthogonal, _solve_homogeneous
 
 #: The projection matrix method's minimum number of point pairs (11 unknowns, 2 equations each).
 MIN_POINTS = 6
@@ -39,22 +47,25 @@ def projection_system(world, image):
 
     Parameters
     ----------
-    world : (N, 3) array_like
-    image : (N, 2) array_like
+    world : (..., N, 3) array_like
+    image : (..., N, 2) array_like
 
     Returns
     -------
-    (2N, 12) ndarray
+    (..., 2N, 12) ndarray
     """
-    world, image = as_pairs(world, image, min_points=1, method="projection system")
-    n = len(world)
-    Ph = np.column_stack([world, np.ones(n)])
-    A = np.zeros((n, 2, 12))
-    A[:, 0, 0:4] = Ph
-    A[:, 1, 4:8] = Ph
-    A[:, 0, 8:12] = -image[:, :1] * Ph
-    A[:, 1, 8:12] = -image[:, 1:] * Ph
-    return A.reshape(2 * n, 12)
+    world, image = as_pairs(world, image, min_points=1, method="projection system", stack=True)
+    Ph = homogeneous(world)
+    zero = np.zeros_like(Ph)
+    x_rows = np.concatenate([Ph, zero, -image[..., :1] * Ph], axis=-1)      # (..., N, 12)
+    y_rows = np.concatenate([zero, Ph, -image[..., 1:] * Ph], axis=-1)
+    # rows 2i and 2i+1: the x and the y equation of point i
+    return np.stack([x_rows, y_rows], axis=-2).reshape(Ph.shape[:-2] + (-1, 12))
+
+
+def homogeneous(points):
+    """Points (..., N, d) with a column of ones appended: (..., N, d + 1)."""
+    return np.concatenate([points, np.ones(points.shape[:-1] + (1,))], axis=-1)
 
 
 def normalizing_transform(points):
@@ -63,43 +74,49 @@ def normalizing_transform(points):
 
     Parameters
     ----------
-    points : (N, d) array_like
+    points : (..., N, d) array_like
 
     Returns
     -------
-    (d+1, d+1) ndarray
+    (..., d+1, d+1) ndarray
         Acts on homogeneous coordinates.
     """
     points = np.asarray(points, dtype=float)
-    d = points.shape[1]
-    mean = points.mean(axis=0)
-    rms = np.sqrt(np.mean(np.sum((points - mean) ** 2, axis=1)))
-    if rms == 0:
+    d = points.shape[-1]
+    mean = points.mean(axis=-2)
+    rms = np.sqrt(np.mean(np.sum((points - mean[..., None, :]) ** 2, axis=-1), axis=-1))
+    if rms.ndim == 0 and rms == 0:
         raise DegenerateConfigurationError("all points coincide", "RMS distance", 0.0, 0.0)
-    k = np.sqrt(d) / rms
-    H = np.eye(d + 1)
-    H[:d, :d] *= k
-    H[:d, d] = -k * mean
-    return H
+    with np.errstate(divide="ignore"):
+        k = np.sqrt(d) / rms
+    H = np.zeros(rms.shape + (d + 1, d + 1))
+    H[..., range(d), range(d)] = k[..., None]
+    H[..., :d, d] = -k[..., None] * mean
+    H[..., d, d] = 1.0
+    return nan_where(rms == 0, H)
 
 
 def _apply(H, points):
-    return points @ H[:-1, :-1].T + H[:-1, -1]
+    """The similarity ``H`` (..., d+1, d+1) applied to points (..., N, d)."""
+    return points @ np.swapaxes(H[..., :-1, :-1], -1, -2) + H[..., None, :-1, -1]
 
 
 def _fix_sign_and_scale(M):
     """Scale M so that its third row's left part is a unit vector and det(M[:, :3]) > 0."""
-    Q = M[:, :3]
-    norm = np.linalg.norm(Q[2])
+    Q = M[..., :3]
+    norm = np.linalg.norm(Q[..., 2, :], axis=-1)
     det = np.linalg.det(Q)
-    scale = np.linalg.norm(Q)
-    ratio = abs(det) / scale**3 if scale > 0 else 0.0     # M = 0 must not give 0/0 = nan
-    if norm == 0 or ratio < SINGULAR_RTOL:
+    scale = np.linalg.norm(Q, axis=(-2, -1))
+    with np.errstate(divide="ignore", invalid="ignore"):    # M = 0 must not give 0/0 = nan
+        ratio = np.where(scale > 0, np.abs(det) / scale**3, 0.0)
+        fixed = M * (np.sign(det) / norm)[..., None, None]
+    bad = (norm == 0) | ~(ratio >= SINGULAR_RTOL)
+    if bad.ndim == 0 and bad:
         raise DegenerateConfigurationError(
             f"the left 3 x 3 block of M is singular (|det| / ||M[:, :3]||^3 = {ratio:.3g}, "
             f"threshold {SINGULAR_RTOL:g}): it is not the matrix of a camera",
-            "|det M[:, :3]| / ||M[:, :3]||^3", ratio, SINGULAR_RTOL)
-    return M * (np.sign(det) / norm)
+            "|det M[:, :3]| / ||M[:, :3]||^3", float(ratio), SINGULAR_RTOL)
+    return nan_where(bad, fixed)
 
 
 def estimate_projection_matrix(world, image, normalize=True):
@@ -107,9 +124,9 @@ def estimate_projection_matrix(world, image, normalize=True):
 
     Parameters
     ----------
-    world : (N, 3) array_like
+    world : (..., N, 3) array_like
         At least 6 non-coplanar control points.
-    image : (N, 2) array_like
+    image : (..., N, 2) array_like
     normalize : bool
         Apply Hartley's normalisation to both point sets before building eq. (33), and undo it
         afterwards.  Raw millimetres and pixels give columns of very different sizes
@@ -118,7 +135,7 @@ def estimate_projection_matrix(world, image, normalize=True):
 
     Returns
     -------
-    (3, 4) ndarray
+    (..., 3, 4) ndarray
         M scaled to eq. (31)'s own scale, :math:`\|(m_{31}, m_{32}, m_{33})\| = 1`, with the sign
         that makes :math:`\det M_{:, :3} > 0`.
 
@@ -136,23 +153,32 @@ def estimate_projection_matrix(world, image, normalize=True):
 
 
 def _estimate(world, image, normalize):
-    world, image = as_pairs(world, image, min_points=MIN_POINTS, method="projection matrix method")
-    check_not_flat(world)
+    """M (..., 3, 4) and the singular values of the system solved (..., 12)."""
+    world, image = as_pairs(world, image, min_points=MIN_POINTS, method="projection matrix method",
+                            stack=True)
+    flat = check_not_flat(world)
     if normalize:
         Hw, Hi = normalizing_transform(world), normalizing_transform(image)
         A = projection_system(_apply(Hw, world), _apply(Hi, image))
     else:
         A = projection_system(world, image)
     try:
-        m, singular_values = solve_homogeneous(A)
+        m, singular_values = _solve_homogeneous(A)
     except DegenerateConfigurationError as raw_error:
         if normalize:
             raise
         _refuse_ill_conditioned_raw_system(world, image, raw_error)
-    M = m.reshape(3, 4)
+    M = m.reshape(m.shape[:-1] + (3, 4))
     if normalize:
-        M = np.linalg.solve(Hi, M @ Hw)
-    return _fix_sign_and_scale(M), singular_values
+        M = _denormalize(M, Hw, Hi)
+    return _fix_sign_and_scale(nan_where(flat, M)), singular_values
+
+
+def _denormalize(M, Hw, Hi):
+    r"""The M of the original points from the M of the normalised ones: :math:`H_i^{-1} M H_w`."""
+    good = np.isfinite(M).all(axis=(-2, -1)) & np.isfinite(Hi).all(axis=(-2, -1))
+    Hi = np.where(good[..., None, None], Hi, np.eye(3))   # a failed item must not stop solve
+    return nan_where(~good, np.linalg.solve(Hi, M @ np.nan_to_num(Hw)))
 
 
 def _refuse_ill_conditioned_raw_system(world, image, raw_error):
@@ -193,12 +219,13 @@ def decompose_projection_matrix(M):
 
     Parameters
     ----------
-    M : (3, 4) array_like
-        Any non-zero multiple of a projection matrix, of either sign.
+    M : (..., 3, 4) array_like
+        Any non-zero multiple of a projection matrix, of either sign (or a stack of them).
 
     Returns
     -------
     Camera
+        For a stack of matrices, a :class:`calibkit.result.Cameras` of the same shape.
 
     Raises
     ------
@@ -206,21 +233,32 @@ def decompose_projection_matrix(M):
         If :math:`M_{:, :3}` is singular, or :math:`f_x^2` or :math:`f_y^2` comes out
         :math:`\le 0`.
     """
-    M = as_matrix(M, "M", (3, 4))
-    M = _fix_sign_and_scale(M)                         # steps 1-2: now s = 1
-    q1, q2, q3 = M[0, :3], M[1, :3], M[2, :3]
-    Tz = M[2, 3]
-    ox, oy = q1 @ q3, q2 @ q3                           # step 4 (q3 = R3 is a unit vector)
-    fx2, fy2 = q1 @ q1 - ox**2, q2 @ q2 - oy**2         # step 5
-    if fx2 <= 0 or fy2 <= 0:
-        bad = "fx^2" if fx2 <= 0 else "fy^2"
+    M = np.asarray(M, dtype=float)
+    if M.shape[-2:] != (3, 4):
+        raise ValueError(f"M must have shape (3, 4); got shape {M.shape}")
+    if M.ndim == 2 and not np.all(np.isfinite(M)):
+        raise ValueError("M must be finite")
+    M = _fix_sign_and_scale(M)                          # steps 1-2: now s = 1
+    q1, q2, q3 = M[..., 0, :3], M[..., 1, :3], M[..., 2, :3]
+    Tz = M[..., 2, 3]
+    ox, oy = dot(q1, q3), dot(q2, q3)                   # step 4 (q3 = R3 is a unit vector)
+    fx2, fy2 = dot(q1, q1) - ox**2, dot(q2, q2) - oy**2     # step 5
+    bad = ~((fx2 > 0) & (fy2 > 0))
+    if bad.ndim == 0 and bad:
+        name = "fx^2" if fx2 <= 0 else "fy^2"
         raise DegenerateConfigurationError(
-            f"{bad} = {min(fx2, fy2):.4g} <= 0: M is not the matrix of a camera",
-            bad, float(min(fx2, fy2)), 0.0)
-    fx, fy = np.sqrt(fx2), np.sqrt(fy2)
-    R = np.vstack([(ox * q3 - q1) / fx, (oy * q3 - q2) / fy, q3])     # steps 3 and 6
-    Tx, Ty = (ox * Tz - M[0, 3]) / fx, (oy * Tz - M[1, 3]) / fy
-    return Camera(fx, fy, ox, oy, nearest_orthogonal(R), [Tx, Ty, Tz])   # step 7
+            f"{name} = {min(fx2, fy2):.4g} <= 0: M is not the matrix of a camera",
+            name, float(min(fx2, fy2)), 0.0)
+    with np.errstate(invalid="ignore"):
+        fx, fy = np.sqrt(fx2), np.sqrt(fy2)
+    # steps 3 and 6 ([..., None] lets a stack of scalars multiply a stack of rows)
+    R = np.stack([(ox[..., None] * q3 - q1) / fx[..., None],
+                  (oy[..., None] * q3 - q2) / fy[..., None], q3], axis=-2)
+    Tx, Ty = (ox * Tz - M[..., 0, 3]) / fx, (oy * Tz - M[..., 1, 3]) / fy
+    R = _nearest_orthogonal(R)                                                   # step 7
+    if M.ndim == 2:
+        return Camera(fx, fy, ox, oy, R, [Tx, Ty, Tz])
+    return Cameras(fx, fy, ox, oy, R, np.stack([Tx, Ty, Tz], axis=-1)).failing(bad)
 
 
 def calibrate_projection(world, image, normalize=True):
@@ -228,9 +266,9 @@ def calibrate_projection(world, image, normalize=True):
 
     Parameters
     ----------
-    world : (N, 3) array_like
-        At least 6 non-coplanar control points (mm).
-    image : (N, 2) array_like
+    world : (..., N, 3) array_like
+        At least 6 non-coplanar control points (mm), or a stack of such sets.
+    image : (..., N, 2) array_like
     normalize : bool
         Hartley normalisation of the system (see :func:`estimate_projection_matrix`).
 
@@ -239,7 +277,9 @@ def calibrate_projection(world, image, normalize=True):
     Calibration
         ``method="projection"``; ``singular_values`` and ``condition_number`` are those of the
         system actually solved; ``info`` holds ``M`` and ``normalized``.  To compare the raw and
-        the normalised systems, see :func:`projection_condition_numbers`.
+        the normalised systems, see :func:`projection_condition_numbers`.  For a stack, every
+        field is stacked (``camera`` is a :class:`calibkit.result.Cameras`), NaN for the items
+        that fail.
 
     Raises
     ------
@@ -250,12 +290,16 @@ def calibrate_projection(world, image, normalize=True):
         system is too ill-conditioned to solve.
     """
     M, singular_values = _estimate(world, image, normalize)
-    world, image = np.asarray(world, float), np.asarray(image, float)
+    world, image = as_pairs(world, image, min_points=1, method="projection matrix method",
+                            stack=True)
     camera = decompose_projection_matrix(M)
     depths = camera.depths(world)
-    if np.any(depths <= 0):
-        raise CalibrationError(f"{int(np.sum(depths <= 0))} of {len(world)} control points come "
+    behind = np.sum(~(depths > 0), axis=-1)
+    if behind.ndim == 0 and behind:
+        raise CalibrationError(f"{int(behind)} of {world.shape[-2]} control points come "
                                f"out behind the camera (Z <= 0)")
+    if M.ndim > 2:
+        camera = camera.failing(behind > 0)
     return Calibration.from_fit(camera, world, image, singular_values, "projection", M=M,
                                 normalized=normalize)
 

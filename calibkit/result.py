@@ -11,6 +11,104 @@ from scipy.spatial.transform import Rotation
 from .camera import Camera
 
 
+def dot(a, b):
+    """Dot products of the last axes of two stacks of vectors, (..., n) and (..., n) -> (...)."""
+    return np.einsum("...i,...i->...", a, b)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Cameras:
+    """A stack of cameras: what a chapter method returns for a stack of data sets.
+
+    The same attributes as :class:`calibkit.Camera`, each with the stack's leading axes:
+    ``fx, fy, ox, oy, k1, k2`` (...,), ``R`` (..., 3, 3), ``T`` (..., 3).  Following the
+    library's rule for stacks, an item whose single calibration would raise holds NaN
+    everywhere; :attr:`ok` tells which items are cameras.  ``cameras[i]`` is item ``i`` as a
+    :class:`calibkit.Camera`.
+    """
+
+    fx: np.ndarray
+    fy: np.ndarray
+    ox: np.ndarray
+    oy: np.ndarray
+    R: np.ndarray
+    T: np.ndarray
+    k1: np.ndarray | float = 0.0
+    k2: np.ndarray | float = 0.0
+
+    def __post_init__(self):
+        shape = np.shape(self.fx)
+        for name in ("fx", "fy", "ox", "oy", "k1", "k2"):
+            object.__setattr__(self, name, np.broadcast_to(
+                np.asarray(getattr(self, name), dtype=float), shape).copy())
+        object.__setattr__(self, "R", np.asarray(self.R, dtype=float).copy())
+        object.__setattr__(self, "T", np.asarray(self.T, dtype=float).copy())
+
+    FIELDS = ("fx", "fy", "ox", "oy", "R", "T", "k1", "k2")
+
+    @classmethod
+    def stack(cls, cameras):
+        """A stack of the given :class:`calibkit.Camera` objects (one axis)."""
+        return cls(*(np.array([getattr(c, k) for c in cameras], dtype=float)
+                     for k in cls.FIELDS))
+
+    @property
+    def shape(self):
+        """The stack's batch shape."""
+        return self.fx.shape
+
+    def __len__(self):
+        return len(self.fx)
+
+    @property
+    def ok(self):
+        """Which items are cameras (False where the method failed, the NaN items)."""
+        return np.isfinite(self.fx)
+
+    def failing(self, bad):
+        """A copy with the items where ``bad`` is True (and any non-finite item) set to NaN."""
+        bad = np.asarray(bad) | ~np.isfinite(self.fx) | ~np.isfinite(self.fy) \
+            | ~np.isfinite(self.R).all(axis=(-2, -1)) | ~np.isfinite(self.T).all(axis=-1)
+        out = {}
+        for k in self.FIELDS:
+            v = getattr(self, k).copy()
+            v[bad] = np.nan
+            out[k] = v
+        return Cameras(**out)
+
+    def __getitem__(self, index):
+        if np.ndim(self.fx[index]) != 0:
+            return Cameras(*(getattr(self, k)[index] for k in self.FIELDS))
+        return Camera(*(getattr(self, k)[index] for k in self.FIELDS))
+
+    def as_dict(self):
+        """The stacked arrays by name (``fx, fy, ox, oy, R, T, k1, k2``)."""
+        return {k: getattr(self, k) for k in self.FIELDS}
+
+    def to_camera(self, world):
+        """Camera coordinates :math:`P = R P_w + T` of world points (N, 3) or (..., N, 3)."""
+        return world @ np.swapaxes(self.R, -1, -2) + self.T[..., None, :]
+
+    def depths(self, world):
+        """Depth ``Z`` of each world point in each camera, (..., N)."""
+        return dot(world, self.R[..., None, 2, :]) + self.T[..., 2, None]
+
+    def project(self, world):
+        """Pixels by eq. (1) (and radial distortion) for every camera: (..., N, 2); NaN for
+        failed items and for points that are not in front of their camera."""
+        P = self.to_camera(world)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            Z = np.where(P[..., 2] > 0, P[..., 2], np.nan)
+            xn, yn = P[..., 0] / Z, P[..., 1] / Z
+        r2 = xn**2 + yn**2
+        factor = 1 + r2 * (self.k1[..., None] + self.k2[..., None] * r2)
+        return np.stack([self.ox[..., None] - self.fx[..., None] * xn * factor,
+                         self.oy[..., None] - self.fy[..., None] * yn * factor], axis=-1)
+
+    def __repr__(self):
+        return f"Cameras(shape={self.shape}, ok={int(np.sum(self.ok))} of {self.fx.size})"
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class Calibration:
     """A calibrated camera together with how well it explains the data.
@@ -18,7 +116,8 @@ class Calibration:
     Attributes
     ----------
     camera : Camera
-        The estimate.
+        The estimate.  For a stack of data sets every field is stacked: ``camera`` is a
+        :class:`Cameras`, ``rms`` and ``condition_number`` have the stack's shape, and so on.
     rms : float
         Reprojection RMS in pixels, :math:`\\sqrt{\\mathrm{mean}_i(\\Delta x_i^2 + \\Delta y_i^2)}`
         (the same definition as OpenCV's ``calibrateCamera``).
@@ -50,12 +149,17 @@ class Calibration:
         """Build a result, computing the reprojection residuals of ``camera`` on the data."""
         residuals = image - camera.project(world)
         s = np.asarray(singular_values, dtype=float)
-        cond = float(s[0] / s[-2]) if s[-2] > 0 else float("inf")
-        return cls(camera=camera, rms=float(np.sqrt(np.mean(np.sum(residuals**2, axis=1)))),
-                   residuals=residuals, singular_values=s, condition_number=cond,
-                   method=method, info=MappingProxyType(dict(info)))
+        rms = np.sqrt(np.mean(np.sum(residuals**2, axis=-1), axis=-1))
+        with np.errstate(divide="ignore"):
+            cond = np.where(s[..., -2] > 0, s[..., 0] / s[..., -2], np.inf)
+        if isinstance(camera, Camera):
+            rms, cond = float(rms), float(cond)
+        return cls(camera=camera, rms=rms, residuals=residuals, singular_values=s,
+                   condition_number=cond, method=method, info=MappingProxyType(dict(info)))
 
     def __repr__(self):
+        if isinstance(self.camera, Cameras):
+            return f"Calibration(method={self.method!r}, camera={self.camera!r})"
         return (f"Calibration(method={self.method!r}, rms={self.rms:.3g} px, "
                 f"condition_number={self.condition_number:.3g}, camera={self.camera!r})")
 

@@ -9,12 +9,23 @@ orthogonal matrix (eq. 16-17).
 
 Tolerances here are *relative* to :math:`\sigma_1`, so a matrix and ``1e6`` times that matrix
 get the same answers.
+
+Stacks
+------
+:func:`solve_homogeneous`, :func:`solve_least_squares` and :func:`nearest_orthogonal` take one
+matrix, as §2.2 does.  Each is a thin check around a core written for stacks of matrices with
+leading batch axes, as ``numpy.linalg`` does (``A`` of shape ``(..., m, n)``):
+``_solve_homogeneous``, ``_solve_least_squares`` and ``_nearest_orthogonal``, which the chapter's
+methods call on one data set or many.  They follow the library's one rule for stacks (see
+:mod:`calibkit`): a single matrix raises, and in a stack the items that would raise come back
+as NaN.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ._validate import nan_where
 from .errors import DegenerateConfigurationError
 
 #: Singular values below ``RANK_RTOL * sigma_1`` count as zero.
@@ -28,6 +39,12 @@ def _as_matrix(A, name="A"):
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} contains non-finite values (NaN or inf)")
     return arr
+
+
+def _ratio(num, den):
+    """``num / den``, and 0 where ``den`` is 0 (a zero matrix must not give 0/0 = nan)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
 
 
 def condition_number(A):
@@ -132,14 +149,36 @@ def solve_least_squares(A, b, rtol=RANK_RTOL):
     if m < n:
         raise ValueError(f"least squares needs at least as many equations as unknowns; "
                          f"A has shape {A.shape}")
-    U, s, Vt = np.linalg.svd(A, full_matrices=False)
-    ratio = s[-1] / s[0] if s[0] > 0 else 0.0
-    if ratio <= rtol:
+    return _solve_least_squares(A, b, rtol)
+
+
+def _solve_least_squares(A, b, rtol=RANK_RTOL):
+    """:func:`solve_least_squares` for one system or a stack, ``A (..., m, n)``, ``b (..., m)``
+    (checked by the caller); the stack rule for rank-deficient items."""
+    n = A.shape[-1]
+    U, s, Vt = np.linalg.svd(_finite(A), full_matrices=False)
+    ratio = _ratio(s[..., -1], s[..., 0])
+    if ratio.ndim == 0 and ratio <= rtol:
         raise DegenerateConfigurationError(
             f"the least-squares system is rank deficient: sigma_n/sigma_1 = {ratio:.3g} "
             f"(threshold {rtol:g}); its {n} unknowns are not determined",
-            "sigma_n/sigma_1", ratio, rtol)
-    return Vt.T @ ((U.T @ b) / s)
+            "sigma_n/sigma_1", float(ratio), rtol)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # x = V D^-1 U^T b, for every matrix of the stack at once
+        x = _matvec(np.swapaxes(Vt, -1, -2), _matvec(np.swapaxes(U, -1, -2), b) / s)
+    return nan_where((ratio <= rtol) | ~np.isfinite(b).all(axis=-1), x)
+
+
+def _finite(A):
+    """``A`` with any non-finite item of a stack replaced by zeros (it is marked failed)."""
+    if A.ndim == 2 or np.isfinite(A).all():
+        return A
+    return np.where(np.isfinite(A).all(axis=(-2, -1))[..., None, None], A, 0.0)
+
+
+def _matvec(A, x):
+    """``A @ x`` for stacks of matrices (..., m, n) and vectors (..., n)."""
+    return (A @ x[..., None])[..., 0]
 
 
 def solve_homogeneous(A, rtol=RANK_RTOL):
@@ -177,6 +216,17 @@ def solve_homogeneous(A, rtol=RANK_RTOL):
                          f"equations; A has shape {A.shape}")
     if n < 2:
         raise ValueError(f"a homogeneous system needs at least 2 unknowns; A has shape {A.shape}")
+    return _solve_homogeneous(A, rtol)
+
+
+def _solve_homogeneous(A, rtol=RANK_RTOL):
+    """:func:`solve_homogeneous` for one system or a stack ``(..., m, n)`` (checked by the
+    caller); the stack rule for rank-deficient or non-finite items."""
+    m, n = A.shape[-2:]
+    finite = np.isfinite(A).all(axis=(-2, -1))
+    A = _finite(A)
+    if A.ndim > 2:
+        return _solve_homogeneous_stack(A, rtol, finite)
     if m > 50 * n:
         # A very tall system has the singular values and right singular vectors of the n x n
         # triangular factor of its QR decomposition, which is far cheaper than U.
@@ -192,6 +242,82 @@ def solve_homogeneous(A, rtol=RANK_RTOL):
             f"(threshold {rtol:g}), so its solution is not unique up to scale",
             f"sigma_{n - 1}/sigma_1", ratio, rtol)
     return Vt[-1].copy(), s
+
+
+#: Inverse iteration stops when no component of the unit vector changes by more than this.
+INVERSE_ITERATION_TOL = 1e-14
+
+#: Inverse iterations before an item of a stack falls back to its own SVD.
+INVERSE_ITERATION_MAX = 60
+
+
+#: A stack's items with :math:`\sigma_1/\sigma_{n-1}` below this are solved from
+#: :math:`A^T A` directly (its rounding error, :math:`10^{-16}` times the ratio squared, is then
+#: negligible); the others from the triangular factor of a QR decomposition.
+GRAM_MAX_RATIO = 1e3
+
+
+def _solve_homogeneous_stack(A, rtol, finite):
+    r"""The stack case of :func:`solve_homogeneous`: the same vectors, without an SVD per item.
+
+    The wanted vector is the dominant eigenvector of :math:`(A^T A)^{-1}`, which *inverse
+    iteration* :math:`x \leftarrow (A^T A)^{-1} x / \|\cdot\|` finds, each step shrinking the
+    error by :math:`(\sigma_n/\sigma_{n-1})^2`: a small product per step for the whole stack
+    instead of one SVD per item.  The singular values are the square roots of the eigenvalues
+    of :math:`A^T A`.  Forming :math:`A^T A` squares the condition number, so items where
+    :math:`\sigma_1/\sigma_{n-1} >` :data:`GRAM_MAX_RATIO` iterate on :math:`R^T R` instead,
+    with ``R`` the triangular factor of A's QR decomposition.  Items where the iteration does
+    not converge (a null space of more than one dimension converges not at all) get their own
+    SVD and the rank test of :func:`solve_homogeneous`.
+    """
+    m, n = A.shape[-2:]
+    batch = A.shape[:-2]
+    A = A.reshape((-1, m, n))
+    G = np.swapaxes(A, 1, 2) @ A
+    lam = np.linalg.eigvalsh(G)[:, ::-1]
+    s = np.sqrt(np.maximum(lam, 0.0))
+    x = np.full((len(A), n), np.nan)
+    done = np.zeros(len(A), dtype=bool)
+    if m >= n:
+        with np.errstate(all="ignore"):
+            gram = s[:, n - 2] * GRAM_MAX_RATIO > s[:, 0]
+            x[gram], done[gram] = _inverse_iteration(G[gram])
+            qr = ~gram
+            if qr.any():
+                R = np.linalg.qr(A[qr], mode="r") if m > n else A[qr]
+                x[qr], done[qr] = _inverse_iteration(np.swapaxes(R, 1, 2) @ R, R)
+    if not done.all():
+        _, s_bad, Vt = np.linalg.svd(A[~done], full_matrices=m < n)
+        x[~done] = Vt[:, -1, :]
+        s[~done] = np.concatenate([s_bad, np.zeros((len(s_bad), n - s_bad.shape[1]))], axis=1)
+    ratio = _ratio(s[:, n - 2], s[:, 0])
+    x = nan_where((ratio <= rtol) | ~finite.reshape(-1), x)
+    return x.reshape(batch + (n,)), s.reshape(batch + (n,))
+
+
+def _inverse_iteration(G, R=None):
+    """Eigenvector of the smallest eigenvalue of each matrix ``G`` of a stack, by inverse
+    iteration, and which items converged.  With ``R`` (``G = R^T R``), each step solves with
+    the triangular factors instead of inverting ``G`` (accurate for a worse conditioned G)."""
+    t, n, _ = G.shape
+    if R is None:
+        Ginv = np.linalg.inv(G)
+        step = lambda x: _matvec(Ginv, x)                                   # noqa: E731
+    else:
+        Rinv = np.linalg.inv(R)
+        RinvT = np.swapaxes(Rinv, 1, 2)
+        step = lambda x: _matvec(Rinv, _matvec(RinvT, x))                   # noqa: E731
+    x = np.full((t, n), 1.0 / np.sqrt(n))
+    done = np.zeros(t, dtype=bool)
+    for _ in range(INVERSE_ITERATION_MAX):
+        y = step(x)
+        y /= np.linalg.norm(y, axis=1, keepdims=True)
+        y *= np.where(np.einsum("ti,ti->t", y, x) < 0, -1.0, 1.0)[:, None]   # keep the sign
+        done = np.max(np.abs(y - x), axis=1) <= INVERSE_ITERATION_TOL
+        x = y
+        if done.all():
+            break
+    return x, done & np.isfinite(x).all(axis=1)
 
 
 def nearest_orthogonal(M, proper=True):
@@ -220,10 +346,57 @@ def nearest_orthogonal(M, proper=True):
     M = _as_matrix(M, "M")
     if M.shape[0] != M.shape[1]:
         raise ValueError(f"M must be square; got shape {M.shape}")
-    U, _, Vt = np.linalg.svd(M)
-    R = U @ Vt
-    if proper and np.linalg.det(M) <= 0:
+    return _nearest_orthogonal(M, proper)
+
+
+def _nearest_orthogonal(M, proper=True):
+    """:func:`nearest_orthogonal` for one matrix or a stack ``(..., n, n)``; the stack rule for
+    improper or non-finite items."""
+    finite = np.isfinite(M).all(axis=(-2, -1))
+    M = _finite(M)
+    det = np.linalg.det(M)
+    if proper and det.ndim == 0 and det <= 0:
         raise ValueError(
-            f"M has det {np.linalg.det(M):.3g} <= 0: the nearest orthogonal matrix is a "
+            f"M has det {det:.3g} <= 0: the nearest orthogonal matrix is a "
             f"reflection, not a rotation (a sign is wrong upstream)")
-    return R
+    if M.ndim == 2:
+        U, _, Vt = np.linalg.svd(M)
+        return U @ Vt
+    R = _polar_factor(M)
+    return nan_where(((det <= 0) if proper else False) | ~finite, R)
+
+
+#: Newton's polar iteration stops when no entry changes by more than this.
+POLAR_TOL = 1e-15
+
+#: Polar iterations before an item of a stack falls back to its own SVD.
+POLAR_MAX_ITER = 30
+
+
+def _polar_factor(M):
+    r"""The stack case of :func:`nearest_orthogonal`: :math:`U V^T` without an SVD per item.
+
+    :math:`U V^T` is the orthogonal factor of the polar decomposition :math:`M = Q H`, which
+    Newton's iteration :math:`X \leftarrow (X + X^{-T})/2` reaches in a few steps from a
+    nearly orthogonal matrix (an estimate of R is one).  Items that do not converge get their
+    own SVD.
+    """
+    shape = M.shape
+    X = M.reshape((-1,) + shape[-2:]).copy()
+    n = shape[-1]
+    done = np.zeros(len(X), dtype=bool)
+    with np.errstate(all="ignore"):
+        for _ in range(POLAR_MAX_ITER):
+            singular = ~(np.abs(np.linalg.det(X)) > 1e-12 * np.max(np.abs(X), axis=(1, 2)) ** n)
+            X[singular] = np.nan            # inv must not stop: these go to the SVD below
+            Y = 0.5 * (X + np.swapaxes(np.linalg.inv(np.where(singular[:, None, None],
+                                                              np.eye(n), X)), 1, 2))
+            done = np.max(np.abs(Y - X), axis=(1, 2)) <= POLAR_TOL
+            X = Y
+            if done.all():
+                break
+    done &= np.isfinite(X).all(axis=(1, 2))
+    if not done.all():
+        U, _, Vt = np.linalg.svd(_finite(M.reshape(X.shape)[~done]))
+        X[~done] = U @ Vt
+    return X.reshape(shape)

@@ -10,6 +10,11 @@ three mutually orthogonal directions the vanishing points satisfy, for each pair
 With :math:`\alpha = 1` this says the centre ``o`` is the orthocenter of the triangle
 :math:`v_1 v_2 v_3` (§2.5.2, Figure 4); otherwise it is the orthocenter after stretching the
 image's y axis by α (Figure 6), and the common value gives the focal length (Question 1.2).
+
+:func:`vanishing_point`, :func:`orthocenter`, :func:`image_center_from_vanishing_points` and
+:func:`refine_center_and_aspect_ratio` also take stacks with leading batch axes (segments
+``(..., K, 2, 2)``, points ``(..., 2)``): one data set raises where a step fails, a stack
+returns NaN for those items (the library's rule, :mod:`calibkit._validate`).
 """
 
 from __future__ import annotations
@@ -18,10 +23,11 @@ import dataclasses
 
 import numpy as np
 
-from ._validate import as_pairs, as_vector
+from ._validate import as_pairs, as_vector, nan_where
 from .direct import calibrate_direct
 from .errors import CalibrationError, DegenerateConfigurationError
-from .svd import solve_homogeneous
+from .result import dot
+from .svd import _solve_homogeneous
 
 #: A vanishing point farther than this many times the segments' spread counts as at infinity.
 INFINITY_RATIO = 1e8
@@ -64,42 +70,52 @@ def vanishing_point(segments):
         all lie on one line, or if a segment has zero length.
     """
     seg = np.asarray(segments, dtype=float)
-    if seg.ndim != 3 or seg.shape[1:] != (2, 2):
+    if seg.ndim < 3 or seg.shape[-2:] != (2, 2):
         raise ValueError(f"segments must have shape (K, 2, 2), a pair of end points (x, y) per "
                          f"segment; got shape {seg.shape}")
-    if seg.shape[0] < 2:
-        raise ValueError(f"a vanishing point needs at least 2 segments; got {seg.shape[0]}")
+    k = seg.shape[-3]
+    if k < 2:
+        raise ValueError(f"a vanishing point needs at least 2 segments; got {k}")
     if not np.all(np.isfinite(seg)):
         raise ValueError("segments contain non-finite values (NaN or inf)")
-    pts = seg.reshape(-1, 2)
-    center = pts.mean(axis=0)
-    spread = np.sqrt(np.mean(np.sum((pts - center) ** 2, axis=1)))
-    lengths = np.linalg.norm(seg[:, 1] - seg[:, 0], axis=1)
-    if lengths.min() <= 1e-12 * spread:
+    pts = seg.reshape(seg.shape[:-3] + (-1, 2))
+    center = pts.mean(axis=-2)
+    spread = np.sqrt(np.mean(np.sum((pts - center[..., None, :]) ** 2, axis=-1), axis=-1))
+    lengths = np.linalg.norm(seg[..., 1, :] - seg[..., 0, :], axis=-1)
+    short = lengths.min(axis=-1) <= 1e-12 * spread
+    if seg.ndim == 3 and short:
         # spread == 0 (every end point the same) must not give 0/0 = nan as the measured value
         ratio = float(lengths.min() / spread) if spread > 0 else 0.0
         raise DegenerateConfigurationError(
             f"segment {int(np.argmin(lengths))} has zero length and defines no line",
             "segment length / spread", ratio, 1e-12)
-    p = np.column_stack([(seg[:, 0] - center) / spread, np.ones(len(seg))])
-    q = np.column_stack([(seg[:, 1] - center) / spread, np.ones(len(seg))])
-    lines = np.cross(p, q)
-    lines /= np.linalg.norm(lines[:, :2], axis=1, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # end points centred and scaled, in homogeneous coordinates (..., K, 3)
+        scaled = (seg - center[..., None, None, :]) / spread[..., None, None, None]
+        ones = np.ones(scaled.shape[:-2] + (1,))
+        p = np.concatenate([scaled[..., 0, :], ones], axis=-1)
+        q = np.concatenate([scaled[..., 1, :], ones], axis=-1)
+        lines = np.cross(p, q)
+        lines /= np.linalg.norm(lines[..., :2], axis=-1, keepdims=True)
     try:
-        v, _ = solve_homogeneous(lines)
+        v, _ = _solve_homogeneous(lines)
     except DegenerateConfigurationError as exc:
         raise DegenerateConfigurationError(
-            f"all {len(seg)} segments lie on one image line: their common point is not "
+            f"all {k} segments lie on one image line: their common point is not "
             f"determined ({exc.quantity} = {exc.value:.3g})", exc.quantity, exc.value,
             exc.threshold) from None
-    ratio = np.inf if v[2] == 0 else np.linalg.norm(v[:2]) / abs(v[2])
-    if ratio > INFINITY_RATIO:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.linalg.norm(v[..., :2], axis=-1) / np.abs(v[..., 2])
+    far = ~(ratio <= INFINITY_RATIO)
+    if seg.ndim == 3 and far:
         raise DegenerateConfigurationError(
             f"the image lines are parallel: their vanishing point is at infinity (farther than "
             f"{INFINITY_RATIO:g} x the segments' spread); turn the camera so that these 3D lines "
             f"are not parallel to the image plane",
             "vanishing point distance / spread", float(ratio), INFINITY_RATIO)
-    return center + spread * v[:2] / v[2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        point = center + spread[..., None] * v[..., :2] / v[..., 2:]
+    return nan_where(short | far, point)
 
 
 def orthocenter(v1, v2, v3):
@@ -114,17 +130,28 @@ def orthocenter(v1, v2, v3):
     DegenerateConfigurationError
         If the three points are (nearly) collinear: there is no triangle.
     """
-    v1, v2, v3 = (as_vector(v, n, 2) for v, n in ((v1, "v1"), (v2, "v2"), (v3, "v3")))
-    e = np.array([v2 - v3, v1 - v3])
-    longest = max(np.sum((v2 - v3) ** 2), np.sum((v1 - v3) ** 2), np.sum((v1 - v2) ** 2))
-    area2 = abs(np.linalg.det(e))
-    ratio = area2 / longest if longest > 0 else 0.0
-    if ratio < COLLINEAR_RTOL:
+    v1, v2, v3 = (_point(v, n) for v, n in ((v1, "v1"), (v2, "v2"), (v3, "v3")))
+    e = np.stack([v2 - v3, v1 - v3], axis=-2)               # the two altitudes' normals
+    longest = np.max([dot(v2 - v3, v2 - v3), dot(v1 - v3, v1 - v3), dot(v1 - v2, v1 - v2)],
+                     axis=0)
+    area2 = np.abs(np.linalg.det(e))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(longest > 0, area2 / longest, 0.0)
+    collinear = ~(ratio >= COLLINEAR_RTOL)
+    if collinear.ndim == 0 and collinear:
         raise DegenerateConfigurationError(
             f"the vanishing points are collinear (2 x area / longest edge^2 = {ratio:.3g}, "
             f"threshold {COLLINEAR_RTOL:g}): they form no triangle",
             "2 x area / longest edge^2", float(ratio), COLLINEAR_RTOL)
-    return np.linalg.solve(e, [e[0] @ v1, e[1] @ v2])
+    rhs = np.stack([dot(e[..., 0, :], v1), dot(e[..., 1, :], v2)], axis=-1)
+    e = np.where(collinear[..., None, None], np.eye(2), e)  # a failed item must not stop solve
+    return nan_where(collinear, np.linalg.solve(e, rhs[..., None])[..., 0])
+
+
+def _point(v, name):
+    """A point (2,) (checked as before) or a stack of points (..., 2)."""
+    v = np.asarray(v, dtype=float)
+    return as_vector(v, name, 2) if v.ndim <= 1 else v
 
 
 def _check_aspect(aspect_ratio):
@@ -152,9 +179,10 @@ def image_center_from_vanishing_points(v1, v2, v3, aspect_ratio=1.0):
     (2,) ndarray
         ``(o_x, o_y)``.
     """
-    a = _check_aspect(aspect_ratio)
-    s = np.array([1.0, a])
-    return orthocenter(*(as_vector(v, n, 2) * s for v, n in
+    a = np.asarray(aspect_ratio, dtype=float)
+    a = _check_aspect(a) if a.ndim == 0 else a
+    s = np.stack([np.ones_like(a), a], axis=-1)             # (1, alpha) per data set
+    return orthocenter(*(_point(v, n) * s for v, n in
                          ((v1, "v1"), (v2, "v2"), (v3, "v3")))) / s
 
 
@@ -233,28 +261,64 @@ def refine_center_and_aspect_ratio(world, image, vanishing_points, aspect_ratio=
     Returns
     -------
     CenterRefinement
+        For a stack of data sets (``world (..., N, 3)``, vanishing points ``(..., 2)``) its
+        fields are stacked; an item that fails or does not settle is NaN, and ``history``
+        holds the whole stack's centres and ratios after each round.
 
     Raises
     ------
     CalibrationError
         If the iteration has not settled after ``max_iter`` rounds.
     """
-    world, image = as_pairs(world, image, min_points=7, method="direct method")
-    v1, v2, v3 = (as_vector(v, f"vanishing_points[{i}]", 2) for i, v in enumerate(vanishing_points))
-    size = max(np.linalg.norm(v1 - v2), np.linalg.norm(v2 - v3), np.linalg.norm(v1 - v3))
+    world, image = as_pairs(world, image, min_points=7, method="direct method", stack=True)
+    single = world.ndim == 2
+    v1, v2, v3 = (_point(v, f"vanishing_points[{i}]") for i, v in enumerate(vanishing_points))
     alpha = _check_aspect(aspect_ratio)
+    # one data set is the batch of one: every array below has a leading axis of data sets
+    batch = world.shape[:-2]
+    world, image = world.reshape((-1,) + world.shape[-2:]), image.reshape((-1,) + image.shape[-2:])
+    v1, v2, v3 = (np.broadcast_to(v, batch + (2,)).reshape(-1, 2) for v in (v1, v2, v3))
+    size = np.max([np.linalg.norm(v1 - v2, axis=-1), np.linalg.norm(v2 - v3, axis=-1),
+                   np.linalg.norm(v1 - v3, axis=-1)], axis=0)
+    alpha = np.full(len(world), alpha)
     center = image_center_from_vanishing_points(v1, v2, v3, alpha)
-    history = [(center, alpha)]
+    if single and not np.isfinite(center).all():
+        image_center_from_vanishing_points(v1[0], v2[0], v3[0], alpha[0])   # raises its error
+    history = [(center.copy(), alpha.copy())]
+    ok = np.isfinite(center).all(axis=-1)
+    active = ok.copy()                          # items still iterating
+    iterations = np.zeros(len(world), dtype=int)
+    d_alpha = d_center = np.zeros(len(world))
     for iteration in range(1, max_iter + 1):
-        calibration = calibrate_direct(world, image, center)
-        alpha = calibration.camera.aspect_ratio
-        new_center = image_center_from_vanishing_points(v1, v2, v3, alpha)
-        history.append((new_center, alpha))
-        d_alpha = abs(alpha - history[-2][1]) / alpha
-        d_center = np.linalg.norm(new_center - center) / size
-        center = new_center
-        if d_alpha < tol and d_center < tol:
-            return CenterRefinement(calibrate_direct(world, image, center), center, alpha,
-                                    history, iteration)
-    raise CalibrationError(f"the centre/aspect-ratio iteration did not settle in {max_iter} "
-                           f"rounds (last changes: alpha {d_alpha:.3g}, centre {d_center:.3g})")
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        fit = calibrate_direct(world[idx], image[idx], center[idx]).camera
+        failed = ~fit.ok
+        if single and failed[0]:
+            calibrate_direct(world[0], image[0], center[0])         # raises the round's error
+        ok[idx[failed]] = active[idx[failed]] = False
+        idx, new_alpha = idx[~failed], (fit.fx / fit.fy)[~failed]
+        new_center = image_center_from_vanishing_points(v1[idx], v2[idx], v3[idx], new_alpha)
+        lost = ~np.isfinite(new_center).all(axis=-1)           # collinear after the stretch
+        ok[idx[lost]] = active[idx[lost]] = False
+        idx, new_alpha, new_center = idx[~lost], new_alpha[~lost], new_center[~lost]
+        d_alpha = np.abs(new_alpha - alpha[idx]) / new_alpha
+        d_center = np.linalg.norm(new_center - center[idx], axis=-1) / size[idx]
+        alpha[idx], center[idx], iterations[idx] = new_alpha, new_center, iteration
+        history.append((center.copy(), alpha.copy()))
+        active[idx[(d_alpha < tol) & (d_center < tol)]] = False
+    if single and active[0]:
+        raise CalibrationError(f"the centre/aspect-ratio iteration did not settle in {max_iter} "
+                               f"rounds (last changes: alpha {d_alpha[0]:.3g}, centre "
+                               f"{d_center[0]:.3g})")
+    ok &= ~active                               # not settled after max_iter: failed
+    calibration = calibrate_direct(world, image, np.where(ok[:, None], center, 0.0))
+    if single:
+        return CenterRefinement(calibrate_direct(world[0], image[0], center[0]), center[0],
+                                float(alpha[0]), [(c[0], float(a[0])) for c, a in history],
+                                int(iterations[0]))
+    calibration = dataclasses.replace(calibration, camera=calibration.camera.failing(~ok))
+    shape = lambda x: x.reshape(batch + x.shape[1:])      # noqa: E731
+    return CenterRefinement(calibration, shape(nan_where(~ok, center)),
+                            shape(nan_where(~ok, alpha)), history, shape(iterations))
