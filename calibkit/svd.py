@@ -256,6 +256,10 @@ INVERSE_ITERATION_MAX = 60
 #: negligible); the others from the triangular factor of a QR decomposition.
 GRAM_MAX_RATIO = 1e3
 
+#: Below this :math:`\sigma_{n-1}/\sigma_1` (as read from :math:`A^T A`) an item of a stack
+#: gets the exact rank test of its own SVD.
+RANK_DOUBT = 1e-6
+
 
 def _solve_homogeneous_stack(A, rtol, finite):
     r"""The stack case of :func:`solve_homogeneous`: the same vectors, without an SVD per item.
@@ -286,10 +290,13 @@ def _solve_homogeneous_stack(A, rtol, finite):
             if qr.any():
                 R = np.linalg.qr(A[qr], mode="r") if m > n else A[qr]
                 x[qr], done[qr] = _inverse_iteration(np.swapaxes(R, 1, 2) @ R, R)
-    if not done.all():
-        _, s_bad, Vt = np.linalg.svd(A[~done], full_matrices=m < n)
-        x[~done] = Vt[:, -1, :]
-        s[~done] = np.concatenate([s_bad, np.zeros((len(s_bad), n - s_bad.shape[1]))], axis=1)
+    # sigma_{n-1}/sigma_1 read from A^T A is only good to about 1e-8: items near the rank
+    # threshold, like those that did not converge, get their own SVD
+    redo = ~done | ~(_ratio(s[:, n - 2], s[:, 0]) > RANK_DOUBT)
+    if redo.any():
+        _, s_bad, Vt = np.linalg.svd(A[redo], full_matrices=m < n)
+        x[redo] = Vt[:, -1, :]
+        s[redo] = np.concatenate([s_bad, np.zeros((len(s_bad), n - s_bad.shape[1]))], axis=1)
     ratio = _ratio(s[:, n - 2], s[:, 0])
     x = nan_where((ratio <= rtol) | ~finite.reshape(-1), x)
     return x.reshape(batch + (n,)), s.reshape(batch + (n,))

@@ -301,6 +301,8 @@ def refine_center_and_aspect_ratio(world, image, vanishing_points, aspect_ratio=
         idx, new_alpha = idx[~failed], (fit.fx / fit.fy)[~failed]
         new_center = image_center_from_vanishing_points(v1[idx], v2[idx], v3[idx], new_alpha)
         lost = ~np.isfinite(new_center).all(axis=-1)           # collinear after the stretch
+        if single and lost.any():
+            image_center_from_vanishing_points(v1[0], v2[0], v3[0], new_alpha[0])  # raises
         ok[idx[lost]] = active[idx[lost]] = False
         idx, new_alpha, new_center = idx[~lost], new_alpha[~lost], new_center[~lost]
         d_alpha = np.abs(new_alpha - alpha[idx]) / new_alpha
