@@ -10,13 +10,12 @@ distribution of each parameter's error: its mean (the **bias**), its standard de
 Speed
 -----
 A study of thousands of trials has to be quick enough for a slider.  Calling
-:func:`calibkit.calibrate_projection` in a Python loop costs about 0.3 ms per trial; here every
-step of the two methods runs on *stacks* of trials at once (numpy's linear algebra accepts
-arrays of shape ``(trials, m, n)``: batched QR, SVD, solve and determinants), so a study of 2000
-trials takes a few tens of milliseconds.  The batched steps are the library's own, one for one,
-and ``tests/test_experiments.py`` checks that they give the same cameras as a loop over
-:func:`calibkit.calibrate_projection` / :func:`calibkit.calibrate_direct` /
-:func:`calibkit.refine_center_and_aspect_ratio` to 1e-9 on the same noisy data.
+:func:`calibkit.calibrate_projection` in a Python loop costs a few tenths of a millisecond per
+trial; the chapter's functions also take *stacks* of data sets (``world (trials, N, 3)``,
+``image (trials, N, 2)``) and run every step on all of them at once, so a study calls
+:func:`calibkit.calibrate_projection`, :func:`calibkit.calibrate_direct` and
+:func:`calibkit.refine_center_and_aspect_ratio` themselves, once per chunk of trials.
+``tests/test_experiments.py`` checks the stack against a loop over single data sets.
 
 Noise model
 -----------
@@ -35,8 +34,9 @@ the same as in a study of the other methods with the same seed (common random nu
 methods are compared on identical data).
 
 A trial whose calibration would raise in the library (a point behind the camera, a negative
-focal length, a reflection, an orthocenter iteration that does not settle) is marked in
-``failed`` and its estimates are NaN; the summaries use the other trials.
+focal length, a reflection, an orthocenter iteration that does not settle) is NaN in the
+stack (the library's rule for stacks), marked in ``failed``; the summaries use the other
+trials.
 """
 
 from __future__ import annotations
@@ -50,12 +50,11 @@ from scipy.spatial.transform import Rotation
 
 from . import direct as _direct
 from . import projection as _projection
-from . import svd as _svd
 from ._validate import as_pairs, as_points, check_not_flat
 from .camera import Camera
 from .refine import refine_batch
 from .target import Target, calibration_cube
-from .vanishing import image_segments
+from .vanishing import image_segments, refine_center_and_aspect_ratio, vanishing_point
 
 #: The parameters summarised by a study, in the order of :func:`calibkit.parameter_errors`.
 PARAMETERS = ("fx", "fy", "ox", "oy", "aspect_ratio", "alpha", "beta", "gamma", "Tx", "Ty",
@@ -73,9 +72,9 @@ LABELS = {"fx": "$f_x$", "fy": "$f_y$", "ox": "$o_x$", "oy": "$o_y$",
 
 METHODS = ("direct", "projection", "refined")
 
-#: Trials processed per batch: bounds the memory of the stacked systems (~6 MB per 1000
-#: trials for the 32-point cube).
-CHUNK = 4096
+#: Trials processed per call: bounds the memory of the stacked systems (~6 MB per 1000
+#: trials for the 32-point cube) and keeps them in the processor's cache.
+CHUNK = 1000
 
 _NAN = float("nan")
 
@@ -179,499 +178,27 @@ def add_segment_noise(segments, pixel_noise, rng, trials=None):
     return out
 
 
-# ------------------------------------------------------------------ batched linear algebra
+# ------------------------------------------------------------- the methods on stacks of trials
 
 
-#: Newton's polar iteration stops when no entry of R changes by more than this.
-POLAR_TOL = 1e-15
-
-#: Polar iterations before a trial falls back to an SVD.
-POLAR_MAX_ITER = 30
-
-#: Inverse iteration stops when no component of the unit vector changes by more than this.
-POWER_TOL = 1e-14
-
-#: Inverse iterations before a trial falls back to a full SVD.
-POWER_MAX_ITER = 60
+def _params(camera):
+    """The stacked arrays of a :class:`calibkit.result.Cameras`, and which trials succeeded."""
+    return {k: getattr(camera, k) for k in ("fx", "fy", "ox", "oy", "R", "T")}, camera.ok
 
 
-def _power(X, x0, transpose_too):
-    """Dominant eigenvector of ``X X^T`` (or ``X``) per trial by power iteration.
-
-    Returns the unit vectors and a mask of the trials that converged.
-    """
-    t, n, _ = X.shape
-    start = np.full(n, 1.0 / np.sqrt(n))
-    if x0 is None:
-        x = np.broadcast_to(start, (t, n))
-    else:
-        x = np.asarray(x0, dtype=float)
-        usable = np.isfinite(x).all(axis=1) & (np.linalg.norm(x, axis=1) > 0)
-        x = np.where(usable[:, None], x, start)
-    Xt = np.swapaxes(X, 1, 2) if transpose_too else None
-    done = np.zeros(t, dtype=bool)
-    for _ in range(POWER_MAX_ITER):
-        y = (Xt @ x[..., None]) if transpose_too else x[..., None]
-        y = (X @ y)[..., 0]
-        y /= np.linalg.norm(y, axis=1, keepdims=True)
-        y *= np.where(_dot(y, x) < 0, -1.0, 1.0)[:, None]
-        done = np.max(np.abs(y - x), axis=1) <= POWER_TOL
-        x = y
-        if done.all():
-            break
-    return x, done & np.isfinite(x).all(axis=1)
-
-
-def _quiet(fn):
-    """Run ``fn`` with numpy's floating-point warnings off: the batched methods mark the trials
-    that overflow or divide by zero as failed, one by one, instead of warning about them."""
-
-    @functools.wraps(fn)
-    def run(*args, **kwargs):
-        with np.errstate(all="ignore"):
-            return fn(*args, **kwargs)
-
-    return run
-
-
-def _null_vectors(A, x0=None, iterate=True):
-    r"""Unit right singular vector of the smallest singular value of each A in a stack (T, m, n).
-
-    The vector :func:`calibkit.solve_homogeneous` returns (up to its arbitrary sign): a tall
-    system is reduced to the triangular factor ``R`` of its QR decomposition (same singular
-    values and right singular vectors), then *inverse iteration* finds the smallest singular
-    vector of ``R``: power iteration on :math:`R^{-1} R^{-T} = (A^T A)^{-1}`, whose dominant
-    eigenvector it is.  Each step shrinks the error by :math:`(\sigma_n/\sigma_{n-1})^2`
-    (about 1e-4 for the cube at 0.5 px), and a step is two small matrix products instead of an
-    SVD per trial.  Trials that do not converge (or a singular ``R``) fall back to the SVD.
-
-    The iteration works on the computed inverse of ``R``, which is accurate when
-    :math:`\sigma_1/\sigma_{n-1}` is moderate (the direct method's eq. (6) on the cube:
-    about 3e3).  ``iterate=False`` takes the SVD of ``R`` for every trial, the library's own
-    computation, for a badly scaled system such as the raw eq. (33) (about 1e6).
-    """
-    m, n = A.shape[-2:]
-    if m < n:
-        _, _, Vt = np.linalg.svd(A)
-        return Vt[:, -1, :]
-    R = np.linalg.qr(A, mode="r") if m > n else A
-    if not iterate:
-        return np.linalg.svd(R)[2][:, -1, :]
-    try:
-        x, done = _power(np.linalg.inv(R), x0, transpose_too=True)
-    except np.linalg.LinAlgError:                   # an exactly singular R somewhere
-        x, done = np.zeros(A.shape[::2]), np.zeros(len(A), dtype=bool)
-    if not done.all():
-        bad = ~done
-        x = x.copy()
-        x[bad] = np.linalg.svd(R[bad])[2][:, -1, :]
-    return x
-
-
-def _null_vectors_gram(G, x0=None):
-    r"""As :func:`_null_vectors`, from the Gram matrices :math:`G = A^T A` (T, n, n).
-
-    Accurate only for a well-conditioned system (the error grows like
-    :math:`(\sigma_1/\sigma_{n-1})^2` times the machine precision): used for the
-    Hartley-normalised eq. (33), where :math:`\sigma_1/\sigma_{11}` is about 10.
-    """
-    try:
-        x, done = _power(np.linalg.inv(G), x0, transpose_too=False)
-    except np.linalg.LinAlgError:
-        x, done = np.zeros(G.shape[:2]), np.zeros(len(G), dtype=bool)
-    if not done.all():
-        bad = ~done
-        x = x.copy()
-        x[bad] = np.linalg.eigh(G[bad])[1][:, :, 0]
-    return x
-
-
-def _nearest_rotations(M):
-    r"""Batched :func:`calibkit.nearest_orthogonal`; also whether each result is proper.
-
-    The nearest orthogonal matrix :math:`UV^T` (eq. 16-17) is the orthogonal factor of the
-    polar decomposition :math:`M = QH`, which Newton's iteration
-    :math:`X \leftarrow (X + X^{-T})/2` reaches in a few steps from a matrix that is nearly
-    orthogonal already (our estimates of R are); for 3 x 3 matrices :math:`X^{-T}` is the
-    cofactor matrix over the determinant, three cross products.  Trials that do not converge
-    fall back to the SVD.
-    """
-    X = np.array(M, dtype=float)
-    done = np.zeros(len(X), dtype=bool)
-    for _ in range(POLAR_MAX_ITER):
-        det = np.einsum("ti,ti->t", X[:, 0], np.cross(X[:, 1], X[:, 2]))
-        cof = np.stack([np.cross(X[:, 1], X[:, 2]), np.cross(X[:, 2], X[:, 0]),
-                        np.cross(X[:, 0], X[:, 1])], axis=1)
-        Y = 0.5 * (X + cof / det[:, None, None])
-        done = np.max(np.abs(Y - X), axis=(1, 2)) <= POLAR_TOL
-        X = Y
-        if done.all():
-            break
-    done &= np.isfinite(X).all(axis=(1, 2))
-    if not done.all():
-        U, _, Vt = np.linalg.svd(np.where(np.isfinite(M), M, 0.0)[~done])
-        X[~done] = U @ Vt
-    return X, np.linalg.det(X) > 0
-
-
-def _dot(a, b):
-    return np.einsum("...i,...i->...", a, b)
-
-
-def _normalizing_transforms(points):
-    """Batched :func:`calibkit.normalizing_transform` for (T, N, d) points."""
-    t, _, d = points.shape
-    mean = points.mean(axis=1)
-    rms = np.sqrt(np.mean(np.sum((points - mean[:, None]) ** 2, axis=2), axis=1))
-    k = np.sqrt(d) / rms
-    H = np.zeros((t, d + 1, d + 1))
-    idx = np.arange(d)
-    H[:, idx, idx] = k[:, None]
-    H[:, :d, d] = -k[:, None] * mean
-    H[:, d, d] = 1.0
-    return H
-
-
-def _apply(H, points):
-    return points @ np.swapaxes(H[:, :-1, :-1], 1, 2) + H[:, None, :-1, -1]
-
-
-def projection_systems(world, image):
-    """The (2N, 12) systems of eq. (33), one per trial: (T, N, 3), (T, N, 2) -> (T, 2N, 12).
-
-    Row order as in :func:`calibkit.projection_system`: the x and y equations of each point
-    interleaved.
-    """
-    t, n, _ = world.shape
-    Ph = np.concatenate([world, np.ones((t, n, 1))], axis=2)
-    A = np.zeros((t, n, 2, 12))
-    A[:, :, 0, 0:4] = Ph
-    A[:, :, 1, 4:8] = Ph
-    A[:, :, 0, 8:12] = -image[:, :, :1] * Ph
-    A[:, :, 1, 8:12] = -image[:, :, 1:] * Ph
-    return A.reshape(t, 2 * n, 12)
-
-
-def _fix_sign_and_scale(M):
-    Q = M[:, :, :3]
-    norm = np.linalg.norm(Q[:, 2], axis=1)
-    det = np.linalg.det(Q)
-    ok = (norm > 0) & (np.abs(det) / np.linalg.norm(Q, axis=(1, 2)) ** 3
-                       >= _projection.SINGULAR_RTOL)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return M * (np.sign(det) / norm)[:, None, None], ok
-
-
-@_quiet
-def estimate_projection_matrices(world, image, normalize=True):
-    """Batched :func:`calibkit.estimate_projection_matrix`: (T, N, 3), (T, N, 2) -> (T, 3, 4).
-
-    Returns
-    -------
-    M : (T, 3, 4) ndarray
-        Scaled to :math:`\\|(m_{31}, m_{32}, m_{33})\\| = 1` with :math:`\\det M_{:, :3} > 0`.
-    ok : (T,) bool ndarray
-        False where the left 3 x 3 block is singular.
-    """
-    if normalize:
-        Hw, Hi = _normalizing_transforms(world), _normalizing_transforms(image)
-        m = _null_vectors_gram(projection_gram(_apply(Hw, world), _apply(Hi, image)))
-    else:
-        m = _null_vectors(projection_systems(world, image), iterate=False)
-    M = m.reshape(-1, 3, 4)
-    if normalize:
-        M = np.linalg.solve(Hi, M @ Hw)
-    return _fix_sign_and_scale(M)
-
-
-def projection_gram(world, image):
-    r""":math:`A^T A` of the stacked systems of eq. (33), (T, 12, 12), without forming ``A``.
-
-    With :math:`P = (X, Y, Z, 1)` a point's two rows are :math:`(P, 0, -xP)` and
-    :math:`(0, P, -yP)`, so :math:`A^T A` is made of the 4 x 4 blocks :math:`\sum PP^T`,
-    :math:`-\sum x PP^T`, :math:`-\sum y PP^T` and :math:`\sum (x^2 + y^2) PP^T`.
-    """
-    t, n, _ = world.shape
-    P = np.concatenate([world, np.ones((t, n, 1))], axis=2)
-    x, y = image[:, :, 0], image[:, :, 1]
-    Pt = np.swapaxes(P, 1, 2)
-    S = [Pt @ P] + [(Pt * w[:, None, :]) @ P for w in (x, y, x * x + y * y)]  # 4 x (T, 4, 4)
-    S = np.stack(S, axis=1)
-    G = np.zeros((t, 12, 12))
-    G[:, 0:4, 0:4] = S[:, 0]
-    G[:, 4:8, 4:8] = S[:, 0]
-    G[:, 0:4, 8:12] = G[:, 8:12, 0:4] = -S[:, 1]
-    G[:, 4:8, 8:12] = G[:, 8:12, 4:8] = -S[:, 2]
-    G[:, 8:12, 8:12] = S[:, 3]
-    return G
-
-
-@_quiet
-def decompose_projection_matrices(M):
-    """Batched :func:`calibkit.decompose_projection_matrix` (§3.2, steps 1-7).
-
-    Returns
-    -------
-    params : dict
-        ``fx, fy, ox, oy`` (T,), ``R`` (T, 3, 3), ``T`` (T, 3).
-    ok : (T,) bool ndarray
-        False where the library would raise (singular block, :math:`f^2 \\le 0`, a reflection).
-    """
-    M, ok = _fix_sign_and_scale(M)
-    q1, q2, q3 = M[:, 0, :3], M[:, 1, :3], M[:, 2, :3]
-    Tz = M[:, 2, 3]
-    ox, oy = _dot(q1, q3), _dot(q2, q3)
-    fx2, fy2 = _dot(q1, q1) - ox**2, _dot(q2, q2) - oy**2
-    ok = ok & (fx2 > 0) & (fy2 > 0)
-    with np.errstate(invalid="ignore"):
-        fx, fy = np.sqrt(fx2), np.sqrt(fy2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        R = np.stack([(ox[:, None] * q3 - q1) / fx[:, None],
-                      (oy[:, None] * q3 - q2) / fy[:, None], q3], axis=1)
-        Tx, Ty = (ox * Tz - M[:, 0, 3]) / fx, (oy * Tz - M[:, 1, 3]) / fy
-    R = np.where(ok[:, None, None], R, np.eye(3))
-    R, proper = _nearest_rotations(R)
-    return {"fx": fx, "fy": fy, "ox": ox, "oy": oy, "R": R,
-            "T": np.column_stack([Tx, Ty, Tz])}, ok & proper
-
-
-@_quiet
-def calibrate_projection_batch(world, image, normalize=True):
-    """The projection matrix method on a stack of data sets (batched :func:`calibrate_projection`).
-
-    Parameters
-    ----------
-    world : (T, N, 3) ndarray
-    image : (T, N, 2) ndarray
-    normalize : bool
-
-    Returns
-    -------
-    params : dict
-        ``fx, fy, ox, oy`` (T,), ``R`` (T, 3, 3), ``T`` (T, 3); NaN where ``ok`` is False.
-    ok : (T,) bool ndarray
-        False where :func:`calibkit.calibrate_projection` would raise.
-    """
-    M, ok = estimate_projection_matrices(world, image, normalize)
-    M = np.where(ok[:, None, None], M, np.hstack([np.eye(3), np.ones((3, 1))]))
-    params, ok2 = decompose_projection_matrices(M)
-    ok = ok & ok2
-    depths = world @ params["R"][:, 2, :, None] + params["T"][:, 2, None, None]
-    ok &= np.all(depths[..., 0] > 0, axis=1)
-    return _mask(params, ok), ok
-
-
-def _refined_batch(world, image, normalize, radial):
+def _refined(world, image, normalize, radial):
     """The projection matrix method, then :func:`calibkit.refine_batch`, on a stack of trials."""
-    start, ok = calibrate_projection_batch(world, image, normalize)
+    params, ok = _params(_projection.calibrate_projection(world, image, normalize).camera)
     if not np.any(ok):
-        return start, ok
-    refined = refine_batch({k: v[ok] for k, v in start.items()}, world[ok], image[ok], radial)
-    params = {k: v.copy() for k, v in start.items()}
+        return params, ok
+    refined = refine_batch({k: v[ok] for k, v in params.items()}, world[ok], image[ok], radial)
+    params = {k: v.copy() for k, v in params.items()}
     for k in params:
         params[k][ok] = refined[k]
+    ok = ok.copy()
     ok[ok] = refined["converged"]
-    return _mask(params, ok), ok
-
-
-def _mask(params, ok):
     return {k: np.where(ok.reshape((-1,) + (1,) * (v.ndim - 1)), v, _NAN)
-            for k, v in params.items()}
-
-
-def _direct_solution(world, image, center, x0=None):
-    """Steps 4-6 of §2.6.1 for a stack: centred image points, unit v, |gamma| and alpha."""
-    t, n, _ = world.shape
-    xy = image - center[:, None, :]
-    Ph = np.concatenate([world, np.ones((t, n, 1))], axis=2)
-    signed = xy * np.array([1.0, -1.0])
-    A = (signed[:, :, :, None] * Ph[:, :, None, :]).reshape(t, n, 8)          # eq. (4)-(6)
-    v = _null_vectors(A, x0)                                                   # eq. (18)-(19)
-    gamma = np.linalg.norm(v[:, :3], axis=1)                                   # eq. (22)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        alpha = np.linalg.norm(v[:, 4:7], axis=1) / gamma                      # eq. (24)
-    return xy, v, gamma, alpha
-
-
-@_quiet
-def calibrate_direct_batch(world, image, center, x0=None):
-    """The direct parameter method on a stack of data sets (batched :func:`calibrate_direct`).
-
-    Parameters
-    ----------
-    world : (T, N, 3) ndarray
-    image : (T, N, 2) ndarray
-    center : (2,) or (T, 2) array_like
-        The image centre assumed in each trial.
-    x0 : (T, 8) ndarray, optional
-        Starting vectors for the inverse iteration (e.g. the previous solution).
-
-    Returns
-    -------
-    params : dict
-        ``fx, fy, ox, oy`` (T,), ``R`` (T, 3, 3), ``T`` (T, 3); NaN where ``ok`` is False;
-        and ``v`` (T, 8), the unit solution of eq. (6).
-    ok : (T,) bool ndarray
-        False where :func:`calibkit.calibrate_direct` would raise (tied sign vote, a
-        reflection, :math:`f_x \\le 0`, points behind the camera).
-    """
-    t = len(world)
-    center = np.broadcast_to(np.asarray(center, dtype=float), (t, 2))
-    xy, v, gamma, alpha = _direct_solution(world, image, center, x0)
-    v_unit = v
-    ok = gamma > 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        v = v / gamma[:, None]
-        R1, R2 = v[:, 4:7] / alpha[:, None], v[:, :3]                          # eq. (25)
-        Tx, Ty = v[:, 7] / alpha, v[:, 3]
-    X = np.einsum("tni,ti->tn", world, R1) + Tx[:, None]                      # §2.4.3
-    Y = np.einsum("tni,ti->tn", world, R2) + Ty[:, None]
-    votes = -np.sign(np.concatenate([xy[:, :, 0] * X, xy[:, :, 1] * Y], axis=1))
-    total = votes.sum(axis=1)
-    ok &= total != 0
-    s = np.where(total > 0, 1.0, -1.0)
-    R1, R2, Tx, Ty = s[:, None] * R1, s[:, None] * R2, s * Tx, s * Ty
-    R_est = np.stack([R1, R2, np.cross(R1, R2)], axis=1)                       # eq. (25b)
-    R_est = np.where(np.isfinite(R_est).all(axis=(1, 2))[:, None, None], R_est, np.eye(3))
-    R, proper = _nearest_rotations(R_est)                                      # eq. (27)-(28)
-    ok &= proper
-    x = xy[:, :, 0]                                                            # eq. (28)-(29)
-    A2 = np.stack([x, np.einsum("tni,ti->tn", world, R[:, 0]) + Tx[:, None]], axis=2)
-    b = -x * np.einsum("tni,ti->tn", world, R[:, 2])
-    Tz, fx, rank_ok = _least_squares_2(A2[:, :, 0], A2[:, :, 1], b)
-    ok &= rank_ok
-    ok &= fx > 0
-    depths = np.einsum("tni,ti->tn", world, R[:, 2]) + Tz[:, None]
-    ok &= np.all(depths > 0, axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        fy = fx / alpha
-    params = {"fx": fx, "fy": fy, "ox": center[:, 0].copy(), "oy": center[:, 1].copy(), "R": R,
-              "T": np.column_stack([Tx, Ty, Tz])}
-    params = _mask(params, ok)
-    params["v"] = v_unit
-    return params, ok
-
-
-def _least_squares_2(a1, a2, b):
-    r"""Least squares in two unknowns for a stack, :math:`\min \|x_1 a_1 + x_2 a_2 - b\|`.
-
-    Modified Gram-Schmidt on the columns (with ``b`` carried along, which keeps it backward
-    stable), closed form instead of one SVD per trial; the rank test is the library's
-    :math:`\sigma_2/\sigma_1 > 10^{-10}` (:func:`calibkit.solve_least_squares`), from the
-    singular values of the 2 x 2 triangular factor.
-    """
-    r11 = np.linalg.norm(a1, axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        q1 = a1 / r11[:, None]
-        r12 = _dot(q1, a2)
-        w = a2 - r12[:, None] * q1
-        r22 = np.linalg.norm(w, axis=1)
-        q2 = w / r22[:, None]
-        c1 = _dot(q1, b)
-        c2 = _dot(q2, b - c1[:, None] * q1)
-        x2 = c2 / r22
-        x1 = (c1 - r12 * x2) / r11
-        total = r11**2 + r12**2 + r22**2              # sigma1^2 + sigma2^2
-        prod = np.abs(r11 * r22)                      # sigma1 * sigma2
-        s1 = np.sqrt((total + np.sqrt(np.maximum(total**2 - 4 * prod**2, 0.0))) / 2)
-        ok = np.isfinite(x1) & np.isfinite(x2) & (prod / s1**2 > _svd.RANK_RTOL)
-    return x1, x2, ok
-
-
-@_quiet
-def vanishing_points_batch(segments):
-    """Batched :func:`calibkit.vanishing_point`: (T, K, 2, 2) image segments -> (T, 2) points."""
-    seg = np.asarray(segments, dtype=float)
-    t, k = seg.shape[:2]
-    pts = seg.reshape(t, -1, 2)
-    c = pts.mean(axis=1)
-    spread = np.sqrt(np.mean(np.sum((pts - c[:, None]) ** 2, axis=2), axis=1))
-    ones = np.ones((t, k, 1))
-    p = np.concatenate([(seg[:, :, 0] - c[:, None]) / spread[:, None, None], ones], axis=2)
-    q = np.concatenate([(seg[:, :, 1] - c[:, None]) / spread[:, None, None], ones], axis=2)
-    lines = np.cross(p, q)
-    lines /= np.linalg.norm(lines[:, :, :2], axis=2, keepdims=True)
-    v = _null_vectors(lines)
-    return c + spread[:, None] * v[:, :2] / v[:, 2:]
-
-
-def _orthocenters(v1, v2, v3):
-    e = np.stack([v2 - v3, v1 - v3], axis=1)
-    rhs = np.stack([_dot(e[:, 0], v1), _dot(e[:, 1], v2)], axis=1)
-    return np.linalg.solve(e, rhs[..., None])[..., 0]
-
-
-@_quiet
-def image_centers_batch(v1, v2, v3, aspect_ratio):
-    """Batched :func:`calibkit.image_center_from_vanishing_points` ((T, 2) points, (T,) ratios)."""
-    s = np.column_stack([np.ones(len(v1)), np.broadcast_to(aspect_ratio, (len(v1),))])
-    return _orthocenters(v1 * s, v2 * s, v3 * s) / s
-
-
-@_quiet
-def refine_center_batch(world, image, vanishing_points, aspect_ratio=1.0, tol=1e-10,
-                        max_iter=100):
-    """Batched :func:`calibkit.refine_center_and_aspect_ratio` (§2.6.2).
-
-    Each trial iterates until its own centre and aspect ratio settle, with the library's rule
-    and tolerance; settled trials stop while the others go on.  As in the library, every round
-    is a full calibration, and a trial fails if any round does: the first centre, from the
-    assumed α, can be far off (313 px for the chapter's camera with α = 1 instead of 0.75),
-    and with noisy data the calibration there sometimes has a point behind the camera or
-    :math:`f_x < 0`.
-
-    Parameters
-    ----------
-    world : (T, N, 3) ndarray
-    image : (T, N, 2) ndarray
-    vanishing_points : sequence of three (T, 2) ndarrays
-    aspect_ratio, tol, max_iter
-        As for :func:`calibkit.refine_center_and_aspect_ratio`.
-
-    Returns
-    -------
-    params : dict
-        As :func:`calibrate_direct_batch` at the final centres.
-    ok : (T,) bool ndarray
-    iterations : (T,) int ndarray
-    """
-    v1, v2, v3 = (np.asarray(v, dtype=float) for v in vanishing_points)
-    t = len(world)
-    size = np.max([np.linalg.norm(v1 - v2, axis=1), np.linalg.norm(v2 - v3, axis=1),
-                   np.linalg.norm(v1 - v3, axis=1)], axis=0)
-    alpha = np.full(t, float(aspect_ratio))
-    center = image_centers_batch(v1, v2, v3, alpha)
-    ok = np.isfinite(center).all(axis=1)
-    active = ok.copy()
-    iterations = np.zeros(t, dtype=int)
-    v = None
-    for iteration in range(1, max_iter + 1):
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
-        # The library calibrates fully in every round (and stops if that fails); the solution
-        # vector of the previous round starts the inverse iteration.
-        params, good = calibrate_direct_batch(world[idx], image[idx], center[idx],
-                                              None if v is None else v[idx])
-        if v is None:
-            v = np.zeros((t, params["v"].shape[1]))
-        v[idx] = params["v"]
-        ok[idx[~good]] = False
-        active[idx[~good]] = False
-        idx, new_alpha = idx[good], (params["fx"] / params["fy"])[good]
-        new_center = image_centers_batch(v1[idx], v2[idx], v3[idx], new_alpha)
-        d_alpha = np.abs(new_alpha - alpha[idx]) / new_alpha
-        d_center = np.linalg.norm(new_center - center[idx], axis=1) / size[idx]
-        alpha[idx], center[idx] = new_alpha, new_center
-        iterations[idx] = iteration
-        done = (d_alpha < tol) & (d_center < tol)
-        active[idx[done]] = False
-    ok &= ~active                            # not settled after max_iter: the library raises
-    center = np.where(ok[:, None], center, 0.0)
-    params, good = calibrate_direct_batch(world, image, center, v)
-    ok &= good
-    del params["v"]
-    return _mask(params, ok), ok, iterations
+            for k, v in params.items()}, ok
 
 
 # ----------------------------------------------------------------------------- the study
@@ -926,10 +453,11 @@ def monte_carlo(camera, world, method="direct", pixel_noise=0.5, world_noise=0.1
     fixed_center = None
     if method == "projection":
         label = "projection" if normalize else "projection (raw)"
-        run = lambda w, i, _s: calibrate_projection_batch(w, i, normalize)   # noqa: E731
+        run = lambda w, i, _s: _params(                                      # noqa: E731
+            _projection.calibrate_projection(w, i, normalize).camera)
     elif method == "refined":
         label = "refined" if radial == 0 else f"refined (radial={radial})"
-        run = lambda w, i, _s: _refined_batch(w, i, normalize, radial)      # noqa: E731
+        run = lambda w, i, _s: _refined(w, i, normalize, radial)            # noqa: E731
     elif refine:
         if segments is None:
             raise ValueError("center='refine' needs line segments: pass a Target as world or "
@@ -942,14 +470,15 @@ def monte_carlo(camera, world, method="direct", pixel_noise=0.5, world_noise=0.1
         alpha0 = float(initial_aspect_ratio)
         if not np.isfinite(alpha0) or alpha0 <= 0:
             raise ValueError(f"initial_aspect_ratio must be positive; got {initial_aspect_ratio}")
-        run = lambda w, i, s: refine_center_batch(                           # noqa: E731
-            w, i, [vanishing_points_batch(f[s]) for f in S], alpha0)[:2]
+        run = lambda w, i, s: _params(refine_center_and_aspect_ratio(        # noqa: E731
+            w, i, [vanishing_point(f[s]) for f in S], alpha0).calibration.camera)
     else:
         fixed_center = camera.center if center is None else np.asarray(center, dtype=float)
         if fixed_center.shape != (2,) or not np.all(np.isfinite(fixed_center)):
             raise ValueError(f"center must be a finite (ox, oy) pair; got {center!r}")
         label = "direct"
-        run = lambda w, i, _s: calibrate_direct_batch(w, i, fixed_center)    # noqa: E731
+        run = lambda w, i, _s: _params(                                      # noqa: E731
+            _direct.calibrate_direct(w, i, fixed_center).camera)
 
     parts = []
     for start in range(0, trials, CHUNK):

@@ -61,7 +61,7 @@ from scipy.spatial.transform import Rotation
 from ._validate import as_pairs, check_not_flat
 from .camera import Camera, _check_rotation
 from .errors import CalibrationError
-from .projection import check_handedness
+from .projection import calibrate_projection, check_handedness
 from .result import Calibration
 
 __all__ = ["PARAMETER_NAMES", "MIN_POINTS", "parameter_names", "refine", "refine_batch",
@@ -698,8 +698,8 @@ def batched_projection_start(world, images, normalize=True):
 
     The same estimate as :func:`calibkit.calibrate_projection` per trial (SVD of eq. 33, by
     default after Hartley-normalising both point sets, then the decomposition of §3.2),
-    computed with batched ``numpy.linalg.svd``; used as the start of :func:`refine_batch` when
-    none is given.
+    computed by :func:`calibkit.calibrate_projection` on the stack of trials; used as the start
+    of :func:`refine_batch` when none is given.
 
     Parameters
     ----------
@@ -719,13 +719,13 @@ def batched_projection_start(world, images, normalize=True):
     CalibrationError
         If a trial's estimate is not a camera (a singular M, ``f^2 <= 0`` or points behind it).
     """
-    from .experiments import calibrate_projection_batch  # experiments imports this module
-
     images = _as_images(images)
     trials, n = images.shape[:2]
     world = _as_world(world, trials, n)
-    params, ok = calibrate_projection_batch(np.broadcast_to(world, (trials, n, 3)), images,
-                                            normalize)
+    camera = calibrate_projection(np.broadcast_to(world, (trials, n, 3)), images,
+                                  normalize).camera
+    params = {k: getattr(camera, k) for k in _BATCH_KEYS}
+    ok = camera.ok
     if not np.all(ok):
         raise CalibrationError(f"the projection matrix method fails in {int(np.sum(~ok))} "
                                f"trial(s): the estimated M is not the matrix of a camera with "

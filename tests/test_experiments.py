@@ -44,6 +44,21 @@ def as_params(result):
     return {name: getattr(result, name) for name in FIELDS}
 
 
+def stacked(calibration):
+    """A stacked Calibration's cameras as arrays, and which trials succeeded (finite)."""
+    return as_params(calibration.camera), calibration.camera.ok
+
+
+def projection_stack(W, I, normalize=True):
+    """ck.calibrate_projection on a stack of trials."""
+    return stacked(ck.calibrate_projection(W, I, normalize=normalize))
+
+
+def direct_stack(W, I, center):
+    """ck.calibrate_direct on a stack of trials."""
+    return stacked(ck.calibrate_direct(W, I, center))
+
+
 # ------------------------------------------------------------------------------ noise model
 
 
@@ -131,7 +146,7 @@ def noisy(trials, seed, pixel_noise=0.5, world_noise=0.1, world=WORLD, camera=CA
 @pytest.mark.parametrize("normalize", [True, False])
 def test_projection_batch_equals_calibrate_projection_in_a_loop(pixel_noise, normalize):
     W, I = noisy(150, 11, pixel_noise, 0.1 if pixel_noise else 0.0)
-    params, ok = ex.calibrate_projection_batch(W, I, normalize)
+    params, ok = projection_stack(W, I, normalize)
     assert ok.all()
     for t in range(len(W)):
         cal = ck.calibrate_projection(W[t], I[t], normalize=normalize)
@@ -142,7 +157,7 @@ def test_projection_batch_keeps_the_determinant_sign_with_the_origin_behind_the_
     camera, world = behind_origin_camera()
     assert camera.T[2] < 0
     W, I = noisy(100, 12, world=world, camera=camera)
-    params, ok = ex.calibrate_projection_batch(W, I)
+    params, ok = projection_stack(W, I)
     assert ok.all()
     assert np.all(params["T"][:, 2] < 0) and np.all(np.linalg.det(params["R"]) > 0)
     for t in range(len(W)):
@@ -153,7 +168,7 @@ def test_projection_batch_keeps_the_determinant_sign_with_the_origin_behind_the_
 def test_direct_batch_equals_calibrate_direct_in_a_loop(pixel_noise):
     W, I = noisy(150, 13, pixel_noise, 0.1 if pixel_noise else 0.0)
     center = CAMERA.center + [3.0, -2.0]          # a slightly wrong centre works the same way
-    params, ok = ex.calibrate_direct_batch(W, I, center)
+    params, ok = direct_stack(W, I, center)
     assert ok.all()
     for t in range(len(W)):
         assert_same_camera(params, t, ck.calibrate_direct(W[t], I[t], center).camera)
@@ -162,7 +177,7 @@ def test_direct_batch_equals_calibrate_direct_in_a_loop(pixel_noise):
 def test_direct_batch_takes_one_centre_per_trial():
     W, I = noisy(20, 14)
     centers = CAMERA.center + np.random.default_rng(0).normal(0, 5, (20, 2))
-    params, ok = ex.calibrate_direct_batch(W, I, centers)
+    params, ok = direct_stack(W, I, centers)
     assert ok.all()
     for t in range(20):
         assert_same_camera(params, t, ck.calibrate_direct(W[t], I[t], centers[t]).camera)
@@ -174,8 +189,9 @@ def test_refined_centre_batch_equals_refine_center_and_aspect_ratio_in_a_loop(pi
     W, I = noisy(trials, 15, pixel_noise)
     segs = [ck.image_segments(CAMERA, s) for s in CUBE.segments]
     S = ex.add_segment_noise(segs, pixel_noise, 16, trials=trials)
-    vps = [ex.vanishing_points_batch(f) for f in S]
-    params, ok, iterations = ex.refine_center_batch(W, I, vps)
+    vps = [ck.vanishing_point(f) for f in S]
+    stack = ck.refine_center_and_aspect_ratio(W, I, vps)
+    (params, ok), iterations = stacked(stack.calibration), stack.iterations
     raised = np.zeros(trials, dtype=bool)
     for t in range(trials):
         vp = [ck.vanishing_point(f[t]) for f in S]
@@ -215,9 +231,8 @@ def test_failed_trials_are_those_where_the_library_raises():
     target = ck.calibration_cube(squares=3)
     world, image = target.points, CAMERA.project(target.points)
     W, I = ex.add_noise(world, image, 0.0, 40.0, np.random.default_rng(5), trials=200)
-    for method, batch in (("projection", lambda w, i: ex.calibrate_projection_batch(w, i)),
-                          ("direct", lambda w, i: ex.calibrate_direct_batch(w, i,
-                                                                           CAMERA.center))):
+    for method, batch in (("projection", lambda w, i: projection_stack(w, i)),
+                          ("direct", lambda w, i: direct_stack(w, i, CAMERA.center))):
         params, ok = batch(W, I)
         raised = []
         for t in range(len(W)):
