@@ -16,8 +16,9 @@ PACKAGE = Path(calibkit.__file__).parent
 LAYERS = {
     "methods": ["errors", "_validate", "camera", "target", "result", "svd", "projection",
                 "direct", "vanishing"],
-    "beyond": ["refine", "uncertainty", "render", "features", "datasets", "experiments"],
-    "tooling": ["plotting", "studies", "widgets", "exercises", "course", "__main__",
+    "beyond": ["refine", "uncertainty", "render", "features", "datasets", "experiments",
+               "studies"],
+    "tooling": ["plotting", "widgets", "exercises", "course", "__main__",
                 "__init__"],
 }
 RANK = {m: i for i, mods in enumerate(LAYERS.values()) for m in mods}
