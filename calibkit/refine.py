@@ -36,10 +36,29 @@ axes.  Its Jacobian is exact for any ``w``:
 
 Functions
 ---------
-:func:`refine` (one data set, ``scipy.optimize.least_squares`` with the analytic Jacobian),
-:func:`refine_batch` (many trials at once: Levenberg-Marquardt on stacked arrays),
-:func:`reprojection_jacobian` and :func:`reprojection_residuals` (the pieces, for teaching and
-for :mod:`calibkit.uncertainty`).
+One implementation, in three layers that other models can reuse:
+
+- :func:`project_with_jacobian`: the model, the pixels of a stack of cameras and their
+  Jacobian with respect to ``(fx, fy, ox, oy, w, T, k1, k2)`` (the residual and the analytic
+  Jacobian);
+- :func:`levenberg_marquardt`: the solver, on a stack of least-squares problems given as
+  callbacks (evaluate the residuals and Jacobian; take a step);
+- :func:`refine_batch` (a stack of data sets, one camera each) and :func:`refine` (one data
+  set: ``refine_batch`` on a stack of one, returning a :class:`calibkit.Calibration`).
+
+:func:`reprojection_jacobian` and :func:`reprojection_residuals` give the pieces for one camera
+(for teaching and for :mod:`calibkit.uncertainty`).
+
+Why one solver, and this one
+----------------------------
+Until December 2026 :func:`refine` ran ``scipy.optimize.least_squares`` (MINPACK) followed by
+Gauss-Newton polishing, beside this batched Levenberg-Marquardt for the Monte Carlo studies.
+Measured on the real data of notebook 08 (Heikkilä's target and Willson's Tsai data, radial
+0, 1 and 2, from the projection and the direct method's estimates), both reach
+``cv2.calibrateCamera``'s minimum: the RMS to 1e-13 (relative) and every parameter to 5e-8.
+The batched solver is also faster on one data set (about 14 ms against 21 ms for the 32-point
+cube, the scipy path paying for its polishing) and by far on many (0.7 ms a trial for 200 at
+once), so it is the one kept.
 
 References
 ----------
@@ -55,16 +74,16 @@ from __future__ import annotations
 import numbers
 
 import numpy as np
-from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from ._validate import as_pairs, check_not_flat
-from .camera import Camera, _check_rotation
+from .camera import Camera
 from .errors import CalibrationError
 from .projection import calibrate_projection, check_handedness
 from .result import Calibration
 
 __all__ = ["PARAMETER_NAMES", "MIN_POINTS", "parameter_names", "refine", "refine_batch",
+           "levenberg_marquardt", "project_with_jacobian",
            "reprojection_jacobian", "reprojection_residuals", "left_jacobian",
            "batched_projection_start"]
 
@@ -156,8 +175,8 @@ def _exp(w):
 # ------------------------------------------------------------------------- the model itself
 
 
-def _project(fx, fy, ox, oy, R, T, k1, k2, world, radial, jacobian=True):
-    """Batched projection and its Jacobian.
+def project_with_jacobian(fx, fy, ox, oy, R, T, k1, k2, world, radial, jacobian=True):
+    """The model of the refinement: pixels of a stack of cameras and their Jacobian.
 
     All camera arguments carry a leading batch axis B (scalars per trial as (B,), R (B, 3, 3),
     T (B, 3)); ``world`` is (N, 3) or (B, N, 3).  Returns pixels (B, N, 2) and, if asked, the
@@ -216,7 +235,7 @@ def _project(fx, fy, ox, oy, R, T, k1, k2, world, radial, jacobian=True):
 
 
 def _camera_arrays(camera):
-    """One camera as the batched arrays :func:`_project` takes (B = 1)."""
+    """One camera as the batched arrays :func:`project_with_jacobian` takes (B = 1)."""
     one = lambda v: np.array([float(v)])  # noqa: E731
     return (one(camera.fx), one(camera.fy), one(camera.ox), one(camera.oy), camera.R[None],
             camera.T[None], one(camera.k1), one(camera.k2))
@@ -267,7 +286,7 @@ def reprojection_jacobian(camera, world, radial=0):
     radial = _check_radial(radial)
     from ._validate import as_points
     world = as_points(world, "world", 3)
-    _, J, Z = _project(*_camera_arrays(camera), world, radial)
+    _, J, Z = project_with_jacobian(*_camera_arrays(camera), world, radial)
     if np.any(Z <= 0):
         raise ValueError(f"{int(np.sum(Z <= 0))} of {Z.size} points are not in front of the "
                          f"camera (Z <= 0); the Jacobian is undefined there")
@@ -278,6 +297,8 @@ def reprojection_jacobian(camera, world, radial=0):
 
 
 def _unpack(x, R0, k_fixed, radial):
+    """The camera of a parameter vector ``x`` of the module notes: the rotation vector relative
+    to ``R0``, ``k_fixed`` for the distortion terms that are not in ``x``."""
     fx, fy, ox, oy = x[:4]
     R = _exp(x[4:7]) @ R0
     T = x[7:10]
@@ -286,15 +307,14 @@ def _unpack(x, R0, k_fixed, radial):
     return fx, fy, ox, oy, R, T, k1, k2
 
 
-def refine(calibration, world, image, radial=0, *, ftol=1e-15, xtol=1e-15, gtol=1e-15,
-           max_nfev=1000, polish=True):
+def refine(calibration, world, image, radial=0, *, max_iterations=200, xtol=1e-10):
     r"""Refine a calibration by minimising the reprojection error (nonlinear least squares).
 
     Minimises :math:`\sum_i \|x_i - \pi(p; P_i)\|^2` over ``fx, fy, ox, oy``, the rotation
     (a rotation vector relative to the starting ``R``), ``T`` and ``radial`` distortion terms,
-    with :func:`scipy.optimize.least_squares` (MINPACK's Levenberg-Marquardt) and the analytic
-    Jacobian of :func:`reprojection_jacobian` (exact for any rotation vector; see the module
-    notes).  It reaches the same minimum as ``cv2.calibrateCamera`` with
+    by the library's Levenberg-Marquardt (:func:`refine_batch` on a stack of one data set) with
+    the analytic Jacobian of :func:`reprojection_jacobian`.  It reaches the same minimum as
+    ``cv2.calibrateCamera`` with
     ``CALIB_USE_INTRINSIC_GUESS | CALIB_ZERO_TANGENT_DIST | CALIB_FIX_K3`` (plus ``CALIB_FIX_K2``
     for ``radial=1``, and ``CALIB_FIX_K1 | CALIB_FIX_K2`` for ``radial=0``).
 
@@ -311,15 +331,10 @@ def refine(calibration, world, image, radial=0, *, ftol=1e-15, xtol=1e-15, gtol=
         Number of radial distortion terms to estimate: none (the chapter's pinhole model),
         ``k1``, or ``k1, k2``.  Terms that are not estimated keep the starting camera's values
         (0 for a linear start), as OpenCV's ``CALIB_FIX_K*`` flags do.
-    ftol, xtol, gtol : float
-        Termination tolerances of ``least_squares`` (tight by default: the minimum is wanted to
-        many digits, and each evaluation is cheap).
-    max_nfev : int
-        Largest number of function evaluations.
-    polish : bool
-        Finish with Gauss-Newton steps until the step is negligible (default).  MINPACK stops
-        once rounding in the cost hides further progress, about 1e-8 (relative) from the
-        minimum; the Gauss-Newton steps follow the gradient to the stationary point itself.
+    max_iterations : int
+        Largest number of Levenberg-Marquardt iterations.
+    xtol : float
+        Termination tolerance on the step (see :func:`refine_batch`).
 
     Returns
     -------
@@ -332,8 +347,8 @@ def refine(calibration, world, image, radial=0, *, ftol=1e-15, xtol=1e-15, gtol=
         the rotation vector is 0 because the Jacobian is taken about the final ``R``),
         ``jacobian`` ((2N, p), derivatives of the predicted points, for
         :mod:`calibkit.uncertainty`), ``radial``, ``start`` (the starting method),
-        ``start_rms``, ``nfev``, ``njev``, ``status``, ``message``, ``cost`` (of ``least_squares``,
-        half the sum of squares) and ``polish_steps``.
+        ``start_rms``, ``nfev`` (evaluations of the residuals and the Jacobian, one per iteration
+        and one at the start), ``iterations`` and ``cost`` (half the sum of squares).
 
     Raises
     ------
@@ -351,7 +366,8 @@ def refine(calibration, world, image, radial=0, *, ftol=1e-15, xtol=1e-15, gtol=
         with the linear estimate of M (:func:`calibkit.projection.check_handedness`) before
         the optimisation, whatever the start.
     CalibrationError
-        If the optimiser ends with points behind the camera or a non-positive focal length.
+        If the iteration has not converged after ``max_iterations``.  (It never ends with
+        points behind the camera or a non-positive focal length: a step there is refused.)
 
     Examples
     --------
@@ -372,89 +388,17 @@ def refine(calibration, world, image, radial=0, *, ftol=1e-15, xtol=1e-15, gtol=
     if np.any(depths <= 0):
         raise ValueError(f"{int(np.sum(depths <= 0))} of {len(world)} control points are behind "
                          f"the starting camera (Z <= 0); start from a calibration of these data")
-    R0 = camera0.R.copy()
-    k_fixed = (camera0.k1, camera0.k2)
-    x0 = np.array([camera0.fx, camera0.fy, camera0.ox, camera0.oy, 0.0, 0.0, 0.0,
-                   *camera0.T, camera0.k1, camera0.k2][:10 + radial])
-    n = len(world)
-
-    def model(x):
-        fx, fy, ox, oy, R, T, k1, k2 = _unpack(x, R0, k_fixed, radial)
-        one = lambda v: np.array([v])  # noqa: E731
-        return _project(one(fx), one(fy), one(ox), one(oy), R[None], T[None], one(k1), one(k2),
-                        world, radial)
-
-    def fun(x):
-        pix, _, _ = model(x)
-        return (pix[0] - image).ravel()
-
-    def jac(x):
-        _, J, _ = model(x)
-        J = J[0].reshape(2 * n, 10 + radial)
-        J[:, 4:7] = J[:, 4:7] @ left_jacobian(x[4:7])
-        return J
-
-    result = least_squares(fun, x0, jac=jac, method="lm", x_scale="jac", ftol=ftol, xtol=xtol,
-                           gtol=gtol, max_nfev=max_nfev)
-    fx, fy, ox, oy, R, T, k1, k2 = _unpack(result.x, R0, k_fixed, radial)
-    if polish and fx > 0 and fy > 0:
-        fx, fy, ox, oy, R, T, k1, k2, polish_steps = _polish(
-            (fx, fy, ox, oy, R, T, k1, k2), world, image, radial)
-    else:
-        polish_steps = 0
-    if fx <= 0 or fy <= 0:
-        raise CalibrationError(f"refinement ended with a non-positive focal length (fx = "
-                               f"{fx:.4g}, fy = {fy:.4g}); start from a better estimate")
-    R = _check_rotation(R)
-    camera = Camera(fx, fy, ox, oy, R, T, k1, k2)
-    depths = camera.depths(world)
-    if np.any(depths <= 0):
-        raise CalibrationError(f"refinement ended with {int(np.sum(depths <= 0))} of {n} control "
-                               f"points behind the camera (Z <= 0)")
+    # one data set is the batch of one
+    out = refine_batch(camera0, world, image[None], radial, max_iterations=max_iterations,
+                       xtol=xtol)
+    if not out["converged"][0]:
+        raise CalibrationError(f"the refinement did not converge in {max_iterations} "
+                               f"iterations; start from a better estimate or allow more")
+    camera = Camera(*(out[k][0] for k in ("fx", "fy", "ox", "oy", "R", "T", "k1", "k2")))
+    iterations = int(out["iterations"][0])
     return _calibration(camera, world, image, radial, start=start_method,
-                        start_rms=_rms(image - camera0.project(world)), nfev=int(result.nfev),
-                        njev=int(result.njev) if result.njev is not None else None,
-                        status=int(result.status), message=str(result.message),
-                        cost=float(result.cost), polish_steps=polish_steps)
-
-
-def _polish(params, world, image, radial, max_steps=30, xtol=1e-12):
-    r"""Gauss-Newton steps from a least-squares result until the step is negligible.
-
-    MINPACK stops when a trial step no longer lowers the *computed* cost, which rounding
-    decides once the parameters are within about 1e-8 (relative) of the minimum.  Plain
-    Gauss-Newton steps, :math:`\delta = -J^+ r`, use the gradient instead and converge to the
-    stationary point itself (linearly, at a rate set by the residuals).  A step is kept unless it
-    raises the cost beyond rounding.
-    """
-    fx, fy, ox, oy, R, T, k1, k2 = params
-    one = lambda v: np.array([float(v)])  # noqa: E731
-    n, p = len(world), 10 + radial
-
-    def evaluate(fx, fy, ox, oy, R, T, k1, k2):
-        pix, J, Z = _project(one(fx), one(fy), one(ox), one(oy), R[None], T[None], one(k1),
-                             one(k2), world, radial)
-        return (pix[0] - image).ravel(), J[0].reshape(2 * n, p), np.all(Z > 0)
-
-    r, J, _ = evaluate(fx, fy, ox, oy, R, T, k1, k2)
-    cost = r @ r
-    for step in range(max_steps):
-        scale = np.linalg.norm(J, axis=0)
-        scale = np.where(scale > 0, scale, 1.0)
-        delta = -np.linalg.lstsq(J / scale, r, rcond=None)[0] / scale
-        new = (fx + delta[0], fy + delta[1], ox + delta[2], oy + delta[3],
-               _exp(delta[4:7]) @ R, T + delta[7:10],
-               k1 + delta[10] if radial >= 1 else k1, k2 + delta[11] if radial >= 2 else k2)
-        r_new, J_new, in_front = evaluate(*new)
-        cost_new = r_new @ r_new
-        if not in_front or new[0] <= 0 or new[1] <= 0 or cost_new > cost * (1 + _ROUNDING):
-            return fx, fy, ox, oy, R, T, k1, k2, step
-        fx, fy, ox, oy, R, T, k1, k2 = new
-        r, J, cost = r_new, J_new, cost_new
-        x = np.array([fx, fy, ox, oy, 0, 0, 0, *T, k1, k2][:p])
-        if np.linalg.norm(delta * scale) <= xtol * (np.linalg.norm(x * scale) + xtol):
-            return fx, fy, ox, oy, R, T, k1, k2, step + 1
-    return fx, fy, ox, oy, R, T, k1, k2, max_steps
+                        start_rms=_rms(image - camera0.project(world)), nfev=iterations + 1,
+                        iterations=iterations, cost=float(out["rms"][0] ** 2 * len(world) / 2))
 
 
 def _rms(residuals):
@@ -552,8 +496,8 @@ def _start_arrays(start, trials, world, images):
 
 
 def _batch_residuals(s, world, images, radial, jacobian):
-    pix, J, Z = _project(s["fx"], s["fy"], s["ox"], s["oy"], s["R"], s["T"], s["k1"], s["k2"],
-                         world, radial, jacobian)
+    pix, J, Z = project_with_jacobian(s["fx"], s["fy"], s["ox"], s["oy"], s["R"], s["T"],
+                                      s["k1"], s["k2"], world, radial, jacobian)
     r = pix - images
     bad = np.any(Z <= 0, axis=1)
     return r, J, bad
@@ -578,16 +522,10 @@ def refine_batch(cameras_or_params, world, images, radial=0, *, max_iterations=1
                  xtol=1e-10):
     r"""Refine many calibrations at once: Levenberg-Marquardt on stacked arrays.
 
-    The same minimisation as :func:`refine`, for ``trials`` data sets at a time, with no Python
-    loop over the trials: the Jacobians are one (trials, 2N, p) array, the normal equations
-    :math:`(J^T J + \lambda\, \mathrm{diag}(J^T J))\, \delta = -J^T r` are solved for all trials
-    by one batched ``numpy.linalg.solve``, and each trial keeps its own damping
-    :math:`\lambda` (divided by 3 after a successful step, multiplied by 4 after a failed one).
-    The rotation is re-linearised at every step (:math:`R \leftarrow \exp([\delta_w]_\times) R`).
-    Once the decrease the linear model predicts is below the rounding of the cost, steps are
-    taken unless the cost grows beyond rounding (they are then Gauss-Newton steps, which follow
-    the gradient).  A trial stops when an accepted step is below ``xtol`` relative to the
-    parameters, each scaled by the norm of its Jacobian column.
+    The minimisation of :func:`refine` (which is this function on a stack of one), for
+    ``trials`` data sets at a time with no Python loop over the trials: the model of
+    :func:`project_with_jacobian` driven by :func:`levenberg_marquardt`.  The rotation is
+    re-linearised at every step (:math:`R \leftarrow \exp([\delta_w]_\times) R`).
 
     Parameters
     ----------
@@ -626,24 +564,95 @@ def refine_batch(cameras_or_params, world, images, radial=0, *, max_iterations=1
         raise ValueError(f"the refinement needs at least {MIN_POINTS} point pairs; images has "
                          f"{n} per trial")
     world = _as_world(world, trials, n)
-    s = _start_arrays(cameras_or_params, trials, world, images)
-    p = 10 + radial
-    r, J, bad = _batch_residuals(s, world, images, radial, True)
+    start = _start_arrays(cameras_or_params, trials, world, images)
+    _, _, bad = _batch_residuals(start, world, images, radial, False)
     if np.any(bad):
         raise ValueError(f"control points are behind the starting camera (Z <= 0) in "
                          f"{int(bad.sum())} of {trials} trial(s), first trial "
                          f"{int(np.flatnonzero(bad)[0])}")
-    cost = np.sum(r**2, axis=(1, 2))
-    lam = np.full(trials, 1e-4)
-    active = np.ones(trials, dtype=bool)
-    iterations = np.zeros(trials, dtype=int)
+
+    def evaluate(state, items):
+        r, J, bad = _batch_residuals(state, world if world.ndim == 2 else world[items],
+                                     images[items], radial, True)
+        bad |= ~(state["fx"] > 0) | ~(state["fy"] > 0)
+        return r.reshape(len(items), -1), J.reshape(len(items), 2 * n, -1), bad
+
+    def scaled_values(state):
+        return np.column_stack([state["fx"], state["fy"], state["ox"], state["oy"],
+                                np.zeros((len(state["fx"]), 3)), state["T"], state["k1"],
+                                state["k2"]])[:, :10 + radial]
+
+    out, cost, converged, iterations = levenberg_marquardt(
+        start, evaluate, lambda state, delta: _step(state, delta, radial), scaled_values,
+        max_iterations=max_iterations, xtol=xtol)
+    out["rms"] = np.sqrt(cost / n)
+    out["converged"] = converged
+    out["iterations"] = iterations
+    return out
+
+
+def levenberg_marquardt(state, evaluate, update, values, *, max_iterations=100, xtol=1e-10):
+    r"""Levenberg-Marquardt on a stack of least-squares problems, each with its own damping.
+
+    The solver of :func:`refine_batch` (and so of :func:`refine`), written for any model whose
+    parameters are stacked arrays: the Jacobians of all items are one (B, m, p) array, the
+    normal equations :math:`(J^T J + \lambda\, \mathrm{diag}(J^T J))\, \delta = -J^T r` are
+    solved for all items by one batched ``numpy.linalg.solve``, and each item keeps its own
+    damping :math:`\lambda` (divided by 10 after a successful step, multiplied by 10 after a
+    refused one).  Once the decrease the linear model predicts is below the rounding of the
+    cost, steps are taken unless the cost grows beyond rounding (they are then Gauss-Newton
+    steps, which follow the gradient to the stationary point).  An item stops when an accepted
+    step is below ``xtol`` relative to its parameters, each scaled by the norm of its Jacobian
+    column (MINPACK's scaling).
+
+    Parameters
+    ----------
+    state : dict of ndarray
+        The starting parameters, every array with a leading axis of B items.
+    evaluate : callable
+        ``evaluate(state, items) -> (r, J, bad)`` for the sub-stack ``state`` of the items
+        ``items`` (indices into the full stack): residuals (b, m), their Jacobian (b, m, p)
+        with respect to the step :math:`\delta`, and a (b,) mask of infeasible states (a step
+        there is refused).
+    update : callable
+        ``update(state, delta) -> state``: the parameters after a step (b, p).
+    values : callable
+        ``values(state) -> (b, p)``: the parameters as the step sees them (zero for a
+        parameter that is re-linearised at every step, such as a rotation vector), for the
+        termination test.
+    max_iterations : int
+    xtol : float
+
+    Returns
+    -------
+    state : dict of ndarray
+        The parameters at the end.
+    cost : (B,) ndarray
+        The sum of squared residuals there.
+    converged : (B,) bool ndarray
+    iterations : (B,) int ndarray
+
+    Notes
+    -----
+    :func:`refine_batch` calls it with the model of one camera per item; a model with shared
+    and per-view parameters (several views of a planar target) calls it with its own
+    ``evaluate`` and ``update`` and one item per calibration.
+    """
+    state = {k: np.array(v, dtype=float) for k, v in state.items()}
+    B = len(next(iter(state.values())))
+    everyone = np.arange(B)
+    r, J, _ = evaluate(state, everyone)
+    p = J.shape[-1]
+    cost = np.sum(r**2, axis=1)
+    lam = np.full(B, 1e-4)
+    active = np.ones(B, dtype=bool)
+    iterations = np.zeros(B, dtype=int)
     idx = np.arange(p)
     for _ in range(max_iterations):
         if not active.any():
             break
         a = np.flatnonzero(active)
-        Ja = J[a].reshape(len(a), 2 * n, p)
-        ra = r[a].reshape(len(a), 2 * n)
+        Ja, ra = J[a], r[a]
         H = np.matmul(Ja.transpose(0, 2, 1), Ja)
         g = np.matmul(Ja.transpose(0, 2, 1), ra[..., None])[..., 0]
         diag = H[:, idx, idx].copy()
@@ -653,41 +662,32 @@ def refine_batch(cameras_or_params, world, images, radial=0, *, max_iterations=1
         delta = -np.linalg.solve(A, g[..., None])[..., 0]
         # reduction of the cost the linear model predicts for this step
         predicted = -(2 * np.sum(delta * g, axis=1) + np.einsum("bi,bij,bj->b", delta, H, delta))
-        sa = {k: v[a] for k, v in s.items()}
-        trial = _step(sa, delta, radial)
-        wa = world if world.ndim == 2 else world[a]
-        r_new, J_new, bad_new = _batch_residuals(trial, wa, images[a], radial, True)
-        cost_new = np.sum(r_new**2, axis=(1, 2))
+        sa = {k: v[a] for k, v in state.items()}
+        trial = update(sa, delta)
+        r_new, J_new, bad_new = evaluate(trial, a)
+        cost_new = np.sum(r_new**2, axis=1)
         # Near the minimum the decrease the linear model predicts falls below what rounding
         # lets the cost resolve ("flat"); then the step is a plain Gauss-Newton step, taken
         # unless the cost grows beyond rounding, and iterations go on until the step is tiny.
         flat = predicted <= _ROUNDING * cost[a]
         grew = cost_new > cost[a] * (1 + np.where(flat, _ROUNDING, 0.0))
-        ok = ~grew & ~bad_new & (trial["fx"] > 0) & (trial["fy"] > 0)
+        ok = ~grew & ~bad_new
         iterations[a] += 1
         # convergence: a step that is tiny relative to the parameters, each parameter scaled by
         # the norm of its Jacobian column (the scaling MINPACK uses)
         scale = np.sqrt(diag)
-        x_scaled = np.column_stack([sa["fx"], sa["fy"], sa["ox"], sa["oy"],
-                                    np.zeros((len(a), 3)), sa["T"], sa["k1"],
-                                    sa["k2"]])[:, :p] * scale
         step_small = np.linalg.norm(delta * scale, axis=1) <= xtol * (
-            np.linalg.norm(x_scaled, axis=1) + xtol)
+            np.linalg.norm(values(sa) * scale, axis=1) + xtol)
         acc = a[ok]
-        for k in s:
-            s[k][acc] = trial[k][ok]
+        for k in state:
+            state[k][acc] = trial[k][ok]
         r[acc], J[acc], cost[acc] = r_new[ok], J_new[ok], cost_new[ok]
         lam[acc] = np.maximum(lam[acc] / 10, 1e-12)
         rej = a[~ok]
         lam[rej] = lam[rej] * 10
         done = (step_small & ok) | (lam[a] > 1e16)
         active[a[done]] = False
-    converged = ~active
-    out = {k: v for k, v in s.items()}
-    out["rms"] = np.sqrt(cost / n)
-    out["converged"] = converged
-    out["iterations"] = iterations
-    return out
+    return state, cost, ~active, iterations
 
 
 # ---------------------------------------------------------------- batched linear start

@@ -49,9 +49,9 @@ from .refine import (
     PARAMETER_UNITS,
     _check_radial,
     _exp,
-    _project,
     batched_projection_start,
     parameter_names,
+    project_with_jacobian,
     refine_batch,
     reprojection_jacobian,
 )
@@ -540,8 +540,8 @@ class EfficiencyStudy:
 
 def _predicted_variances(s, world, images):
     """Per-trial sigma_hat^2 [(J^T J)^{-1}]_ii at the stacked estimates ``s`` (no distortion)."""
-    pix, J, _ = _project(s["fx"], s["fy"], s["ox"], s["oy"], s["R"], s["T"], s["k1"], s["k2"],
-                         world, 0)
+    pix, J, _ = project_with_jacobian(s["fx"], s["fy"], s["ox"], s["oy"], s["R"], s["T"],
+                                      s["k1"], s["k2"], world, 0)
     trials, n = images.shape[:2]
     J = J.reshape(trials, 2 * n, 10)
     sigma2 = np.sum((pix - images) ** 2, axis=(1, 2)) / (2 * n - 10)
@@ -623,8 +623,9 @@ def efficiency_study(camera, world, sigma=0.5, trials=10000, seed=0, linear_tria
     bias_cv = np.mean(deviations["refined"] - linear, axis=0)        # E[linear] = 0 exactly
     var_cv = mse_cv - bias_cv**2
     eff_var_cv = {n: float(crb[i] / var_cv[i]) for i, n in enumerate(names)}
-    pix = _project(refined["fx"], refined["fy"], refined["ox"], refined["oy"], refined["R"],
-                   refined["T"], refined["k1"], refined["k2"], world, 0, jacobian=False)[0]
+    pix = project_with_jacobian(refined["fx"], refined["fy"], refined["ox"], refined["oy"],
+                                refined["R"], refined["T"], refined["k1"], refined["k2"], world,
+                                0, jacobian=False)[0]
     image_err = np.sum((pix - exact) ** 2, axis=(1, 2))
     image_lin = np.sum((linear @ J.T) ** 2, axis=1)                   # mean exactly p sigma^2
     p_sigma2 = len(names) * float(sigma) ** 2
