@@ -4,6 +4,26 @@ The direct parameter method (§2) and the projection matrix method (§3), the SV
 (§2.2), vanishing points and the orthocenter theorem (§2.5), and the chapter's virtual cube and
 camera (§5.2).  See :mod:`calibkit.camera` for the conventions.
 
+One data set or a stack
+-----------------------
+The chapter's methods take one data set or a stack of them with leading batch axes, as
+``numpy.linalg`` does: world points ``(..., N, 3)``, image points ``(..., N, 2)``, projection
+matrices ``(..., 3, 4)``, solution vectors ``(..., 8)``.  The library's one rule for stacks:
+**one data set raises** where a step fails (bad geometry, a mirror image, a result that is not
+a camera), with the error that names the cause; **in a stack, the items that would raise come
+back as NaN** (every number of their result) and the others are computed as usual, so
+``numpy.isfinite(result.camera.fx)`` (or ``result.camera.ok``) tells which items succeeded.
+Bad input (wrong shapes, non-finite values, too few points) raises in both cases.  The Monte
+Carlo studies and the widgets call these same functions on thousands of trials at once.
+
+Layers
+------
+Imports flow one way (checked by ``tests/test_layers.py``): the chapter's methods
+(``errors``, ``camera``, ``target``, ``result``, ``svd``, ``projection``, ``direct``,
+``vanishing``), then what goes beyond the chapter (``refine``, ``uncertainty``, ``render``,
+``features``, ``datasets``, ``experiments``, ``studies``), then the course tooling
+(``plotting``, the only module that draws, ``widgets``, ``exercises``, ``course``).
+
 >>> import calibkit as ck
 >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
 >>> result = ck.calibrate_projection(cube.points, cam.project(cube.points))
@@ -46,7 +66,7 @@ from .projection import (
 )
 from .refine import refine, refine_batch
 from .render import degrade, render_target, visible_faces
-from .result import Calibration, comparison_table, parameter_errors
+from .result import Calibration, Cameras, comparison_table, parameter_errors
 from .svd import (
     condition_number,
     nearest_orthogonal,
@@ -77,7 +97,8 @@ from .vanishing import (
 __version__ = "0.1.0"
 
 __all__ = [
-    "Calibration", "CalibrationError", "Camera", "CenterRefinement", "ParameterCovariance",
+    "Calibration", "CalibrationError", "Camera", "Cameras", "CenterRefinement",
+    "ParameterCovariance",
     "covariance", "cramer_rao_bound", "efficiency_study", "refine", "refine_batch",
     "standard_errors", "uncertainty_table", "CornerExperiment", "CornerMatches",
     "corner_error_experiment", "detect_corners", "fit_edge_lines", "locate_control_points",

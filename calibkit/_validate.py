@@ -1,11 +1,6 @@
-"""Input checks shared by the calibkit modules (private), and the library's rule for stacks.
-
-The chapter's methods take one data set or a stack of them with leading batch axes, as
-``numpy.linalg`` does: world points ``(..., N, 3)``, image points ``(..., N, 2)``.  **One data
-set raises** when a step fails (bad geometry, a result that is not a camera); **a stack marks
-the items that would raise as NaN** (every number of their result) and goes on with the others,
-so ``numpy.isfinite(result.camera.fx)`` tells which items succeeded.  Bad *input* (wrong shapes,
-non-finite values, too few points) raises in both cases.
+"""Input checks shared by the calibkit modules (private), and :func:`nan_where`, the helper of
+the library's rule for stacks (stated in :mod:`calibkit`): one data set raises, a stack returns
+NaN for the items that would.
 """
 
 from __future__ import annotations

@@ -26,7 +26,8 @@ step  what                                                    function
 
 Every step takes one data set or a stack of them with leading batch axes (``world (..., N,
 3)``, ``image (..., N, 2)``, ``center (..., 2)``, ``v (..., 8)``); one data set raises where a
-step fails, a stack returns NaN for those items (the library's rule, :mod:`calibkit._validate`).
+step fails, a stack returns NaN for those items (the library's rule for stacks, stated in
+:mod:`calibkit`).
 """
 
 from __future__ import annotations
@@ -108,6 +109,11 @@ def direct_system(world, image, center):
     (N, 8) ndarray
     """
     world, image = as_pairs(world, image, min_points=1, method="direct system", stack=True)
+    return _system(world, image, center)
+
+
+def _system(world, image, center):
+    """:func:`direct_system` of checked arrays."""
     xy = _centred(image, center)
     Ph = homogeneous(world)
     return np.concatenate([xy[..., :1] * Ph, -xy[..., 1:] * Ph], axis=-1)
@@ -324,7 +330,7 @@ def calibrate_direct(world, image, center):
     if stack:
         center = np.broadcast_to(center, world.shape[:-2] + (2,))
     flat = check_not_flat(world)
-    A = direct_system(world, image, center)
+    A = _system(world, image, center)
     try:
         v, singular_values = _solve_homogeneous(A)
     except DegenerateConfigurationError as error:             # one data set only

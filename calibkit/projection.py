@@ -26,7 +26,7 @@ One data set or many
 --------------------
 Every step takes one data set or a stack of them, as ``numpy.linalg`` does: ``world (..., N,
 3)``, ``image (..., N, 2)``, ``M (..., 3, 4)``.  One data set raises where a step fails; in a
-stack those items come back as NaN (the library's one rule, see :mod:`calibkit._validate`):
+stack those items come back as NaN (the library's one rule, stated in :mod:`calibkit`):
 a mirror image, for one, is a NaN item, and a stack does not warn about skew (its ``info``
 holds every item's ``skew`` and ``M_rms``).  The Monte Carlo studies of
 :mod:`calibkit.experiments` run these very functions on thousands of noisy data sets at once.
@@ -92,6 +92,11 @@ def projection_system(world, image):
     (..., 2N, 12) ndarray
     """
     world, image = as_pairs(world, image, min_points=1, method="projection system", stack=True)
+    return _system(world, image)
+
+
+def _system(world, image):
+    """:func:`projection_system` of checked arrays."""
     Ph = homogeneous(world)
     zero = np.zeros_like(Ph)
     x_rows = np.concatenate([Ph, zero, -image[..., :1] * Ph], axis=-1)      # (..., N, 12)
@@ -186,19 +191,23 @@ def estimate_projection_matrix(world, image, normalize=True):
         determine M, but the raw columns are too unequal in size to solve (world coordinates
         of tens of metres in mm, say).
     """
-    return _estimate(world, image, normalize)[0]
+    return _estimate(*_checked(world, image), normalize)[0]
+
+
+def _checked(world, image):
+    return as_pairs(world, image, min_points=MIN_POINTS, method="projection matrix method",
+                    stack=True)
 
 
 def _estimate(world, image, normalize):
-    """M (..., 3, 4) and the singular values of the system solved (..., 12)."""
-    world, image = as_pairs(world, image, min_points=MIN_POINTS, method="projection matrix method",
-                            stack=True)
+    """M (..., 3, 4) and the singular values of the system solved (..., 12), from checked
+    ``world`` and ``image`` (:func:`_checked`)."""
     flat = check_not_flat(world)
     if normalize:
         Hw, Hi = normalizing_transform(world), normalizing_transform(image)
-        A = projection_system(_apply(Hw, world), _apply(Hi, image))
+        A = _system(_apply(Hw, world), _apply(Hi, image))
     else:
-        A = projection_system(world, image)
+        A = _system(world, image)
     try:
         m, singular_values = _solve_homogeneous(A)
     except DegenerateConfigurationError as raw_error:
@@ -213,6 +222,8 @@ def _estimate(world, image, normalize):
 
 def _denormalize(M, Hw, Hi):
     r"""The M of the original points from the M of the normalised ones: :math:`H_i^{-1} M H_w`."""
+    if M.ndim == 2:
+        return np.linalg.solve(Hi, M @ Hw)
     good = np.isfinite(M).all(axis=(-2, -1)) & np.isfinite(Hi).all(axis=(-2, -1))
     Hi = np.where(good[..., None, None], Hi, np.eye(3))   # a failed item must not stop solve
     return nan_where(~good, np.linalg.solve(Hi, M @ np.nan_to_num(Hw)))
@@ -285,7 +296,14 @@ def decompose_projection_matrix(M, world=None):
         raise ValueError(f"M must have shape (3, 4); got shape {M.shape}")
     if M.ndim == 2 and not np.all(np.isfinite(M)):
         raise ValueError("M must be finite")
-    M = _fix_sign_and_scale(M)                          # steps 1-2: now s = 1
+    camera = _decompose(_fix_sign_and_scale(M))         # steps 1-2: now s = 1
+    if world is not None:
+        camera = check_in_front(camera, as_points(world, "world", 3, stack=True))
+    return camera
+
+
+def _decompose(M):
+    """Steps 3-7 of :func:`decompose_projection_matrix`, for an M of sign and scale fixed."""
     q1, q2, q3 = M[..., 0, :3], M[..., 1, :3], M[..., 2, :3]
     Tz = M[..., 2, 3]
     ox, oy = dot(q1, q3), dot(q2, q3)                   # step 4 (q3 = R3 is a unit vector)
@@ -304,12 +322,8 @@ def decompose_projection_matrix(M, world=None):
     Tx, Ty = (ox * Tz - M[..., 0, 3]) / fx, (oy * Tz - M[..., 1, 3]) / fy
     R = _nearest_orthogonal(R)                                                   # step 7
     if M.ndim == 2:
-        camera = Camera(fx, fy, ox, oy, R, [Tx, Ty, Tz])
-    else:
-        camera = Cameras(fx, fy, ox, oy, R, np.stack([Tx, Ty, Tz], axis=-1)).failing(bad)
-    if world is not None:
-        camera = check_in_front(camera, as_points(world, "world", 3, stack=True))
-    return camera
+        return Camera(fx, fy, ox, oy, R, [Tx, Ty, Tz])
+    return Cameras(fx, fy, ox, oy, R, np.stack([Tx, Ty, Tz], axis=-1)).failing(bad)
 
 
 def check_in_front(camera, world):
@@ -344,7 +358,7 @@ def check_handedness(world, image):
     few points) pass: the caller's own checks report them.
     """
     try:
-        M, _ = _estimate(world, image, True)
+        M, _ = _estimate(*_checked(world, image), True)
     except CalibrationError:
         return
     depths = np.column_stack([world, np.ones(len(world))]) @ M[2]
@@ -439,10 +453,9 @@ def calibrate_projection(world, image, normalize=True):
         above it (:data:`SKEW_WARN_RATIO`, :data:`SKEW_WARN_PX`): M has skew that the
         chapter's model drops.  :func:`calibkit.refine` finds the best zero-skew camera.
     """
+    world, image = _checked(world, image)
     M, singular_values = _estimate(world, image, normalize)
-    world, image = as_pairs(world, image, min_points=1, method="projection matrix method",
-                            stack=True)
-    camera = decompose_projection_matrix(M, world)
+    camera = check_in_front(_decompose(M), world)       # M's sign and scale are fixed
     result = Calibration.from_fit(camera, world, image, singular_values, "projection", M=M,
                                   normalized=normalize,
                                   M_rms=matrix_reprojection_rms(M, world, image),

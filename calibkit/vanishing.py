@@ -14,7 +14,7 @@ image's y axis by α (Figure 6), and the common value gives the focal length (Qu
 :func:`vanishing_point`, :func:`orthocenter`, :func:`image_center_from_vanishing_points` and
 :func:`refine_center_and_aspect_ratio` also take stacks with leading batch axes (segments
 ``(..., K, 2, 2)``, points ``(..., 2)``): one data set raises where a step fails, a stack
-returns NaN for those items (the library's rule, :mod:`calibkit._validate`).
+returns NaN for those items (the library's rule for stacks, stated in :mod:`calibkit`).
 """
 
 from __future__ import annotations
