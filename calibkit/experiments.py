@@ -88,8 +88,8 @@ def __getattr__(name):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 #: Trials processed per call: bounds the memory of the stacked systems (~6 MB per 1000
-#: trials for the 32-point cube) and keeps them in the processor's cache.
-CHUNK = 1000
+#: trials for the 32-point cube).
+CHUNK = 4096
 
 _NAN = float("nan")
 

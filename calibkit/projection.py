@@ -98,11 +98,12 @@ def projection_system(world, image):
 def _system(world, image):
     """:func:`projection_system` of checked arrays."""
     Ph = homogeneous(world)
-    zero = np.zeros_like(Ph)
-    x_rows = np.concatenate([Ph, zero, -image[..., :1] * Ph], axis=-1)      # (..., N, 12)
-    y_rows = np.concatenate([zero, Ph, -image[..., 1:] * Ph], axis=-1)
-    # rows 2i and 2i+1: the x and the y equation of point i
-    return np.stack([x_rows, y_rows], axis=-2).reshape(Ph.shape[:-2] + (-1, 12))
+    A = np.zeros(Ph.shape[:-1] + (2, 12))       # rows 2i and 2i+1: the x and y equations of point i
+    A[..., 0, 0:4] = Ph
+    A[..., 1, 4:8] = Ph
+    np.multiply(-image[..., :1], Ph, out=A[..., 0, 8:12])
+    np.multiply(-image[..., 1:], Ph, out=A[..., 1, 8:12])
+    return A.reshape(Ph.shape[:-2] + (-1, 12))
 
 
 def homogeneous(points):

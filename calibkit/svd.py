@@ -264,32 +264,31 @@ RANK_DOUBT = 1e-6
 def _solve_homogeneous_stack(A, rtol, finite):
     r"""The stack case of :func:`solve_homogeneous`: the same vectors, without an SVD per item.
 
-    The wanted vector is the dominant eigenvector of :math:`(A^T A)^{-1}`, which *inverse
-    iteration* :math:`x \leftarrow (A^T A)^{-1} x / \|\cdot\|` finds, each step shrinking the
-    error by :math:`(\sigma_n/\sigma_{n-1})^2`: a small product per step for the whole stack
-    instead of one SVD per item.  The singular values are the square roots of the eigenvalues
-    of :math:`A^T A`.  Forming :math:`A^T A` squares the condition number, so items where
-    :math:`\sigma_1/\sigma_{n-1} >` :data:`GRAM_MAX_RATIO` iterate on :math:`R^T R` instead,
-    with ``R`` the triangular factor of A's QR decomposition.  Items where the iteration does
-    not converge (a null space of more than one dimension converges not at all) get their own
-    SVD and the rank test of :func:`solve_homogeneous`.
+    The right singular vectors of A are the eigenvectors of :math:`A^T A = R^T R`, with R
+    triangular, and its singular values the square roots of the eigenvalues.  The wanted
+    vector, the eigenvector of the smallest eigenvalue, is the dominant one of
+    :math:`(R^T R)^{-1}`, which *inverse iteration* finds: a few small products for the whole
+    stack instead of one SVD per item.  R comes from the Cholesky factor of :math:`A^T A`
+    where :math:`\sigma_1/\sigma_{n-1} \le` :data:`GRAM_MAX_RATIO` (forming :math:`A^T A`
+    squares the condition number, harmless there), else from A's QR decomposition.  Items
+    that do not converge, or whose rank is in doubt, get their own SVD and the rank test of
+    :func:`solve_homogeneous`.
     """
     m, n = A.shape[-2:]
     batch = A.shape[:-2]
     A = A.reshape((-1, m, n))
     G = np.swapaxes(A, 1, 2) @ A
-    lam = np.linalg.eigvalsh(G)[:, ::-1]
-    s = np.sqrt(np.maximum(lam, 0.0))
+    s = np.sqrt(np.maximum(np.linalg.eigvalsh(G)[:, ::-1], 0.0))
     x = np.full((len(A), n), np.nan)
     done = np.zeros(len(A), dtype=bool)
     if m >= n:
         with np.errstate(all="ignore"):
-            gram = s[:, n - 2] * GRAM_MAX_RATIO > s[:, 0]
-            x[gram], done[gram] = _inverse_iteration(G[gram])
-            qr = ~gram
-            if qr.any():
-                R = np.linalg.qr(A[qr], mode="r") if m > n else A[qr]
-                x[qr], done[qr] = _inverse_iteration(np.swapaxes(R, 1, 2) @ R, R)
+            gram = s[:, n - 1] > 1e-8 * s[:, 0]                  # Cholesky works (G is definite)
+            gram &= s[:, n - 2] * GRAM_MAX_RATIO > s[:, 0]
+            R = np.empty((len(A), n, n))
+            R[gram] = np.swapaxes(np.linalg.cholesky(G[gram]), 1, 2)
+            R[~gram] = np.linalg.qr(A[~gram], mode="r") if m > n else A[~gram]
+            x, done = _inverse_iteration(R)
     # sigma_{n-1}/sigma_1 read from A^T A is only good to about 1e-8: items near the rank
     # threshold, like those that did not converge, get their own SVD
     redo = ~done | ~(_ratio(s[:, n - 2], s[:, 0]) > RANK_DOUBT)
@@ -302,18 +301,15 @@ def _solve_homogeneous_stack(A, rtol, finite):
     return x.reshape(batch + (n,)), s.reshape(batch + (n,))
 
 
-def _inverse_iteration(G, R=None):
-    """Eigenvector of the smallest eigenvalue of each matrix ``G`` of a stack, by inverse
-    iteration, and which items converged.  With ``R`` (``G = R^T R``), each step solves with
-    the triangular factors instead of inverting ``G`` (accurate for a worse conditioned G)."""
-    t, n, _ = G.shape
-    if R is None:
-        Ginv = np.linalg.inv(G)
-        step = lambda x: _matvec(Ginv, x)                                   # noqa: E731
-    else:
-        Rinv = np.linalg.inv(R)
-        RinvT = np.swapaxes(Rinv, 1, 2)
-        step = lambda x: _matvec(Rinv, _matvec(RinvT, x))                   # noqa: E731
+def _inverse_iteration(R):
+    r"""Right singular vector of the smallest singular value of each triangular factor ``R`` of
+    a stack, by inverse iteration on :math:`(R^T R)^{-1} = R^{-1} R^{-T}`, and which items
+    converged (each step shrinks the error by :math:`(\sigma_n/\sigma_{n-1})^2`)."""
+    t, n, _ = R.shape
+    singular = ~(np.abs(np.linalg.det(R)) > 0)
+    Rinv = np.linalg.inv(np.where(singular[:, None, None], np.eye(n), R))  # inv must not stop
+    RinvT = np.swapaxes(Rinv, 1, 2)
+    step = lambda x: _matvec(Rinv, _matvec(RinvT, x))                       # noqa: E731
     x = np.full((t, n), 1.0 / np.sqrt(n))
     done = np.zeros(t, dtype=bool)
     for _ in range(INVERSE_ITERATION_MAX):
@@ -324,7 +320,7 @@ def _inverse_iteration(G, R=None):
         x = y
         if done.all():
             break
-    return x, done & np.isfinite(x).all(axis=1)
+    return x, done & np.isfinite(x).all(axis=1) & ~singular
 
 
 def nearest_orthogonal(M, proper=True):
@@ -380,6 +376,24 @@ POLAR_TOL = 1e-15
 POLAR_MAX_ITER = 30
 
 
+def _inverse_transpose(X):
+    """:math:`X^{-T}` for a stack of matrices; NaN for singular ones.  For 3 x 3 matrices it is
+    the cofactor matrix over the determinant, three cross products."""
+    n = X.shape[-1]
+    if n == 3:
+        cof = np.stack([np.cross(X[:, 1], X[:, 2]), np.cross(X[:, 2], X[:, 0]),
+                        np.cross(X[:, 0], X[:, 1])], axis=1)
+        det = np.einsum("ti,ti->t", X[:, 0], cof[:, 0])
+        scale = np.max(np.abs(X), axis=(1, 2)) ** 3
+        det = np.where(np.abs(det) > 1e-12 * scale, det, np.nan)
+        return cof / det[:, None, None]
+    det = np.linalg.det(X)
+    singular = ~(np.abs(det) > 1e-12 * np.max(np.abs(X), axis=(1, 2)) ** n)
+    inv = np.linalg.inv(np.where(singular[:, None, None], np.eye(n), X))  # inv must not stop
+    inv[singular] = np.nan
+    return np.swapaxes(inv, 1, 2)
+
+
 def _polar_factor(M):
     r"""The stack case of :func:`nearest_orthogonal`: :math:`U V^T` without an SVD per item.
 
@@ -390,14 +404,10 @@ def _polar_factor(M):
     """
     shape = M.shape
     X = M.reshape((-1,) + shape[-2:]).copy()
-    n = shape[-1]
     done = np.zeros(len(X), dtype=bool)
     with np.errstate(all="ignore"):
         for _ in range(POLAR_MAX_ITER):
-            singular = ~(np.abs(np.linalg.det(X)) > 1e-12 * np.max(np.abs(X), axis=(1, 2)) ** n)
-            X[singular] = np.nan            # inv must not stop: these go to the SVD below
-            Y = 0.5 * (X + np.swapaxes(np.linalg.inv(np.where(singular[:, None, None],
-                                                              np.eye(n), X)), 1, 2))
+            Y = 0.5 * (X + _inverse_transpose(X))
             done = np.max(np.abs(Y - X), axis=(1, 2)) <= POLAR_TOL
             X = Y
             if done.all():
