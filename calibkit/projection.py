@@ -148,9 +148,9 @@ def _fix_sign_and_scale(M):
     """Scale M so that its third row's left part is a unit vector and det(M[:, :3]) > 0."""
     Q = M[..., :3]
     norm = np.linalg.norm(Q[..., 2, :], axis=-1)
-    det = np.linalg.det(Q)
     scale = np.linalg.norm(Q, axis=(-2, -1))
     with np.errstate(divide="ignore", invalid="ignore"):    # M = 0 must not give 0/0 = nan
+        det = np.linalg.det(Q)                              # (nor a NaN item of a stack warn)
         ratio = np.where(scale > 0, np.abs(det) / scale**3, 0.0)
         fixed = M * (np.sign(det) / norm)[..., None, None]
     bad = (norm == 0) | ~(ratio >= SINGULAR_RTOL)
