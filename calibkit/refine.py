@@ -348,7 +348,9 @@ def refine(calibration, world, image, radial=0, *, max_iterations=200, xtol=1e-1
         ``jacobian`` ((2N, p), derivatives of the predicted points, for
         :mod:`calibkit.uncertainty`), ``radial``, ``start`` (the starting method),
         ``start_rms``, ``nfev`` (evaluations of the residuals and the Jacobian, one per iteration
-        and one at the start), ``iterations`` and ``cost`` (half the sum of squares).
+        and one at the start), ``iterations``, ``cost`` (half the sum of squares), ``status``
+        (1: converged, the only value returned, since a refinement that does not converge
+        raises) and ``message``.
 
     Raises
     ------
@@ -398,7 +400,8 @@ def refine(calibration, world, image, radial=0, *, max_iterations=200, xtol=1e-1
     iterations = int(out["iterations"][0])
     return _calibration(camera, world, image, radial, start=start_method,
                         start_rms=_rms(image - camera0.project(world)), nfev=iterations + 1,
-                        iterations=iterations, cost=float(out["rms"][0] ** 2 * len(world) / 2))
+                        iterations=iterations, cost=float(out["rms"][0] ** 2 * len(world) / 2),
+                        status=1, message=f"converged in {iterations} iterations")
 
 
 def _rms(residuals):

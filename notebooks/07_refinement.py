@@ -227,8 +227,9 @@ ck.exercises.nb07.check_jacobian_row(jacobian_row_student, hidden=True)
 # of §2.2.3 again, now once per iteration. Levenberg-Marquardt adds
 # $\lambda\,\mathrm{diag}(J^T J)$ to $J^T J$: a large $\lambda$ takes short, safe steps
 # downhill, a small one full Gauss-Newton steps, and $\lambda$ adapts to how well the
-# linearisation predicted the last step. `calibkit.refine.refine` hands $r$ and $J$ to
-# `scipy.optimize.least_squares` (MINPACK's implementation) and returns a `Calibration`.
+# linearisation predicted the last step. `calibkit.refine.refine` runs calibkit's own
+# Levenberg-Marquardt on $r$ and $J$ (the solver that `refine_batch` runs on thousands of
+# trials at once) and returns a `Calibration`.
 #
 # Start from either linear estimate: both end at the same camera.
 
@@ -239,7 +240,7 @@ same = max(abs(from_direct.camera.fx - from_projection.camera.fx),
            abs(from_direct.camera.ox - from_projection.camera.ox))
 print(f"refined RMS: {from_projection.rms:.4f} px (direct start: {from_direct.rms:.4f} px)")
 print(f"the two starts reach the same minimum (f_x and o_x within 1e-6 px): {same < 1e-6}")
-print("both runs converged (least_squares status > 0):",
+print("both runs converged (status > 0):",
       from_projection.info["status"] > 0 and from_direct.info["status"] > 0)
 print()
 print(ck.comparison_table(camera, {"direct": direct, "projection": projection,
