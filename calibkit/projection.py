@@ -21,6 +21,15 @@ The chapter's M (eq. 31) has no skew: its left block is :math:`K R` with
 matrix; its RQ decomposition reads a skew :math:`K_{12}` (pixels) that the decomposition of
 §3.2 drops.  :func:`calibrate_projection` reports M's own reprojection RMS and that skew, and
 warns (:class:`calibkit.SkewWarning`) when dropping it costs accuracy.
+
+One data set or many
+--------------------
+Every step takes one data set or a stack of them, as ``numpy.linalg`` does: ``world (..., N,
+3)``, ``image (..., N, 2)``, ``M (..., 3, 4)``.  One data set raises where a step fails; in a
+stack those items come back as NaN (the library's one rule, stated in :mod:`calibkit`):
+a mirror image, for one, is a NaN item, and a stack does not warn about skew (its ``info``
+holds every item's ``skew`` and ``M_rms``).  The Monte Carlo studies of
+:mod:`calibkit.experiments` run these very functions on thousands of noisy data sets at once.
 """
 
 from __future__ import annotations
@@ -28,9 +37,8 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from scipy.linalg import rq
 
-from ._validate import as_matrix, as_pairs, as_points, check_not_flat
+from ._validate import as_pairs, as_points, check_not_flat, nan_where
 from .camera import Camera
 from .errors import (
     MIRROR_IMAGE_FIX,
@@ -39,8 +47,8 @@ from .errors import (
     MirrorImageError,
     SkewWarning,
 )
-from .result import Calibration
-from .svd import nearest_orthogonal, solve_homogeneous
+from .result import Calibration, Cameras, dot
+from .svd import _nearest_orthogonal, _solve_homogeneous
 
 #: The projection matrix method's minimum number of point pairs (11 unknowns, 2 equations each).
 MIN_POINTS = 6
@@ -76,22 +84,31 @@ def projection_system(world, image):
 
     Parameters
     ----------
-    world : (N, 3) array_like
-    image : (N, 2) array_like
+    world : (..., N, 3) array_like
+    image : (..., N, 2) array_like
 
     Returns
     -------
-    (2N, 12) ndarray
+    (..., 2N, 12) ndarray
     """
-    world, image = as_pairs(world, image, min_points=1, method="projection system")
-    n = len(world)
-    Ph = np.column_stack([world, np.ones(n)])
-    A = np.zeros((n, 2, 12))
-    A[:, 0, 0:4] = Ph
-    A[:, 1, 4:8] = Ph
-    A[:, 0, 8:12] = -image[:, :1] * Ph
-    A[:, 1, 8:12] = -image[:, 1:] * Ph
-    return A.reshape(2 * n, 12)
+    world, image = as_pairs(world, image, min_points=1, method="projection system", stack=True)
+    return _system(world, image)
+
+
+def _system(world, image):
+    """:func:`projection_system` of checked arrays."""
+    Ph = homogeneous(world)
+    A = np.zeros(Ph.shape[:-1] + (2, 12))       # rows 2i and 2i+1: the x and y equations of point i
+    A[..., 0, 0:4] = Ph
+    A[..., 1, 4:8] = Ph
+    np.multiply(-image[..., :1], Ph, out=A[..., 0, 8:12])
+    np.multiply(-image[..., 1:], Ph, out=A[..., 1, 8:12])
+    return A.reshape(Ph.shape[:-2] + (-1, 12))
+
+
+def homogeneous(points):
+    """Points (..., N, d) with a column of ones appended: (..., N, d + 1)."""
+    return np.concatenate([points, np.ones(points.shape[:-1] + (1,))], axis=-1)
 
 
 def normalizing_transform(points):
@@ -100,43 +117,49 @@ def normalizing_transform(points):
 
     Parameters
     ----------
-    points : (N, d) array_like
+    points : (..., N, d) array_like
 
     Returns
     -------
-    (d+1, d+1) ndarray
+    (..., d+1, d+1) ndarray
         Acts on homogeneous coordinates.
     """
     points = np.asarray(points, dtype=float)
-    d = points.shape[1]
-    mean = points.mean(axis=0)
-    rms = np.sqrt(np.mean(np.sum((points - mean) ** 2, axis=1)))
-    if rms == 0:
+    d = points.shape[-1]
+    mean = points.mean(axis=-2)
+    rms = np.sqrt(np.mean(np.sum((points - mean[..., None, :]) ** 2, axis=-1), axis=-1))
+    if rms.ndim == 0 and rms == 0:
         raise DegenerateConfigurationError("all points coincide", "RMS distance", 0.0, 0.0)
-    k = np.sqrt(d) / rms
-    H = np.eye(d + 1)
-    H[:d, :d] *= k
-    H[:d, d] = -k * mean
-    return H
+    with np.errstate(divide="ignore"):
+        k = np.sqrt(d) / rms
+    H = np.zeros(rms.shape + (d + 1, d + 1))
+    H[..., range(d), range(d)] = k[..., None]
+    H[..., :d, d] = -k[..., None] * mean
+    H[..., d, d] = 1.0
+    return nan_where(rms == 0, H)
 
 
 def _apply(H, points):
-    return points @ H[:-1, :-1].T + H[:-1, -1]
+    """The similarity ``H`` (..., d+1, d+1) applied to points (..., N, d)."""
+    return points @ np.swapaxes(H[..., :-1, :-1], -1, -2) + H[..., None, :-1, -1]
 
 
 def _fix_sign_and_scale(M):
     """Scale M so that its third row's left part is a unit vector and det(M[:, :3]) > 0."""
-    Q = M[:, :3]
-    norm = np.linalg.norm(Q[2])
-    det = np.linalg.det(Q)
-    scale = np.linalg.norm(Q)
-    ratio = abs(det) / scale**3 if scale > 0 else 0.0     # M = 0 must not give 0/0 = nan
-    if norm == 0 or ratio < SINGULAR_RTOL:
+    Q = M[..., :3]
+    norm = np.linalg.norm(Q[..., 2, :], axis=-1)
+    scale = np.linalg.norm(Q, axis=(-2, -1))
+    with np.errstate(divide="ignore", invalid="ignore"):    # M = 0 must not give 0/0 = nan
+        det = np.linalg.det(Q)                              # (nor a NaN item of a stack warn)
+        ratio = np.where(scale > 0, np.abs(det) / scale**3, 0.0)
+        fixed = M * (np.sign(det) / norm)[..., None, None]
+    bad = (norm == 0) | ~(ratio >= SINGULAR_RTOL)
+    if bad.ndim == 0 and bad:
         raise DegenerateConfigurationError(
             f"the left 3 x 3 block of M is singular (|det| / ||M[:, :3]||^3 = {ratio:.3g}, "
             f"threshold {SINGULAR_RTOL:g}): it is not the matrix of a camera",
-            "|det M[:, :3]| / ||M[:, :3]||^3", ratio, SINGULAR_RTOL)
-    return M * (np.sign(det) / norm)
+            "|det M[:, :3]| / ||M[:, :3]||^3", float(ratio), SINGULAR_RTOL)
+    return nan_where(bad, fixed)
 
 
 def estimate_projection_matrix(world, image, normalize=True):
@@ -144,9 +167,9 @@ def estimate_projection_matrix(world, image, normalize=True):
 
     Parameters
     ----------
-    world : (N, 3) array_like
+    world : (..., N, 3) array_like
         At least 6 non-coplanar control points.
-    image : (N, 2) array_like
+    image : (..., N, 2) array_like
     normalize : bool
         Apply Hartley's normalisation to both point sets before building eq. (33), and undo it
         afterwards.  Raw millimetres and pixels give columns of very different sizes
@@ -155,7 +178,7 @@ def estimate_projection_matrix(world, image, normalize=True):
 
     Returns
     -------
-    (3, 4) ndarray
+    (..., 3, 4) ndarray
         M scaled to eq. (31)'s own scale, :math:`\|(m_{31}, m_{32}, m_{33})\| = 1`, with the sign
         that makes :math:`\det M_{:, :3} > 0`.
 
@@ -169,27 +192,42 @@ def estimate_projection_matrix(world, image, normalize=True):
         determine M, but the raw columns are too unequal in size to solve (world coordinates
         of tens of metres in mm, say).
     """
-    return _estimate(world, image, normalize)[0]
+    return _estimate(*_checked(world, image), normalize)[0]
+
+
+def _checked(world, image):
+    return as_pairs(world, image, min_points=MIN_POINTS, method="projection matrix method",
+                    stack=True)
 
 
 def _estimate(world, image, normalize):
-    world, image = as_pairs(world, image, min_points=MIN_POINTS, method="projection matrix method")
-    check_not_flat(world)
+    """M (..., 3, 4) and the singular values of the system solved (..., 12), from checked
+    ``world`` and ``image`` (:func:`_checked`)."""
+    flat = check_not_flat(world)
     if normalize:
         Hw, Hi = normalizing_transform(world), normalizing_transform(image)
-        A = projection_system(_apply(Hw, world), _apply(Hi, image))
+        A = _system(_apply(Hw, world), _apply(Hi, image))
     else:
-        A = projection_system(world, image)
+        A = _system(world, image)
     try:
-        m, singular_values = solve_homogeneous(A)
+        m, singular_values = _solve_homogeneous(A)
     except DegenerateConfigurationError as raw_error:
         if normalize:
             raise
         _refuse_ill_conditioned_raw_system(world, image, raw_error)
-    M = m.reshape(3, 4)
+    M = m.reshape(m.shape[:-1] + (3, 4))
     if normalize:
-        M = np.linalg.solve(Hi, M @ Hw)
-    return _fix_sign_and_scale(M), singular_values
+        M = _denormalize(M, Hw, Hi)
+    return _fix_sign_and_scale(nan_where(flat, M)), singular_values
+
+
+def _denormalize(M, Hw, Hi):
+    r"""The M of the original points from the M of the normalised ones: :math:`H_i^{-1} M H_w`."""
+    if M.ndim == 2:
+        return np.linalg.solve(Hi, M @ Hw)
+    good = np.isfinite(M).all(axis=(-2, -1)) & np.isfinite(Hi).all(axis=(-2, -1))
+    Hi = np.where(good[..., None, None], Hi, np.eye(3))   # a failed item must not stop solve
+    return nan_where(~good, np.linalg.solve(Hi, M @ np.nan_to_num(Hw)))
 
 
 def _refuse_ill_conditioned_raw_system(world, image, raw_error):
@@ -230,9 +268,9 @@ def decompose_projection_matrix(M, world=None):
 
     Parameters
     ----------
-    M : (3, 4) array_like
-        Any non-zero multiple of a projection matrix, of either sign.
-    world : (N, 3) array_like, optional
+    M : (..., 3, 4) array_like
+        Any non-zero multiple of a projection matrix, of either sign (or a stack of them).
+    world : (..., N, 3) array_like, optional
         Points known to be in front of the camera (the control points M was estimated from).
         M alone cannot say where the scene is: a mirror image of the scene gives the same
         intrinsic parameters and a camera facing away from it.  With ``world`` the camera is
@@ -241,6 +279,7 @@ def decompose_projection_matrix(M, world=None):
     Returns
     -------
     Camera
+        For a stack of matrices, a :class:`calibkit.result.Cameras` of the same shape.
 
     Raises
     ------
@@ -253,24 +292,39 @@ def decompose_projection_matrix(M, world=None):
     CalibrationError
         If some, not all, points of ``world`` are behind the camera.
     """
-    M = as_matrix(M, "M", (3, 4))
-    M = _fix_sign_and_scale(M)                         # steps 1-2: now s = 1
-    q1, q2, q3 = M[0, :3], M[1, :3], M[2, :3]
-    Tz = M[2, 3]
-    ox, oy = q1 @ q3, q2 @ q3                           # step 4 (q3 = R3 is a unit vector)
-    fx2, fy2 = q1 @ q1 - ox**2, q2 @ q2 - oy**2         # step 5
-    if fx2 <= 0 or fy2 <= 0:
-        bad = "fx^2" if fx2 <= 0 else "fy^2"
-        raise DegenerateConfigurationError(
-            f"{bad} = {min(fx2, fy2):.4g} <= 0: M is not the matrix of a camera",
-            bad, float(min(fx2, fy2)), 0.0)
-    fx, fy = np.sqrt(fx2), np.sqrt(fy2)
-    R = np.vstack([(ox * q3 - q1) / fx, (oy * q3 - q2) / fy, q3])     # steps 3 and 6
-    Tx, Ty = (ox * Tz - M[0, 3]) / fx, (oy * Tz - M[1, 3]) / fy
-    camera = Camera(fx, fy, ox, oy, nearest_orthogonal(R), [Tx, Ty, Tz])   # step 7
+    M = np.asarray(M, dtype=float)
+    if M.shape[-2:] != (3, 4):
+        raise ValueError(f"M must have shape (3, 4); got shape {M.shape}")
+    if M.ndim == 2 and not np.all(np.isfinite(M)):
+        raise ValueError("M must be finite")
+    camera = _decompose(_fix_sign_and_scale(M))         # steps 1-2: now s = 1
     if world is not None:
-        check_in_front(camera, as_points(world, "world", 3))
+        camera = check_in_front(camera, as_points(world, "world", 3, stack=True))
     return camera
+
+
+def _decompose(M):
+    """Steps 3-7 of :func:`decompose_projection_matrix`, for an M of sign and scale fixed."""
+    q1, q2, q3 = M[..., 0, :3], M[..., 1, :3], M[..., 2, :3]
+    Tz = M[..., 2, 3]
+    ox, oy = dot(q1, q3), dot(q2, q3)                   # step 4 (q3 = R3 is a unit vector)
+    fx2, fy2 = dot(q1, q1) - ox**2, dot(q2, q2) - oy**2     # step 5
+    bad = ~((fx2 > 0) & (fy2 > 0))
+    if bad.ndim == 0 and bad:
+        name = "fx^2" if fx2 <= 0 else "fy^2"
+        raise DegenerateConfigurationError(
+            f"{name} = {min(fx2, fy2):.4g} <= 0: M is not the matrix of a camera",
+            name, float(min(fx2, fy2)), 0.0)
+    with np.errstate(invalid="ignore"):
+        fx, fy = np.sqrt(fx2), np.sqrt(fy2)
+    # steps 3 and 6 ([..., None] lets a stack of scalars multiply a stack of rows)
+    R = np.stack([(ox[..., None] * q3 - q1) / fx[..., None],
+                  (oy[..., None] * q3 - q2) / fy[..., None], q3], axis=-2)
+    Tx, Ty = (ox * Tz - M[..., 0, 3]) / fx, (oy * Tz - M[..., 1, 3]) / fy
+    R = _nearest_orthogonal(R)                                                   # step 7
+    if M.ndim == 2:
+        return Camera(fx, fy, ox, oy, R, [Tx, Ty, Tz])
+    return Cameras(fx, fy, ox, oy, R, np.stack([Tx, Ty, Tz], axis=-1)).failing(bad)
 
 
 def check_in_front(camera, world):
@@ -280,12 +334,20 @@ def check_in_front(camera, world):
     in a mirror comes out *entirely* behind the camera, and ``-M`` (:math:`\det R = -1`) would
     put it entirely in front: that is a reflection, not a camera.  Points on both sides of the
     camera are a different failure (noise, outliers, wrong correspondences).
+
+    Returns
+    -------
+    Camera or Cameras
+        ``camera``; for a stack, with the items that have a point behind them set to NaN.
     """
-    behind = camera.depths(world) <= 0
+    behind = ~(camera.depths(world) > 0)
+    if isinstance(camera, Cameras):
+        return camera.failing(behind.any(axis=-1))
     if behind.all():
         raise MirrorImageError(MIRROR_MESSAGE.format(n=len(world)))
     if behind.any():
         raise CalibrationError(BEHIND_MESSAGE.format(k=int(behind.sum()), n=len(world)))
+    return camera
 
 
 def check_handedness(world, image):
@@ -297,7 +359,7 @@ def check_handedness(world, image):
     few points) pass: the caller's own checks report them.
     """
     try:
-        M, _ = _estimate(world, image, True)
+        M, _ = _estimate(*_checked(world, image), True)
     except CalibrationError:
         return
     depths = np.column_stack([world, np.ones(len(world))]) @ M[2]
@@ -312,27 +374,39 @@ def skew_of_projection_matrix(M):
     :math:`M_{:, :3} = K Q` with K upper triangular and Q orthogonal; the signs are chosen so
     that K's diagonal is :math:`(-, -, +)` as in the chapter's model (eq. 31).  The skew is
     :math:`K_{12} / K_{33}`: zero for every M of eq. (31), and the coefficient of
-    :math:`Y/Z` in :math:`x_{im}` otherwise.
+    :math:`Y/Z` in :math:`x_{im}` otherwise.  The RQ decomposition of a 3 x 3 block is
+    Gram-Schmidt on its rows from the last: with the rows scaled so that :math:`\|q_3\| = 1`,
+    :math:`o_y = q_2 \cdot q_3`, :math:`K_{22} = -\|q_2 - o_y q_3\|` and
+    :math:`K_{12} = q_1 \cdot (q_2 - o_y q_3) / K_{22}`.
 
     Parameters
     ----------
-    M : (3, 4) array_like
+    M : (..., 3, 4) array_like
 
     Returns
     -------
-    float
+    float, or (...) ndarray for a stack
     """
-    M = as_matrix(M, "M", (3, 4))
-    K, _ = rq(M[:, :3])
-    K = K * (np.array([-1.0, -1.0, 1.0]) * np.sign(np.diag(K)))     # columns: K D, D Q
-    return float(K[0, 1] / K[2, 2])
+    M = np.asarray(M, dtype=float)
+    if M.shape[-2:] != (3, 4):
+        raise ValueError(f"M must have shape (3, 4); got shape {M.shape}")
+    if M.ndim == 2 and not np.all(np.isfinite(M)):
+        raise ValueError("M must be finite")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = M[..., :3] / np.linalg.norm(M[..., 2, :3], axis=-1)[..., None, None]
+        q1, q2, q3 = q[..., 0, :], q[..., 1, :], q[..., 2, :]
+        w = q2 - dot(q2, q3)[..., None] * q3
+        skew = -dot(q1, w) / np.linalg.norm(w, axis=-1)
+    return float(skew) if M.ndim == 2 else skew
 
 
 def matrix_reprojection_rms(M, world, image):
-    """Reprojection RMS (pixels) of the 3 x 4 matrix M itself on the data."""
-    h = np.column_stack([world, np.ones(len(world))]) @ np.asarray(M, float).T
-    residuals = image - h[:, :2] / h[:, 2:]
-    return float(np.sqrt(np.mean(np.sum(residuals**2, axis=1))))
+    """Reprojection RMS (pixels) of the 3 x 4 matrix M itself on the data (stacks too)."""
+    h = homogeneous(np.asarray(world, float)) @ np.swapaxes(np.asarray(M, float), -1, -2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        residuals = image - h[..., :2] / h[..., 2:]
+        rms = np.sqrt(np.mean(np.sum(residuals**2, axis=-1), axis=-1))
+    return float(rms) if rms.ndim == 0 else rms
 
 
 def _warn_if_skew_matters(rms, m_rms, skew):
@@ -346,9 +420,9 @@ def calibrate_projection(world, image, normalize=True):
 
     Parameters
     ----------
-    world : (N, 3) array_like
-        At least 6 non-coplanar control points (mm).
-    image : (N, 2) array_like
+    world : (..., N, 3) array_like
+        At least 6 non-coplanar control points (mm), or a stack of such sets.
+    image : (..., N, 2) array_like
     normalize : bool
         Hartley normalisation of the system (see :func:`estimate_projection_matrix`).
 
@@ -359,7 +433,8 @@ def calibrate_projection(world, image, normalize=True):
         system actually solved; ``info`` holds ``M``, ``normalized``, ``M_rms`` (the
         reprojection RMS of M itself, pixels) and ``skew`` (M's skew in pixels, see
         :func:`skew_of_projection_matrix`).  To compare the raw and the normalised systems, see
-        :func:`projection_condition_numbers`.
+        :func:`projection_condition_numbers`.  For a stack, every field is stacked (``camera``
+        is a :class:`calibkit.result.Cameras`), NaN for the items that fail.
 
     Raises
     ------
@@ -379,14 +454,15 @@ def calibrate_projection(world, image, normalize=True):
         above it (:data:`SKEW_WARN_RATIO`, :data:`SKEW_WARN_PX`): M has skew that the
         chapter's model drops.  :func:`calibkit.refine` finds the best zero-skew camera.
     """
+    world, image = _checked(world, image)
     M, singular_values = _estimate(world, image, normalize)
-    world, image = np.asarray(world, float), np.asarray(image, float)
-    camera = decompose_projection_matrix(M, world)
-    m_rms = matrix_reprojection_rms(M, world, image)
+    camera = check_in_front(_decompose(M), world)       # M's sign and scale are fixed
     result = Calibration.from_fit(camera, world, image, singular_values, "projection", M=M,
-                                  normalized=normalize, M_rms=m_rms,
+                                  normalized=normalize,
+                                  M_rms=matrix_reprojection_rms(M, world, image),
                                   skew=skew_of_projection_matrix(M))
-    _warn_if_skew_matters(result.rms, result.info["M_rms"], result.info["skew"])
+    if M.ndim == 2:                                   # a stack reports, one data set warns
+        _warn_if_skew_matters(result.rms, result.info["M_rms"], result.info["skew"])
     return result
 
 
