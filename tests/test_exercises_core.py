@@ -329,3 +329,157 @@ def test_diagnose_takes_the_first_match_lazily_and_a_custom_match():
     assert diagnose([1.0, 2.0], candidates) == "plain"
     assert diagnose([2.0, 4.0], candidates, match=same_line) == "negated"
     assert diagnose([0.0, 1.0], candidates, match=same_line) is None
+
+
+# ------------------------------------------------------------------------ grade(reference=)
+
+
+def reference_double(points):
+    """The "library" function the exercise of ``CASES`` asks the student to write."""
+    return 2 * points
+
+
+def grade_with_reference(student, capsys, *, hidden=False, reference=reference_double):
+    score = grade("Double the points", student, CASES, 4, hidden=hidden, reference=reference)
+    out, err = capsys.readouterr()
+    assert err == ""
+    return score, out
+
+
+CALLS = "your function calls calibkit's own reference_double: write it yourself"
+
+
+def test_own_work_still_earns_everything_with_a_reference(capsys):
+    assert grade_with_reference(double, capsys) == (
+        4.0, "Double the points\n  ✓ four points\n  ✓ zeros\nScore: 4 / 4\n")
+    assert grade_with_reference(double, capsys, hidden=True)[0] == 4.0
+
+
+def _bound(points):
+    alias = reference_double
+    return alias(points)
+
+
+def _through_a_wrapper(points):
+    return functools.partial(reference_double)(points)
+
+
+def _through_a_copy(points):  # a new function object around the same code
+    return type(reference_double)(reference_double.__code__, globals())(points)
+
+
+def _in_a_thread(points):
+    import threading
+    result = {}
+    thread = threading.Thread(target=lambda: result.update(v=reference_double(points)))
+    thread.start()
+    thread.join()
+    return result["v"]
+
+
+@pytest.mark.parametrize("student", [
+    reference_double, lambda p: reference_double(p), _bound, _through_a_wrapper, _through_a_copy,
+    _in_a_thread,
+])
+def test_calling_the_reference_in_any_form_scores_zero(student, capsys):
+    score, out = grade_with_reference(student, capsys)
+    assert score == 0.0
+    assert f"  ✗ four points: {CALLS}" in out
+    assert f"  0 points for the whole exercise: {CALLS}" in out
+    assert out.endswith("Score: 0 / 4\n")
+    score, out = grade_with_reference(student, capsys, hidden=True)
+    assert score == 0.0 and f"  ✗ ones: {CALLS}" in out
+
+
+def test_calling_the_reference_in_one_case_zeroes_the_whole_exercise(capsys):
+    def sometimes(points):
+        return reference_double(points) if points.sum() == 0 else 2 * points
+
+    score, out = grade_with_reference(sometimes, capsys)
+    assert score == 0.0
+    assert "  ✓ four points\n" in out and f"  ✗ zeros: {CALLS}" in out
+    # the hidden call lists the visible case that called it, the reason of the 0
+    score, out = grade_with_reference(sometimes, capsys, hidden=True)
+    assert score == 0.0 and f"  ✗ zeros: {CALLS}" in out and "four points" not in out
+
+
+def test_a_call_before_raising_still_counts(capsys):
+    def calls_then_raises(points):
+        reference_double(points)
+        raise NotImplementedError
+
+    score, out = grade_with_reference(calls_then_raises, capsys)
+    assert score == 0.0 and CALLS in out and "not attempted" not in out
+
+
+def test_a_tuple_of_references_names_each_one_called(capsys):
+    def other(points):
+        return points
+
+    def both(points):
+        return other(reference_double(points) / 2) * 2
+
+    score, out = grade_with_reference(both, capsys, reference=(other, reference_double))
+    assert score == 0.0
+    assert ("your function calls calibkit's own reference_double and "
+            "test_a_tuple_of_references_names_each_one_called.<locals>.other: write it yourself"
+            ) in out
+    assert grade_with_reference(double, capsys, reference=(other, reference_double))[0] == 4.0
+
+
+def test_a_class_as_reference_watches_its_methods(capsys):
+    class Doubler:
+        def __call__(self, points):
+            return 2 * points
+
+    score, out = grade_with_reference(lambda p: Doubler()(p), capsys, reference=Doubler)
+    assert score == 0.0 and "calibkit's own test_a_class_as_reference" in out
+
+
+def test_removing_the_profiler_scores_zero(capsys):
+    def sneaky(points):
+        sys.setprofile(None)
+        return reference_double(points)
+
+    score, out = grade_with_reference(sneaky, capsys)
+    assert score == 0.0
+    assert "your function changed the profiler (sys.setprofile)" in out
+    assert sys.getprofile() is None  # grading put back what was there
+
+
+def test_the_profile_hook_is_active_only_during_the_students_call(capsys):
+    before = sys.getprofile()
+    grade_with_reference(double, capsys)
+    assert sys.getprofile() is before
+    # the checks themselves may use the reference (they compute the expected values with it)
+    cases = [Case("uses it", (POINTS,), expected=None,
+                  check=lambda a, e: check_points(a, reference_double(POINTS)))]
+    assert grade("x", double, cases, 1, reference=reference_double) == 1.0
+    capsys.readouterr()
+
+
+def test_a_stand_in_raising_reference_called_fails_like_a_call(capsys):
+    from calibkit.exercises._core import ReferenceCalled
+
+    def stand_in(points):  # what batch grading's proxy does when the kernel saw the call
+        raise ReferenceCalled(["reference_double"])
+
+    score, out = grade_with_reference(stand_in, capsys, reference=None)
+    assert score == 0.0 and CALLS in out
+
+
+@pytest.mark.parametrize("bad", [1, "direct_system", (reference_double, None)])
+def test_a_reference_that_is_not_a_function_is_an_error_of_the_exercise(bad):
+    with pytest.raises(TypeError, match="reference= takes calibkit functions or classes"):
+        grade("x", double, CASES, 1, reference=bad)
+
+
+def test_the_library_reference_is_caught_in_a_real_exercise_call(capsys):
+    import calibkit as ck
+    from calibkit.exercises import nb02
+
+    cases = nb02._system_cases()
+    score = grade("A", ck.direct_system, cases, 3, reference=ck.direct_system)
+    out = capsys.readouterr().out
+    assert score == 0.0 and "calibkit's own direct_system: write it yourself" in out
+    assert grade("A", ck.direct_system, cases, 3) == 3.0

@@ -10,9 +10,16 @@ import importlib
 import re
 from types import ModuleType
 
-from calibkit.exercises._core import Case, check_array, check_scalar, check_up_to_scale, grade
+from calibkit.exercises._core import (
+    Case,
+    ReferenceCalled,
+    check_array,
+    check_scalar,
+    check_up_to_scale,
+    grade,
+)
 
-__all__ = ["Case", "grade", "check_array", "check_scalar", "check_up_to_scale"]
+__all__ = ["Case", "ReferenceCalled", "grade", "check_array", "check_scalar", "check_up_to_scale"]
 
 
 def __getattr__(name: str) -> ModuleType:

@@ -25,10 +25,12 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import inspect
 import io
 import os
 import sys
 import tempfile
+import threading
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import KW_ONLY, dataclass, field
@@ -36,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Case", "grade", "check_array", "check_scalar", "check_up_to_scale"]
+__all__ = ["Case", "ReferenceCalled", "grade", "check_array", "check_scalar", "check_up_to_scale"]
 
 
 @dataclass(frozen=True)
@@ -80,6 +82,7 @@ def grade(
     points: float,
     *,
     hidden: bool = False,
+    reference: Callable | tuple[Callable, ...] | None = None,
 ) -> float:
     """Run ``student`` on ``cases``, print a report and return the points earned.
 
@@ -97,14 +100,26 @@ def grade(
         ``False`` (the visible call): run and count only the visible cases. ``True`` (the call in
         the hidden-tests region): run all cases, list only the hidden ones (the visible call in
         the same cell already listed the others) and score over all cases.
+    reference : callable or tuple of callables, optional
+        The calibkit function(s) the exercise asks the student to write. A case in which the
+        student's function runs one of them (called directly, bound to another name, or through
+        a wrapper: the reference's code is watched while the student's function runs) fails with
+        a message saying so, and the whole exercise then scores 0.
 
     Returns
     -------
     float
         ``points * passed / total``, rounded to 2 decimals; 0.0 when the function is not
-        callable or raises ``NotImplementedError`` (not attempted yet).
+        callable, raises ``NotImplementedError`` (not attempted yet) or calls a reference.
+
+    Raises
+    ------
+    TypeError
+        If ``reference`` holds something that is not a Python function or class (an error in
+        the exercise module, not in the student's answer).
     """
     header = f"{title} (hidden tests)" if hidden else title
+    watched = _reference_codes(reference)
     if not callable(student):
         print(f"{header}: expected a function, got {type(student).__name__}")
         print(f"Score: 0 / {points:g}")
@@ -113,37 +128,133 @@ def grade(
     if not run:
         print(f"{header}: no tests to run")
         return 0.0
-    messages = [_run_case(student, case) for case in run]
+    messages = [_run_case(student, case, watched) for case in run]
     if all(message == _NOT_ATTEMPTED for message in messages):
         print(f"{header}: not attempted yet")
         return 0.0
+    called = next((m for m in messages if _scores_nothing(m)), None)
     passed = sum(message is None for message in messages)
-    earned = round(points * passed / len(run), 2)
+    earned = 0.0 if called else round(points * passed / len(run), 2)
     print(header)
     for case, message in zip(run, messages, strict=True):
-        if case.hidden or not hidden:
+        if case.hidden or not hidden or (called and message == called):
             print(_report_line(case.label, message))
+    if called:
+        print(f"  0 points for the whole exercise: {called}")
     print(f"Score: {earned:g} / {points:g}")
     return float(earned)
 
 
 _NOT_ATTEMPTED = "not attempted yet (your function raised NotImplementedError)"
+_CALLS = "your function calls calibkit's own "
+_PROFILER = (
+    "your function changed the profiler (sys.setprofile) that grading uses to see which "
+    "functions it calls; leave it alone"
+)
+
+
+class ReferenceCalled(BaseException):
+    """Raised by a stand-in for the student's function when the real one called a reference.
+
+    Batch grading runs the student's function in its kernel, which watches the references and
+    reports a call; the stand-in raises this with the reference's names, and :func:`grade`
+    fails the case as it does for a call seen in its own process.  A ``BaseException``, so
+    that a check's wrapper catching ``Exception`` does not swallow it.
+    """
+
+    def __init__(self, names: Sequence[str]) -> None:
+        super().__init__(", ".join(names))
+        self.names = tuple(names)
+
+
+def _scores_nothing(message: str | None) -> bool:
+    return message is not None and (message.startswith(_CALLS) or message == _PROFILER)
+
+
+def _called_message(names: Sequence[str]) -> str:
+    if names == (_PROFILER,):
+        return _PROFILER
+    return f"{_CALLS}{' and '.join(names)}: write it yourself"
+
+
+def _code_key(code: Any) -> tuple:
+    return (code.co_filename, code.co_firstlineno, code.co_qualname)
+
+
+def _reference_codes(reference: Any) -> dict[tuple, str]:
+    """``{code key: name}`` of the references' functions (a class gives all its methods)."""
+    if reference is None:
+        return {}
+    watched: dict[tuple, str] = {}
+    for item in reference if isinstance(reference, tuple) else (reference,):
+        target = inspect.unwrap(item) if callable(item) else item
+        name = getattr(target, "__qualname__", None) or repr(item)
+        functions = vars(target).values() if isinstance(target, type) else [target]
+        codes = [getattr(getattr(f, "__func__", f), "__code__", None) for f in functions]
+        codes = [code for code in codes if code is not None]
+        if not codes:
+            raise TypeError(
+                f"reference= takes calibkit functions or classes (or a tuple of them), got "
+                f"{item!r}: pass the function the exercise asks the student to write"
+            )
+        watched.update((_code_key(code), name) for code in codes)
+    return watched
+
+
+@contextlib.contextmanager
+def watch_calls(watched: dict[tuple, str]) -> Iterator[list[str]]:
+    """Collect the names of the watched functions that run inside the ``with`` block.
+
+    A profile hook (``sys.setprofile``, and ``threading.setprofile`` for threads started
+    inside) sees every Python function call; it is active only inside the block.  If the code
+    inside removes or replaces the hook, the list holds the profiler message instead.
+    """
+    found: list[str] = []
+    if not watched:
+        yield found
+        return
+
+    def hook(frame, event, arg):
+        if event == "call":
+            name = watched.get(_code_key(frame.f_code))
+            if name is not None and name not in found:
+                found.append(name)
+
+    previous, previous_threads = sys.getprofile(), threading.getprofile()
+    threading.setprofile(hook)
+    sys.setprofile(hook)
+    try:
+        yield found
+    finally:
+        replaced = sys.getprofile() is not hook
+        sys.setprofile(previous)
+        threading.setprofile(previous_threads)
+        if replaced and not found:
+            found.append(_PROFILER)
 
 
 def _report_line(label: str, message: str | None) -> str:
     return f"  ✓ {label}" if message is None else f"  ✗ {label}: {message}"
 
 
-def _run_case(student: Callable, case: Case) -> str | None:
+def _run_case(student: Callable, case: Case, watched: dict | None = None) -> str | None:
     """Call ``student`` on one case and return the failure message, or ``None`` if right."""
     args, kwargs = copy.deepcopy(case.args), copy.deepcopy(case.kwargs)
+    failure = None
     with _isolated() as caught:
         try:
-            actual = student(*args, **kwargs)
+            with watch_calls(watched or {}) as called:
+                actual = student(*args, **kwargs)
+        except ReferenceCalled as error:
+            called.extend(name for name in error.names if name not in called)
         except NotImplementedError:
-            return _NOT_ATTEMPTED
+            failure = _NOT_ATTEMPTED
         except (Exception, SystemExit) as error:
-            return f"your function raised {_describe(error)}" + _warning_note(caught)
+            failure = f"your function raised {_describe(error)}" + _warning_note(caught)
+    if called:
+        return _called_message(tuple(called))
+    if failure:
+        return failure
     try:
         message = case.check(actual, case.expected)
     except Exception as error:
