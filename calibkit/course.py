@@ -22,27 +22,19 @@ nbgrader and :func:`grade_submissions` record.
 from __future__ import annotations
 
 import argparse
-import asyncio
 import copy
-import csv
 import hashlib
-import json
-import math
 import re
 import shutil
 import sys
-import tempfile
 import time
 import uuid
-from collections.abc import Iterable, Sequence
-from dataclasses import astuple, dataclass, fields, replace
+from collections.abc import Sequence
 from pathlib import Path
-from queue import Empty
 
 import jupytext
 import nbformat
 from jupyter_client.manager import AsyncKernelManager
-from jupyter_client.utils import ensure_async
 from jupyter_core.paths import jupyter_runtime_dir
 from nbclient import NotebookClient
 from nbclient.exceptions import CellExecutionError, DeadKernelError
@@ -52,16 +44,12 @@ from traitlets import Integer
 
 __all__ = [
     "BuildError",
-    "Limits",
-    "Row",
     "build_notebook",
     "execute_notebook",
-    "grade_submissions",
     "main",
     "read_source",
     "release",
     "release_notebook",
-    "restore_locked_cells",
     "student_version",
     "support_files",
 ]
@@ -421,449 +409,17 @@ def support_files(folder: Path) -> list[Path]:
 
 # ---------------------------------------------------------------------------------- grading
 
-
-@dataclass(frozen=True)
-class Limits:
-    """What one submitted notebook may use while it is graded.
-
-    Parameters
-    ----------
-    cell_timeout : float
-        Seconds per cell; a cell still running then is interrupted and scores 0.
-    notebook_timeout : float
-        Seconds for the whole notebook, kernel start included; cells left are not run.
-    memory_mb : int
-        Address-space limit of the kernel process (``RLIMIT_AS``), in MiB.
-    max_output_kb : int
-        Output a cell may produce, in KiB; past it the output is dropped and the cell stopped.
-    """
-
-    cell_timeout: float = 60
-    notebook_timeout: float = 600
-    memory_mb: int = 4096
-    max_output_kb: int = 1024
+# Grading lives in calibkit.grading, which imports this module; these names stay importable here.
+_GRADING_NAMES = {"Limits", "Row", "grade_submissions", "restore_locked_cells", "GradingError",
+                  "summary_table", "match_instructor", "submission_notebooks", "score_cells"}
 
 
-@dataclass(frozen=True)
-class Row:
-    """One line of the grades CSV: a graded cell of one submitted notebook."""
+def __getattr__(name: str):
+    if name in _GRADING_NAMES:
+        from . import grading
 
-    submission: str
-    notebook: str
-    grade_id: str
-    points: float | str
-    max_points: float | str
-    status: str  # ok, error, timeout, invalid or manual
-    message: str
-
-
-class _GradingClient(_Client):
-    """Executes a submission cell by cell under :class:`Limits`.
-
-    Each code cell ends with an outcome: ``ok`` (it ran; it may still have raised), ``timeout``,
-    ``deadline`` (the notebook's time ran out during it), ``cut`` (too much output), ``dead``
-    (the kernel died; it is restarted and the cells that ran before are run again) or
-    ``not run`` (no time left).
-    """
-
-    def __init__(self, nb: NotebookNode, limits: Limits, cwd: Path) -> None:
-        super().__init__(
-            nb,
-            kernel_name="python3",
-            allow_errors=True,
-            interrupt_on_timeout=True,
-            error_on_timeout={"ename": "Timeout", "evalue": "", "traceback": []},
-            record_timing=False,
-            shutdown_kernel="immediate",
-            resources={"metadata": {"path": str(cwd)}},
-        )
-        self.limits = limits
-        self.outcomes: dict[int, str] = {}
-        self._timed_out = self._cut = False
-        self._output_bytes = 0
-
-    def create_kernel_manager(self) -> AsyncKernelManager:
-        self.km = _KernelManager(
-            kernel_name=self.kernel_name, memory_bytes=self.limits.memory_mb * 2**20
-        )
-        return self.km
-
-    def output(self, outs, msg, display_id, cell_index):
-        """Store an output, unless the cell has printed more than ``max_output_kb``: stop it."""
-        self._output_bytes += len(json.dumps(msg["content"]))
-        if self._output_bytes <= self.limits.max_output_kb * 1024:
-            return super().output(outs, msg, display_id, cell_index)
-        if not self._cut:
-            self._cut = True
-            asyncio.ensure_future(ensure_async(self.km.interrupt_kernel()))
-        return None
-
-    async def _async_handle_timeout(self, timeout, cell=None):
-        """Note the timeout; nbclient then interrupts the kernel."""
-        self._timed_out = True
-        return await super()._async_handle_timeout(timeout, cell)
-
-    async def run(self, deadline: float) -> None:
-        """Execute every code cell, recording its outcome in ``self.outcomes``."""
-        async with self.async_setup_kernel():
-            for index, cell in enumerate(self.nb.cells):
-                if cell.cell_type != "code":
-                    continue
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    self.outcomes[index] = "not run"
-                    continue
-                self.outcomes[index] = outcome = await self._run_cell(cell, index, left)
-                if outcome == "dead" or (outcome != "ok" and not await self._responsive()):
-                    await self._restart(deadline)
-
-    async def _run_cell(self, cell: NotebookNode, index: int, left: float) -> str:
-        self.timeout = max(1, math.ceil(min(self.limits.cell_timeout, left)))
-        self._timed_out = self._cut = False
-        self._output_bytes = 0
-        try:
-            await self.async_execute_cell(cell, index, execution_count=self.code_cells_executed + 1)
-        except DeadKernelError:
-            return "dead"
-        if self._cut:
-            return "cut"
-        if self._timed_out:
-            return "timeout" if self.timeout >= self.limits.cell_timeout else "deadline"
-        return "ok"
-
-    async def _responsive(self, grace: float = 3.0) -> bool:
-        """Whether the kernel answers an empty request within ``grace`` seconds."""
-        msg_id = await ensure_async(self.kc.execute("", silent=True, store_history=False))
-        end = time.monotonic() + grace
-        while (left := end - time.monotonic()) > 0:
-            try:
-                reply = await ensure_async(self.kc.shell_channel.get_msg(timeout=left))
-            except Empty:
-                return False
-            if reply["parent_header"].get("msg_id") == msg_id:
-                return True
-        return False
-
-    async def _restart(self, deadline: float) -> None:
-        """Start a fresh kernel and run again the cells that ran to the end before."""
-        await self._async_cleanup_kernel()
-        self.km = self.create_kernel_manager()
-        await self.async_start_new_kernel()
-        await self.async_start_new_kernel_client()
-        for index, outcome in list(self.outcomes.items()):
-            cell = self.nb.cells[index]
-            left = deadline - time.monotonic()
-            if outcome != "ok" or is_autograded(cell) or left <= 0:
-                continue
-            replayed = copy.deepcopy(cell)
-            if await self._run_cell(replayed, index, left) == "dead":
-                break
-            self.nb.cells[index] = cell  # keep the outputs of the first run
-
-
-def restore_locked_cells(student: NotebookNode, instructor: NotebookNode) -> NotebookNode:
-    """The submission with every protected cell of the instructor's version put back.
-
-    A protected cell (locked, or a grading cell) is found by its ``grade_id``: an edited one gets
-    the instructor's cell back, a duplicate is dropped, and a deleted one is inserted again after
-    the nearest cell that preceded it in the instructor's version (matched by ``grade_id`` or
-    cell id), or before the nearest one that followed it.
-
-    Parameters
-    ----------
-    student, instructor : NotebookNode
-        The submitted notebook (not modified) and the instructor's version.
-
-    Returns
-    -------
-    NotebookNode
-        A new notebook, ready to execute.
-    """
-    protected = {grade_id(cell): cell for cell in instructor.cells if is_protected(cell)}
-    merged = copy.deepcopy(student)
-    cells, placed = [], set()
-    for cell in merged.cells:
-        key = grade_id(cell)
-        if key in protected:
-            if key not in placed:
-                cells.append(copy.deepcopy(protected[key]))
-                placed.add(key)
-        else:
-            cells.append(cell)
-    for position, cell in enumerate(instructor.cells):
-        key = grade_id(cell)
-        if key in protected and key not in placed:
-            cells.insert(_insert_position(cells, instructor.cells, position), copy.deepcopy(cell))
-            placed.add(key)
-    merged.cells = cells
-    return merged
-
-
-def _cell_key(cell: dict) -> str | None:
-    return grade_id(cell) or (f"id:{cell['id']}" if cell.get("id") else None)
-
-
-def _insert_position(cells: list, reference: list, position: int) -> int:
-    """Where to put ``reference[position]`` among ``cells``: next to its old neighbours."""
-    found: dict[str, int] = {}
-    for index, cell in enumerate(cells):
-        found.setdefault(_cell_key(cell), index)  # a copied cell does not move the anchor
-    found.pop(None, None)
-    for before in reversed(reference[:position]):
-        if _cell_key(before) in found:
-            return found[_cell_key(before)] + 1
-    for after in reference[position + 1 :]:
-        if _cell_key(after) in found:
-            return found[_cell_key(after)]
-    return min(position, len(cells))
-
-
-def read_instructor_notebooks(source: Path) -> dict[str, NotebookNode]:
-    """The instructor's notebooks of ``source`` by name (``NN_topic``), from their ``.py``."""
-    return {path.stem: read_source(path) for path in notebook_sources(source)}
-
-
-def submission_notebooks(submission: Path) -> list[Path]:
-    """The notebooks of a submission: the file itself, or the ``.ipynb`` files of a folder."""
-    if submission.is_dir():
-        return sorted(
-            path for path in submission.rglob("*.ipynb") if ".ipynb_checkpoints" not in path.parts
-        )
-    return [submission]
-
-
-def grade_submissions(
-    submissions: Iterable[Path],
-    csv_path: Path,
-    *,
-    source: Path = NOTEBOOKS,
-    limits: Limits | None = None,
-) -> list[Row]:
-    """Grade every notebook of every submission and write the rows to ``csv_path``.
-
-    Parameters
-    ----------
-    submissions : iterable of Path
-        Each a submitted ``.ipynb`` or a folder of one student's notebooks.
-    csv_path : Path
-        The CSV file to write (columns as :class:`Row`); rows are written as notebooks finish.
-    source : Path, optional
-        The instructor's notebooks folder.
-    limits : Limits, optional
-        Time, memory and output limits for each notebook (default: ``Limits()``).
-
-    Returns
-    -------
-    list of Row
-        All rows, in the order written.
-    """
-    limits = limits or Limits()
-    instructor = read_instructor_notebooks(source)
-    support = support_files(source)
-    rows: list[Row] = []
-    with open(csv_path, "w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow([field.name for field in fields(Row)])
-        for submission in map(Path, submissions):
-            for path in submission_notebooks(submission) or [submission]:
-                start = time.monotonic()
-                graded = grade_notebook(path, submission, instructor, support, limits)
-                writer.writerows(astuple(row) for row in graded)
-                handle.flush()
-                rows.extend(graded)
-                seconds = time.monotonic() - start
-                print(f"{path}: {_totals(graded)} in {seconds:.1f} s", flush=True)
-    return rows
-
-
-def grade_notebook(
-    path: Path,
-    submission: Path,
-    instructor: dict[str, NotebookNode],
-    support: Sequence[Path],
-    limits: Limits,
-) -> list[Row]:
-    """Grade one submitted notebook; never raises for what the submission contains."""
-    name = str(submission)
-
-    def invalid(message: str) -> list[Row]:
-        return [Row(name, path.name, "", 0.0, "", "invalid", message)]
-
-    if path.is_dir():
-        return invalid("no notebooks in this folder")
-    try:
-        student = nbformat.read(str(path), as_version=4, capture_validation_error={})
-        if not isinstance(student.cells, list) or not all(map(_well_formed, student.cells)):
-            raise ValueError("a cell lacks its type, source or metadata")
-    except Exception as error:  # anything unreadable is reported, not raised
-        return invalid(f"not a readable notebook: {type(error).__name__}: {error}"[:300])
-    key = match_instructor(student, path, instructor)
-    if key is None:
-        return invalid("matches no notebook of this course, by name or by grade_id")
-    merged = restore_locked_cells(student, instructor[key])
-    with tempfile.TemporaryDirectory(
-        prefix="calibkit-grade-", ignore_cleanup_errors=True
-    ) as folder:
-        try:
-            workdir = _copy_submission(path, submission, support, Path(folder))
-            client = _GradingClient(merged, limits, workdir)
-            asyncio.run(client.run(time.monotonic() + limits.notebook_timeout))
-        except Exception as error:  # an uncopyable submission, a kernel that cannot start
-            failure = f"grading failed: {type(error).__name__}: {error}"[:300]
-            rows = score_cells(instructor[key], merged, {}, name, key, limits)
-            return [
-                row if row.status == "manual" else replace(row, message=failure, status="error")
-                for row in rows
-            ]
-    return score_cells(instructor[key], merged, client.outcomes, name, key, limits)
-
-
-def _well_formed(cell: object) -> bool:
-    return (
-        isinstance(cell, dict)
-        and cell.get("cell_type") in {"code", "markdown", "raw"}
-        and isinstance(cell.get("source"), str)
-        and isinstance(cell.get("metadata", {}), dict)
-    )
-
-
-def match_instructor(
-    student: NotebookNode, path: Path, instructor: dict[str, NotebookNode]
-) -> str | None:
-    """The instructor notebook a submitted one answers: same name, else most shared grade ids."""
-    if path.stem in instructor:
-        return path.stem
-    ids = {grade_id(cell) for cell in student.cells} - {None}
-    shared = {key: len(ids & {grade_id(c) for c in nb.cells}) for key, nb in instructor.items()}
-    best = max(shared, key=shared.get, default=None)
-    return best if best is not None and shared[best] > 0 else None
-
-
-def _copy_submission(path: Path, submission: Path, support: Sequence[Path], folder: Path) -> Path:
-    """Copy the submission (a file or a folder) and the course's data files into ``folder``."""
-    if submission.is_dir():
-        workdir = folder / "submission"
-        shutil.copytree(submission, workdir, symlinks=True)
-        workdir = workdir / path.parent.relative_to(submission)
-    else:
-        workdir = folder
-        shutil.copy(path, folder / path.name)
-    for data in support:
-        target = workdir / data.name
-        target.unlink(missing_ok=True)  # never write through a student's symlink
-        shutil.copy(data, target)
-    return workdir
-
-
-def score_cells(
-    instructor: NotebookNode,
-    merged: NotebookNode,
-    outcomes: dict[int, str],
-    submission: str,
-    notebook: str,
-    limits: Limits,
-) -> list[Row]:
-    """One row per graded cell of ``instructor``, scored from the executed ``merged``."""
-    rows, notes = [], []
-    positions = {grade_id(cell): index for index, cell in enumerate(merged.cells)}
-    autograded = {grade_id(cell) for cell in instructor.cells if is_autograded(cell)}
-    for index, cell in enumerate(merged.cells):
-        key = grade_id(cell)
-        outcome = outcomes.get(index, "not run")
-        if key in autograded:  # restored from the instructor's version, so really a grading cell
-            points, status, message = _score(cell, outcome, limits)
-            if notes:
-                message = "; ".join([*filter(None, [message]), "before it: " + "; ".join(notes)])
-            notes = []
-            rows.append(Row(submission, notebook, key, points, _number(cell), status, message))
-        elif cell.cell_type == "code" and (problem := _problem(cell, outcome, limits)):
-            notes.append(f"cell {index} {problem}")
-    for cell in instructor.cells:
-        if is_manual(cell):
-            answer = (
-                merged.cells[positions[grade_id(cell)]] if grade_id(cell) in positions else None
-            )
-            rows.append(_manual_row(cell, answer, submission, notebook))
-    return rows
-
-
-def _number(cell: dict) -> float:
-    value = nbgrader(cell).get("points", 0)
-    return float(value) if isinstance(value, int | float) else 0.0
-
-
-def _score(cell: NotebookNode, outcome: str, limits: Limits) -> tuple[float, str, str]:
-    """``(points, status, message)`` of an executed grading cell."""
-    problem = _problem(cell, outcome, limits)
-    if problem:
-        status = "timeout" if outcome in {"timeout", "deadline", "not run"} else "error"
-        return 0.0, status, problem
-    stdout = "".join(o.get("text", "") for o in cell.outputs if o.get("name") == "stdout")
-    feedback = [line.strip() for line in stdout.splitlines() if line.strip().startswith("✗")]
-    if not feedback and "not attempted yet" in stdout:
-        feedback = ["not attempted yet"]
-    for output in cell.outputs:
-        if output.get("output_type") == "execute_result":
-            try:
-                earned = float(output["data"]["text/plain"])
-            except (KeyError, TypeError, ValueError):
-                break
-            points = min(max(earned, 0.0), _number(cell))
-            return round(points, 2), "ok", "; ".join(feedback)[:500]
-    return 0.0, "error", "the grading cell returned no score"
-
-
-def _problem(cell: NotebookNode, outcome: str, limits: Limits) -> str | None:
-    """What went wrong when the cell ran, if anything (``None`` for a clean run)."""
-    if outcome != "ok":
-        return {
-            "timeout": f"took longer than {limits.cell_timeout:g} s and was interrupted",
-            "deadline": f"was interrupted: notebook time limit of {limits.notebook_timeout:g} s",
-            "not run": f"was not run: notebook time limit of {limits.notebook_timeout:g} s",
-            "cut": f"printed more than {limits.max_output_kb} KB and was stopped",
-            "dead": f"killed the kernel (memory limit {limits.memory_mb} MB?); kernel restarted",
-        }[outcome]
-    for output in cell.outputs:
-        if output.get("output_type") == "error":
-            name, value = output.get("ename", "an error"), output.get("evalue", "")
-            text = f"raised {name}: {value}" if value else f"raised {name}"
-            if "MemoryError" in name:
-                text += f" (the memory limit is {limits.memory_mb} MB)"
-            return text[:300]
-    for output in cell.outputs:
-        if output.get("name") == "stderr":
-            return f"wrote to stderr: {output.get('text', '').strip()[:200]}"
-    return None
-
-
-def _manual_row(cell: dict, answer: dict | None, submission: str, notebook: str) -> Row:
-    text = (answer or {}).get("source", "").strip()
-    points = _number(cell)
-    if not text or text == ANSWER_STUB:
-        return Row(submission, notebook, grade_id(cell), 0.0, points, "manual", "no answer written")
-    return Row(submission, notebook, grade_id(cell), "", points, "manual", "grade by hand")
-
-
-def _totals(rows: Sequence[Row]) -> str:
-    """``"3.5 / 6 points (1 manual, 2 ok)"``: the points and statuses of some rows."""
-    earned = sum(row.points for row in rows if isinstance(row.points, int | float))
-    total = sum(row.max_points for row in rows if isinstance(row.max_points, int | float))
-    statuses = [row.status for row in rows]
-    counts = ", ".join(f"{statuses.count(s)} {s}" for s in sorted(set(statuses)))
-    return f"{earned:g} / {total:g} points ({counts or 'nothing graded'})"
-
-
-def summary_table(rows: Sequence[Row]) -> str:
-    """A plain-text table: one line per submission and notebook, with its points and statuses."""
-    groups: dict[tuple[str, str], list[Row]] = {}
-    for row in rows:
-        groups.setdefault((row.submission, row.notebook), []).append(row)
-    lines = [("submission", "notebook", "points")]
-    lines += [(sub, notebook, _totals(group)) for (sub, notebook), group in groups.items()]
-    widths = [max(len(line[i]) for line in lines) for i in range(2)]
-    return "\n".join(
-        f"{line[0].ljust(widths[0])}  {line[1].ljust(widths[1])}  {line[2]}" for line in lines
-    )
+        return getattr(grading, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 # ---------------------------------------------------------------------------------- the CLI
@@ -920,6 +476,8 @@ def _parser() -> argparse.ArgumentParser:
         metavar="DIR",
         help="instructor notebooks (notebooks)",
     )
+    from .grading import Limits
+
     default = Limits()
     grade.add_argument(
         "--timeout",
@@ -947,7 +505,23 @@ def _parser() -> argparse.ArgumentParser:
         type=int,
         default=default.max_output_kb,
         metavar="KB",
-        help="output per cell (%(default)s)",
+        help="everything a notebook's kernel may send, in total (%(default)s)",
+    )
+    isolation = grade.add_mutually_exclusive_group()
+    isolation.add_argument(
+        "--require-sandbox",
+        action="store_const",
+        dest="sandbox",
+        const="require",
+        default="auto",
+        help="refuse to grade unless bubblewrap can sandbox every kernel",
+    )
+    isolation.add_argument(
+        "--no-sandbox",
+        action="store_const",
+        dest="sandbox",
+        const="off",
+        help="run kernels unsandboxed even where bubblewrap is available",
     )
     grade.set_defaults(run=_run_grade)
     return parser
@@ -981,11 +555,19 @@ def _run_release(args: argparse.Namespace) -> int:
 
 
 def _run_grade(args: argparse.Namespace) -> int:
+    from .grading import GradingError, Limits, grade_submissions, summary_table
+
     if not notebook_sources(args.source):
         print(f"grade: no instructor notebooks in {args.source}", file=sys.stderr)
         return 2
     limits = Limits(args.timeout, args.notebook_timeout, args.memory, args.max_output)
-    rows = grade_submissions(args.submissions, args.csv, source=args.source, limits=limits)
+    try:
+        rows = grade_submissions(
+            args.submissions, args.csv, source=args.source, limits=limits, sandbox=args.sandbox
+        )
+    except GradingError as error:
+        print(f"grade: {error}", file=sys.stderr)
+        return 2
     print()
     print(summary_table(rows))
     print(f"\n{len(rows)} rows written to {args.csv}")

@@ -12,6 +12,7 @@ import copy
 import csv
 import hashlib
 import io
+import os
 import re
 import subprocess
 import sys
@@ -31,20 +32,14 @@ from calibkit.course import (
     student_version,
 )
 
-PLANTED = '''\
-# %% [markdown]
-# # A planted notebook
-
-# %% nbgrader={"grade": false, "grade_id": "setup", "locked": true, "schema_version": 3, "solution": false}
+CHECKS = """\
 from functools import partial
-from pathlib import Path
 
 from calibkit.exercises import Case, check_scalar, grade
 
-FACTOR = float(Path("factor.txt").read_text())
 DOUBLE = [
-    Case("x = 1", (1.0,), expected=FACTOR, check=partial(check_scalar, name="2x")),
-    Case("x = -3", (-3.0,), expected=-3 * FACTOR, check=partial(check_scalar, name="2x"), hidden=True),
+    Case("x = 1", (1.0,), expected=2.0, check=partial(check_scalar, name="2x")),
+    Case("x = -3", (-3.0,), expected=-6.0, check=partial(check_scalar, name="2x"), hidden=True),
 ]
 SQUARE = [
     Case("x = 2", (2.0,), expected=4.0, check=partial(check_scalar, name="x²")),
@@ -58,20 +53,32 @@ def check_double(fn, hidden=False):
 
 def check_square(fn, hidden=False):
     return grade("Square", fn, SQUARE, 3, hidden=hidden)
+"""
+
+PLANTED = '''\
+# %% [markdown]
+# # A planted notebook
+
+# %% nbgrader={"grade": false, "grade_id": "setup", "locked": true, "schema_version": 3, "solution": false}
+from pathlib import Path
+
+import planted_checks as pc
+
+FACTOR = float(Path("factor.txt").read_text())
 
 
 # %% nbgrader={"grade": false, "grade_id": "double", "locked": false, "schema_version": 3, "solution": true}
 def double(x):
     """Twice x."""
     ### BEGIN SOLUTION
-    return 2 * x
+    return FACTOR * x
     ### END SOLUTION
 
 
 # %% nbgrader={"grade": true, "grade_id": "double_check", "locked": true, "points": 2, "schema_version": 3, "solution": false}
-check_double(double)
+pc.check_double(double)
 ### BEGIN HIDDEN TESTS
-check_double(double, hidden=True)
+pc.check_double(double, hidden=True)
 ### END HIDDEN TESTS
 
 # %% [markdown]
@@ -85,9 +92,9 @@ def square(x):
 
 
 # %% nbgrader={"grade": true, "grade_id": "square_check", "locked": true, "points": 3, "schema_version": 3, "solution": false}
-check_square(square)
+pc.check_square(square)
 ### BEGIN HIDDEN TESTS
-check_square(square, hidden=True)
+pc.check_square(square, hidden=True)
 ### END HIDDEN TESTS
 
 # %% [markdown] nbgrader={"grade": true, "grade_id": "why", "locked": false, "points": 1, "schema_version": 3, "solution": true}
@@ -101,15 +108,22 @@ FULL = {"double_check": 2.0, "square_check": 3.0}
 
 @pytest.fixture(scope="module")
 def course(tmp_path_factory):
-    """A planted course: notebooks/ (built) and its student release."""
+    """A planted course: notebooks/ (built), its student release, and its checks' module in lib/
+    (on the path of this process and of the kernels)."""
     root = tmp_path_factory.mktemp("course")
+    (root / "lib").mkdir()
+    (root / "lib" / "planted_checks.py").write_text(CHECKS)
+    patch = pytest.MonkeyPatch()
+    patch.syspath_prepend(str(root / "lib"))
+    patch.setenv("PYTHONPATH", os.pathsep.join([str(root / "lib"), os.environ.get("PYTHONPATH", "")]))
     source = root / "notebooks"
     source.mkdir()
     (source / "01_planted.py").write_text(PLANTED)
     (source / "factor.txt").write_text("2\n")
     build_notebook(source / "01_planted.py", timeout=60)
     release(root / "release", source=source)
-    return root
+    yield root
+    patch.undo()
 
 
 def student_copy(course, name, edits=(), drop=()):

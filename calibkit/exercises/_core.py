@@ -128,7 +128,11 @@ def grade(
     if not run:
         print(f"{header}: no tests to run")
         return 0.0
-    messages = [_run_case(student, case, watched) for case in run]
+    _active.reference = reference
+    try:
+        messages = [_run_case(student, case, watched) for case in run]
+    finally:
+        _active.reference = None
     if all(message == _NOT_ATTEMPTED for message in messages):
         print(f"{header}: not attempted yet")
         return 0.0
@@ -143,6 +147,18 @@ def grade(
         print(f"  0 points for the whole exercise: {called}")
     print(f"Score: {earned:g} / {points:g}")
     return float(earned)
+
+
+_active = threading.local()
+
+
+def active_reference() -> Any:
+    """The ``reference=`` of the :func:`grade` call running in this thread (``None`` outside).
+
+    Batch grading's stand-in for the student's function reads it to have the kernel watch the
+    same functions.
+    """
+    return getattr(_active, "reference", None)
 
 
 _NOT_ATTEMPTED = "not attempted yet (your function raised NotImplementedError)"
