@@ -143,13 +143,14 @@ class _Call:
 
 
 def _imports(nb: NotebookNode) -> dict[str, str]:
-    """``{name: module}`` bound by the imports of the instructor notebook's locked cells."""
+    """``{name: module}`` bound by the imports of the instructor notebook's cells (its own
+    version: what a student's notebook imports plays no part)."""
     names: dict[str, str] = {}
     for cell in nb.cells:
-        if cell.cell_type != "code" or not is_protected(cell):
+        if cell.cell_type != "code":
             continue
         try:
-            tree = ast.parse(cell.source)
+            tree = ast.parse(_python(cell.source))
         except SyntaxError:
             continue
         for node in ast.walk(tree):
@@ -166,9 +167,16 @@ def _imports(nb: NotebookNode) -> dict[str, str]:
     return names
 
 
+def _python(source: str) -> str:
+    """A cell's source as plain Python, IPython's magics (``%matplotlib inline``) translated."""
+    from IPython.core.inputtransformer2 import TransformerManager
+
+    return TransformerManager().transform_cell(source)
+
+
 def _resolve(dotted: list[str], imports: dict[str, str]) -> Any:
     if dotted[0] not in imports:
-        raise GradingError(f"{dotted[0]!r} is not imported by a locked cell")
+        raise GradingError(f"{dotted[0]!r} is not imported by a cell of the notebook")
     module = imports[dotted[0]]
     try:
         target = importlib.import_module(module)
@@ -519,8 +527,7 @@ class _GradingClient(_Client):
                 else:
                     outcome = await self._run_cell(cell, index, left)
                 self.outcomes[index] = outcome
-                if outcome == "cut":
-                    await self._async_cleanup_kernel()
+                if outcome == "cut":  # the kernel is being stopped; nothing more is run
                     self.meter.over = True
                     continue
                 if outcome == "dead" or (outcome != "ok" and not await self._responsive()):
@@ -531,8 +538,8 @@ class _GradingClient(_Client):
         self._timed_out = False
         try:
             await self.async_execute_cell(cell, index, execution_count=self.code_cells_executed + 1)
-        except DeadKernelError:
-            return "cut" if self._spent() else "dead"
+        except DeadKernelError:  # killed by the student, or by the grader over the budget
+            return "cut" if self.meter.over else "dead"
         if self._spent():
             return "cut"
         if self._timed_out:
@@ -586,7 +593,8 @@ class _GradingClient(_Client):
     async def _exchange(self, request: dict) -> dict:
         code = (f"__import__('calibkit.exercises._kernel', fromlist=['serve'])"
                 f".serve({json.dumps(request)!r})")
-        msg_id = self.kc.execute(code, silent=False, store_history=False, allow_stdin=False)
+        # silent: no execute_input echo of the request (the arguments) on IOPub
+        msg_id = self.kc.execute(code, silent=True, store_history=False, allow_stdin=False)
         outcome: dict = {}
         while True:
             left = self._end - time.monotonic()
@@ -968,11 +976,13 @@ def score_cells(instructor: NotebookNode, merged: NotebookNode, client: _Grading
                 points, status, message = 0.0, _STATUS.get(outcome, "error"), _outcome_text(
                     outcome, limits)
             maximum = _number(cell)
-            points = round(min(max(points, 0.0), maximum), 2)
+            points = round(min(max(points, 0.0), maximum), 2) + 0.0  # never -0.0
             if notes:
                 message = "; ".join([*filter(None, [message]), "before it: " + "; ".join(notes)])
             notes = []
             rows.append(Row(submission, notebook, key, points, maximum, status, message[:1000]))
+        elif outcome in {"cut", "not run"}:
+            continue  # the grading cells after it say so
         elif cell.cell_type == "code" and (problem := _problem(cell, outcome, limits)):
             notes.append(f"cell {index} {problem}")
     for cell in instructor.cells:

@@ -5,9 +5,9 @@ The kernel runs as uid/gid 65534 in its own user, PID, network, IPC, UTS and mou
 killed with everything it started when the grader ends it or dies (``--die-with-parent``; the
 PID namespace ends when its first process does).  It sees:
 
-- read-only: the system's ``/usr``, ``/bin``, ``/lib*``, ``/etc/ld.so.cache``, the Python
+- read-only: the system's ``/usr``, ``/bin``, ``/lib*``, ``/etc/ld.so.cache``, ``/etc/fonts``, the Python
   installation (``sys.base_prefix``) and the virtual environment (``sys.prefix``), and of every
-  other folder on ``sys.path`` only its Python packages and modules (so a repository on the path
+  other folder on ``sys.path`` only its Python packages (so a repository on the path
   shows its ``calibkit/`` package, never its ``notebooks/`` with the solutions), the real data
   folder (``CALIBKIT_DATA``) if there is one;
 - hidden inside those: the modules that hold the exercises' cases (``calibkit/exercises/nbNN.py``
@@ -34,7 +34,7 @@ __all__ = ["available", "command"]
 
 UID = GID = 65534
 SYSTEM = ("/usr", "/bin", "/sbin", "/lib", "/lib32", "/lib64", "/etc/ld.so.cache",
-          "/etc/alternatives")
+          "/etc/alternatives", "/etc/fonts", "/etc/localtime")
 KEPT_ENV = ("MPLBACKEND", "LANG", "LC_ALL")
 
 
@@ -141,9 +141,11 @@ def command(
 
 
 def _importable(item: Path) -> bool:
-    """A package folder or a module file, not a symlink (never followed out of the folder)."""
+    """A package folder, not a symlink (never followed out of the folder).
+
+    Loose modules are left out: a repository on the path may hold any script beside its
+    package; a module that must be importable belongs in a package or the environment.
+    """
     if item.is_symlink() or item.name.startswith("."):
         return False
-    if item.is_dir():
-        return (item / "__init__.py").is_file()
-    return item.suffix in {".py", ".so", ".pth"} and item.is_file()
+    return item.is_dir() and (item / "__init__.py").is_file()

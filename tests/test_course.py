@@ -275,12 +275,14 @@ def test_grading_runs_and_writes_the_csv_columns(graded):
         "max_points",
         "status",
         "message",
+        "isolation",
     ]
     assert {row["status"] for row in graded["rows"]} <= {
         "ok",
         "error",
         "timeout",
         "invalid",
+        "duplicate",
         "manual",
     }
 
@@ -357,10 +359,9 @@ def test_memory_limit_is_the_one_asked_for(graded):
     )
 
 
-def test_endless_output_is_cut_and_reported(graded):
-    rows = graded["by"]["chatty"]
-    assert rows["double_check"]["status"] == "error"
-    assert rows["double_check"]["message"] == "printed more than 64 KB and was stopped"
+def test_a_function_printing_without_end_is_silenced_and_times_out(graded):
+    rows = graded["by"]["chatty"]  # what it prints while graded goes nowhere, so nothing is cut
+    assert rows["double_check"]["status"] == "timeout"
     assert points(rows)["square_check"] == 3.0
 
 
@@ -465,7 +466,7 @@ def test_release_has_no_outputs_solutions_or_hidden_tests(course):
     assert by_id["double"] == (
         'def double(x):\n    """Twice x."""\n    # YOUR CODE HERE\n    raise NotImplementedError()'
     )
-    assert by_id["double_check"] == "check_double(double)"
+    assert by_id["double_check"] == "pc.check_double(double)"
     assert by_id["why"] == "YOUR ANSWER HERE"
     assert (course / "release" / "factor.txt").read_text() == "2\n"
 
