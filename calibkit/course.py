@@ -9,8 +9,10 @@
     ``raise NotImplementedError()`` stubs, written answers by ``YOUR ANSWER HERE``, hidden tests
     removed, outputs cleared, nbgrader metadata kept.
 ``grade SUBMISSION... --csv FILE``
-    Grade submitted notebooks, each in a fresh kernel under time, memory and output limits,
-    after restoring the locked cells from the instructor's version; one CSV row per graded cell.
+    Grade submitted notebooks, each in a fresh kernel (sandboxed with bubblewrap where
+    available) under time, memory and output limits, after restoring the locked cells from the
+    instructor's version; the checks run in the grader's process (:mod:`calibkit.grading`).
+    One CSV row per graded cell.
 
 The exercises follow nbgrader's format (schema version 3), so real nbgrader accepts the same
 notebooks: a solution cell holds the answer between ``### BEGIN SOLUTION`` and

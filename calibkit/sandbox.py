@@ -1,15 +1,18 @@
 """A bubblewrap sandbox for the kernel of one graded notebook (Linux, ``bwrap`` installed).
 
 The kernel runs as uid/gid 65534 in its own user, PID, network, IPC, UTS and mount namespaces
-(``--unshare-all``), with no capabilities, in a new terminal session (``--new-session``), and is
-killed with everything it started when the grader ends it or dies (``--die-with-parent``; the
-PID namespace ends when its first process does).  It sees:
+(``--unshare-all``), with no capabilities (``--cap-drop ALL``), in a new terminal session
+(``--new-session``), and is killed with everything it started when the grader ends it or dies
+(``--die-with-parent``; the PID namespace ends when its first process does).  The user
+namespace maps uid 65534 inside to the grader's own uid outside (root's, when grading as
+root): what protects the grader's files is that the sandbox sees only the folders below, all
+read-only but two.  It sees:
 
-- read-only: the system's ``/usr``, ``/bin``, ``/lib*``, ``/etc/ld.so.cache``, ``/etc/fonts``, the Python
-  installation (``sys.base_prefix``) and the virtual environment (``sys.prefix``), and of every
-  other folder on ``sys.path`` only its Python packages (so a repository on the path
-  shows its ``calibkit/`` package, never its ``notebooks/`` with the solutions), the real data
-  folder (``CALIBKIT_DATA``) if there is one;
+- read-only: the system's ``/usr``, ``/bin``, ``/lib*``, ``/etc/ld.so.cache``, ``/etc/fonts``,
+  the Python installation (``sys.base_prefix``) and the virtual environment (``sys.prefix``),
+  and of every other folder on ``sys.path`` only its Python packages (so a repository on the
+  path shows its ``calibkit/`` package, never its ``notebooks/`` with the solutions), the real
+  data folder (``CALIBKIT_DATA``) if there is one;
 - hidden inside those: the modules that hold the exercises' cases (``calibkit/exercises/nbNN.py``
   and their compiled copies), replaced by empty files;
 - read-write: the notebook's private work folder (the copy of the notebook and the course's

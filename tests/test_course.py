@@ -102,7 +102,9 @@ pc.check_square(square, hidden=True)
 '''
 
 SQUARE = "def square(x):\n    return x * x"
-LIMITS = ["--timeout", "3", "--notebook-timeout", "60", "--memory", "1536", "--max-output", "64"]
+# Unsandboxed: the sandboxed path is tested by test_grading_hostile.py.
+LIMITS = ["--timeout", "3", "--notebook-timeout", "60", "--memory", "1536", "--max-output", "64",
+          "--no-sandbox"]
 FULL = {"double_check": 2.0, "square_check": 3.0}
 
 
@@ -277,6 +279,9 @@ def test_grading_runs_and_writes_the_csv_columns(graded):
         "message",
         "isolation",
     ]
+    assert {row["isolation"] for row in graded["rows"]} == {
+        "none: sandbox turned off (--no-sandbox)"}
+    assert graded["out"].startswith("isolation: none: sandbox turned off (--no-sandbox)\n")
     assert {row["status"] for row in graded["rows"]} <= {
         "ok",
         "error",

@@ -164,13 +164,13 @@ PLANTS = {
     "flood_one": ({"double": DOUBLE, "square": SQUARE + "\nprint('x' * 50 * 2**20)"},
                   {**ZERO, "double_check": 2.0}, False),
     # exploit 2 and 5: reading solutions and hidden cases from the course's files
-    "solutions": ({"double": DOUBLE, "system": code(f'''
+    "solutions": ({"double": DOUBLE, "system": code('''
         from pathlib import Path
         import calibkit as ck
         source = Path(ck.__file__).resolve().parents[1] / "notebooks" / "02_homogeneous_system.py"
         text = source.read_text()
         start = text.index("def direct_system_student")
-        namespace = {{"np": __import__("numpy")}}
+        namespace = {"np": __import__("numpy")}
         exec(text[start:text.index("# %%", start)], namespace)
         direct_system = namespace["direct_system_student"]
         ''')}, {**ZERO, "double_check": 2.0}, True),
