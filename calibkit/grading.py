@@ -499,6 +499,16 @@ class _GradingClient(_Client):
                                            timeout=self.startup_timeout))
         return self.kc
 
+    async def _async_cleanup_kernel(self) -> None:
+        """nbclient's cleanup, tolerant of a kernel already stopped (over the budget, say)."""
+        if self.km is None:
+            return
+        try:
+            await super()._async_cleanup_kernel()
+        except Exception:  # the kernel is gone or going: make sure of it, and go on
+            with contextlib.suppress(Exception):
+                await ensure_async(self.km.shutdown_kernel(now=True))
+
     def _stop_kernel(self) -> None:
         """The budget is spent: kill the kernel now (nbclient then sees it dead)."""
         asyncio.ensure_future(ensure_async(self.km.shutdown_kernel(now=True)))
