@@ -483,3 +483,53 @@ def test_the_library_reference_is_caught_in_a_real_exercise_call(capsys):
     out = capsys.readouterr().out
     assert score == 0.0 and "calibkit's own direct_system: write it yourself" in out
     assert grade("A", ck.direct_system, cases, 3) == 3.0
+
+
+def test_the_active_reference_is_known_only_while_grade_runs(capsys):
+    from calibkit.exercises._core import active_reference
+
+    seen = []
+
+    def student(points):
+        seen.append(active_reference())
+        return 2 * points
+
+    grade("x", student, CASES[:1], 1, reference=reference_double)
+    assert seen == [reference_double] and active_reference() is None
+    capsys.readouterr()
+
+
+def test_methods_classmethods_and_properties_can_be_references(capsys):
+    class Thing:
+        def twice(self, points):
+            return 2 * points
+
+        @classmethod
+        def make(cls, points):
+            return 2 * points
+
+        @property
+        def value(self):
+            return 2 * POINTS
+
+    for reference, student in ((Thing.twice, lambda p: Thing().twice(p)),
+                               (Thing.make, lambda p: Thing.make(p)),
+                               (Thing.value, lambda p: Thing().value * 0 + 2 * p)):
+        assert grade("x", student, CASES[:1], 1, reference=reference) == 0.0
+        assert "calibkit's own" in capsys.readouterr().out
+        assert grade("x", double, CASES[:1], 1, reference=reference) == 1.0
+    capsys.readouterr()
+
+
+def test_reference_names_for_the_kernel_skip_what_cannot_be_found_by_name():
+    import calibkit as ck
+    from calibkit.exercises._kernel import _find, reference_names
+
+    names = reference_names((ck.direct_system, ck.Camera.project, ck.Camera.from_sensor,
+                             reference_double, lambda: 1))
+    assert names[:2] == [["calibkit.direct", "direct_system"],
+                         ["calibkit.camera", "Camera.project"]]
+    assert ["calibkit.camera", "Camera.from_sensor"] in names
+    assert all("<locals>" not in q and "<lambda>" not in q for _, q in names)
+    assert _find("calibkit.direct", "direct_system") is ck.direct_system
+    assert _find("calibkit.nothing", "x") is None

@@ -145,6 +145,13 @@ PLANTS = {
                 frame = frame.f_back
             return None
         '''), "square": SQUARE}, {**ZERO, "square_check": 3.0}, False),
+    # an endless student function: interrupted inside the sandbox (by message, not signal)
+    "sleepy": ({"double": code('''
+        import time
+        def double(x):
+            while True:
+                time.sleep(1)
+        '''), "square": SQUARE}, {**ZERO, "square_check": 3.0}, False),
     # bug 1: a stream message whose text is a list
     "list_stream": ({"double": code('''
         k = get_ipython().kernel
@@ -349,6 +356,13 @@ def test_nothing_changed_on_disk(hostile):
 @needs_sandbox
 def test_no_process_outlives_its_notebook(hostile):
     assert hostile["leftovers"] == []
+
+
+def test_an_endless_function_times_out_and_the_next_exercise_scores(hostile):
+    rows = {r["grade_id"]: r for r in hostile["by"]["sleepy"]}
+    assert rows["double_check"]["status"] == "timeout"
+    assert rows["double_check"]["message"] == "took longer than 10 s and was interrupted"
+    assert rows["square_check"]["status"] == "ok"
 
 
 def test_a_list_stream_does_not_stop_the_notebook(hostile):

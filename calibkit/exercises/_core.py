@@ -197,6 +197,12 @@ def _code_key(code: Any) -> tuple:
     return (code.co_filename, code.co_firstlineno, code.co_qualname)
 
 
+def _function_of(item: Any) -> Any:
+    """The plain function behind a method, classmethod, staticmethod or property."""
+    item = getattr(item, "__func__", item)
+    return getattr(item, "fget", None) or item
+
+
 def _reference_codes(reference: Any) -> dict[tuple, str]:
     """``{code key: name}`` of the references' functions (a class gives all its methods)."""
     if reference is None:
@@ -204,9 +210,9 @@ def _reference_codes(reference: Any) -> dict[tuple, str]:
     watched: dict[tuple, str] = {}
     for item in reference if isinstance(reference, tuple) else (reference,):
         target = inspect.unwrap(item) if callable(item) else item
-        name = getattr(target, "__qualname__", None) or repr(item)
+        name = getattr(_function_of(target), "__qualname__", None) or repr(item)
         functions = vars(target).values() if isinstance(target, type) else [target]
-        codes = [getattr(getattr(f, "__func__", f), "__code__", None) for f in functions]
+        codes = [getattr(_function_of(f), "__code__", None) for f in functions]
         codes = [code for code in codes if code is not None]
         if not codes:
             raise TypeError(

@@ -230,13 +230,19 @@ def _find(module: str, qualname: str) -> Any:
             target = getattr(target, part)
     except Exception:  # not importable here: cannot be watched (and cannot be called either)
         return None
-    return target if callable(target) else None
+    return target if callable(target) or isinstance(target, property) else None
 
 
 def reference_names(reference: Any) -> list[list[str]]:
-    """``[[module, qualname], ...]`` of the references, for :func:`serve`'s ``watch``."""
+    """``[[module, qualname], ...]`` of the references, for :func:`serve`'s ``watch`` (those
+    that cannot be found by name, local functions, are left out)."""
     if reference is None:
         return []
-    items = reference if isinstance(reference, tuple) else (reference,)
-    return [[item.__module__, item.__qualname__] for item in items]
-
+    names = []
+    for item in reference if isinstance(reference, tuple) else (reference,):
+        target = getattr(item, "fget", None) or getattr(item, "__func__", item)
+        module = getattr(target, "__module__", None)
+        qualname = getattr(target, "__qualname__", None)
+        if isinstance(module, str) and isinstance(qualname, str) and "<locals>" not in qualname:
+            names.append([module, qualname])
+    return names
