@@ -12,6 +12,7 @@ True
 """
 
 from .camera import Camera, angles_from_rotation, chapter_camera, look_at, rotation_from_angles
+from .chessboard import board_points, chessboard_pattern, find_chessboard
 from .direct import (
     calibrate_direct,
     direct_system,
@@ -78,6 +79,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Calibration", "CalibrationError", "Camera", "CenterRefinement", "ParameterCovariance",
+    "board_points", "chessboard_pattern", "find_chessboard",
     "covariance", "cramer_rao_bound", "efficiency_study", "refine", "refine_batch",
     "standard_errors", "uncertainty_table", "CornerExperiment", "CornerMatches",
     "corner_error_experiment", "detect_corners", "fit_edge_lines", "locate_control_points",

@@ -1,0 +1,664 @@
+r"""A printed chessboard in real photographs: find its inner corners, and print one at exact scale.
+
+:func:`find_chessboard` takes notebook 09's saddle-point detector (:mod:`calibkit.features`) from
+rendered images to photographs, where the light is uneven, the lens bends straight lines, the
+board may be blurred or close to the image border, and the background is full of other corners:
+
+1. **Candidates.**  Peaks of the saddle response (:func:`calibkit.detect_corners`), refined by
+   the saddle fit (:func:`calibkit.refine_corners`); what is no saddle (the L and T corners of
+   the background and of the board's outer edge) drops out.  Each candidate also gets its two
+   edge directions: the lines through it where the smoothed image keeps the corner's grey level,
+   the null directions of the Hessian (for an X corner of lines with normals ``n1, n2`` the
+   smoothed image is about :math:`k (n_1 \cdot d)(n_2 \cdot d)` near it).
+2. **Growing a grid.**  From a seed (a candidate, its nearest neighbours along each of its edge
+   lines, and the fourth corner they predict) the grid grows cell by cell: a local homography
+   fitted to the corners already found within two cells predicts where the next one should be,
+   and the nearest candidate is taken only when it lies within 0.3 of the local spacing, is the
+   only one there, is used by no other cell, and has an edge line pointing at its neighbours.
+   Homographies follow perspective exactly, and over two cells they follow lens distortion too.
+3. **Checks.**  The grid must be complete and exactly ``pattern_size`` (either way round): a
+   larger grid means a board with more corners than asked for, a smaller one a board cut by the
+   image border or hidden in part.  Then every row and column must be a smooth curve (small
+   bending, spacing ratios of neighbouring intervals in [0.5, 2]), every cell a convex
+   quadrilateral of one winding, and the squares' grey levels must alternate like a chessboard's.
+   Anything else gives ``None``: never a wrongly ordered or mislinked grid.
+4. **Order and sub-pixel positions.**  The corners are put in OpenCV's order (below) and refined
+   by the gradient least squares of ``cv2.cornerSubPix`` (:func:`calibkit.refine_corners` with
+   ``method="gradient"``, ``window=5``: the 11 x 11 window ``winSize=(5, 5)`` of OpenCV's own
+   calibration test), or, with ``refine="saddle"``, by the saddle fit.
+
+Conventions
+-----------
+``pattern_size = (cols, rows)`` counts **inner corners**, as OpenCV's ``patternSize``: a board of
+10 x 7 squares is ``(9, 6)``.  The result has ``cols * rows`` rows ``(x, y)`` (pixel centres at
+integer coordinates, x right, y down, as OpenCV and :mod:`calibkit.features`) in the order of
+``cv2.findChessboardCornersSB``: ``rows`` rows of ``cols`` corners each, so corner ``(i, j)``
+(``i`` along a row, ``j`` the row) is ``corners[j * cols + i]`` and its board coordinates are
+``(i * square, j * square, 0)`` (:func:`board_points`).  Corner 0 is the one whose square
+``(0, 0)``-``(1, 1)`` is **white** (lighter), and the rows turn clockwise on the screen into the
+columns: the cross product of ``corners[1] - corners[0]`` and ``corners[cols] - corners[0]`` is
+positive in image coordinates (y down).  On OpenCV's 26 sample photographs this is exactly
+``findChessboardCornersSB``'s order; the classic ``cv2.findChessboardCorners`` returns the same
+corners in the reverse order there (``[::-1]``: a 180° turn of the board frame in its own plane,
+which calibrates the same camera).  For a board with ``cols + rows`` odd (one count even, the
+other odd) these two rules fix the order uniquely; a board with ``cols + rows`` even looks the
+same after a half turn, and there the first corner is the candidate nearest the image's top left
+corner (smallest ``x + y``), an arbitrary but repeatable choice.  OpenCV advises boards of the
+first kind for that reason.
+
+Accuracy on OpenCV's sample photographs (``tests/test_chessboard.py`` measures it): the default
+corners agree with ``findChessboardCornersSB`` + ``cornerSubPix(winSize=(5, 5))`` within
+0.03-0.06 px RMS per view, and ``cv2.calibrateCamera`` on them gives the same camera with an RMS
+no larger.  The saddle fit (``refine="saddle"``) lands 0.1-0.2 px from cornerSubPix, and its
+calibration RMS is lower (about 0.16 px against 0.20 px): the point-symmetry of an X corner
+locates it better than edge gradients do.
+
+:func:`chessboard_pattern` writes such a board as a PDF to print at 100 %, with a 100 mm ruler
+to check the print.
+
+References
+----------
+.. [1] OpenCV, ``findChessboardCornersSB``, ``cornerSubPix`` (Camera Calibration and 3D
+       Reconstruction; Feature Detection), https://docs.opencv.org/.
+.. [2] L. Lucchese and S. K. Mitra, "Using saddle points for subpixel feature detection in camera
+       calibration targets", Asia-Pacific Conference on Circuits and Systems, 2002.
+.. [3] A. Geiger, F. Moosmann, Ö. Car and B. Schuster, "Automatic camera and range sensor
+       calibration using a single shot", ICRA 2012 (growing a chessboard from a seed).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+from scipy import ndimage
+from scipy.spatial import cKDTree
+
+from .features import detect_corners, refine_corners
+
+__all__ = ["PAGES", "board_points", "chessboard_pattern", "find_chessboard", "pattern_figure",
+           "read_image", "to_grey"]
+
+#: Luma weights of ITU-R BT.601, as ``cv2.cvtColor(..., COLOR_RGB2GRAY)`` and Pillow's "L".
+_LUMA = np.array([0.299, 0.587, 0.114])
+
+
+# ------------------------------------------------------------------------------------ input
+
+
+def read_image(path):
+    """Read a photograph with Pillow as a float grey-level array (0-255).
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    (h, w) ndarray of float
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` does not exist.
+    ValueError
+        If Pillow cannot read it as an image (the message names the file).
+    """
+    from PIL import Image, UnidentifiedImageError
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"image file not found: {path}")
+    try:
+        with Image.open(path) as im:
+            im.load()
+            return to_grey(np.asarray(im.convert("RGB") if im.mode not in ("L", "I;16", "I", "F")
+                                      else im))
+    except (UnidentifiedImageError, OSError) as exc:
+        raise ValueError(f"cannot read {path} as an image ({exc}); give a JPEG, PNG or another "
+                         f"format Pillow reads") from exc
+
+
+def to_grey(image, name="image"):
+    """An image as a 2D float array: grey levels as they are, RGB(A) by BT.601 luma.
+
+    Raises
+    ------
+    ValueError
+        For anything but a 2D array or an (h, w, 3) / (h, w, 4) colour array of real numbers,
+        for non-finite values and for images smaller than 16 x 16 pixels.
+    """
+    arr = np.asarray(image)
+    if arr.dtype == bool or not (np.issubdtype(arr.dtype, np.integer)
+                                 or np.issubdtype(arr.dtype, np.floating)):
+        raise ValueError(f"{name} must hold integer or floating-point grey levels (e.g. uint8 or "
+                         f"float); got dtype {arr.dtype}")
+    if arr.ndim == 3 and arr.shape[2] in (3, 4):
+        arr = arr[..., :3].astype(float) @ _LUMA
+    elif arr.ndim == 3 and arr.shape[2] == 1:
+        arr = arr[..., 0]
+    elif arr.ndim != 2:
+        raise ValueError(f"{name} must be a grey-level (h, w) array or an RGB (h, w, 3) array; "
+                         f"got shape {arr.shape}")
+    arr = np.asarray(arr, dtype=float)
+    if min(arr.shape) < 16:
+        raise ValueError(f"{name} must be at least 16 x 16 pixels; got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} contains non-finite values (NaN or inf); replace them first")
+    return arr
+
+
+def _pattern_size(pattern_size):
+    try:
+        cols, rows = pattern_size
+    except (TypeError, ValueError):
+        raise ValueError(f"pattern_size must be two integers (cols, rows) of inner corners, as "
+                         f"OpenCV's patternSize, e.g. (9, 6) for a board of 10 x 7 squares; got "
+                         f"{pattern_size!r}") from None
+    ok = all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in (cols, rows))
+    if not ok or cols < 2 or rows < 2:
+        raise ValueError(f"pattern_size must be two integers >= 2 (cols, rows) counting inner "
+                         f"corners, as OpenCV's patternSize, e.g. (9, 6) for a board of 10 x 7 "
+                         f"squares; got {pattern_size!r}")
+    return int(cols), int(rows)
+
+
+def board_points(pattern_size, square=1.0):
+    """The board's corners in its own frame, in :func:`find_chessboard`'s order.
+
+    Corner ``j * cols + i`` is at ``(i * square, j * square, 0)``.
+
+    Returns
+    -------
+    (cols * rows, 3) ndarray
+    """
+    cols, rows = _pattern_size(pattern_size)
+    square = float(square)
+    if not np.isfinite(square) or square <= 0:
+        raise ValueError(f"square must be a positive side length (e.g. mm); got {square!r}")
+    j, i = np.mgrid[0:rows, 0:cols]
+    return np.column_stack([i.ravel() * square, j.ravel() * square, np.zeros(cols * rows)])
+
+
+# ------------------------------------------------------------------------------- candidates
+
+
+def _edge_directions(hxx, hxy, hyy):
+    """Unit vectors (K, 2, 2) of the two null directions of each saddle Hessian."""
+    tr, det = hxx + hyy, hxx * hyy - hxy * hxy
+    disc = np.sqrt(np.maximum(tr * tr / 4 - det, 0))
+    l1, l2 = tr / 2 + disc, tr / 2 - disc                   # l1 > 0 > l2 at a saddle
+    theta = 0.5 * np.arctan2(2 * hxy, hxx - hyy)            # direction of e1 (eigenvalue l1)
+    e1 = np.column_stack([np.cos(theta), np.sin(theta)])
+    e2 = np.column_stack([-np.sin(theta), np.cos(theta)])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.sqrt(np.clip(-l1 / np.where(l2 < 0, l2, -np.inf), 0, None))
+    c, s = 1 / np.sqrt(1 + t * t), t / np.sqrt(1 + t * t)
+    d1 = c[:, None] * e1 + s[:, None] * e2
+    d2 = c[:, None] * e1 - s[:, None] * e2
+    return np.stack([d1, d2], axis=1)
+
+
+def _candidates(img, sigma):
+    """Saddle points of the image: positions (K, 2) and edge directions (K, 2, 2)."""
+    found = detect_corners(img, sigma=sigma, threshold=0.01, min_distance=max(2, round(2 * sigma)),
+                           max_corners=1500)
+    pts = refine_corners(img, found, window=max(2, round(1.5 * sigma)), sigma=max(1.0, sigma / 2))
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    if len(pts):                                            # two peaks, one saddle: keep one
+        keep = np.ones(len(pts), bool)
+        for a, b in cKDTree(pts).query_pairs(1.0):
+            keep[max(a, b)] = False
+        pts = pts[keep]
+    smooth = [ndimage.gaussian_filter(img, sigma, order=o, mode="nearest")
+              for o in ((0, 2), (1, 1), (2, 0))]
+    hxx, hxy, hyy = (ndimage.map_coordinates(s, [pts[:, 1], pts[:, 0]], order=1, mode="nearest")
+                     for s in smooth)
+    return pts, _edge_directions(hxx, hxy, hyy)
+
+
+# -------------------------------------------------------------------------------- the grid
+
+
+def _homography(src, dst):
+    """The 3 x 3 homography taking src (n, 2) to dst (n, 2), n >= 4, by the normalised DLT."""
+    def norm(p):
+        c = p.mean(0)
+        s = np.sqrt(2) / max(np.sqrt(((p - c) ** 2).sum(1)).mean(), 1e-12)
+        return np.array([[s, 0, -s * c[0]], [0, s, -s * c[1]], [0, 0, 1]])
+    Ts, Td = norm(src), norm(dst)
+    s = src @ Ts[:2, :2].T + Ts[:2, 2]
+    d = dst @ Td[:2, :2].T + Td[:2, 2]
+    n = len(s)
+    A = np.zeros((2 * n, 9))
+    A[0::2, 0:2], A[0::2, 2] = s, 1
+    A[0::2, 6:8], A[0::2, 8] = -d[:, :1] * s, -d[:, 0]
+    A[1::2, 3:5], A[1::2, 5] = s, 1
+    A[1::2, 6:8], A[1::2, 8] = -d[:, 1:] * s, -d[:, 1]
+    H = np.linalg.svd(A)[2][-1].reshape(3, 3)
+    return np.linalg.solve(Td, H @ Ts)
+
+
+def _apply(H, p):
+    q = H @ np.array([p[0], p[1], 1.0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return q[:2] / q[2]
+
+
+def _aligned(dirs, v, cos_tol):
+    """Does either edge line (2, 2) of a candidate point along v (2,)?"""
+    n = np.linalg.norm(v)
+    return n > 0 and np.max(np.abs(dirs @ (v / n))) >= cos_tol
+
+
+class _Grower:
+    """Grows one grid of candidates from a seed; cells are (i, j) integer pairs."""
+
+    def __init__(self, pts, dirs, tree, max_extent):
+        self.pts, self.dirs, self.tree = pts, dirs, tree
+        self.max_extent = max_extent
+        self.cos_tol = np.cos(np.radians(25))
+
+    def seed(self, k):
+        pts, dirs = self.pts, self.dirs
+        dist, nb = self.tree.query(pts[k], k=min(9, len(pts)))
+        pick = []
+        for d in dirs[k]:
+            best = None
+            for dd, m in zip(dist[1:], nb[1:], strict=True):
+                v = pts[m] - pts[k]
+                if np.isfinite(dd) and abs(v @ d) >= self.cos_tol * dd:
+                    best = m
+                    break
+            if best is None:
+                return None
+            pick.append(best)
+        a, b = pick
+        if a == b:
+            return None
+        d = pts[a] + pts[b] - pts[k]
+        r = 0.3 * min(np.linalg.norm(pts[a] - pts[k]), np.linalg.norm(pts[b] - pts[k]))
+        dd, m = self.tree.query(d)
+        if dd > r or m in (k, a, b):
+            return None
+        return {(0, 0): k, (1, 0): a, (0, 1): b, (1, 1): m}
+
+    def predict(self, grid, cell):
+        i, j = cell
+        near = [(c, grid[c]) for c in ((i + di, j + dj) for di in range(-2, 3)
+                                       for dj in range(-2, 3)) if c in grid]
+        if len(near) < 4:
+            return None
+        cells = np.array([c for c, _ in near], float)
+        if len(np.unique(cells[:, 0])) < 2 or len(np.unique(cells[:, 1])) < 2:
+            return None
+        H = _homography(cells, self.pts[[m for _, m in near]])
+        p = _apply(H, cell)
+        # local spacing: distance to the predicted neighbours one cell away
+        steps = [np.linalg.norm(_apply(H, (i + di, j + dj)) - p)
+                 for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))]
+        return p, min(steps)
+
+    def grow(self, grid):
+        used = set(grid.values())
+        changed = True
+        while changed:
+            changed = False
+            frontier = {(i + di, j + dj) for (i, j) in grid
+                        for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))} - set(grid)
+            for cell in sorted(frontier):
+                pred = self.predict(grid, cell)
+                if pred is None:
+                    continue
+                p, step = pred
+                if not np.all(np.isfinite(p)) or not step > 0:
+                    continue
+                r = 0.3 * step
+                dd, m = self.tree.query(p, k=2)
+                if not dd[0] <= r or dd[1] <= r or m[0] in used:
+                    continue
+                m = int(m[0])
+                i, j = cell
+                links = [grid[c] for c in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1))
+                         if c in grid]
+                if not all(_aligned(self.dirs[m], self.pts[n] - self.pts[m], self.cos_tol)
+                           for n in links):
+                    continue
+                grid[cell] = m
+                used.add(m)
+                changed = True
+                ii = [c[0] for c in grid]
+                jj = [c[1] for c in grid]
+                if max(max(ii) - min(ii), max(jj) - min(jj)) + 1 > self.max_extent:
+                    return grid                              # larger than any board asked for
+        return grid
+
+
+def _as_array(grid, pts):
+    """A complete grid as an (nj, ni, 2) array, or None if it has holes."""
+    ii = np.array([c[0] for c in grid])
+    jj = np.array([c[1] for c in grid])
+    ni, nj = ii.max() - ii.min() + 1, jj.max() - jj.min() + 1
+    if ni * nj != len(grid):
+        return None
+    out = np.empty((nj, ni, 2))
+    for (i, j), m in grid.items():
+        out[j - jj.min(), i - ii.min()] = pts[m]
+    return out
+
+
+def _smooth_and_convex(g):
+    """Rows and columns smooth curves, every cell convex with one winding."""
+    for lines in (g, g.transpose(1, 0, 2)):
+        if lines.shape[1] < 3:
+            continue
+        a, b, c = lines[:, :-2], lines[:, 1:-1], lines[:, 2:]
+        span = c - a
+        length = np.linalg.norm(span, axis=-1)
+        second = a - 2 * b + c
+        normal = np.stack([-span[..., 1], span[..., 0]], -1) / length[..., None]
+        if np.any(np.abs((second * normal).sum(-1)) > 0.15 * length):
+            return False
+        ratio = np.linalg.norm(c - b, axis=-1) / np.linalg.norm(b - a, axis=-1)
+        if np.any(ratio < 0.5) or np.any(ratio > 2):
+            return False
+    p00, p10, p01, p11 = g[:-1, :-1], g[:-1, 1:], g[1:, :-1], g[1:, 1:]
+
+    def cross(u, v):
+        return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+    turns = np.stack([cross(p10 - p00, p11 - p10), cross(p11 - p10, p01 - p11),
+                      cross(p01 - p11, p00 - p01), cross(p00 - p01, p10 - p00)])
+    return bool(np.all(turns > 0) or np.all(turns < 0))
+
+
+def _cell_colours(smooth, g):
+    """+1 (light) / -1 (dark) per cell (nj-1, ni-1) if they alternate as a chessboard, else None."""
+    centre = 0.25 * (g[:-1, :-1] + g[:-1, 1:] + g[1:, :-1] + g[1:, 1:])
+    level = ndimage.map_coordinates(smooth, [centre[..., 1].ravel(), centre[..., 0].ravel()],
+                                    order=1, mode="nearest").reshape(centre.shape[:2])
+    parity = (-1.0) ** np.add.outer(np.arange(level.shape[0]), np.arange(level.shape[1]))
+    # cell (0, 0) light (s = +1) or dark (s = -1): each step to a neighbouring cell changes the
+    # grey level by the sign -s * parity of the cell it starts from
+    steps = np.concatenate([(np.sign(np.diff(level, axis=1)) * -parity[:, :-1]).ravel(),
+                            (np.sign(np.diff(level, axis=0)) * -parity[:-1]).ravel()])
+    if len(steps) == 0:          # a single cell: lighter or darker than its corners
+        corner = ndimage.map_coordinates(smooth, [g[..., 1].ravel(), g[..., 0].ravel()], order=1,
+                                         mode="nearest")
+        steps = np.sign(level.ravel() - corner.mean())
+    if not (np.all(steps == 1) or np.all(steps == -1)):
+        return None
+    return steps[0] * parity
+
+
+def _opencv_order(g, colours, cols, rows):
+    """The complete grid g (nj, ni, 2) as (rows, cols, 2) in findChessboardCornersSB's order."""
+    options = []
+    for transpose in (False, True):
+        a, c = (g.transpose(1, 0, 2), colours.T) if transpose else (g, colours)
+        if a.shape[:2] != (rows, cols):
+            continue
+        for fj in (False, True):
+            for fi in (False, True):
+                b, cc = a, c
+                if fj:
+                    b, cc = b[::-1], cc[::-1]
+                if fi:
+                    b, cc = b[:, ::-1], cc[:, ::-1]
+                u, v = b[0, 1] - b[0, 0], b[1, 0] - b[0, 0]
+                if u[0] * v[1] - u[1] * v[0] > 0:
+                    options.append((cc[0, 0] < 0, float(b[0, 0].sum()), b))
+    if not options:
+        return None
+    options.sort(key=lambda o: (o[0], o[1]))
+    return options[0][2]
+
+
+# --------------------------------------------------------------------------------- finding
+
+
+def find_chessboard(image, pattern_size, *, refine="gradient", sigma=None):
+    r"""The inner corners of a chessboard in a photograph, in OpenCV's order, or None.
+
+    Parameters
+    ----------
+    image : (h, w) or (h, w, 3) array_like, str or path-like
+        Grey levels (uint8, float, any range) or RGB(A), converted by BT.601 luma; a file name is
+        read with Pillow (:func:`read_image`).
+    pattern_size : (int, int)
+        ``(cols, rows)`` **inner corners**, as OpenCV's ``patternSize``: ``(9, 6)`` for a board
+        of 10 x 7 squares.  Both at least 2.
+    refine : {"gradient", "saddle"}
+        Sub-pixel method (:func:`calibkit.refine_corners`): ``"gradient"`` is the least squares
+        of ``cv2.cornerSubPix`` with its ``winSize=(5, 5)`` (agrees with OpenCV within a few
+        hundredths of a pixel); ``"saddle"`` the point-symmetric fit of notebook 09, which
+        calibrates with a lower RMS on OpenCV's samples (module notes).  The window shrinks to
+        a third of the local square side on boards imaged smaller than 15 px a square.
+    sigma : float, optional
+        Scale of the corner detector, px.  By default 1.5 and then 3 (for blurred photos and
+        large squares) on images up to 1280 px wide; larger photos are first reduced by an
+        integer factor for the search (never for the sub-pixel step).
+
+    Returns
+    -------
+    (cols * rows, 2) ndarray or None
+        Corner ``j * cols + i`` is inner corner ``i`` of row ``j`` (see the module notes for
+        which corner is first); its board point is ``board_points(pattern_size, square)[j *
+        cols + i]``.  None when no complete, consistent grid of exactly that size is in the
+        image: the board is not there, is cut by the border or covered in part, or has another
+        number of corners.
+
+    Raises
+    ------
+    ValueError
+        Bad ``image`` (shape, dtype, non-finite values), ``pattern_size`` or ``refine``.
+    """
+    if isinstance(image, (str, os.PathLike)):
+        img = read_image(image)
+    else:
+        img = to_grey(image)
+    cols, rows = _pattern_size(pattern_size)
+    if refine not in ("gradient", "saddle"):
+        raise ValueError(f"refine must be 'gradient' (as cv2.cornerSubPix) or 'saddle' (the "
+                         f"saddle fit of notebook 09); got {refine!r}")
+    if sigma is not None:
+        s = float(sigma)
+        if not np.isfinite(s) or s <= 0:
+            raise ValueError(f"sigma must be a positive scale in px, or None; got {sigma!r}")
+    factor = max(1, int(np.ceil(max(img.shape) / 1280)))
+    small = img
+    if factor > 1:
+        h, w = (np.array(img.shape) // factor) * factor
+        small = img[:h, :w].reshape(h // factor, factor, w // factor, factor).mean((1, 3))
+    # a contrast-free image (blank, or noise-free flat) has no board
+    if np.ptp(small) <= 1e-9 * max(1.0, np.abs(small).max()):
+        return None
+    scale = np.ptp(small)
+    small = (small - small.min()) * (255.0 / scale)
+    sigmas = (float(sigma),) if sigma is not None else (1.5, 3.0)
+    for s in sigmas:
+        grid = _search(small, s, cols, rows)
+        if grid is not None:
+            break
+    else:
+        return None
+    coarse = (grid.reshape(-1, 2) + 0.5) * factor - 0.5
+    return _subpixel(img, coarse, grid, factor, refine)
+
+
+def _search(img, sigma, cols, rows):
+    pts, dirs = _candidates(img, sigma)
+    if len(pts) < cols * rows:
+        return None
+    tree = cKDTree(pts)
+    grower = _Grower(pts, dirs, tree, max(cols, rows) + 1)
+    smooth = ndimage.gaussian_filter(img, 1.0, mode="nearest")
+    tried = set()
+    for k in range(len(pts)):
+        if k in tried:
+            continue
+        seed = grower.seed(k)
+        if seed is None:
+            continue
+        grid = grower.grow(seed)
+        tried.update(grid.values())
+        if len(grid) < min(cols, rows) * 2:
+            continue
+        g = _as_array(grid, pts)
+        if g is None or sorted(g.shape[:2]) != sorted((rows, cols)):
+            if len(grid) >= cols * rows:
+                return None              # the board is there, but not that size or not whole
+            continue
+        if not _smooth_and_convex(g):
+            return None
+        colours = _cell_colours(smooth, g)
+        if colours is None:
+            return None
+        return _opencv_order(g, colours, cols, rows)
+    return None
+
+
+def _subpixel(img, coarse, grid, factor, refine):
+    """Refine the (n, 2) corners at full resolution; None if any fails or jumps."""
+    g = grid * factor
+    step = min(np.linalg.norm(np.diff(g, axis=0), axis=-1).min(),
+               np.linalg.norm(np.diff(g, axis=1), axis=-1).min())
+    window = int(max(2, min(5, step // 3)))
+    h, w = img.shape
+    out = np.full_like(coarse, np.nan)
+    # near the image border the window shrinks so that it stays inside the image
+    room = np.floor(np.minimum.reduce([coarse[:, 0], coarse[:, 1], w - 1 - coarse[:, 0],
+                                       h - 1 - coarse[:, 1]])).astype(int) - 2
+    for win in range(window, 1, -1):
+        todo = np.isnan(out[:, 0]) & (room >= win) if win > 2 else np.isnan(out[:, 0])
+        if not todo.any():
+            continue
+        out[todo] = refine_corners(img, coarse[todo], window=win, sigma=1.0, method=refine)
+    if not np.all(np.isfinite(out)):
+        return None
+    if np.any(np.hypot(*(out - coarse).T) > max(2.0, 0.5 * factor)):
+        return None
+    return out
+
+
+# ----------------------------------------------------------------------------- the pattern
+
+
+#: Page sizes (width, height) in mm, portrait.
+PAGES = {"A4": (210.0, 297.0), "Letter": (215.9, 279.4), "A3": (297.0, 420.0)}
+
+#: Height of the ruler and the caption under the board, mm.
+_FOOTER = 26.0
+
+
+def _pattern_layout(pattern, square, page, margin):
+    cols, rows = _pattern_size(pattern)
+    square = float(square)
+    if not np.isfinite(square) or square <= 0:
+        raise ValueError(f"square must be a positive side length in mm; got {square!r}")
+    margin = float(margin)
+    if not np.isfinite(margin) or margin < 0:
+        raise ValueError(f"margin must be a non-negative length in mm; got {margin!r}")
+    names = ("A4", "A3") if page == "auto" else (page,)
+    if any(n not in PAGES for n in names):
+        raise ValueError(f"page must be 'auto', {', '.join(map(repr, PAGES))}; got {page!r}")
+    bw, bh = (cols + 1) * square, (rows + 1) * square        # the squares, mm
+    for name in names:
+        for w, h in (PAGES[name], PAGES[name][::-1]):
+            if bw <= w - 2 * margin and bh + _FOOTER <= h - 2 * margin and 100 <= w - 2 * margin:
+                return cols, rows, square, name, w, h
+    w, h = PAGES[names[-1]]
+    fit = max(min((a - 2 * margin) / (cols + 1), (b - 2 * margin - _FOOTER) / (rows + 1))
+              for a, b in ((w, h), (h, w)))
+    raise ValueError(f"a board of {cols + 1} x {rows + 1} squares of {square:g} mm "
+                     f"({bw:g} x {bh:g} mm) and its ruler do not fit on {names[-1]} with "
+                     f"{margin:g} mm margins; use square <= {np.floor(fit * 10) / 10:g} mm, or a "
+                     f"larger page")
+
+
+def pattern_figure(pattern=(9, 6), square=30.0, *, page="auto", margin=15.0):
+    """The page of :func:`chessboard_pattern` as a matplotlib Figure at exact size.
+
+    The axes fill the figure and their data units are millimetres from the page's bottom left
+    corner, so rendering it at ``dpi`` gives ``square * dpi / 25.4`` px squares.
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+        Figure size = page size in inches.
+    layout : dict
+        ``page`` (name), ``size_mm`` (w, h), ``board_mm`` (x0, y0, x1, y1 of the squares,
+        y up), ``ruler_mm`` (x0, y, x1 of the 100 mm scale bar).
+    """
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
+
+    cols, rows, square, name, w, h = _pattern_layout(pattern, square, page, margin)
+    fig = Figure(figsize=(w / 25.4, h / 25.4))
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.set_xlim(0, w)
+    ax.set_ylim(0, h)
+    ax.set_axis_off()
+    bw, bh = (cols + 1) * square, (rows + 1) * square
+    x0 = (w - bw) / 2
+    y0 = margin + _FOOTER + (h - 2 * margin - _FOOTER - bh) / 2     # board centred above footer
+    for j in range(rows + 1):
+        for i in range(cols + 1):
+            if (i + j) % 2 == 0:   # the top left square is black, as on OpenCV's sample board
+                ax.add_patch(Rectangle((x0 + i * square, y0 + bh - (j + 1) * square), square,
+                                       square, facecolor="black", edgecolor="none", lw=0))
+    # ruler: 100 mm with a tick every mm, longer every 5 and 10 mm
+    rx0, ry = (w - 100) / 2, margin + 14.0
+    ax.plot([rx0, rx0 + 100], [ry, ry], color="black", lw=0.6, solid_capstyle="butt")
+    for k in range(101):
+        length = 4.0 if k % 10 == 0 else 2.5 if k % 5 == 0 else 1.5
+        ax.plot([rx0 + k, rx0 + k], [ry, ry + length], color="black", lw=0.3)
+        if k % 10 == 0:
+            ax.text(rx0 + k, ry + 5, f"{k}", ha="center", va="bottom", fontsize=5)
+    ax.text(rx0 + 100 + 3, ry, "mm", ha="left", va="center", fontsize=6)
+    caption = (f"chessboard {cols} x {rows} inner corners ({cols + 1} x {rows + 1} squares), "
+               f"square {square:g} mm, page {name}\n"
+               f"print at 100 % (no 'fit to page'); the ruler must measure 100 mm and a square "
+               f"{square:g} mm\n"
+               f"python -m calibkit calibrate PHOTOS --pattern {cols}x{rows} --square {square:g}")
+    ax.text(w / 2, margin, caption, ha="center", va="bottom", fontsize=6, linespacing=1.4)
+    layout = {"page": name, "size_mm": (w, h), "board_mm": (x0, y0, x0 + bw, y0 + bh),
+              "ruler_mm": (rx0, ry, rx0 + 100)}
+    return fig, layout
+
+
+def chessboard_pattern(path, pattern=(9, 6), square=30.0, *, page="auto", margin=15.0):
+    """Write a chessboard to print at 100 % as a one-page PDF, with a ruler and a caption.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The PDF to write.
+    pattern : (int, int)
+        Inner corners ``(cols, rows)`` as OpenCV counts them: ``(9, 6)`` is 10 x 7 squares.
+    square : float
+        Side of one square, mm.
+    page : {"auto", "A4", "Letter", "A3"}
+        Page size (portrait or landscape, whichever holds the board).  ``"auto"`` takes A4 when
+        the board fits there and A3 otherwise: the default 10 x 7 squares of 30 mm (300 x 210
+        mm, OpenCV's sample board) need A3; on A4 squares up to 22 mm fit with the ruler.
+    margin : float
+        Free border on the page, mm (printers cannot print to the edge).
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+
+    Raises
+    ------
+    ValueError
+        Bad ``pattern``, ``square``, ``page`` or ``margin``, or a board that does not fit on the
+        page with its ruler (the message gives the largest square that fits).
+    """
+    fig, _ = pattern_figure(pattern, square, page=page, margin=margin)
+    path = Path(path)
+    if path.suffix.lower() != ".pdf":
+        raise ValueError(f"path must name a .pdf file; got {str(path)!r}")
+    fig.savefig(path, format="pdf")
+    return path
