@@ -200,80 +200,100 @@ def _edge_directions(hxx, hxy, hyy):
     return np.stack([d1, d2], axis=1)
 
 
-def _candidates(img, sigma):
-    """Saddle points of the image: positions (K, 2) and edge directions (K, 2, 2)."""
-    found = detect_corners(img, sigma=sigma, threshold=0.01, min_distance=max(2, round(2 * sigma)),
-                           max_corners=1500)
-    pts = refine_corners(img, found, window=max(2, round(1.5 * sigma)), sigma=max(1.0, sigma / 2))
+#: Saddle responses kept, as a fraction of the strongest (a corner of a third of the strongest
+#: contrast has a ninth of its response), and at most this many candidates, strongest first.
+_THRESHOLD, _MAX_CANDIDATES = 0.02, 800
+
+
+def _candidates(img, smooth, sigma):
+    """Saddle points of the image: positions (K, 2) and edge directions (K, 2, 2).
+
+    ``smooth`` is the image smoothed at ``sigma``; its Hessian at each candidate is taken by
+    central differences of bilinear samples.
+    """
+    found = detect_corners(img, sigma=sigma, threshold=_THRESHOLD,
+                           min_distance=max(2, round(2 * sigma)), max_corners=_MAX_CANDIDATES)
+    pts = refine_corners(img, found, window=max(2, round(1.5 * sigma)), sigma=max(1.0, sigma / 2),
+                         tol=0.01)
     pts = pts[np.all(np.isfinite(pts), axis=1)]
     if len(pts):                                            # two peaks, one saddle: keep one
         keep = np.ones(len(pts), bool)
         for a, b in cKDTree(pts).query_pairs(1.0):
             keep[max(a, b)] = False
         pts = pts[keep]
-    smooth = [ndimage.gaussian_filter(img, sigma, order=o, mode="nearest")
-              for o in ((0, 2), (1, 1), (2, 0))]
-    hxx, hxy, hyy = (ndimage.map_coordinates(s, [pts[:, 1], pts[:, 0]], order=1, mode="nearest")
-                     for s in smooth)
+    h = 1.0
+    offsets = np.array([[0, 0], [h, 0], [-h, 0], [0, h], [0, -h], [h, h], [-h, -h], [h, -h],
+                        [-h, h]])
+    where = pts[:, None, :] + offsets[None]
+    s = ndimage.map_coordinates(smooth, [where[..., 1].ravel(), where[..., 0].ravel()], order=1,
+                                mode="nearest").reshape(where.shape[:2])
+    hxx = s[:, 1] - 2 * s[:, 0] + s[:, 2]
+    hyy = s[:, 3] - 2 * s[:, 0] + s[:, 4]
+    hxy = (s[:, 5] + s[:, 6] - s[:, 7] - s[:, 8]) / 4
     return pts, _edge_directions(hxx, hxy, hyy)
 
 
 # -------------------------------------------------------------------------------- the grid
 
-
-def _homography(src, dst):
-    """The 3 x 3 homography taking src (n, 2) to dst (n, 2), n >= 4, by the normalised DLT."""
-    def norm(p):
-        c = p.mean(0)
-        s = np.sqrt(2) / max(np.sqrt(((p - c) ** 2).sum(1)).mean(), 1e-12)
-        return np.array([[s, 0, -s * c[0]], [0, s, -s * c[1]], [0, 0, 1]])
-    Ts, Td = norm(src), norm(dst)
-    s = src @ Ts[:2, :2].T + Ts[:2, 2]
-    d = dst @ Td[:2, :2].T + Td[:2, 2]
-    n = len(s)
-    A = np.zeros((2 * n, 9))
-    A[0::2, 0:2], A[0::2, 2] = s, 1
-    A[0::2, 6:8], A[0::2, 8] = -d[:, :1] * s, -d[:, 0]
-    A[1::2, 3:5], A[1::2, 5] = s, 1
-    A[1::2, 6:8], A[1::2, 8] = -d[:, 1:] * s, -d[:, 1]
-    H = np.linalg.svd(A)[2][-1].reshape(3, 3)
-    return np.linalg.solve(Td, H @ Ts)
+#: Cell offsets (di, dj) of the 5 x 5 window whose corners predict the window's centre.
+_WIN = np.array([(di, dj) for dj in range(-2, 3) for di in range(-2, 3)], float)
+_STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1))
 
 
-def _apply(H, p):
-    q = H @ np.array([p[0], p[1], 1.0])
+def _predict(points, mask):
+    """Where the centre cell of each 5 x 5 window lies: local homographies, batched.
+
+    ``points`` (F, 25, 2) are the corners of the window's cells (``_WIN`` order), ``mask`` (F, 25)
+    which are there.  A homography from the cells' offsets to their image points is fitted to
+    each window by the normalised DLT (rows of absent cells are zero, which leaves the null space
+    unchanged).  Returns the predicted centres (F, 2) and the local spacing (F,): the shortest
+    distance from the centre to its four predicted neighbours.
+    """
+    w = mask.astype(float)
+    n = np.maximum(w.sum(1), 1)
+    points = np.where(mask[..., None], points, 0.0)
+    c = points.sum(1) / n[:, None]
+    d = np.where(mask[..., None], points - c[:, None], 0.0)
+    scale = np.sqrt(2) / np.maximum(np.sqrt((d**2).sum(-1)).sum(1) / n, 1e-12)
+    d = d * scale[:, None, None]
+    u, v = _WIN[:, 0] / 2, _WIN[:, 1] / 2                       # cell offsets, in [-1, 1]
+    F = len(points)
+    A = np.zeros((F, 25, 2, 9))
+    A[:, :, 0, 0], A[:, :, 0, 1], A[:, :, 0, 2] = u, v, 1
+    A[:, :, 0, 6], A[:, :, 0, 7], A[:, :, 0, 8] = -d[..., 0] * u, -d[..., 0] * v, -d[..., 0]
+    A[:, :, 1, 3], A[:, :, 1, 4], A[:, :, 1, 5] = u, v, 1
+    A[:, :, 1, 6], A[:, :, 1, 7], A[:, :, 1, 8] = -d[..., 1] * u, -d[..., 1] * v, -d[..., 1]
+    A = (A * w[:, :, None, None]).reshape(F, 50, 9)
+    H = np.linalg.eigh(np.einsum("fki,fkj->fij", A, A))[1][..., 0].reshape(F, 3, 3)
+    q = np.array([[0, 0, 1]] + [[di / 2, dj / 2, 1] for di, dj in _STEPS], float)   # (5, 3)
+    img = np.einsum("fij,kj->fki", H, q)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return q[:2] / q[2]
-
-
-def _aligned(dirs, v, cos_tol):
-    """Does either edge line (2, 2) of a candidate point along v (2,)?"""
-    n = np.linalg.norm(v)
-    return n > 0 and np.max(np.abs(dirs @ (v / n))) >= cos_tol
+        img = img[..., :2] / img[..., 2:]
+    img = img / scale[:, None, None] + c[:, None]
+    step = np.hypot(*(img[:, 1:] - img[:, :1]).transpose(2, 0, 1)).min(axis=1)
+    return img[:, 0], step
 
 
 class _Grower:
-    """Grows one grid of candidates from a seed; cells are (i, j) integer pairs."""
+    """Grows one grid of candidates from a seed on a canvas of cells (index -1: empty)."""
 
-    def __init__(self, pts, dirs, tree, max_extent):
-        self.pts, self.dirs, self.tree = pts, dirs, tree
+    def __init__(self, pts, dirs, max_extent):
+        self.pts, self.dirs, self.tree = pts, dirs, cKDTree(pts)
         self.max_extent = max_extent
         self.cos_tol = np.cos(np.radians(25))
 
     def seed(self, k):
+        """Candidate k, its nearest neighbours along each edge line and the fourth corner."""
         pts, dirs = self.pts, self.dirs
         dist, nb = self.tree.query(pts[k], k=min(9, len(pts)))
         pick = []
         for d in dirs[k]:
-            best = None
-            for dd, m in zip(dist[1:], nb[1:], strict=True):
-                v = pts[m] - pts[k]
-                if np.isfinite(dd) and abs(v @ d) >= self.cos_tol * dd:
-                    best = m
-                    break
-            if best is None:
+            v = pts[nb[1:]] - pts[k]
+            along = np.nonzero(np.isfinite(dist[1:]) &
+                               (np.abs(v @ d) >= self.cos_tol * dist[1:]))[0]
+            if len(along) == 0:
                 return None
-            pick.append(best)
+            pick.append(nb[1 + along[0]])
         a, b = pick
         if a == b:
             return None
@@ -282,70 +302,70 @@ class _Grower:
         dd, m = self.tree.query(d)
         if dd > r or m in (k, a, b):
             return None
-        return {(0, 0): k, (1, 0): a, (0, 1): b, (1, 1): m}
+        return k, a, b, m
 
-    def predict(self, grid, cell):
-        i, j = cell
-        near = [(c, grid[c]) for c in ((i + di, j + dj) for di in range(-2, 3)
-                                       for dj in range(-2, 3)) if c in grid]
-        if len(near) < 4:
-            return None
-        cells = np.array([c for c, _ in near], float)
-        if len(np.unique(cells[:, 0])) < 2 or len(np.unique(cells[:, 1])) < 2:
-            return None
-        H = _homography(cells, self.pts[[m for _, m in near]])
-        p = _apply(H, cell)
-        # local spacing: distance to the predicted neighbours one cell away
-        steps = [np.linalg.norm(_apply(H, (i + di, j + dj)) - p)
-                 for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))]
-        return p, min(steps)
+    def grow(self, seed):
+        """The grid grown from a seed: an (n, n) canvas of candidate indices."""
+        size = 2 * self.max_extent + 7
+        idx = np.full((size, size), -1)            # idx[j, i]
+        o = size // 2
+        idx[o, o], idx[o, o + 1], idx[o + 1, o], idx[o + 1, o + 1] = seed
+        used = np.zeros(len(self.pts), bool)
+        used[list(seed)] = True
+        pts_pad = np.vstack([self.pts, [np.nan, np.nan]])          # index -1: no point
+        while True:
+            filled = idx >= 0
+            frontier = np.zeros_like(filled)
+            frontier[1:] |= filled[:-1]
+            frontier[:-1] |= filled[1:]
+            frontier[:, 1:] |= filled[:, :-1]
+            frontier[:, :-1] |= filled[:, 1:]
+            frontier &= ~filled
+            jj, ii = np.nonzero(frontier)
+            inside = (jj >= 2) & (jj < size - 2) & (ii >= 2) & (ii < size - 2)
+            jj, ii = jj[inside], ii[inside]
+            win = idx[jj[:, None] + _WIN[None, :, 1].astype(int),
+                      ii[:, None] + _WIN[None, :, 0].astype(int)]          # (F, 25)
+            # a complete 2 x 2 block of cells in the window: a well-posed homography
+            f = (win >= 0).reshape(-1, 5, 5)
+            block = (f[:, :-1, :-1] & f[:, 1:, :-1] & f[:, :-1, 1:] & f[:, 1:, 1:]).any((1, 2))
+            jj, ii, win = jj[block], ii[block], win[block]
+            if len(jj) == 0:
+                break
+            pred, step = _predict(pts_pad[win], win >= 0)
+            ok = np.all(np.isfinite(pred), axis=1) & (step > 0)
+            dd, m = self.tree.query(np.where(ok[:, None], pred, 0.0), k=2)
+            # the nearest candidate, when it is clearly the nearest and nobody else's
+            ok &= (dd[:, 0] <= 0.3 * step) & (dd[:, 1] >= 2 * dd[:, 0] + 0.1 * step)
+            m = m[:, 0]
+            ok &= ~used[m]
+            counts = np.bincount(m[ok], minlength=len(self.pts))
+            ok &= counts[m] == 1
+            # an edge line of the candidate points at each neighbour already in the grid
+            for di, dj in _STEPS:
+                nb = idx[jj + dj, ii + di]
+                v = pts_pad[nb] - self.pts[m]
+                length = np.hypot(v[:, 0], v[:, 1])
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    cos = np.abs(np.einsum("fkd,fd->fk", self.dirs[m], v)).max(1) / length
+                ok &= (nb < 0) | (cos >= self.cos_tol)
+            if not ok.any():
+                break
+            idx[jj[ok], ii[ok]] = m[ok]
+            used[m[ok]] = True
+            rows, cols = np.nonzero(idx >= 0)
+            if max(np.ptp(rows), np.ptp(cols)) + 1 > self.max_extent:
+                break                                # larger than the board asked for
+        return idx
 
-    def grow(self, grid):
-        used = set(grid.values())
-        changed = True
-        while changed:
-            changed = False
-            frontier = {(i + di, j + dj) for (i, j) in grid
-                        for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))} - set(grid)
-            for cell in sorted(frontier):
-                pred = self.predict(grid, cell)
-                if pred is None:
-                    continue
-                p, step = pred
-                if not np.all(np.isfinite(p)) or not step > 0:
-                    continue
-                r = 0.3 * step
-                dd, m = self.tree.query(p, k=2)
-                if not dd[0] <= r or dd[1] <= r or m[0] in used:
-                    continue
-                m = int(m[0])
-                i, j = cell
-                links = [grid[c] for c in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1))
-                         if c in grid]
-                if not all(_aligned(self.dirs[m], self.pts[n] - self.pts[m], self.cos_tol)
-                           for n in links):
-                    continue
-                grid[cell] = m
-                used.add(m)
-                changed = True
-                ii = [c[0] for c in grid]
-                jj = [c[1] for c in grid]
-                if max(max(ii) - min(ii), max(jj) - min(jj)) + 1 > self.max_extent:
-                    return grid                              # larger than any board asked for
-        return grid
 
-
-def _as_array(grid, pts):
-    """A complete grid as an (nj, ni, 2) array, or None if it has holes."""
-    ii = np.array([c[0] for c in grid])
-    jj = np.array([c[1] for c in grid])
-    ni, nj = ii.max() - ii.min() + 1, jj.max() - jj.min() + 1
-    if ni * nj != len(grid):
+def _as_array(idx, pts):
+    """The grid on a canvas as an (nj, ni, 2) array of points, or None if it has holes."""
+    rows, cols = np.nonzero(idx >= 0)
+    sub = idx[rows.min():rows.max() + 1, cols.min():cols.max() + 1]
+    if np.any(sub < 0):
         return None
-    out = np.empty((nj, ni, 2))
-    for (i, j), m in grid.items():
-        out[j - jj.min(), i - ii.min()] = pts[m]
-    return out
+    return pts[sub]
 
 
 def _smooth_and_convex(g):
@@ -487,35 +507,37 @@ def find_chessboard(image, pattern_size, *, refine="gradient", sigma=None):
 
 
 def _search(img, sigma, cols, rows):
-    pts, dirs = _candidates(img, sigma)
+    """The first grid of exactly (cols, rows) corners that passes every check, or None."""
+    smooth = ndimage.gaussian_filter(img, sigma, mode="nearest")
+    pts, dirs = _candidates(img, smooth, sigma)
     if len(pts) < cols * rows:
         return None
-    tree = cKDTree(pts)
-    grower = _Grower(pts, dirs, tree, max(cols, rows) + 1)
-    smooth = ndimage.gaussian_filter(img, 1.0, mode="nearest")
-    tried = set()
+    grower = _Grower(pts, dirs, max(cols, rows) + 1)
+    tried = np.zeros(len(pts), bool)
     for k in range(len(pts)):
-        if k in tried:
+        if tried[k]:
             continue
         seed = grower.seed(k)
         if seed is None:
             continue
-        grid = grower.grow(seed)
-        tried.update(grid.values())
-        if len(grid) < min(cols, rows) * 2:
-            continue
-        g = _as_array(grid, pts)
+        idx = grower.grow(seed)
+        tried[idx[idx >= 0]] = True
+        if np.count_nonzero(idx >= 0) != cols * rows:
+            continue                     # a part of a board, clutter, or a larger board
+        g = _as_array(idx, pts)
         if g is None or sorted(g.shape[:2]) != sorted((rows, cols)):
-            if len(grid) >= cols * rows:
-                return None              # the board is there, but not that size or not whole
             continue
         if not _smooth_and_convex(g):
-            return None
+            continue
         colours = _cell_colours(smooth, g)
         if colours is None:
-            return None
+            continue
         return _opencv_order(g, colours, cols, rows)
     return None
+
+
+#: Sub-pixel iterations stop when no corner moves more than this, px (cv2.cornerSubPix's EPS).
+_TOL = 1e-3
 
 
 def _subpixel(img, coarse, grid, factor, refine):
@@ -524,18 +546,31 @@ def _subpixel(img, coarse, grid, factor, refine):
     step = min(np.linalg.norm(np.diff(g, axis=0), axis=-1).min(),
                np.linalg.norm(np.diff(g, axis=1), axis=-1).min())
     window = int(max(2, min(5, step // 3)))
+    # a blurred photo (or a large one, whose blur spans more pixels) can leave the gradient
+    # method without a fixed point in the 11 x 11 window: then the whole board again with a
+    # larger one, while the squares allow it
+    windows = [window] + [v for v in (7, 9, 13, 17, 25) if window < v <= step // 3]
     h, w = img.shape
-    out = np.full_like(coarse, np.nan)
+    # only the board's part of the image (the filters' reach beyond it is a few px)
+    pad = windows[-1] + 12
+    x0, y0 = (max(0, int(np.floor(v)) - pad) for v in coarse.min(axis=0))
+    x1, y1 = (int(np.ceil(v)) + pad + 1 for v in coarse.max(axis=0))
+    part, start = img[y0:min(y1, h), x0:min(x1, w)], coarse - (x0, y0)
     # near the image border the window shrinks so that it stays inside the image
     room = np.floor(np.minimum.reduce([coarse[:, 0], coarse[:, 1], w - 1 - coarse[:, 0],
                                        h - 1 - coarse[:, 1]])).astype(int) - 2
-    for win in range(window, 1, -1):
-        todo = np.isnan(out[:, 0]) & (room >= win) if win > 2 else np.isnan(out[:, 0])
-        if not todo.any():
-            continue
-        out[todo] = refine_corners(img, coarse[todo], window=win, sigma=1.0, method=refine)
-    if not np.all(np.isfinite(out)):
+    for largest in windows:
+        out = np.full_like(coarse, np.nan)
+        own = np.clip(room, 2, largest)
+        for win in np.unique(own):
+            todo = own == win
+            out[todo] = refine_corners(part, start[todo], window=int(win), sigma=1.0,
+                                       method=refine, tol=_TOL)
+        if np.all(np.isfinite(out)):
+            break
+    else:
         return None
+    out += (x0, y0)
     if np.any(np.hypot(*(out - coarse).T) > max(2.0, 0.5 * factor)):
         return None
     return out

@@ -225,6 +225,139 @@ def test_none_for_other_sizes_on_every_photo(detections):
     assert found == []
 
 
+# ------------------------------------------------------- harder photographs, with known truth
+
+
+def render_board(pattern, H, shape=(480, 640), k=0.0, f=500.0, background=110.0,
+                 supersample=4):
+    """A chessboard seen through the homography H (board squares -> ideal pixels) and a radial
+    distortion: the ideal point p_u shows at p_d with p_u - c = (p_d - c)(1 + k |p_d - c|^2 /
+    f^2), c the image centre (k > 0: barrel).  Inner corner (i, j) is at board point (i, j);
+    the squares span [-1, cols] x [-1, rows], in a white margin of half a square.  Returns the
+    image (grey levels 0-255, box-filtered over supersample^2 samples per pixel) and the true
+    corners, in board order (row j of cols corners)."""
+    cols, rows = pattern
+    h, w = shape
+    c = np.array([(w - 1) / 2, (h - 1) / 2])
+    o = (np.arange(supersample) + 0.5) / supersample - 0.5
+    ys, xs = np.mgrid[0:h, 0:w].astype(float)
+    acc = np.zeros(shape)
+    Hinv = np.linalg.inv(H)
+    for dy in o:
+        for dx in o:
+            pd = np.stack([xs + dx - c[0], ys + dy - c[1]], -1)
+            pu = pd * (1 + k * (pd**2).sum(-1, keepdims=True) / f**2) + c
+            q = pu @ Hinv[:, :2].T + Hinv[:, 2]
+            u, v = q[..., 0] / q[..., 2], q[..., 1] / q[..., 2]
+            board = (u >= -1) & (u < cols) & (v >= -1) & (v < rows)
+            paper = (u >= -1.5) & (u < cols + 0.5) & (v >= -1.5) & (v < rows + 0.5)
+            black = (np.floor(u) + np.floor(v)) % 2 == 0
+            acc += np.where(board, np.where(black, 20.0, 235.0), np.where(paper, 235.0,
+                                                                        background))
+    image = acc / supersample**2
+    j, i = np.mgrid[0:rows, 0:cols]
+    pu = np.column_stack([i.ravel(), j.ravel(), np.ones(i.size)]) @ H.T
+    pu = pu[:, :2] / pu[:, 2:] - c
+    rho_u = np.hypot(*pu.T)
+    rho = rho_u.copy()
+    for _ in range(50):                                   # Newton on rho (1 + k rho^2/f^2)
+        rho -= (rho * (1 + k * rho**2 / f**2) - rho_u) / (1 + 3 * k * rho**2 / f**2)
+    truth = c + pu * (rho / np.where(rho_u > 0, rho_u, 1))[:, None]
+    return image, truth
+
+
+def _board_homography(pattern, centre, side, tilt_deg=0.0, turn_deg=0.0):
+    """Board squares -> pixels: squares of ``side`` px around ``centre``, turned and tilted."""
+    cols, rows = pattern
+    t = np.radians(turn_deg)
+    R = np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
+    A = np.eye(3)
+    A[:2, :2] = side * R
+    A[:2, 2] = centre - A[:2, :2] @ ((cols - 1) / 2, (rows - 1) / 2)
+    P = np.eye(3)
+    P[2, 0] = np.sin(np.radians(tilt_deg)) / (side * cols)      # perspective foreshortening
+    C = np.eye(3)
+    C[:2, 2] = -np.array(((cols - 1) / 2, (rows - 1) / 2))
+    return A @ np.linalg.inv(C) @ P @ C
+
+
+def _same_corners(found, truth, pattern):
+    """RMS distance to the truth, after checking that found is the truth grid in one of its
+    symmetric orders (rows to rows: never mislinked)."""
+    cols, rows = pattern
+    d = np.hypot(*(found[:, None] - truth[None]).transpose(2, 0, 1))
+    perm = d.argmin(axis=1).reshape(rows, cols)
+    ref = np.arange(cols * rows).reshape(rows, cols)
+    assert any(np.array_equal(perm, p) for p in (ref, ref[::-1], ref[:, ::-1], ref[::-1, ::-1]))
+    return _rms(found, truth[perm.ravel()])
+
+
+@pytest.mark.parametrize("k, tilt, turn", [(0.0, 0.0, 5.0), (0.35, 0.0, 10.0), (0.35, 35.0, -20.0),
+                                           (0.6, 20.0, 30.0)])
+def test_strong_distortion_and_perspective_against_the_truth(k, tilt, turn):
+    H = _board_homography(PATTERN, np.array([320.0, 240.0]), 52.0, tilt, turn)
+    image, truth = render_board(PATTERN, H, k=k)
+    for refine in ("gradient", "saddle"):
+        found = ck.find_chessboard(image, PATTERN, refine=refine)
+        assert found is not None, (k, tilt, turn, refine)
+        rms = _same_corners(found, truth, PATTERN)
+        print(f"\nk={k} tilt={tilt} turn={turn} {refine}: {rms:.3f} px from the truth")
+        assert rms < 0.1
+
+
+def test_distortion_bends_the_rows_by_pixels():
+    """The test above is a real test of distortion: rows bend by several px."""
+    H = _board_homography(PATTERN, np.array([320.0, 240.0]), 52.0, 0.0, 0.0)
+    _, straight = render_board(PATTERN, H, k=0.0, supersample=1)
+    _, bent = render_board(PATTERN, H, k=0.6, supersample=1)
+    assert np.hypot(*(bent - straight).T).max() > 20
+
+
+def test_board_close_to_the_image_border_is_found_and_a_cut_board_is_not():
+    H = _board_homography(PATTERN, np.array([320.0, 240.0]), 60.0, 0.0, 0.0)
+    image, truth = render_board(PATTERN, H)
+    # move the board so that its last column of corners is 7 px from the right border
+    dx = int(639 - 7 - truth[:, 0].max())
+    moved = np.full_like(image, 110.0)
+    moved[:, dx:] = image[:, :640 - dx]
+    found = ck.find_chessboard(moved, PATTERN)
+    assert found is not None
+    assert _same_corners(found, truth + (dx, 0), PATTERN) < 0.1
+    # a few px further and the last column is cut away
+    cut = moved[:, :int(truth[:, 0].max() + dx) - 2]
+    assert ck.find_chessboard(cut, PATTERN) is None
+
+
+def test_uneven_light_noise_and_blur_in_a_photo(photos):
+    grey = cv2.imread(str(photos[0]), cv2.IMREAD_GRAYSCALE).astype(float)
+    base = ck.find_chessboard(grey, PATTERN)
+    h, w = grey.shape
+    rng = np.random.default_rng(3)
+    ramp = np.linspace(0.12, 1.0, w)[None, :] * np.linspace(0.5, 1.0, h)[:, None]
+    cases = {
+        "uneven light": grey * ramp,
+        "noise 8 grey levels": grey + rng.normal(0, 8, grey.shape),
+        "blur sigma 2": ndimage.gaussian_filter(grey, 2.0),
+        "blur sigma 3.5": ndimage.gaussian_filter(grey, 3.5),
+    }
+    for name, image in cases.items():
+        found = ck.find_chessboard(image, PATTERN)
+        assert found is not None, name
+        shift = _rms(found, base)
+        print(f"\n{name}: {shift:.3f} px from the corners in the original photo")
+        assert shift < (0.15 if name != "blur sigma 3.5" else 0.3), name
+
+
+def test_a_large_photo_is_searched_reduced_and_refined_at_full_size(photos):
+    grey = cv2.imread(str(photos[0]), cv2.IMREAD_GRAYSCALE)
+    big = cv2.resize(grey, (2240, 1680), interpolation=cv2.INTER_CUBIC)     # 3.5 x
+    found = ck.find_chessboard(big, PATTERN)
+    assert found is not None
+    base = ck.find_chessboard(grey, PATTERN)
+    # pixel centres: x_big = 3.5 (x + 0.5) - 0.5
+    assert _rms(found, 3.5 * (base + 0.5) - 0.5) < 0.5
+
+
 # ------------------------------------------------------------------------------ bad input
 
 
