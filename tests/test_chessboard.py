@@ -358,6 +358,49 @@ def test_a_large_photo_is_searched_reduced_and_refined_at_full_size(photos):
     assert _rms(found, 3.5 * (base + 0.5) - 0.5) < 0.5
 
 
+@pytest.mark.parametrize("board", [(10, 7), (10, 6), (9, 7), (8, 6), (9, 5), (8, 5)])
+def test_none_on_a_board_with_other_counts(board):
+    """A 9 x 6 grid is never cut out of a larger board, nor made up on a smaller one."""
+    H = _board_homography(board, np.array([320.0, 240.0]), 44.0, 15.0, 8.0)
+    image, _ = render_board(board, H, k=0.2)
+    assert ck.find_chessboard(image, board) is not None          # the board itself is found
+    assert ck.find_chessboard(image, PATTERN) is None
+
+
+def test_none_when_the_outer_row_of_corners_is_just_outside(photos):
+    """Cut a photo just beyond the last row of inner corners: the outer squares' edges with the
+    paper look like corners to a careless detector, but the grid must not take them."""
+    grey = cv2.imread(str(photos[0]), cv2.IMREAD_GRAYSCALE)
+    corners = ck.find_chessboard(grey, PATTERN).reshape(6, 9, 2)
+    top = corners[:, :, 1].mean(axis=1).argmin()               # the row nearest the top
+    y = int(np.floor(corners[top, :, 1].max())) + 4            # just below that row
+    assert ck.find_chessboard(grey[y:], PATTERN) is None
+    assert ck.find_chessboard(grey[y:], (9, 5)) is not None     # the 5 rows that are left
+
+
+def test_none_when_a_corner_is_covered(photos):
+    grey = cv2.imread(str(photos[0]), cv2.IMREAD_GRAYSCALE).copy()
+    corners = ck.find_chessboard(grey, PATTERN)
+    x, y = np.round(corners[31]).astype(int)
+    grey[y - 8:y + 9, x - 8:x + 9] = 128                       # a grey sticker on one corner
+    assert ck.find_chessboard(grey, PATTERN) is None
+
+
+@pytest.mark.parametrize("offset", [380, 420, 460])
+def test_a_shadow_across_the_board(photos, offset):
+    """A shadow (70 % darker, a penumbra of about 15 px) across the board, in three places.
+    (findChessboardCornersSB finds none of these three; a hard shadow edge through the
+    corners themselves defeats this detector too: it then returns None.)"""
+    grey = cv2.imread(str(photos[0]), cv2.IMREAD_GRAYSCALE).astype(float)
+    base = ck.find_chessboard(grey, PATTERN)
+    yy, xx = np.mgrid[0:480, 0:640]
+    light = 0.3 + 0.7 / (1 + np.exp(-(xx + 0.4 * yy - offset) / 15.0))
+    found = ck.find_chessboard(grey * light, PATTERN)
+    assert found is not None
+    # the light's own gradient moves the edges' meeting point a little
+    assert _rms(found, base) < 0.15
+
+
 # ------------------------------------------------------------------------------ bad input
 
 
@@ -443,6 +486,45 @@ def test_pattern_pdf_has_the_page_size(tmp_path, kwargs, page):
     path = ck.chessboard_pattern(tmp_path / "board.pdf", **kwargs)
     assert path.exists() and path.read_bytes().startswith(b"%PDF")
     assert np.allclose(_media_box_mm(path), page, atol=0.01)
+
+
+def _pdf_filled_quads(path):
+    """The filled four-corner paths of the PDF's page (matplotlib writes each square as
+    ``x y m``, three ``x y l``, ``h``, ``f``), in points."""
+    import zlib
+
+    data = Path(path).read_bytes()
+    quads = []
+    for stream in re.findall(rb"stream\r?\n(.*?)\r?\nendstream", data, re.S):
+        try:
+            text = zlib.decompress(stream).decode("latin-1")
+        except zlib.error:
+            continue
+        number = r"(-?[\d.]+)"
+        path_re = (rf"{number} {number} m\n" + rf"{number} {number} l\n" * 3 + r"h\n\nf")
+        for m in re.finditer(path_re, text):
+            quads.append(np.array(m.groups(), float).reshape(4, 2))
+    return quads
+
+
+@pytest.mark.parametrize("pattern, square", [((9, 6), 30.0), ((9, 6), 20.0), ((5, 8), 24.5)])
+def test_pattern_pdf_squares_are_exactly_the_size_asked(tmp_path, pattern, square):
+    """Read the squares from the PDF itself: (cols + 1) (rows + 1) / 2 black squares of
+    ``square`` mm (to 0.001 mm), on a chessboard lattice."""
+    path = ck.chessboard_pattern(tmp_path / "board.pdf", pattern, square)
+    w_mm, h_mm = _media_box_mm(path)
+    quads = [q * 25.4 / 72 for q in _pdf_filled_quads(path)]
+    squares = [q for q in quads if np.ptp(q[:, 0]) < w_mm - 1]        # not the white page
+    cols, rows = pattern
+    assert len(squares) == -(-(cols + 1) * (rows + 1) // 2)
+    sides = np.array([(np.ptp(q[:, 0]), np.ptp(q[:, 1])) for q in squares])
+    assert np.allclose(sides, square, atol=1e-3)
+    lower_left = np.array([q.min(axis=0) for q in squares])
+    lattice = (lower_left - lower_left.min(axis=0)) / square
+    assert np.allclose(lattice, np.round(lattice), atol=1e-4)
+    i, j = np.round(lattice).astype(int).T
+    assert np.ptp(i) == cols and np.ptp(j) == rows
+    assert len(set((i + j) % 2)) == 1                                 # one colour: a chessboard
 
 
 @pytest.mark.parametrize("pattern, square", [((9, 6), 20.0), ((7, 4), 25.0), ((6, 9), 18.0)])
