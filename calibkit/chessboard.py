@@ -4,28 +4,38 @@ r"""A printed chessboard in real photographs: find its inner corners, and print 
 rendered images to photographs, where the light is uneven, the lens bends straight lines, the
 board may be blurred or close to the image border, and the background is full of other corners:
 
-1. **Candidates.**  Peaks of the saddle response (:func:`calibkit.detect_corners`), refined by
-   the saddle fit (:func:`calibkit.refine_corners`); what is no saddle (the L and T corners of
-   the background and of the board's outer edge) drops out.  Each candidate also gets its two
-   edge directions: the lines through it where the smoothed image keeps the corner's grey level,
-   the null directions of the Hessian (for an X corner of lines with normals ``n1, n2`` the
-   smoothed image is about :math:`k (n_1 \cdot d)(n_2 \cdot d)` near it).
+1. **Candidates.**  Peaks of the saddle response (:func:`calibkit.detect_corners`, at scale
+   ``sigma`` 1.5 px, keeping responses down to 2 % of the strongest, so corners of a seventh of
+   the best contrast, in shadow, stay), refined by the saddle fit (:func:`calibkit.refine_corners`);
+   what is no saddle (most L and T corners of the background and of the board's outer edge)
+   drops out.  Each candidate also gets its two edge directions: the lines through it where the
+   smoothed image keeps the corner's grey level, the null directions of its Hessian (for an X
+   corner of lines with normals ``n1, n2`` the smoothed image is about
+   :math:`k (n_1 \cdot d)(n_2 \cdot d)` near it).
 2. **Growing a grid.**  From a seed (a candidate, its nearest neighbours along each of its edge
-   lines, and the fourth corner they predict) the grid grows cell by cell: a local homography
-   fitted to the corners already found within two cells predicts where the next one should be,
-   and the nearest candidate is taken only when it lies within 0.3 of the local spacing, is the
-   only one there, is used by no other cell, and has an edge line pointing at its neighbours.
-   Homographies follow perspective exactly, and over two cells they follow lens distortion too.
+   lines, and the fourth corner they predict) the grid grows ring by ring: a homography fitted
+   (normalised DLT) to the corners already found within two cells, among them a whole 2 x 2
+   block, predicts where each next corner should be.  The nearest candidate is taken only when
+   it lies within 0.3 of the local spacing, clearly nearer than any other (the second nearest at
+   least twice as far, plus a tenth of the spacing), claimed by no other cell, and when one of
+   its edge lines points at each of its neighbours in the grid (within 25°).  Homographies follow
+   perspective exactly, and over two cells they follow lens distortion closely enough.
 3. **Checks.**  The grid must be complete and exactly ``pattern_size`` (either way round): a
-   larger grid means a board with more corners than asked for, a smaller one a board cut by the
-   image border or hidden in part.  Then every row and column must be a smooth curve (small
-   bending, spacing ratios of neighbouring intervals in [0.5, 2]), every cell a convex
-   quadrilateral of one winding, and the squares' grey levels must alternate like a chessboard's.
-   Anything else gives ``None``: never a wrongly ordered or mislinked grid.
+   larger grid is a board with more corners than asked for, a smaller one a board cut by the
+   image border or covered in part; both are passed over, never cut to size.  Then every row and
+   column must be a smooth curve (bending below 0.15 of the span of three neighbours, ratios of
+   neighbouring intervals in [0.5, 2]), every cell a convex quadrilateral of one winding, and the
+   squares' grey levels must alternate like a chessboard's.  Other seeds are tried until a grid
+   passes, then the search again at ``sigma`` 3 px (blurred photos); if none passes, ``None``:
+   never a wrongly ordered or mislinked grid.
 4. **Order and sub-pixel positions.**  The corners are put in OpenCV's order (below) and refined
-   by the gradient least squares of ``cv2.cornerSubPix`` (:func:`calibkit.refine_corners` with
-   ``method="gradient"``, ``window=5``: the 11 x 11 window ``winSize=(5, 5)`` of OpenCV's own
-   calibration test), or, with ``refine="saddle"``, by the saddle fit.
+   at full resolution by the gradient least squares of ``cv2.cornerSubPix``
+   (:func:`calibkit.refine_corners` with ``method="gradient"``, ``window=5``: the 11 x 11 window
+   ``winSize=(5, 5)`` of OpenCV's own calibration test), or, with ``refine="saddle"``, by the
+   saddle fit.  On a blurred photo the gradient method can find no fixed point in that window;
+   then the whole board is refined again with a larger one (7, 9, 13, 17, 25 px half-width, at
+   most a third of a square).  A corner closer than the window to the image border gets a
+   window that fits.  Photos larger than 1280 px are searched reduced by an integer factor.
 
 Conventions
 -----------
@@ -37,21 +47,31 @@ integer coordinates, x right, y down, as OpenCV and :mod:`calibkit.features`) in
 ``(i * square, j * square, 0)`` (:func:`board_points`).  Corner 0 is the one whose square
 ``(0, 0)``-``(1, 1)`` is **white** (lighter), and the rows turn clockwise on the screen into the
 columns: the cross product of ``corners[1] - corners[0]`` and ``corners[cols] - corners[0]`` is
-positive in image coordinates (y down).  On OpenCV's 26 sample photographs this is exactly
-``findChessboardCornersSB``'s order; the classic ``cv2.findChessboardCorners`` returns the same
-corners in the reverse order there (``[::-1]``: a 180° turn of the board frame in its own plane,
-which calibrates the same camera).  For a board with ``cols + rows`` odd (one count even, the
-other odd) these two rules fix the order uniquely; a board with ``cols + rows`` even looks the
-same after a half turn, and there the first corner is the candidate nearest the image's top left
-corner (smallest ``x + y``), an arbitrary but repeatable choice.  OpenCV advises boards of the
-first kind for that reason.
+positive in image coordinates (y down).  On OpenCV's 26 sample photographs, turned by quarter
+turns and mirrored too, this is exactly ``findChessboardCornersSB``'s order; the classic
+``cv2.findChessboardCorners`` returns the same corners in the reverse order there (``[::-1]``: a
+half turn of the board frame in its own plane, which calibrates the same camera).  For a board
+with ``cols + rows`` odd (one count even, the other odd) these two rules fix the order uniquely;
+a board with ``cols + rows`` even looks the same after a half turn, and there corner 0 is the
+one of the two candidates nearer the image's top left corner (smaller ``x + y``): repeatable,
+but tied to the image, not to the board.  OpenCV advises boards of the first kind for that
+reason.
 
-Accuracy on OpenCV's sample photographs (``tests/test_chessboard.py`` measures it): the default
-corners agree with ``findChessboardCornersSB`` + ``cornerSubPix(winSize=(5, 5))`` within
-0.03-0.06 px RMS per view, and ``cv2.calibrateCamera`` on them gives the same camera with an RMS
-no larger.  The saddle fit (``refine="saddle"``) lands 0.1-0.2 px from cornerSubPix, and its
-calibration RMS is lower (about 0.16 px against 0.20 px): the point-symmetry of an X corner
-locates it better than edge gradients do.
+Accuracy (``tests/test_chessboard.py`` measures it).  On OpenCV's 26 sample photographs the
+default corners agree with ``findChessboardCornersSB`` + ``cornerSubPix(winSize=(5, 5))`` within
+0.03-0.05 px RMS per view (0.15 px at most for a single corner), and ``cv2.calibrateCamera`` on
+them gives the same camera with an RMS no larger (0.1915 px against 0.1954 px for the left
+camera, 0.2047 against 0.2070 for the right).  The saddle fit (``refine="saddle"``) lands
+0.1-0.2 px from cornerSubPix, and its calibration RMS is lower (0.164 and 0.162 px): the point
+symmetry of an X corner locates it better than edge gradients do.  On rendered boards with known
+corners (perspective, barrel distortion moving corners by 20 px and more) the gradient method is
+within 0.03-0.09 px RMS of the truth and the saddle fit within 0.01-0.03 px.
+
+What defeats it: a hard shadow edge running through corners (those corners are no saddles;
+a soft one, as cast by a hand or a lamp, is fine), squares smaller than about 6 px, and two
+boards of the asked size in one photo (the first that passes is returned).  These give ``None``
+or the other board, never a mislinked grid.  A white margin around the squares helps OpenCV's
+detectors; this one also finds boards printed to the edge of the paper.
 
 :func:`chessboard_pattern` writes such a board as a PDF to print at 100 %, with a 100 mm ruler
 to check the print.

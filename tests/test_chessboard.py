@@ -229,11 +229,11 @@ def test_none_for_other_sizes_on_every_photo(detections):
 
 
 def render_board(pattern, H, shape=(480, 640), k=0.0, f=500.0, background=110.0,
-                 supersample=4):
+                 supersample=4, margin=0.5):
     """A chessboard seen through the homography H (board squares -> ideal pixels) and a radial
     distortion: the ideal point p_u shows at p_d with p_u - c = (p_d - c)(1 + k |p_d - c|^2 /
     f^2), c the image centre (k > 0: barrel).  Inner corner (i, j) is at board point (i, j);
-    the squares span [-1, cols] x [-1, rows], in a white margin of half a square.  Returns the
+    the squares span [-1, cols] x [-1, rows], in a white margin of ``margin`` squares.  Returns the
     image (grey levels 0-255, box-filtered over supersample^2 samples per pixel) and the true
     corners, in board order (row j of cols corners)."""
     cols, rows = pattern
@@ -250,7 +250,8 @@ def render_board(pattern, H, shape=(480, 640), k=0.0, f=500.0, background=110.0,
             q = pu @ Hinv[:, :2].T + Hinv[:, 2]
             u, v = q[..., 0] / q[..., 2], q[..., 1] / q[..., 2]
             board = (u >= -1) & (u < cols) & (v >= -1) & (v < rows)
-            paper = (u >= -1.5) & (u < cols + 0.5) & (v >= -1.5) & (v < rows + 0.5)
+            paper = (u >= -1 - margin) & (u < cols + margin) & (v >= -1 - margin) & \
+                (v < rows + margin)
             black = (np.floor(u) + np.floor(v)) % 2 == 0
             acc += np.where(board, np.where(black, 20.0, 235.0), np.where(paper, 235.0,
                                                                         background))
@@ -303,6 +304,39 @@ def test_strong_distortion_and_perspective_against_the_truth(k, tilt, turn):
         rms = _same_corners(found, truth, PATTERN)
         print(f"\nk={k} tilt={tilt} turn={turn} {refine}: {rms:.3f} px from the truth")
         assert rms < 0.1
+
+
+@pytest.mark.parametrize("side", [6.0, 9.0, 14.0])
+def test_small_squares(side):
+    """Squares of 6 px and more are found, the saddle fit within a few hundredths of a pixel."""
+    H = _board_homography(PATTERN, np.array([320.0, 240.0]), side, 10.0, 12.0)
+    image, truth = render_board(PATTERN, H)
+    assert _same_corners(ck.find_chessboard(image, PATTERN), truth, PATTERN) < 0.1
+    assert _same_corners(ck.find_chessboard(image, PATTERN, refine="saddle"), truth,
+                         PATTERN) < 0.05
+
+
+@pytest.mark.parametrize("board", [(8, 6), (9, 7)])
+def test_symmetric_boards_start_at_the_top_left(board):
+    """cols + rows even: a half turn maps the board onto itself, and corner 0 is the one of
+    the two candidates nearer the image's top left corner (smaller x + y)."""
+    H = _board_homography(board, np.array([320.0, 240.0]), 40.0, 10.0, 12.0)
+    image, truth = render_board(board, H, k=0.1)
+    found = ck.find_chessboard(image, board)
+    assert _same_corners(found, truth, board) < 0.1
+    assert found[0].sum() < found[-1].sum()
+    u, v = found[1] - found[0], found[board[0]] - found[0]
+    assert u[0] * v[1] - u[1] * v[0] > 0
+    turned = np.ascontiguousarray(np.rot90(image, 2))      # the same rule after a half turn
+    again = ck.find_chessboard(turned, board)
+    assert again[0].sum() < again[-1].sum()
+
+
+@pytest.mark.parametrize("background", [20.0, 110.0, 235.0])
+def test_board_without_a_white_margin(background):
+    H = _board_homography(PATTERN, np.array([320.0, 240.0]), 44.0, 10.0, 12.0)
+    image, truth = render_board(PATTERN, H, k=0.3, background=background, margin=0.0)
+    assert _same_corners(ck.find_chessboard(image, PATTERN), truth, PATTERN) < 0.1
 
 
 def test_distortion_bends_the_rows_by_pixels():
