@@ -649,7 +649,7 @@ def pattern_figure(pattern=(9, 6), square=30.0, *, page="auto", margin=15.0):
     from matplotlib.patches import Rectangle
 
     cols, rows, square, name, w, h = _pattern_layout(pattern, square, page, margin)
-    fig = Figure(figsize=(w / 25.4, h / 25.4))
+    fig = Figure(figsize=(w / 25.4, h / 25.4), layout="none")  # not the course style's constrained
     ax = fig.add_axes((0, 0, 1, 1))
     ax.set_xlim(0, w)
     ax.set_ylim(0, h)
@@ -715,5 +715,9 @@ def chessboard_pattern(path, pattern=(9, 6), square=30.0, *, page="auto", margin
     path = Path(path)
     if path.suffix.lower() != ".pdf":
         raise ValueError(f"path must name a .pdf file; got {str(path)!r}")
-    fig.savefig(path, format="pdf")
+    from matplotlib.transforms import Bbox
+
+    # the whole page, whatever the rcParams say (savefig.bbox "tight" would crop and rescale)
+    fig.savefig(path, format="pdf", bbox_inches=Bbox([[0, 0], list(fig.get_size_inches())]),
+                facecolor="white", transparent=False)
     return path

@@ -608,6 +608,23 @@ def test_pattern_ruler_is_100_mm():
     assert "9 x 6 inner corners (10 x 7 squares)" in texts and "square 20 mm" in texts
 
 
+@pytest.mark.parametrize("rc", [{"figure.constrained_layout.use": True},
+                                {"figure.autolayout": True}, {"savefig.bbox": "tight"}])
+def test_pattern_scale_survives_matplotlib_settings(tmp_path, rc):
+    """A style that lays figures out or crops them (as the course style may) must not move
+    or scale the board."""
+    import matplotlib
+
+    with matplotlib.rc_context(rc):
+        fig, layout = pattern_figure((9, 6), 20.0)
+        pos = fig.axes[0].get_position()
+        path = ck.chessboard_pattern(tmp_path / "board.pdf", (9, 6), 20.0)
+    assert (pos.x0, pos.y0, pos.x1, pos.y1) == (0, 0, 1, 1)
+    assert np.allclose(_media_box_mm(path), (297.0, 210.0), atol=0.01)
+    sides = [np.ptp(q, axis=0) * 25.4 / 72 for q in _pdf_filled_quads(path)]
+    assert np.allclose([s for s in sides if s[0] < 200], 20.0, atol=1e-3)
+
+
 def test_pattern_bad_input(tmp_path):
     with pytest.raises(ValueError, match=r"do not fit on A4 with 15 mm margins; use square <= "
                                          r"22 mm, or a larger page"):
