@@ -11,6 +11,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import ndimage
 
 import calibkit as ck
@@ -235,27 +237,40 @@ def render_board(pattern, H, shape=(480, 640), k=0.0, f=500.0, background=110.0,
     f^2), c the image centre (k > 0: barrel).  Inner corner (i, j) is at board point (i, j);
     the squares span [-1, cols] x [-1, rows], in a white margin of ``margin`` squares.  Returns the
     image (grey levels 0-255, box-filtered over supersample^2 samples per pixel) and the true
-    corners, in board order (row j of cols corners)."""
+    corners, in board order (row j of cols corners).  Keep supersample even: an odd one puts a
+    sample on every edge through a pixel centre, which moves that edge by a fraction of a px."""
     cols, rows = pattern
     h, w = shape
     c = np.array([(w - 1) / 2, (h - 1) / 2])
-    o = (np.arange(supersample) + 0.5) / supersample - 0.5
-    ys, xs = np.mgrid[0:h, 0:w].astype(float)
-    acc = np.zeros(shape)
     Hinv = np.linalg.inv(H)
-    for dy in o:
-        for dx in o:
-            pd = np.stack([xs + dx - c[0], ys + dy - c[1]], -1)
-            pu = pd * (1 + k * (pd**2).sum(-1, keepdims=True) / f**2) + c
-            q = pu @ Hinv[:, :2].T + Hinv[:, 2]
-            u, v = q[..., 0] / q[..., 2], q[..., 1] / q[..., 2]
-            board = (u >= -1) & (u < cols) & (v >= -1) & (v < rows)
-            paper = (u >= -1 - margin) & (u < cols + margin) & (v >= -1 - margin) & \
-                (v < rows + margin)
-            black = (np.floor(u) + np.floor(v)) % 2 == 0
-            acc += np.where(board, np.where(black, 20.0, 235.0), np.where(paper, 235.0,
-                                                                        background))
-    image = acc / supersample**2
+
+    def shade(x, y):
+        pd = np.stack([x - c[0], y - c[1]], -1)
+        pu = pd * (1 + k * (pd**2).sum(-1, keepdims=True) / f**2) + c
+        q = pu @ Hinv[:, :2].T + Hinv[:, 2]
+        u, v = q[..., 0] / q[..., 2], q[..., 1] / q[..., 2]
+        board = (u >= -1) & (u < cols) & (v >= -1) & (v < rows)
+        paper = (u >= -1 - margin) & (u < cols + margin) & (v >= -1 - margin) & \
+            (v < rows + margin)
+        black = (np.floor(u) + np.floor(v)) % 2 == 0
+        return np.where(board, np.where(black, 20.0, 235.0), np.where(paper, 235.0, background))
+
+    ys, xs = np.mgrid[0:h, 0:w].astype(float)
+    image = shade(xs, ys)
+    # supersample only where a pixel's neighbourhood is not of one shade
+    mixed = ndimage.maximum_filter(image, 3) != ndimage.minimum_filter(image, 3)
+    o = (np.arange(supersample) + 0.5) / supersample - 0.5
+    dx, dy = (a.ravel() for a in np.meshgrid(o, o))
+    acc = shade(xs[mixed][:, None] + dx, ys[mixed][:, None] + dy).mean(axis=1)
+    image[mixed] = acc
+    return image, board_corners(pattern, H, shape, k, f)
+
+
+def board_corners(pattern, H, shape=(480, 640), k=0.0, f=500.0):
+    """Where :func:`render_board` shows the inner corners (board order)."""
+    cols, rows = pattern
+    h, w = shape
+    c = np.array([(w - 1) / 2, (h - 1) / 2])
     j, i = np.mgrid[0:rows, 0:cols]
     pu = np.column_stack([i.ravel(), j.ravel(), np.ones(i.size)]) @ H.T
     pu = pu[:, :2] / pu[:, 2:] - c
@@ -263,8 +278,7 @@ def render_board(pattern, H, shape=(480, 640), k=0.0, f=500.0, background=110.0,
     rho = rho_u.copy()
     for _ in range(50):                                   # Newton on rho (1 + k rho^2/f^2)
         rho -= (rho * (1 + k * rho**2 / f**2) - rho_u) / (1 + 3 * k * rho**2 / f**2)
-    truth = c + pu * (rho / np.where(rho_u > 0, rho_u, 1))[:, None]
-    return image, truth
+    return c + pu * (rho / np.where(rho_u > 0, rho_u, 1))[:, None]
 
 
 def _board_homography(pattern, centre, side, tilt_deg=0.0, turn_deg=0.0):
@@ -304,6 +318,52 @@ def test_strong_distortion_and_perspective_against_the_truth(k, tilt, turn):
         rms = _same_corners(found, truth, PATTERN)
         print(f"\nk={k} tilt={tilt} turn={turn} {refine}: {rms:.3f} px from the truth")
         assert rms < 0.1
+
+
+@st.composite
+def board_views(draw):
+    """A 9 x 6 board in a 640 x 480 view: any turn, tilted up to 40°, barrel distortion up to
+    k = 0.5, blur up to 1.5 px and noise up to 6 grey levels.  A view whose board would reach
+    past the image is shrunk (by 0.9 at a time) until the board and a square around it fit."""
+    turn = draw(st.floats(-180, 180))
+    tilt = draw(st.floats(-40, 40))
+    k = draw(st.floats(0, 0.5))
+    side = draw(st.floats(20, 45))
+    centre = np.array([draw(st.floats(280, 360)), draw(st.floats(200, 280))])
+    blur = draw(st.floats(0, 1.5))
+    noise = draw(st.floats(0, 6))
+    seed = draw(st.integers(0, 2**32 - 1))
+    while True:
+        H = _board_homography(PATTERN, centre, side, tilt, turn)
+        truth = board_corners(PATTERN, H, k=k)
+        step = np.hypot(*(truth[1] - truth[0]))
+        lo, hi = truth.min(axis=0) - 1.5 * step, truth.max(axis=0) + 1.5 * step
+        if lo.min() >= 0 and hi[0] <= 639 and hi[1] <= 479:
+            break
+        side *= 0.9
+    return H, k, blur, noise, seed
+
+
+@settings(max_examples=25, deadline=None)
+@given(board_views())
+def test_random_views_give_the_whole_board_in_opencvs_order(view):
+    H, k, blur, noise, seed = view
+    image, truth = render_board(PATTERN, H, k=k)
+    if blur:
+        image = ndimage.gaussian_filter(image, blur)
+    image = image + np.random.default_rng(seed).normal(0, noise, image.shape)
+    found = ck.find_chessboard(image, PATTERN)
+    assert found is not None
+    assert _same_corners(found, truth, PATTERN) < 0.15
+    u, v = found[1] - found[0], found[9] - found[0]
+    assert u[0] * v[1] - u[1] * v[0] > 0
+    # the first square is white: its centre is lighter than the second square's
+    smooth = ndimage.gaussian_filter(image, 1.0)
+    first = 0.25 * (found[0] + found[1] + found[9] + found[10])
+    second = 0.25 * (found[1] + found[2] + found[10] + found[11])
+    level = ndimage.map_coordinates(smooth, [[first[1], second[1]], [first[0], second[0]]],
+                                    order=1)
+    assert level[0] > level[1]
 
 
 @pytest.mark.parametrize("side", [6.0, 9.0, 14.0])
