@@ -26,8 +26,9 @@ board may be blurred or close to the image border, and the background is full of
    column must be a smooth curve (bending below 0.15 of the span of three neighbours, ratios of
    neighbouring intervals in [0.5, 2]), every cell a convex quadrilateral of one winding, and the
    squares' grey levels must alternate like a chessboard's.  Other seeds are tried until a grid
-   passes, then the search again at ``sigma`` 3 px (blurred photos); if none passes, ``None``:
-   never a wrongly ordered or mislinked grid.
+   passes, then the search again at ``sigma`` 3 px (blurred photos), unless the first search saw
+   a consistent board of other counts (the scale was right, the pattern size is not); if none
+   passes, ``None``: never a wrongly ordered or mislinked grid.
 4. **Order and sub-pixel positions.**  The corners are put in OpenCV's order (below) and refined
    at full resolution by the gradient least squares of ``cv2.cornerSubPix``
    (:func:`calibkit.refine_corners` with ``method="gradient"``, ``window=5``: the 11 x 11 window
@@ -302,27 +303,28 @@ class _Grower:
         self.max_extent = max_extent
         self.cos_tol = np.cos(np.radians(25))
 
-    def seed(self, k):
-        """Candidate k, its nearest neighbours along each edge line and the fourth corner."""
+    def seeds(self):
+        """Every seed, (S, 4) candidate indices: a candidate, its nearest neighbour along each
+        of its edge lines, and the candidate at the fourth corner they predict."""
         pts, dirs = self.pts, self.dirs
-        dist, nb = self.tree.query(pts[k], k=min(9, len(pts)))
-        pick = []
-        for d in dirs[k]:
-            v = pts[nb[1:]] - pts[k]
-            along = np.nonzero(np.isfinite(dist[1:]) &
-                               (np.abs(v @ d) >= self.cos_tol * dist[1:]))[0]
-            if len(along) == 0:
-                return None
-            pick.append(nb[1 + along[0]])
-        a, b = pick
-        if a == b:
-            return None
-        d = pts[a] + pts[b] - pts[k]
-        r = 0.3 * min(np.linalg.norm(pts[a] - pts[k]), np.linalg.norm(pts[b] - pts[k]))
-        dd, m = self.tree.query(d)
-        if dd > r or m in (k, a, b):
-            return None
-        return k, a, b, m
+        K = len(pts)
+        dist, nb = self.tree.query(pts, k=min(9, K))
+        dist, nb = dist[:, 1:], nb[:, 1:]
+        v = pts[np.minimum(nb, K - 1)] - pts[:, None]
+        picks = []
+        for e in range(2):
+            along = np.isfinite(dist) & (np.abs(np.einsum("knd,kd->kn", v, dirs[:, e])) >=
+                                         self.cos_tol * dist)
+            first = np.argmax(along, axis=1)
+            picks.append(np.where(along.any(axis=1), nb[np.arange(K), first], -1))
+        a, b = picks
+        k = np.nonzero((a >= 0) & (b >= 0) & (a != b))[0]
+        a, b = a[k], b[k]
+        fourth = pts[a] + pts[b] - pts[k]
+        r = 0.3 * np.minimum(np.hypot(*(pts[a] - pts[k]).T), np.hypot(*(pts[b] - pts[k]).T))
+        dd, m = self.tree.query(fourth)
+        ok = (dd <= r) & (m != k) & (m != a) & (m != b)
+        return np.column_stack([k, a, b, m])[ok]
 
     def grow(self, seed):
         """The grid grown from a seed: an (n, n) canvas of candidate indices."""
@@ -517,9 +519,11 @@ def find_chessboard(image, pattern_size, *, refine="gradient", sigma=None):
     small = (small - small.min()) * (255.0 / scale)
     sigmas = (float(sigma),) if sigma is not None else (1.5, 3.0)
     for s in sigmas:
-        grid = _search(small, s, cols, rows)
+        grid, other_board = _search(small, s, cols, rows)
         if grid is not None:
             break
+        if other_board:                  # the scale was right: the board has other counts
+            return None
     else:
         return None
     coarse = (grid.reshape(-1, 2) + 0.5) * factor - 0.5
@@ -527,33 +531,34 @@ def find_chessboard(image, pattern_size, *, refine="gradient", sigma=None):
 
 
 def _search(img, sigma, cols, rows):
-    """The first grid of exactly (cols, rows) corners that passes every check, or None."""
+    """The first grid of exactly (cols, rows) corners that passes every check, or None; and
+    whether a consistent board of at least half that many corners but other counts was seen."""
     smooth = ndimage.gaussian_filter(img, sigma, mode="nearest")
     pts, dirs = _candidates(img, smooth, sigma)
     if len(pts) < cols * rows:
-        return None
+        return None, False
     grower = _Grower(pts, dirs, max(cols, rows) + 1)
     tried = np.zeros(len(pts), bool)
-    for k in range(len(pts)):
-        if tried[k]:
-            continue
-        seed = grower.seed(k)
-        if seed is None:
+    other_board = False
+    for seed in grower.seeds():
+        if tried[seed[0]]:
             continue
         idx = grower.grow(seed)
         tried[idx[idx >= 0]] = True
-        if np.count_nonzero(idx >= 0) != cols * rows:
-            continue                     # a part of a board, clutter, or a larger board
+        count = np.count_nonzero(idx >= 0)
+        if 2 * count < cols * rows:
+            continue                     # a part of a board, or clutter
         g = _as_array(idx, pts)
-        if g is None or sorted(g.shape[:2]) != sorted((rows, cols)):
-            continue
-        if not _smooth_and_convex(g):
+        if g is None or not _smooth_and_convex(g):
             continue
         colours = _cell_colours(smooth, g)
         if colours is None:
             continue
-        return _opencv_order(g, colours, cols, rows)
-    return None
+        if sorted(g.shape[:2]) != sorted((rows, cols)):
+            other_board |= 2 * count >= cols * rows
+            continue
+        return _opencv_order(g, colours, cols, rows), other_board
+    return None, other_board
 
 
 #: Sub-pixel iterations stop when no corner moves more than this, px (cv2.cornerSubPix's EPS).
