@@ -111,6 +111,10 @@ _LUMA = np.array([0.299, 0.587, 0.114])
 def read_image(path):
     """Read a photograph with Pillow as a float grey-level array (0-255).
 
+    Colour is converted by BT.601 luma (as Pillow's "L" and OpenCV's ``IMREAD_GRAYSCALE``).  An
+    EXIF orientation tag is *not* applied: calibration needs the sensor's own pixel grid, and a
+    photo turned by the viewer would have other intrinsics.
+
     Parameters
     ----------
     path : str or path-like
@@ -475,7 +479,9 @@ def find_chessboard(image, pattern_size, *, refine="gradient", sigma=None):
         of ``cv2.cornerSubPix`` with its ``winSize=(5, 5)`` (agrees with OpenCV within a few
         hundredths of a pixel); ``"saddle"`` the point-symmetric fit of notebook 09, which
         calibrates with a lower RMS on OpenCV's samples (module notes).  The window shrinks to
-        a third of the local square side on boards imaged smaller than 15 px a square.
+        a third of the square side on boards imaged smaller than 15 px a square, to what fits
+        at the image border, and grows where the gradient method finds no fixed point in it
+        (a blurred photo).
     sigma : float, optional
         Scale of the corner detector, px.  By default 1.5 and then 3 (for blurred photos and
         large squares) on images up to 1280 px wide; larger photos are first reduced by an

@@ -544,6 +544,18 @@ def test_unreadable_and_missing_files(tmp_path):
         ck.find_chessboard(tmp_path / "nothing.png", PATTERN)
 
 
+def test_read_image_colour_and_16_bit_files(tmp_path):
+    from PIL import Image
+
+    rng = np.random.default_rng(1)
+    rgb = rng.integers(0, 256, (20, 30, 3), dtype=np.uint8)
+    Image.fromarray(rgb).save(tmp_path / "c.png")
+    assert np.allclose(read_image(tmp_path / "c.png"), to_grey(rgb), atol=0.5)
+    deep = rng.integers(0, 65536, (20, 30), dtype=np.uint16)
+    Image.fromarray(deep).save(tmp_path / "d.png")
+    assert np.array_equal(read_image(tmp_path / "d.png"), deep.astype(float))
+
+
 def test_to_grey_uses_bt601_luma():
     rgb = np.zeros((16, 16, 3))
     rgb[..., 0], rgb[..., 1], rgb[..., 2] = 100, 50, 10
