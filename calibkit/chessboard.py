@@ -1,0 +1,734 @@
+r"""A printed chessboard in real photographs: find its inner corners, and print one at exact scale.
+
+:func:`find_chessboard` takes notebook 09's saddle-point detector (:mod:`calibkit.features`) from
+rendered images to photographs, where the light is uneven, the lens bends straight lines, the
+board may be blurred or close to the image border, and the background is full of other corners:
+
+1. **Candidates.**  Peaks of the saddle response (:func:`calibkit.detect_corners`, at scale
+   ``sigma`` 1.5 px, keeping responses down to 2 % of the strongest, so corners of a seventh of
+   the best contrast, in shadow, stay), refined by the saddle fit (:func:`calibkit.refine_corners`);
+   what is no saddle (most L and T corners of the background and of the board's outer edge)
+   drops out.  Each candidate also gets its two edge directions: the lines through it where the
+   smoothed image keeps the corner's grey level, the null directions of its Hessian (for an X
+   corner of lines with normals ``n1, n2`` the smoothed image is about
+   :math:`k (n_1 \cdot d)(n_2 \cdot d)` near it).
+2. **Growing a grid.**  From a seed (a candidate, its nearest neighbours along each of its edge
+   lines, and the fourth corner they predict) the grid grows ring by ring: a homography fitted
+   (normalised DLT) to the corners already found within two cells, among them a whole 2 x 2
+   block, predicts where each next corner should be.  The nearest candidate is taken only when
+   it lies within 0.3 of the local spacing, clearly nearer than any other (the second nearest at
+   least twice as far, plus a tenth of the spacing), claimed by no other cell, and when one of
+   its edge lines points at each of its neighbours in the grid (within 25°).  Homographies follow
+   perspective exactly, and over two cells they follow lens distortion closely enough.
+3. **Checks.**  The grid must be complete and exactly ``pattern_size`` (either way round): a
+   larger grid is a board with more corners than asked for, a smaller one a board cut by the
+   image border or covered in part; both are passed over, never cut to size.  Then every row and
+   column must be a smooth curve (bending below 0.15 of the span of three neighbours, ratios of
+   neighbouring intervals in [0.5, 2]), every cell a convex quadrilateral of one winding, and the
+   squares' grey levels must alternate like a chessboard's.  Other seeds are tried until a grid
+   passes, then the search again at ``sigma`` 3 px (blurred photos), unless the first search saw
+   a consistent board of other counts (the scale was right, the pattern size is not); if none
+   passes, ``None``: never a wrongly ordered or mislinked grid.
+4. **Order and sub-pixel positions.**  The corners are put in OpenCV's order (below) and refined
+   at full resolution by the gradient least squares of ``cv2.cornerSubPix``
+   (:func:`calibkit.refine_corners` with ``method="gradient"``, ``window=5``: the 11 x 11 window
+   ``winSize=(5, 5)`` of OpenCV's own calibration test), or, with ``refine="saddle"``, by the
+   saddle fit.  On a blurred photo the gradient method can find no fixed point in that window;
+   then the whole board is refined again with a larger one (7, 9, 13, 17, 25 px half-width, at
+   most a third of a square).  A corner closer than the window to the image border gets a
+   window that fits.  Photos larger than 1280 px are searched reduced by an integer factor.
+
+Conventions
+-----------
+``pattern_size = (cols, rows)`` counts **inner corners**, as OpenCV's ``patternSize``: a board of
+10 x 7 squares is ``(9, 6)``.  The result has ``cols * rows`` rows ``(x, y)`` (pixel centres at
+integer coordinates, x right, y down, as OpenCV and :mod:`calibkit.features`) in the order of
+``cv2.findChessboardCornersSB``: ``rows`` rows of ``cols`` corners each, so corner ``(i, j)``
+(``i`` along a row, ``j`` the row) is ``corners[j * cols + i]`` and its board coordinates are
+``(i * square, j * square, 0)`` (:func:`board_points`).  Corner 0 is the one whose square
+``(0, 0)``-``(1, 1)`` is **white** (lighter), and the rows turn clockwise on the screen into the
+columns: the cross product of ``corners[1] - corners[0]`` and ``corners[cols] - corners[0]`` is
+positive in image coordinates (y down).  On OpenCV's 26 sample photographs, turned by quarter
+turns and mirrored too, this is exactly ``findChessboardCornersSB``'s order; the classic
+``cv2.findChessboardCorners`` returns the same corners in the reverse order there (``[::-1]``: a
+half turn of the board frame in its own plane, which calibrates the same camera).  For a board
+with ``cols + rows`` odd (one count even, the other odd) these two rules fix the order uniquely;
+a board with ``cols + rows`` even looks the same after a half turn, and there corner 0 is the
+one of the two candidates nearer the image's top left corner (smaller ``x + y``): repeatable,
+but tied to the image, not to the board.  OpenCV advises boards of the first kind for that
+reason.
+
+Accuracy (``tests/test_chessboard.py`` measures it).  On OpenCV's 26 sample photographs the
+default corners agree with ``findChessboardCornersSB`` + ``cornerSubPix(winSize=(5, 5))`` within
+0.03-0.05 px RMS per view (0.15 px at most for a single corner), and ``cv2.calibrateCamera`` on
+them gives the same camera with an RMS no larger (0.1915 px against 0.1954 px for the left
+camera, 0.2047 against 0.2070 for the right).  The saddle fit (``refine="saddle"``) lands
+0.1-0.2 px from cornerSubPix, and its calibration RMS is lower (0.164 and 0.162 px): the point
+symmetry of an X corner locates it better than edge gradients do.  On rendered boards with known
+corners (perspective, barrel distortion moving corners by 20 px and more) the gradient method is
+within 0.03-0.09 px RMS of the truth and the saddle fit within 0.01-0.03 px.
+
+What defeats it: a hard shadow edge running through corners (those corners are no saddles;
+a soft one, as cast by a hand or a lamp, is fine), squares smaller than about 6 px, and two
+boards of the asked size in one photo (the first that passes is returned).  These give ``None``
+or the other board, never a mislinked grid.  A white margin around the squares helps OpenCV's
+detectors; this one also finds boards printed to the edge of the paper.
+
+:func:`chessboard_pattern` writes such a board as a PDF to print at 100 %, with a 100 mm ruler
+to check the print.
+
+References
+----------
+.. [1] OpenCV, ``findChessboardCornersSB``, ``cornerSubPix`` (Camera Calibration and 3D
+       Reconstruction; Feature Detection), https://docs.opencv.org/.
+.. [2] L. Lucchese and S. K. Mitra, "Using saddle points for subpixel feature detection in camera
+       calibration targets", Asia-Pacific Conference on Circuits and Systems, 2002.
+.. [3] A. Geiger, F. Moosmann, Ö. Car and B. Schuster, "Automatic camera and range sensor
+       calibration using a single shot", ICRA 2012 (growing a chessboard from a seed).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+from scipy import ndimage
+from scipy.spatial import cKDTree
+
+from .features import detect_corners, refine_corners
+
+__all__ = ["PAGES", "board_points", "chessboard_pattern", "find_chessboard", "pattern_figure",
+           "read_image", "to_grey"]
+
+#: Luma weights of ITU-R BT.601, as ``cv2.cvtColor(..., COLOR_RGB2GRAY)`` and Pillow's "L".
+_LUMA = np.array([0.299, 0.587, 0.114])
+
+
+# ------------------------------------------------------------------------------------ input
+
+
+def read_image(path):
+    """Read a photograph with Pillow as a float grey-level array (0-255).
+
+    Colour is converted by BT.601 luma (as Pillow's "L" and OpenCV's ``IMREAD_GRAYSCALE``).  An
+    EXIF orientation tag is *not* applied: calibration needs the sensor's own pixel grid, and a
+    photo turned by the viewer would have other intrinsics.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    (h, w) ndarray of float
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` does not exist.
+    ValueError
+        If Pillow cannot read it as an image (the message names the file).
+    """
+    from PIL import Image, UnidentifiedImageError
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"image file not found: {path}")
+    try:
+        with Image.open(path) as im:
+            im.load()
+            return to_grey(np.asarray(im.convert("RGB") if im.mode not in ("L", "I;16", "I", "F")
+                                      else im))
+    except (UnidentifiedImageError, OSError) as exc:
+        raise ValueError(f"cannot read {path} as an image ({exc}); give a JPEG, PNG or another "
+                         f"format Pillow reads") from exc
+
+
+def to_grey(image, name="image"):
+    """An image as a 2D float array: grey levels as they are, RGB(A) by BT.601 luma.
+
+    Raises
+    ------
+    ValueError
+        For anything but a 2D array or an (h, w, 3) / (h, w, 4) colour array of real numbers,
+        for non-finite values and for images smaller than 16 x 16 pixels.
+    """
+    arr = np.asarray(image)
+    if arr.dtype == bool or not (np.issubdtype(arr.dtype, np.integer)
+                                 or np.issubdtype(arr.dtype, np.floating)):
+        raise ValueError(f"{name} must hold integer or floating-point grey levels (e.g. uint8 or "
+                         f"float); got dtype {arr.dtype}")
+    if arr.ndim == 3 and arr.shape[2] in (3, 4):
+        arr = arr[..., :3].astype(float) @ _LUMA
+    elif arr.ndim == 3 and arr.shape[2] == 1:
+        arr = arr[..., 0]
+    elif arr.ndim != 2:
+        raise ValueError(f"{name} must be a grey-level (h, w) array or an RGB (h, w, 3) array; "
+                         f"got shape {arr.shape}")
+    arr = np.asarray(arr, dtype=float)
+    if min(arr.shape) < 16:
+        raise ValueError(f"{name} must be at least 16 x 16 pixels; got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} contains non-finite values (NaN or inf); replace them first")
+    return arr
+
+
+def _pattern_size(pattern_size):
+    try:
+        cols, rows = pattern_size
+    except (TypeError, ValueError):
+        raise ValueError(f"pattern_size must be two integers (cols, rows) of inner corners, as "
+                         f"OpenCV's patternSize, e.g. (9, 6) for a board of 10 x 7 squares; got "
+                         f"{pattern_size!r}") from None
+    ok = all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in (cols, rows))
+    if not ok or cols < 2 or rows < 2:
+        raise ValueError(f"pattern_size must be two integers >= 2 (cols, rows) counting inner "
+                         f"corners, as OpenCV's patternSize, e.g. (9, 6) for a board of 10 x 7 "
+                         f"squares; got {pattern_size!r}")
+    return int(cols), int(rows)
+
+
+def board_points(pattern_size, square=1.0):
+    """The board's corners in its own frame, in :func:`find_chessboard`'s order.
+
+    Corner ``j * cols + i`` is at ``(i * square, j * square, 0)``.
+
+    Returns
+    -------
+    (cols * rows, 3) ndarray
+    """
+    cols, rows = _pattern_size(pattern_size)
+    square = float(square)
+    if not np.isfinite(square) or square <= 0:
+        raise ValueError(f"square must be a positive side length (e.g. mm); got {square!r}")
+    j, i = np.mgrid[0:rows, 0:cols]
+    return np.column_stack([i.ravel() * square, j.ravel() * square, np.zeros(cols * rows)])
+
+
+# ------------------------------------------------------------------------------- candidates
+
+
+def _edge_directions(hxx, hxy, hyy):
+    """Unit vectors (K, 2, 2) of the two null directions of each saddle Hessian."""
+    tr, det = hxx + hyy, hxx * hyy - hxy * hxy
+    disc = np.sqrt(np.maximum(tr * tr / 4 - det, 0))
+    l1, l2 = tr / 2 + disc, tr / 2 - disc                   # l1 > 0 > l2 at a saddle
+    theta = 0.5 * np.arctan2(2 * hxy, hxx - hyy)            # direction of e1 (eigenvalue l1)
+    e1 = np.column_stack([np.cos(theta), np.sin(theta)])
+    e2 = np.column_stack([-np.sin(theta), np.cos(theta)])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.sqrt(np.clip(-l1 / np.where(l2 < 0, l2, -np.inf), 0, None))
+    c, s = 1 / np.sqrt(1 + t * t), t / np.sqrt(1 + t * t)
+    d1 = c[:, None] * e1 + s[:, None] * e2
+    d2 = c[:, None] * e1 - s[:, None] * e2
+    return np.stack([d1, d2], axis=1)
+
+
+#: Saddle responses kept, as a fraction of the strongest (a corner of a third of the strongest
+#: contrast has a ninth of its response), and at most this many candidates, strongest first.
+_THRESHOLD, _MAX_CANDIDATES = 0.02, 800
+
+
+def _candidates(img, smooth, sigma):
+    """Saddle points of the image: positions (K, 2) and edge directions (K, 2, 2).
+
+    ``smooth`` is the image smoothed at ``sigma``; its Hessian at each candidate is taken by
+    central differences of bilinear samples.
+    """
+    found = detect_corners(img, sigma=sigma, threshold=_THRESHOLD,
+                           min_distance=max(2, round(2 * sigma)), max_corners=_MAX_CANDIDATES)
+    pts = refine_corners(img, found, window=max(2, round(1.5 * sigma)), sigma=max(1.0, sigma / 2),
+                         tol=0.01)
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    if len(pts):                                            # two peaks, one saddle: keep one
+        keep = np.ones(len(pts), bool)
+        for a, b in cKDTree(pts).query_pairs(1.0):
+            keep[max(a, b)] = False
+        pts = pts[keep]
+    h = 1.0
+    offsets = np.array([[0, 0], [h, 0], [-h, 0], [0, h], [0, -h], [h, h], [-h, -h], [h, -h],
+                        [-h, h]])
+    where = pts[:, None, :] + offsets[None]
+    s = ndimage.map_coordinates(smooth, [where[..., 1].ravel(), where[..., 0].ravel()], order=1,
+                                mode="nearest").reshape(where.shape[:2])
+    hxx = s[:, 1] - 2 * s[:, 0] + s[:, 2]
+    hyy = s[:, 3] - 2 * s[:, 0] + s[:, 4]
+    hxy = (s[:, 5] + s[:, 6] - s[:, 7] - s[:, 8]) / 4
+    return pts, _edge_directions(hxx, hxy, hyy)
+
+
+# -------------------------------------------------------------------------------- the grid
+
+#: Cell offsets (di, dj) of the 5 x 5 window whose corners predict the window's centre.
+_WIN = np.array([(di, dj) for dj in range(-2, 3) for di in range(-2, 3)], float)
+_STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1))
+
+
+def _predict(points, mask):
+    """Where the centre cell of each 5 x 5 window lies: local homographies, batched.
+
+    ``points`` (F, 25, 2) are the corners of the window's cells (``_WIN`` order), ``mask`` (F, 25)
+    which are there.  A homography from the cells' offsets to their image points is fitted to
+    each window by the normalised DLT (rows of absent cells are zero, which leaves the null space
+    unchanged).  Returns the predicted centres (F, 2) and the local spacing (F,): the shortest
+    distance from the centre to its four predicted neighbours.
+    """
+    w = mask.astype(float)
+    n = np.maximum(w.sum(1), 1)
+    points = np.where(mask[..., None], points, 0.0)
+    c = points.sum(1) / n[:, None]
+    d = np.where(mask[..., None], points - c[:, None], 0.0)
+    scale = np.sqrt(2) / np.maximum(np.sqrt((d**2).sum(-1)).sum(1) / n, 1e-12)
+    d = d * scale[:, None, None]
+    u, v = _WIN[:, 0] / 2, _WIN[:, 1] / 2                       # cell offsets, in [-1, 1]
+    F = len(points)
+    A = np.zeros((F, 25, 2, 9))
+    A[:, :, 0, 0], A[:, :, 0, 1], A[:, :, 0, 2] = u, v, 1
+    A[:, :, 0, 6], A[:, :, 0, 7], A[:, :, 0, 8] = -d[..., 0] * u, -d[..., 0] * v, -d[..., 0]
+    A[:, :, 1, 3], A[:, :, 1, 4], A[:, :, 1, 5] = u, v, 1
+    A[:, :, 1, 6], A[:, :, 1, 7], A[:, :, 1, 8] = -d[..., 1] * u, -d[..., 1] * v, -d[..., 1]
+    A = (A * w[:, :, None, None]).reshape(F, 50, 9)
+    H = np.linalg.eigh(np.einsum("fki,fkj->fij", A, A))[1][..., 0].reshape(F, 3, 3)
+    q = np.array([[0, 0, 1]] + [[di / 2, dj / 2, 1] for di, dj in _STEPS], float)   # (5, 3)
+    img = np.einsum("fij,kj->fki", H, q)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        img = img[..., :2] / img[..., 2:]
+    img = img / scale[:, None, None] + c[:, None]
+    step = np.hypot(*(img[:, 1:] - img[:, :1]).transpose(2, 0, 1)).min(axis=1)
+    return img[:, 0], step
+
+
+class _Grower:
+    """Grows one grid of candidates from a seed on a canvas of cells (index -1: empty)."""
+
+    def __init__(self, pts, dirs, max_extent):
+        self.pts, self.dirs, self.tree = pts, dirs, cKDTree(pts)
+        self.max_extent = max_extent
+        self.cos_tol = np.cos(np.radians(25))
+
+    def seeds(self):
+        """Every seed, (S, 4) candidate indices: a candidate, its nearest neighbour along each
+        of its edge lines, and the candidate at the fourth corner they predict."""
+        pts, dirs = self.pts, self.dirs
+        K = len(pts)
+        dist, nb = self.tree.query(pts, k=min(9, K))
+        dist, nb = dist[:, 1:], nb[:, 1:]
+        v = pts[np.minimum(nb, K - 1)] - pts[:, None]
+        picks = []
+        for e in range(2):
+            along = np.isfinite(dist) & (np.abs(np.einsum("knd,kd->kn", v, dirs[:, e])) >=
+                                         self.cos_tol * dist)
+            first = np.argmax(along, axis=1)
+            picks.append(np.where(along.any(axis=1), nb[np.arange(K), first], -1))
+        a, b = picks
+        k = np.nonzero((a >= 0) & (b >= 0) & (a != b))[0]
+        a, b = a[k], b[k]
+        fourth = pts[a] + pts[b] - pts[k]
+        r = 0.3 * np.minimum(np.hypot(*(pts[a] - pts[k]).T), np.hypot(*(pts[b] - pts[k]).T))
+        dd, m = self.tree.query(fourth)
+        ok = (dd <= r) & (m != k) & (m != a) & (m != b)
+        return np.column_stack([k, a, b, m])[ok]
+
+    def grow(self, seed):
+        """The grid grown from a seed: an (n, n) canvas of candidate indices."""
+        size = 2 * self.max_extent + 7
+        idx = np.full((size, size), -1)            # idx[j, i]
+        o = size // 2
+        idx[o, o], idx[o, o + 1], idx[o + 1, o], idx[o + 1, o + 1] = seed
+        used = np.zeros(len(self.pts), bool)
+        used[list(seed)] = True
+        pts_pad = np.vstack([self.pts, [np.nan, np.nan]])          # index -1: no point
+        while True:
+            filled = idx >= 0
+            frontier = np.zeros_like(filled)
+            frontier[1:] |= filled[:-1]
+            frontier[:-1] |= filled[1:]
+            frontier[:, 1:] |= filled[:, :-1]
+            frontier[:, :-1] |= filled[:, 1:]
+            frontier &= ~filled
+            jj, ii = np.nonzero(frontier)
+            inside = (jj >= 2) & (jj < size - 2) & (ii >= 2) & (ii < size - 2)
+            jj, ii = jj[inside], ii[inside]
+            win = idx[jj[:, None] + _WIN[None, :, 1].astype(int),
+                      ii[:, None] + _WIN[None, :, 0].astype(int)]          # (F, 25)
+            # a complete 2 x 2 block of cells in the window: a well-posed homography
+            f = (win >= 0).reshape(-1, 5, 5)
+            block = (f[:, :-1, :-1] & f[:, 1:, :-1] & f[:, :-1, 1:] & f[:, 1:, 1:]).any((1, 2))
+            jj, ii, win = jj[block], ii[block], win[block]
+            if len(jj) == 0:
+                break
+            pred, step = _predict(pts_pad[win], win >= 0)
+            ok = np.all(np.isfinite(pred), axis=1) & (step > 0)
+            dd, m = self.tree.query(np.where(ok[:, None], pred, 0.0), k=2)
+            # the nearest candidate, when it is clearly the nearest and nobody else's
+            ok &= (dd[:, 0] <= 0.3 * step) & (dd[:, 1] >= 2 * dd[:, 0] + 0.1 * step)
+            m = m[:, 0]
+            ok &= ~used[m]
+            counts = np.bincount(m[ok], minlength=len(self.pts))
+            ok &= counts[m] == 1
+            # an edge line of the candidate points at each neighbour already in the grid
+            for di, dj in _STEPS:
+                nb = idx[jj + dj, ii + di]
+                v = pts_pad[nb] - self.pts[m]
+                length = np.hypot(v[:, 0], v[:, 1])
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    cos = np.abs(np.einsum("fkd,fd->fk", self.dirs[m], v)).max(1) / length
+                ok &= (nb < 0) | (cos >= self.cos_tol)
+            if not ok.any():
+                break
+            idx[jj[ok], ii[ok]] = m[ok]
+            used[m[ok]] = True
+            rows, cols = np.nonzero(idx >= 0)
+            if max(np.ptp(rows), np.ptp(cols)) + 1 > self.max_extent:
+                break                                # larger than the board asked for
+        return idx
+
+
+def _as_array(idx, pts):
+    """The grid on a canvas as an (nj, ni, 2) array of points, or None if it has holes."""
+    rows, cols = np.nonzero(idx >= 0)
+    sub = idx[rows.min():rows.max() + 1, cols.min():cols.max() + 1]
+    if np.any(sub < 0):
+        return None
+    return pts[sub]
+
+
+def _smooth_and_convex(g):
+    """Rows and columns smooth curves, every cell convex with one winding."""
+    for lines in (g, g.transpose(1, 0, 2)):
+        if lines.shape[1] < 3:
+            continue
+        a, b, c = lines[:, :-2], lines[:, 1:-1], lines[:, 2:]
+        span = c - a
+        length = np.linalg.norm(span, axis=-1)
+        second = a - 2 * b + c
+        normal = np.stack([-span[..., 1], span[..., 0]], -1) / length[..., None]
+        if np.any(np.abs((second * normal).sum(-1)) > 0.15 * length):
+            return False
+        ratio = np.linalg.norm(c - b, axis=-1) / np.linalg.norm(b - a, axis=-1)
+        if np.any(ratio < 0.5) or np.any(ratio > 2):
+            return False
+    p00, p10, p01, p11 = g[:-1, :-1], g[:-1, 1:], g[1:, :-1], g[1:, 1:]
+
+    def cross(u, v):
+        return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+    turns = np.stack([cross(p10 - p00, p11 - p10), cross(p11 - p10, p01 - p11),
+                      cross(p01 - p11, p00 - p01), cross(p00 - p01, p10 - p00)])
+    return bool(np.all(turns > 0) or np.all(turns < 0))
+
+
+def _cell_colours(smooth, g):
+    """+1 (light) / -1 (dark) per cell (nj-1, ni-1) if they alternate as a chessboard, else None."""
+    centre = 0.25 * (g[:-1, :-1] + g[:-1, 1:] + g[1:, :-1] + g[1:, 1:])
+    level = ndimage.map_coordinates(smooth, [centre[..., 1].ravel(), centre[..., 0].ravel()],
+                                    order=1, mode="nearest").reshape(centre.shape[:2])
+    parity = (-1.0) ** np.add.outer(np.arange(level.shape[0]), np.arange(level.shape[1]))
+    # cell (0, 0) light (s = +1) or dark (s = -1): each step to a neighbouring cell changes the
+    # grey level by the sign -s * parity of the cell it starts from
+    steps = np.concatenate([(np.sign(np.diff(level, axis=1)) * -parity[:, :-1]).ravel(),
+                            (np.sign(np.diff(level, axis=0)) * -parity[:-1]).ravel()])
+    if len(steps) == 0:          # a single cell: lighter or darker than its corners
+        corner = ndimage.map_coordinates(smooth, [g[..., 1].ravel(), g[..., 0].ravel()], order=1,
+                                         mode="nearest")
+        steps = np.sign(level.ravel() - corner.mean())
+    if not (np.all(steps == 1) or np.all(steps == -1)):
+        return None
+    return steps[0] * parity
+
+
+def _opencv_order(g, colours, cols, rows):
+    """The complete grid g (nj, ni, 2) as (rows, cols, 2) in findChessboardCornersSB's order."""
+    options = []
+    for transpose in (False, True):
+        a, c = (g.transpose(1, 0, 2), colours.T) if transpose else (g, colours)
+        if a.shape[:2] != (rows, cols):
+            continue
+        for fj in (False, True):
+            for fi in (False, True):
+                b, cc = a, c
+                if fj:
+                    b, cc = b[::-1], cc[::-1]
+                if fi:
+                    b, cc = b[:, ::-1], cc[:, ::-1]
+                u, v = b[0, 1] - b[0, 0], b[1, 0] - b[0, 0]
+                if u[0] * v[1] - u[1] * v[0] > 0:
+                    options.append((cc[0, 0] < 0, float(b[0, 0].sum()), b))
+    if not options:
+        return None
+    options.sort(key=lambda o: (o[0], o[1]))
+    return options[0][2]
+
+
+# --------------------------------------------------------------------------------- finding
+
+
+def find_chessboard(image, pattern_size, *, refine="gradient", sigma=None):
+    r"""The inner corners of a chessboard in a photograph, in OpenCV's order, or None.
+
+    Parameters
+    ----------
+    image : (h, w) or (h, w, 3) array_like, str or path-like
+        Grey levels (uint8, float, any range) or RGB(A), converted by BT.601 luma; a file name is
+        read with Pillow (:func:`read_image`).
+    pattern_size : (int, int)
+        ``(cols, rows)`` **inner corners**, as OpenCV's ``patternSize``: ``(9, 6)`` for a board
+        of 10 x 7 squares.  Both at least 2.
+    refine : {"gradient", "saddle"}
+        Sub-pixel method (:func:`calibkit.refine_corners`): ``"gradient"`` is the least squares
+        of ``cv2.cornerSubPix`` with its ``winSize=(5, 5)`` (agrees with OpenCV within a few
+        hundredths of a pixel); ``"saddle"`` the point-symmetric fit of notebook 09, which
+        calibrates with a lower RMS on OpenCV's samples (module notes).  The window shrinks to
+        a third of the square side on boards imaged smaller than 15 px a square, to what fits
+        at the image border, and grows where the gradient method finds no fixed point in it
+        (a blurred photo).
+    sigma : float, optional
+        Scale of the corner detector, px.  By default 1.5 and then 3 (for blurred photos and
+        large squares) on images up to 1280 px wide; larger photos are first reduced by an
+        integer factor for the search (never for the sub-pixel step).
+
+    Returns
+    -------
+    (cols * rows, 2) ndarray or None
+        Corner ``j * cols + i`` is inner corner ``i`` of row ``j`` (see the module notes for
+        which corner is first); its board point is ``board_points(pattern_size, square)[j *
+        cols + i]``.  None when no complete, consistent grid of exactly that size is in the
+        image: the board is not there, is cut by the border or covered in part, or has another
+        number of corners.
+
+    Raises
+    ------
+    ValueError
+        Bad ``image`` (shape, dtype, non-finite values), ``pattern_size`` or ``refine``.
+    """
+    if isinstance(image, (str, os.PathLike)):
+        img = read_image(image)
+    else:
+        img = to_grey(image)
+    cols, rows = _pattern_size(pattern_size)
+    if refine not in ("gradient", "saddle"):
+        raise ValueError(f"refine must be 'gradient' (as cv2.cornerSubPix) or 'saddle' (the "
+                         f"saddle fit of notebook 09); got {refine!r}")
+    if sigma is not None:
+        s = float(sigma)
+        if not np.isfinite(s) or s <= 0:
+            raise ValueError(f"sigma must be a positive scale in px, or None; got {sigma!r}")
+    factor = max(1, int(np.ceil(max(img.shape) / 1280)))
+    small = img
+    if factor > 1:
+        h, w = (np.array(img.shape) // factor) * factor
+        small = img[:h, :w].reshape(h // factor, factor, w // factor, factor).mean((1, 3))
+    # a contrast-free image (blank, or noise-free flat) has no board
+    if np.ptp(small) <= 1e-9 * max(1.0, np.abs(small).max()):
+        return None
+    scale = np.ptp(small)
+    small = (small - small.min()) * (255.0 / scale)
+    sigmas = (float(sigma),) if sigma is not None else (1.5, 3.0)
+    for s in sigmas:
+        grid, other_board = _search(small, s, cols, rows)
+        if grid is not None:
+            break
+        if other_board:                  # the scale was right: the board has other counts
+            return None
+    else:
+        return None
+    coarse = (grid.reshape(-1, 2) + 0.5) * factor - 0.5
+    return _subpixel(img, coarse, grid, factor, refine)
+
+
+def _search(img, sigma, cols, rows):
+    """The first grid of exactly (cols, rows) corners that passes every check, or None; and
+    whether a consistent board of at least half that many corners but other counts was seen."""
+    smooth = ndimage.gaussian_filter(img, sigma, mode="nearest")
+    pts, dirs = _candidates(img, smooth, sigma)
+    if len(pts) < cols * rows:
+        return None, False
+    grower = _Grower(pts, dirs, max(cols, rows) + 1)
+    tried = np.zeros(len(pts), bool)
+    other_board = False
+    for seed in grower.seeds():
+        if tried[seed[0]]:
+            continue
+        idx = grower.grow(seed)
+        tried[idx[idx >= 0]] = True
+        count = np.count_nonzero(idx >= 0)
+        if 2 * count < cols * rows:
+            continue                     # a part of a board, or clutter
+        g = _as_array(idx, pts)
+        if g is None or not _smooth_and_convex(g):
+            continue
+        colours = _cell_colours(smooth, g)
+        if colours is None:
+            continue
+        if sorted(g.shape[:2]) != sorted((rows, cols)):
+            other_board |= 2 * count >= cols * rows
+            continue
+        return _opencv_order(g, colours, cols, rows), other_board
+    return None, other_board
+
+
+#: Sub-pixel iterations stop when no corner moves more than this, px (cv2.cornerSubPix's EPS).
+_TOL = 1e-3
+
+
+def _subpixel(img, coarse, grid, factor, refine):
+    """Refine the (n, 2) corners at full resolution; None if any fails or jumps."""
+    g = grid * factor
+    step = min(np.linalg.norm(np.diff(g, axis=0), axis=-1).min(),
+               np.linalg.norm(np.diff(g, axis=1), axis=-1).min())
+    window = int(max(2, min(5, step // 3)))
+    # a blurred photo (or a large one, whose blur spans more pixels) can leave the gradient
+    # method without a fixed point in the 11 x 11 window: then the whole board again with a
+    # larger one, while the squares allow it
+    windows = [window] + [v for v in (7, 9, 13, 17, 25) if window < v <= step // 3]
+    h, w = img.shape
+    # only the board's part of the image (the filters' reach beyond it is a few px)
+    pad = windows[-1] + 12
+    x0, y0 = (max(0, int(np.floor(v)) - pad) for v in coarse.min(axis=0))
+    x1, y1 = (int(np.ceil(v)) + pad + 1 for v in coarse.max(axis=0))
+    part, start = img[y0:min(y1, h), x0:min(x1, w)], coarse - (x0, y0)
+    # near the image border the window shrinks so that it stays inside the image
+    room = np.floor(np.minimum.reduce([coarse[:, 0], coarse[:, 1], w - 1 - coarse[:, 0],
+                                       h - 1 - coarse[:, 1]])).astype(int) - 2
+    for largest in windows:
+        out = np.full_like(coarse, np.nan)
+        own = np.clip(room, 2, largest)
+        for win in np.unique(own):
+            todo = own == win
+            out[todo] = refine_corners(part, start[todo], window=int(win), sigma=1.0,
+                                       method=refine, tol=_TOL)
+        if np.all(np.isfinite(out)):
+            break
+    else:
+        return None
+    out += (x0, y0)
+    if np.any(np.hypot(*(out - coarse).T) > max(2.0, 0.5 * factor)):
+        return None
+    return out
+
+
+# ----------------------------------------------------------------------------- the pattern
+
+
+#: Page sizes (width, height) in mm, portrait.
+PAGES = {"A4": (210.0, 297.0), "Letter": (215.9, 279.4), "A3": (297.0, 420.0)}
+
+#: Height of the ruler and the caption under the board, mm.
+_FOOTER = 26.0
+
+
+def _pattern_layout(pattern, square, page, margin):
+    cols, rows = _pattern_size(pattern)
+    square = float(square)
+    if not np.isfinite(square) or square <= 0:
+        raise ValueError(f"square must be a positive side length in mm; got {square!r}")
+    margin = float(margin)
+    if not np.isfinite(margin) or margin < 0:
+        raise ValueError(f"margin must be a non-negative length in mm; got {margin!r}")
+    names = ("A4", "A3") if page == "auto" else (page,)
+    if any(n not in PAGES for n in names):
+        raise ValueError(f"page must be 'auto', {', '.join(map(repr, PAGES))}; got {page!r}")
+    bw, bh = (cols + 1) * square, (rows + 1) * square        # the squares, mm
+    for name in names:
+        for w, h in (PAGES[name], PAGES[name][::-1]):
+            if bw <= w - 2 * margin and bh + _FOOTER <= h - 2 * margin and 100 <= w - 2 * margin:
+                return cols, rows, square, name, w, h
+    w, h = PAGES[names[-1]]
+    fit = max(min((a - 2 * margin) / (cols + 1), (b - 2 * margin - _FOOTER) / (rows + 1))
+              for a, b in ((w, h), (h, w)))
+    raise ValueError(f"a board of {cols + 1} x {rows + 1} squares of {square:g} mm "
+                     f"({bw:g} x {bh:g} mm) and its ruler do not fit on {names[-1]} with "
+                     f"{margin:g} mm margins; use square <= {np.floor(fit * 10) / 10:g} mm, or a "
+                     f"larger page")
+
+
+def pattern_figure(pattern=(9, 6), square=30.0, *, page="auto", margin=15.0):
+    """The page of :func:`chessboard_pattern` as a matplotlib Figure at exact size.
+
+    The axes fill the figure and their data units are millimetres from the page's bottom left
+    corner, so rendering it at ``dpi`` gives ``square * dpi / 25.4`` px squares.
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+        Figure size = page size in inches.
+    layout : dict
+        ``page`` (name), ``size_mm`` (w, h), ``board_mm`` (x0, y0, x1, y1 of the squares,
+        y up), ``ruler_mm`` (x0, y, x1 of the 100 mm scale bar).
+    """
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
+
+    cols, rows, square, name, w, h = _pattern_layout(pattern, square, page, margin)
+    fig = Figure(figsize=(w / 25.4, h / 25.4), layout="none")  # not the course style's constrained
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.set_xlim(0, w)
+    ax.set_ylim(0, h)
+    ax.set_axis_off()
+    bw, bh = (cols + 1) * square, (rows + 1) * square
+    x0 = (w - bw) / 2
+    y0 = margin + _FOOTER + (h - 2 * margin - _FOOTER - bh) / 2     # board centred above footer
+    for j in range(rows + 1):
+        for i in range(cols + 1):
+            if (i + j) % 2 == 0:   # the top left square is black, as on OpenCV's sample board
+                ax.add_patch(Rectangle((x0 + i * square, y0 + bh - (j + 1) * square), square,
+                                       square, facecolor="black", edgecolor="none", lw=0))
+    # ruler: 100 mm with a tick every mm, longer every 5 and 10 mm
+    rx0, ry = (w - 100) / 2, margin + 14.0
+    ax.plot([rx0, rx0 + 100], [ry, ry], color="black", lw=0.6, solid_capstyle="butt")
+    for k in range(101):
+        length = 4.0 if k % 10 == 0 else 2.5 if k % 5 == 0 else 1.5
+        ax.plot([rx0 + k, rx0 + k], [ry, ry + length], color="black", lw=0.3)
+        if k % 10 == 0:
+            ax.text(rx0 + k, ry + 5, f"{k}", ha="center", va="bottom", fontsize=5)
+    ax.text(rx0 + 100 + 3, ry, "mm", ha="left", va="center", fontsize=6)
+    caption = (f"chessboard {cols} x {rows} inner corners ({cols + 1} x {rows + 1} squares), "
+               f"square {square:g} mm, page {name}\n"
+               f"print at 100 % (no 'fit to page'); the ruler must measure 100 mm and a square "
+               f"{square:g} mm\n"
+               f"python -m calibkit calibrate PHOTOS --pattern {cols}x{rows} --square {square:g}")
+    ax.text(w / 2, margin, caption, ha="center", va="bottom", fontsize=6, linespacing=1.4)
+    layout = {"page": name, "size_mm": (w, h), "board_mm": (x0, y0, x0 + bw, y0 + bh),
+              "ruler_mm": (rx0, ry, rx0 + 100)}
+    return fig, layout
+
+
+def chessboard_pattern(path, pattern=(9, 6), square=30.0, *, page="auto", margin=15.0):
+    """Write a chessboard to print at 100 % as a one-page PDF, with a ruler and a caption.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The PDF to write.
+    pattern : (int, int)
+        Inner corners ``(cols, rows)`` as OpenCV counts them: ``(9, 6)`` is 10 x 7 squares.
+    square : float
+        Side of one square, mm.
+    page : {"auto", "A4", "Letter", "A3"}
+        Page size (portrait or landscape, whichever holds the board).  ``"auto"`` takes A4 when
+        the board fits there and A3 otherwise: the default 10 x 7 squares of 30 mm (300 x 210
+        mm, OpenCV's sample board) need A3; on A4 squares up to 22 mm fit with the ruler.
+    margin : float
+        Free border on the page, mm (printers cannot print to the edge).
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+
+    Raises
+    ------
+    ValueError
+        Bad ``pattern``, ``square``, ``page`` or ``margin``, or a board that does not fit on the
+        page with its ruler (the message gives the largest square that fits).
+    """
+    fig, _ = pattern_figure(pattern, square, page=page, margin=margin)
+    path = Path(path)
+    if path.suffix.lower() != ".pdf":
+        raise ValueError(f"path must name a .pdf file; got {str(path)!r}")
+    from matplotlib.transforms import Bbox
+
+    # the whole page, whatever the rcParams say (savefig.bbox "tight" would crop and rescale)
+    fig.savefig(path, format="pdf", bbox_inches=Bbox([[0, 0], list(fig.get_size_inches())]),
+                facecolor="white", transparent=False)
+    return path
