@@ -36,6 +36,7 @@ from .features import (
     refine_corners,
     saddle_response,
 )
+from .planar import PlanarCalibration, calibrate_planar
 from .projection import (
     calibrate_projection,
     decompose_projection_matrix,
@@ -78,6 +79,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Calibration", "CalibrationError", "Camera", "CenterRefinement", "ParameterCovariance",
+    "PlanarCalibration", "calibrate_planar",
     "covariance", "cramer_rao_bound", "efficiency_study", "refine", "refine_batch",
     "standard_errors", "uncertainty_table", "CornerExperiment", "CornerMatches",
     "corner_error_experiment", "detect_corners", "fit_edge_lines", "locate_control_points",
@@ -95,7 +97,8 @@ __all__ = [
     "solve_tz_fx", "third_row", "vanishing_point",
 ]
 
-_SUBMODULES = {"course", "datasets", "exercises", "experiments", "plotting", "studies", "widgets"}
+_SUBMODULES = {"course", "datasets", "exercises", "experiments", "plotting", "studies",
+               "widgets"}
 
 
 def __getattr__(name):

@@ -49,6 +49,39 @@ GIMBAL_LOCK_COS = 1e-5
 _EXACT_LOCK_COS = 1e-12
 
 
+#: OpenCV's five distortion coefficients, in its order.
+DISTORTION_NAMES = ("k1", "k2", "p1", "p2", "k3")
+
+
+def distort_normalized(a, b, dist):
+    r"""OpenCV's distortion of normalised coordinates ``(a, b)`` in its own camera frame.
+
+    .. math::
+        r^2 = a^2 + b^2, \quad d = 1 + k_1 r^2 + k_2 r^4 + k_3 r^6, \\
+        a_d = a d + 2 p_1 a b + p_2 (r^2 + 2 a^2), \quad
+        b_d = b d + p_1 (r^2 + 2 b^2) + 2 p_2 a b.
+
+    Parameters
+    ----------
+    a, b : array_like
+        :math:`X_{cv}/Z, Y_{cv}/Z`.
+    dist : (5,) array_like
+        ``(k1, k2, p1, p2, k3)``.
+
+    Returns
+    -------
+    a_d, b_d : ndarray
+    """
+    k1, k2, p1, p2, k3 = dist
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if not (k1 or k2 or p1 or p2 or k3):
+        return a, b
+    r2 = a * a + b * b
+    d = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
+    return (a * d + 2 * p1 * a * b + p2 * (r2 + 2 * a * a),
+            b * d + p1 * (r2 + 2 * b * b) + 2 * p2 * a * b)
+
+
 def _check_rotation(R, name="R"):
     R = as_matrix(R, name, (3, 3))
     err = np.abs(R.T @ R - np.eye(3)).max()
@@ -183,9 +216,19 @@ class Camera:
         World-to-camera translation in mm: :math:`P = R P_w + T`.
     k1, k2 : float, optional
         Radial distortion, applied OpenCV's way to the normalised coordinates
-        :math:`(X/Z, Y/Z)`: both are multiplied by :math:`1 + k_1 r^2 + k_2 r^4` with
+        :math:`(X/Z, Y/Z)`: both are multiplied by :math:`1 + k_1 r^2 + k_2 r^4 (+ k_3 r^6)` with
         :math:`r^2 = (X/Z)^2 + (Y/Z)^2`.  The chapter neglects distortion (§2.1); the default 0
         is its model.
+    p1, p2, k3 : float, optional
+        The rest of OpenCV's five-coefficient model ``(k1, k2, p1, p2, k3)``: tangential terms
+        ``p1, p2`` and a third radial term ``k3``, default 0.  The tangential terms are defined
+        in OpenCV's camera frame, :math:`a = X_{cv}/Z`, :math:`b = Y_{cv}/Z`:
+        :math:`a_d = a\,d + 2 p_1 a b + p_2 (r^2 + 2a^2)`,
+        :math:`b_d = b\,d + p_1 (r^2 + 2b^2) + 2 p_2 a b`, pixels
+        :math:`(o_x + f_x a_d, o_y + f_y b_d)`.  In the chapter's frame :math:`a = -X/Z`,
+        :math:`b = -Y/Z` (the half turn ``D``), so the radial part is unchanged and the
+        coefficients are exactly OpenCV's: :meth:`to_opencv` and :meth:`from_opencv` pass them
+        through.
 
     Notes
     -----
@@ -200,9 +243,12 @@ class Camera:
     T: np.ndarray
     k1: float = 0.0
     k2: float = 0.0
+    p1: float = 0.0
+    p2: float = 0.0
+    k3: float = 0.0
 
     def __post_init__(self):
-        for name in ("fx", "fy", "ox", "oy", "k1", "k2"):
+        for name in ("fx", "fy", "ox", "oy", "k1", "k2", "p1", "p2", "k3"):
             value = getattr(self, name)
             if not np.isscalar(value) and np.ndim(value) != 0:
                 raise ValueError(f"{name} must be a number; got {type(value).__name__}")
@@ -261,8 +307,8 @@ class Camera:
         r"""A camera from OpenCV's ``K``, ``R`` and ``t`` (``R`` may be a Rodrigues vector).
 
         Applies :math:`R = D R_{cv}`, :math:`T = D t_{cv}` with :math:`D = diag(-1, -1, 1)`.
-        ``dist`` are OpenCV's distortion coefficients ``(k1, k2, p1, p2[, k3])``; only the radial
-        ``k1, k2`` are modelled, so non-zero ``p1, p2, k3`` are rejected.
+        ``dist`` are OpenCV's distortion coefficients ``(k1, k2[, p1, p2[, k3]])``; missing
+        ones are 0.  OpenCV's longer models (rational, thin prism, tilted) are not modelled.
 
         Raises
         ------
@@ -278,17 +324,14 @@ class Camera:
             R = Rotation.from_rotvec(R.reshape(3)).as_matrix()
         R = _check_rotation(R, "R")
         t = as_vector(np.asarray(t, dtype=float).reshape(-1), "t", 3)
-        k1 = k2 = 0.0
+        coefficients = np.zeros(5)
         if dist is not None:
             dist = np.asarray(dist, dtype=float).reshape(-1)
             if dist.size not in (2, 4, 5) or not np.all(np.isfinite(dist)):
                 raise ValueError(f"dist must hold 2, 4 or 5 finite OpenCV coefficients "
                                  f"(k1, k2[, p1, p2[, k3]]); got {dist.tolist()}")
-            if np.any(dist[2:] != 0):
-                raise ValueError(f"only radial k1, k2 are modelled; dist has non-zero p1, p2 or "
-                                 f"k3: {dist.tolist()}")
-            k1, k2 = dist[:2]
-        return cls(K[0, 0], K[1, 1], K[0, 2], K[1, 2], D @ R, D @ t, k1, k2)
+            coefficients[:dist.size] = dist
+        return cls(K[0, 0], K[1, 1], K[0, 2], K[1, 2], D @ R, D @ t, *coefficients)
 
     def replace(self, **changes):
         """A copy with some fields changed, e.g. ``cam.replace(ox=260.0)``."""
@@ -347,12 +390,8 @@ class Camera:
         if np.any(behind):
             raise ValueError(f"{int(behind.sum())} of {len(P)} points are not in front of the "
                              f"camera (Z <= 0); they have no image")
-        xn, yn = P[:, 0] / P[:, 2], P[:, 1] / P[:, 2]
-        if self.k1 or self.k2:
-            r2 = xn**2 + yn**2
-            factor = 1 + r2 * (self.k1 + self.k2 * r2)
-            xn, yn = xn * factor, yn * factor
-        return np.column_stack([self.ox - self.fx * xn, self.oy - self.fy * yn])
+        a, b = distort_normalized(-P[:, 0] / P[:, 2], -P[:, 1] / P[:, 2], self.dist_coeffs)
+        return np.column_stack([self.ox + self.fx * a, self.oy + self.fy * b])
 
     def projection_matrix(self):
         r"""The 3 x 4 projection matrix ``M`` of eq. (31).
@@ -380,21 +419,27 @@ class Camera:
 
     @property
     def dist_coeffs(self):
-        """OpenCV's distortion coefficients ``(k1, k2, 0, 0)`` (p1 = p2 = 0)."""
-        return np.array([self.k1, self.k2, 0.0, 0.0])
+        """OpenCV's distortion coefficients ``(k1, k2, p1, p2, k3)``."""
+        return np.array([self.k1, self.k2, self.p1, self.p2, self.k3])
+
+    @property
+    def has_distortion(self):
+        """Whether any distortion coefficient is non-zero."""
+        return bool(np.any(self.dist_coeffs != 0))
 
     def __repr__(self):
         a = np.degrees(self.angles())
         return (f"Camera(fx={self.fx:.4g}, fy={self.fy:.4g}, ox={self.ox:.4g}, oy={self.oy:.4g}, "
                 f"angles_deg=({a[0]:.4g}, {a[1]:.4g}, {a[2]:.4g}), "
                 f"T=({self.T[0]:.4g}, {self.T[1]:.4g}, {self.T[2]:.4g})"
-                + (f", k1={self.k1:.4g}, k2={self.k2:.4g})" if self.k1 or self.k2 else ")"))
+                + "".join(f", {n}={getattr(self, n):.4g}" for n in DISTORTION_NAMES
+                          if getattr(self, n)) + ")")
 
     def __eq__(self, other):
         if not isinstance(other, Camera):
             return NotImplemented
-        return (self.fx, self.fy, self.ox, self.oy, self.k1, self.k2) == \
-            (other.fx, other.fy, other.ox, other.oy, other.k1, other.k2) \
+        return (self.fx, self.fy, self.ox, self.oy) == (other.fx, other.fy, other.ox, other.oy) \
+            and np.array_equal(self.dist_coeffs, other.dist_coeffs) \
             and np.array_equal(self.R, other.R) and np.array_equal(self.T, other.T)
 
     __hash__ = None

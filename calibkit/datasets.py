@@ -2,7 +2,8 @@ r"""Loaders for the real calibration data sets the course uses.
 
 The data are third-party and are **not** part of this repository.  They live in a directory that
 holds one folder per data set (``vgg-merton-college-1``, ``heikkila-cademo``,
-``tsai-willson-v3.0b3``, ``bailus-tsai-cube``), each with a ``SOURCE.txt`` that gives its origin,
+``tsai-willson-v3.0b3``, ``bailus-tsai-cube``, ``opencv-chessboard-left-right``,
+``zhang-msr``), each with a ``SOURCE.txt`` that gives its origin,
 licence and column meanings.  Every loader takes ``data_dir=None``; :func:`data_directory` turns
 that into a path:
 
@@ -39,6 +40,10 @@ References
        correction", CVPR 1997.
 .. [3] R. Willson, "Camera calibration using Tsai's method", release 3.0b3, 1995.
 .. [4] S. Bailey, tsai-calibration, https://github.com/bailus/tsai-calibration (MIT).
+.. [5] OpenCV, ``samples/data/left01.jpg`` ... (Bouguet's stereo example), and its regression test
+       ``modules/python/test/test_calibration.py``.
+.. [6] Z. Zhang, "A flexible new technique for camera calibration", MSR-TR-98-71, 1998; IEEE
+       PAMI 22(11), 2000.
 """
 
 from __future__ import annotations
@@ -58,6 +63,8 @@ __all__ = [
     "DATA_ENV_VAR",
     "MERTON_LINE_TOLERANCE_DEG",
     "BailusCube",
+    "ChessboardPhotos",
+    "ZhangData",
     "HeikkilaTarget",
     "LineFamilies",
     "MertonView",
@@ -68,6 +75,8 @@ __all__ = [
     "load_bailus",
     "load_heikkila",
     "load_merton",
+    "load_opencv_chessboard",
+    "load_zhang",
     "load_willson",
     "merton_line_families",
 ]
@@ -84,7 +93,9 @@ MERTON = "vgg-merton-college-1"
 HEIKKILA = "heikkila-cademo"
 WILLSON = "tsai-willson-v3.0b3"
 BAILUS = "bailus-tsai-cube"
-DATASETS = (MERTON, HEIKKILA, WILLSON, BAILUS)
+OPENCV_CHESSBOARD = "opencv-chessboard-left-right"
+ZHANG = "zhang-msr"
+DATASETS = (MERTON, HEIKKILA, WILLSON, BAILUS, OPENCV_CHESSBOARD, ZHANG)
 
 
 # --------------------------------------------------------------------------------------------
@@ -921,3 +932,178 @@ def load_bailus(data_dir=None) -> BailusCube:
         image_size=tuple(int(v) for v in config["resolution"]),
         pixel_size_mm=tuple(float(v) for v in config["pixelSize"]),
         image_names=tuple(config["images"]), label=str(config.get("label", "")))
+
+
+# --------------------------------------------------------------------------------------------
+# OpenCV's chessboard photographs (planar target, many views)
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ChessboardPhotos:
+    """OpenCV's sample chessboard photographs of one camera of Bouguet's stereo pair.
+
+    Attributes
+    ----------
+    paths : tuple of Path
+        The 13 JPEG files (``left01.jpg`` ... ``left14.jpg``; there is no 10), 640 x 480 grey.
+    pattern_size : tuple of int
+        ``(9, 6)`` inner corners (columns, rows), OpenCV's ``pattern_size``.
+    square_mm : float
+        Side of a square, 30 mm.
+    image_size : tuple of int
+        ``(640, 480)``.
+    reference : dict
+        OpenCV's regression test (``test_calibration.py``, flags 0, square size 1): ``rms``
+        0.196334638034, ``K`` (3 x 3), ``dist`` (5); it accepts ``|rms - 0.196| < 0.01``,
+        ``L1(K) < 10``, ``L1(dist) < 0.05``.  Only for the left camera; None for the right.
+    """
+
+    paths: tuple
+    pattern_size: tuple[int, int] = (9, 6)
+    square_mm: float = 30.0
+    image_size: tuple[int, int] = (640, 480)
+    reference: dict | None = None
+
+    def object_points(self) -> np.ndarray:
+        """The board's inner corners in mm, ``(rows*cols, 3)`` with Z = 0, in OpenCV's order.
+
+        Row by row: x = ``square_mm * column``, y = ``square_mm * row``.
+        """
+        return chessboard_points(self.pattern_size, self.square_mm)
+
+    def read(self, i) -> np.ndarray:
+        """Photo ``i`` as a (480, 640) uint8 array (read with Pillow)."""
+        from PIL import Image
+
+        with Image.open(self.paths[i]) as image:
+            return np.asarray(image.convert("L"))
+
+
+def chessboard_points(pattern_size, square):
+    """Inner corners of a chessboard with ``pattern_size = (cols, rows)``: (rows*cols, 3), Z = 0.
+
+    OpenCV's order: row by row, x (the column index times ``square``) varying fastest.
+    """
+    cols, rows = (int(v) for v in pattern_size)
+    y, x = np.mgrid[0:rows, 0:cols]
+    return np.column_stack([x.ravel(), y.ravel(), np.zeros(rows * cols)]) * float(square)
+
+
+_OPENCV_REFERENCE = {
+    "rms": 0.196334638034,
+    "K": np.array([[532.80992189, 0.0, 342.4952186], [0.0, 532.93346422, 233.8879292],
+                   [0.0, 0.0, 1.0]]),
+    "dist": np.array([-2.81325576e-01, 2.91130406e-02, 1.21234330e-03, -1.40825372e-04,
+                      1.54865844e-01]),
+}
+
+
+def load_opencv_chessboard(side="left", data_dir=None) -> ChessboardPhotos:
+    """The 13 photographs of OpenCV's ``left`` (or ``right``) chessboard sample.
+
+    Parameters
+    ----------
+    side : {"left", "right"}
+    data_dir : str or path-like, optional
+        The real-data directory (see :func:`data_directory`).
+
+    Returns
+    -------
+    ChessboardPhotos
+        The file paths (read them with :meth:`ChessboardPhotos.read`), the board and, for the
+        left camera, the numbers OpenCV's own regression test expects.
+    """
+    if side not in ("left", "right"):
+        raise ValueError(f"side must be 'left' or 'right'; got {side!r}")
+    root = _dataset_directory(OPENCV_CHESSBOARD, data_dir)
+    paths = tuple(sorted(root.glob(f"{side}[0-9][0-9].jpg")))
+    if len(paths) != 13:
+        raise ValueError(f"{root}: expected 13 {side}NN.jpg photographs; found {len(paths)}")
+    reference = None
+    if side == "left":
+        reference = {k: (v.copy() if isinstance(v, np.ndarray) else v)
+                     for k, v in _OPENCV_REFERENCE.items()}
+    return ChessboardPhotos(paths=paths, reference=reference)
+
+
+# --------------------------------------------------------------------------------------------
+# Zhang's own data
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ZhangData:
+    r"""Zhang's five views of his planar pattern (MSR-TR-98-71), with his detected corners.
+
+    Attributes
+    ----------
+    model : ndarray, shape (256, 3)
+        The pattern's corners in inches, Z = 0 (``Model.txt``: 64 squares x 4 corners).
+    image : ndarray, shape (5, 256, 2)
+        Their detected image positions in each photo, pixels (``data1..5.txt``).
+    paths : tuple of Path
+        ``CalibIm1.tif`` ... ``CalibIm5.tif`` (640 x 480).
+    image_size : tuple of int
+        ``(640, 480)``.
+    published : dict
+        Zhang's result: ``alpha`` 832.50, ``beta`` 832.53, ``gamma`` (skew) 0.204494, ``u0``
+        303.959, ``v0`` 206.585, ``k1`` -0.228601, ``k2`` 0.190353, and per image ``R``
+        (5, 3, 3) and ``t`` (5, 3) (inches) in his (OpenCV-like) frame
+        :math:`u = \alpha x + \gamma y + u_0`, :math:`v = \beta y + v_0`, radial distortion
+        :math:`x (1 + k_1 r^2 + k_2 r^4)` of normalised coordinates.
+    """
+
+    model: np.ndarray
+    image: np.ndarray
+    paths: tuple
+    image_size: tuple[int, int] = (640, 480)
+    published: dict = field(default_factory=dict)
+
+
+def _zhang_published():
+    R = np.array([
+        [[0.992759, -0.026319, 0.117201], [0.0139247, 0.994339, 0.105341],
+         [-0.11931, -0.102947, 0.987505]],
+        [[0.997397, -0.00482564, 0.0719419], [0.0175608, 0.983971, -0.17746],
+         [-0.0699324, 0.178262, 0.981495]],
+        [[0.915213, -0.0356648, 0.401389], [-0.00807547, 0.994252, 0.106756],
+         [-0.402889, -0.100946, 0.909665]],
+        [[0.986617, -0.0175461, -0.16211], [0.0337573, 0.994634, 0.0977953],
+         [0.159524, -0.101959, 0.981915]],
+        [[0.967585, -0.196899, -0.158144], [0.191542, 0.980281, -0.0485827],
+         [0.164592, 0.0167167, 0.98622]]])
+    t = np.array([[-3.84019, 3.65164, 12.791], [-3.71693, 3.76928, 13.1974],
+                  [-2.94409, 3.77653, 14.2456], [-3.40697, 3.6362, 12.4551],
+                  [-4.07238, 3.21033, 14.3441]])
+    return {"alpha": 832.5, "gamma": 0.204494, "beta": 832.53, "u0": 303.959, "v0": 206.585,
+            "k1": -0.228601, "k2": 0.190353, "R": R, "t": t}
+
+
+def load_zhang(data_dir=None) -> ZhangData:
+    """Zhang's model points, his detected corners in five photographs and his published result.
+
+    Parameters
+    ----------
+    data_dir : str or path-like, optional
+        The real-data directory (see :func:`data_directory`).
+
+    Returns
+    -------
+    ZhangData
+
+    Notes
+    -----
+    Each line of ``Model.txt`` and ``data<i>.txt`` holds the four corners of one square as
+    ``x y`` pairs; they are read row by row, so point ``4 j + c`` is corner ``c`` of square
+    ``j`` in both files.
+    """
+    root = _dataset_directory(ZHANG, data_dir)
+    model = _read_table(root / "Model.txt", 8).reshape(-1, 2)
+    image = np.stack([_read_table(root / f"data{i}.txt", 8).reshape(-1, 2) for i in range(1, 6)])
+    if image.shape[1] != len(model):
+        raise ValueError(f"{root}: Model.txt has {len(model)} corners but data1..5.txt have "
+                         f"{image.shape[1]}")
+    model = np.column_stack([model, np.zeros(len(model))])
+    paths = tuple(root / f"CalibIm{i}.tif" for i in range(1, 6))
+    return ZhangData(model=model, image=image, paths=paths, published=_zhang_published())

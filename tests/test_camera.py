@@ -344,6 +344,27 @@ def test_project_with_radial_distortion_matches_cv2(k1, k2):
     np.testing.assert_allclose(pixels.reshape(-1, 2), cam.project(CUBE.points), rtol=1e-12)
 
 
+@pytest.mark.parametrize("dist", [(-0.2, 0.05, 0.001, -0.002, 0.01), (0.0, 0.0, 0.003, 0.0, 0.0),
+                                  (0.0, 0.0, 0.0, -0.003, 0.0), (0.0, 0.0, 0.0, 0.0, -0.05)])
+def test_project_with_opencv_five_coefficients_matches_cv2(dist):
+    names = ("k1", "k2", "p1", "p2", "k3")
+    cam = ck.chapter_camera().replace(**dict(zip(names, dist, strict=True)))
+    K, R_cv, t_cv = cam.to_opencv()
+    rvec = Rotation.from_matrix(R_cv).as_rotvec()
+    pixels, _ = cv2.projectPoints(CUBE.points, rvec, t_cv, K, np.array(dist))
+    np.testing.assert_allclose(pixels.reshape(-1, 2), cam.project(CUBE.points), rtol=1e-12)
+    back = ck.Camera.from_opencv(K, R_cv, t_cv, dist=dist)
+    np.testing.assert_array_equal(back.dist_coeffs, dist)
+    assert back.has_distortion and not cam.replace(k1=0, k2=0, p1=0, p2=0, k3=0).has_distortion
+
+
+def test_from_opencv_pads_short_dist_with_zeros():
+    K, R_cv, t_cv = simple_camera().to_opencv()
+    cam = ck.Camera.from_opencv(K, R_cv, t_cv, dist=[0.1, 0.0, 0.01, 0.0])
+    np.testing.assert_array_equal(cam.dist_coeffs, [0.1, 0, 0.01, 0, 0])
+    assert "p1=0.01" in repr(cam) and cam != cam.replace(p1=0.0)
+
+
 @SETTINGS
 @given(cube_views(), st.sampled_from(["matrix", "rvec (3,)", "rvec (3, 1)", "t (3, 1)"]))
 def test_from_opencv_round_trip(view, form):
@@ -379,7 +400,7 @@ def test_from_opencv_distortion():
     K, R_cv, t_cv = simple_camera().to_opencv()
     cam = ck.Camera.from_opencv(K, R_cv, t_cv, dist=[-0.1, 0.02, 0, 0, 0])
     assert (cam.k1, cam.k2) == (-0.1, 0.02)
-    np.testing.assert_array_equal(cam.dist_coeffs, [-0.1, 0.02, 0, 0])
+    np.testing.assert_array_equal(cam.dist_coeffs, [-0.1, 0.02, 0, 0, 0])
 
 
 @pytest.mark.parametrize("K, R, t, dist, message", [
@@ -396,8 +417,6 @@ def test_from_opencv_distortion():
      "R must be a proper rotation (det R = +1); got det R = -1.000000 (a reflection)"),
     (np.diag([800, 600, 1]), np.eye(3), [0, 1], None, "t must have shape (3,); got shape (2,)"),
     (np.diag([-800, 600, 1]), np.eye(3), [0, 0, 1], None, "fx must be positive; got -800.0"),
-    (np.diag([800, 600, 1]), np.eye(3), [0, 0, 1], [0.1, 0, 0.01, 0],
-     "only radial k1, k2 are modelled; dist has non-zero p1, p2 or k3: [0.1, 0.0, 0.01, 0.0]"),
     (np.diag([800, 600, 1]), np.eye(3), [0, 0, 1], [0.1, 0, 0],
      "dist must hold 2, 4 or 5 finite OpenCV coefficients (k1, k2[, p1, p2[, k3]]); got "
      "[0.1, 0.0, 0.0]"),

@@ -1,0 +1,841 @@
+r"""Zhang's planar method: calibrate from several views of a flat target (a printed chessboard).
+
+Every view of a plane is a homography.  Put the board in its own plane :math:`Z = 0`; then, in
+OpenCV's frame (see :mod:`calibkit.camera`; Zhang writes the same model),
+
+.. math::
+    s\,(x, y, 1)^T = K [r_1\; r_2\; r_3\; t] (X, Y, 0, 1)^T = K [r_1\; r_2\; t] (X, Y, 1)^T
+    = H (X, Y, 1)^T .
+
+1. **Homography per view.**  Each pair gives two rows of a homogeneous system :math:`A h = 0`
+   in the nine entries of H, the chapter's eq. (33) with one column of M gone; it is solved by
+   SVD (§2.2.4) after Hartley's normalisation (as in §3), and then refined by minimising the
+   distance in the image.
+2. **Intrinsics in closed form.**  :math:`r_1, r_2` are orthonormal, so with :math:`B = K^{-T}
+   K^{-1}` (the image of the absolute conic) each view gives two linear equations in the six
+   distinct entries :math:`b = (B_{11}, B_{12}, B_{22}, B_{13}, B_{23}, B_{33})`:
+   :math:`h_1^T B h_2 = 0` and :math:`h_1^T B h_1 - h_2^T B h_2 = 0`, i.e. rows
+   :math:`v_{12}^T` and :math:`(v_{11} - v_{22})^T` of a system :math:`V b = 0` with
+   :math:`v_{ij} = (h_{1i} h_{1j},\, h_{1i} h_{2j} + h_{2i} h_{1j},\, h_{2i} h_{2j},\,
+   h_{3i} h_{1j} + h_{1i} h_{3j},\, h_{3i} h_{2j} + h_{2i} h_{3j},\, h_{3i} h_{3j})`
+   (:math:`h_i` the i-th column of H).  Again the singular vector of the smallest singular
+   value.  Three views in general position determine b; K follows from its Cholesky-like
+   closed form (Zhang's appendix B, :func:`intrinsics_from_b`).
+3. **Extrinsics per view**: :math:`r_1 = \lambda K^{-1} h_1`, :math:`r_2 = \lambda K^{-1} h_2`,
+   :math:`r_3 = r_1 \times r_2`, :math:`t = \lambda K^{-1} h_3` with
+   :math:`\lambda = 1/\|K^{-1} h_1\|` (its sign puts the board in front of the camera), and R
+   made a rotation by SVD (eq. 16-17).
+4. **Joint refinement** of :math:`f_x, f_y, c_x, c_y`, OpenCV's distortion
+   ``(k1, k2, p1, p2, k3)`` (any subset held at zero) and every pose, by least squares on the
+   reprojection error with an analytic Jacobian, as :func:`calibkit.refine` does for one view
+   of a 3D target (notebook 07).  This is the same minimum as ``cv2.calibrateCamera``.
+
+Zhang's K has a skew :math:`\gamma` (:math:`K_{12}`); the closed form estimates it, the
+refinement does not (OpenCV's and the chapter's cameras have none; for real sensors it is
+negligible: Zhang's own data give 0.2 px for a focal length of 832 px).
+
+Degenerate views
+----------------
+If all boards are parallel (or nearly), every view gives the same two rows of V and b is not
+determined: V's fifth singular value is then as small as its sixth.  calibkit measures
+:math:`\sigma_5/\sigma_1` of V (built from homographies in image coordinates centred and scaled by
+the image size, so the ratio does not depend on the pixel count) and raises
+:class:`~calibkit.errors.DegenerateConfigurationError` below :data:`PARALLEL_RTOL`.
+
+References
+----------
+.. [1] Z. Zhang, "A flexible new technique for camera calibration", IEEE PAMI 22(11), 2000
+       (MSR-TR-98-71).
+.. [2] R. Hartley and A. Zisserman, *Multiple View Geometry in Computer Vision*, 2nd ed., §4.4
+       (normalised DLT), §8.8 (calibration from the image of the absolute conic).
+.. [3] OpenCV, ``calibrateCamera``: the distortion model and the flags ``CALIB_FIX_K1..3``,
+       ``CALIB_ZERO_TANGENT_DIST``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from types import MappingProxyType
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.spatial.transform import Rotation
+
+from .camera import DISTORTION_NAMES, Camera, distort_normalized
+from .errors import CalibrationError, DegenerateConfigurationError
+from .projection import normalizing_transform
+from .refine import left_jacobian
+from .svd import nearest_orthogonal, solve_homogeneous
+
+__all__ = ["PARALLEL_RTOL", "MIN_VIEWS", "MIN_CORNERS", "PlanarCalibration", "calibrate_planar",
+           "homography_system", "estimate_homography", "intrinsic_system", "intrinsics_from_b",
+           "closed_form_intrinsics", "extrinsics_from_homography", "projection_uncertainty",
+           "undistort_points", "undistort_image"]
+
+#: :math:`\sigma_5/\sigma_1` of V below this: the views do not determine the intrinsics.
+#: On OpenCV's 13 sample views it is 0.06, on Zhang's five 0.02; views all within 1 degree of
+#: parallel give about 1e-4.
+PARALLEL_RTOL = 2e-3
+
+#: Zhang's closed form needs three views in general position (six unknowns up to scale).
+MIN_VIEWS = 3
+
+#: A homography needs four points, no three on a line.
+MIN_CORNERS = 4
+
+#: How far from Z = 0 a board point may lie, relative to the board's size.
+PLANE_RTOL = 1e-9
+
+
+# ------------------------------------------------------------------------------ input checks
+
+
+def _check_views(object_points, image_points):
+    if isinstance(object_points, np.ndarray) and object_points.ndim == 2:
+        raise ValueError("object_points must be a list of (N_i, 3) arrays, one per view; got one "
+                         f"array of shape {object_points.shape} (wrap it in a list)")
+    try:
+        n_obj, n_img = len(object_points), len(image_points)
+    except TypeError:
+        raise ValueError("object_points and image_points must be lists of arrays, one per "
+                         "view") from None
+    if n_obj != n_img:
+        raise ValueError(f"object_points and image_points must hold the same number of views; "
+                         f"got {n_obj} and {n_img}")
+    objs, imgs = [], []
+    for i, (obj, img) in enumerate(zip(object_points, image_points, strict=True)):
+        obj, img = np.asarray(obj, dtype=float), np.asarray(img, dtype=float)
+        if img.ndim == 3 and img.shape[1] == 1:      # OpenCV's (N, 1, 2)
+            img = img[:, 0]
+        if obj.ndim != 2 or obj.shape[1] != 3:
+            raise ValueError(f"object_points[{i}] must have shape (N, 3) (board points X, Y, "
+                             f"Z = 0); got shape {obj.shape}")
+        if img.ndim != 2 or img.shape[1] != 2:
+            raise ValueError(f"image_points[{i}] must have shape (N, 2) (pixels x, y); got "
+                             f"shape {img.shape}")
+        if len(obj) != len(img):
+            raise ValueError(f"object_points[{i}] has {len(obj)} points but image_points[{i}] "
+                             f"has {len(img)}")
+        for name, arr in (("object_points", obj), ("image_points", img)):
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"{name}[{i}] contains non-finite values (NaN or inf)")
+        if len(obj) < MIN_CORNERS:
+            raise ValueError(f"view {i} has {len(obj)} points; a homography needs at least "
+                             f"{MIN_CORNERS}")
+        size = np.ptp(obj[:, :2], axis=0).max()
+        if np.abs(obj[:, 2]).max() > PLANE_RTOL * max(size, 1e-300):
+            raise ValueError(f"object_points[{i}] must lie in the board's plane Z = 0; max |Z| "
+                             f"= {np.abs(obj[:, 2]).max():.3g}")
+        s = np.linalg.svd(obj[:, :2] - obj[:, :2].mean(axis=0), compute_uv=False)
+        if s[0] == 0 or s[1] / s[0] < 1e-3:
+            ratio = 0.0 if s[0] == 0 else s[1] / s[0]
+            raise DegenerateConfigurationError(
+                f"the board points of view {i} are collinear (sigma2/sigma1 = {ratio:.3g}); a "
+                f"homography needs points that span the plane",
+                "sigma2/sigma1 of the centred board points", ratio, 1e-3)
+        objs.append(obj)
+        imgs.append(img)
+    return objs, imgs
+
+
+def _check_image_size(image_size):
+    size = np.asarray(image_size)
+    if size.shape != (2,) or not np.all(np.isfinite(size.astype(float))) or np.any(size <= 0):
+        raise ValueError(f"image_size must be (width, height) in pixels, two positive numbers; "
+                         f"got {image_size!r}")
+    return float(size[0]), float(size[1])
+
+
+def _check_distortion(distortion):
+    if isinstance(distortion, str):
+        distortion = (distortion,)
+    distortion = tuple(distortion)
+    unknown = [d for d in distortion if d not in DISTORTION_NAMES]
+    if unknown or len(set(distortion)) != len(distortion):
+        raise ValueError(f"distortion must name distinct terms among {DISTORTION_NAMES} to "
+                         f"estimate; got {distortion!r}")
+    return tuple(d for d in DISTORTION_NAMES if d in distortion)    # OpenCV's order
+
+
+# ----------------------------------------------------------------------- step 1: homography
+
+
+def _apply(H, points):
+    p = points @ H[:2, :2].T + H[:2, 2]
+    w = points @ H[2, :2] + H[2, 2]
+    return p / w[:, None]
+
+
+def homography_system(board, image):
+    r"""Matrix A of :math:`A h = 0` for a homography (2N, 9), h = H's rows in order.
+
+    Rows :math:`(X, Y, 1, 0, 0, 0, -xX, -xY, -x)` and :math:`(0, 0, 0, X, Y, 1, -yX, -yY, -y)`
+    per pair: the chapter's eq. (33) without the Z column.
+
+    Parameters
+    ----------
+    board : (N, 2) array_like
+        Board points (X, Y).
+    image : (N, 2) array_like
+    """
+    board, image = np.asarray(board, dtype=float), np.asarray(image, dtype=float)
+    n = len(board)
+    P = np.column_stack([board, np.ones(n)])
+    A = np.zeros((n, 2, 9))
+    A[:, 0, 0:3] = P
+    A[:, 1, 3:6] = P
+    A[:, 0, 6:9] = -image[:, :1] * P
+    A[:, 1, 6:9] = -image[:, 1:] * P
+    return A.reshape(2 * n, 9)
+
+
+def estimate_homography(board, image, refine=True):
+    r"""The homography H with :math:`(x, y, 1)^T \sim H (X, Y, 1)^T`, by the normalised DLT.
+
+    Both point sets are normalised (Hartley, :func:`calibkit.normalizing_transform`), the
+    system of :func:`homography_system` solved by SVD, the normalisation undone; then, if
+    ``refine``, H is refined by minimising the image distance (Levenberg-Marquardt).
+
+    Parameters
+    ----------
+    board : (N, 2) or (N, 3) array_like
+        Board points (a Z column, if present, must be 0 and is dropped).
+    image : (N, 2) array_like
+    refine : bool
+
+    Returns
+    -------
+    (3, 3) ndarray
+        Scaled to unit Frobenius norm with :math:`H_{33} \ge 0`.
+    """
+    board = np.asarray(board, dtype=float)[:, :2]
+    image = np.asarray(image, dtype=float)
+    Tb, Ti = normalizing_transform(board), normalizing_transform(image)
+    nb, ni = _apply(Tb, board), _apply(Ti, image)
+    h, _ = solve_homogeneous(homography_system(nb, ni))
+    Hn = h.reshape(3, 3)
+    if refine:
+        Hn = _refine_homography(Hn, nb, ni)
+    H = np.linalg.solve(Ti, Hn @ Tb)
+    H /= np.linalg.norm(H)
+    return H if H[2, 2] >= 0 else -H
+
+
+def _refine_homography(H, board, image):
+    """Minimise the image distance over H's nine entries (normalised coordinates)."""
+    n = len(board)
+    P = np.column_stack([board, np.ones(n)])
+
+    def fun(h):
+        return (_apply(h.reshape(3, 3), board) - image).ravel()
+
+    def jac(h):
+        H = h.reshape(3, 3)
+        q = P @ H.T
+        w = q[:, 2:3]
+        J = np.zeros((n, 2, 9))
+        J[:, 0, 0:3] = P / w
+        J[:, 1, 3:6] = P / w
+        J[:, 0, 6:9] = -(q[:, 0:1] / w**2) * P
+        J[:, 1, 6:9] = -(q[:, 1:2] / w**2) * P
+        return J.reshape(2 * n, 9)
+
+    # Only a start for the joint refinement: the default tolerances are plenty.
+    result = least_squares(fun, H.ravel() / np.linalg.norm(H), jac=jac, method="lm")
+    return result.x.reshape(3, 3)
+
+
+# ------------------------------------------------------------- step 2: intrinsics from V b = 0
+
+
+def _v(H, i, j):
+    h = np.asarray(H)
+    hi, hj = h[..., :, i], h[..., :, j]
+    return np.stack([hi[..., 0] * hj[..., 0], hi[..., 0] * hj[..., 1] + hi[..., 1] * hj[..., 0],
+                     hi[..., 1] * hj[..., 1], hi[..., 2] * hj[..., 0] + hi[..., 0] * hj[..., 2],
+                     hi[..., 2] * hj[..., 1] + hi[..., 1] * hj[..., 2],
+                     hi[..., 2] * hj[..., 2]], axis=-1)
+
+
+def intrinsic_system(homographies):
+    r"""Zhang's system :math:`V b = 0`, shape (2 n_views, 6).
+
+    Rows :math:`v_{12}^T` and :math:`(v_{11} - v_{22})^T` per homography (module notes), with
+    :math:`b = (B_{11}, B_{12}, B_{22}, B_{13}, B_{23}, B_{33})` and :math:`B = K^{-T} K^{-1}`.
+
+    Parameters
+    ----------
+    homographies : (n_views, 3, 3) array_like
+    """
+    H = np.asarray(homographies, dtype=float)
+    if H.ndim != 3 or H.shape[1:] != (3, 3):
+        raise ValueError(f"homographies must have shape (n_views, 3, 3); got shape {H.shape}")
+    return np.stack([_v(H, 0, 1), _v(H, 0, 0) - _v(H, 1, 1)], axis=1).reshape(-1, 6)
+
+
+def intrinsics_from_b(b):
+    r"""K from :math:`b = (B_{11}, B_{12}, B_{22}, B_{13}, B_{23}, B_{33})`, any scale or sign.
+
+    Zhang's appendix B: with :math:`B = \lambda K^{-T} K^{-1}`,
+
+    .. math::
+        v_0 = \frac{B_{12} B_{13} - B_{11} B_{23}}{B_{11} B_{22} - B_{12}^2}, \quad
+        \lambda = B_{33} - \frac{B_{13}^2 + v_0 (B_{12} B_{13} - B_{11} B_{23})}{B_{11}},\\
+        \alpha = \sqrt{\lambda / B_{11}}, \quad
+        \beta = \sqrt{\lambda B_{11} / (B_{11} B_{22} - B_{12}^2)}, \quad
+        \gamma = -B_{12} \alpha^2 \beta / \lambda, \quad
+        u_0 = \gamma v_0 / \beta - B_{13} \alpha^2 / \lambda .
+
+    Returns
+    -------
+    (3, 3) ndarray
+        :math:`K = [[\alpha, \gamma, u_0], [0, \beta, v_0], [0, 0, 1]]`.
+
+    Raises
+    ------
+    DegenerateConfigurationError
+        If B (either sign) is not positive definite: no camera has that image of the absolute
+        conic (the views do not determine it, or the data are wrong).
+    """
+    b = np.asarray(b, dtype=float)
+    if b.shape != (6,) or not np.all(np.isfinite(b)):
+        raise ValueError(f"b must be 6 finite numbers (B11, B12, B22, B13, B23, B33); got {b}")
+    if b[0] < 0:
+        b = -b
+    B11, B12, B22, B13, B23, B33 = b
+    det2 = B11 * B22 - B12**2
+    if B11 <= 0 or det2 <= 0:
+        raise DegenerateConfigurationError(
+            f"B = K^-T K^-1 from V b = 0 is not positive definite (B11 = {B11:.3g}, "
+            f"B11 B22 - B12^2 = {det2:.3g}): these views do not determine the intrinsics",
+            "B11 B22 - B12^2", float(det2), 0.0)
+    v0 = (B12 * B13 - B11 * B23) / det2
+    lam = B33 - (B13**2 + v0 * (B12 * B13 - B11 * B23)) / B11
+    if lam <= 0:
+        raise DegenerateConfigurationError(
+            f"B = K^-T K^-1 from V b = 0 is not positive definite (lambda = {lam:.3g}): these "
+            f"views do not determine the intrinsics", "lambda", float(lam), 0.0)
+    alpha = np.sqrt(lam / B11)
+    beta = np.sqrt(lam * B11 / det2)
+    gamma = -B12 * alpha**2 * beta / lam
+    u0 = gamma * v0 / beta - B13 * alpha**2 / lam
+    return np.array([[alpha, gamma, u0], [0.0, beta, v0], [0.0, 0.0, 1.0]])
+
+
+def _image_normalization(image_size):
+    """Pixels to coordinates centred on the image and scaled by its size (for V's conditioning)."""
+    w, h = image_size
+    s = 2.0 / (w + h)
+    return np.array([[s, 0, -s * (w - 1) / 2], [0, s, -s * (h - 1) / 2], [0, 0, 1.0]])
+
+
+def closed_form_intrinsics(homographies, image_size):
+    r"""K (with skew) from :math:`V b = 0` and the singular values of V.
+
+    The homographies are first mapped to image coordinates centred on the image and divided by
+    half its mean side (:math:`H' = N H`, unit norm each), which makes V well conditioned and
+    its singular values independent of the pixel count; :math:`K = N^{-1} K'`.
+
+    Parameters
+    ----------
+    homographies : (n_views, 3, 3) array_like
+        At least three.
+    image_size : (2,) array_like
+        ``(width, height)``.
+
+    Returns
+    -------
+    K : (3, 3) ndarray
+    singular_values : (6,) ndarray
+        Of V (normalised), decreasing.
+
+    Raises
+    ------
+    DegenerateConfigurationError
+        If :math:`\sigma_5/\sigma_1 <` :data:`PARALLEL_RTOL` (the views are too close to
+        parallel), or B is not positive definite.
+    """
+    H = np.asarray(homographies, dtype=float)
+    if H.ndim != 3 or H.shape[1:] != (3, 3):
+        raise ValueError(f"homographies must have shape (n_views, 3, 3); got shape {H.shape}")
+    if len(H) < MIN_VIEWS:
+        raise CalibrationError(f"Zhang's closed form needs at least {MIN_VIEWS} views of the "
+                               f"board; got {len(H)}")
+    N = _image_normalization(_check_image_size(image_size))
+    Hn = N @ H
+    Hn /= np.linalg.norm(Hn, axis=(1, 2), keepdims=True)
+    V = intrinsic_system(Hn)
+    s = np.linalg.svd(V, compute_uv=False)
+    ratio = s[4] / s[0]
+    if ratio < PARALLEL_RTOL:
+        raise DegenerateConfigurationError(
+            f"the views are too close to parallel to determine the intrinsics: sigma5/sigma1 of "
+            f"V = {ratio:.3g} (threshold {PARALLEL_RTOL:g}; singular values of V: "
+            f"{', '.join(f'{v:.3g}' for v in s)}). Tilt the board by 20-45 degrees, in "
+            f"different directions, from view to view", "sigma5/sigma1 of V", float(ratio),
+            PARALLEL_RTOL)
+    b, _ = solve_homogeneous(V)
+    return np.linalg.solve(N, intrinsics_from_b(b)), s
+
+
+# ------------------------------------------------------------------------ step 3: extrinsics
+
+
+def extrinsics_from_homography(K, H):
+    r"""The pose ``(R, t)`` of a board from its homography (OpenCV's frame).
+
+    :math:`r_1 = \lambda K^{-1} h_1`, :math:`r_2 = \lambda K^{-1} h_2`, :math:`r_3 = r_1 \times
+    r_2`, :math:`t = \lambda K^{-1} h_3`, :math:`\lambda = \pm 1/\|K^{-1} h_1\|` with the sign
+    that gives :math:`t_z > 0`; R is then the nearest rotation (eq. 16-17).
+
+    Returns
+    -------
+    R : (3, 3) ndarray
+    t : (3,) ndarray
+    """
+    G = np.linalg.solve(np.asarray(K, dtype=float), np.asarray(H, dtype=float))
+    lam = 1.0 / np.linalg.norm(G[:, 0])
+    if G[2, 2] < 0:
+        lam = -lam
+    r1, r2 = lam * G[:, 0], lam * G[:, 1]
+    R = nearest_orthogonal(np.column_stack([r1, r2, np.cross(r1, r2)]))
+    return R, lam * G[:, 2]
+
+
+# -------------------------------------------------------------------- step 4: the refinement
+
+
+def _project(intr, dist, R, t, board, view, jacobian=True, free=DISTORTION_NAMES):
+    """Pixels of board points in their views, and the Jacobian pieces.
+
+    ``intr = (fx, fy, cx, cy)``, ``dist`` the five coefficients, ``R`` (V, 3, 3), ``t`` (V, 3),
+    ``board`` (M, 3) all views' points stacked, ``view`` (M,) the view of each.  Returns pixels
+    (M, 2), and if asked the derivatives (M, 2, 4 + len(free)) with respect to the intrinsics
+    and the free distortion terms, and (M, 2, 6) with respect to the view's pose: a left turn
+    ``w`` (``R -> exp([w]_x) R`` at w = 0) and ``t``.  Also the depths (M,).
+    """
+    fx, fy, cx, cy = intr
+    k1, k2, p1, p2, k3 = dist
+    q = np.einsum("mij,mj->mi", R[view], board)
+    P = q + t[view]
+    Z = P[:, 2]
+    a, b = P[:, 0] / Z, P[:, 1] / Z
+    xd, yd = distort_normalized(a, b, dist)
+    pix = np.column_stack([fx * xd + cx, fy * yd + cy])
+    if not jacobian:
+        return pix, None, None, Z
+    m = len(board)
+    r2 = a * a + b * b
+    radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
+    dradial = k1 + r2 * (2 * k2 + 3 * k3 * r2)          # d radial / d r2
+    dxa = radial + 2 * a * a * dradial + 2 * p1 * b + 6 * p2 * a
+    dxb = 2 * a * b * dradial + 2 * p1 * a + 2 * p2 * b
+    dya = 2 * a * b * dradial + 2 * p1 * a + 2 * p2 * b
+    dyb = radial + 2 * b * b * dradial + 6 * p1 * b + 2 * p2 * a
+    columns = {"k1": (a * r2, b * r2), "k2": (a * r2**2, b * r2**2),
+               "p1": (2 * a * b, r2 + 2 * b * b), "p2": (r2 + 2 * a * a, 2 * a * b),
+               "k3": (a * r2**3, b * r2**3)}
+    Ji = np.zeros((m, 2, 4 + len(free)))
+    Ji[:, 0, 0], Ji[:, 1, 1], Ji[:, 0, 2], Ji[:, 1, 3] = xd, yd, 1.0, 1.0
+    for k, name in enumerate(free):
+        Ji[:, 0, 4 + k], Ji[:, 1, 4 + k] = fx * columns[name][0], fy * columns[name][1]
+    iz = 1 / Z
+    dP = np.empty((m, 2, 3))                             # d(u, v) / d(X, Y, Z)
+    dP[:, 0, 0] = fx * dxa * iz
+    dP[:, 0, 1] = fx * dxb * iz
+    dP[:, 0, 2] = -fx * (dxa * a + dxb * b) * iz
+    dP[:, 1, 0] = fy * dya * iz
+    dP[:, 1, 1] = fy * dyb * iz
+    dP[:, 1, 2] = -fy * (dya * a + dyb * b) * iz
+    Jp = np.empty((m, 2, 6))
+    Jp[..., :3] = np.cross(q[:, None, :], dP)            # dP (-[q]_x) = q x dP, row by row
+    Jp[..., 3:] = dP
+    return pix, Ji, Jp, Z
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class PlanarCalibration:
+    r"""The result of :func:`calibrate_planar`.
+
+    Attributes
+    ----------
+    camera : Camera
+        The calibrated camera (chapter's model, all five distortion terms) in the pose of the
+        first view; ``cameras`` holds every view's.
+    cameras : tuple of Camera
+        One per view: the same intrinsics, that view's pose of the board.
+    K : (3, 3) ndarray
+        OpenCV's camera matrix.
+    dist : (5,) ndarray
+        OpenCV's ``(k1, k2, p1, p2, k3)``; the terms not estimated are 0.
+    rvecs, tvecs : (n_views, 3) ndarray
+        Each board's pose in OpenCV's frame (rotation vectors, translations in board units).
+    rms : float
+        Reprojection RMS over all points (OpenCV's definition).
+    view_rms : (n_views,) ndarray
+        Reprojection RMS of each view.
+    residuals : tuple of (N_i, 2) ndarray
+        Measured minus predicted image points, per view.
+    image_size : tuple of float
+    distortion : tuple of str
+        The distortion terms that were estimated.
+    parameter_names : tuple of str
+        Order of ``covariance``: ``fx, fy, cx, cy``, the estimated distortion terms, then
+        ``w1[i], w2[i], w3[i], tx[i], ty[i], tz[i]`` per view (``w`` a small turn about the
+        camera axes).
+    covariance : (p, p) ndarray
+        :math:`\hat\sigma^2 (J^T J)^{-1}` at the minimum (see :mod:`calibkit.uncertainty`).
+    sigma : float
+        Noise per image coordinate estimated from the residuals,
+        :math:`\sqrt{\|r\|^2 / (2N - p)}`.
+    closed_form : (3, 3) ndarray
+        K (with Zhang's skew) from :math:`V b = 0`, before refinement.
+    singular_values : (6,) ndarray
+        Of V (see :func:`closed_form_intrinsics`).
+    homographies : (n_views, 3, 3) ndarray
+    info : mapping
+        ``start_rms`` (closed form, no distortion), ``nfev``, ``status``, ``message``.
+    """
+
+    camera: Camera
+    cameras: tuple
+    K: np.ndarray
+    dist: np.ndarray
+    rvecs: np.ndarray
+    tvecs: np.ndarray
+    rms: float
+    view_rms: np.ndarray
+    residuals: tuple
+    image_size: tuple
+    distortion: tuple
+    parameter_names: tuple
+    covariance: np.ndarray
+    sigma: float
+    closed_form: np.ndarray
+    singular_values: np.ndarray
+    homographies: np.ndarray
+    info: MappingProxyType = dataclasses.field(default_factory=lambda: MappingProxyType({}))
+
+    @property
+    def intrinsic_names(self):
+        """``("fx", "fy", "cx", "cy", *distortion)``."""
+        return ("fx", "fy", "cx", "cy") + self.distortion
+
+    @property
+    def intrinsic_values(self):
+        """Values in :attr:`intrinsic_names` order."""
+        d = dict(zip(DISTORTION_NAMES, self.dist, strict=True))
+        return np.array([self.K[0, 0], self.K[1, 1], self.K[0, 2], self.K[1, 2],
+                         *(d[n] for n in self.distortion)])
+
+    @property
+    def intrinsic_covariance(self):
+        """The block of :attr:`covariance` for :attr:`intrinsic_names`."""
+        k = len(self.intrinsic_names)
+        return self.covariance[:k, :k]
+
+    @property
+    def standard_errors(self):
+        """``{name: standard error}`` of fx, fy, cx, cy and all five distortion terms (0 for a
+        term held fixed)."""
+        se = np.sqrt(np.diag(self.intrinsic_covariance))
+        out = dict(zip(("fx", "fy", "cx", "cy"), (float(v) for v in se[:4]), strict=True))
+        free = dict(zip(self.distortion, (float(v) for v in se[4:]), strict=True))
+        out.update({n: free.get(n, 0.0) for n in DISTORTION_NAMES})
+        return out
+
+    def table(self, k=3, digits=4):
+        r"""The intrinsics with :math:`\pm k\sigma` (default 3), one per line."""
+        se = self.standard_errors
+        d = dict(zip(DISTORTION_NAMES, self.dist, strict=True))
+        values = {"fx": self.K[0, 0], "fy": self.K[1, 1], "cx": self.K[0, 2],
+                  "cy": self.K[1, 2], **d}
+        units = {"fx": "px", "fy": "px", "cx": "px", "cy": "px"}
+        lines = [f"{'parameter':<10}{'unit':<6}{'estimate':>14}   {f'+/- {k} sigma':>12}"]
+        for name, value in values.items():
+            if name in ("fx", "fy", "cx", "cy") or name in self.distortion:
+                err = f"{k * se[name]:>12.{digits}f}"
+            else:
+                err = f"{'(fixed)':>12}"
+            lines.append(f"{name:<10}{units.get(name, ''):<6}{value:>14.{digits}f} +/-{err}")
+        lines.append(f"reprojection RMS {self.rms:.4f} px over {len(self.residuals)} views; "
+                     f"noise sigma {self.sigma:.4f} px per coordinate")
+        return "\n".join(lines)
+
+    def project(self, view, board):
+        """Predicted pixels of board points (N, 3) in view ``view``."""
+        return self.cameras[view].project(board)
+
+    def __repr__(self):
+        return (f"PlanarCalibration(views={len(self.cameras)}, rms={self.rms:.4g} px, "
+                f"fx={self.K[0, 0]:.5g}, fy={self.K[1, 1]:.5g}, cx={self.K[0, 2]:.5g}, "
+                f"cy={self.K[1, 2]:.5g}, dist={np.round(self.dist, 5).tolist()})")
+
+
+def calibrate_planar(object_points, image_points, image_size,
+                     distortion=DISTORTION_NAMES, *, max_nfev=2000):
+    r"""Calibrate a camera from several views of a planar target (Zhang's method).
+
+    Homography per view (normalised DLT, refined), intrinsics in closed form from
+    :math:`V b = 0`, extrinsics per view, then a joint least-squares refinement of
+    ``fx, fy, cx, cy``, the ``distortion`` terms and every pose (module notes).  It reaches
+    the minimum of ``cv2.calibrateCamera`` run with the same free parameters (flags
+    ``CALIB_FIX_K1/K2/K3`` and ``CALIB_ZERO_TANGENT_DIST`` for the terms left out).
+
+    Parameters
+    ----------
+    object_points : list of (N_i, 3) array_like
+        The board's points in each view, in its own plane Z = 0 (mm, or any unit: the poses
+        come out in it).
+    image_points : list of (N_i, 2) array_like
+        Their measured pixels (OpenCV's (N_i, 1, 2) is accepted too).
+    image_size : (2,) array_like
+        ``(width, height)`` in pixels; it only conditions the closed form.
+    distortion : sequence of str
+        Distortion terms to estimate, among ``("k1", "k2", "p1", "p2", "k3")`` (all by
+        default, as ``calibrateCamera`` with ``flags=0``); the others stay 0. ``()`` fits the
+        chapter's pinhole model.
+    max_nfev : int
+        Most evaluations of the least-squares solver.
+
+    Returns
+    -------
+    PlanarCalibration
+
+    Raises
+    ------
+    ValueError
+        Bad shapes or counts (the message names the argument and the view), points off the
+        plane Z = 0, unknown distortion names, a bad ``image_size``.
+    CalibrationError
+        Fewer than three views; a board behind the camera after refinement.
+    DegenerateConfigurationError
+        Views too close to parallel (:math:`\sigma_5/\sigma_1` of V, see
+        :data:`PARALLEL_RTOL`), collinear board points, or a Jacobian of deficient rank.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> board = ck.datasets.chessboard_points((9, 6), 30.0)
+    >>> K = np.array([[800.0, 0, 320], [0, 790, 240], [0, 0, 1]])
+    >>> views = [ck.Camera.from_opencv(K, r, [-120, -80, 600]) for r in
+    ...          ([0.3, 0, 0], [0, 0.35, 0], [-0.2, -0.3, 0.1], [0.25, 0.25, -0.1])]
+    >>> result = ck.calibrate_planar([board] * 4, [c.project(board) for c in views], (640, 480))
+    >>> bool(result.rms < 1e-6), round(float(result.K[0, 0]), 3)
+    (True, 800.0)
+    """
+    free = _check_distortion(distortion)
+    objs, imgs = _check_views(object_points, image_points)
+    size = _check_image_size(image_size)
+    if len(objs) < MIN_VIEWS:
+        raise CalibrationError(f"Zhang's method needs at least {MIN_VIEWS} views of the board "
+                               f"in different orientations; got {len(objs)}")
+    H = np.stack([estimate_homography(o, i) for o, i in zip(objs, imgs, strict=True)])
+    K0, singular_values = closed_form_intrinsics(H, size)
+    K0_noskew = K0.copy()
+    K0_noskew[0, 1] = 0.0
+    poses = [extrinsics_from_homography(K0_noskew, h) for h in H]
+    R0 = np.stack([p[0] for p in poses])
+    t0 = np.stack([p[1] for p in poses])
+
+    n_views = len(objs)
+    board = np.concatenate(objs)
+    image = np.concatenate(imgs)
+    view = np.repeat(np.arange(n_views), [len(o) for o in objs])
+    nd = len(free)
+    free_index = [DISTORTION_NAMES.index(n) for n in free]
+    n_intr = 4 + nd
+    p = n_intr + 6 * n_views
+    m = len(board)
+    rows = np.arange(2 * m).reshape(m, 2)
+
+    def unpack(x):
+        dist = np.zeros(5)
+        dist[free_index] = x[4:n_intr]
+        poses = x[n_intr:].reshape(n_views, 6)
+        R = Rotation.from_rotvec(poses[:, :3]).as_matrix() @ R0
+        return x[:4], dist, R, poses[:, 3:], poses[:, :3]
+
+    def fun(x):
+        intr, dist, R, t, _ = unpack(x)
+        return (_project(intr, dist, R, t, board, view, jacobian=False)[0] - image).ravel()
+
+    def jac(x):
+        intr, dist, R, t, w = unpack(x)
+        _, Ji, Jp, _ = _project(intr, dist, R, t, board, view, free=free)
+        Jp[..., :3] = Jp[..., :3] @ left_jacobian(w)[view]
+        J = np.zeros((2 * m, p))
+        J[:, :n_intr] = Ji.reshape(2 * m, n_intr)
+        cols = n_intr + 6 * view[:, None] + np.arange(6)
+        J[rows[:, :, None], cols[:, None, :]] = Jp
+        return J
+
+    x0 = np.concatenate([[K0[0, 0], K0[1, 1], K0[0, 2], K0[1, 2]], np.zeros(nd),
+                         np.column_stack([np.zeros((n_views, 3)), t0]).ravel()])
+    start_rms = float(np.sqrt(np.mean(fun(x0) ** 2) * 2))
+    result = least_squares(fun, x0, jac=jac, method="lm", x_scale="jac", ftol=1e-15,
+                           xtol=1e-15, gtol=1e-15, max_nfev=max_nfev)
+    x = _gauss_newton_polish(fun, jac, result.x)
+    intr, dist, R, t, _ = unpack(x)
+    if intr[0] <= 0 or intr[1] <= 0:
+        raise CalibrationError(f"refinement ended with a non-positive focal length (fx = "
+                               f"{intr[0]:.4g}, fy = {intr[1]:.4g})")
+    r = fun(x).reshape(m, 2)
+    Z = _project(intr, dist, R, t, board, view, jacobian=False)[3]
+    if np.any(Z <= 0):
+        bad = sorted(set(view[Z <= 0].tolist()))
+        raise CalibrationError(f"refinement ended with board points behind the camera in "
+                               f"view(s) {bad}")
+    # Covariance at the minimum.  The pose columns are in w about the starting rotations;
+    # another parametrisation of the poses would not change the intrinsics' block.
+    J = jac(x)
+    dof = 2 * m - p
+    if dof <= 0:
+        raise CalibrationError(f"{m} points give {2 * m} coordinates for {p} parameters: too "
+                               f"few to estimate the noise")
+    sigma2 = float(np.sum(r**2)) / dof
+    from .uncertainty import _inverse_normal_matrix
+    try:
+        # J^T J = R^T R for J = Q R: the small triangular factor gives the same inverse.
+        cov = sigma2 * _inverse_normal_matrix(np.linalg.qr(J, mode="r"))
+    except ValueError as error:
+        raise DegenerateConfigurationError(
+            f"the views do not determine every parameter: {error}") from error
+    K = np.array([[intr[0], 0, intr[2]], [0, intr[1], intr[3]], [0, 0, 1.0]])
+    cameras = tuple(Camera.from_opencv(K, Ri, ti, dist) for Ri, ti in zip(R, t, strict=True))
+    per_view = [r[view == i] for i in range(n_views)]
+    names = ("fx", "fy", "cx", "cy") + free + tuple(
+        f"{c}[{i}]" for i in range(n_views) for c in ("w1", "w2", "w3", "tx", "ty", "tz"))
+    return PlanarCalibration(
+        camera=cameras[0], cameras=cameras, K=K, dist=dist,
+        rvecs=Rotation.from_matrix(R).as_rotvec(), tvecs=t.copy(),
+        rms=float(np.sqrt(np.mean(np.sum(r**2, axis=1)))),
+        view_rms=np.array([np.sqrt(np.mean(np.sum(v**2, axis=1))) for v in per_view]),
+        residuals=tuple(per_view), image_size=size, distortion=free, parameter_names=names,
+        covariance=cov, sigma=float(np.sqrt(sigma2)), closed_form=K0,
+        singular_values=singular_values, homographies=H,
+        info=MappingProxyType(dict(start_rms=start_rms, nfev=int(result.nfev),
+                                   status=int(result.status), message=str(result.message))))
+
+
+def _gauss_newton_polish(fun, jac, x, max_steps=20):
+    """Gauss-Newton steps after MINPACK until the cost stops falling beyond rounding.
+
+    MINPACK stops once rounding in the cost hides progress (about 1e-8 relative from the
+    minimum); a few Gauss-Newton steps follow the gradient to the stationary point itself, as
+    :func:`calibkit.refine` does.
+    """
+    r = fun(x)
+    cost = r @ r
+    for _ in range(max_steps):
+        J = jac(x)
+        scale = np.linalg.norm(J, axis=0)
+        scale = np.where(scale > 0, scale, 1.0)
+        Js = J / scale
+        delta = -np.linalg.solve(Js.T @ Js, Js.T @ r) / scale
+        r_new = fun(x + delta)
+        cost_new = r_new @ r_new
+        if not np.isfinite(cost_new) or cost_new > cost * (1 + 1e-13):
+            break
+        x, r, cost = x + delta, r_new, cost_new
+        if np.linalg.norm(delta * scale) <= 1e-12 * (np.linalg.norm(x * scale) + 1e-12):
+            break
+    return x
+
+
+# ---------------------------------------------------------------------- using the calibration
+
+
+def undistort_points(calibration, pixels, iterations=20):
+    r"""Normalised, undistorted coordinates ``(a, b)`` (OpenCV's frame) of distorted pixels.
+
+    Inverts :func:`calibkit.camera.distort_normalized` by OpenCV's fixed-point iteration
+    (``undistortPoints``): divide out the radial factor and subtract the tangential terms of the
+    current estimate.  It converges for the distortion of ordinary lenses inside the frame.
+
+    Parameters
+    ----------
+    calibration : PlanarCalibration or Camera
+    pixels : (N, 2) array_like
+
+    Returns
+    -------
+    (N, 2) ndarray
+    """
+    cam = calibration.camera if isinstance(calibration, PlanarCalibration) else calibration
+    pixels = np.asarray(pixels, dtype=float)
+    xd = (pixels[:, 0] - cam.ox) / cam.fx
+    yd = (pixels[:, 1] - cam.oy) / cam.fy
+    k1, k2, p1, p2, k3 = cam.dist_coeffs
+    a, b = xd.copy(), yd.copy()
+    for _ in range(iterations):
+        r2 = a * a + b * b
+        radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
+        a, b = ((xd - 2 * p1 * a * b - p2 * (r2 + 2 * a * a)) / radial,
+                (yd - p1 * (r2 + 2 * b * b) - 2 * p2 * a * b) / radial)
+    return np.column_stack([a, b])
+
+
+def projection_uncertainty(calibration, pixels, distance=None):
+    r"""Standard deviation (px) of where a fixed ray lands, from the intrinsics' covariance.
+
+    For each pixel, take the ray the calibrated camera sees there (:func:`undistort_points`)
+    and propagate the covariance of the intrinsics and distortion terms through the projection
+    of that ray: :math:`\Sigma_x = J \Sigma_{int} J^T` with J the (2, 4 + n_dist) Jacobian.  The
+    result is :math:`\sqrt{\mathrm{trace}\,\Sigma_x / 2}`, the RMS per coordinate.  (mrcal goes
+    further and accounts for the uncertain poses; this map ignores their correlation with the
+    intrinsics, so it is a first look, smallest where the views covered the image.)
+
+    Parameters
+    ----------
+    calibration : PlanarCalibration
+    pixels : (N, 2) array_like
+    distance : float, optional
+        Unused: a ray at infinity (only directions matter for the intrinsics).
+
+    Returns
+    -------
+    (N,) ndarray
+    """
+    pixels = np.asarray(pixels, dtype=float)
+    ab = undistort_points(calibration, pixels)
+    n = len(ab)
+    board = np.column_stack([ab, np.ones(n)])
+    intr = calibration.K[[0, 1, 0, 1], [0, 1, 2, 2]]
+    _, Ji, _, _ = _project(intr, calibration.dist, np.eye(3)[None], np.zeros((1, 3)), board,
+                           np.zeros(n, dtype=int), free=calibration.distortion)
+    cov = np.einsum("nij,jk,nlk->nil", Ji, calibration.intrinsic_covariance, Ji)
+    return np.sqrt(np.trace(cov, axis1=1, axis2=2) / 2)
+
+
+def undistort_image(image, calibration, order=1):
+    """The photo as an ideal pinhole camera with the same K would have taken it.
+
+    Each output pixel is the projection (with distortion) of the ray that pixel sees through
+    the undistorted camera; the photo is sampled there (``scipy.ndimage.map_coordinates``).
+
+    Parameters
+    ----------
+    image : (H, W) or (H, W, C) array_like
+    calibration : PlanarCalibration or Camera
+    order : int
+        Spline order of the interpolation (1 = bilinear).
+
+    Returns
+    -------
+    ndarray
+        Same shape and dtype as ``image``; pixels that come from outside the photo are 0.
+    """
+    from scipy.ndimage import map_coordinates
+
+    cam = calibration.camera if isinstance(calibration, PlanarCalibration) else calibration
+    image = np.asarray(image)
+    h, w = image.shape[:2]
+    y, x = np.mgrid[0:h, 0:w].astype(float)
+    a, b = (x - cam.ox) / cam.fx, (y - cam.oy) / cam.fy
+    ad, bd = distort_normalized(a, b, cam.dist_coeffs)
+    coords = [cam.oy + cam.fy * bd, cam.ox + cam.fx * ad]
+    if image.ndim == 2:
+        return map_coordinates(image, coords, order=order, cval=0).astype(image.dtype)
+    return np.stack([map_coordinates(image[..., c], coords, order=order, cval=0)
+                     for c in range(image.shape[2])], axis=-1).astype(image.dtype)
