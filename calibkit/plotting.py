@@ -852,3 +852,136 @@ def plot_corner_errors(run, window=(110, 410, 170, 420), magnify=300, live=None)
                 title=f"RMS {run.rms:.3f} px (red circle); fx {100 * run.focal_errors['fx']:+.2f} "
                       f"%, fy {100 * run.focal_errors['fy']:+.2f} %")
     return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Planar calibration from photos (notebook 10, ``python -m calibkit calibrate --report``)
+# --------------------------------------------------------------------------------------------
+
+
+def draw_detection(ax, image, corners, pattern_size=None, *, title=None):
+    """A photo in grey with the detected corners, the first row in red and the first corner
+    ringed, so the order of the grid shows; ``corners=None`` writes "board not found"."""
+    ax.imshow(image, cmap="gray", vmin=0, vmax=255)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.grid(False)
+    if corners is None:
+        ax.text(0.5, 0.5, "board not found", transform=ax.transAxes, ha="center",
+                va="center", color="white", bbox=dict(facecolor=COLORS["y"], alpha=0.8))
+    else:
+        corners = np.asarray(corners)
+        cols = pattern_size[0] if pattern_size else len(corners)
+        ax.plot(corners[:, 0], corners[:, 1], "-", color=COLORS["x"], lw=0.8)
+        ax.plot(corners[:, 0], corners[:, 1], "+", color="#ffbf00", ms=5)
+        ax.plot(corners[:cols, 0], corners[:cols, 1], "-", color=COLORS["y"], lw=2)
+        ax.plot(*corners[0], "o", mfc="none", mec=COLORS["y"], ms=10, mew=2)
+    if title:
+        ax.set_title(title, fontsize=9)
+    return ax
+
+
+def plot_view_rms(ax, view_rms, names=None, *, overall=None):
+    """Bars of the reprojection RMS per view, the worst in red, with the overall RMS as a line."""
+    view_rms = np.asarray(view_rms, dtype=float)
+    names = list(names) if names is not None else [str(i) for i in range(len(view_rms))]
+    colors = [COLORS["x"]] * len(view_rms)
+    colors[int(np.argmax(view_rms))] = COLORS["y"]
+    ax.bar(np.arange(len(view_rms)), view_rms, color=colors)
+    ax.set_xticks(np.arange(len(view_rms)))
+    ax.set_xticklabels(names, rotation=60, ha="right", fontsize=8)
+    if overall is not None:
+        ax.axhline(overall, color="k", lw=1, ls="--", label=f"overall {overall:.3f} px")
+        ax.legend(loc="upper left")
+    ax.set_ylabel("reprojection RMS (px)")
+    ax.set_ylim(0, round_up(1.15 * view_rms.max()))
+    return ax
+
+
+def plot_residual_vectors(ax, result, corners, *, magnify=None):
+    """Every view's residuals (measured minus predicted) as arrows over the whole frame.
+
+    ``corners`` are the measured points of the views used, in ``result``'s order.  Arrows are
+    magnified (``magnify``, by default so the largest is 40 px long) and a key shows the scale.
+    """
+    w, h = result.image_size
+    points = np.concatenate([np.asarray(c, dtype=float) for c in corners])
+    res = np.concatenate(result.residuals)
+    if magnify is None:
+        magnify = 40.0 / max(np.abs(res).max(), 1e-12)
+    for c, r in zip(corners, result.residuals, strict=True):
+        c = np.asarray(c, dtype=float)
+        ax.quiver(c[:, 0], c[:, 1], r[:, 0], r[:, 1], angles="xy", scale_units="xy",
+                  scale=1 / magnify, width=0.0025, color=None)
+    ax.set_xlim(0, w)
+    ax.set_ylim(h, 0)
+    ax.set_aspect("equal")
+    ax.set_title(f"residuals x {magnify:.0f} ({len(points)} corners, RMS {result.rms:.3f} px)",
+                 fontsize=10)
+    ax.set_xlabel("x (px)")
+    ax.set_ylabel("y (px)")
+    return ax
+
+
+def plot_coverage(ax, corners, image_size, *, cells=(8, 6)):
+    """Where the board's corners fell: a count per cell of a grid over the frame, with every
+    corner on top.  Empty cells (especially the corners of the frame) are where distortion is
+    least constrained; take more photos there."""
+    w, h = image_size
+    points = np.concatenate([np.asarray(c, dtype=float) for c in corners if c is not None])
+    counts, xe, ye = np.histogram2d(points[:, 0], points[:, 1], bins=cells,
+                                    range=[[0, w], [0, h]])
+    im = ax.imshow(counts.T, extent=(0, w, h, 0), cmap="Greens", vmin=0, alpha=0.8)
+    ax.plot(points[:, 0], points[:, 1], ".", color="k", ms=1.5)
+    empty = int(np.sum(counts == 0))
+    ax.set_title(f"coverage: corners per cell ({empty} of {counts.size} cells empty)",
+                 fontsize=10)
+    ax.set_xlim(0, w)
+    ax.set_ylim(h, 0)
+    ax.set_aspect("equal")
+    ax.grid(False)
+    return im
+
+
+def plot_projection_uncertainty(ax, result, *, step=16):
+    """Map of :func:`calibkit.planar.projection_uncertainty` (px) over the frame, with
+    contours."""
+    from .planar import projection_uncertainty
+
+    w, h = result.image_size
+    xs, ys = np.arange(0, w + 1, step, dtype=float), np.arange(0, h + 1, step, dtype=float)
+    X, Y = np.meshgrid(xs, ys)
+    sigma = projection_uncertainty(result, np.column_stack([X.ravel(), Y.ravel()]))
+    sigma = sigma.reshape(X.shape)
+    im = ax.imshow(sigma, extent=(0, w, h, 0), cmap="magma_r", vmin=0)
+    cs = ax.contour(X, Y, sigma, levels=5, colors="k", linewidths=0.6)
+    ax.clabel(cs, fmt="%.2f", fontsize=7)
+    ax.set_xlim(0, w)
+    ax.set_ylim(h, 0)
+    ax.set_aspect("equal")
+    ax.grid(False)
+    ax.set_title("projection uncertainty (px, 1 sigma) from the intrinsics", fontsize=10)
+    return im
+
+
+def draw_cube_on_board(ax, image, camera, size, origin=(0.0, 0.0)):
+    """A photo with a virtual cube of side ``size`` standing on the board at ``origin``.
+
+    The board's plane is Z = 0 and the cube rises towards the camera (Z < 0 in the board's
+    frame, which points into the board).  ``camera`` is that view's calibkit Camera.
+    """
+    x0, y0 = origin
+    s = float(size)
+    base = np.array([[x0, y0, 0], [x0 + s, y0, 0], [x0 + s, y0 + s, 0], [x0, y0 + s, 0]])
+    top = base - [0, 0, s]
+    pix_base, pix_top = camera.project(base), camera.project(top)
+    ax.imshow(image, cmap="gray", vmin=0, vmax=255)
+    ax.fill(*pix_base.T, color=COLORS["z"], alpha=0.35)
+    for a, b in ((pix_base, pix_base), (pix_top, pix_top)):
+        ax.plot(*np.vstack([a, b[:1]]).T, "-", color=COLORS["y"], lw=2)
+    for p, q in zip(pix_base, pix_top, strict=True):
+        ax.plot([p[0], q[0]], [p[1], q[1]], "-", color=COLORS["x"], lw=2)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.grid(False)
+    return ax
