@@ -260,11 +260,11 @@ def board_main(argv):
     from .chessboard import chessboard_pattern
 
     try:
-        path = chessboard_pattern(pattern, args.square, args.out)
+        path = chessboard_pattern(args.out, pattern, args.square)
     except ValueError as error:
         print(f"board failed: {error}", file=sys.stderr)
         return 1
-    print(f"wrote {path or args.out}")
+    print(f"wrote {path}")
     return 0
 
 

@@ -970,7 +970,9 @@ class ChessboardPhotos:
 
         Row by row: x = ``square_mm * column``, y = ``square_mm * row``.
         """
-        return chessboard_points(self.pattern_size, self.square_mm)
+        from .chessboard import board_points
+
+        return board_points(self.pattern_size, self.square_mm)
 
     def read(self, i) -> np.ndarray:
         """Photo ``i`` as a (480, 640) uint8 array (read with Pillow)."""
@@ -978,16 +980,6 @@ class ChessboardPhotos:
 
         with Image.open(self.paths[i]) as image:
             return np.asarray(image.convert("L"))
-
-
-def chessboard_points(pattern_size, square):
-    """Inner corners of a chessboard with ``pattern_size = (cols, rows)``: (rows*cols, 3), Z = 0.
-
-    OpenCV's order: row by row, x (the column index times ``square``) varying fastest.
-    """
-    cols, rows = (int(v) for v in pattern_size)
-    y, x = np.mgrid[0:rows, 0:cols]
-    return np.column_stack([x.ravel(), y.ravel(), np.zeros(rows * cols)]) * float(square)
 
 
 _OPENCV_REFERENCE = {

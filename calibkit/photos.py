@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .camera import DISTORTION_NAMES
-from .datasets import chessboard_points
+from .chessboard import board_points
 from .errors import CalibrationError
 from .planar import MIN_VIEWS, calibrate_planar
 
@@ -174,7 +174,7 @@ def calibrate_photos(names, corners, pattern_size, square, image_size,
             f"the board was found in only {len(used)} photo(s) ({', '.join(names[i] for i in used)}"
             f"); Zhang's method needs at least {MIN_VIEWS} views in different orientations "
             f"(not found in: {', '.join(missing)})")
-    board = chessboard_points(pattern_size, square)
+    board = board_points(pattern_size, square)
     result = calibrate_planar([board] * len(used), [corners[i] for i in used], image_size,
                               distortion=distortion)
     info = dict(result.info, files=[names[i] for i in used])

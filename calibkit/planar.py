@@ -616,7 +616,7 @@ def calibrate_planar(object_points, image_points, image_size,
     Examples
     --------
     >>> import numpy as np, calibkit as ck
-    >>> board = ck.datasets.chessboard_points((9, 6), 30.0)
+    >>> board = ck.board_points((9, 6), 30.0)
     >>> K = np.array([[800.0, 0, 320], [0, 790, 240], [0, 0, 1]])
     >>> views = [ck.Camera.from_opencv(K, r, [-120, -80, 600]) for r in
     ...          ([0.3, 0, 0], [0, 0.35, 0], [-0.2, -0.3, 0.1], [0.25, 0.25, -0.1])]

@@ -16,15 +16,6 @@ from calibkit.datasets import load_opencv_chessboard
 from calibkit.photos import parse_pattern
 
 
-def opencv_detector(image, pattern_size):
-    """OpenCV's corners (findChessboardCorners + cornerSubPix), as its regression test."""
-    found, c = cv2.findChessboardCorners(image, pattern_size)
-    if not found:
-        return None
-    criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 30, 0.1)
-    return cv2.cornerSubPix(image, c, (5, 5), (-1, -1), criteria).reshape(-1, 2)
-
-
 @pytest.fixture
 def photos(data_dir, tmp_path):
     """A folder holding copies of OpenCV's 13 left photos."""
@@ -36,7 +27,7 @@ def photos(data_dir, tmp_path):
 
 
 def run(argv, capsys):
-    status = calibrate_main(argv, detector=opencv_detector)
+    status = calibrate_main(argv)
     out, err = capsys.readouterr()
     return status, out, err
 
@@ -55,8 +46,8 @@ def test_calibrate_writes_json_and_opencv_yaml(photos, tmp_path, capsys):
                for v in record["views"])
     # the same numbers as calibrate_planar on the same corners
     photos_ = [np.asarray(Image.open(p).convert("L")) for p in sorted(photos.iterdir())]
-    corners = [opencv_detector(im, (9, 6)) for im in photos_]
-    board = ck.datasets.chessboard_points((9, 6), 30)
+    corners = [ck.find_chessboard(im, (9, 6)) for im in photos_]
+    board = ck.board_points((9, 6), 30)
     result = ck.calibrate_planar([board] * 13, corners, (640, 480))
     np.testing.assert_allclose(record["K"], result.K, rtol=1e-12)
     np.testing.assert_allclose(record["dist"], result.dist, rtol=1e-12)
@@ -208,11 +199,29 @@ def test_main_dispatches_and_keeps_the_project(capsys):
 
 
 def test_module_runs_calibrate_end_to_end(photos, tmp_path):
-    """The real command, with calibkit's own detector."""
-    pytest.importorskip("calibkit.chessboard")
+    """The real command in a fresh interpreter."""
     out = subprocess.run([sys.executable, "-m", "calibkit", "calibrate", str(photos),
                           "--pattern", "9x6", "--square", "30", "--out", str(tmp_path)],
                          capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     record = json.loads((tmp_path / "calibration.json").read_text())
     assert all(v["found"] for v in record["views"]) and record["rms"] < 0.3
+
+
+def test_board_writes_a_pdf(tmp_path, capsys):
+    out = tmp_path / "board.pdf"
+    assert main(["board", "--pattern", "9x6", "--square", "20", "--out", str(out)]) == 0
+    assert out.read_bytes()[:5] == b"%PDF-"
+    assert f"wrote {out}" in capsys.readouterr().out
+
+
+def test_board_too_large_for_the_page_says_so(tmp_path, capsys):
+    out = tmp_path / "board.pdf"
+    assert main(["board", "--pattern", "9x6", "--square", "80", "--out", str(out)]) == 1
+    assert "board failed: " in capsys.readouterr().err and not out.exists()
+
+
+def test_board_bad_pattern(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["board", "--pattern", "nine", "--square", "20", "--out", str(tmp_path / "b.pdf")])
+    assert exc.value.code == 2 and "pattern must be COLSxROWS" in capsys.readouterr().err

@@ -11,9 +11,10 @@ from scipy.spatial.transform import Rotation
 import calibkit as ck
 from calibkit import planar
 from calibkit.camera import DISTORTION_NAMES
-from calibkit.datasets import chessboard_points, load_opencv_chessboard, load_zhang
+from calibkit.chessboard import board_points
+from calibkit.datasets import load_opencv_chessboard, load_zhang
 
-BOARD = chessboard_points((9, 6), 30.0)
+BOARD = board_points((9, 6), 30.0)
 K_TRUE = np.array([[800.0, 0, 330], [0, 790, 245], [0, 0, 1]])
 DIST_TRUE = np.array([-0.25, 0.08, 0.001, -0.0015, -0.02])
 ROTVECS = [(0.35, 0.05, 0.0), (-0.05, 0.4, 0.1), (-0.3, -0.3, 0.05), (0.25, -0.35, -0.1),

@@ -25,7 +25,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ..camera import Camera
-from ..datasets import chessboard_points
+from ..chessboard import board_points
 from ..planar import estimate_homography, intrinsic_system, intrinsics_from_b
 from ._core import Case, _as_array, check_array, check_up_to_scale, grade
 
@@ -37,7 +37,7 @@ SEED = 21_010  # different from every seed the notebooks use
 
 def views_homographies(K, rotvecs, distance=600.0, board=None):
     """Exact homographies ``K [r1 r2 t]`` of a 9 x 6 board (30 mm) turned by ``rotvecs``."""
-    board = chessboard_points((9, 6), 30.0) if board is None else board
+    board = board_points((9, 6), 30.0) if board is None else board
     centre = board.mean(axis=0)
     out = []
     for r in rotvecs:
@@ -90,7 +90,7 @@ def _homography_cases():
                           check=functools.partial(_check_homography, board=board, image=image,
                                                   exact=noise == 0)))
 
-    board = chessboard_points((9, 6), 30.0)[:, :2]
+    board = board_points((9, 6), 30.0)[:, :2]
     add("exact corners of a 9 x 6 board, tilted 25 degrees", board, (0.44, 0.0, 0.0), 0.0)
     add("exact corners, turned about two axes", board, (-0.3, 0.35, 0.2), 0.0)
     add("corners with 0.5 px of noise", board, (0.2, -0.4, 0.1), 0.5)
