@@ -25,7 +25,8 @@ from .chessboard import board_points
 from .errors import CalibrationError
 from .planar import MIN_VIEWS, calibrate_planar
 
-__all__ = ["IMAGE_SUFFIXES", "PhotoSet", "parse_pattern", "read_photos", "find_boards",
+__all__ = ["IMAGE_SUFFIXES", "PhotoSet", "parse_pattern", "read_photos", "photos_from_upload",
+           "find_boards",
            "calibrate_photos", "calibration_record", "opencv_yaml", "write_outputs"]
 
 #: File endings read as photos (case-insensitive).
@@ -67,7 +68,7 @@ class PhotoSet:
     image_size: tuple
 
 
-def read_photos(folder, progress=None):
+def read_photos(folder, progress=None, glob="*"):
     """Read every photo in ``folder`` as grey levels (Pillow).
 
     Parameters
@@ -75,6 +76,8 @@ def read_photos(folder, progress=None):
     folder : str or path-like
     progress : callable, optional
         Called as ``progress(i, n, name)`` before each file.
+    glob : str, optional
+        Only the files whose names match, e.g. ``"left*"``.
 
     Raises
     ------
@@ -83,29 +86,44 @@ def read_photos(folder, progress=None):
     ValueError
         If it holds no image files, none can be read, or the photos differ in size.
     """
-    from PIL import Image, UnidentifiedImageError
-
-    folder = Path(folder)
+    folder = Path(folder).expanduser()
     if not folder.is_dir():
         raise FileNotFoundError(f"photo folder {folder} does not exist or is not a folder")
-    files = sorted(p for p in folder.iterdir()
+    files = sorted(p for p in folder.glob(glob)
                    if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES)
     if not files:
         raise ValueError(f"no photos in {folder}: expected files ending in "
                          f"{', '.join(IMAGE_SUFFIXES)}")
+    return _photo_set([(p.name, p) for p in files], progress, str(folder))
+
+
+def photos_from_upload(value):
+    """Photos from an ``ipywidgets.FileUpload``'s ``value`` (a tuple of dicts with ``name``
+    and ``content``, ipywidgets 8), as :func:`read_photos` returns them."""
+    import io
+
+    items = [(item["name"], io.BytesIO(bytes(item["content"]))) for item in value]
+    if not items:
+        raise ValueError("no photos uploaded yet: choose some with the upload button")
+    return _photo_set(sorted(items, key=lambda item: item[0]), None, "the upload")
+
+
+def _photo_set(items, progress, where):
+    from PIL import Image, UnidentifiedImageError
+
     names, images, skipped = [], [], {}
-    for i, path in enumerate(files):
+    for i, (name, source) in enumerate(items):
         if progress:
-            progress(i, len(files), path.name)
+            progress(i, len(items), name)
         try:
-            with Image.open(path) as image:
+            with Image.open(source) as image:
                 images.append(np.asarray(image.convert("L")))
-            names.append(path.name)
+            names.append(name)
         except (UnidentifiedImageError, OSError) as error:
-            skipped[path.name] = f"not a readable image ({type(error).__name__})"
+            skipped[name] = f"not a readable image ({type(error).__name__})"
     if not images:
-        raise ValueError(f"none of the {len(files)} files in {folder} could be read as an image: "
-                         f"{', '.join(skipped)}")
+        raise ValueError(f"none of the {len(items)} files in {where} could be read as an "
+                         f"image: {', '.join(skipped)}")
     sizes = {}
     for name, image in zip(names, images, strict=True):
         sizes.setdefault((image.shape[1], image.shape[0]), []).append(name)
@@ -217,16 +235,19 @@ def _matrix_yaml(name, M):
             f"   dt: d\n   data: [ {data} ]\n")
 
 
-def opencv_yaml(result):
+def opencv_yaml(result, digits=None):
     """The calibration in OpenCV's ``FileStorage`` YAML (``camera_matrix``,
     ``distortion_coefficients``, ``image_width``, ``image_height``, ``avg_reprojection_error``),
-    the keys of OpenCV's own calibration sample."""
+    the keys of OpenCV's own calibration sample.  Every digit by default; ``digits`` rounds
+    (for display)."""
     w, h = (int(v) for v in result.image_size)
+    rnd = (lambda a: np.asarray(a, dtype=float)) if digits is None else (
+        lambda a: np.round(np.asarray(a, dtype=float), digits) + 0.0)
     return ("%YAML:1.0\n---\n"
             f"image_width: {w}\nimage_height: {h}\n"
-            + _matrix_yaml("camera_matrix", result.K)
-            + _matrix_yaml("distortion_coefficients", result.dist[None])
-            + f"avg_reprojection_error: {float(result.rms)!r}\n")
+            + _matrix_yaml("camera_matrix", rnd(result.K))
+            + _matrix_yaml("distortion_coefficients", rnd(result.dist)[None])
+            + f"avg_reprojection_error: {float(rnd(result.rms))!r}\n")
 
 
 def _write_atomic(path, text):

@@ -70,7 +70,7 @@ from .svd import nearest_orthogonal, solve_homogeneous
 __all__ = ["PARALLEL_RTOL", "MIN_VIEWS", "MIN_CORNERS", "PlanarCalibration", "calibrate_planar",
            "homography_system", "estimate_homography", "intrinsic_system", "intrinsics_from_b",
            "closed_form_intrinsics", "extrinsics_from_homography", "projection_uncertainty",
-           "undistort_points", "undistort_image"]
+           "undistort_points", "undistort_image", "fit_pose", "leave_one_out"]
 
 #: :math:`\sigma_5/\sigma_1` of V below this: the views do not determine the intrinsics.
 #: On OpenCV's 13 sample views it is 0.06, on Zhang's five 0.02; views all within 1 degree of
@@ -839,3 +839,72 @@ def undistort_image(image, calibration, order=1):
         return map_coordinates(image, coords, order=order, cval=0).astype(image.dtype)
     return np.stack([map_coordinates(image[..., c], coords, order=order, cval=0)
                      for c in range(image.shape[2])], axis=-1).astype(image.dtype)
+
+
+def fit_pose(calibration, board, image):
+    r"""The pose of one more view of the board with the intrinsics held fixed.
+
+    Starts from the homography of the undistorted points (:func:`extrinsics_from_homography`
+    with K = I) and minimises the reprojection error over the six pose parameters alone.
+
+    Parameters
+    ----------
+    calibration : PlanarCalibration
+    board : (N, 3) array_like
+        Board points, Z = 0.
+    image : (N, 2) array_like
+
+    Returns
+    -------
+    rvec, tvec : (3,) ndarray
+        OpenCV's frame.
+    rms : float
+        Reprojection RMS of the view, px.
+    """
+    (board,), (image,) = _check_views([board], [image])
+    ab = undistort_points(calibration, image)
+    R0, t0 = extrinsics_from_homography(np.eye(3), estimate_homography(board, ab))
+    intr = calibration.K[[0, 1, 0, 1], [0, 1, 2, 2]]
+    view = np.zeros(len(board), dtype=int)
+
+    def unpack(x):
+        return Rotation.from_rotvec(x[:3]).as_matrix()[None] @ R0, x[3:][None]
+
+    def fun(x):
+        R, t = unpack(x)
+        return (_project(intr, calibration.dist, R, t, board, view, jacobian=False)[0]
+                - image).ravel()
+
+    def jac(x):
+        R, t = unpack(x)
+        _, _, Jp, _ = _project(intr, calibration.dist, R, t, board, view, free=())
+        Jp[..., :3] = Jp[..., :3] @ left_jacobian(x[:3])
+        return Jp.reshape(2 * len(board), 6)
+
+    x = least_squares(fun, np.concatenate([np.zeros(3), t0]), jac=jac, method="lm").x
+    R, t = unpack(x)
+    r = fun(x).reshape(-1, 2)
+    return (Rotation.from_matrix(R[0]).as_rotvec(), t[0],
+            float(np.sqrt(np.mean(np.sum(r**2, axis=1)))))
+
+
+def leave_one_out(object_points, image_points, image_size, distortion=DISTORTION_NAMES):
+    r"""Cross-validation: calibrate without each view in turn, then fit only its pose.
+
+    A view's *validation* RMS is its reprojection error under intrinsics that never saw it;
+    compared with its RMS in the full calibration it shows whether the model generalises
+    (close) or fits the noise of the views it was given (much larger).
+
+    Returns
+    -------
+    (n_views,) ndarray
+        Validation RMS of each view, px.
+    """
+    objs, imgs = _check_views(object_points, image_points)
+    out = []
+    for i in range(len(objs)):
+        rest = [j for j in range(len(objs)) if j != i]
+        result = calibrate_planar([objs[j] for j in rest], [imgs[j] for j in rest], image_size,
+                                  distortion)
+        out.append(fit_pose(result, objs[i], imgs[i])[2])
+    return np.array(out)

@@ -426,3 +426,23 @@ def test_projection_uncertainty_matches_a_monte_carlo_of_the_covariance():
     mc = np.sqrt(np.var(np.array(spread), axis=0).sum(axis=1) / 2)
     np.testing.assert_allclose(sigma, mc, rtol=0.1)
     assert sigma[0] < sigma[1]                     # the corner of the frame is less certain
+
+
+def test_fit_pose_recovers_a_view_the_calibration_did_not_see():
+    cams, objs, imgs = synthetic()
+    result = ck.calibrate_planar(objs[:-1], imgs[:-1], (640, 480))
+    rvec, tvec, rms = planar.fit_pose(result, objs[-1], imgs[-1])
+    K, R, t = cams[-1].to_opencv()
+    np.testing.assert_allclose(Rotation.from_rotvec(rvec).as_matrix(), R, atol=1e-8)
+    np.testing.assert_allclose(tvec, t, rtol=1e-8)
+    assert rms < 1e-6
+
+
+def test_leave_one_out_is_close_to_the_fit_for_a_right_model_and_worse_for_a_wrong_one():
+    _, objs, imgs = synthetic(noise=0.2, seed=3)
+    full = ck.calibrate_planar(objs, imgs, (640, 480))
+    validation = planar.leave_one_out(objs, imgs, (640, 480))
+    assert validation.shape == (6,) and np.all(validation >= full.view_rms)
+    assert np.median(validation / full.view_rms) < 1.5
+    pinhole = planar.leave_one_out(objs, imgs, (640, 480), distortion=())
+    assert np.all(pinhole > 1.5 * validation)        # without the distortion model: worse
