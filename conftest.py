@@ -1,9 +1,9 @@
-"""pytest configuration: skip the real-data notebook when the data are absent.
+"""pytest configuration: skip the real-data notebooks when the data are absent.
 
-``08_real_data.ipynb`` reads third-party data that are not part of the repository (see
-``calibkit.datasets``).  When :func:`calibkit.datasets.data_directory` cannot find them, every
-nbval item of that notebook is skipped with a reason that says where the data were looked for
-and how to get them; the other notebooks run as usual.
+``08_real_data.ipynb`` and ``10_your_own_camera.ipynb`` read third-party data that are not part
+of the repository (see ``calibkit.datasets``).  When :func:`calibkit.datasets.data_directory`
+cannot find them, every nbval item of those notebooks is skipped with a reason that says where
+the data were looked for and how to get them; the other notebooks run as usual.
 """
 
 from __future__ import annotations
@@ -15,16 +15,18 @@ import pytest
 NOTEBOOKS = Path(__file__).resolve().parent / "notebooks"
 
 #: Notebooks that need the real data directory.
-REAL_DATA_NOTEBOOKS = frozenset({"08_real_data.ipynb"})
+REAL_DATA_NOTEBOOKS = frozenset({"08_real_data.ipynb", "10_your_own_camera.ipynb"})
 
 HOW_TO_GET_THE_DATA = (
     "To run it, put the data directory (one folder per data set: vgg-merton-college-1, "
-    "heikkila-cademo, tsai-willson-v3.0b3) at ../shared/data beside the repository, or set "
-    "CALIBKIT_DATA=/path/to/data. The data are third-party: VGG 'Merton College I' "
+    "heikkila-cademo, tsai-willson-v3.0b3, opencv-chessboard-left-right, zhang-msr) at "
+    "../shared/data beside the repository, or set CALIBKIT_DATA=/path/to/data. The data are "
+    "third-party: VGG 'Merton College I' "
     "(https://www.robots.ox.ac.uk/~vgg/data/data-mview.html), Heikkilä's cademo.mat (his "
-    "calibration toolbox demo, also in copies of Bouguet's toolbox) and Willson's Tsai test "
-    "data (release 3.0b3, vendored by MeshLab in src/external/TSAI30B3); each folder's "
-    "SOURCE.txt lists the files.")
+    "calibration toolbox demo, also in copies of Bouguet's toolbox), Willson's Tsai test "
+    "data (release 3.0b3, vendored by MeshLab in src/external/TSAI30B3), OpenCV's sample "
+    "chessboard photographs (samples/data/left01.jpg ...) and Zhang's calibration data "
+    "(MSR-TR-98-71); each folder's SOURCE.txt lists the files.")
 
 
 def _needs_data(item) -> bool:
@@ -42,7 +44,7 @@ def pytest_collection_modifyitems(config, items):
     try:
         data_directory()
     except FileNotFoundError as error:
-        skip = pytest.mark.skip(reason=f"08_real_data.ipynb needs the real data: {error}. "
-                                       f"{HOW_TO_GET_THE_DATA}")
         for item in wanted:
-            item.add_marker(skip)
+            name = Path(str(getattr(item, "path", getattr(item, "fspath", "")))).name
+            item.add_marker(pytest.mark.skip(reason=f"{name} needs the real data: {error}. "
+                                                    f"{HOW_TO_GET_THE_DATA}"))

@@ -594,7 +594,7 @@ def pattern_figure(pattern=(9, 6), square=30.0, *, page="auto", margin=15.0):
     from matplotlib.patches import Rectangle
 
     cols, rows, square, name, w, h = _pattern_layout(pattern, square, page, margin)
-    fig = Figure(figsize=(w / 25.4, h / 25.4))
+    fig = Figure(figsize=(w / 25.4, h / 25.4), layout="none")  # not the course style's constrained
     ax = fig.add_axes((0, 0, 1, 1))
     ax.set_xlim(0, w)
     ax.set_ylim(0, h)

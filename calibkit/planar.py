@@ -70,7 +70,8 @@ from .svd import nearest_orthogonal, solve_homogeneous
 __all__ = ["PARALLEL_RTOL", "MIN_VIEWS", "MIN_CORNERS", "PlanarCalibration", "calibrate_planar",
            "homography_system", "estimate_homography", "intrinsic_system", "intrinsics_from_b",
            "closed_form_intrinsics", "extrinsics_from_homography", "projection_uncertainty",
-           "undistort_points", "undistort_image", "fit_pose", "leave_one_out"]
+           "undistort_points", "undistort_image", "fit_pose", "leave_one_out",
+           "intrinsic_singular_values"]
 
 #: :math:`\sigma_5/\sigma_1` of V below this: the views do not determine the intrinsics.
 #: On OpenCV's 13 sample views it is 0.06, on Zhang's five 0.02; views all within 1 degree of
@@ -362,9 +363,7 @@ def closed_form_intrinsics(homographies, image_size):
         raise CalibrationError(f"Zhang's closed form needs at least {MIN_VIEWS} views of the "
                                f"board; got {len(H)}")
     N = _image_normalization(_check_image_size(image_size))
-    Hn = N @ H
-    Hn /= np.linalg.norm(Hn, axis=(1, 2), keepdims=True)
-    V = intrinsic_system(Hn)
+    V = intrinsic_system(_normalized_homographies(H, N))
     s = np.linalg.svd(V, compute_uv=False)
     ratio = s[4] / s[0]
     if ratio < PARALLEL_RTOL:
@@ -376,6 +375,19 @@ def closed_form_intrinsics(homographies, image_size):
             PARALLEL_RTOL)
     b, _ = solve_homogeneous(V)
     return np.linalg.solve(N, intrinsics_from_b(b)), s
+
+
+def _normalized_homographies(H, N):
+    Hn = N @ H
+    return Hn / np.linalg.norm(Hn, axis=(1, 2), keepdims=True)
+
+
+def intrinsic_singular_values(homographies, image_size):
+    """Singular values of V as :func:`closed_form_intrinsics` measures them (any number of
+    views, no checks): the homographies in centred, size-scaled image coordinates."""
+    H = np.asarray(homographies, dtype=float)
+    N = _image_normalization(_check_image_size(image_size))
+    return np.linalg.svd(intrinsic_system(_normalized_homographies(H, N)), compute_uv=False)
 
 
 # ------------------------------------------------------------------------ step 3: extrinsics

@@ -981,6 +981,8 @@ def draw_cube_on_board(ax, image, camera, size, origin=(0.0, 0.0)):
         ax.plot(*np.vstack([a, b[:1]]).T, "-", color=COLORS["y"], lw=2)
     for p, q in zip(pix_base, pix_top, strict=True):
         ax.plot([p[0], q[0]], [p[1], q[1]], "-", color=COLORS["x"], lw=2)
+    ax.set_xlim(-0.5, image.shape[1] - 0.5)
+    ax.set_ylim(image.shape[0] - 0.5, -0.5)
     ax.set_xticks([])
     ax.set_yticks([])
     ax.grid(False)
