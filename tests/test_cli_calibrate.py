@@ -11,6 +11,7 @@ import pytest
 from PIL import Image
 
 import calibkit as ck
+from calibkit import photos as ph
 from calibkit.__main__ import calibrate_main, main
 from calibkit.datasets import load_opencv_chessboard
 from calibkit.photos import parse_pattern
@@ -225,3 +226,18 @@ def test_board_bad_pattern(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         main(["board", "--pattern", "nine", "--square", "20", "--out", str(tmp_path / "b.pdf")])
     assert exc.value.code == 2 and "pattern must be COLSxROWS" in capsys.readouterr().err
+
+
+def test_photos_from_an_upload_widget_value(photos):
+    """ipywidgets 8's FileUpload.value: a tuple of dicts with name and content (memoryview)."""
+    value = tuple({"name": p.name, "content": memoryview(p.read_bytes()), "size": 0}
+                  for p in sorted(photos.iterdir())[:3])
+    value += ({"name": "notes.txt", "content": memoryview(b"hello")},)
+    got = ph.photos_from_upload(value)
+    assert got.names == ["left01.jpg", "left02.jpg", "left03.jpg"]
+    assert got.skipped == {"notes.txt": "not a readable image (UnidentifiedImageError)"}
+    assert got.image_size == (640, 480)
+    np.testing.assert_array_equal(got.images[0], np.asarray(Image.open(photos / "left01.jpg")))
+    with pytest.raises(ValueError, match="^no photos uploaded yet: choose some with the upload "
+                                         "button$"):
+        ph.photos_from_upload(())

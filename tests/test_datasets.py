@@ -398,3 +398,31 @@ def test_projection_and_direct_methods_on_heikkila(data_dir):
     # the focal lengths are within 15 % of the nominal 8.5 mm lens
     for fit in (proj.camera, direct.camera):
         assert np.allclose([fit.fx, fit.fy], h.nominal_focal_px, rtol=0.15), numbers
+
+
+# -- the planar data sets (notebook 10) ----------------------------------------------------
+
+
+def test_load_opencv_chessboard(data_dir):
+    left = ds.load_opencv_chessboard("left", data_dir)
+    assert [p.name for p in left.paths][:2] == ["left01.jpg", "left02.jpg"]
+    assert len(left.paths) == 13 and "left10.jpg" not in [p.name for p in left.paths]
+    assert left.read(0).shape == (480, 640) and left.read(0).dtype == np.uint8
+    assert left.object_points().shape == (54, 3)
+    np.testing.assert_array_equal(left.object_points()[[1, 9]], [[30, 0, 0], [0, 30, 0]])
+    assert left.reference["rms"] == pytest.approx(0.196334638034)
+    assert ds.load_opencv_chessboard("right", data_dir).reference is None
+    with pytest.raises(ValueError, match="^side must be 'left' or 'right'; got 'up'$"):
+        ds.load_opencv_chessboard("up", data_dir)
+
+
+def test_load_zhang(data_dir):
+    z = ds.load_zhang(data_dir)
+    assert z.model.shape == (256, 3) and z.image.shape == (5, 256, 2)
+    assert np.all(z.model[:, 2] == 0)
+    # the first square's corners, as Model.txt and data1.txt list them
+    np.testing.assert_allclose(z.model[:4, :2], [[0, -0.5], [0.5, -0.5], [0.5, 0], [0, 0]])
+    np.testing.assert_allclose(z.image[0, 0], [63.43921044061905, 405.57679766845445])
+    assert z.published["alpha"] == 832.5 and z.published["R"].shape == (5, 3, 3)
+    for R in z.published["R"]:
+        np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-5)

@@ -446,3 +446,17 @@ def test_leave_one_out_is_close_to_the_fit_for_a_right_model_and_worse_for_a_wro
     assert np.median(validation / full.view_rms) < 1.5
     pinhole = planar.leave_one_out(objs, imgs, (640, 480), distortion=())
     assert np.all(pinhole > 1.5 * validation)        # without the distortion model: worse
+
+
+def test_calibkits_own_corners_pass_opencvs_regression_test_too(data_dir):
+    """find_chessboard's corners instead of OpenCV's: the same tolerances, and a fit no worse."""
+    photos = load_opencv_chessboard(data_dir=data_dir)
+    corners = [ck.find_chessboard(photos.read(i), photos.pattern_size)
+               for i in range(len(photos.paths))]
+    assert all(c is not None for c in corners)
+    result = ck.calibrate_planar([photos.object_points()] * 13, corners, photos.image_size)
+    ref = photos.reference
+    assert abs(result.rms - ref["rms"]) < 0.01
+    assert np.abs(result.K - ref["K"]).sum() < 10
+    assert np.abs(result.dist - ref["dist"]).sum() < 0.05
+    assert result.rms <= ref["rms"]
