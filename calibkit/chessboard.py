@@ -4,28 +4,38 @@ r"""A printed chessboard in real photographs: find its inner corners, and print 
 rendered images to photographs, where the light is uneven, the lens bends straight lines, the
 board may be blurred or close to the image border, and the background is full of other corners:
 
-1. **Candidates.**  Peaks of the saddle response (:func:`calibkit.detect_corners`), refined by
-   the saddle fit (:func:`calibkit.refine_corners`); what is no saddle (the L and T corners of
-   the background and of the board's outer edge) drops out.  Each candidate also gets its two
-   edge directions: the lines through it where the smoothed image keeps the corner's grey level,
-   the null directions of the Hessian (for an X corner of lines with normals ``n1, n2`` the
-   smoothed image is about :math:`k (n_1 \cdot d)(n_2 \cdot d)` near it).
+1. **Candidates.**  Peaks of the saddle response (:func:`calibkit.detect_corners`, at scale
+   ``sigma`` 1.5 px, keeping responses down to 2 % of the strongest, so corners of a seventh of
+   the best contrast, in shadow, stay), refined by the saddle fit (:func:`calibkit.refine_corners`);
+   what is no saddle (most L and T corners of the background and of the board's outer edge)
+   drops out.  Each candidate also gets its two edge directions: the lines through it where the
+   smoothed image keeps the corner's grey level, the null directions of its Hessian (for an X
+   corner of lines with normals ``n1, n2`` the smoothed image is about
+   :math:`k (n_1 \cdot d)(n_2 \cdot d)` near it).
 2. **Growing a grid.**  From a seed (a candidate, its nearest neighbours along each of its edge
-   lines, and the fourth corner they predict) the grid grows cell by cell: a local homography
-   fitted to the corners already found within two cells predicts where the next one should be,
-   and the nearest candidate is taken only when it lies within 0.3 of the local spacing, is the
-   only one there, is used by no other cell, and has an edge line pointing at its neighbours.
-   Homographies follow perspective exactly, and over two cells they follow lens distortion too.
+   lines, and the fourth corner they predict) the grid grows ring by ring: a homography fitted
+   (normalised DLT) to the corners already found within two cells, among them a whole 2 x 2
+   block, predicts where each next corner should be.  The nearest candidate is taken only when
+   it lies within 0.3 of the local spacing, clearly nearer than any other (the second nearest at
+   least twice as far, plus a tenth of the spacing), claimed by no other cell, and when one of
+   its edge lines points at each of its neighbours in the grid (within 25°).  Homographies follow
+   perspective exactly, and over two cells they follow lens distortion closely enough.
 3. **Checks.**  The grid must be complete and exactly ``pattern_size`` (either way round): a
-   larger grid means a board with more corners than asked for, a smaller one a board cut by the
-   image border or hidden in part.  Then every row and column must be a smooth curve (small
-   bending, spacing ratios of neighbouring intervals in [0.5, 2]), every cell a convex
-   quadrilateral of one winding, and the squares' grey levels must alternate like a chessboard's.
-   Anything else gives ``None``: never a wrongly ordered or mislinked grid.
+   larger grid is a board with more corners than asked for, a smaller one a board cut by the
+   image border or covered in part; both are passed over, never cut to size.  Then every row and
+   column must be a smooth curve (bending below 0.15 of the span of three neighbours, ratios of
+   neighbouring intervals in [0.5, 2]), every cell a convex quadrilateral of one winding, and the
+   squares' grey levels must alternate like a chessboard's.  Other seeds are tried until a grid
+   passes, then the search again at ``sigma`` 3 px (blurred photos); if none passes, ``None``:
+   never a wrongly ordered or mislinked grid.
 4. **Order and sub-pixel positions.**  The corners are put in OpenCV's order (below) and refined
-   by the gradient least squares of ``cv2.cornerSubPix`` (:func:`calibkit.refine_corners` with
-   ``method="gradient"``, ``window=5``: the 11 x 11 window ``winSize=(5, 5)`` of OpenCV's own
-   calibration test), or, with ``refine="saddle"``, by the saddle fit.
+   at full resolution by the gradient least squares of ``cv2.cornerSubPix``
+   (:func:`calibkit.refine_corners` with ``method="gradient"``, ``window=5``: the 11 x 11 window
+   ``winSize=(5, 5)`` of OpenCV's own calibration test), or, with ``refine="saddle"``, by the
+   saddle fit.  On a blurred photo the gradient method can find no fixed point in that window;
+   then the whole board is refined again with a larger one (7, 9, 13, 17, 25 px half-width, at
+   most a third of a square).  A corner closer than the window to the image border gets a
+   window that fits.  Photos larger than 1280 px are searched reduced by an integer factor.
 
 Conventions
 -----------
@@ -37,21 +47,31 @@ integer coordinates, x right, y down, as OpenCV and :mod:`calibkit.features`) in
 ``(i * square, j * square, 0)`` (:func:`board_points`).  Corner 0 is the one whose square
 ``(0, 0)``-``(1, 1)`` is **white** (lighter), and the rows turn clockwise on the screen into the
 columns: the cross product of ``corners[1] - corners[0]`` and ``corners[cols] - corners[0]`` is
-positive in image coordinates (y down).  On OpenCV's 26 sample photographs this is exactly
-``findChessboardCornersSB``'s order; the classic ``cv2.findChessboardCorners`` returns the same
-corners in the reverse order there (``[::-1]``: a 180° turn of the board frame in its own plane,
-which calibrates the same camera).  For a board with ``cols + rows`` odd (one count even, the
-other odd) these two rules fix the order uniquely; a board with ``cols + rows`` even looks the
-same after a half turn, and there the first corner is the candidate nearest the image's top left
-corner (smallest ``x + y``), an arbitrary but repeatable choice.  OpenCV advises boards of the
-first kind for that reason.
+positive in image coordinates (y down).  On OpenCV's 26 sample photographs, turned by quarter
+turns and mirrored too, this is exactly ``findChessboardCornersSB``'s order; the classic
+``cv2.findChessboardCorners`` returns the same corners in the reverse order there (``[::-1]``: a
+half turn of the board frame in its own plane, which calibrates the same camera).  For a board
+with ``cols + rows`` odd (one count even, the other odd) these two rules fix the order uniquely;
+a board with ``cols + rows`` even looks the same after a half turn, and there corner 0 is the
+one of the two candidates nearer the image's top left corner (smaller ``x + y``): repeatable,
+but tied to the image, not to the board.  OpenCV advises boards of the first kind for that
+reason.
 
-Accuracy on OpenCV's sample photographs (``tests/test_chessboard.py`` measures it): the default
-corners agree with ``findChessboardCornersSB`` + ``cornerSubPix(winSize=(5, 5))`` within
-0.03-0.06 px RMS per view, and ``cv2.calibrateCamera`` on them gives the same camera with an RMS
-no larger.  The saddle fit (``refine="saddle"``) lands 0.1-0.2 px from cornerSubPix, and its
-calibration RMS is lower (about 0.16 px against 0.20 px): the point-symmetry of an X corner
-locates it better than edge gradients do.
+Accuracy (``tests/test_chessboard.py`` measures it).  On OpenCV's 26 sample photographs the
+default corners agree with ``findChessboardCornersSB`` + ``cornerSubPix(winSize=(5, 5))`` within
+0.03-0.05 px RMS per view (0.15 px at most for a single corner), and ``cv2.calibrateCamera`` on
+them gives the same camera with an RMS no larger (0.1915 px against 0.1954 px for the left
+camera, 0.2047 against 0.2070 for the right).  The saddle fit (``refine="saddle"``) lands
+0.1-0.2 px from cornerSubPix, and its calibration RMS is lower (0.164 and 0.162 px): the point
+symmetry of an X corner locates it better than edge gradients do.  On rendered boards with known
+corners (perspective, barrel distortion moving corners by 20 px and more) the gradient method is
+within 0.03-0.09 px RMS of the truth and the saddle fit within 0.01-0.03 px.
+
+What defeats it: a hard shadow edge running through corners (those corners are no saddles;
+a soft one, as cast by a hand or a lamp, is fine), squares smaller than about 6 px, and two
+boards of the asked size in one photo (the first that passes is returned).  These give ``None``
+or the other board, never a mislinked grid.  A white margin around the squares helps OpenCV's
+detectors; this one also finds boards printed to the edge of the paper.
 
 :func:`chessboard_pattern` writes such a board as a PDF to print at 100 %, with a 100 mm ruler
 to check the print.
@@ -200,80 +220,100 @@ def _edge_directions(hxx, hxy, hyy):
     return np.stack([d1, d2], axis=1)
 
 
-def _candidates(img, sigma):
-    """Saddle points of the image: positions (K, 2) and edge directions (K, 2, 2)."""
-    found = detect_corners(img, sigma=sigma, threshold=0.01, min_distance=max(2, round(2 * sigma)),
-                           max_corners=1500)
-    pts = refine_corners(img, found, window=max(2, round(1.5 * sigma)), sigma=max(1.0, sigma / 2))
+#: Saddle responses kept, as a fraction of the strongest (a corner of a third of the strongest
+#: contrast has a ninth of its response), and at most this many candidates, strongest first.
+_THRESHOLD, _MAX_CANDIDATES = 0.02, 800
+
+
+def _candidates(img, smooth, sigma):
+    """Saddle points of the image: positions (K, 2) and edge directions (K, 2, 2).
+
+    ``smooth`` is the image smoothed at ``sigma``; its Hessian at each candidate is taken by
+    central differences of bilinear samples.
+    """
+    found = detect_corners(img, sigma=sigma, threshold=_THRESHOLD,
+                           min_distance=max(2, round(2 * sigma)), max_corners=_MAX_CANDIDATES)
+    pts = refine_corners(img, found, window=max(2, round(1.5 * sigma)), sigma=max(1.0, sigma / 2),
+                         tol=0.01)
     pts = pts[np.all(np.isfinite(pts), axis=1)]
     if len(pts):                                            # two peaks, one saddle: keep one
         keep = np.ones(len(pts), bool)
         for a, b in cKDTree(pts).query_pairs(1.0):
             keep[max(a, b)] = False
         pts = pts[keep]
-    smooth = [ndimage.gaussian_filter(img, sigma, order=o, mode="nearest")
-              for o in ((0, 2), (1, 1), (2, 0))]
-    hxx, hxy, hyy = (ndimage.map_coordinates(s, [pts[:, 1], pts[:, 0]], order=1, mode="nearest")
-                     for s in smooth)
+    h = 1.0
+    offsets = np.array([[0, 0], [h, 0], [-h, 0], [0, h], [0, -h], [h, h], [-h, -h], [h, -h],
+                        [-h, h]])
+    where = pts[:, None, :] + offsets[None]
+    s = ndimage.map_coordinates(smooth, [where[..., 1].ravel(), where[..., 0].ravel()], order=1,
+                                mode="nearest").reshape(where.shape[:2])
+    hxx = s[:, 1] - 2 * s[:, 0] + s[:, 2]
+    hyy = s[:, 3] - 2 * s[:, 0] + s[:, 4]
+    hxy = (s[:, 5] + s[:, 6] - s[:, 7] - s[:, 8]) / 4
     return pts, _edge_directions(hxx, hxy, hyy)
 
 
 # -------------------------------------------------------------------------------- the grid
 
-
-def _homography(src, dst):
-    """The 3 x 3 homography taking src (n, 2) to dst (n, 2), n >= 4, by the normalised DLT."""
-    def norm(p):
-        c = p.mean(0)
-        s = np.sqrt(2) / max(np.sqrt(((p - c) ** 2).sum(1)).mean(), 1e-12)
-        return np.array([[s, 0, -s * c[0]], [0, s, -s * c[1]], [0, 0, 1]])
-    Ts, Td = norm(src), norm(dst)
-    s = src @ Ts[:2, :2].T + Ts[:2, 2]
-    d = dst @ Td[:2, :2].T + Td[:2, 2]
-    n = len(s)
-    A = np.zeros((2 * n, 9))
-    A[0::2, 0:2], A[0::2, 2] = s, 1
-    A[0::2, 6:8], A[0::2, 8] = -d[:, :1] * s, -d[:, 0]
-    A[1::2, 3:5], A[1::2, 5] = s, 1
-    A[1::2, 6:8], A[1::2, 8] = -d[:, 1:] * s, -d[:, 1]
-    H = np.linalg.svd(A)[2][-1].reshape(3, 3)
-    return np.linalg.solve(Td, H @ Ts)
+#: Cell offsets (di, dj) of the 5 x 5 window whose corners predict the window's centre.
+_WIN = np.array([(di, dj) for dj in range(-2, 3) for di in range(-2, 3)], float)
+_STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1))
 
 
-def _apply(H, p):
-    q = H @ np.array([p[0], p[1], 1.0])
+def _predict(points, mask):
+    """Where the centre cell of each 5 x 5 window lies: local homographies, batched.
+
+    ``points`` (F, 25, 2) are the corners of the window's cells (``_WIN`` order), ``mask`` (F, 25)
+    which are there.  A homography from the cells' offsets to their image points is fitted to
+    each window by the normalised DLT (rows of absent cells are zero, which leaves the null space
+    unchanged).  Returns the predicted centres (F, 2) and the local spacing (F,): the shortest
+    distance from the centre to its four predicted neighbours.
+    """
+    w = mask.astype(float)
+    n = np.maximum(w.sum(1), 1)
+    points = np.where(mask[..., None], points, 0.0)
+    c = points.sum(1) / n[:, None]
+    d = np.where(mask[..., None], points - c[:, None], 0.0)
+    scale = np.sqrt(2) / np.maximum(np.sqrt((d**2).sum(-1)).sum(1) / n, 1e-12)
+    d = d * scale[:, None, None]
+    u, v = _WIN[:, 0] / 2, _WIN[:, 1] / 2                       # cell offsets, in [-1, 1]
+    F = len(points)
+    A = np.zeros((F, 25, 2, 9))
+    A[:, :, 0, 0], A[:, :, 0, 1], A[:, :, 0, 2] = u, v, 1
+    A[:, :, 0, 6], A[:, :, 0, 7], A[:, :, 0, 8] = -d[..., 0] * u, -d[..., 0] * v, -d[..., 0]
+    A[:, :, 1, 3], A[:, :, 1, 4], A[:, :, 1, 5] = u, v, 1
+    A[:, :, 1, 6], A[:, :, 1, 7], A[:, :, 1, 8] = -d[..., 1] * u, -d[..., 1] * v, -d[..., 1]
+    A = (A * w[:, :, None, None]).reshape(F, 50, 9)
+    H = np.linalg.eigh(np.einsum("fki,fkj->fij", A, A))[1][..., 0].reshape(F, 3, 3)
+    q = np.array([[0, 0, 1]] + [[di / 2, dj / 2, 1] for di, dj in _STEPS], float)   # (5, 3)
+    img = np.einsum("fij,kj->fki", H, q)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return q[:2] / q[2]
-
-
-def _aligned(dirs, v, cos_tol):
-    """Does either edge line (2, 2) of a candidate point along v (2,)?"""
-    n = np.linalg.norm(v)
-    return n > 0 and np.max(np.abs(dirs @ (v / n))) >= cos_tol
+        img = img[..., :2] / img[..., 2:]
+    img = img / scale[:, None, None] + c[:, None]
+    step = np.hypot(*(img[:, 1:] - img[:, :1]).transpose(2, 0, 1)).min(axis=1)
+    return img[:, 0], step
 
 
 class _Grower:
-    """Grows one grid of candidates from a seed; cells are (i, j) integer pairs."""
+    """Grows one grid of candidates from a seed on a canvas of cells (index -1: empty)."""
 
-    def __init__(self, pts, dirs, tree, max_extent):
-        self.pts, self.dirs, self.tree = pts, dirs, tree
+    def __init__(self, pts, dirs, max_extent):
+        self.pts, self.dirs, self.tree = pts, dirs, cKDTree(pts)
         self.max_extent = max_extent
         self.cos_tol = np.cos(np.radians(25))
 
     def seed(self, k):
+        """Candidate k, its nearest neighbours along each edge line and the fourth corner."""
         pts, dirs = self.pts, self.dirs
         dist, nb = self.tree.query(pts[k], k=min(9, len(pts)))
         pick = []
         for d in dirs[k]:
-            best = None
-            for dd, m in zip(dist[1:], nb[1:], strict=True):
-                v = pts[m] - pts[k]
-                if np.isfinite(dd) and abs(v @ d) >= self.cos_tol * dd:
-                    best = m
-                    break
-            if best is None:
+            v = pts[nb[1:]] - pts[k]
+            along = np.nonzero(np.isfinite(dist[1:]) &
+                               (np.abs(v @ d) >= self.cos_tol * dist[1:]))[0]
+            if len(along) == 0:
                 return None
-            pick.append(best)
+            pick.append(nb[1 + along[0]])
         a, b = pick
         if a == b:
             return None
@@ -282,70 +322,70 @@ class _Grower:
         dd, m = self.tree.query(d)
         if dd > r or m in (k, a, b):
             return None
-        return {(0, 0): k, (1, 0): a, (0, 1): b, (1, 1): m}
+        return k, a, b, m
 
-    def predict(self, grid, cell):
-        i, j = cell
-        near = [(c, grid[c]) for c in ((i + di, j + dj) for di in range(-2, 3)
-                                       for dj in range(-2, 3)) if c in grid]
-        if len(near) < 4:
-            return None
-        cells = np.array([c for c, _ in near], float)
-        if len(np.unique(cells[:, 0])) < 2 or len(np.unique(cells[:, 1])) < 2:
-            return None
-        H = _homography(cells, self.pts[[m for _, m in near]])
-        p = _apply(H, cell)
-        # local spacing: distance to the predicted neighbours one cell away
-        steps = [np.linalg.norm(_apply(H, (i + di, j + dj)) - p)
-                 for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))]
-        return p, min(steps)
+    def grow(self, seed):
+        """The grid grown from a seed: an (n, n) canvas of candidate indices."""
+        size = 2 * self.max_extent + 7
+        idx = np.full((size, size), -1)            # idx[j, i]
+        o = size // 2
+        idx[o, o], idx[o, o + 1], idx[o + 1, o], idx[o + 1, o + 1] = seed
+        used = np.zeros(len(self.pts), bool)
+        used[list(seed)] = True
+        pts_pad = np.vstack([self.pts, [np.nan, np.nan]])          # index -1: no point
+        while True:
+            filled = idx >= 0
+            frontier = np.zeros_like(filled)
+            frontier[1:] |= filled[:-1]
+            frontier[:-1] |= filled[1:]
+            frontier[:, 1:] |= filled[:, :-1]
+            frontier[:, :-1] |= filled[:, 1:]
+            frontier &= ~filled
+            jj, ii = np.nonzero(frontier)
+            inside = (jj >= 2) & (jj < size - 2) & (ii >= 2) & (ii < size - 2)
+            jj, ii = jj[inside], ii[inside]
+            win = idx[jj[:, None] + _WIN[None, :, 1].astype(int),
+                      ii[:, None] + _WIN[None, :, 0].astype(int)]          # (F, 25)
+            # a complete 2 x 2 block of cells in the window: a well-posed homography
+            f = (win >= 0).reshape(-1, 5, 5)
+            block = (f[:, :-1, :-1] & f[:, 1:, :-1] & f[:, :-1, 1:] & f[:, 1:, 1:]).any((1, 2))
+            jj, ii, win = jj[block], ii[block], win[block]
+            if len(jj) == 0:
+                break
+            pred, step = _predict(pts_pad[win], win >= 0)
+            ok = np.all(np.isfinite(pred), axis=1) & (step > 0)
+            dd, m = self.tree.query(np.where(ok[:, None], pred, 0.0), k=2)
+            # the nearest candidate, when it is clearly the nearest and nobody else's
+            ok &= (dd[:, 0] <= 0.3 * step) & (dd[:, 1] >= 2 * dd[:, 0] + 0.1 * step)
+            m = m[:, 0]
+            ok &= ~used[m]
+            counts = np.bincount(m[ok], minlength=len(self.pts))
+            ok &= counts[m] == 1
+            # an edge line of the candidate points at each neighbour already in the grid
+            for di, dj in _STEPS:
+                nb = idx[jj + dj, ii + di]
+                v = pts_pad[nb] - self.pts[m]
+                length = np.hypot(v[:, 0], v[:, 1])
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    cos = np.abs(np.einsum("fkd,fd->fk", self.dirs[m], v)).max(1) / length
+                ok &= (nb < 0) | (cos >= self.cos_tol)
+            if not ok.any():
+                break
+            idx[jj[ok], ii[ok]] = m[ok]
+            used[m[ok]] = True
+            rows, cols = np.nonzero(idx >= 0)
+            if max(np.ptp(rows), np.ptp(cols)) + 1 > self.max_extent:
+                break                                # larger than the board asked for
+        return idx
 
-    def grow(self, grid):
-        used = set(grid.values())
-        changed = True
-        while changed:
-            changed = False
-            frontier = {(i + di, j + dj) for (i, j) in grid
-                        for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))} - set(grid)
-            for cell in sorted(frontier):
-                pred = self.predict(grid, cell)
-                if pred is None:
-                    continue
-                p, step = pred
-                if not np.all(np.isfinite(p)) or not step > 0:
-                    continue
-                r = 0.3 * step
-                dd, m = self.tree.query(p, k=2)
-                if not dd[0] <= r or dd[1] <= r or m[0] in used:
-                    continue
-                m = int(m[0])
-                i, j = cell
-                links = [grid[c] for c in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1))
-                         if c in grid]
-                if not all(_aligned(self.dirs[m], self.pts[n] - self.pts[m], self.cos_tol)
-                           for n in links):
-                    continue
-                grid[cell] = m
-                used.add(m)
-                changed = True
-                ii = [c[0] for c in grid]
-                jj = [c[1] for c in grid]
-                if max(max(ii) - min(ii), max(jj) - min(jj)) + 1 > self.max_extent:
-                    return grid                              # larger than any board asked for
-        return grid
 
-
-def _as_array(grid, pts):
-    """A complete grid as an (nj, ni, 2) array, or None if it has holes."""
-    ii = np.array([c[0] for c in grid])
-    jj = np.array([c[1] for c in grid])
-    ni, nj = ii.max() - ii.min() + 1, jj.max() - jj.min() + 1
-    if ni * nj != len(grid):
+def _as_array(idx, pts):
+    """The grid on a canvas as an (nj, ni, 2) array of points, or None if it has holes."""
+    rows, cols = np.nonzero(idx >= 0)
+    sub = idx[rows.min():rows.max() + 1, cols.min():cols.max() + 1]
+    if np.any(sub < 0):
         return None
-    out = np.empty((nj, ni, 2))
-    for (i, j), m in grid.items():
-        out[j - jj.min(), i - ii.min()] = pts[m]
-    return out
+    return pts[sub]
 
 
 def _smooth_and_convex(g):
@@ -487,35 +527,37 @@ def find_chessboard(image, pattern_size, *, refine="gradient", sigma=None):
 
 
 def _search(img, sigma, cols, rows):
-    pts, dirs = _candidates(img, sigma)
+    """The first grid of exactly (cols, rows) corners that passes every check, or None."""
+    smooth = ndimage.gaussian_filter(img, sigma, mode="nearest")
+    pts, dirs = _candidates(img, smooth, sigma)
     if len(pts) < cols * rows:
         return None
-    tree = cKDTree(pts)
-    grower = _Grower(pts, dirs, tree, max(cols, rows) + 1)
-    smooth = ndimage.gaussian_filter(img, 1.0, mode="nearest")
-    tried = set()
+    grower = _Grower(pts, dirs, max(cols, rows) + 1)
+    tried = np.zeros(len(pts), bool)
     for k in range(len(pts)):
-        if k in tried:
+        if tried[k]:
             continue
         seed = grower.seed(k)
         if seed is None:
             continue
-        grid = grower.grow(seed)
-        tried.update(grid.values())
-        if len(grid) < min(cols, rows) * 2:
-            continue
-        g = _as_array(grid, pts)
+        idx = grower.grow(seed)
+        tried[idx[idx >= 0]] = True
+        if np.count_nonzero(idx >= 0) != cols * rows:
+            continue                     # a part of a board, clutter, or a larger board
+        g = _as_array(idx, pts)
         if g is None or sorted(g.shape[:2]) != sorted((rows, cols)):
-            if len(grid) >= cols * rows:
-                return None              # the board is there, but not that size or not whole
             continue
         if not _smooth_and_convex(g):
-            return None
+            continue
         colours = _cell_colours(smooth, g)
         if colours is None:
-            return None
+            continue
         return _opencv_order(g, colours, cols, rows)
     return None
+
+
+#: Sub-pixel iterations stop when no corner moves more than this, px (cv2.cornerSubPix's EPS).
+_TOL = 1e-3
 
 
 def _subpixel(img, coarse, grid, factor, refine):
@@ -524,18 +566,31 @@ def _subpixel(img, coarse, grid, factor, refine):
     step = min(np.linalg.norm(np.diff(g, axis=0), axis=-1).min(),
                np.linalg.norm(np.diff(g, axis=1), axis=-1).min())
     window = int(max(2, min(5, step // 3)))
+    # a blurred photo (or a large one, whose blur spans more pixels) can leave the gradient
+    # method without a fixed point in the 11 x 11 window: then the whole board again with a
+    # larger one, while the squares allow it
+    windows = [window] + [v for v in (7, 9, 13, 17, 25) if window < v <= step // 3]
     h, w = img.shape
-    out = np.full_like(coarse, np.nan)
+    # only the board's part of the image (the filters' reach beyond it is a few px)
+    pad = windows[-1] + 12
+    x0, y0 = (max(0, int(np.floor(v)) - pad) for v in coarse.min(axis=0))
+    x1, y1 = (int(np.ceil(v)) + pad + 1 for v in coarse.max(axis=0))
+    part, start = img[y0:min(y1, h), x0:min(x1, w)], coarse - (x0, y0)
     # near the image border the window shrinks so that it stays inside the image
     room = np.floor(np.minimum.reduce([coarse[:, 0], coarse[:, 1], w - 1 - coarse[:, 0],
                                        h - 1 - coarse[:, 1]])).astype(int) - 2
-    for win in range(window, 1, -1):
-        todo = np.isnan(out[:, 0]) & (room >= win) if win > 2 else np.isnan(out[:, 0])
-        if not todo.any():
-            continue
-        out[todo] = refine_corners(img, coarse[todo], window=win, sigma=1.0, method=refine)
-    if not np.all(np.isfinite(out)):
+    for largest in windows:
+        out = np.full_like(coarse, np.nan)
+        own = np.clip(room, 2, largest)
+        for win in np.unique(own):
+            todo = own == win
+            out[todo] = refine_corners(part, start[todo], window=int(win), sigma=1.0,
+                                       method=refine, tol=_TOL)
+        if np.all(np.isfinite(out)):
+            break
+    else:
         return None
+    out += (x0, y0)
     if np.any(np.hypot(*(out - coarse).T) > max(2.0, 0.5 * factor)):
         return None
     return out
@@ -660,5 +715,9 @@ def chessboard_pattern(path, pattern=(9, 6), square=30.0, *, page="auto", margin
     path = Path(path)
     if path.suffix.lower() != ".pdf":
         raise ValueError(f"path must name a .pdf file; got {str(path)!r}")
-    fig.savefig(path, format="pdf")
+    from matplotlib.transforms import Bbox
+
+    # the whole page, whatever the rcParams say (savefig.bbox "tight" would crop and rescale)
+    fig.savefig(path, format="pdf", bbox_inches=Bbox([[0, 0], list(fig.get_size_inches())]),
+                facecolor="white", transparent=False)
     return path

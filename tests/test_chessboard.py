@@ -225,6 +225,216 @@ def test_none_for_other_sizes_on_every_photo(detections):
     assert found == []
 
 
+# ------------------------------------------------------- harder photographs, with known truth
+
+
+def render_board(pattern, H, shape=(480, 640), k=0.0, f=500.0, background=110.0,
+                 supersample=4, margin=0.5):
+    """A chessboard seen through the homography H (board squares -> ideal pixels) and a radial
+    distortion: the ideal point p_u shows at p_d with p_u - c = (p_d - c)(1 + k |p_d - c|^2 /
+    f^2), c the image centre (k > 0: barrel).  Inner corner (i, j) is at board point (i, j);
+    the squares span [-1, cols] x [-1, rows], in a white margin of ``margin`` squares.  Returns the
+    image (grey levels 0-255, box-filtered over supersample^2 samples per pixel) and the true
+    corners, in board order (row j of cols corners)."""
+    cols, rows = pattern
+    h, w = shape
+    c = np.array([(w - 1) / 2, (h - 1) / 2])
+    o = (np.arange(supersample) + 0.5) / supersample - 0.5
+    ys, xs = np.mgrid[0:h, 0:w].astype(float)
+    acc = np.zeros(shape)
+    Hinv = np.linalg.inv(H)
+    for dy in o:
+        for dx in o:
+            pd = np.stack([xs + dx - c[0], ys + dy - c[1]], -1)
+            pu = pd * (1 + k * (pd**2).sum(-1, keepdims=True) / f**2) + c
+            q = pu @ Hinv[:, :2].T + Hinv[:, 2]
+            u, v = q[..., 0] / q[..., 2], q[..., 1] / q[..., 2]
+            board = (u >= -1) & (u < cols) & (v >= -1) & (v < rows)
+            paper = (u >= -1 - margin) & (u < cols + margin) & (v >= -1 - margin) & \
+                (v < rows + margin)
+            black = (np.floor(u) + np.floor(v)) % 2 == 0
+            acc += np.where(board, np.where(black, 20.0, 235.0), np.where(paper, 235.0,
+                                                                        background))
+    image = acc / supersample**2
+    j, i = np.mgrid[0:rows, 0:cols]
+    pu = np.column_stack([i.ravel(), j.ravel(), np.ones(i.size)]) @ H.T
+    pu = pu[:, :2] / pu[:, 2:] - c
+    rho_u = np.hypot(*pu.T)
+    rho = rho_u.copy()
+    for _ in range(50):                                   # Newton on rho (1 + k rho^2/f^2)
+        rho -= (rho * (1 + k * rho**2 / f**2) - rho_u) / (1 + 3 * k * rho**2 / f**2)
+    truth = c + pu * (rho / np.where(rho_u > 0, rho_u, 1))[:, None]
+    return image, truth
+
+
+def _board_homography(pattern, centre, side, tilt_deg=0.0, turn_deg=0.0):
+    """Board squares -> pixels: squares of ``side`` px around ``centre``, turned and tilted."""
+    cols, rows = pattern
+    t = np.radians(turn_deg)
+    R = np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
+    A = np.eye(3)
+    A[:2, :2] = side * R
+    A[:2, 2] = centre - A[:2, :2] @ ((cols - 1) / 2, (rows - 1) / 2)
+    P = np.eye(3)
+    P[2, 0] = np.sin(np.radians(tilt_deg)) / (side * cols)      # perspective foreshortening
+    C = np.eye(3)
+    C[:2, 2] = -np.array(((cols - 1) / 2, (rows - 1) / 2))
+    return A @ np.linalg.inv(C) @ P @ C
+
+
+def _same_corners(found, truth, pattern):
+    """RMS distance to the truth, after checking that found is the truth grid in one of its
+    symmetric orders (rows to rows: never mislinked)."""
+    cols, rows = pattern
+    d = np.hypot(*(found[:, None] - truth[None]).transpose(2, 0, 1))
+    perm = d.argmin(axis=1).reshape(rows, cols)
+    ref = np.arange(cols * rows).reshape(rows, cols)
+    assert any(np.array_equal(perm, p) for p in (ref, ref[::-1], ref[:, ::-1], ref[::-1, ::-1]))
+    return _rms(found, truth[perm.ravel()])
+
+
+@pytest.mark.parametrize("k, tilt, turn", [(0.0, 0.0, 5.0), (0.35, 0.0, 10.0), (0.35, 35.0, -20.0),
+                                           (0.6, 20.0, 30.0)])
+def test_strong_distortion_and_perspective_against_the_truth(k, tilt, turn):
+    H = _board_homography(PATTERN, np.array([320.0, 240.0]), 52.0, tilt, turn)
+    image, truth = render_board(PATTERN, H, k=k)
+    for refine in ("gradient", "saddle"):
+        found = ck.find_chessboard(image, PATTERN, refine=refine)
+        assert found is not None, (k, tilt, turn, refine)
+        rms = _same_corners(found, truth, PATTERN)
+        print(f"\nk={k} tilt={tilt} turn={turn} {refine}: {rms:.3f} px from the truth")
+        assert rms < 0.1
+
+
+@pytest.mark.parametrize("side", [6.0, 9.0, 14.0])
+def test_small_squares(side):
+    """Squares of 6 px and more are found, the saddle fit within a few hundredths of a pixel."""
+    H = _board_homography(PATTERN, np.array([320.0, 240.0]), side, 10.0, 12.0)
+    image, truth = render_board(PATTERN, H)
+    assert _same_corners(ck.find_chessboard(image, PATTERN), truth, PATTERN) < 0.1
+    assert _same_corners(ck.find_chessboard(image, PATTERN, refine="saddle"), truth,
+                         PATTERN) < 0.05
+
+
+@pytest.mark.parametrize("board", [(8, 6), (9, 7)])
+def test_symmetric_boards_start_at_the_top_left(board):
+    """cols + rows even: a half turn maps the board onto itself, and corner 0 is the one of
+    the two candidates nearer the image's top left corner (smaller x + y)."""
+    H = _board_homography(board, np.array([320.0, 240.0]), 40.0, 10.0, 12.0)
+    image, truth = render_board(board, H, k=0.1)
+    found = ck.find_chessboard(image, board)
+    assert _same_corners(found, truth, board) < 0.1
+    assert found[0].sum() < found[-1].sum()
+    u, v = found[1] - found[0], found[board[0]] - found[0]
+    assert u[0] * v[1] - u[1] * v[0] > 0
+    turned = np.ascontiguousarray(np.rot90(image, 2))      # the same rule after a half turn
+    again = ck.find_chessboard(turned, board)
+    assert again[0].sum() < again[-1].sum()
+
+
+@pytest.mark.parametrize("background", [20.0, 110.0, 235.0])
+def test_board_without_a_white_margin(background):
+    H = _board_homography(PATTERN, np.array([320.0, 240.0]), 44.0, 10.0, 12.0)
+    image, truth = render_board(PATTERN, H, k=0.3, background=background, margin=0.0)
+    assert _same_corners(ck.find_chessboard(image, PATTERN), truth, PATTERN) < 0.1
+
+
+def test_distortion_bends_the_rows_by_pixels():
+    """The test above is a real test of distortion: rows bend by several px."""
+    H = _board_homography(PATTERN, np.array([320.0, 240.0]), 52.0, 0.0, 0.0)
+    _, straight = render_board(PATTERN, H, k=0.0, supersample=1)
+    _, bent = render_board(PATTERN, H, k=0.6, supersample=1)
+    assert np.hypot(*(bent - straight).T).max() > 20
+
+
+def test_board_close_to_the_image_border_is_found_and_a_cut_board_is_not():
+    H = _board_homography(PATTERN, np.array([320.0, 240.0]), 60.0, 0.0, 0.0)
+    image, truth = render_board(PATTERN, H)
+    # move the board so that its last column of corners is 7 px from the right border
+    dx = int(639 - 7 - truth[:, 0].max())
+    moved = np.full_like(image, 110.0)
+    moved[:, dx:] = image[:, :640 - dx]
+    found = ck.find_chessboard(moved, PATTERN)
+    assert found is not None
+    assert _same_corners(found, truth + (dx, 0), PATTERN) < 0.1
+    # a few px further and the last column is cut away
+    cut = moved[:, :int(truth[:, 0].max() + dx) - 2]
+    assert ck.find_chessboard(cut, PATTERN) is None
+
+
+def test_uneven_light_noise_and_blur_in_a_photo(photos):
+    grey = cv2.imread(str(photos[0]), cv2.IMREAD_GRAYSCALE).astype(float)
+    base = ck.find_chessboard(grey, PATTERN)
+    h, w = grey.shape
+    rng = np.random.default_rng(3)
+    ramp = np.linspace(0.12, 1.0, w)[None, :] * np.linspace(0.5, 1.0, h)[:, None]
+    cases = {
+        "uneven light": grey * ramp,
+        "noise 8 grey levels": grey + rng.normal(0, 8, grey.shape),
+        "blur sigma 2": ndimage.gaussian_filter(grey, 2.0),
+        "blur sigma 3.5": ndimage.gaussian_filter(grey, 3.5),
+    }
+    for name, image in cases.items():
+        found = ck.find_chessboard(image, PATTERN)
+        assert found is not None, name
+        shift = _rms(found, base)
+        print(f"\n{name}: {shift:.3f} px from the corners in the original photo")
+        assert shift < (0.15 if name != "blur sigma 3.5" else 0.3), name
+
+
+def test_a_large_photo_is_searched_reduced_and_refined_at_full_size(photos):
+    grey = cv2.imread(str(photos[0]), cv2.IMREAD_GRAYSCALE)
+    big = cv2.resize(grey, (2240, 1680), interpolation=cv2.INTER_CUBIC)     # 3.5 x
+    found = ck.find_chessboard(big, PATTERN)
+    assert found is not None
+    base = ck.find_chessboard(grey, PATTERN)
+    # pixel centres: x_big = 3.5 (x + 0.5) - 0.5
+    assert _rms(found, 3.5 * (base + 0.5) - 0.5) < 0.5
+
+
+@pytest.mark.parametrize("board", [(10, 7), (10, 6), (9, 7), (8, 6), (9, 5), (8, 5)])
+def test_none_on_a_board_with_other_counts(board):
+    """A 9 x 6 grid is never cut out of a larger board, nor made up on a smaller one."""
+    H = _board_homography(board, np.array([320.0, 240.0]), 44.0, 15.0, 8.0)
+    image, _ = render_board(board, H, k=0.2)
+    assert ck.find_chessboard(image, board) is not None          # the board itself is found
+    assert ck.find_chessboard(image, PATTERN) is None
+
+
+def test_none_when_the_outer_row_of_corners_is_just_outside(photos):
+    """Cut a photo just beyond the last row of inner corners: the outer squares' edges with the
+    paper look like corners to a careless detector, but the grid must not take them."""
+    grey = cv2.imread(str(photos[0]), cv2.IMREAD_GRAYSCALE)
+    corners = ck.find_chessboard(grey, PATTERN).reshape(6, 9, 2)
+    top = corners[:, :, 1].mean(axis=1).argmin()               # the row nearest the top
+    y = int(np.floor(corners[top, :, 1].max())) + 4            # just below that row
+    assert ck.find_chessboard(grey[y:], PATTERN) is None
+    assert ck.find_chessboard(grey[y:], (9, 5)) is not None     # the 5 rows that are left
+
+
+def test_none_when_a_corner_is_covered(photos):
+    grey = cv2.imread(str(photos[0]), cv2.IMREAD_GRAYSCALE).copy()
+    corners = ck.find_chessboard(grey, PATTERN)
+    x, y = np.round(corners[31]).astype(int)
+    grey[y - 8:y + 9, x - 8:x + 9] = 128                       # a grey sticker on one corner
+    assert ck.find_chessboard(grey, PATTERN) is None
+
+
+@pytest.mark.parametrize("offset", [380, 420, 460])
+def test_a_shadow_across_the_board(photos, offset):
+    """A shadow (70 % darker, a penumbra of about 15 px) across the board, in three places.
+    (findChessboardCornersSB finds none of these three; a hard shadow edge through the
+    corners themselves defeats this detector too: it then returns None.)"""
+    grey = cv2.imread(str(photos[0]), cv2.IMREAD_GRAYSCALE).astype(float)
+    base = ck.find_chessboard(grey, PATTERN)
+    yy, xx = np.mgrid[0:480, 0:640]
+    light = 0.3 + 0.7 / (1 + np.exp(-(xx + 0.4 * yy - offset) / 15.0))
+    found = ck.find_chessboard(grey * light, PATTERN)
+    assert found is not None
+    # the light's own gradient moves the edges' meeting point a little
+    assert _rms(found, base) < 0.15
+
+
 # ------------------------------------------------------------------------------ bad input
 
 
@@ -312,6 +522,45 @@ def test_pattern_pdf_has_the_page_size(tmp_path, kwargs, page):
     assert np.allclose(_media_box_mm(path), page, atol=0.01)
 
 
+def _pdf_filled_quads(path):
+    """The filled four-corner paths of the PDF's page (matplotlib writes each square as
+    ``x y m``, three ``x y l``, ``h``, ``f``), in points."""
+    import zlib
+
+    data = Path(path).read_bytes()
+    quads = []
+    for stream in re.findall(rb"stream\r?\n(.*?)\r?\nendstream", data, re.S):
+        try:
+            text = zlib.decompress(stream).decode("latin-1")
+        except zlib.error:
+            continue
+        number = r"(-?[\d.]+)"
+        path_re = (rf"{number} {number} m\n" + rf"{number} {number} l\n" * 3 + r"h\n\nf")
+        for m in re.finditer(path_re, text):
+            quads.append(np.array(m.groups(), float).reshape(4, 2))
+    return quads
+
+
+@pytest.mark.parametrize("pattern, square", [((9, 6), 30.0), ((9, 6), 20.0), ((5, 8), 24.5)])
+def test_pattern_pdf_squares_are_exactly_the_size_asked(tmp_path, pattern, square):
+    """Read the squares from the PDF itself: (cols + 1) (rows + 1) / 2 black squares of
+    ``square`` mm (to 0.001 mm), on a chessboard lattice."""
+    path = ck.chessboard_pattern(tmp_path / "board.pdf", pattern, square)
+    w_mm, h_mm = _media_box_mm(path)
+    quads = [q * 25.4 / 72 for q in _pdf_filled_quads(path)]
+    squares = [q for q in quads if np.ptp(q[:, 0]) < w_mm - 1]        # not the white page
+    cols, rows = pattern
+    assert len(squares) == -(-(cols + 1) * (rows + 1) // 2)
+    sides = np.array([(np.ptp(q[:, 0]), np.ptp(q[:, 1])) for q in squares])
+    assert np.allclose(sides, square, atol=1e-3)
+    lower_left = np.array([q.min(axis=0) for q in squares])
+    lattice = (lower_left - lower_left.min(axis=0)) / square
+    assert np.allclose(lattice, np.round(lattice), atol=1e-4)
+    i, j = np.round(lattice).astype(int).T
+    assert np.ptp(i) == cols and np.ptp(j) == rows
+    assert len(set((i + j) % 2)) == 1                                 # one colour: a chessboard
+
+
 @pytest.mark.parametrize("pattern, square", [((9, 6), 20.0), ((7, 4), 25.0), ((6, 9), 18.0)])
 def test_pattern_raster_has_squares_of_the_requested_size(pattern, square):
     """Render the PDF's figure with Agg at 150 dpi; our own detector finds the board, and the
@@ -357,6 +606,23 @@ def test_pattern_ruler_is_100_mm():
     assert (pos.x0, pos.y0, pos.x1, pos.y1) == (0, 0, 1, 1)
     texts = " ".join(t.get_text() for t in ax.texts)
     assert "9 x 6 inner corners (10 x 7 squares)" in texts and "square 20 mm" in texts
+
+
+@pytest.mark.parametrize("rc", [{"figure.constrained_layout.use": True},
+                                {"figure.autolayout": True}, {"savefig.bbox": "tight"}])
+def test_pattern_scale_survives_matplotlib_settings(tmp_path, rc):
+    """A style that lays figures out or crops them (as the course style may) must not move
+    or scale the board."""
+    import matplotlib
+
+    with matplotlib.rc_context(rc):
+        fig, layout = pattern_figure((9, 6), 20.0)
+        pos = fig.axes[0].get_position()
+        path = ck.chessboard_pattern(tmp_path / "board.pdf", (9, 6), 20.0)
+    assert (pos.x0, pos.y0, pos.x1, pos.y1) == (0, 0, 1, 1)
+    assert np.allclose(_media_box_mm(path), (297.0, 210.0), atol=0.01)
+    sides = [np.ptp(q, axis=0) * 25.4 / 72 for q in _pdf_filled_quads(path)]
+    assert np.allclose([s for s in sides if s[0] < 200], 20.0, atol=1e-3)
 
 
 def test_pattern_bad_input(tmp_path):
