@@ -788,7 +788,7 @@ def undistort_points(calibration, pixels, iterations=20):
     return np.column_stack([a, b])
 
 
-def projection_uncertainty(calibration, pixels, distance=None):
+def projection_uncertainty(calibration, pixels):
     r"""Standard deviation (px) of where a fixed ray lands, from the intrinsics' covariance.
 
     For each pixel, take the ray the calibrated camera sees there (:func:`undistort_points`)
@@ -802,8 +802,6 @@ def projection_uncertainty(calibration, pixels, distance=None):
     ----------
     calibration : PlanarCalibration
     pixels : (N, 2) array_like
-    distance : float, optional
-        Unused: a ray at infinity (only directions matter for the intrinsics).
 
     Returns
     -------

@@ -161,11 +161,13 @@ def test_parallel_views(photos, tmp_path, capsys):
     assert "Tilt the board by 20-45 degrees" in err
 
 
-def test_pattern_that_matches_no_photo(photos, tmp_path, capsys):
-    status, _, err = run([str(photos), "--pattern", "10x7", "--square", "30", "--out",
+@pytest.mark.parametrize("pattern", ["10x7", "8x6"])
+def test_pattern_that_matches_no_photo(photos, tmp_path, capsys, pattern):
+    """A pattern larger or smaller than the board: never a part of it, never a wrong grid."""
+    status, _, err = run([str(photos), "--pattern", pattern, "--square", "30", "--out",
                           str(tmp_path)], capsys)
     assert status == 1 and nothing_written(tmp_path)
-    assert ("calibration failed: the 10x7 board was found in none of the 13 photos. Check "
+    assert (f"calibration failed: the {pattern} board was found in none of the 13 photos. Check "
             "--pattern: it counts the INNER corners, columns x rows (a board of 10 x 7 squares "
             "is 9x6), and the whole board must be in the picture") in err
     assert err.count("board not found in") == 13
