@@ -478,8 +478,10 @@ else:
     print("no photos: skipped")
 
 # %% [markdown]
-# Without distortion the arrows point towards the centre at the border of the board: barrel
-# distortion. With it they are noise. The coverage map shows the sample photos' weakness: the
+# Without distortion the arrows form a radial pattern about the middle of the frame, outwards at
+# the rim of the covered area and inwards between it and the centre: the pinhole camera has
+# stretched its focal length to absorb what it can of the lens's radial distortion, and the
+# rest is left over. With the distortion model they are noise. The coverage map shows the sample photos' weakness: the
 # left edge and the corners of the frame hold no corner at all.
 #
 # ## 10. How certain: $\pm 3\sigma$ and projection uncertainty
