@@ -108,13 +108,13 @@ print(cube.points[:4])
 # the pixels are not square. Eq. (2) turns the focal length into pixel units, once per axis:
 
 # %%
-f = 16.0                          # mm
-sensor = (8.8, 6.6)               # mm, width x height
-image_size = (512, 512)           # px, columns x rows
-sx, sy = sensor[0] / image_size[0], sensor[1] / image_size[1]
-fx, fy = f / sx, f / sy           # eq. (2)
-print(f"pixel size  s_x = {1000 * sx:.3f} um, s_y = {1000 * sy:.3f} um")
-print(f"f_x = {fx:.3f} px, f_y = {fy:.3f} px, aspect ratio alpha = f_x/f_y = {fx / fy:.3f}")
+f = 16.0                                  # mm
+pixel_size = (8.8 / 512, 6.6 / 512)       # mm per pixel: sensor width / columns, height / rows
+image_size = (512, 512)                   # px, columns x rows
+sheet = ck.Camera.from_sensor(f, pixel_size, image_size, np.eye(3), [0.0, 0.0, 4000.0])
+print(f"pixel size  s_x = {1000 * pixel_size[0]:.3f} um, s_y = {1000 * pixel_size[1]:.3f} um")
+print(f"f_x = {sheet.fx:.3f} px, f_y = {sheet.fy:.3f} px, "
+      f"aspect ratio alpha = f_x/f_y = {sheet.aspect_ratio:.3f}")
 
 # %% [markdown]
 # A focal length of about 931 pixels horizontally and 1241 vertically: a 1 m object seen from
@@ -132,7 +132,7 @@ eye = aim + distance * np.array([-np.sin(azimuth) * np.cos(tilt),
                                  -np.cos(azimuth) * np.cos(tilt),
                                  np.sin(tilt)])
 R, T = ck.look_at(eye, aim)
-camera = ck.Camera.from_sensor(f, (sx, sy), image_size, R, T)
+camera = ck.Camera.from_sensor(f, pixel_size, image_size, R, T)
 
 print(camera)
 print("centre of projection (world, mm):", np.round(camera.position, 1) + 0.0)
@@ -341,7 +341,9 @@ ck.exercises.nb00.check_project_points(project_points_student, hidden=True)
 # ## Exercise 2 — effective focal lengths from a data sheet (2 points)
 #
 # Data sheets give the focal length in mm, the sensor's size in mm and the image's size in
-# pixels. Turn them into $f_x$ and $f_y$ with eq. (2).
+# pixels. Turn them into $f_x$ and $f_y$ with eq. (2). Sizes come as (width, height): the
+# sensor's width belongs to the image's columns, its height to the rows. The grader's images
+# are not square and their pixels are not square either, so every mix-up shows.
 
 # %% nbgrader={"grade": false, "grade_id": "nb00_focal_solution", "locked": false, "schema_version": 3, "solution": true}
 def effective_focal_lengths_student(focal_length, sensor_size, image_size):
@@ -372,6 +374,103 @@ def effective_focal_lengths_student(focal_length, sensor_size, image_size):
 ck.exercises.nb00.check_effective_focal_lengths(effective_focal_lengths_student)
 ### BEGIN HIDDEN TESTS
 ck.exercises.nb00.check_effective_focal_lengths(effective_focal_lengths_student, hidden=True)
+### END HIDDEN TESTS
+
+# %% [markdown]
+# ## Exercise 3 — the rotation from its three angles (2 points)
+#
+# Section 4 wrote the camera's rotation as three turns about the fixed world axes: first
+# $\alpha$ about $X$, then $\beta$ about $Y$, then $\gamma$ about $Z$, so that
+# $R = R_z(\gamma)\,R_y(\beta)\,R_x(\alpha)$ (§5.2 b asks for the angles). Each elementary
+# matrix turns a point counter-clockwise when its axis points at you: $R_z(\gamma)$ sends
+# $(1, 0, 0)$ to $(\cos\gamma, \sin\gamma, 0)$. Build $R$ from the angles, in **radians**,
+# without calling calibkit's `rotation_from_angles` (scipy's `Rotation` is allowed, if you find
+# the right convention). The grader turns about all three axes at once, by angles that are
+# not special, so the order of the product, a transpose, a wrong sign or a degree conversion
+# each give a different matrix.
+
+# %% nbgrader={"grade": false, "grade_id": "nb00_rotation_solution", "locked": false, "schema_version": 3, "solution": true}
+def rotation_from_angles_student(alpha, beta, gamma):
+    """R = R_z(gamma) R_y(beta) R_x(alpha), angles in radians, as a (3, 3) array."""
+    ### BEGIN SOLUTION
+    c, s = np.cos([alpha, beta, gamma]), np.sin([alpha, beta, gamma])
+    turn_x = np.array([[1, 0, 0], [0, c[0], -s[0]], [0, s[0], c[0]]])
+    turn_y = np.array([[c[1], 0, s[1]], [0, 1, 0], [-s[1], 0, c[1]]])
+    turn_z = np.array([[c[2], -s[2], 0], [s[2], c[2], 0], [0, 0, 1]])
+    return turn_z @ turn_y @ turn_x
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": true, "grade_id": "nb00_rotation_check", "locked": true, "points": 2, "schema_version": 3, "solution": false}
+ck.exercises.nb00.check_rotation_from_angles(rotation_from_angles_student)
+### BEGIN HIDDEN TESTS
+ck.exercises.nb00.check_rotation_from_angles(rotation_from_angles_student, hidden=True)
+### END HIDDEN TESTS
+
+# %% [markdown]
+# ## Exercise 4 — and back: the angles of a rotation, gimbal lock included (2 points)
+#
+# Now the other way: given $R$, find angles $(\alpha, \beta, \gamma)$ with
+# $R = R_z(\gamma) R_y(\beta) R_x(\alpha)$. Multiply the three matrices out on paper and look
+# at the bottom row and the first column: they give $\beta$ and, divided by $\cos\beta$, the
+# other two angles (use `np.arctan2`, which knows the quadrant).
+#
+# When $\beta = \pm 90°$ ("gimbal lock") $\cos\beta = 0$, the turn about $X$ and the turn
+# about $Z$ become turns about the same axis, and only their difference (or sum) is fixed. Those
+# entries of $R$ are then all zero, so read the combination from the entries that are left and
+# choose $\gamma = 0$. Any angles that rebuild $R$ get full points; the grader's cases include
+# both locks.
+
+# %% nbgrader={"grade": false, "grade_id": "nb00_angles_solution", "locked": false, "schema_version": 3, "solution": true}
+def angles_from_rotation_student(R):
+    """Angles (alpha, beta, gamma) in radians with R = R_z(gamma) R_y(beta) R_x(alpha)."""
+    ### BEGIN SOLUTION
+    R = np.asarray(R, dtype=float)
+    cos_beta = np.hypot(R[0, 0], R[1, 0])
+    beta = np.arctan2(-R[2, 0], cos_beta)
+    if cos_beta > 1e-9:
+        return np.arctan2(R[2, 1], R[2, 2]), beta, np.arctan2(R[1, 0], R[0, 0])
+    # lock: R[0, 1:] = (sin, cos) of alpha - gamma (beta = +90°) or -(sin, cos) of alpha + gamma
+    side = 1.0 if beta > 0 else -1.0
+    return np.arctan2(side * R[0, 1], side * R[0, 2]), beta, 0.0
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": true, "grade_id": "nb00_angles_check", "locked": true, "points": 2, "schema_version": 3, "solution": false}
+ck.exercises.nb00.check_angles_from_rotation(angles_from_rotation_student)
+### BEGIN HIDDEN TESTS
+ck.exercises.nb00.check_angles_from_rotation(angles_from_rotation_student, hidden=True)
+### END HIDDEN TESTS
+
+# %% [markdown]
+# ## Exercise 5 — the cube's control points (2 points)
+#
+# Section 3 took the cube from `ck.calibration_cube()`. Build its control points yourself from
+# the cube's edge `size`, the number of squares per side `squares` and the blank `margin` around
+# each board (§5.2 a): a board on the face $X_w = 0$ and one on the face $Y_w = 0$, each
+# starting `margin` mm in from the cube's edges, and on each board the inner corners where four
+# squares meet. Return one row $(X_w, Y_w, Z_w)$ per point; the order of the rows is yours.
+# The grader tries cubes with other sizes, margins and numbers of squares.
+
+# %% nbgrader={"grade": false, "grade_id": "nb00_cube_solution", "locked": false, "schema_version": 3, "solution": true}
+def cube_points_student(size, squares, margin):
+    """Control points (2 (squares - 1)^2, 3) of the cube's two boards, in mm, any order."""
+    ### BEGIN SOLUTION
+    side = (size - 2.0 * margin) / squares
+    corners = [margin + side * k for k in range(1, squares)]
+    rows = []
+    for u in corners:
+        for v in corners:
+            rows.append([0.0, u, v])      # face X_w = 0
+            rows.append([u, 0.0, v])      # face Y_w = 0
+    return np.array(rows)
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": true, "grade_id": "nb00_cube_check", "locked": true, "points": 2, "schema_version": 3, "solution": false}
+ck.exercises.nb00.check_cube_points(cube_points_student)
+### BEGIN HIDDEN TESTS
+ck.exercises.nb00.check_cube_points(cube_points_student, hidden=True)
 ### END HIDDEN TESTS
 
 # %% [markdown]

@@ -157,3 +157,123 @@ def test_cases_differ_from_the_notebook_and_are_in_front_of_their_cameras():
         assert np.all(_camera_coords(world, R, T)[:, 2] > 0)
         assert (fx, fy) != pytest.approx((930.909, 1241.212), rel=1e-3)
     assert any(case.hidden for case in nb00._focal_cases())
+
+
+# -- R from the angles and back -------------------------------------------------------------
+
+
+def rotation_right(alpha, beta, gamma):
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_euler("xyz", [alpha, beta, gamma]).as_matrix()
+
+
+def angles_right(R):
+    R = np.asarray(R)
+    cos_beta = np.hypot(R[0, 0], R[1, 0])
+    if cos_beta > 1e-9:
+        return (np.arctan2(R[2, 1], R[2, 2]), np.arctan2(-R[2, 0], cos_beta),
+                np.arctan2(R[1, 0], R[0, 0]))
+    side = 1.0 if R[2, 0] < 0 else -1.0
+    return np.arctan2(side * R[0, 1], side * R[0, 2]), side * np.pi / 2, 0.0
+
+
+@pytest.mark.parametrize("hidden", [False, True])
+@pytest.mark.parametrize("student", [rotation_right,
+                                     lambda a, b, g: rotation_right(a, b, g).tolist(),
+                                     lambda a, b, g: rotation_right(a, b, g).astype(np.float32)])
+def test_right_rotations_get_full_marks(capsys, student, hidden):
+    score, out = run(nb00.check_rotation_from_angles, student, capsys, hidden)
+    assert score == 2.0 and "✗" not in out
+
+
+@pytest.mark.parametrize(("student", "message"), [
+    (lambda a, b, g: rotation_right(g, b, a), "alpha and gamma are swapped"),
+    (lambda a, b, g: rotation_right(a, b, g).T, "you returned R^T"),
+    (lambda a, b, g: rotation_right(-a, -b, -g), "each elementary turn goes the wrong way"),
+    (lambda a, b, g: rotation_right(*np.radians([a, b, g])), "you treated the angles as degrees"),
+    (lambda a, b, g: (rotation_right(a, 0, 0) @ rotation_right(0, b, 0)
+                      @ rotation_right(0, 0, g)), "you multiplied in the other order"),
+])
+def test_rotation_mistakes_are_named_in_every_visible_case(capsys, student, message):
+    score, out = run(nb00.check_rotation_from_angles, student, capsys)
+    assert score == 0.0
+    assert out.count(message) == 2
+
+
+@pytest.mark.parametrize("hidden", [False, True])
+def test_right_angles_get_full_marks(capsys, hidden):
+    score, out = run(nb00.check_angles_from_rotation, angles_right, capsys, hidden)
+    assert score == 2.0 and "✗" not in out
+
+
+def test_angles_without_gimbal_lock_care_lose_the_locked_cases(capsys):
+    def naive(R):
+        return np.arctan2(R[2, 1], R[2, 2]), np.arcsin(-R[2, 0]), np.arctan2(R[1, 0], R[0, 0])
+
+    score, out = run(nb00.check_angles_from_rotation, naive, capsys)
+    assert score == 1.0
+    assert out.count("at gimbal lock cos(beta) = 0") == 2
+    score, _ = run(nb00.check_angles_from_rotation, naive, capsys, hidden=True)
+    assert score <= 1.5
+
+
+@pytest.mark.parametrize(("student", "message"), [
+    (lambda R: np.degrees(angles_right(R)), "your angles are in degrees"),
+    (lambda R: angles_right(np.asarray(R).T), "your angles rebuild R^T"),
+    (lambda R: (np.arctan(R[2, 1] / R[2, 2]), np.arcsin(-R[2, 0]), np.arctan(R[1, 0] / R[0, 0])),
+     "any angles that rebuild R are accepted"),
+])
+def test_angle_mistakes_are_named(capsys, student, message):
+    score, out = run(nb00.check_angles_from_rotation, student, capsys)
+    assert score < 2.0 and message in out
+
+
+def test_locked_cases_have_exact_zeros_and_both_signs_of_beta():
+    locked = [case for case in nb00._angle_cases() if "gimbal lock" in case.label]
+    signs = {np.sign(-case.args[0][2, 0]) for case in locked if not case.hidden}
+    assert signs == {-1.0, 1.0}
+    for case in locked:
+        R = case.args[0]
+        assert R[2, 1] == R[2, 2] == R[1, 0] == R[0, 0] == 0.0
+        assert np.allclose(R @ R.T, np.eye(3)) and np.isclose(np.linalg.det(R), 1.0)
+
+
+# -- the cube's control points ----------------------------------------------------------------
+
+
+def cube_right(size, squares, margin):
+    step = (size - 2 * margin) / squares
+    t = margin + step * np.arange(1, squares)
+    a, b = (g.ravel() for g in np.meshgrid(t, t))
+    zero = np.zeros_like(a)
+    return np.vstack([np.column_stack([zero, a, b]), np.column_stack([a, zero, b])])
+
+
+@pytest.mark.parametrize("hidden", [False, True])
+@pytest.mark.parametrize("student", [cube_right, lambda *a: cube_right(*a)[::-1].tolist()])
+def test_right_cubes_get_full_marks_in_any_order(capsys, student, hidden):
+    score, out = run(nb00.check_cube_points, student, capsys, hidden)
+    assert score == 2.0 and "✗" not in out
+
+
+@pytest.mark.parametrize(("student", "message"), [
+    (lambda s, n, m: cube_right(s, n, 0.0), "you left out the margin"),
+    (lambda s, n, m: cube_right(s, n, m)[:-1], "rows, expected"),
+    (lambda s, n, m: cube_right(s, n, m).T, "did you forget to transpose?"),
+    (lambda s, n, m: cube_right(s, n, m) + [0, 0, 1.0], "of the"),
+])
+def test_cube_mistakes_are_named(capsys, student, message):
+    score, out = run(nb00.check_cube_points, student, capsys)
+    assert score == 0.0 and message in out
+
+
+def test_cube_with_the_wrong_square_size_is_named(capsys):
+    def wrong_step(size, squares, margin):
+        t = margin + size / squares * np.arange(1, squares)
+        a, b = (g.ravel() for g in np.meshgrid(t, t))
+        zero = np.zeros_like(a)
+        return np.vstack([np.column_stack([zero, a, b]), np.column_stack([a, zero, b])])
+
+    score, out = run(nb00.check_cube_points, wrong_step, capsys)
+    assert score == 0.0 and "not size / squares" in out

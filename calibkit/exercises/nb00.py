@@ -22,7 +22,8 @@ from ..camera import Camera, look_at
 from ..target import calibration_cube
 from ._core import Case, _as_array, check_array, diagnose, grade
 
-__all__ = ["check_project_points", "check_effective_focal_lengths"]
+__all__ = ["check_project_points", "check_effective_focal_lengths", "check_rotation_from_angles",
+           "check_angles_from_rotation", "check_cube_points"]
 
 SEED = 20_000  # different from every seed the notebooks use
 
@@ -165,13 +166,17 @@ def _check_focal(actual, expected, *, args):
 
 
 def _focal_cases():
+    # Every case has a non-square image (columns != rows) and non-square pixels (s_x != s_y),
+    # so that rows for columns and f_x for f_y both show.
     specs = [
-        ("16 mm lens, 8.8 x 6.6 mm sensor, 640 x 480 px", 16.0, (8.8, 6.6), (640, 480), False),
-        ("8 mm lens, 6.4 x 4.8 mm sensor, 800 x 800 px", 8.0, (6.4, 4.8), (800, 800), False),
-        ("25 mm lens, 7.2 x 5.4 mm sensor, 1024 x 1024 px", 25.0, (7.2, 5.4), (1024, 1024),
+        ("16 mm lens, 8.8 x 6.6 mm sensor, 640 x 512 px", 16.0, (8.8, 6.6), (640, 512), False),
+        ("8 mm lens, 6.4 x 4.8 mm sensor, 1280 x 720 px", 8.0, (6.4, 4.8), (1280, 720), False),
+        ("25 mm lens, 7.2 x 5.4 mm sensor, 1024 x 600 px", 25.0, (7.2, 5.4), (1024, 600),
          False),
         ("hidden: 35 mm lens, 36 x 24 mm sensor, 6000 x 3000 px", 35.0, (36.0, 24.0),
          (6000, 3000), True),
+        ("hidden: 4.2 mm lens, 5.6 x 4.2 mm sensor, 1920 x 1200 px", 4.2, (5.6, 4.2),
+         (1920, 1200), True),
     ]
     cases = []
     for label, f, sensor, image, hidden in specs:
@@ -186,3 +191,210 @@ def check_effective_focal_lengths(student, hidden=False):
     """Grade ``student(focal_length, sensor_size, image_size) -> (f_x, f_y)`` (eq. 2).  2 points.
     """
     return grade("Effective focal lengths, eq. (2)", student, _focal_cases(), 2, hidden=hidden)
+
+
+# -- exercise 3: R from the angles (§5.2 b) -------------------------------------------------------
+
+
+def _elementary(alpha, beta, gamma, sign=1.0):
+    """R_x(alpha), R_y(beta), R_z(gamma); ``sign=-1`` turns each the other way."""
+    ca, sa = np.cos(alpha), sign * np.sin(alpha)
+    cb, sb = np.cos(beta), sign * np.sin(beta)
+    cg, sg = np.cos(gamma), sign * np.sin(gamma)
+    Rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
+    Ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
+    Rz = np.array([[cg, -sg, 0], [sg, cg, 0], [0, 0, 1]])
+    return Rx, Ry, Rz
+
+
+def _rotation_variants(alpha, beta, gamma):
+    Rx, Ry, Rz = _elementary(alpha, beta, gamma)
+    right = Rz @ Ry @ Rx
+    return [
+        ("you multiplied in the other order, R_x R_y R_z: the course's R = R_z(gamma) "
+         "R_y(beta) R_x(alpha) turns about X first, so R_x stands on the right", Rx @ Ry @ Rz),
+        ("you returned R^T, the inverse turn: R = R_z(gamma) R_y(beta) R_x(alpha) rotates "
+         "points, its transpose rotates them back", right.T),
+        ("each elementary turn goes the wrong way (sin with the wrong sign): R_x(alpha) has "
+         "-sin(alpha) in its 2nd row, 3rd column", np.linalg.multi_dot(
+             _elementary(alpha, beta, gamma, -1.0)[::-1])),
+        ("you treated the angles as degrees (np.radians or np.deg2rad on them): the exercise "
+         "gives them in radians",
+         np.linalg.multi_dot(_elementary(*np.radians([alpha, beta, gamma]))[::-1])),
+        ("alpha and gamma are swapped: alpha turns about X, gamma about Z",
+         np.linalg.multi_dot(_elementary(gamma, beta, alpha)[::-1])),
+    ]
+
+
+def _check_rotation(actual, expected, *, args):
+    message = check_array(actual, expected, name="R", meaning="a 3 x 3 rotation matrix")
+    if message is None:
+        return None
+    _, shape_problem = _as_array(actual, np.asarray(expected, float), "R", None)
+    if shape_problem:
+        return message
+    return diagnose(actual, _rotation_variants(*args)) or message
+
+
+def _rotation_cases():
+    # every case turns about all three axes by different, non-special angles, so that the order,
+    # the transpose, the signs and degrees each change the matrix
+    specs = [
+        ("alpha, beta, gamma = 0.3, -0.5, 1.1 rad", (0.3, -0.5, 1.1), False),
+        ("large angles: 2.5, 1.2, -2.8 rad", (2.5, 1.2, -2.8), False),
+        ("hidden: -1.3, 0.4, 0.7 rad", (-1.3, 0.4, 0.7), True),
+    ]
+    cases = []
+    for label, angles, hidden in specs:
+        Rx, Ry, Rz = _elementary(*angles)
+        cases.append(Case(label, angles, expected=Rz @ Ry @ Rx,
+                          check=functools.partial(_check_rotation, args=angles), hidden=hidden))
+    return cases
+
+
+def check_rotation_from_angles(student, hidden=False):
+    """Grade ``student(alpha, beta, gamma) -> R = R_z R_y R_x`` (radians).  2 points."""
+    return grade("R from alpha, beta, gamma", student, _rotation_cases(), 2, hidden=hidden)
+
+
+# -- exercise 4: the angles back from R, gimbal lock included --------------------------------
+
+
+def _from_angles(angles):
+    Rx, Ry, Rz = _elementary(*np.asarray(angles, float))
+    return Rz @ Ry @ Rx
+
+
+def _check_angles(actual, R, *, locked):
+    values, message = _as_array(actual, np.zeros(3), "(alpha, beta, gamma)",
+                                "three angles in radians")
+    if message:
+        return message
+    rebuilt = _from_angles(values)
+    if np.allclose(rebuilt, R, atol=1e-6):
+        return None
+    if np.allclose(_from_angles(np.radians(values)), R, atol=1e-6):
+        return "your angles are in degrees; the exercise asks for radians"
+    if np.allclose(rebuilt, np.asarray(R).T, atol=1e-6):
+        return "your angles rebuild R^T, not R: read the angles off R itself"
+    if locked and np.isclose(abs(values[1]), np.pi / 2, atol=1e-6):
+        return ("beta = ±90° is right, but at gimbal lock cos(beta) = 0 makes r32, r33, r21 and "
+                "r11 all zero, so atan2(0, 0) tells you nothing: only alpha - gamma (or "
+                "alpha + gamma) is fixed; set gamma = 0 and read alpha from r12 and r13 (or r22 "
+                "and r23)")
+    worst = np.abs(rebuilt - R).max()
+    return (f"R_z(gamma) R_y(beta) R_x(alpha) of your angles differs from R by up to {worst:.3g} "
+            f"in one entry; any angles that rebuild R are accepted")
+
+
+def _angle_cases():
+    specs = [
+        ("ordinary angles 0.3, -0.5, 1.1 rad", (0.3, -0.5, 1.1), False, False),
+        ("|alpha| and |gamma| beyond 90°: 2.6, 0.4, -2.2 rad", (2.6, 0.4, -2.2), False, False),
+        ("gimbal lock, beta = +90°, alpha - gamma = 0.8 rad", (1.0, np.pi / 2, 0.2), True, False),
+        ("gimbal lock, beta = -90°, alpha + gamma = -1.5 rad", (-0.9, -np.pi / 2, -0.6), True,
+         False),
+        ("hidden: -2.0, -1.3, 2.9 rad", (-2.0, -1.3, 2.9), False, True),
+        ("hidden: gimbal lock, beta = +90°, alpha - gamma = -2.4 rad", (-1.4, np.pi / 2, 1.0),
+         True, True),
+    ]
+    cases = []
+    for label, angles, locked, hidden in specs:
+        R = _from_angles(angles)
+        if locked:       # entries that are cos(beta) times something are exactly zero
+            R[np.abs(R) < 1e-12] = 0.0
+        cases.append(Case(label, (R,), expected=R,
+                          check=functools.partial(_check_angles, locked=locked), hidden=hidden))
+    return cases
+
+
+def check_angles_from_rotation(student, hidden=False):
+    """Grade ``student(R) -> (alpha, beta, gamma)``: any angles that rebuild R.  2 points."""
+    return grade("alpha, beta, gamma from R, gimbal lock included", student, _angle_cases(), 2,
+                 hidden=hidden)
+
+
+# -- exercise 5: the cube's control points (§5.2 a) ------------------------------------------
+
+
+def _cube_variants(size, squares, margin):
+    def points(lo, step, count, x_face=0.0, y_face=0.0):
+        ticks = lo + step * np.arange(1, count + 1)
+        a, b = np.meshgrid(ticks, ticks)
+        a, b = a.ravel(), b.ravel()
+        return np.vstack([np.column_stack([np.full(a.size, x_face), a, b]),
+                          np.column_stack([a, np.full(a.size, y_face), b])])
+
+    step = (size - 2 * margin) / squares
+    return [
+        ("you left out the margin: the boards start `margin` mm in from the cube's edges and "
+         "their squares are (size - 2 margin) / squares wide", points(0, size / squares,
+                                                                    squares - 1)),
+        ("the squares are (size - 2 margin) / squares wide, not size / squares",
+         points(margin, size / squares, squares - 1)),
+        ("the boards lie on the faces X_w = 0 and Y_w = 0, not X_w = size and Y_w = size",
+         points(margin, step, squares - 1, size, size)),
+        ("you included the board's outer corners: the control points are the inner corners, "
+         "where four squares meet", points(margin - step, step, squares + 1)),
+    ]
+
+
+def _same_points(actual, expected, tol=1e-6):
+    from scipy.spatial.distance import cdist
+
+    actual = np.asarray(actual, float)
+    return actual.shape == expected.shape and bool(
+        np.all(cdist(expected, actual).min(axis=1) < tol))
+
+
+def _check_cube(actual, expected, *, args):
+    size, squares, _ = args
+    per_face = (squares - 1) ** 2
+    try:
+        values = np.asarray(actual)
+    except Exception:
+        values = np.asarray(None)
+    if actual is None:
+        return "control points: returned None; did you forget to return them?"
+    if values.dtype.kind not in "biuf" or values.ndim != 2 or values.shape[1] != 3:
+        if values.ndim == 2 and values.shape[0] == 3:
+            return (f"control points: expected one row (X_w, Y_w, Z_w) per point, shape "
+                    f"({2 * per_face}, 3), got {values.shape}; did you forget to transpose?")
+        return (f"control points: expected an array of shape ({2 * per_face}, 3), one row "
+                f"(X_w, Y_w, Z_w) per point")
+    if not np.all(np.isfinite(values.astype(float))):
+        return "control points: contain NaN or inf"
+    if _same_points(values, expected):
+        return None
+    hint = diagnose(values, _cube_variants(*args), match=_same_points)
+    if hint:
+        return hint
+    if len(values) != len(expected):
+        return (f"control points: {len(values)} rows, expected {len(expected)}: "
+                f"({squares} - 1)^2 = {per_face} inner corners on each of the two faces")
+    from scipy.spatial.distance import cdist
+
+    missing = int(np.count_nonzero(cdist(expected, values.astype(float)).min(axis=1) > 1e-6))
+    return f"control points: {missing} of the {len(expected)} expected points are missing"
+
+
+def _cube_cases():
+    specs = [
+        ("the chapter's cube: 1000 mm, 5 x 5 squares, 100 mm margin", (1000.0, 5, 100.0), False),
+        ("a 600 mm cube, 7 x 7 squares, 60 mm margin", (600.0, 7, 60.0), False),
+        ("a 300 mm cube, 3 x 3 squares, 45 mm margin", (300.0, 3, 45.0), False),
+        ("hidden: a 2000 mm cube, 9 x 9 squares, 150 mm margin", (2000.0, 9, 150.0), True),
+    ]
+    cases = []
+    for label, args, hidden in specs:
+        size, squares, margin = args
+        expected = calibration_cube(size, squares, margin).points
+        cases.append(Case(label, args, expected=expected,
+                          check=functools.partial(_check_cube, args=args), hidden=hidden))
+    return cases
+
+
+def check_cube_points(student, hidden=False):
+    """Grade ``student(size, squares, margin) -> (2 (squares-1)^2, 3)``, any row order.  2 points.
+    """
+    return grade("The cube's control points", student, _cube_cases(), 2, hidden=hidden)
