@@ -41,7 +41,8 @@ def show(a):
 #
 # $$A = U D V^T,$$
 #
-# with $U$ ($m \times m$) and $V$ ($n \times n$) orthogonal and $D$ ($m \times n$) zero except
+# with $U$ ($m \times m$) and $V$ ($n \times n$) orthogonal (each a rotation or a reflection,
+# $\det = \pm 1$) and $D$ ($m \times n$) zero except
 # for the diagonal $\sigma_1 \ge \sigma_2 \ge \dots \ge 0$, the *singular values*. The singular
 # values are fixed by $A$; $U$ and $V$ are not unique (a column of $U$ and the matching column of
 # $V$ can both change sign, for one).
@@ -70,6 +71,7 @@ print("sigma =", np.round(sigma, 3))
 print("U * sqrt(10) =")
 show(U * np.sqrt(10))
 print("U is orthogonal:", np.allclose(U.T @ U, np.eye(2)))
+print(f"det U = {np.linalg.det(U):.0f}, det V = {np.linalg.det(V):.0f}: both are reflections")
 print("U D V^T = A:", np.allclose(U @ np.diag(sigma) @ V.T, A))
 
 # %% [markdown]
@@ -86,17 +88,26 @@ print("rows of V^T equal up to sign:", np.allclose(np.abs(Vt_np @ V), np.eye(2))
 # %% [markdown]
 # ### What the three factors do
 #
-# Read $A x = U (D (V^T x))$ from the right: $V^T$ turns the plane, $D$ stretches along the
-# axes by $\sigma_1$ and $\sigma_2$, $U$ turns again. The unit circle therefore becomes an
-# ellipse whose half-axes are $\sigma_1 u_1$ and $\sigma_2 u_2$, and the directions $v_1, v_2$
-# are the ones that land on them:
+# Read $A x = U (D (V^T x))$ from the right: $V^T$ turns (or mirrors) the plane, $D$ stretches
+# along the axes by $\sigma_1$ and $\sigma_2$, $U$ turns (or mirrors) again. In our example
+# both $U$ and $V$ are mirrors ($\det = -1$): an orthogonal matrix keeps lengths and angles,
+# but it need not be a rotation. Either way the unit circle becomes an ellipse whose half-axes
+# are $\sigma_1 u_1$ and $\sigma_2 u_2$, and the directions $v_1, v_2$ are the ones that land
+# on them.
+#
+# The picture answers the question of §2.2.4 at a glance. Among all *unit* vectors $x$, which
+# makes $\|A x\|$ smallest? The one that lands on the ellipse's **shortest** half-axis: $v_2$,
+# the right singular vector of the smallest singular value, with $\|A v_2\| = \sigma_2$. The
+# right panel walks once round the circle and plots $\|A x\|$: it never drops below
+# $\sigma_2$, and it reaches it at $x = \pm v_2$. That is why the last row of $V^T$ solves a
+# homogeneous system (section 5).
 
 # %%
 theta = np.linspace(0, 2 * np.pi, 200)
 circle = np.vstack([np.cos(theta), np.sin(theta)])
 ellipse = A @ circle
 
-fig, axes = plt.subplots(1, 2, figsize=(10, 4.8))
+fig, axes = plt.subplots(1, 3, figsize=(14, 4.6))
 axes[0].plot(*circle, color="0.4")
 axes[1].plot(*ellipse, color="0.4")
 for i, color in enumerate(["C0", "C1"]):
@@ -109,7 +120,19 @@ axes[0].set(title="unit circle and the right singular vectors", xlabel="$x_1$",
             ylabel="$x_2$", aspect="equal", xlim=(-1.5, 1.5), ylim=(-1.5, 1.5))
 axes[1].set(title=r"its image under $A$: half-axes $\sigma_i u_i$", xlabel="$(Ax)_1$",
             ylabel="$(Ax)_2$", aspect="equal", xlim=(-7.5, 7.5), ylim=(-7.5, 7.5))
+length = np.linalg.norm(ellipse, axis=0)
+angle_v2 = np.degrees(np.arctan2(V[1, 1], V[0, 1])) % 360        # where x = v_2 on the circle
+axes[2].plot(np.degrees(theta), length, color="0.3")
+for at in (angle_v2, (angle_v2 + 180) % 360):
+    axes[2].plot(at, sigma[1], "o", color="C1")
+axes[2].axhline(sigma[1], color="C1", lw=0.8, ls="--")
+axes[2].axhline(sigma[0], color="C0", lw=0.8, ls="--")
+axes[2].text(5, sigma[1] + 0.15, r"$\sigma_2$: reached at $x = \pm v_2$", color="C1")
+axes[2].text(5, sigma[0] + 0.15, r"$\sigma_1$: at $x = \pm v_1$", color="C0")
+axes[2].set(title=r"$\|A x\|$ for unit $x$ (angle of $x$)", xlabel="angle of x (°)",
+            ylabel=r"$\|A x\|$", xlim=(0, 360), ylim=(0, 8), xticks=range(0, 361, 90))
 plt.show()
+print(f"smallest |A x| on the circle: {length.min():.3f}; sigma_2 = {sigma[1]:.3f}")
 
 # %% [markdown]
 # A non-square matrix works the same way. For a 4 x 2 matrix, $U$ is 4 x 4, $D$ is 4 x 2
@@ -182,6 +205,10 @@ U_a, s_a, Vt_a = np.linalg.svd(A)
 A_inv = Vt_a.T @ np.diag(1 / s_a) @ U_a.T                   # eq. (9)
 print("eq. (9) equals np.linalg.inv:", np.allclose(A_inv, np.linalg.inv(A)))
 
+# %% [markdown]
+# For the singular $S$ of the rank example, only the non-zero singular values are inverted:
+
+# %%
 U_s, s_s, Vt_s = np.linalg.svd(S)
 keep = s_s > 1e-10 * s_s[0]
 d0_inv = np.where(keep, 1 / np.where(keep, s_s, 1.0), 0.0)  # 1/sigma for the non-zero ones
@@ -253,7 +280,8 @@ def spectrum_widget(log10_eps=-6.0, matrix="singular"):
 
 spectrum_ui = widgets.interact(spectrum_widget,
                  log10_eps=widgets.FloatSlider(value=-6, min=-15, max=0, step=0.5,
-                                               description="log10 eps"),
+                                               description="log10 eps",
+                                               continuous_update=False),
                  matrix=widgets.Dropdown(options=sorted(ck.widgets.BASE_MATRICES),
                                          value="singular"))
 
@@ -274,10 +302,8 @@ t = np.linspace(0.0, 10.0, 12)
 y = 2.0 + 0.5 * t + 0.3 * rng.standard_normal(t.size)
 A_line = np.column_stack([np.ones_like(t), t])
 
-c_normal = np.linalg.pinv(A_line.T @ A_line) @ A_line.T @ y     # eq. (15)
 c_svd = ck.solve_least_squares(A_line, y)                       # from the SVD of A itself
-print(f"eq. (15):            c0 = {c_normal[0]:.3f}, c1 = {c_normal[1]:.3f}")
-print("ck.solve_least_squares agrees:", np.allclose(c_normal, c_svd))
+print(f"least squares: c0 = {c_svd[0]:.3f}, c1 = {c_svd[1]:.3f}")
 print(f"residual norm |A c - y| = {np.linalg.norm(A_line @ c_svd - y):.3f}")
 print(f"condition number: A {ck.condition_number(A_line):.1f}, "
       f"A^T A {ck.condition_number(A_line.T @ A_line):.1f} (the square)")
@@ -297,8 +323,10 @@ plt.show()
 #
 # ## Exercise 1 — least squares (2 points)
 #
-# Either way is accepted: the normal equations of eq. (14)-(15) or the SVD of $A$. Note what
-# to return: the *solution*, not the residual.
+# Write the least-squares solution yourself, from `np.linalg.svd` (section 2 built the
+# pseudo-inverse from it) or any other stable method. One of the grader's systems has
+# $C(A) = 10^7$: there the normal equations, $C^2 = 10^{14}$, keep only two or three digits,
+# and the grader tells you so. Return the *solution*, not the residual.
 
 # %% nbgrader={"grade": false, "grade_id": "nb01_lstsq_solution", "locked": false, "schema_version": 3, "solution": true}
 def solve_least_squares_student(A, b):
@@ -315,8 +343,8 @@ def solve_least_squares_student(A, b):
         The x that minimises |A x - b|. Only x: not the residual, not a tuple.
     """
     ### BEGIN SOLUTION
-    U, s, Vt = np.linalg.svd(A, full_matrices=False)
-    return Vt.T @ ((U.T @ b) / s)
+    Q, upper = np.linalg.qr(A)                 # A = Q R: then R x = Q^T b, no squaring
+    return np.linalg.solve(upper, Q.T @ b)
     ### END SOLUTION
 
 
@@ -337,65 +365,66 @@ ck.exercises.nb01.check_least_squares(solve_least_squares_student, hidden=True)
 # value is exactly zero; the same vector, for the *smallest* one, then minimises
 # $\|A x\|$ among unit vectors.
 #
-# An example that will return in notebook 02: the points of a plane $aX + bY + cZ + d = 0$.
-# Each point gives one row $(X_i, Y_i, Z_i, 1)$ and the unknown is $x = (a, b, c, d)$. Here
-# are 20 points of the plane $2X - Y + 2Z = 300$, first exact, then with 1 mm of noise:
+# An example: the line $a X + b Y + c = 0$ through points of the plane. Each point gives one row
+# $(X_i, Y_i, 1)$ and the unknown is $x = (a, b, c)$. Here are 20 points of the line
+# $3X - 4Y = 600$, first exact, then with 2 mm of noise:
 
 # %%
 rng = np.random.default_rng(2)
-XY = rng.uniform(-500.0, 500.0, size=(20, 2))
-Zp = (300.0 - 2 * XY[:, 0] + XY[:, 1]) / 2
-plane_points = np.column_stack([XY, Zp])
-A_plane = np.column_stack([plane_points, np.ones(20)])
+X_line = rng.uniform(-500.0, 500.0, 20)
+line_points = np.column_stack([X_line, (3 * X_line - 600.0) / 4])
+A_line2 = np.column_stack([line_points, np.ones(20)])
 
-U_p, s_p, Vt_p = np.linalg.svd(A_plane)
-print("singular values / sigma_1:", np.round(s_p[:3] / s_p[0], 3), " last < 1e-12:",
-      s_p[3] / s_p[0] < 1e-12)
-x_plane = Vt_p[-1]
-x_plane = x_plane / x_plane[0] * 2                  # scale it so that a = 2, to compare
-print("solution, scaled to a = 2:", np.round(x_plane, 3) + 0.0)
+x_line, s_l = ck.solve_homogeneous(A_line2)        # the unit vector and the singular values
+print("singular values / sigma_1:", np.round(s_l[:2] / s_l[0], 3), " last < 1e-12:",
+      s_l[2] / s_l[0] < 1e-12)
+print("solution, scaled to a = 3:", np.round(x_line / x_line[0] * 3, 3) + 0.0)
 
-noisy = np.column_stack([plane_points + rng.standard_normal((20, 3)), np.ones(20)])
+noisy = np.column_stack([line_points + 2.0 * rng.standard_normal((20, 2)), np.ones(20)])
 x_noisy, s_noisy = ck.solve_homogeneous(noisy)
-print(f"with 1 mm noise: sigma_4 / sigma_1 = {s_noisy[3] / s_noisy[0]:.1e} (no longer 0)")
-print("solution, scaled to a = 2:", np.round(x_noisy / x_noisy[0] * 2, 2) + 0.0)
+print(f"with 2 mm noise: sigma_3 / sigma_1 = {s_noisy[2] / s_noisy[0]:.1e} (no longer 0)")
+print("solution, scaled to a = 3:", np.round(x_noisy / x_noisy[0] * 3, 2) + 0.0)
 
 # %% [markdown]
-# The exact system returns $(2, -1, 2, -300)$ up to scale; with noise the smallest singular
+# The exact system returns $(3, -4, -600)$ up to scale; with noise the smallest singular
 # value is no longer zero but still stands far below the others, and its vector is close to
 # the truth.
 #
-# ## Exercise 2 — solve a homogeneous system (2 points)
+# ## Exercise 2 — a plane through 3D points, as a homogeneous system (2 points)
 #
-# The docstring asks for a **unit** vector. Any sign is fine (both $x$ and $-x$ are unit
-# solutions); another length is not, because notebook 03 reads the scale of eq. (20) off the
-# unit vector. `np.linalg.svd` returns $V^T$: mind rows and columns.
+# Now one dimension up, and without `ck.solve_homogeneous`: find the plane
+# $aX + bY + cZ + d = 0$ through a set of 3D points (notebook 02 will ask whether the cube's
+# points lie in one). Set up the system $A x = 0$ yourself and solve it with `np.linalg.svd`,
+# returning the **unit** vector $x = (a, b, c, d)$ that minimises $\|A x\|$ (§2.2.4). Any sign
+# is fine; another length is not (not even a unit normal $(a, b, c)$), because notebook 03
+# reads the scale of eq. (20) off the unit vector. `np.linalg.svd` returns $V^T$, not $V$:
+# mind rows and columns. The grader's points are noisy, so no singular value is exactly 0.
 
 # %% nbgrader={"grade": false, "grade_id": "nb01_homogeneous_solution", "locked": false, "schema_version": 3, "solution": true}
-def solve_homogeneous_student(A):
-    """Unit-length solution of A x = 0 (§2.2.4).
+def fit_plane_student(points):
+    """The plane a X + b Y + c Z + d = 0 through points, as a unit vector (§2.2.4).
 
     Parameters
     ----------
-    A : (m, n) ndarray, m >= n - 1
-        Of rank n - 1, or of full rank because of noise.
+    points : (N, 3) ndarray
+        N >= 3 points (X, Y, Z) in mm, not all on one line; possibly noisy.
 
     Returns
     -------
-    x : (n,) ndarray
-        |x| = 1, the right singular vector of the smallest singular value of A.
-        Either sign is accepted.
+    x : (4,) ndarray
+        (a, b, c, d) with |x| = 1 that minimises |A x|, A having one row (X_i, Y_i, Z_i, 1)
+        per point. Either sign is accepted.
     """
     ### BEGIN SOLUTION
-    _, _, Vt = np.linalg.svd(A)
-    return Vt[-1]
+    rows = np.hstack([np.asarray(points, dtype=float), np.ones((len(points), 1))])
+    return np.linalg.svd(rows)[2][-1]
     ### END SOLUTION
 
 
 # %% nbgrader={"grade": true, "grade_id": "nb01_homogeneous_check", "locked": true, "points": 2, "schema_version": 3, "solution": false}
-ck.exercises.nb01.check_homogeneous(solve_homogeneous_student)
+ck.exercises.nb01.check_plane(fit_plane_student)
 ### BEGIN HIDDEN TESTS
-ck.exercises.nb01.check_homogeneous(solve_homogeneous_student, hidden=True)
+ck.exercises.nb01.check_plane(fit_plane_student, hidden=True)
 ### END HIDDEN TESTS
 
 # %% [markdown]
@@ -412,21 +441,24 @@ rng = np.random.default_rng(3)
 R_true = ck.rotation_from_angles(20.0, -35.0, 60.0, degrees=True)
 R_hat = R_true + 0.05 * rng.standard_normal((3, 3))
 
-U_r, s_r, Vt_r = np.linalg.svd(R_hat)
-R_fixed = U_r @ Vt_r                                        # eq. (17)
+s_r = np.linalg.svd(R_hat, compute_uv=False)
+R_fixed = ck.nearest_orthogonal(R_hat)                      # eq. (17)
 print("singular values of the estimate:", np.round(s_r, 3))
 print(f"max |R^T R - I|: estimate {np.abs(R_hat.T @ R_hat - np.eye(3)).max():.3f}, "
       f"repaired < 1e-9: {np.abs(R_fixed.T @ R_fixed - np.eye(3)).max() < 1e-9}")
 print(f"det of the repaired matrix: {np.linalg.det(R_fixed):.3f}")
 print(f"distance to the truth |R - R_true|_F: estimate {np.linalg.norm(R_hat - R_true):.3f}, "
       f"repaired {np.linalg.norm(R_fixed - R_true):.3f}")
-print("ck.nearest_orthogonal agrees:", np.allclose(ck.nearest_orthogonal(R_hat), R_fixed))
 
 # %% [markdown]
 # The repair also brought the estimate closer to the true rotation. One caution: if
 # $\det \hat R < 0$, the nearest orthogonal matrix is a *reflection*, not a rotation, and no
-# amount of SVD makes it a camera. That signals a wrong sign earlier in the computation (the
-# sign $s$ of §2.4.3), so `ck.nearest_orthogonal` refuses it:
+# amount of SVD makes it a camera. Where can such an estimate come from? Not from a wrong sign
+# $s$ in the direct method (§2.4.3): there the third row is built as $R_3 = R_1 \times R_2$, so
+# $\det \hat R$ stays positive whatever $s$ is, and a wrong $s$ shows up instead as a negative
+# $f_x$ (notebook 03). It comes from methods that estimate all nine entries at once with an
+# unknown overall sign, as the projection matrix $M$ of §3.2 is (notebook 05, section 6). So
+# `ck.nearest_orthogonal` refuses it:
 
 # %%
 try:
@@ -435,45 +467,82 @@ except ValueError as error:
     print("ValueError:", error)
 
 # %% [markdown]
-# ## Exercise 3 — the nearest orthogonal matrix (2 points)
+# ## Exercise 3 — a rotation from two estimated rows (2 points)
+#
+# This is exactly what the direct method will need (§2.4.2 and §2.4.4). It estimates the first
+# two *rows* $R_1, R_2$ of the rotation from noisy data, so they come out of unit length but
+# not quite perpendicular. The third row is fixed by the other two, $R_3 = R_1 \times R_2$
+# (a right-handed frame), and the three stacked rows are then made orthogonal by eq. (16)-(17).
+# Write that, with `np.linalg.svd` (the cell above used calibkit's `nearest_orthogonal`).
+# The grader's rows are never perpendicular, and in one case they are far from it.
 
 # %% nbgrader={"grade": false, "grade_id": "nb01_orthogonal_solution", "locked": false, "schema_version": 3, "solution": true}
-def nearest_orthogonal_student(M):
-    """The orthogonal matrix nearest to M (eq. 16-17).
+def rotation_from_rows_student(r1, r2):
+    """The rotation nearest to the matrix with rows r1, r2 and r1 x r2 (§2.4.4, eq. 16-17).
 
     Parameters
     ----------
-    M : (3, 3) ndarray
-        An estimate of a rotation, with det M > 0.
+    r1, r2 : (3,) ndarray
+        Estimates of the first two rows of a rotation: unit length, nearly perpendicular.
 
     Returns
     -------
     R : (3, 3) ndarray
-        R = U V^T, where M = U D V^T. It is a rotation (det R = +1).
+        A rotation (det R = +1), its rows close to r1, r2 and r1 x r2.
     """
     ### BEGIN SOLUTION
-    U, _, Vt = np.linalg.svd(M)
-    return U @ Vt
+    parts = np.linalg.svd(np.array([r1, r2, np.cross(r1, r2)]))
+    return parts.U @ parts.Vh
     ### END SOLUTION
 
 
 # %% nbgrader={"grade": true, "grade_id": "nb01_orthogonal_check", "locked": true, "points": 2, "schema_version": 3, "solution": false}
-ck.exercises.nb01.check_nearest_orthogonal(nearest_orthogonal_student)
+ck.exercises.nb01.check_rotation_from_rows(rotation_from_rows_student)
 ### BEGIN HIDDEN TESTS
-ck.exercises.nb01.check_nearest_orthogonal(nearest_orthogonal_student, hidden=True)
+ck.exercises.nb01.check_rotation_from_rows(rotation_from_rows_student, hidden=True)
 ### END HIDDEN TESTS
 
 # %% [markdown]
 # ## Summary
 #
-# - $A = U D V^T$: two rotations and a stretch. The singular values are $\sqrt{}$ of the
+# - $A = U D V^T$: two orthogonal maps (rotations or reflections; in the 2 x 2 example both
+#   are reflections) and a stretch. The singular values are $\sqrt{}$ of the
 #   eigenvalues of $A^T A$; $V$ holds its eigenvectors (eq. 11-12).
 # - The rank counts the singular values that are not negligible compared with $\sigma_1$; the
 #   condition number $\sigma_1/\sigma_n$ (eq. 8) bounds how much errors grow. Noise turns
 #   "exactly singular" into "nearly singular".
 # - Inverse $V D^{-1} U^T$ (eq. 9); pseudo-inverse $V D_0^{-1} U^T$ (eq. 10).
 # - Three uses: least squares $x = A^+ b$ (eq. 13-15); the homogeneous system — the last row of
-#   $V^T$, a unit vector (§2.2.4); the nearest orthogonal matrix $U V^T$ (eq. 16-17).
+#   $V^T$, a unit vector, the direction the ellipse shrinks most (§2.2.4); the nearest
+#   orthogonal matrix $U V^T$ (eq. 16-17).
+#
+# ### Self-check
+#
+# 1. $A$ is $7 \times 8$. How many solutions of $A x = 0$ with $\|x\| = 1$ are there at least,
+#    and how many rows does `np.linalg.svd(A, full_matrices=False)[2]` have?
+#    <details><summary>Answer</summary>At least one line of them (rank at most 7), so at least
+#    the pair $\pm x$. The reduced $V^T$ has only 7 rows: the null vector, the 8th row of the full
+#    $V^T$, is missing from it.</details>
+# 2. Why does the least-squares solution through $A^T A$ lose digits that the SVD of $A$ keeps?
+#    <details><summary>Answer</summary>$C(A^T A) = C(A)^2$: at $C(A) = 10^7$ the normal
+#    equations work with $10^{14}$, leaving about two of sixteen digits.</details>
+# 3. An orthogonal matrix has $\det = -1$. Can the SVD turn it into a rotation?
+#    <details><summary>Answer</summary>No: it is already orthogonal, so $U V^T$ returns it
+#    unchanged. A reflection needs a sign fixed at its source (the sign of $M$ in §3.2).</details>
+# 4. In the ellipse picture, where does $\|A x\|$ take its largest value on the unit circle?
+#    <details><summary>Answer</summary>At $x = \pm v_1$, where it equals $\sigma_1$.</details>
+#
+# ### Common mistakes (the grader names each)
+#
+# - Taking a column of numpy's `Vt` (`Vt[:, -1]`) instead of its last row; or the first row,
+#   which belongs to the *largest* singular value.
+# - `full_matrices=False` on a wide matrix: the null vector is not among the rows returned.
+# - Returning a vector of another length where a unit vector is asked for.
+# - The normal equations on an ill-conditioned $A$; returning the residual, or numpy's whole
+#   `lstsq` tuple.
+# - Returning $U D V^T$ (the input itself) or $V U^T$ (the transpose) instead of $U V^T$;
+#   stacking estimated rows as columns; $R_2 \times R_1$ for the third row (a reflection);
+#   Gram-Schmidt, which gives a rotation but not the nearest one.
 #
 # **What comes next.** Notebook 02 turns eq. (1) into a homogeneous system $A v = 0$ with eight
 # unknowns, looks at its singular values for the cube — rank 7 — and at what coplanar points
