@@ -37,7 +37,7 @@ print(f"{len(world)} control points; f_x = {camera.fx:.3f}, f_y = {camera.fy:.3f
 # %% [markdown]
 # ## 1. One denominator for two equations (§2.1)
 #
-# For now, assume that we know the image centre $(o_x, o_y)$ (notebooks 05-06 find it from
+# For now, assume that we know the image centre $(o_x, o_y)$ (notebook 04 finds it from
 # vanishing points). Then the centred coordinates $x' = x_{im} - o_x$ and $y' = y_{im} - o_y$ are
 # known numbers, and eq. (1) reads
 #
@@ -74,6 +74,49 @@ print(f"centre 20 px off:  max |left - right| / max |left| = "
       f"{np.abs(left - right).max() / scale:.3f}")
 
 # %% [markdown]
+# ### What eq. (3) says, in a picture: the radial alignment constraint
+#
+# Rewrite eq. (3) with $\alpha = f_x/f_y$ as $x' Y = (\alpha y') X$, where $(X, Y)$ are the
+# point's camera coordinates. It says the two plane vectors $(x', \alpha y')$ and $(X, Y)$ are
+# parallel: the image point, seen from the image centre (with $y'$ stretched by $\alpha$ so
+# that both axes count in the same unit), lies on the line through the centre in the direction
+# of the 3D point seen from the optical axis. Neither the depth $Z$ nor $f_x$ enters. The
+# picture shows it for every control point: each image point sits on the radial line of its
+# own 3D point (opposite to $(X, Y)$, the chapter's minus signs). Sliding one point along the
+# depth axis, or changing $f_x$, moves its image only *along* that line (the open circles):
+# eq. (3) cannot see those moves, which is why $T_z$ and $f_x$ are left for §2.4.5.
+
+# %%
+P = world @ R.T + T                                   # camera coordinates
+xp, yp = (image - camera.center).T
+stretched = np.column_stack([xp, camera.aspect_ratio * yp])      # (x', alpha y')
+direction = -P[:, :2] / np.linalg.norm(P[:, :2], axis=1, keepdims=True)
+cross = stretched[:, 0] * direction[:, 1] - stretched[:, 1] * direction[:, 0]
+print("every (x', alpha y') is parallel to -(X, Y): max |cross| / max |x'| < 1e-12:",
+      np.abs(cross).max() / np.abs(xp).max() < 1e-12)
+
+fig, ax = plt.subplots(figsize=(6.2, 6.2))
+reach = 1.15 * np.abs(stretched).max()
+for d in direction:
+    ax.plot([0, reach * d[0]], [0, reach * d[1]], color="0.8", lw=0.8, zorder=1)
+for face, color in ck.plotting.FACE_COLORS.items():
+    sel = cube.face == face
+    if sel.any():
+        ax.plot(*stretched[sel].T, "o", color=color, label=f"image points, face {face.upper()}")
+k = 21                                                    # one point, moved along its depth
+for depth_factor in (0.75, 1.4, 2.0):
+    Pk = P[k] * [1.0, 1.0, depth_factor]
+    ax.plot(-camera.fx * Pk[0] / Pk[2], -camera.fx * Pk[1] / Pk[2], "o", mfc="none",
+            color="k", ms=7)
+ax.plot([], [], "o", mfc="none", color="k", label=f"point {k + 1}, other depths $Z$")
+ax.plot(0, 0, "k+", ms=12)
+ax.set(aspect="equal", xlim=(-reach, reach), ylim=(reach, -reach),
+       xlabel=r"$x' = x_{im} - o_x$ (px)", ylabel=r"$\alpha\, y'$ (px, y down)",
+       title="eq. (3): each image point on the radial line of its 3D point")
+ax.legend(loc="lower left", fontsize=8)
+plt.show()
+
+# %% [markdown]
 # ## 2. Eight unknowns (eq. 4-5)
 #
 # Eq. (3) contains the unknowns $f_x$ and $f_y$ only through their ratio: divide by $f_y$ and
@@ -97,14 +140,10 @@ alpha = camera.aspect_ratio
 v_true = np.array([*R[1], T[1], *(alpha * R[0]), alpha * T[0]])      # eq. (5)
 print("v_true =", np.round(v_true, 3) + 0.0)
 
-x1, y1 = image[0] - camera.center
-X1, Y1, Z1 = world[0]
-row1 = np.array([x1 * X1, x1 * Y1, x1 * Z1, x1, -y1 * X1, -y1 * Y1, -y1 * Z1, -y1])   # eq. (4)
-print("point 1: (X, Y, Z) =", world[0], f" (x, y) = ({x1:.3f}, {y1:.3f})")
-print("row 1 of A:", np.round(row1, 1) + 0.0)
-
 A = ck.direct_system(world, image, camera.center)
-print("A has shape", A.shape, "; its first row matches:", np.allclose(A[0], row1))
+print("point 1: (X, Y, Z) =", world[0], " (x_im, y_im) =", np.round(image[0], 3))
+print("row 1 of A:", np.round(A[0], 1) + 0.0)
+print("A has shape", A.shape)
 print("|A v_true| / (|A| |v_true|) < 1e-12:",
       np.linalg.norm(A @ v_true) / (np.linalg.norm(A) * np.linalg.norm(v_true)) < 1e-12)
 
@@ -114,9 +153,12 @@ print("|A v_true| / (|A| |v_true|) < 1e-12:",
 #
 # ## Exercise 1 — build $A$ (3 points)
 #
-# Write `direct_system_student` without calling `ck.direct_system`. Use the centred image
-# coordinates, and keep eq. (4)'s order and signs exactly: $+x_i$ terms first, then the
-# $-y_i$ terms, each in the order $X, Y, Z, 1$.
+# Write `direct_system_student` without calling `ck.direct_system`. Before you code, check your
+# reading of eq. (4) on the printed row 1: which of its entries is $x_1$ alone, and is it the
+# pixel coordinate $x_{im}$ or the centred $x_1 = x_{im} - o_x$? Keep eq. (4)'s order and signs
+# exactly: $+x_i$ terms first, then the $-y_i$ terms, each in the order $X, Y, Z, 1$ (the
+# exercise fixes this order; $-A$ would solve the same system, but notebook 03 reads $v$ in
+# this order). The grader's centres are not $(256, 256)$ and its cameras not the chapter's.
 
 # %% nbgrader={"grade": false, "grade_id": "nb02_build_A_solution", "locked": false, "schema_version": 3, "solution": true}
 def direct_system_student(world, image, center):
@@ -184,10 +226,21 @@ plt.show()
 #
 # - $\sigma_8$ is rounding noise, about $10^{-16}$ of $\sigma_1$ (drawn at the plot's floor):
 #   exactly zero in exact arithmetic.
-# - $\sigma_7$ is only $3 \cdot 10^{-4}$ of $\sigma_1$. That is the price of mixing columns of
-#   size $10^5$ and $10^2$: the condition number that matters here, $\sigma_1/\sigma_7$, is
-#   about 3300, and it says how much noise in the image points will be amplified in $v$.
+# - $\sigma_7$ is only $3 \cdot 10^{-4}$ of $\sigma_1$: $\sigma_1/\sigma_7 \approx 3300$. Do not
+#   read that as "noise is amplified 3300 times". It mostly measures the *units*: the columns
+#   mix sizes $x_i X_i \approx 10^5$ and $x_i \approx 10^2$ because the world is in mm. Write
+#   the same points in metres and the ratio drops to about 16 (the cell below), yet it is the
+#   same camera, the same image and, after undoing the units, the same calibration with the
+#   same errors. The number to watch is the gap between $\sigma_8$ and $\sigma_7$ (section 5),
+#   and notebook 03 §6 makes the same point about eq. (28).
 #
+# %%
+for unit, factor in (("mm", 1.0), ("m", 1e-3)):
+    s_unit = np.linalg.svd(ck.direct_system(factor * world, image, camera.center),
+                           compute_uv=False)
+    print(f"world in {unit:2}: sigma_1 / sigma_7 = {s_unit[0] / s_unit[6]:7.1f}")
+
+# %% [markdown]
 # `ck.solve_homogeneous(A)` returns the same unit vector (with some sign) together with the
 # singular values, and refuses a system whose $\sigma_7$ is negligible too — the next section
 # shows when that happens.
@@ -391,11 +444,13 @@ def spectrum_widget(n_points=32, coplanar=False, noise=0.5, seed=0):
 
 
 spectrum_ui = widgets.interact(spectrum_widget,
-                 n_points=widgets.IntSlider(value=32, min=4, max=32, description="points"),
+                 n_points=widgets.IntSlider(value=32, min=4, max=32, description="points",
+                                            continuous_update=False),
                  coplanar=widgets.Checkbox(value=False, description="one face only"),
                  noise=widgets.FloatSlider(value=0.5, min=0.0, max=5.0, step=0.1,
                                            description="noise px", continuous_update=False),
-                 seed=widgets.IntSlider(value=0, min=0, max=20, description="seed"))
+                 seed=widgets.IntSlider(value=0, min=0, max=20, description="seed",
+                                        continuous_update=False))
 
 # %% [markdown]
 # ## Summary
@@ -409,6 +464,36 @@ spectrum_ui = widgets.interact(spectrum_widget,
 #   $v$ undetermined. Check $\sigma_7/\sigma_1$.
 # - Noise makes $\sigma_8$ non-zero (rank 8), proportionally to the noise; the last singular
 #   vector is still the least-squares answer while $\sigma_8 \ll \sigma_7$.
+# - $\sigma_1/\sigma_7$ depends on the units of the world points; it is not a noise gain.
+#
+# ### Self-check
+#
+# 1. Why must $x'$ and $y'$ be measured from the image centre in eq. (3)?
+#    <details><summary>Answer</summary>Eq. (3) says $(x', \alpha y')$ points along the radial
+#    line of the 3D point through the principal point. Measured from another origin the image
+#    point is off that line, and eq. (3) fails (section 1: a relative error of 0.28 at 20 px).
+#    </details>
+# 2. 16 points on one face of the cube: what is the rank of $A$, and why?
+#    <details><summary>Answer</summary>5: on a plane $n \cdot P_w = d$ the vectors
+#    $(n, -d, 0, 0, 0, 0)$ and $(0, 0, 0, 0, n, -d)$ also solve $A v = 0$, three solutions in
+#    all.</details>
+# 3. With 0.5 px of noise, which singular vector do you take, and when does that stop working?
+#    <details><summary>Answer</summary>The one of the smallest singular value, $\sigma_8$; it
+#    stops being reliable as $\sigma_8$ approaches $\sigma_7$ (a factor of about 4 at 10 px).
+#    </details>
+# 4. Does eq. (3) tell you $f_x$ or $T_z$?
+#    <details><summary>Answer</summary>No: moving a point along its depth or changing $f_x$
+#    slides its image along the radial line, which eq. (3) does not see. Both come later, from
+#    eq. (28).</details>
+#
+# ### Common mistakes (the grader names each)
+#
+# - Pixel coordinates $x_{im}$ where eq. (4) needs $x' = x_{im} - o_x$ (or the centre added).
+# - $x$ and $y$ swapped, the minus sign missing or on the wrong half, the halves swapped, the
+#   column of ones out of place.
+# - The projection matrix method's $2N \times 12$ system instead of the $N \times 8$ one.
+# - For $v$: the singular vector of the largest singular value, a column of `Vt` for a row, a
+#   vector that is not of unit length, no `ValueError` for coplanar points.
 #
 # **What comes next.** $v$ is known only up to a factor $\gamma$: $\bar v = \gamma\,(r_{21},
 # \dots, \alpha T_x)$ (eq. 20). Notebook 03 uses the orthogonality of $R$ to recover $|\gamma|$

@@ -40,7 +40,6 @@ XFAIL = {
 }
 # Notebooks of nbA (00-04), marked until their exercises are rewritten, one commit each.
 XFAIL |= {
-    "02_homogeneous_system": "02 Ex1-Ex2 repeat earlier cells; nbA rewrites them",
     "03_sign_and_parameters": "03 Ex1 and Ex3 repeat earlier cells; nbA rewrites them",
 }
 
