@@ -406,7 +406,8 @@ CHAPTER_IMAGE_SIZE = (512, 512)
 CHAPTER_PIXEL_SIZE = (8.8 / 512, 6.6 / 512)
 
 
-def chapter_camera(distance=4400.0, tilt=30.0, azimuth=40.0, target=(500.0, 500.0, 450.0)):
+def chapter_camera(distance=4400.0, tilt=30.0, azimuth=40.0, target=(500.0, 500.0, 450.0),
+                   center=None):
     r"""The virtual camera of the chapter's programming project (§5.2 b).
 
     f = 16 mm, a 512 x 512 image with centre (256, 256) and an 8.8 x 6.6 mm sensor, so the pixel
@@ -417,6 +418,10 @@ def chapter_camera(distance=4400.0, tilt=30.0, azimuth=40.0, target=(500.0, 500.
     from ``azimuth`` degrees between the two chessboard faces, so that both faces and the whole
     cube are in the image.
 
+    ``center`` moves the principal point :math:`(o_x, o_y)` off the middle of the frame, as in
+    real cameras (the frame centre is not the principal point); by default it is the middle,
+    (256, 256).
+
     Returns
     -------
     Camera
@@ -425,4 +430,5 @@ def chapter_camera(distance=4400.0, tilt=30.0, azimuth=40.0, target=(500.0, 500.
     t, a = np.radians(tilt), np.radians(azimuth)
     direction = np.array([-np.sin(a) * np.cos(t), -np.cos(a) * np.cos(t), np.sin(t)])
     R, T = look_at(target + distance * direction, target)
-    return Camera.from_sensor(CHAPTER_FOCAL_LENGTH, CHAPTER_PIXEL_SIZE, CHAPTER_IMAGE_SIZE, R, T)
+    return Camera.from_sensor(CHAPTER_FOCAL_LENGTH, CHAPTER_PIXEL_SIZE, CHAPTER_IMAGE_SIZE, R, T,
+                              center=center)

@@ -72,6 +72,43 @@ print(f"v = gamma * (eq. 5 vector), max error < 1e-9: {np.abs(v - gamma * v_eq5)
 # So $\gamma \approx -0.001345$: tiny, because $\bar v$ has unit length while $T_y$ alone is
 # $-742$ mm, and negative, because of the sign we picked for $\bar v$. Our task is to find
 # $\gamma$ *without* knowing the camera, and then undo it.
+#
+# ### A warning before we start: $f_x$ and $T_z$ come as a pair
+#
+# $\bar v$ holds neither $T_z$ nor $f_x$: they are left for the very last step (eq. 28), and
+# they are the two numbers the image pins down worst. Move the camera back along its optical
+# axis by $\Delta T_z$ and zoom in so that $f$ grows in proportion: the image of the 1 m cube,
+# 4.4 m away, barely changes, because every point's image depends on $f/Z$ and all the $Z$
+# grow together. The picture shows the reprojection RMS (how far the image moves, per point)
+# over a grid of $(\Delta T_z, \Delta f)$, for the exact image: a long, thin valley along
+# $f/T_z = $ const. Moving 400 mm back and zooming by 93 px in proportion changes the image by
+# less than 0.4 px per point, less than half a pixel of noise (the dashed contour) would hide;
+# changing $f_x$ alone by 4-5 px already costs as much. Keep this picture in mind for §6 and for
+# notebook 06.
+
+# %%
+d_tz = np.linspace(-400.0, 400.0, 41)
+d_f = np.linspace(-100.0, 100.0, 41)
+rms_grid = np.empty((d_f.size, d_tz.size))
+for i, df in enumerate(d_f):
+    for j, dz in enumerate(d_tz):
+        k = 1.0 + df / camera.fx                   # zoom f_x and f_y by the same factor
+        moved = camera.replace(fx=k * camera.fx, fy=k * camera.fy, T=camera.T + [0.0, 0.0, dz])
+        rms_grid[i, j] = np.sqrt(np.mean(np.sum((moved.project(world) - image) ** 2, axis=1)))
+
+fig, ax = plt.subplots(figsize=(6.8, 4.6))
+shade = ax.contourf(d_tz, d_f, rms_grid, levels=[0, 0.25, 0.5, 1, 2, 4, 8, 16], cmap="Blues_r",
+                    extend="max")
+ax.contour(d_tz, d_f, rms_grid, levels=[0.5], colors="k", linestyles="--", linewidths=1)
+ax.plot(d_tz, camera.fx * d_tz / camera.T[2], color="C3", lw=1,
+        label=r"$f_x/T_z$ constant")
+fig.colorbar(shade, ax=ax, label="reprojection RMS (px per point)")
+ax.set(xlabel=r"$\Delta T_z$ (mm)", ylabel=r"$\Delta f_x$ (px, $f_y$ in proportion)",
+       title=r"the image fixes $f_x/T_z$ far better than $f_x$ or $T_z$")
+ax.legend(loc="upper left")
+plt.show()
+print(f"T_z = {camera.T[2]:.0f} mm, f_x = {camera.fx:.1f} px: "
+      f"f_x / T_z = {camera.fx / camera.T[2]:.4f} px/mm")
 
 # %% [markdown]
 # ## 2. The scale $|\gamma|$ and the aspect ratio $\alpha$ (§2.4.1)
@@ -87,14 +124,14 @@ print(f"v = gamma * (eq. 5 vector), max error < 1e-9: {np.abs(v - gamma * v_eq5)
 # The fourth and eighth entries are translations; they play no part here.
 
 # %%
-gamma_abs = np.linalg.norm(v[:3])
-alpha = np.linalg.norm(v[4:7]) / gamma_abs
+gamma_abs, alpha = ck.scale_and_aspect_ratio(v)
 print(f"|gamma| = {gamma_abs:.6f}   (|gamma| from the truth: {abs(gamma):.6f})")
 print(f"alpha   = {alpha:.6f}   (true f_x/f_y = {alpha_true:.6f})")
 
 # %% [markdown]
-# The aspect ratio comes out as 0.75 from nothing but the image and the cube. Mind which way
-# up it is. The chapter's pixels are wider than tall, $s_x = 8.8/512$ mm $= 17.2\,\mu m$ against
+# The aspect ratio comes out as 0.75 from the image, the cube and the image centre, which we
+# gave the method (it is the true one here; section 8 shows what a wrong one costs). Mind which
+# way up it is. The chapter's pixels are wider than tall, $s_x = 8.8/512$ mm $= 17.2\,\mu m$ against
 # $s_y = 6.6/512$ mm $= 12.9\,\mu m$, so one millimetre on the sensor spans fewer pixels
 # across than down: $f_x = f/s_x < f_y = f/s_y$ and $\alpha = f_x/f_y = s_y/s_x = 0.75$. Its
 # reciprocal, 1.333, is the classic slip.
@@ -102,9 +139,10 @@ print(f"alpha   = {alpha:.6f}   (true f_x/f_y = {alpha_true:.6f})")
 # %% [markdown]
 # ## Exercise 1 — scale and aspect ratio (2 points)
 #
-# Write eq. (22) and (24) yourself. The grader hands you solution vectors of other cameras,
-# scaled by arbitrary factors, positive and negative (every multiple of $\bar v$ solves
-# $A v = 0$).
+# The cell above called `ck.scale_and_aspect_ratio`; write eq. (22) and (24) yourself. Which
+# entries of $\bar v$ belong to a unit row of $R$, and which to a translation? The grader hands
+# you solution vectors of other cameras, none with $\alpha = 1$, scaled by arbitrary factors,
+# positive and negative (every multiple of $\bar v$ solves $A v = 0$).
 
 # %% nbgrader={"grade": false, "grade_id": "nb03_scale_solution", "locked": false, "schema_version": 3, "solution": true}
 def scale_and_aspect_ratio_student(v):
@@ -161,8 +199,10 @@ print(f"s Ty = {sTy:9.3f} mm        true Ty = {T[1]:9.3f} mm")
 #
 # That fact is eq. (26): $x' = -f_x X / Z$. A point in front of the camera has $Z > 0$ and the
 # focal length is positive, so the camera coordinate $X$ and the image coordinate
-# $x' = x_{im} - o_x$ always have **opposite signs** (a point right of the image centre is to
-# the camera's left, the minus sign of notebook 00).
+# $x' = x_{im} - o_x$ always have **opposite signs**: a point right of the image centre
+# ($x' > 0$) has $X < 0$. Since the chapter's camera $X$ axis points to the image's left
+# (notebook 00, section 6), $X < 0$ means the point lies to the camera's right, the same side
+# as its image.
 #
 # So guess $s = +1$, compute $X = (sR_1) \cdot P_w + sT_x$ for a point, and compare with its
 # $x'$. Opposite signs: the guess was right. Same sign: $s = -1$. One point is enough on
@@ -228,7 +268,9 @@ print(f"smallest |y'| among the 32 points: {np.abs(image[:, 1] - center[1]).min(
 #
 # Decide $s$ from the rows you are given. Use the $x$ equation of (26), as the chapter does:
 # every point votes with the sign of $x'$ against the sign of $X$ computed with the given
-# $sR_1$ and $sT_x$. The grader includes data with noise.
+# $sR_1$ and $sT_x$. The grader's visible cases include noisy data with one point very close
+# to the centre column (the situation just described), and a cube imaged mostly left of the
+# image centre.
 
 # %% nbgrader={"grade": false, "grade_id": "nb03_sign_solution", "locked": false, "schema_version": 3, "solution": true}
 def sign_of_scale_student(world, image, center, R1, Tx):
@@ -317,25 +359,24 @@ print(f"the correction moved R by {np.degrees(np.arccos((np.trace(R_fixed @ R_ha
 # $f_y = f_x/\alpha$.
 
 # %%
-A2 = np.column_stack([x_prime, world @ R[0] + T[0]])     # exact data, true R and T_x
-b2 = -x_prime * (world @ R[2])
-Tz, fx = ck.solve_least_squares(A2, b2)
+Tz, fx = ck.solve_tz_fx(world, image, center, R, T[0])   # exact data, true R and T_x
 print(f"T_z = {Tz:.3f} mm   (true {T[2]:.3f})")
 print(f"f_x = {fx:.3f} px    (true {camera.fx:.3f}),  f_y = f_x / alpha = {fx / alpha:.3f} px "
       f"(true {camera.fy:.3f})")
-print(f"condition number of the 32 x 2 matrix: {ck.condition_number(A2):.1f}")
 
 # %% [markdown]
-# Exact. The condition number is about 150, mostly because the two columns carry different
-# units — pixels and millimetres; rescaling a column does not change the least-squares answer,
-# only this number. Notice the order of the unknowns: $(T_z, f_x)$, as eq. (29) writes them.
+# Exact. Notice the order of the unknowns: $(T_z, f_x)$, as eq. (29) writes them. The $N \times 2$
+# matrix has a condition number of about 150, mostly because its two columns carry different
+# units, pixels and millimetres; rescaling a column does not change the least-squares answer,
+# only this number. That is the same caution as notebook 02's about $\sigma_1/\sigma_7$.
 
 # %% [markdown]
 # ## Exercise 3 — $T_z$ and $f_x$ (2 points)
 #
-# Build the $N \times 2$ system of eq. (28) and solve it by least squares (for example
-# `np.linalg.lstsq`, or `ck.solve_least_squares`). The grader's last case is noisy, with $R$ and
-# $T_x$ from the direct method itself.
+# The cell above called `ck.solve_tz_fx`; build the $N \times 2$ system of eq. (28) yourself
+# from the multiplied-out first line of eq. (1), and solve it by least squares (for example
+# `np.linalg.lstsq`). One visible case is noisy, with $R$ and $T_x$ from the direct method
+# itself: there two points are not enough.
 
 # %% nbgrader={"grade": false, "grade_id": "nb03_tz_fx_solution", "locked": false, "schema_version": 3, "solution": true}
 def solve_tz_fx_student(world, image, center, R, Tx):
@@ -393,29 +434,117 @@ print(ck.comparison_table(camera, {"exact data": exact_fit, "0.5 px noise": nois
 # %% [markdown]
 # On exact data every parameter is recovered to the printed precision. With half a pixel of
 # noise the focal lengths are off by about 9 px (1%), the angles by about 0.6°, $T_z$ by
-# 3 cm of 4 m, while $\alpha$ stays within 0.002 of 0.75. The reprojection RMS, 0.82 px, is
-# close to the size of the noise itself, $0.5\sqrt 2 \approx 0.71$ px per point: the camera
-# explains the image about as well as the noise allows. (The direct method does not minimise
-# this number, so it can end up a little above it.) Notebook 06 studies noise properly.
+# 3 cm of 4 m, while $\alpha$ stays within 0.002 of 0.75.
+#
+# How good is a reprojection RMS of 0.82 px? Mind the convention. The course's RMS is **per
+# point**, $\sqrt{\mathrm{mean}_i \|r_i\|^2}$ over the 2D residuals $r_i$, while the noise
+# $\sigma = 0.5$ px is **per coordinate**. Noise of $\sigma$ in $x$ and in $y$ puts a point
+# $\sigma\sqrt 2 \approx 0.71$ px from where it belongs, on average in the RMS sense; a
+# least-squares fit of the 10 parameters to the $2N = 64$ coordinates would absorb part of it
+# and leave about $\sigma\sqrt{2}\sqrt{(64 - 10)/64} \approx 0.65$ px. The direct method does
+# not minimise this number, so it ends a little above: the camera explains the image about as
+# well as the noise allows. Notebook 06 studies noise properly.
+
+# %% [markdown]
+# ## Exercise 4 — the direct method, assembled (4 points)
+#
+# Now put the pieces together yourself: steps 4 to 10 of §2.6.1, from the data and a known
+# image centre to the camera. Use your own functions from Exercises 1-3; from notebooks 01-02,
+# `ck.direct_system`, `ck.solve_homogeneous` and `ck.nearest_orthogonal` are allowed, but not
+# `ck.calibrate_direct` nor calibkit's other step functions of this notebook. Your vote for
+# $s$ may use $x$ alone or $x$ and $y$.
+#
+# Before you run the grader, predict: the grader's third case measures the cube from a world
+# origin 2 m *behind* the camera, so $T_z < 0$. Which of your steps would go wrong if you had
+# decided $s$ by "$T_z$ must be positive"? Its visible cases are exact data; noisy data with one
+# point 0.3 px from the centre column; and that world origin behind the camera.
+
+# %% nbgrader={"grade": false, "grade_id": "nb03_direct_solution", "locked": false, "schema_version": 3, "solution": true}
+def calibrate_direct_student(world, image, center):
+    """The direct parameter method of §2.6.1 with a known image centre.
+
+    Parameters
+    ----------
+    world : (N, 3) ndarray
+        At least 7 control points in mm, not coplanar.
+    image : (N, 2) ndarray
+        Their images in pixels (possibly noisy).
+    center : (2,) ndarray
+        The image centre (o_x, o_y).
+
+    Returns
+    -------
+    (fx, fy, R, T) : tuple
+        f_x > 0 and f_y in pixels, the rotation R (3, 3) with det R = +1, and the translation
+        T (3,) in mm, with P = R P_w + T and the chapter's eq. (1).
+    """
+    ### BEGIN SOLUTION
+    rows = ck.direct_system(world, image, center)
+    v = np.linalg.svd(rows)[2][-1]
+    scale, aspect = scale_and_aspect_ratio_student(v)
+    first, second = v[4:7] / (scale * aspect), v[:3] / scale
+    tx, ty = v[7] / (scale * aspect), v[3] / scale
+    sign = sign_of_scale_student(world, image, center, first, tx)
+    first, second, tx, ty = sign * first, sign * second, sign * tx, sign * ty
+    rotation = ck.nearest_orthogonal(np.array([first, second, np.cross(first, second)]))
+    tz, fx = solve_tz_fx_student(world, image, center, rotation, tx)
+    return fx, fx / aspect, rotation, np.array([tx, ty, tz])
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": true, "grade_id": "nb03_direct_check", "locked": true, "points": 4, "schema_version": 3, "solution": false}
+ck.exercises.nb03.check_calibrate_direct(calibrate_direct_student)
+### BEGIN HIDDEN TESTS
+ck.exercises.nb03.check_calibrate_direct(calibrate_direct_student, hidden=True)
+### END HIDDEN TESTS
 
 # %% [markdown]
 # ## 8. A wrong image centre (§5.2 c.ii)
 #
 # Everything so far used the true image centre. §2.6.2 asks: can we just pick one — the middle
 # of the frame, say — and let the method sort out the rest? The centre enters right at the start,
-# in $x' = x_{im} - o_x$, so a wrong centre changes every equation. How much does it change the
-# answer?
+# in $x' = x_{im} - o_x$, so a wrong centre changes every equation.
 #
-# `ck.studies.center_shift_sweep` runs the direct method on the exact image with the centre
-# moved by up to 40 px along $x$ or $y$, and records each parameter's error.
+# In the chapter's virtual camera the principal point *is* the middle of the frame, (256, 256).
+# Real cameras are not built that well: the lens sits a little off the sensor's centre, by a
+# few to a few tens of pixels (notebook 08 meets real ones). `ck.chapter_camera(center=...)`
+# builds the same camera with its principal point elsewhere. Take one at (268, 249) and
+# calibrate it twice: with its true centre, and with the middle of the frame.
+
+# %%
+off_camera = ck.chapter_camera(center=(268.0, 249.0))
+off_image = off_camera.project(world)
+frame_middle = np.array([256.0, 256.0])
+fits = {"true centre": ck.calibrate_direct(world, off_image, off_camera.center),
+        "frame middle": ck.calibrate_direct(world, off_image, frame_middle)}
+print(ck.comparison_table(off_camera, fits, digits=3))
+
+# %% [markdown]
+# The frame's middle is 13.9 px from the true principal point, and the calibration that
+# assumed it is visibly off, while its reprojection RMS stays small. How does that grow with
+# the size of the error? The *centre sweep* below moves the assumed centre of the chapter's
+# camera by up to 40 px along $x$ or along $y$, calibrates each time on the exact image, and
+# records every parameter's error. It is a plain loop over calls of `ck.calibrate_direct`;
+# `ck.parameter_errors` subtracts the truth (angles in degrees, `R` the angle of the rotation
+# between the two).
 
 # %%
 shifts = np.linspace(-40, 40, 33)
-sweep_x = ck.studies.center_shift_sweep(world, image, camera, shifts, axis="x")
-sweep_y = ck.studies.center_shift_sweep(world, image, camera, shifts, axis="y")
+sweeps = []
+for axis in ("x", "y"):
+    rows = []
+    for shift in shifts:
+        assumed = center + ([shift, 0.0] if axis == "x" else [0.0, shift])
+        fit = ck.calibrate_direct(world, image, assumed)
+        errors = ck.parameter_errors(fit.camera, camera)
+        errors["rms"] = fit.rms
+        rows.append(errors)
+    sweep = {key: np.array([row[key] for row in rows]) for key in rows[0]}
+    sweep.update(shift=shifts, axis=axis)
+    sweeps.append(sweep)
 
 fig, axes = plt.subplots(2, 2, figsize=(10, 7))
-ck.studies.plot_center_shift_sweep(axes, [sweep_x, sweep_y])
+ck.studies.plot_center_shift_sweep(axes, sweeps)
 fig.suptitle("direct method on exact data, with the assumed centre moved off the true one")
 plt.show()
 
@@ -453,9 +582,17 @@ for shift in [(10, 0), (20, 0), (40, 0), (0, 20), (20, 20)]:
 # ### Shift the centre yourself
 #
 # The bar chart shows every parameter's error for one assumed centre; the widget below lets you
-# move it. Try a pure $x$ shift and a pure $y$ shift and see which parameters react to which;
-# push to 40 px in both directions and watch the RMS in the title stay small. Here it is once
-# for a shift of (+20, -10) px.
+# move it. **Predict first, then run.** Write down your answers to these before you touch the
+# sliders:
+#
+# 1. A pure shift of $o_x$ by +20 px: which translation component moves most, $T_x$, $T_y$ or
+#    $T_z$, and which focal length?
+# 2. A pure shift of $o_y$: does $T_x$ move at all?
+# 3. At (+40, +40) px, will the reprojection RMS be above or below 1 px?
+#
+# Then try a pure $x$ shift and a pure $y$ shift and see which parameters react to which; push
+# to 40 px in both directions and watch the RMS in the title. Here it is once for a shift of
+# (+20, -10) px.
 
 # %%
 limits = ck.studies.center_shift_limits(world, image, camera, 40)
@@ -497,6 +634,40 @@ shift_widget = widgets.interact(show_center_shift, dx=shift_slider(20, "dx (px)"
 # - The whole method recovers the camera exactly from exact data, and to about 1% from data
 #   with half a pixel of noise — **if the image centre is right**. A centre 20 px off spoils the
 #   pose and focal lengths, while the reprojection error stays deceptively small.
+#
+# - Only $f_x/T_z$ is pinned down well by the image; $f_x$ and $T_z$ alone are not.
+# - The reprojection RMS is per point, $\sqrt{\mathrm{mean}_i \|r_i\|^2}$; the noise
+#   $\sigma$ per coordinate. Pure noise gives an RMS near $\sigma\sqrt 2$.
+#
+# ### Self-check
+#
+# 1. $\bar v$ and $-3\bar v$ both solve $A v = 0$. Do they give the same $\alpha$? The same
+#    $|\gamma|$?
+#    <details><summary>Answer</summary>The same $\alpha$ (a ratio of two norms of the same
+#    vector); $|\gamma|$ three times larger. The camera is the same: every later step divides
+#    by $|\gamma|$.</details>
+# 2. Why can the sign $s$ not come from $A v = 0$, and why not from one point?
+#    <details><summary>Answer</summary>$-\bar v$ solves $A v = 0$ as well. One point near the
+#    centre column or row votes at random under noise; the majority of all points does not.
+#    </details>
+# 3. The world origin lies behind the camera. Does the direct method still work? Which rule
+#    must you not use?
+#    <details><summary>Answer</summary>Yes, the vote of eq. (26) does not care where the
+#    origin is; only "$T_z > 0$", which fails there (Exercise 4's third case).</details>
+# 4. Your calibration returns $f_x < 0$. Which step is wrong?
+#    <details><summary>Answer</summary>The sign $s$ (or OpenCV's $+f$ in eq. 28). $R_3$ is
+#    built as $R_1 \times R_2$, so $\det R$ stays $+1$ either way: a wrong $s$ shows in
+#    $f_x$.</details>
+#
+# ### Common mistakes (the grader names each)
+#
+# - $1/\alpha$ for $\alpha$; translations $v_4, v_8$ counted into the row norms; a missing
+#   square root.
+# - The sign from one point, from the pixel coordinate $x_{im}$, or with the same-sign rule.
+# - $(f_x, T_z)$ for $(T_z, f_x)$; OpenCV's $+f$ in eq. (28); two points instead of least
+#   squares.
+# - In the whole method: no orthogonalisation, or eq. (28) solved with the estimated,
+#   non-orthogonal rows; $f_y = f_x\alpha$; deciding $s$ by $T_z > 0$.
 #
 # **What comes next.** Notebook 04 finds the image centre before calibrating, from the
 # vanishing points of the cube's edges and the orthocenter theorem (§2.5), and then untangles

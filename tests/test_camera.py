@@ -491,3 +491,15 @@ def test_camera_position_round_trip(R):
     eye = np.array([100.0, -2000.0, 300.0])
     cam = ck.Camera(1000, 1000, 0, 0, R, -R @ eye)
     np.testing.assert_allclose(cam.position, eye, atol=1e-9)
+
+
+def test_chapter_camera_with_an_off_centre_principal_point():
+    from calibkit import chapter_camera
+
+    middle, off = chapter_camera(), chapter_camera(center=(268.0, 249.0))
+    assert (middle.ox, middle.oy) == (256.0, 256.0)
+    assert (off.ox, off.oy) == (268.0, 249.0)
+    assert np.allclose(off.R, middle.R) and np.allclose(off.T, middle.T)
+    assert (off.fx, off.fy) == (middle.fx, middle.fy)
+    with pytest.raises(ValueError, match="center"):
+        chapter_camera(center=(1.0, 2.0, 3.0))

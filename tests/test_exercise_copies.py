@@ -3,8 +3,9 @@
 For every exercise (an nbgrader solution cell with ``### BEGIN SOLUTION``), the solution's code is
 turned into tokens with names, numbers and strings made anonymous (``x``, ``0``, ``''``; Python's
 keywords, operators and attribute names such as ``np.linalg.svd`` or ``.T`` stay: they are the
-substance of the code, where the names a writer picks are not) and comments dropped. Then each earlier code cell of the notebook, as
-the student release shows it (earlier solutions are stubs there), is tokenised the same way, and
+substance of the code, where the names a writer picks are not) and comments dropped. Then
+each earlier code cell of the notebook, as the student release shows it (earlier solutions are
+stubs there), is tokenised the same way, and
 the share of the solution's tokens that stand in that cell is measured: the tokens of the runs of
 at least ``RUN`` (7) consecutive tokens that the solution and the cell have in common, found by
 :class:`difflib.SequenceMatcher`, over the solution's length. A run shorter than ``RUN`` tokens
@@ -40,7 +41,6 @@ XFAIL = {
 }
 # Notebooks of nbA (00-04), marked until their exercises are rewritten, one commit each.
 XFAIL |= {
-    "03_sign_and_parameters": "03 Ex1 and Ex3 repeat earlier cells; nbA rewrites them",
 }
 
 SKIP = {tokenize.COMMENT, tokenize.NL, tokenize.NEWLINE, tokenize.INDENT, tokenize.DEDENT,

@@ -91,21 +91,30 @@ def test_sign_numpy_integer_and_float_are_fine(capsys):
 def test_sign_flipped_rule_is_named(capsys):
     visible, hidden, out = both(nb03.check_sign, lambda *a: -sign_right(*a), capsys)
     assert visible == 0.0 and hidden == 0.0
-    assert "the sign is flipped" in out and "opposite signs" in out
+    assert "a rule asking for the same sign of X and x' (they have opposite signs)" in out
 
 
-def test_a_vote_of_the_first_point_alone_fails_only_the_noisy_hidden_cases(capsys):
+def test_a_vote_of_the_first_point_alone_fails_the_visible_noisy_case(capsys):
     visible, out_v = run(nb03.check_sign, sign_first_point, capsys)
-    assert visible == 2.0                      # exact data: one point is enough
-    hidden, out_h = run(nb03.check_sign, sign_first_point, capsys, hidden=True)
-    assert hidden == 1.2                       # 3 of 5 cases right
-    assert out_h.count("That is what the first point says on its own") == 2
-    assert "take the majority" in out_h
+    assert visible == pytest.approx(1.33)      # the noisy case is visible
+    assert "That is what the first point says on its own" in out_v
+    assert "take the majority" in out_v
+    final, out_h = run(nb03.check_sign, sign_first_point, capsys, hidden=True)
+    assert final <= 1.5
+
+
+def test_a_vote_with_pixel_coordinates_is_named(capsys):
+    def raw(world, image, center, R1, Tx):
+        return 1 if -np.sum(np.sign(image[:, 0] * (world @ R1 + Tx))) > 0 else -1
+
+    visible, out = run(nb03.check_sign, raw, capsys)
+    assert visible < 2.0
+    assert "a vote with the pixel coordinate x_im, which is positive for every point" in out
 
 
 def test_always_plus_one_fails_the_negative_cases(capsys):
     score, out = run(nb03.check_sign, lambda *a: 1, capsys)
-    assert score == pytest.approx(0.67)
+    assert score == pytest.approx(1.33)
     assert "s is +1, expected -1" in out
 
 
@@ -126,9 +135,10 @@ def test_sign_not_attempted(capsys):
 
 
 def test_the_noisy_sign_cases_make_the_first_point_vote_wrongly():
-    hidden = [c for c in nb03._sign_cases() if c.hidden]
-    assert len(hidden) == 2 and {c.expected for c in hidden} == {1, -1}
-    for case in hidden:
+    noisy = [c for c in nb03._sign_cases() if "noise" in c.label]
+    assert len(noisy) == 2 and {c.expected for c in noisy} == {1, -1}
+    assert any(not c.hidden for c in noisy)
+    for case in noisy:
         world, image, center, R1, Tx = case.args
         assert sign_first_point(*case.args) == -case.expected
         assert sign_right(*case.args) == case.expected
@@ -174,15 +184,97 @@ def test_tz_fx_mistakes_are_named(student, message, capsys):
     assert message in out
 
 
-def test_tz_fx_from_two_points_fails_only_the_noisy_case(capsys):
+def test_tz_fx_from_two_points_fails_the_noisy_cases(capsys):
     def two_points(world, image, center, R, Tx):
         return tz_fx_right(world[:2], image[:2], center, R, Tx)
 
     visible, hidden, out = both(nb03.check_tz_fx, two_points, capsys)
-    assert visible == 2.0 and hidden == 1.5
+    assert visible == pytest.approx(1.33) and hidden == 1.2
     assert "the least-squares solution over all N points" in out
 
 
 def test_tz_fx_not_attempted(capsys):
     score, out = run(nb03.check_tz_fx, not_attempted, capsys)
+    assert score == 0.0 and "not attempted yet" in out
+
+
+# -- exercise 4: the whole direct method ------------------------------------------------------
+
+
+def direct_own(world, image, center, *, orth=True, est_r_in_28=False, vote="all",
+               fy_times_alpha=False, pixel=False, tz_rule=False):
+    """The direct method written out, with switches for the typical mistakes."""
+    world, image = np.asarray(world, float), np.asarray(image, float)
+    x, y = (image - (np.zeros(2) if pixel else center)).T
+    Ph = np.column_stack([world, np.ones(len(world))])
+    v = np.linalg.svd(np.hstack([x[:, None] * Ph, -y[:, None] * Ph]))[2][-1]
+    g = np.linalg.norm(v[:3])
+    a = np.linalg.norm(v[4:7]) / g
+    R1, R2, Tx, Ty = v[4:7] / (g * a), v[:3] / g, v[7] / (g * a), v[3] / g
+    if vote == "all":
+        s = 1 if np.sum(-np.sign(x * (world @ R1 + Tx))) > 0 else -1
+    else:
+        s = -int(np.sign(x[0] * (world[0] @ R1 + Tx)))
+    R1, R2, Tx, Ty = s * R1, s * R2, s * Tx, s * Ty
+    estimate = np.vstack([R1, R2, np.cross(R1, R2)])
+    U, _, Vt = np.linalg.svd(estimate)
+    R = U @ Vt if orth else estimate
+    used = estimate if est_r_in_28 else R
+    M = np.column_stack([x, world @ used[0] + Tx])
+    Tz, fx = np.linalg.lstsq(M, -x * (world @ used[2]), rcond=None)[0]
+    if tz_rule and Tz < 0:
+        Tz = -Tz
+    return fx, (fx * a if fy_times_alpha else fx / a), R, np.array([Tx, Ty, Tz])
+
+
+@pytest.mark.parametrize("hidden", [False, True])
+@pytest.mark.parametrize("student", [
+    direct_own,
+    lambda w, i, c: [float(t) if np.ndim(t) == 0 else np.asarray(t).tolist()
+                     for t in direct_own(w, i, c)],
+    lambda w, i, c: direct_own(w, i, c, vote="all")])
+def test_the_direct_method_written_out_gets_full_marks(capsys, student, hidden):
+    score, out = run(nb03.check_calibrate_direct, student, capsys, hidden)
+    assert score == 4.0 and "✗" not in out
+
+
+@pytest.mark.parametrize(("switch", "message"), [
+    ({"orth": False}, "R is the estimate (R_1, R_2, R_1 x R_2) as it came out"),
+    ({"est_r_in_28": True}, "f_x and T_z come from eq. (28) with the estimated rows"),
+    ({"vote": "first"}, "is negative: the sign s is wrong"),
+    ({"fy_times_alpha": True}, "f_y = f_x α is upside down"),
+    ({"pixel": True}, "you used the pixel coordinates x_im, y_im"),
+    ({"tz_rule": True}, "T_z < 0 is right: decide s by the vote"),
+])
+def test_direct_method_mistakes_are_named_and_lose_a_quarter_at_least(capsys, switch, message):
+    def student(w, i, c):
+        return direct_own(w, i, c, **switch)
+
+    visible, out = run(nb03.check_calibrate_direct, student, capsys)
+    assert visible < 4.0 and message in out
+    final, _ = run(nb03.check_calibrate_direct, student, capsys, hidden=True)
+    assert final <= 3.0
+
+
+def test_direct_cases_include_the_world_origin_behind_the_camera():
+    behind = [c for c in nb03._direct_cases() if "behind" in c.label]
+    assert any(not c.hidden for c in behind)
+    for case in behind:
+        assert case.expected[3][2] < 0                       # T_z < 0
+    assert all(not np.isclose(c.expected[0] / c.expected[1], 1.0) for c in nb03._direct_cases())
+
+
+@pytest.mark.parametrize(("student", "message"), [
+    (lambda w, i, c: None, "returned None"),
+    (lambda w, i, c: {"fx": 1.0}, "returned a dict"),
+    (lambda w, i, c: (1.0, 2.0, np.eye(3)), "returned 3 values"),
+    (lambda w, i, c: (1.0, 2.0, np.eye(2), np.zeros(3)), "R must have shape (3, 3)"),
+])
+def test_direct_method_in_the_wrong_form(capsys, student, message):
+    score, out = run(nb03.check_calibrate_direct, student, capsys)
+    assert score == 0.0 and message in out
+
+
+def test_direct_method_not_attempted(capsys):
+    score, out = run(nb03.check_calibrate_direct, not_attempted, capsys)
     assert score == 0.0 and "not attempted yet" in out

@@ -35,7 +35,7 @@ from ..svd import solve_homogeneous
 from ..target import calibration_cube
 from ._core import Case, _as_number, check_scalar, grade
 
-__all__ = ["check_scale", "check_sign", "check_tz_fx"]
+__all__ = ["check_scale", "check_sign", "check_tz_fx", "check_calibrate_direct"]
 
 SEED = 30_303
 
@@ -47,9 +47,9 @@ def _close(a, b, rtol=RTOL):
     return bool(np.isclose(a, b, rtol=rtol, atol=1e-12 * max(1.0, abs(b))))
 
 
-def _camera(distance, tilt, azimuth, fx, alpha, center):
+def _camera(distance, tilt, azimuth, fx, alpha, center, target=(500.0, 500.0, 450.0)):
     """The chapter's camera moved and given other intrinsic parameters."""
-    cam = chapter_camera(distance=distance, tilt=tilt, azimuth=azimuth)
+    cam = chapter_camera(distance=distance, tilt=tilt, azimuth=azimuth, target=target)
     return cam.replace(fx=fx, fy=fx / alpha, ox=center[0], oy=center[1])
 
 
@@ -161,7 +161,13 @@ def check_scale(student, hidden=False):
 # -- exercise 2: the sign s (§2.4.3) ------------------------------------------------------------
 
 
-def _check_sign(actual, expected, *, first_vote=None, first_offset=None):
+def _raw_vote(world, image, R1, Tx):
+    """The vote with the pixel coordinate x_im in place of x' = x_im - o_x."""
+    total = -np.sum(np.sign(np.asarray(image)[:, 0] * (np.asarray(world) @ R1 + Tx)))
+    return 1 if total > 0 else -1
+
+
+def _check_sign(actual, expected, *, first_vote=None, first_offset=None, raw_vote=None):
     if isinstance(actual, bool | np.bool_):
         return "s: returned a bool; return the number +1 or -1"
     value, message = _as_number(actual, "s")
@@ -180,6 +186,11 @@ def _check_sign(actual, expected, *, first_vote=None, first_offset=None):
                 f"{first_offset:.2f} px from the centre column and the noise put it on the "
                 f"wrong side. Let every point vote and take the majority (§2.4.3). (If your "
                 f"other cases fail too, check the sign rule: X and x' have opposite signs.)")
+    if raw_vote is not None and value == raw_vote:
+        return (f"{found}. Two mistakes give this answer here: a vote with the pixel coordinate "
+                f"x_im, which is positive for every point (eq. (26) compares X with "
+                f"x' = x_im - o_x, measured from the image centre), or a rule asking for the "
+                f"same sign of X and x' (they have opposite signs)")
     return (f"{found}: the sign is flipped. In the chapter's model x' = -f_x X/Z with f_x > 0 "
             f"and Z > 0, so X and x' = x_im - o_x have opposite signs (eq. 26); with the wrong "
             f"s they have the same sign")
@@ -211,7 +222,7 @@ def _point_near_centre_column(cam, depth_offset=0.0, x_prime=-0.4):
     return np.array([xw, 0.0, zw])
 
 
-def _noisy_sign_case(cam, flip, rng, label):
+def _noisy_sign_case(cam, flip, rng, label, hidden=True):
     """32 noisy cube points and, first, an extra point 0.3 px from the centre column.
 
     ``sR1, sTx`` come from the direct method on the 32 cube points; the extra point's image is
@@ -228,7 +239,7 @@ def _noisy_sign_case(cam, flip, rng, label):
     votes = -np.sign((image[:, 0] - center[0]) * (world @ R1 + Tx))
     if not (votes[0] == -flip and np.sum(votes == flip) > len(votes) / 2):
         raise RuntimeError(f"the noisy sign case is not as intended: votes {votes}")
-    return Case(label, (world, image, center, R1, Tx), expected=flip, hidden=True,
+    return Case(label, (world, image, center, R1, Tx), expected=flip, hidden=hidden,
                 check=functools.partial(_check_sign, first_vote=-flip, first_offset=0.3))
 
 
@@ -237,21 +248,27 @@ def _sign_cases():
     cube = calibration_cube()
     cases = []
 
-    def add(label, cam, flip, points=None):
+    def add(label, cam, flip, points=None, hidden=False, left=False):
         world = cube.points if points is None else cube.points[points]
         image = cam.project(world)
         center = np.array(cam.center)
         R1, Tx = _sign_inputs(world, image, center, flip, cam)
-        cases.append(Case(label, (world, image, center, R1, Tx), expected=flip,
-                          check=_check_sign))
+        raw = _raw_vote(world, image, R1, Tx)
+        raw = raw if raw != flip else None
+        cases.append(Case(label, (world, image, center, R1, Tx), expected=flip, hidden=hidden,
+                          check=functools.partial(_check_sign, raw_vote=raw)))
 
     add("exact data, the SVD happened to give s = +1",
         _camera(4800, 30, 55, 1000, 0.9, (310, 250)), 1)
-    add("exact data, s = -1", _camera(4300, 22, 38, 1200, 1.2, (256, 256)), -1)
-    add("12 points, s = -1", _camera(5200, 38, 47, 850, 0.7, (330, 270)), -1,
-        points=rng.permutation(32)[:12])
+    # most of these points lie left of the centre (X > 0): a vote with x_im instead of x' fails
+    add("exact data, s = -1, the cube left of the image centre",
+        _camera(4300, 30, 40, 1200, 1.2, (300, 256), target=(700.0, 300.0, 500.0)), -1,
+        left=True)
     cases.append(_noisy_sign_case(_camera(4500, 28, 42, 1100, 0.8, (290, 245)), 1, rng,
-                                  "hidden: 0.5 px noise, the first point votes wrongly, s = +1"))
+                                  "0.5 px noise, one point 0.3 px from the centre column, s = +1",
+                                  hidden=False))
+    add("hidden: 12 points, s = -1", _camera(5200, 38, 47, 850, 0.7, (330, 270)), -1,
+        points=rng.permutation(32)[:12], hidden=True)
     cases.append(_noisy_sign_case(_camera(4700, 33, 36, 950, 1.15, (270, 260)), -1, rng,
                                   "hidden: 0.5 px noise, the first point votes wrongly, s = -1"))
     return cases
@@ -323,14 +340,162 @@ def _tz_fx_cases():
     add("exact data, f_x = 1000 px, 32 points",
         _camera(4600, 27, 44, 1000, 0.9, (300, 250)))
     add("exact data, centre (330, 210)", _camera(3800, 35, 52, 1250, 1.2, (330, 210)))
-    add("exact data, only 8 points", _camera(5100, 24, 39, 900, 0.75, (256, 256)),
-        points=rng.permutation(32)[:8])
-    add("hidden: 0.5 px noise, R and T_x from the direct method",
-        _camera(4400, 31, 41, 1100, 0.8, (280, 240)), noise=0.5, hidden=True)
+    add("0.5 px noise, R and T_x from the direct method",
+        _camera(4400, 31, 41, 1100, 0.8, (280, 240)), noise=0.5)
+    add("hidden: exact data, only 8 points", _camera(5100, 24, 39, 900, 0.75, (256, 256)),
+        points=rng.permutation(32)[:8], hidden=True)
+    add("hidden: 1 px noise, 20 points", _camera(3900, 26, 47, 1300, 1.1, (270, 300)),
+        noise=1.0, points=rng.permutation(32)[:20], hidden=True)
     return cases
 
 
 def check_tz_fx(student, hidden=False):
     """Grade ``student(world, image, center, R, Tx) -> (Tz, fx)`` by eq. (28)-(29).  2 points."""
     return grade("T_z and f_x by least squares (eq. 28-29)", student, _tz_fx_cases(), 2,
+                 hidden=hidden)
+
+
+# -- exercise 4: the whole direct method (§2.6.1) ---------------------------------------------
+
+
+def _rotation_angle(A, B):
+    """Angle in degrees of the rotation A B^T (0 when A = B)."""
+    cosine = (np.trace(np.asarray(A) @ np.asarray(B).T) - 1.0) / 2.0
+    return float(np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0))))
+
+
+def _camera_parts(actual):
+    """``(fx, fy, R, T)`` as floats and arrays, or a message saying why not."""
+    what = "the tuple (fx, fy, R, T)"
+    if actual is None:
+        return None, f"returned None; return {what}"
+    if isinstance(actual, dict | str | bytes) or not hasattr(actual, "__len__"):
+        return None, f"returned a {type(actual).__name__}; return {what}"
+    if len(actual) != 4:
+        return None, f"returned {len(actual)} values; return {what}: four items"
+    fx, message = _as_number(actual[0], "f_x")
+    if message:
+        return None, message
+    fy, message = _as_number(actual[1], "f_y")
+    if message:
+        return None, message
+    try:
+        R = np.asarray(actual[2], dtype=float)
+        T = np.asarray(actual[3], dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        return None, "R and T must be arrays of numbers: R of shape (3, 3), T of shape (3,)"
+    if R.shape != (3, 3) or T.shape != (3,):
+        return None, f"R must have shape (3, 3) and T shape (3,); got {R.shape} and {T.shape}"
+    if not (np.all(np.isfinite(R)) and np.all(np.isfinite(T))):
+        return None, "R or T contains NaN or inf"
+    return (fx, fy, R, T), None
+
+
+def _check_direct(actual, expected, *, alpha, R_estimate, behind, args):
+    parts, message = _camera_parts(actual)
+    if message:
+        return message
+    fx, fy, R, T = parts
+    efx, efy, eR, eT = expected
+    ok = [_close(fx, efx), _close(fy, efy), np.allclose(R, eR, atol=1e-7),
+          np.allclose(T, eT, rtol=1e-6, atol=1e-6 * np.abs(eT).max())]
+    if all(ok):
+        return None
+    if fx < 0:
+        return (f"f_x = {fx:.1f} px is negative: the sign s is wrong (§2.4.3: let every point "
+                f"vote, X and x' have opposite signs), or eq. (28) has OpenCV's +f")
+    if np.linalg.det(R) < 0:
+        return "R is a reflection (det R = -1): the third row is R_3 = R_1 x R_2 (eq. 25b)"
+    if np.abs(R @ R.T - np.eye(3)).max() > 1e-6:
+        if np.allclose(R, R_estimate, atol=1e-6):
+            return ("R is the estimate (R_1, R_2, R_1 x R_2) as it came out: on noisy data it "
+                    "is not orthogonal; replace it by the nearest rotation first (§2.4.4)")
+        return "R is not orthogonal: make it a rotation with eq. (16)-(17) (§2.4.4)"
+    world, image, center = args
+    if ok[2] and not ok[0]:
+        try:
+            fx_e = solve_tz_fx(world, image, center, R_estimate, eT[0])[1]
+        except Exception:
+            fx_e = None
+        if fx_e is not None and _close(fx, fx_e, 1e-5) and not _close(fx_e, efx, 1e-5):
+            return ("f_x and T_z come from eq. (28) with the estimated rows (R_1, R_2, R_1 x R_2) "
+                    "before §2.4.4; solve eq. (28) with the orthogonal R you return")
+    try:
+        raw = calibrate_direct(world, image, np.zeros(2)).camera
+    except Exception:
+        raw = None
+    if raw is not None and _close(fx, raw.fx, 1e-5):
+        return ("you used the pixel coordinates x_im, y_im; every step needs them relative to the "
+                "given centre: x' = x_im - o_x, y' = y_im - o_y")
+    if ok[0] and not ok[1] and _close(fy, efx * alpha):
+        return "f_y = f_x α is upside down: α = f_x/f_y, so f_y = f_x / α"
+    if ok[0] and not ok[1] and _close(fy, efx):
+        return "f_y = f_x: the pixels are not square here (α ≠ 1); f_y = f_x / α"
+    if behind and T[2] > 0 and np.isclose(T[2], -eT[2], rtol=1e-3):
+        return ("T_z came out positive, but here the world origin lies behind the camera and "
+                "T_z < 0 is right: decide s by the vote of the points (§2.4.3), never by "
+                "T_z > 0")
+    wrong = []
+    if not ok[0]:
+        wrong.append(f"f_x is {fx:.2f} px, expected {efx:.2f}")
+    if not ok[1]:
+        wrong.append(f"f_y is {fy:.2f} px, expected {efy:.2f}")
+    if not ok[2]:
+        wrong.append(f"R is {_rotation_angle(R, eR):.3g}° from the expected rotation")
+    if not ok[3]:
+        wrong.append(f"T is {np.linalg.norm(T - eT):.3g} mm from the expected translation")
+    hint = ""
+    if not ok[2] and _rotation_angle(R, eR) < 1.0 and not np.allclose(R_estimate, eR):
+        hint = (" (a small turn: was R made orthogonal before eq. (28), and did you centre the "
+                "image points on the given centre?)")
+    return "; ".join(wrong) + hint
+
+
+def _direct_cases():
+    rng = np.random.default_rng(SEED + 3)
+    cube = calibration_cube()
+    cases = []
+
+    def add(label, cam, noise=0.0, offset=None, hidden=False, near_first=False):
+        world = np.array(cube.points)
+        if near_first:   # first, a point just off the centre column, on its wrong side
+            world = np.vstack([_point_near_centre_column(cam), world])
+        image = cam.project(world) + noise * rng.standard_normal((len(world), 2))
+        if near_first:   # its x' gets the sign of X as the other points' rows estimate it
+            rest = calibrate_direct(world[1:], image[1:], cam.center).camera
+            image[0, 0] = cam.ox + 0.3 * np.sign(rest.R[0] @ world[0] + rest.T[0])
+        behind = offset is not None
+        if behind:      # the same points measured from an origin behind the camera
+            world = world - offset
+        fit = calibrate_direct(world, image, cam.center)
+        est = fit.camera
+        if near_first and np.sign(est.R[0] @ world[0] + est.T[0]) != np.sign(
+                image[0, 0] - cam.ox):
+            raise RuntimeError("the near-centre point does not vote wrongly as intended")
+        expected = (est.fx, est.fy, np.array(est.R), np.array(est.T))
+        args = (world, image, np.array(cam.center))
+        cases.append(Case(label, args, expected=expected, hidden=hidden,
+                          check=functools.partial(_check_direct, alpha=est.aspect_ratio,
+                                                  R_estimate=fit.info["R_estimate"],
+                                                  behind=behind, args=args)))
+
+    add("exact data, α = 0.80, centre (300, 240)", _camera(4600, 28, 44, 1000, 0.8, (300, 240)))
+    add("0.5 px noise, α = 1.25, centre (330, 210), one point 0.3 px from the centre column",
+        _camera(4200, 33, 50, 1150, 1.25, (330, 210)), noise=0.5, near_first=True)
+    cam = _camera(4400, 30, 40, 950, 0.75, (270, 260))
+    origin = cam.position - 2000.0 * cam.R[2] + 300.0 * cam.R[0]
+    add("the world origin 2 m behind the camera (T_z < 0), 0.3 px noise", cam, noise=0.3,
+        offset=origin)
+    add("hidden: 1 px noise, α = 0.6, one point 0.3 px from the centre column",
+        _camera(5000, 25, 37, 1300, 0.6, (256, 300)), noise=1.0, hidden=True, near_first=True)
+    cam = _camera(3900, 36, 48, 1100, 1.1, (290, 230))
+    add("hidden: exact data, the world origin behind the camera", cam,
+        offset=cam.position - 1500.0 * cam.R[2] - 200.0 * cam.R[1], hidden=True)
+    return cases
+
+
+def check_calibrate_direct(student, hidden=False):
+    """Grade ``student(world, image, center) -> (fx, fy, R, T)``, §2.6.1 end to end.  4 points.
+    """
+    return grade("The direct method, assembled (§2.6.1)", student, _direct_cases(), 4,
                  hidden=hidden)
