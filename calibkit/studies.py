@@ -852,5 +852,5 @@ def plot_tilted_view(ax, view, frame=(512.0, 512.0), max_extent=6000.0, sweep=No
     _mark_outside(ax, V, names, xlim, ylim)
     ax.set_title(f"tilt {view['tilt']:.1f}°: this draw's centre error "
                  f"{view['center_error']:.1f} px{typical}")
-    ax.legend(loc="upper left", fontsize=8)
+    ax.legend(loc="lower left", fontsize=8)   # the upper left is where v2 sits at mid tilts
     return ax

@@ -98,8 +98,13 @@ plt.show()
 # %% [markdown]
 # ## Exercise 1 — a vanishing point from segments (2 points)
 #
-# Implement this recipe. The grader also tries noisy segments, where the first two lines alone
-# give a poor answer.
+# Implement this recipe. Every one of the grader's cases is noisy (on exact segments any two
+# lines meet at the vanishing point, and a wrong recipe would pass), and in each of them every
+# other segment is only a fifth as long as the rest, as a detector finds pieces of edges: lines
+# left unnormalised would count the long ones more. Besides the recipe as written, the grader
+# accepts it with the points first centred and scaled (what `ck.vanishing_point` does) and the
+# least-squares solution with the third coordinate fixed to 1: under noise all three differ by
+# a few pixels, and all three are the least-squares point of the unit lines.
 
 # %% nbgrader={"grade": false, "grade_id": "nb04_vanishing_point_solution", "locked": false, "schema_version": 3, "solution": true}
 def vanishing_point_student(segments):
@@ -349,9 +354,10 @@ print(f"settled after {refined.iterations} rounds: centre ({refined.center[0]:.3
       f"{refined.center[1]:.3f}) px, alpha = {refined.aspect_ratio:.6f}")
 
 # %% [markdown]
-# From 313 px off to 46, to 1, to below a thousandth of a pixel: every round gains more than a
-# factor of ten. Real measurements are not exact, so let us run the same loop on the image
-# with 0.5 px of noise on the control points *and* on the segment end points.
+# From 313 px off to 46, to 1, to below a thousandth of a pixel: the first round gains a factor
+# of about 7, every later one far more (47, then over 2000), because the better the centre,
+# the better the $\alpha$ it gives. Real measurements are not exact, so let us run the same loop
+# on the image with 0.5 px of noise on the control points *and* on the segment end points.
 
 # %%
 rng = np.random.default_rng(4)
@@ -373,6 +379,73 @@ plt.show()
 # the true centre, with $\alpha$ off by about 0.0014. That remaining error comes mostly from the
 # vanishing points — the iteration cannot remove what the data do not contain. Section 6
 # shows how strongly it depends on the camera's pose.
+#
+# The chapter's camera has its principal point in the middle of the frame, which makes
+# "take the middle" look harmless. A camera like the chapter's with the principal point at
+# (268, 249) shows what the iteration is for: started from $\alpha = 1$, it lands on the true
+# principal point, 13.9 px from the middle of the frame that a guess would have used.
+
+# %%
+off_camera = ck.chapter_camera(center=(268.0, 249.0))
+off_image = off_camera.project(world)
+off_vps = ck.studies.camera_vanishing_points(off_camera, cube)
+off_refined = ck.refine_center_and_aspect_ratio(world, off_image, off_vps, aspect_ratio=1.0)
+print(f"settled on ({off_refined.center[0]:.3f}, {off_refined.center[1]:.3f}) px, "
+      f"alpha = {off_refined.aspect_ratio:.4f}; the frame's middle is "
+      f"{np.linalg.norm(off_camera.center - [256.0, 256.0]):.1f} px from the principal point")
+
+# %% [markdown]
+# ## Exercise 4 — the iteration of §2.6.2 (3 points)
+#
+# Write the loop yourself: from the three vanishing points, the control points with their
+# image and a starting $\alpha$, alternate (1) the centre from the orthocenter with the current
+# $\alpha$ and (2) the direct method at that centre, which gives the next $\alpha$, until the
+# centre moves by less than $10^{-6}$ px and $\alpha$ by less than $10^{-10}$. Use your
+# `center_with_aspect_student` (or `ck.image_center_from_vanishing_points`) and
+# `ck.calibrate_direct` (its `.camera.aspect_ratio` is $f_x/f_y$); not
+# `ck.refine_center_and_aspect_ratio`. Return the centre and the $\alpha$ of the last round.
+# The grader starts from $\alpha = 1$ and from a data sheet's value, on exact and on noisy data.
+
+# %% nbgrader={"grade": false, "grade_id": "nb04_refine_solution", "locked": false, "schema_version": 3, "solution": true}
+def refine_center_student(world, image, vanishing_points, aspect_ratio):
+    """Alternate the orthocenter and the direct method until centre and alpha settle (§2.6.2).
+
+    Parameters
+    ----------
+    world : (N, 3) ndarray
+        Control points in mm.
+    image : (N, 2) ndarray
+        Their images in pixels.
+    vanishing_points : (3, 2) ndarray
+        The vanishing points of the three orthogonal families of lines.
+    aspect_ratio : float
+        The starting alpha = f_x / f_y.
+
+    Returns
+    -------
+    (center, alpha) : a (2,) array and a float
+        Where the iteration settles.
+    """
+    ### BEGIN SOLUTION
+    v1, v2, v3 = vanishing_points
+    centre = center_with_aspect_student(v1, v2, v3, aspect_ratio)
+    for _ in range(200):
+        aspect_ratio_next = ck.calibrate_direct(world, image, centre).camera.aspect_ratio
+        centre_next = center_with_aspect_student(v1, v2, v3, aspect_ratio_next)
+        settled = (np.linalg.norm(centre_next - centre) < 1e-6
+                   and abs(aspect_ratio_next - aspect_ratio) < 1e-10)
+        centre, aspect_ratio = centre_next, aspect_ratio_next
+        if settled:
+            break
+    return centre, aspect_ratio
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": true, "grade_id": "nb04_refine_check", "locked": true, "points": 3, "schema_version": 3, "solution": false}
+ck.exercises.nb04.check_refinement(refine_center_student)
+### BEGIN HIDDEN TESTS
+ck.exercises.nb04.check_refinement(refine_center_student, hidden=True)
+### END HIDDEN TESTS
 
 # %% [markdown]
 # ## 5. The focal length from the vanishing points (Question 1.2)
@@ -426,10 +499,12 @@ for a in (0.6, 0.75, 0.9, 1.0):
 # **Model answer.** No, not from the three vanishing points alone. The unknowns are $o_x$, $o_y$,
 # $\alpha$ and $f_x$ — four of them. Three mutually orthogonal vanishing points give one
 # equation per pair, $(v_i - o)_x (v_j - o)_x + \alpha^2 (v_i - o)_y (v_j - o)_y = -f_x^2$:
-# three equations. One degree of freedom is left over. The experiment shows it: *every* assumed
-# $\alpha$ yields a centre (the orthocenter of the rescaled triangle) and a focal length on
-# which all three pairs agree perfectly, so the vanishing points cannot tell 0.6 from 0.75 from
-# 1.0 — while the centre they imply moves by hundreds of pixels. The missing number must come
+# three equations. One degree of freedom is left over. The experiment shows it: every assumed
+# $\alpha$ for which the rescaled triangle stays acute yields a centre (its orthocenter) and a
+# focal length on which all three pairs agree perfectly, so the vanishing points cannot tell 0.6
+# from 0.75 from 1.0 — while the centre they imply moves by hundreds of pixels. (Not every
+# $\alpha$: for this camera below $\alpha \approx 0.375$ the triangle turns obtuse, the
+# orthocenter leaves it and the equations ask for $f_x^2 < 0$, which no camera has.) The missing number must come
 # from elsewhere: the manufacturer's pixel size ($\alpha = s_y/s_x$), the control points through
 # the direct method, alternated with the orthocenter as in §2.6.2, a second set of orthogonal
 # directions or a second image, or the projection matrix method, which estimates all the
@@ -462,9 +537,29 @@ except ck.DegenerateConfigurationError as exc:
 # truth.
 
 # %%
+def centre_errors(cam, rng, trials=100, noise_px=0.5):
+    """Orthocenter centre errors (px) of ``trials`` noisy draws; NaN where no centre exists."""
+    exact = [ck.image_segments(cam, s) for s in cube.segments]
+    errors = np.full(trials, np.nan)
+    for k in range(trials):
+        try:
+            v = [ck.vanishing_point(s + rng.normal(0.0, noise_px, s.shape)) for s in exact]
+            found = ck.image_center_from_vanishing_points(*v, aspect_ratio=cam.aspect_ratio)
+        except ck.DegenerateConfigurationError:       # parallel lines: no triangle
+            continue
+        errors[k] = np.linalg.norm(found - cam.center)
+    return errors
+
+
 tilts = np.array([0, 0.5, 1, 2, 3, 4, 5, 7.5, 10, 12.5, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60,
                   65, 70, 75, 80, 85])
-sweep = ck.studies.tilt_sweep(tilts, noise_px=0.5, trials=100, seed=5)
+rng = np.random.default_rng(5)
+tilt_errors = [centre_errors(ck.chapter_camera(tilt=float(t)), rng) for t in tilts]
+sweep = {"tilt": tilts, "noise_px": 0.5, "trials": 100,
+         "median": np.array([np.nanmedian(e) for e in tilt_errors]),
+         "q25": np.array([np.nanpercentile(e, 25) for e in tilt_errors]),
+         "q75": np.array([np.nanpercentile(e, 75) for e in tilt_errors]),
+         "failures": np.array([np.count_nonzero(np.isnan(e)) for e in tilt_errors])}
 for t in (0, 1, 2, 5, 10, 30, 60, 85):
     i = int(np.flatnonzero(tilts == t)[0])
     print(f"tilt {t:4.1f} deg: median centre error {sweep['median'][i]:6.1f} px "
@@ -490,6 +585,44 @@ plt.show()
 # segments — the same order that notebook 03 showed to spoil the rest of the calibration. The
 # orthocenter is a clever idea and a fragile measurement; a target that shows long edges in all
 # three directions, seen obliquely, helps it most.
+#
+# The tilt is not the only part of the pose that matters (§5.2 c.iii asks to vary the pose).
+# The same loop over the azimuth (turning round the cube, 40° in the chapter's pose), the roll
+# about the optical axis, and the distance, each from the chapter's pose with the other
+# parameters kept:
+
+# %%
+pose_axes = {
+    "azimuth (°)": ([0, 5, 10, 20, 40, 60, 80, 85, 90],
+                    lambda a: ck.widgets.posed_camera(4400.0, 30.0, a)),
+    "roll (°)": ([0, 30, 60, 90],
+                 lambda r: ck.widgets.posed_camera(4400.0, 30.0, 40.0, roll=r)),
+    "distance (mm)": ([2500, 4400, 6000, 8000, 11000],
+                      lambda d: ck.widgets.posed_camera(d, 30.0, 40.0)),
+}
+rng = np.random.default_rng(6)
+fig, axes = plt.subplots(1, 3, figsize=(12, 3.6), sharey=True)
+for ax, (name, (values, make)) in zip(axes, pose_axes.items(), strict=True):
+    errors = [centre_errors(make(float(x)), rng, trials=30) for x in values]
+    median = np.array([np.nanmedian(e) for e in errors])
+    ax.fill_between(values, [np.nanpercentile(e, 25) for e in errors],
+                    [np.nanpercentile(e, 75) for e in errors], color="0.85", label="middle half")
+    ax.plot(values, median, "o-", color=ck.plotting.COLORS["accent"], label="median")
+    ax.set(xlabel=name, yscale="log")
+    print(f"{name:14}: median centre error from {np.nanmin(median):.0f} to "
+          f"{np.nanmax(median):.0f} px")
+axes[0].set_ylabel("centre error (px), 0.5 px noise")
+axes[0].legend(loc="upper right", fontsize=8)
+fig.suptitle("the orthocenter's centre error against azimuth, roll and distance")
+plt.show()
+
+# %% [markdown]
+# Near an azimuth of 0° or 90° the camera looks straight at one face, whose horizontal edges
+# then run parallel in the image (the vanishing point of the other face's direction flies off):
+# the same failure as a level camera, in another direction. The roll turns the whole image
+# about the principal point and leaves the vanishing triangle's shape alone, so it hardly
+# matters: its medians stay within the scatter of 30 draws. Distance matters a lot: far away the cube's edges are short in the image and their
+# images nearly parallel, so every vanishing point becomes a long extrapolation.
 
 # %% [markdown]
 # ### Tilt the camera yourself
@@ -497,8 +630,13 @@ plt.show()
 # The widget draws the vanishing triangle for one tilt, from one fixed draw of the 0.5 px
 # noise, in square-pixel coordinates $(x_{im}, \alpha y_{im})$ together with the image frame; a
 # vertex that runs off the plot is marked by an arrow with its position in pixels. The title
-# compares this draw's centre error with the median of the curve above. Watch $v_3$ leave
-# as you approach 0°, and $v_1$, $v_2$ as you approach 90°. Here it is first at a tilt of 2°.
+# compares this draw's centre error with the median of the curve above.
+#
+# **Predict first, then run.** Before you move the slider, write down: (1) between 2° and 60°,
+# at which tilt do you expect the triangle to be smallest on the plot? (2) which vertex leaves
+# first as you go towards 85°? (3) at 45°, will this one draw's centre error be above or below
+# 20 px? Then watch $v_3$ leave as you approach 0°, and $v_1$, $v_2$ as you approach 90°.
+# Here it is first at a tilt of 2°.
 
 # %%
 tilt_figure = ck.plotting.LiveFigure(figsize=(6.5, 5.2), margins=(0.14, 0.97, 0.1, 0.87))
@@ -535,6 +673,37 @@ tilt_widget = widgets.interact(
 # - The method needs all three vanishing points at a finite, well-measured distance: tilts near
 #   0° or 90° make a family (nearly) parallel in the image, and with 0.5 px of noise the centre
 #   error grows from under 20 px to well over 100 px (§5.2 c.iii).
+#
+# - The principal point need not be the frame's middle (a camera with it at (268, 249) is
+#   found by the iteration to the last digit; the middle would be 13.9 px off).
+#
+# ### Self-check
+#
+# 1. Why must the lines be normalised before the SVD of the vanishing point?
+#    <details><summary>Answer</summary>Then $\ell \cdot \tilde x$ is the distance of the point
+#    from the line, and every segment counts alike; unnormalised lines weigh each by its length
+#    in pixels.</details>
+# 2. You apply the orthocenter theorem to pixel coordinates of a camera with $\alpha = 0.75$.
+#    What goes wrong, and what is the fix?
+#    <details><summary>Answer</summary>Perpendicularity in pixels is not perpendicularity on
+#    the sensor; the centre lands 313 px off. Multiply $y$ by $\alpha$, take the orthocenter,
+#    divide its $y$ by $\alpha$.</details>
+# 3. Why does the §2.6.2 iteration converge so fast?
+#    <details><summary>Answer</summary>The direct method's $\alpha$ hardly depends on the
+#    centre, so even a poor centre gives a good $\alpha$, which gives a good centre.</details>
+# 4. Which poses make the orthocenter fail?
+#    <details><summary>Answer</summary>Any that makes a family of edges (nearly) parallel to
+#    the image plane: a level camera, one looking straight down, one facing a face squarely,
+#    or one very far away.</details>
+#
+# ### Common mistakes (the grader names each)
+#
+# - The vanishing point from the first two lines only, or from unnormalised lines; a column of
+#   `Vt` for a row; the homogeneous vector returned as the point; $(y, x)$.
+# - The centroid, circumcentre or incentre for the orthocenter.
+# - $\alpha$ the wrong way round, ignored, or the centre left in the rescaled coordinates.
+# - In the iteration: one round only, $\alpha$ never updated, $1/\alpha$ from the direct
+#   method, stopping before it settles.
 #
 # **What comes next.** Notebook 05 estimates everything at once — centre, focal lengths and pose
 # — from the 3 x 4 projection matrix (§3), with no vanishing points at all.

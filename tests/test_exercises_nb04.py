@@ -35,17 +35,25 @@ def vp_point_to_line_least_squares(segments):
     return np.linalg.lstsq(lines[:, :2], -lines[:, 2], rcond=None)[0]
 
 
-@pytest.mark.parametrize("student", [vp_svd, vp_unnormalised, vp_point_to_line_least_squares,
-                                     ck.vanishing_point, lambda s: list(vp_svd(s))])
+@pytest.mark.parametrize("student", [vp_svd, vp_point_to_line_least_squares,
+                                     ck.vanishing_point, lambda s: list(vp_svd(s)),
+                                     lambda s: vp_svd(s).astype(np.float32).astype(float)])
 def test_vanishing_point_least_squares_variants_score_full(student, capsys):
     visible, hidden, out = both(nb04.check_vanishing_point, student, capsys)
     assert (visible, hidden) == (2.0, 2.0), out
 
 
+def test_unnormalised_lines_are_named_in_every_case(capsys):
+    visible, hidden, out = both(nb04.check_vanishing_point, vp_unnormalised, capsys)
+    assert visible == 0.0 and hidden == 0.0
+    assert out.count("the lines are not normalised") == 5
+
+
 def test_homogeneous_vanishing_point_is_named(capsys):
     def homogeneous(segments):
-        v = np.linalg.svd(homogeneous_lines(segments))[2][-1]
-        return 7.0 * v
+        lines = homogeneous_lines(segments)
+        lines /= np.linalg.norm(lines[:, :2], axis=1, keepdims=True)
+        return 7.0 * np.linalg.svd(lines)[2][-1]
 
     visible, hidden, out = both(nb04.check_vanishing_point, homogeneous, capsys)
     assert visible == 0.0 and hidden == 0.0
@@ -59,9 +67,9 @@ def test_a_three_vector_that_is_not_the_point_gets_the_shape_message(capsys):
     assert "expected shape (2,) — (x, y) in pixels — got (3,)" in out
 
 
-def test_the_first_two_lines_only_fail_the_noisy_case(capsys):
+def test_the_first_two_lines_fail_every_case(capsys):
     visible, hidden, out = both(nb04.check_vanishing_point, nb04._two_lines, capsys)
-    assert visible == 2.0 and hidden == 1.6
+    assert visible == 0.0 and hidden == 0.0
     assert "that is where the first two lines meet" in out
 
 
@@ -158,9 +166,13 @@ def not_back(v1, v2, v3, aspect_ratio):
 ])
 def test_center_mistakes_are_named(student, message, capsys):
     visible, hidden, out = both(nb04.check_center, student, capsys)
-    # the square-pixel case (α = 1) cannot tell these apart from the right answer
-    assert visible == pytest.approx(0.67) and hidden == pytest.approx(0.4)
+    # no case has α = 1, where these could not be told from the right answer
+    assert visible == 0.0 and hidden == 0.0
     assert message in out
+
+
+def test_no_centre_case_has_square_pixels():
+    assert all(not np.isclose(c.args[3], 1.0) for c in nb04._center_cases())
 
 
 def test_the_hidden_centre_case_with_a_wrong_alpha_expects_the_library_answer():
@@ -173,4 +185,65 @@ def test_the_hidden_centre_case_with_a_wrong_alpha_expects_the_library_answer():
 
 def test_center_not_attempted(capsys):
     score, out = run(nb04.check_center, not_attempted, capsys)
+    assert score == 0.0 and "not attempted yet" in out
+
+
+# -- exercise 4: the centre/aspect-ratio iteration --------------------------------------------
+
+
+def refine_right(world, image, V, alpha):
+    for _ in range(100):
+        centre = ck.image_center_from_vanishing_points(*V, aspect_ratio=alpha)
+        new = ck.calibrate_direct(world, image, centre).camera.aspect_ratio
+        if abs(new - alpha) < 1e-13:
+            break
+        alpha = new
+    return ck.image_center_from_vanishing_points(*V, aspect_ratio=new), new
+
+
+def rounds(n):
+    def student(world, image, V, alpha):
+        for _ in range(n):
+            centre = ck.image_center_from_vanishing_points(*V, aspect_ratio=alpha)
+            alpha = ck.calibrate_direct(world, image, centre).camera.aspect_ratio
+        return ck.image_center_from_vanishing_points(*V, aspect_ratio=alpha), alpha
+    return student
+
+
+@pytest.mark.parametrize("hidden", [False, True])
+@pytest.mark.parametrize("student", [refine_right, rounds(25),
+                                     lambda *a: [list(refine_right(*a)[0]), refine_right(*a)[1]]])
+def test_refinement_right_answers_score_full(student, hidden, capsys):
+    score, out = run(nb04.check_refinement, student, capsys, hidden)
+    assert score == 3.0 and "✗" not in out
+
+
+@pytest.mark.parametrize("student, message", [
+    (rounds(1), "that is the centre after one round"),
+    (lambda w, i, V, a: (ck.image_center_from_vanishing_points(*V, aspect_ratio=a), a),
+     "α was never updated"),
+])
+def test_refinement_mistakes_are_named(student, message, capsys):
+    visible, hidden, out = both(nb04.check_refinement, student, capsys)
+    assert visible == 0.0 and hidden == 0.0 and message in out
+
+
+def test_stopping_too_early_loses_the_noisy_case(capsys):
+    visible, hidden, out = both(nb04.check_refinement, rounds(3), capsys)
+    assert visible < 3.0 and hidden <= 2.25
+    assert "from where the iteration settles" in out
+
+
+@pytest.mark.parametrize("student, message", [
+    (lambda *a: None, "returned None"),
+    (lambda *a: (1.0, 2.0, 3.0), "return the pair (center, alpha)"),
+    (lambda *a: (np.zeros(3), 1.0), "expected shape (2,)"),
+])
+def test_refinement_in_the_wrong_form(student, message, capsys):
+    score, out = run(nb04.check_refinement, student, capsys)
+    assert score == 0.0 and message in out
+
+
+def test_refinement_not_attempted(capsys):
+    score, out = run(nb04.check_refinement, not_attempted, capsys)
     assert score == 0.0 and "not attempted yet" in out

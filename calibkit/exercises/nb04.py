@@ -30,10 +30,10 @@ from ..vanishing import (
     orthocenter,
     vanishing_point,
 )
-from ._core import Case, _as_array, diagnose, grade
+from ._core import Case, _as_array, _as_number, diagnose, grade
 from .nb03 import _camera
 
-__all__ = ["check_center", "check_orthocenter", "check_vanishing_point"]
+__all__ = ["check_center", "check_orthocenter", "check_refinement", "check_vanishing_point"]
 
 SEED = 40_404
 
@@ -87,17 +87,55 @@ def _two_lines(segments):
     return v[:2] / v[2]
 
 
+def _lines(segments, unit=True):
+    seg = np.asarray(segments, dtype=float)
+    ones = np.ones((len(seg), 1))
+    lines = np.cross(np.hstack([seg[:, 0], ones]), np.hstack([seg[:, 1], ones]))
+    return lines / np.linalg.norm(lines[:, :2], axis=1, keepdims=True) if unit else lines
+
+
+def _plain(segments):
+    v = np.linalg.svd(_lines(segments))[2][-1]
+    return v[:2] / v[2]
+
+
+def _valid_answers(segments):
+    """The least-squares point of all the unit lines, by the recipe (SVD in pixels), with
+    Hartley's normalisation first (calibkit), or with the third coordinate fixed to 1: three
+    correct ways that differ a little under noise."""
+    return [vanishing_point(segments), _plain(segments), _inhomogeneous(segments)]
+
+
+def _unnormalised(segments):
+    v = np.linalg.svd(_lines(segments, unit=False))[2][-1]
+    return v[:2] / v[2]
+
+
+def _inhomogeneous(segments):
+    lines = _lines(segments)
+    return np.linalg.lstsq(lines[:, :2], -lines[:, 2], rcond=None)[0]
+
+
 def _check_vp(actual, expected, *, segments, tol):
-    got, message = _point(actual, expected, "vanishing point", tol)
+    valid = _valid_answers(segments)
+    for answer in valid:                  # the homogeneous-form hint for any of the valid ones
+        got, message = _point(actual, answer, "vanishing point", tol)
+        if message and "it is the right point" in message:
+            return message
     if message:
         return message
-    if _near(got, expected, tol):
+    if any(_near(got, answer, tol) for answer in valid):
         return None
+    if any(_near(got, answer[::-1], tol) for answer in valid):
+        return "x and y are swapped: return (x, y), the column coordinate first"
+    expected = min(valid, key=lambda answer: float(np.linalg.norm(got - answer)))
     hint = _diagnose(got, tol, [
-        ("x and y are swapped: return (x, y), the column coordinate first", expected[::-1]),
         ("that is where the first two lines meet; with noise every pair of lines meets "
          "somewhere else. Use all the segments: stack one homogeneous line per segment and "
          "take the SVD's least-squares solution (§2.2.4)", lambda: _two_lines(segments)),
+        ("the lines are not normalised: scale each l_k so that (l_k1, l_k2) has unit length, "
+         "then l_k . x is the distance of x from the line and every segment counts alike",
+         lambda: _unnormalised(segments)),
     ])
     return hint or _distance_message("vanishing point", got, expected)
 
@@ -107,26 +145,31 @@ def _vp_cases():
     cube = calibration_cube()
     cases = []
 
-    def add(label, cam, family, noise=0.0, pick=None, hidden=False):
+    def add(label, cam, family, noise, hidden=False):
         seg = image_segments(cam, cube.segments[family])
-        if pick is not None:
-            seg = seg[pick]
+        # every other segment cut to a fifth of its length (a detector finds pieces of edges):
+        # the same lines, but lines left unnormalised would weigh them differently
+        short = seg[::2]
+        seg[::2] = np.stack([short[:, 0], short[:, 0] + 0.2 * (short[:, 1] - short[:, 0])], 1)
         seg = seg + noise * rng.standard_normal(seg.shape)
         expected = vanishing_point(seg)
         spread = float(np.linalg.norm(expected - seg.reshape(-1, 2).mean(axis=0)))
-        # exact data: a tight tolerance; noise: any least-squares fit of all lines is fine
-        tol = 3e-2 * spread if noise else 1e-6 * max(spread, 1.0)
+        # the recipe is fixed (unit lines, SVD), so one answer: a tight tolerance
+        tol = 1e-6 * max(spread, 1.0)
         cases.append(Case(label, (seg,), expected=expected, hidden=hidden,
                           check=functools.partial(_check_vp, segments=seg, tol=tol)))
 
-    add("the 6 X-segments of a camera 4.7 m away", _camera(4700, 26, 48, 1000, 0.9, (300, 250)),
-        0)
-    add("12 vertical (Z) segments", _camera(4200, 35, 37, 1150, 0.8, (320, 240)), 2)
-    add("just two segments", _camera(5000, 30, 55, 900, 1.2, (256, 256)), 1, pick=[0, 3])
+    # every case is noisy: on exact segments any pair of lines, weighted or not, meets at the
+    # vanishing point and a wrong recipe would pass
+    add("the 6 X-segments of a camera 4.7 m away, 0.3 px noise",
+        _camera(4700, 26, 48, 1000, 0.9, (300, 250)), 0, 0.3)
+    add("12 vertical (Z) segments, 0.5 px noise", _camera(4200, 35, 37, 1150, 0.8, (320, 240)),
+        2, 0.5)
+    add("6 Y-segments, 0.2 px noise", _camera(5000, 30, 55, 900, 1.2, (256, 256)), 1, 0.2)
     add("hidden: 0.5 px noise on the end points of 12 segments",
-        _camera(4700, 26, 48, 1000, 0.9, (300, 250)), 2, noise=0.5, hidden=True)
-    add("hidden: a vanishing point about 25 000 px away (camera tilted by 3 deg)",
-        _camera(4400, 3, 42, 1000, 0.75, (256, 256)), 2, hidden=True)
+        _camera(4700, 26, 48, 1000, 0.9, (300, 250)), 2, 0.5, hidden=True)
+    add("hidden: a vanishing point about 25 000 px away (tilt 3 deg), 0.1 px noise",
+        _camera(4400, 3, 42, 1000, 0.75, (256, 256)), 2, 0.1, hidden=True)
     return cases
 
 
@@ -260,7 +303,7 @@ def _center_cases():
 
     add("α = 0.80, the true value", _camera(4500, 30, 46, 1000, 0.8, (300, 230)))
     add("α = 1.30, the true value", _camera(4900, 25, 38, 900, 1.3, (330, 260)))
-    add("α = 1: square pixels", _camera(4100, 36, 52, 1200, 1.0, (256, 256)))
+    add("α = 0.65, centre (256, 290)", _camera(4100, 36, 52, 1200, 0.65, (256, 290)))
     add("hidden: an assumed α = 1.10 that is wrong (the camera has 0.85)",
         _camera(4600, 28, 41, 1050, 0.85, (280, 250)), assumed=1.1, hidden=True)
     add("hidden: α = 0.70, vanishing points far away (tilt 5 deg)",
@@ -272,3 +315,103 @@ def check_center(student, hidden=False):
     """Grade ``student(v1, v2, v3, aspect_ratio) -> (2,)``, the image centre.  2 points."""
     return grade("The image centre under an assumed aspect ratio (Figure 6)", student,
                  _center_cases(), 2, hidden=hidden)
+
+
+# -- exercise 4: the centre/aspect-ratio iteration (§2.6.2) ---------------------------------------
+
+
+def _refinement_variants(world, image, V, start):
+    """Answers of typical mistakes: one round, α never updated, α upside down."""
+    from ..direct import calibrate_direct
+
+    def one_round():
+        centre = image_center_from_vanishing_points(*V, aspect_ratio=start)
+        a = calibrate_direct(world, image, centre).camera.aspect_ratio
+        return image_center_from_vanishing_points(*V, aspect_ratio=a), a
+
+    def upside_down():
+        a = start
+        for _ in range(30):
+            centre = image_center_from_vanishing_points(*V, aspect_ratio=a)
+            a = 1.0 / calibrate_direct(world, image, centre).camera.aspect_ratio
+        return image_center_from_vanishing_points(*V, aspect_ratio=a), a
+
+    return [
+        ("that is the centre after one round: repeat the two steps until neither the centre nor "
+         "α changes any more (§2.6.2)", one_round),
+        ("α was never updated: that is the orthocenter for the starting α. Each round takes the "
+         "α that the direct method returns at the current centre", lambda: (
+             image_center_from_vanishing_points(*V, aspect_ratio=start), start)),
+        ("α is upside down: the direct method's α is f_x/f_y (camera.aspect_ratio), not f_y/f_x",
+         upside_down),
+    ]
+
+
+def _check_refinement(actual, expected, *, args, tol):
+    what = "the pair (center, alpha)"
+    if actual is None:
+        return f"returned None; return {what}"
+    if isinstance(actual, dict | str) or not hasattr(actual, "__len__") or len(actual) != 2:
+        return f"return {what}: the centre (o_x, o_y) and the aspect ratio"
+    centre, message = _point(actual[0], expected[0], "centre", tol)
+    if message:
+        return message
+    alpha, message = _as_number(actual[1], "α")
+    if message:
+        return message
+    if _near(centre, expected[0], tol) and abs(alpha - expected[1]) <= 1e-6 * expected[1]:
+        return None
+    world, image, V, start = args
+    for text, variant in _refinement_variants(world, image, V, start):
+        try:
+            c, a = variant()
+        except Exception:
+            continue
+        if _near(centre, c, 10 * tol) and abs(alpha - a) <= 1e-5 * abs(a):
+            return text
+    return (f"the centre is {np.linalg.norm(centre - expected[0]):.3g} px from where the "
+            f"iteration settles, ({expected[0][0]:.3f}, {expected[0][1]:.3f}) px, and α is "
+            f"{alpha:.6f} instead of {expected[1]:.6f}")
+
+
+def _refinement_cases():
+    from ..camera import chapter_camera
+    from ..vanishing import refine_center_and_aspect_ratio
+
+    rng = np.random.default_rng(SEED + 4)
+    cube = calibration_cube()
+    cases = []
+
+    def add(label, cam, start, noise=0.0, hidden=False):
+        image = cam.project(cube.points) + noise * rng.standard_normal((len(cube.points), 2))
+        V = np.array([vanishing_point(image_segments(cam, s)
+                                      + noise * rng.standard_normal((len(s), 2, 2)))
+                      for s in cube.segments])
+        result = refine_center_and_aspect_ratio(cube.points, image, V, start)
+        args = (np.array(cube.points), image, V, float(start))
+        cases.append(Case(label, args, expected=(np.array(result.center),
+                                                 float(result.aspect_ratio)),
+                          hidden=hidden,
+                          check=functools.partial(_check_refinement, args=args, tol=1e-3)))
+
+    add("the chapter's camera, principal point (268, 249), exact data, start α = 1",
+        chapter_camera(center=(268.0, 249.0)), 1.0)
+    add("0.5 px noise on points and segments, α = 1.2, start α = 1",
+        _camera(4500, 30, 46, 1000, 1.2, (300, 240)), 1.0, noise=0.5)
+    add("exact data, α = 0.6, start from a data sheet's α = 0.65",
+        _camera(4800, 25, 38, 1200, 0.6, (280, 260)), 0.65)
+    add("hidden: 0.3 px noise, α = 0.85, start α = 1",
+        _camera(4300, 34, 50, 950, 0.85, (250, 270)), 1.0, noise=0.3, hidden=True)
+    add("hidden: exact data, α = 1.3, start α = 0.9",
+        _camera(5000, 28, 42, 1100, 1.3, (320, 230)), 0.9, hidden=True)
+    return cases
+
+
+def check_refinement(student, hidden=False):
+    """Grade ``student(world, image, vanishing_points, aspect_ratio) -> (center, alpha)``.
+
+    The §2.6.2 iteration, compared with where :func:`calibkit.refine_center_and_aspect_ratio`
+    settles.  3 points.
+    """
+    return grade("Centre and aspect ratio, alternated (§2.6.2)", student, _refinement_cases(), 3,
+                 hidden=hidden)
