@@ -2,8 +2,9 @@
 
 import numpy as np
 import pytest
-from grading import run
+from grading import both, run
 
+import calibkit as ck
 from calibkit.exercises import nb00
 
 
@@ -277,3 +278,23 @@ def test_cube_with_the_wrong_square_size_is_named(capsys):
 
     score, out = run(nb00.check_cube_points, wrong_step, capsys)
     assert score == 0.0 and "not size / squares" in out
+
+
+def _sheet(f, s, i):
+    c = ck.Camera.from_sensor(f, (s[0] / i[0], s[1] / i[1]), i, np.eye(3), [0, 0, 1])
+    return c.fx, c.fy
+
+
+@pytest.mark.parametrize("check, library, name", [
+    (nb00.check_project_points, lambda w, fx, fy, ox, oy, R, T:
+     ck.Camera(fx, fy, ox, oy, R, T).project(w), "Camera.project"),
+    (nb00.check_effective_focal_lengths, lambda f, s, i: _sheet(f, s, i), "Camera.from_sensor"),
+    (nb00.check_rotation_from_angles, ck.rotation_from_angles, "rotation_from_angles"),
+    (nb00.check_angles_from_rotation, ck.angles_from_rotation, "angles_from_rotation"),
+    (nb00.check_cube_points, lambda s, n, m: ck.calibration_cube(s, n, m).points,
+     "calibration_cube"),
+])
+def test_calling_the_library_earns_nothing(check, library, name, capsys):
+    visible, hidden, out = both(check, library, capsys)
+    assert (visible, hidden) == (0.0, 0.0)
+    assert f"calls calibkit's own {name}" in out

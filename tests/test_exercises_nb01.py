@@ -2,8 +2,9 @@
 
 import numpy as np
 import pytest
-from grading import run
+from grading import both, run
 
+import calibkit as ck
 from calibkit.exercises import nb01
 
 
@@ -194,3 +195,15 @@ def test_another_rotation_as_near_as_the_right_one_does_not_print_one_number_twi
     turned = Rotation.from_rotvec([0.0, 0.0, 1e-4]).as_matrix()
     message = nb01._check_rows(turned, np.eye(3), r1=r1, r2=r2)
     assert message == "R is a rotation, but not U V^T of eq. (17)"
+
+
+@pytest.mark.parametrize("check, library, name", [
+    (nb01.check_least_squares, ck.solve_least_squares, "solve_least_squares"),
+    (nb01.check_plane, lambda P: ck.solve_homogeneous(_rows(P))[0], "solve_homogeneous"),
+    (nb01.check_rotation_from_rows,
+     lambda a, b: ck.nearest_orthogonal(np.vstack([a, b, np.cross(a, b)])), "nearest_orthogonal"),
+])
+def test_calling_the_library_earns_nothing(check, library, name, capsys):
+    visible, hidden, out = both(check, library, capsys)
+    assert (visible, hidden) == (0.0, 0.0)
+    assert f"calls calibkit's own {name}" in out

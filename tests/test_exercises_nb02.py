@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from grading import run
+from grading import both, run
 
 import calibkit as ck
 from calibkit.exercises import nb02
@@ -21,7 +21,7 @@ def build_right(world, image, center):
 # -- build A ------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("student", [build_right, ck.direct_system])
+@pytest.mark.parametrize("student", [build_right, lambda w, i, c: build_right(w, i, c).tolist()])
 @pytest.mark.parametrize("hidden", [False, True])
 def test_build_A_right(capsys, student, hidden):
     score, out = run(nb02.check_direct_system, student, capsys, hidden)
@@ -71,8 +71,7 @@ def solve_with_calibkit(world, image, center):
     return ck.solve_homogeneous(ck.direct_system(world, image, center))[0]
 
 
-@pytest.mark.parametrize("student", [solve_right, solve_with_calibkit,
-                                     lambda w, i, c: -solve_right(w, i, c)])
+@pytest.mark.parametrize("student", [solve_right, lambda w, i, c: -solve_right(w, i, c)])
 @pytest.mark.parametrize("hidden", [False, True])
 def test_solve_v_right_answers_either_sign(capsys, student, hidden):
     score, out = run(nb02.check_solve_for_v, student, capsys, hidden)
@@ -120,3 +119,14 @@ def test_solve_v_other_exceptions_and_unattempted(capsys):
     score, out = run(nb02.check_solve_for_v, unattempted, capsys)
     assert score == 0.0 and out.endswith("not attempted yet\n")
     assert nb02.check_solve_for_v(None) == 0.0
+
+
+@pytest.mark.parametrize("check, library, name", [
+    (nb02.check_direct_system, ck.direct_system, "direct_system"),
+    (nb02.check_solve_for_v, lambda w, i, c: ck.solve_homogeneous(ck.direct_system(w, i, c))[0],
+     "solve_homogeneous"),
+])
+def test_calling_the_library_earns_nothing(check, library, name, capsys):
+    visible, hidden, out = both(check, library, capsys)
+    assert (visible, hidden) == (0.0, 0.0)
+    assert f"calls calibkit's own {name}" in out

@@ -21,8 +21,10 @@ def test_scale_right_answer_scores_full(capsys):
     assert "✗" not in out and "Score: 2 / 2" in out
 
 
-def test_scale_library_answer_scores_full(capsys):
-    assert both(nb03.check_scale, ck.scale_and_aspect_ratio, capsys)[:2] == (2.0, 2.0)
+def test_scale_library_answer_scores_nothing(capsys):
+    visible, hidden, out = both(nb03.check_scale, ck.scale_and_aspect_ratio, capsys)
+    assert (visible, hidden) == (0.0, 0.0)
+    assert "calls calibkit's own scale_and_aspect_ratio" in out
 
 
 @pytest.mark.parametrize("student, message", [
@@ -165,8 +167,7 @@ def tz_fx_normal_equations(world, image, center, R, Tx):
 
 
 def test_tz_fx_right_answers_score_full(capsys):
-    for student in (tz_fx_right, tz_fx_normal_equations, ck.solve_tz_fx,
-                    lambda *a: np.array(tz_fx_right(*a))):
+    for student in (tz_fx_right, tz_fx_normal_equations, lambda *a: np.array(tz_fx_right(*a))):
         visible, hidden, out = both(nb03.check_tz_fx, student, capsys)
         assert (visible, hidden) == (2.0, 2.0), out
 
@@ -278,3 +279,20 @@ def test_direct_method_in_the_wrong_form(capsys, student, message):
 def test_direct_method_not_attempted(capsys):
     score, out = run(nb03.check_calibrate_direct, not_attempted, capsys)
     assert score == 0.0 and "not attempted yet" in out
+
+
+def _parts(k):
+    return k.fx, k.fy, k.R, k.T
+
+
+@pytest.mark.parametrize("check, library, name", [
+    (nb03.check_sign, lambda w, i, c, r, t: ck.sign_of_scale(w, i, c, r, np.zeros(3), t, 0.0)[0],
+     "sign_of_scale"),
+    (nb03.check_tz_fx, ck.solve_tz_fx, "solve_tz_fx"),
+    (nb03.check_calibrate_direct, lambda w, i, c: _parts(ck.calibrate_direct(w, i, c).camera),
+     "calibrate_direct"),
+])
+def test_calling_the_library_earns_nothing(check, library, name, capsys):
+    visible, hidden, out = both(check, library, capsys)
+    assert (visible, hidden) == (0.0, 0.0)
+    assert f"calls calibkit's own {name}" in out

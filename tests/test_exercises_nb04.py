@@ -36,7 +36,7 @@ def vp_point_to_line_least_squares(segments):
 
 
 @pytest.mark.parametrize("student", [vp_svd, vp_point_to_line_least_squares,
-                                     ck.vanishing_point, lambda s: list(vp_svd(s)),
+                                     lambda s: list(vp_svd(s)),
                                      lambda s: vp_svd(s).astype(np.float32).astype(float)])
 def test_vanishing_point_least_squares_variants_score_full(student, capsys):
     visible, hidden, out = both(nb04.check_vanishing_point, student, capsys)
@@ -97,7 +97,7 @@ def orthocenter_right(v1, v2, v3):
 
 
 def test_orthocenter_right_answers_score_full(capsys):
-    for student in (orthocenter_right, ck.orthocenter):
+    for student in (orthocenter_right, lambda a, b, c: orthocenter_right(a, b, c).tolist()):
         visible, hidden, out = both(nb04.check_orthocenter, student, capsys)
         assert (visible, hidden) == (2.0, 2.0), out
 
@@ -138,9 +138,8 @@ def center_right(v1, v2, v3, aspect_ratio):
 
 
 def test_center_right_answers_score_full(capsys):
-    for student in (center_right, ck.image_center_from_vanishing_points):
-        visible, hidden, out = both(nb04.check_center, student, capsys)
-        assert (visible, hidden) == (2.0, 2.0), out
+    visible, hidden, out = both(nb04.check_center, center_right, capsys)
+    assert (visible, hidden) == (2.0, 2.0), out
 
 
 def divide_y(v1, v2, v3, aspect_ratio):
@@ -247,3 +246,18 @@ def test_refinement_in_the_wrong_form(student, message, capsys):
 def test_refinement_not_attempted(capsys):
     score, out = run(nb04.check_refinement, not_attempted, capsys)
     assert score == 0.0 and "not attempted yet" in out
+
+
+@pytest.mark.parametrize("check, library, name", [
+    (nb04.check_vanishing_point, ck.vanishing_point, "vanishing_point"),
+    (nb04.check_orthocenter, ck.orthocenter, "orthocenter"),
+    (nb04.check_center, ck.image_center_from_vanishing_points,
+     "image_center_from_vanishing_points"),
+    (nb04.check_refinement,
+     lambda w, i, V, a: (ck.refine_center_and_aspect_ratio(w, i, V, a).center, 1.0),
+     "refine_center_and_aspect_ratio"),
+])
+def test_calling_the_library_earns_nothing(check, library, name, capsys):
+    visible, hidden, out = both(check, library, capsys)
+    assert (visible, hidden) == (0.0, 0.0)
+    assert f"calls calibkit's own {name}" in out

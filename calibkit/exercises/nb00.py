@@ -18,7 +18,7 @@ import functools
 
 import numpy as np
 
-from ..camera import Camera, look_at
+from ..camera import Camera, angles_from_rotation, look_at, rotation_from_angles
 from ..target import calibration_cube
 from ._core import Case, _as_array, check_array, diagnose, grade
 
@@ -124,7 +124,7 @@ def _projection_cases():
 def check_project_points(student, hidden=False):
     """Grade ``student(world, fx, fy, ox, oy, R, T) -> (N, 2)`` against eq. (1).  3 points."""
     return grade("Project world points with eq. (1)", student, _projection_cases(), 3,
-                 hidden=hidden)
+                 hidden=hidden, reference=(Camera.project, Camera.projection_matrix))
 
 
 # -- exercise 2: eq. (2) ------------------------------------------------------------------------
@@ -190,7 +190,8 @@ def _focal_cases():
 def check_effective_focal_lengths(student, hidden=False):
     """Grade ``student(focal_length, sensor_size, image_size) -> (f_x, f_y)`` (eq. 2).  2 points.
     """
-    return grade("Effective focal lengths, eq. (2)", student, _focal_cases(), 2, hidden=hidden)
+    return grade("Effective focal lengths, eq. (2)", student, _focal_cases(), 2, hidden=hidden,
+                 reference=Camera.from_sensor)
 
 
 # -- exercise 3: R from the angles (§5.2 b) -------------------------------------------------------
@@ -254,7 +255,8 @@ def _rotation_cases():
 
 def check_rotation_from_angles(student, hidden=False):
     """Grade ``student(alpha, beta, gamma) -> R = R_z R_y R_x`` (radians).  2 points."""
-    return grade("R from alpha, beta, gamma", student, _rotation_cases(), 2, hidden=hidden)
+    return grade("R from alpha, beta, gamma", student, _rotation_cases(), 2, hidden=hidden,
+                 reference=rotation_from_angles)
 
 
 # -- exercise 4: the angles back from R, gimbal lock included --------------------------------
@@ -311,7 +313,7 @@ def _angle_cases():
 def check_angles_from_rotation(student, hidden=False):
     """Grade ``student(R) -> (alpha, beta, gamma)``: any angles that rebuild R.  2 points."""
     return grade("alpha, beta, gamma from R, gimbal lock included", student, _angle_cases(), 2,
-                 hidden=hidden)
+                 hidden=hidden, reference=(angles_from_rotation, Camera.angles))
 
 
 # -- exercise 5: the cube's control points (§5.2 a) ------------------------------------------
@@ -397,4 +399,5 @@ def _cube_cases():
 def check_cube_points(student, hidden=False):
     """Grade ``student(size, squares, margin) -> (2 (squares-1)^2, 3)``, any row order.  2 points.
     """
-    return grade("The cube's control points", student, _cube_cases(), 2, hidden=hidden)
+    return grade("The cube's control points", student, _cube_cases(), 2, hidden=hidden,
+                 reference=calibration_cube)

@@ -21,7 +21,8 @@ import functools
 
 import numpy as np
 
-from ..svd import nearest_orthogonal, solve_homogeneous, solve_least_squares
+from ..direct import third_row
+from ..svd import nearest_orthogonal, pseudo_inverse, solve_homogeneous, solve_least_squares
 from ._core import (
     Case,
     _as_array,
@@ -125,7 +126,8 @@ def _lstsq_cases():
 
 def check_least_squares(student, hidden=False):
     """Grade ``student(A, b) -> x`` against eq. (13-15).  2 points."""
-    return grade("Least squares, eq. (13)-(15)", student, _lstsq_cases(), 2, hidden=hidden)
+    return grade("Least squares, eq. (13)-(15)", student, _lstsq_cases(), 2, hidden=hidden,
+                 reference=(solve_least_squares, pseudo_inverse))
 
 
 # -- exercise 2: a homogeneous system, a plane through points --------------------------------
@@ -201,7 +203,8 @@ def _plane_cases():
 def check_plane(student, hidden=False):
     """Grade ``student(points) -> (a, b, c, d)`` (unit, any sign): §2.2.4 on a plane.  2 points.
     """
-    return grade("A plane through points, §2.2.4", student, _plane_cases(), 2, hidden=hidden)
+    return grade("A plane through points, §2.2.4", student, _plane_cases(), 2, hidden=hidden,
+                 reference=solve_homogeneous)
 
 
 # -- exercise 3: the rotation from two estimated rows (§2.4.4, eq. 16-17) --------------------
@@ -277,4 +280,4 @@ def _rows_cases():
 def check_rotation_from_rows(student, hidden=False):
     """Grade ``student(r1, r2) -> R``, the rotation nearest to rows r1, r2, r1 x r2.  2 points."""
     return grade("The rotation from two estimated rows, eq. (16)-(17)", student, _rows_cases(),
-                 2, hidden=hidden)
+                 2, hidden=hidden, reference=(nearest_orthogonal, third_row))

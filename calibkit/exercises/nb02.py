@@ -21,7 +21,7 @@ import functools
 import numpy as np
 
 from ..camera import Camera, chapter_camera, look_at
-from ..direct import direct_system
+from ..direct import calibrate_direct, direct_system
 from ..svd import solve_homogeneous
 from ..target import calibration_cube
 from ._core import (
@@ -124,7 +124,8 @@ def _system_cases():
 
 def check_direct_system(student, hidden=False):
     """Grade ``student(world, image, center) -> A`` of shape (N, 8) against eq. (4).  3 points."""
-    return grade("Build A of eq. (4)-(6)", student, _system_cases(), 3, hidden=hidden)
+    return grade("Build A of eq. (4)-(6)", student, _system_cases(), 3, hidden=hidden,
+                 reference=direct_system)
 
 
 # -- exercise 2: solve for v --------------------------------------------------------------------
@@ -220,4 +221,4 @@ def check_solve_for_v(student, hidden=False):
     3 points.
     """
     return grade("Solve A v = 0 for v, eq. (18)-(19)", _catch_value_error(student), _v_cases(),
-                 3, hidden=hidden)
+                 3, hidden=hidden, reference=(solve_homogeneous, calibrate_direct))

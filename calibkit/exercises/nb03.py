@@ -29,6 +29,7 @@ from ..direct import (
     direct_system,
     rows_up_to_sign,
     scale_and_aspect_ratio,
+    sign_of_scale,
     solve_tz_fx,
 )
 from ..svd import solve_homogeneous
@@ -155,7 +156,7 @@ def _scale_cases():
 def check_scale(student, hidden=False):
     """Grade ``student(v) -> (gamma_abs, alpha)`` against eq. (22)-(24).  2 points."""
     return grade("Scale |γ| and aspect ratio α (eq. 22-24)", student, _scale_cases(), 2,
-                 hidden=hidden)
+                 hidden=hidden, reference=(scale_and_aspect_ratio, calibrate_direct))
 
 
 # -- exercise 2: the sign s (§2.4.3) ------------------------------------------------------------
@@ -277,7 +278,7 @@ def _sign_cases():
 def check_sign(student, hidden=False):
     """Grade ``student(world, image, center, R1, Tx) -> s`` (§2.4.3).  2 points."""
     return grade("The sign s by a vote of the points (§2.4.3)", student, _sign_cases(), 2,
-                 hidden=hidden)
+                 hidden=hidden, reference=(sign_of_scale, calibrate_direct))
 
 
 # -- exercise 3: Tz and fx (eq. 28-29) ----------------------------------------------------------
@@ -352,7 +353,7 @@ def _tz_fx_cases():
 def check_tz_fx(student, hidden=False):
     """Grade ``student(world, image, center, R, Tx) -> (Tz, fx)`` by eq. (28)-(29).  2 points."""
     return grade("T_z and f_x by least squares (eq. 28-29)", student, _tz_fx_cases(), 2,
-                 hidden=hidden)
+                 hidden=hidden, reference=(solve_tz_fx, calibrate_direct))
 
 
 # -- exercise 4: the whole direct method (§2.6.1) ---------------------------------------------
@@ -498,4 +499,5 @@ def check_calibrate_direct(student, hidden=False):
     """Grade ``student(world, image, center) -> (fx, fy, R, T)``, §2.6.1 end to end.  4 points.
     """
     return grade("The direct method, assembled (§2.6.1)", student, _direct_cases(), 4,
-                 hidden=hidden)
+                 hidden=hidden, reference=(calibrate_direct, scale_and_aspect_ratio,
+                                           rows_up_to_sign, sign_of_scale, solve_tz_fx))

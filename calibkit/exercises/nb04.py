@@ -28,6 +28,7 @@ from ..vanishing import (
     image_center_from_vanishing_points,
     image_segments,
     orthocenter,
+    refine_center_and_aspect_ratio,
     vanishing_point,
 )
 from ._core import Case, _as_array, _as_number, diagnose, grade
@@ -176,6 +177,7 @@ def _vp_cases():
 def check_vanishing_point(student, hidden=False):
     """Grade ``student(segments) -> (2,)``, the least-squares vanishing point.  2 points."""
     return grade("A vanishing point from image segments (§2.5.1)", student, _vp_cases(), 2,
+                 reference=vanishing_point,
                  hidden=hidden)
 
 
@@ -255,7 +257,7 @@ def _orthocenter_cases():
 def check_orthocenter(student, hidden=False):
     """Grade ``student(v1, v2, v3) -> (2,)``, the orthocenter of the triangle.  2 points."""
     return grade("The orthocenter of a triangle (§2.5.2)", student, _orthocenter_cases(), 2,
-                 hidden=hidden)
+                 hidden=hidden, reference=(orthocenter, image_center_from_vanishing_points))
 
 
 # -- exercise 3: the centre under an assumed aspect ratio ----------------------------------------
@@ -314,7 +316,7 @@ def _center_cases():
 def check_center(student, hidden=False):
     """Grade ``student(v1, v2, v3, aspect_ratio) -> (2,)``, the image centre.  2 points."""
     return grade("The image centre under an assumed aspect ratio (Figure 6)", student,
-                 _center_cases(), 2, hidden=hidden)
+                 _center_cases(), 2, hidden=hidden, reference=image_center_from_vanishing_points)
 
 
 # -- exercise 4: the centre/aspect-ratio iteration (§2.6.2) ---------------------------------------
@@ -376,7 +378,6 @@ def _check_refinement(actual, expected, *, args, tol):
 
 def _refinement_cases():
     from ..camera import chapter_camera
-    from ..vanishing import refine_center_and_aspect_ratio
 
     rng = np.random.default_rng(SEED + 4)
     cube = calibration_cube()
@@ -414,4 +415,4 @@ def check_refinement(student, hidden=False):
     settles.  3 points.
     """
     return grade("Centre and aspect ratio, alternated (§2.6.2)", student, _refinement_cases(), 3,
-                 hidden=hidden)
+                 hidden=hidden, reference=refine_center_and_aspect_ratio)
