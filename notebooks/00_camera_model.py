@@ -41,7 +41,8 @@ np.set_printoptions(precision=3, suppress=True)
 # The chapter gives three rules of thumb for the target:
 #
 # - the control points must **not all lie in one plane**, and should cover the field of view
-#   (notebook 02 shows what a plane does to the equations);
+#   (notebook 02 shows what a plane does to the equations; the chapter's own suggested pose
+#   covers less than half of it, see the errata at the end of this notebook);
 # - the target must be built an order or two *more* accurately than the calibration we hope
 #   for: 0.01 mm of tolerance for 0.1 mm of accuracy;
 # - the image points must be located to better than a pixel (corner detection, line fitting).
@@ -225,10 +226,14 @@ except ValueError as error:
 # %% [markdown]
 # ## 6. Conventions: the chapter's minus signs, and OpenCV
 #
-# **Why the minus signs?** In a pinhole camera the image forms *behind* the pinhole, upside
-# down and mirrored. Eq. (1) keeps that inversion: a point with $X > 0$ lands at
-# $x_{im} < o_x$, i.e. on the *left* of the image centre, and a point with $Y > 0$ lands at
-# $y_{im} < o_y$, *above* the centre (rows count downwards). So in the chapter's model
+# **What the minus signs mean.** Eq. (1) says that a point with $X > 0$ lands at
+# $x_{im} < o_x$, on the *left* of the image centre, and a point with $Y > 0$ lands at
+# $y_{im} < o_y$, *above* the centre (rows count downwards). One way to read this: the pixel
+# axes point against the camera's $X$ and $Y$ axes. Another: in a pinhole camera the image
+# forms *behind* the pinhole, turned by 180° (upside down *and* left for right, which is a
+# half turn, not a mirror image), and eq. (1) keeps that turn. Both readings describe the same
+# model, and neither is forced: OpenCV writes the same camera without the signs (below). What
+# matters is the convention itself, which says that in the chapter's model
 #
 # - the camera's $X$ axis points to the image's **left**,
 # - its $Y$ axis points **up**,
@@ -275,7 +280,8 @@ print("round trip through from_opencv:",
 
 # %% [markdown]
 # Mixing the two is the classic mistake: OpenCV's $+f$ with the chapter's $R, T$ (or the other
-# way round) mirrors every point through the image centre — the image turned by 180°. The
+# way round) sends every point to the other side of the image centre — the image turned by
+# 180°. The
 # grading of the exercise below recognises that answer and says so.
 
 # %%
@@ -486,8 +492,14 @@ ck.exercises.nb00.check_cube_points(cube_points_student, hidden=True)
 # rotation about the centre of projection); move in to 2 m and watch the perspective grow;
 # roll by 90°; go below the cube (a negative tilt); come closer than 1 m.
 #
-# First the same figure once, for a reader without a running kernel: the default pose, and one
-# too close to the cube.
+# Next to the image, the widget shows the scene from outside: the cube, the camera's centre
+# and axes, and its *viewing frustum*, the four rays through the image corners, drawn out to
+# the cube. A control point inside the frustum is in the image. `scene_3d` below draws this
+# 3D view in a fixed oblique projection (a parallel projection seen from above and to the
+# side), so that the picture keeps its scale while the camera moves.
+#
+# First the same figures once, for a reader without a running kernel: the default pose, and
+# one too close to the cube.
 
 # %%
 def show_pose(ax, distance=4400.0, tilt=30.0, azimuth=40.0, pan=0.0, pitch=0.0, roll=0.0):
@@ -497,28 +509,79 @@ def show_pose(ax, distance=4400.0, tilt=30.0, azimuth=40.0, pan=0.0, pitch=0.0, 
     ck.plotting.draw_image(ax, cam, cube, legend=False, title=view.summary())
 
 
-fig, axes = plt.subplots(1, 2, figsize=(10, 5))
-show_pose(axes[0])
-show_pose(axes[1], distance=700.0)
+# a fixed oblique parallel view of the world, from azimuth -100 and elevation 25 degrees
+view_az, view_el = np.radians(-100.0), np.radians(25.0)
+towards_viewer = np.array([np.cos(view_el) * np.cos(view_az),
+                           np.cos(view_el) * np.sin(view_az), np.sin(view_el)])
+view_right = np.array([-np.sin(view_az), np.cos(view_az), 0.0])
+VIEW = np.array([view_right, np.cross(towards_viewer, view_right)])   # rows: right, up
+
+
+def to_view(points):
+    """World points (..., 3) to the 2D view: (right, up) in mm."""
+    return np.asarray(points) @ VIEW.T
+
+
+def scene_3d(ax, distance=4400.0, tilt=30.0, azimuth=40.0, pan=0.0, pitch=0.0, roll=0.0):
+    """The cube, the posed camera and its frustum drawn out to the cube, in one fixed view."""
+    cam = ck.widgets.posed_camera(distance, tilt, azimuth, pan, pitch, roll)
+    for edge in to_view(cube.edges):
+        ax.plot(*edge.T, color=ck.plotting.COLORS["edges"], lw=1.2)
+    inside = np.zeros(len(cube.points), bool)
+    depths = cam.depths(cube.points)
+    ahead = depths > 0
+    if ahead.any():
+        x, y = cam.project(cube.points[ahead]).T
+        inside[ahead] = (x >= 0) & (x <= 512) & (y >= 0) & (y <= 512)
+    for face, color in ck.plotting.FACE_COLORS.items():
+        sel = cube.face == face
+        if sel.any():
+            ax.plot(*to_view(cube.points[sel & inside]).T, "o", color=color, ms=3.5)
+            ax.plot(*to_view(cube.points[sel & ~inside]).T, "x", color=color, ms=4)
+    reach = max(float(np.median(np.abs(depths))), 500.0)
+    corners = to_view(ck.plotting.frustum_corners(cam, reach, (512, 512)))
+    centre = to_view(cam.position)
+    for corner in corners:
+        ax.plot(*np.array([centre, corner]).T, color=ck.plotting.COLORS["camera"], lw=0.8)
+    ax.plot(*np.vstack([corners, corners[:1]]).T, color=ck.plotting.COLORS["camera"], lw=1.2)
+    for k, color in enumerate(("x", "y", "z")):
+        tip = to_view(cam.position + 700.0 * cam.R[k])
+        ax.plot(*np.array([centre, tip]).T, color=ck.plotting.COLORS[color], lw=2)
+    ax.plot(*centre, "o", color="k", ms=5)
+    shown = int(inside.sum())
+    ax.set_title(f"the scene: {shown} of {len(inside)} control points in the image (dots)",
+                 fontsize=10)
+    half = ck.plotting.round_up(distance + 600.0, steps=(1, 1.5, 2, 3, 5, 7))   # round steps
+    middle = to_view([500.0, 500.0, 500.0])
+    ax.set(xlim=(middle[0] - half, middle[0] + half), ylim=(middle[1] - half, middle[1] + half),
+           aspect="equal", xticks=[], yticks=[])
+
+
+fig, axes = plt.subplots(2, 2, figsize=(10, 10))
+scene_3d(axes[0, 0])
+show_pose(axes[0, 1])
+scene_3d(axes[1, 0], distance=700.0)
+show_pose(axes[1, 1], distance=700.0)
 plt.show()
 
 # %% [markdown]
-# The widget draws into a `ck.plotting.LiveFigure`, as every widget of the course does: a figure
-# whose axes, ticks and labels are drawn once and kept, so that a slider move redraws only the
-# cube and the picture follows the slider at once.
+# In the scene, the camera's axes are drawn in the world's axis colours: $X_c$ blue, $Y_c$
+# red, $Z_c$ (the optical axis) green; crosses mark control points outside the image.
 
 # %% tags=["nbval-ignore-output"]
-pose_figure = ck.plotting.LiveFigure(figsize=(5.5, 5.5))   # axes drawn once, then the cube
+pose_figure = ck.plotting.LiveFigure(1, 2, figsize=(10.5, 5.2), margins=(0.02, 0.98, 0.08, 0.9))
 
 
 def pose_widget(distance=4400.0, tilt=30.0, azimuth=40.0, pan=0.0, pitch=0.0, roll=0.0):
-    show_pose(pose_figure.axes, distance, tilt, azimuth, pan, pitch, roll)
+    scene_3d(pose_figure.axes[0], distance, tilt, azimuth, pan, pitch, roll)
+    show_pose(pose_figure.axes[1], distance, tilt, azimuth, pan, pitch, roll)
     pose_figure.show()
 
 
 def slider(value, lo, hi, step, text):
     return widgets.FloatSlider(value=value, min=lo, max=hi, step=step, description=text,
-                               continuous_update=False)
+                               continuous_update=False, style={"description_width": "initial"},
+                               layout=widgets.Layout(width="420px"))
 
 
 pose_ui = widgets.interact(pose_widget,
@@ -542,6 +605,49 @@ pose_ui = widgets.interact(pose_widget,
 #   is the same camera turned by 180° about the optical axis: $R_{cv} = DR$, $t_{cv} = DT$,
 #   $D = \mathrm{diag}(-1,-1,1)$.
 # - Points behind the camera ($Z \le 0$) have no image; check the depths first.
+#
+#
+# ### Self-check
+#
+# 1. A point has camera coordinates $X > 0$, $Y > 0$. In which quarter of the image, seen from
+#    the image centre, does it land in the chapter's model? In OpenCV's?
+#    <details><summary>Answer</summary>Chapter: left and up ($x_{im} < o_x$, $y_{im} < o_y$).
+#    OpenCV: right and down. The two frames differ by a half turn about the optical axis.
+#    </details>
+# 2. A sensor is 6.4 x 4.8 mm with 1280 x 720 pixels and a 8 mm lens. Which is larger, $f_x$ or
+#    $f_y$, and what is $\alpha$?
+#    <details><summary>Answer</summary>$s_x = 5\,\mu m$, $s_y = 6.67\,\mu m$, so $f_x = 1600$
+#    px $> f_y = 1200$ px and $\alpha = 4/3$.</details>
+# 3. At $\beta = 90°$, can you recover $\alpha$ and $\gamma$ from $R$?
+#    <details><summary>Answer</summary>Only their difference: the turns about $X$ and $Z$ become
+#    turns about the same axis (gimbal lock). Any split gives the same $R$.</details>
+# 4. How many control points does a cube with 7 x 7 squares on each of its two boards have?
+#    <details><summary>Answer</summary>$2 \cdot 6^2 = 72$: the inner corners only.</details>
+#
+# ### Common mistakes (the grader names each)
+#
+# - OpenCV's $+f$ with the chapter's $R, T$; $f_x$ and $f_y$ swapped; the centre forgotten or
+#   with the wrong sign; $R^T$ for $R$; $(y, x)$ for $(x, y)$.
+# - Pixel sizes from the wrong image dimension (rows for columns); $1/f$; $f \cdot s$.
+# - Rotations multiplied in the wrong order, transposed, turned the wrong way, or fed degrees.
+# - Gimbal lock ignored: $\mathrm{atan2}(0, 0)$ gives 0 and loses the turn.
+# - The cube's margin left out, squares of size/squares, the boards' outer corners counted.
+#
+# ## The chapter's slips (errata)
+#
+# The course follows the chapter closely, and a careful reader will trip over a few slips in
+# it. Each was checked against the chapter's text; here is what the course reads instead.
+#
+# | where | the chapter has | read instead |
+# |---|---|---|
+# | §2.4.3, the sign $s$ | "[X] should be opposite to x" and then "if it has the same sign as x, the assumption is correct": the two halves contradict each other | $X$ and $x'$ have **opposite** signs (eq. 26 with $f_x > 0$, $Z > 0$); with the right $s$ they differ, and notebook 03 lets every point vote |
+# | eq. (32) | $y_i = u_i / w_i$ | $y_i = v_i / w_i$ |
+# | eq. (33), second row of $A$ | $\dots, -y_1 X_1, -y_1 Y_1, -y_1 Y_1, -y_1$ | $\dots, -y_1 X_1, -y_1 Y_1, -y_1 Z_1, -y_1$ |
+# | §2.4.5, after eq. (29) | "we obtain Tx and fx" | $T_z$ and $f_x$ |
+# | equation numbers | (15) is used twice (the least-squares solution of §2.2.3 and $Ax = 0$ of §2.2.4), (26) twice (the projection equations of §2.4.3 and $\hat R^T \hat R = I$ of §2.4.4), (28) twice ($R = UIV^T$ of §2.4.4 and the $T_z, f_x$ system of §2.4.5) | the course cites eq. (15) for the least-squares solution and "§2.2.4" for $Ax = 0$; eq. (26) for the projection equations and "§2.4.4" for the orthogonality check; eq. (28) for the $T_z, f_x$ system and "§2.4.4, eq. (27)" for $R = UIV^T$ |
+# | §2.6.2, the starting aspect ratio | "1:1 (or 4:3 by using the manufacturer's information)" | 4:3 is the sensor's width to height; with $\alpha = f_x/f_y = s_y/s_x$ the chapter's camera has $\alpha = 3/4$. Starting from 4/3 is the classic reciprocal slip (notebook 03, section 2) |
+# | $\alpha$ and $\gamma$ | $\alpha$ is both the aspect ratio and the first rotation angle, $\gamma$ both the scale factor of eq. (20) and the third angle (§3.1, §5.2) | the angles $\alpha, \beta, \gamma$ appear only in this notebook (sections 4 and Exercises 3-4) and in code (`rotation_from_angles(alpha, beta, gamma)`); from notebook 02 on, $\alpha$ is always the aspect ratio $f_x/f_y$ and $\gamma$ the scale factor of eq. (20) |
+# | §1.1 and §5.2 b | the control points should "span across the camera's field of view", and the suggested pose is "4 meters away ... tilt angle of 30 degree" | in that pose (section 4) the 32 control points cover only 46 % x 37 % of the 512 x 512 frame (the whole cube 62 % x 87 %). The rule is good advice; the suggested pose does not follow it, which is one reason the direct method's errors under noise are as large as notebook 06 finds |
 #
 # **What comes next.** Calibration runs eq. (1) backwards, and the tool for that is the
 # singular value decomposition: notebook 01 builds it up on small matrices, and notebook 02
