@@ -25,6 +25,7 @@
 import ipywidgets as widgets
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.collections import LineCollection
 
 import calibkit as ck
 
@@ -525,36 +526,35 @@ def to_view(points):
 def scene_3d(ax, distance=4400.0, tilt=30.0, azimuth=40.0, pan=0.0, pitch=0.0, roll=0.0):
     """The cube, the posed camera and its frustum drawn out to the cube, in one fixed view."""
     cam = ck.widgets.posed_camera(distance, tilt, azimuth, pan, pitch, roll)
-    for edge in to_view(cube.edges):
-        ax.plot(*edge.T, color=ck.plotting.COLORS["edges"], lw=1.2)
-    inside = np.zeros(len(cube.points), bool)
     depths = cam.depths(cube.points)
-    ahead = depths > 0
-    if ahead.any():
-        x, y = cam.project(cube.points[ahead]).T
-        inside[ahead] = (x >= 0) & (x <= 512) & (y >= 0) & (y <= 512)
-    for face, color in ck.plotting.FACE_COLORS.items():
-        sel = cube.face == face
-        if sel.any():
-            ax.plot(*to_view(cube.points[sel & inside]).T, "o", color=color, ms=3.5)
-            ax.plot(*to_view(cube.points[sel & ~inside]).T, "x", color=color, ms=4)
+    inside = depths > 0
+    if inside.any():
+        x, y = cam.project(cube.points[inside]).T
+        inside[inside] = (x >= 0) & (x <= 512) & (y >= 0) & (y <= 512)
     reach = max(float(np.median(np.abs(depths))), 500.0)
-    corners = to_view(ck.plotting.frustum_corners(cam, reach, (512, 512)))
-    centre = to_view(cam.position)
-    for corner in corners:
-        ax.plot(*np.array([centre, corner]).T, color=ck.plotting.COLORS["camera"], lw=0.8)
-    ax.plot(*np.vstack([corners, corners[:1]]).T, color=ck.plotting.COLORS["camera"], lw=1.2)
-    for k, color in enumerate(("x", "y", "z")):
-        tip = to_view(cam.position + 700.0 * cam.R[k])
-        ax.plot(*np.array([centre, tip]).T, color=ck.plotting.COLORS[color], lw=2)
-    ax.plot(*centre, "o", color="k", ms=5)
-    shown = int(inside.sum())
-    ax.set_title(f"the scene: {shown} of {len(inside)} control points in the image (dots)",
-                 fontsize=10)
+    corners = ck.plotting.frustum_corners(cam, reach, (512, 512))
+    rays = [[cam.position, corner] for corner in corners]
+    rim = [[corners[k], corners[(k + 1) % 4]] for k in range(4)]
+    axes_tips = [[cam.position, cam.position + 700.0 * cam.R[k]] for k in range(3)]
+    # few artists, no autoscaling: each plot call costs milliseconds, and a move has 0.2 s
+    lines = np.concatenate([cube.edges, rays, rim, axes_tips])
+    colors = ([ck.plotting.COLORS["edges"]] * 12 + [ck.plotting.COLORS["camera"]] * 8
+              + [ck.plotting.COLORS[k] for k in "xyz"])
+    widths = [1.2] * 12 + [0.9] * 8 + [2.2] * 3
+    ax.add_collection(LineCollection(to_view(lines), colors=colors, linewidths=widths),
+                      autolim=False)
+    face_color = np.array([ck.plotting.FACE_COLORS[f] for f in cube.face])
+    seen = to_view(cube.points)
+    ax.scatter(*seen[inside].T, s=12, c=face_color[inside])
+    ax.scatter(*seen[~inside].T, s=16, marker="x", c=face_color[~inside])
+    ax.scatter(*to_view(cam.position), s=30, c="k")
+    ax.set_title(f"the scene: {int(inside.sum())} points in the image", fontsize=10)
     half = ck.plotting.round_up(distance + 600.0, steps=(1, 1.5, 2, 3, 5, 7))   # round steps
     middle = to_view([500.0, 500.0, 500.0])
-    ax.set(xlim=(middle[0] - half, middle[0] + half), ylim=(middle[1] - half, middle[1] + half),
-           aspect="equal", xticks=[], yticks=[])
+    ax.set_xlim(middle[0] - half, middle[0] + half)
+    ax.set_ylim(middle[1] - half, middle[1] + half)
+    if ax.get_xticks().size:                     # once per axes: no ticks, equal scales
+        ax.set(xticks=[], yticks=[], aspect="equal")
 
 
 fig, axes = plt.subplots(2, 2, figsize=(10, 10))
@@ -569,7 +569,7 @@ plt.show()
 # red, $Z_c$ (the optical axis) green; crosses mark control points outside the image.
 
 # %% tags=["nbval-ignore-output"]
-pose_figure = ck.plotting.LiveFigure(1, 2, figsize=(10.5, 5.2), margins=(0.02, 0.98, 0.08, 0.9))
+pose_figure = ck.plotting.LiveFigure(1, 2, figsize=(9.0, 4.5), margins=(0.02, 0.98, 0.1, 0.9))
 
 
 def pose_widget(distance=4400.0, tilt=30.0, azimuth=40.0, pan=0.0, pitch=0.0, roll=0.0):

@@ -341,8 +341,9 @@ print(f"the correction moved R by {np.degrees(np.arccos((np.trace(R_fixed @ R_ha
       f"deg (as a rotation angle)")
 
 # %% [markdown]
-# The estimated rows are 0.17° away from perpendicular. Eq. (27)-(28) replace the singular
-# values of $\hat R$ by ones, $R = U V^T$: the nearest rotation, here a change of 0.15°.
+# The estimated rows are 0.17° away from perpendicular. §2.4.4 (eq. 27, and the first of the
+# chapter's two eq. (28)) replaces the singular values of $\hat R$ by ones, $R = U V^T$: the
+# nearest rotation, here a change of 0.15°.
 # Tiny — but every later step assumes a true rotation, and the next one uses $R_3$ directly.
 
 # %% [markdown]
@@ -629,7 +630,7 @@ shift_widget = widgets.interact(show_center_shift, dx=shift_slider(20, "dx (px)"
 #   camera $\alpha = 0.75$, not $1.33$.
 # - That leaves $R_1, R_2, T_x, T_y$ up to one sign $s$ (eq. 25). The sign comes from physics:
 #   in front of the camera $X$ and $x'$ have opposite signs (eq. 26). Let all points vote.
-# - $R_3 = R_1 \times R_2$, and the SVD makes $R$ an exact rotation (eq. 27-28); $T_z$ and
+# - $R_3 = R_1 \times R_2$, and the SVD makes $R$ an exact rotation (§2.4.4, eq. 27); $T_z$ and
 #   $f_x$ follow from an $N \times 2$ least-squares problem (eq. 28-29), $f_y = f_x/\alpha$.
 # - The whole method recovers the camera exactly from exact data, and to about 1% from data
 #   with half a pixel of noise — **if the image centre is right**. A centre 20 px off spoils the
