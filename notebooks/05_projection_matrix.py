@@ -75,8 +75,9 @@ print("u/w, v/w equal eq. (1) to 1e-9 px:", np.allclose(pixels, image, rtol=0, a
 print("w equals the depth Z:             ", np.allclose(uvw[:, 2], camera.depths(world)))
 
 # %% [markdown]
-# The entries span seven orders of magnitude: a third row of unit size next to $m_{14}$ and
-# $m_{24}$ near $10^6$. Remember that; it comes back in section 4.
+# The entries span seven orders of magnitude: the first three entries of the third row are
+# those of the unit vector $R_3$, below 1 in size, while $m_{34} = T_z$ is about 4000 and
+# $m_{14}$, $m_{24}$ approach $10^6$. Remember that; it comes back in section 4.
 #
 # **Counting unknowns.** $M$ has 12 entries, but $M$ and $cM$ give the same pixels for any
 # $c \ne 0$ (the factor cancels in $u/w$), so only 11 numbers are determined by the data. The
@@ -238,6 +239,19 @@ for unit, mm in (("mm", 1.0), ("m", 1e3), ("km", 1e6)):
 # How does the condition number change with the unit? Writing the cube in another unit
 # multiplies every world coordinate by the same factor; the image columns stay as they are.
 # The figure sweeps the unit from a micrometre to a kilometre.
+#
+# **Predict, then run.** Before you look: as the world unit goes from micrometres to
+# kilometres, what does the raw condition number do: stay put, fall, rise, or fall and then
+# rise? Where would you expect it smallest? And the normalised one? Write your guess down,
+# then run the cell and move the slider below.
+#
+# <details><summary>What happens</summary>
+#
+# The raw condition number falls and then rises again: it is smallest (about $10^4$) when the
+# world coordinates are of order one, a unit of a couple of decimetres, and grows in
+# proportion to the unit (or its inverse) on either side. The normalised one does not move,
+# because normalisation removes the unit before the system is built.
+# </details>
 
 # %%
 units_mm = np.logspace(-3, 6, 73)                   # size of the world unit in mm: um ... km
@@ -342,9 +356,10 @@ condition_widget = widgets.interact(show_condition, unit=unit_slider)
 #
 # Implement the seven steps. Your function receives *any* non-zero multiple of a projection
 # matrix — possibly negative, possibly tiny — and returns the parameters of the chapter's
-# camera as a tuple. Take the sign of $s$ from $m_{34} = T_z > 0$ if you like (that is the
-# chapter's step 2); the hidden tests include a pose where that is not enough, and section 6
-# explains why. For step 7 you may use `ck.nearest_orthogonal`.
+# camera as a tuple. Most of the matrices you will get were estimated from noisy image
+# points, as real ones are, and one pose has its world origin behind the camera. If the
+# chapter's step 2 ($m_{34} = T_z > 0$) lets you down there, the feedback says why and
+# section 6 shows the way out. For step 7 you may use `ck.nearest_orthogonal`.
 
 # %% nbgrader={"grade": false, "grade_id": "nb05_decomposition_solution", "locked": false, "schema_version": 3, "solution": true}
 def decompose_student(M):
@@ -433,6 +448,9 @@ fig = plt.figure(figsize=(7.5, 6))
 ax = fig.add_subplot(projection="3d")
 ck.plotting.draw_cube_3d(ax, cube, camera=camera, show_axes=False, elev=60, azim=-120,
                          frustum_depth=1500)
+for axis in (ax.xaxis, ax.yaxis, ax.zaxis):         # labels clear of the tick numbers
+    axis.set_major_locator(plt.MaxNLocator(4))
+    axis.labelpad = 14
 ax.scatter(*d, color="k", s=60, marker="X", depthshade=False)
 ax.text(*d, "  new world origin", fontsize=10)
 ax.plot(*np.vstack([d, camera.position]).T, "k--", lw=1)
@@ -507,6 +525,64 @@ print(ck.comparison_table(camera_b, {"det rule": right}, digits=3))
 # chapter's rule works for its cube. The determinant rule never needs that assumption.
 
 # %% [markdown]
+# ### Exercise 3 (3 points): debug this
+#
+# A classmate wrote the seven steps, and their function returns cameras that reproduce the
+# pixels but cannot be right: sometimes $f_x < 0$, sometimes $\det R = -1$, sometimes
+# something subtler. Each wrong step of §3.2 leaves its own fingerprint on what comes out.
+# Write `which_step_student(fx, fy, R, T, world)` that looks at one returned calibration
+# (and the control points it came from) and names the culprit:
+#
+# - `2`: the sign of $s$ (step 2) is wrong;
+# - `6`: step 6 got the sign of one of the rows $R_1$, $R_2$ wrong (and of $T_x$ or $T_y$ with
+#   it), the sign of $s$ being right;
+# - `7`: step 7 was skipped;
+# - `0`: nothing is wrong, the calibration is a valid camera.
+#
+# Every calibration has at most one fault. Work out from Question 2 and section 6 what each
+# fault does to $f_x$, $f_y$, $R$ and the depths of the points before you write any code,
+# and remember that the data are noisy and the numbers rounded.
+
+# %% nbgrader={"grade": false, "grade_id": "nb05_which_step_solution", "locked": false, "schema_version": 3, "solution": true}
+def which_step_student(fx, fy, R, T, world):
+    """The step of §3.2 that went wrong in this calibration: 2, 6 or 7, or 0 for none.
+
+    Parameters
+    ----------
+    fx, fy : float
+        The returned focal lengths (px).
+    R : (3, 3) array
+        The returned rotation.
+    T : (3,) array
+        The returned translation (mm).
+    world : (N, 3) array
+        The control points the calibration was computed from (mm).
+
+    Returns
+    -------
+    int
+        0, 2, 6 or 7.
+    """
+    ### BEGIN SOLUTION
+    R, T, world = np.asarray(R, float), np.asarray(T, float), np.asarray(world, float)
+    if np.abs(R @ R.T - np.eye(3)).max() > 1e-6:          # rows not orthonormal
+        return 7
+    in_front = world @ R[2] + T[2] > 0                     # depth of every control point
+    if not in_front.any() or fx < 0 or fy < 0:             # -R, -T, or its patched form
+        return 2
+    if np.linalg.det(R) < 0:                               # a mirrored row, depths fine
+        return 6
+    return 0
+    ### END SOLUTION
+
+
+# %% nbgrader={"grade": true, "grade_id": "nb05_which_step_check", "locked": true, "points": 3, "schema_version": 3, "solution": false}
+ck.exercises.nb05.check_which_step(which_step_student)
+### BEGIN HIDDEN TESTS
+ck.exercises.nb05.check_which_step(which_step_student, hidden=True)
+### END HIDDEN TESTS
+
+# %% [markdown]
 # ## 7. The whole method
 #
 # `ck.calibrate_projection(world, image)` runs sections 2-6: normalise, build eq. (33), solve
@@ -518,8 +594,10 @@ result = ck.calibrate_projection(world_noisy, image_noisy)
 print(ck.comparison_table(camera, {"projection": result}, digits=3))
 
 # %% [markdown]
-# Half a pixel of image noise moves the image centre by some 30 pixels and the translation by
-# more than 100 mm in this draw, while the reprojection error stays below a pixel: the data
+# Half a pixel of image noise together with 0.1 mm of 3D noise moves the image centre by
+# some 30 pixels and the translation by more than 100 mm in this draw (notebook 06 shows that
+# the image noise is by far the larger cause), while the reprojection error stays below a
+# pixel: the data
 # are explained well by a camera that is noticeably wrong. Is this draw typical? Which
 # parameters suffer most, and is the direct method better or worse? A single noisy data set
 # cannot say; notebook 06 answers with thousands of them.
@@ -537,6 +615,44 @@ print(ck.comparison_table(camera, {"projection": result}, digits=3))
 # - Choose the sign of $s$ by $\det \hat M_{:, :3} = s^3 f_x f_y$. The chapter's
 #   $T_z > 0$ holds only when the world origin is in front of the camera; otherwise it gives a
 #   mirrored camera that still reproduces every pixel.
+#
+# ## Check yourself
+#
+# 1. Why does a 3 x 4 projection matrix have 11 degrees of freedom and not 12, and which of the
+#    11 does the chapter's camera model not have?
+# 2. You scale the world coordinates from millimetres to metres. What happens to the raw and
+#    to the normalised condition number, and to the estimated camera?
+# 3. A decomposition returns $\det R = -1$ and every control point at negative depth. Which
+#    step went wrong, and how do you repair it?
+# 4. Why may you not simply drop step 7 when $\hat M$ was estimated from exact data, and why
+#    must you keep it for noisy data?
+#
+# <details><summary>Answers</summary>
+#
+# 1. $M$ and $cM$ give the same pixels, so the overall scale is not determined: 12 - 1 = 11.
+#    The camera has 10 parameters; the eleventh freedom is a skew between the pixel axes.
+# 2. The raw condition number changes (here it falls, towards its minimum near a unit of a
+#    few decimetres) and the raw estimate from noisy data changes with it; the normalised
+#    condition number and the normalised estimate do not change at all.
+# 3. Step 2, the sign of $s$: $-M$ projects like $M$, and the wrong sign gives $-R$, $-T$.
+#    Take the sign from $\det \hat M_{:, :3} = s^3 f_x f_y$, which is positive for every pose.
+# 4. With exact data you may: steps 4-6 already give a rotation. With noise $\hat M$ has a
+#    skew, so the rows from step 6 are not orthonormal; step 7 replaces them by the nearest
+#    rotation (eq. 16-17).
+# </details>
+#
+# > **Common mistakes** (what the feedback of the exercises names)
+# >
+# > - All x equations first and then all y equations: a valid system, but not the layout of
+# >   eq. (33) with each point's two rows together.
+# > - Copying eq. (33)'s misprint: the coefficient of $m_{33}$ in the y row is $-y_iZ_i$.
+# > - Choosing the sign of $s$ by $T_z > 0$: it fails when the world origin is behind the
+# >   camera; use the determinant.
+# > - Forgetting to divide by $|s|$ (or by $s^2$ in the dot products of steps 4-5).
+# > - Stacking $R_1, R_2, R_3$ as the columns of $R$ instead of its rows.
+# > - Skipping step 7 on noisy data, or testing orthogonality without a tolerance.
+# > - Judging "behind the camera" by $T_z$, which is the depth of the world origin, instead of
+# >   the depths of the control points.
 #
 # **What comes next.** Notebook 06 puts the two methods side by side, first on exact data and
 # then under the chapter's 0.1 mm and 0.5 px of noise, with thousands of trials.

@@ -3,7 +3,7 @@ convention-confused and unattempted answers get the expected points and messages
 
 import numpy as np
 import pytest
-from grading import run
+from grading import both, not_attempted, run
 
 import calibkit as ck
 from calibkit.exercises import nb05
@@ -70,11 +70,11 @@ def test_the_library_is_a_right_answer(capsys):
 
 
 @pytest.mark.parametrize("student, expected_score, words", [
-    (system_blocks, 1.0, "your rows are in block order, all N x equations first"),
+    (system_blocks, 0.0, "your rows are in block order, all N x equations first"),
     (system_y_first, 0.0, "within each pair the y equation comes first"),
     (system_no_minus, 0.0, "the last four columns have the wrong sign"),
     (system_negated, 0.0, "every entry has the opposite sign. -A has the same solutions"),
-    (system_misprint, 1.0, "column 10 of the y rows holds -yY; it must be -yZ"),
+    (system_misprint, 0.0, "the 11th column of the y rows holds -yY; it must be -yZ"),
     (system_one_row_per_point, 0.0, "each point gives two rows"),
 ])
 def test_system_mistakes_are_named(student, expected_score, words, capsys):
@@ -86,8 +86,8 @@ def test_system_mistakes_are_named(student, expected_score, words, capsys):
 def test_block_order_says_both_systems_are_valid(capsys):
     _, out = run(nb05.check_projection_system, system_blocks, capsys)
     assert "just as valid" in out and "row 2i is point i's x equation" in out
-    # the single-point case has the same rows in both orders: it passes
-    assert "  ✓ a single point: two rows" in out
+    # no visible case has the same rows in both orders (a single point would)
+    assert "✓" not in out
 
 
 def test_transposed_system_is_recognised_even_when_square(capsys):
@@ -108,7 +108,8 @@ def test_system_other_errors_name_the_row_and_column(capsys):
         return A
 
     _, out = run(nb05.check_projection_system, drops_the_one, capsys)
-    assert "the first is row 0 (the x equation of point 0), column 3 (coefficient of m14)" in out
+    assert ("the first is the 1st row (the x equation of the 1st point), 4th column "
+            "(coefficient of m14)") in out
 
 
 # -------------------------------------------------------------------- the decomposition (§3.2)
@@ -197,35 +198,42 @@ def test_a_camera_is_accepted_as_well_as_the_tuple(capsys):
     assert nb05.check_decomposition(decompose_camera, hidden=True) == 4.0
 
 
-def test_tz_sign_rule_passes_the_visible_cases_and_fails_the_hidden_one(capsys):
+def test_tz_sign_rule_fails_a_visible_case_and_a_quarter_of_all(capsys):
     score, out = run(nb05.check_decomposition, decompose_tz_rule, capsys)
-    assert score == 4.0                      # every visible camera has its origin in front
-    score, out = run(nb05.check_decomposition, decompose_tz_rule, capsys, hidden=True)
-    assert score == pytest.approx(3.33)
-    assert "✗ hidden: the world origin lies behind the camera" in out
+    assert score == 3.0
+    assert "✗ the world origin lies behind the camera (T_z < 0)" in out
     assert "you chose the sign of s by T_z > 0" in out and "det(M[:, :3])" in out
+    visible, hidden, _ = both(nb05.check_decomposition, decompose_tz_rule, capsys)
+    assert hidden <= 3.0
 
 
 def test_tz_sign_rule_is_named_even_when_nearest_orthogonal_raises(capsys):
-    score, out = run(nb05.check_decomposition, decompose_tz_rule_with_library, capsys,
-                     hidden=True)
-    assert score == pytest.approx(3.33)
+    score, out = run(nb05.check_decomposition, decompose_tz_rule_with_library, capsys)
+    assert score == 3.0
     assert "your function raised ValueError" in out
     assert "Most likely you chose the sign of s by T_z > 0" in out
+
+
+def decompose_transposed_R(M):
+    fx, fy, ox, oy, R, T = _decompose(M)
+    return fx, fy, ox, oy, R.T, T
 
 
 @pytest.mark.parametrize("student, expected_score, words", [
     (decompose_swapped_center, 0.0, "o_x and o_y are swapped"),
     (decompose_opencv, 0.0, "that is OpenCV's +f convention (R_cv = D R, t_cv = D T)"),
-    (decompose_no_step_7, 3.0, "step 7 makes R orthogonal by SVD"),
+    (decompose_no_step_7, 1.0, "step 7 makes R orthogonal by SVD"),
     (decompose_squared, 0.0, "you returned f² for f"),
-    (decompose_keeps_scale, 1.0, "o_x and o_y come out multiplied by s² = 6.25"),
+    (decompose_keeps_scale, 0.0, "o_x and o_y come out multiplied by s²"),
     (decompose_dict, 0.0, "returned a dict; return the tuple (fx, fy, ox, oy, R, T)"),
+    (decompose_transposed_R, 0.0, "R is transposed: R1, R2, R3 are the ROWS of R"),
 ])
 def test_decomposition_mistakes_are_named(student, expected_score, words, capsys):
     score, out = run(nb05.check_decomposition, student, capsys)
     assert score == expected_score
     assert words in out
+    _, hidden, _ = both(nb05.check_decomposition, student, capsys)
+    assert hidden <= 3.0
 
 
 def test_decomposition_unattempted_scores_zero(capsys):
@@ -239,3 +247,73 @@ def test_camera_behind_origin_keeps_the_pixels_and_makes_tz_negative():
     assert moved.T[2] == pytest.approx(-2000.0)
     assert np.allclose(moved.project(world), cam.project(cube.points), atol=1e-9)
     assert np.allclose(moved.depths(world), cam.depths(cube.points))
+
+
+# ------------------------------------------------------- debug this: which step went wrong?
+
+
+def step_right(fx, fy, R, T, world):
+    R, T, world = np.asarray(R), np.asarray(T), np.asarray(world)
+    if not np.allclose(R @ R.T, np.eye(3), atol=1e-8):
+        return 7
+    depths = world @ R[2] + T[2]
+    if (depths < 0).all() or min(fx, fy) < 0:
+        return 2
+    return 6 if np.linalg.det(R) < 0 else 0
+
+
+def step_det_only(fx, fy, R, T, world):
+    return 2 if np.linalg.det(R) < 0 else 0
+
+
+def step_tz_for_depth(fx, fy, R, T, world):
+    R = np.asarray(R)
+    if not np.allclose(R @ R.T, np.eye(3), atol=1e-8):
+        return 7
+    if T[2] < 0 or min(fx, fy) < 0:
+        return 2
+    return 6 if np.linalg.det(R) < 0 else 0
+
+
+def step_exact_orthogonality(fx, fy, R, T, world):
+    R = np.asarray(R)
+    if not (R @ R.T == np.eye(3)).all():
+        return 7
+    return step_right(fx, fy, R, T, world)
+
+
+def step_ignores_focal_sign(fx, fy, R, T, world):
+    return step_right(abs(fx), abs(fy), R, T, world)
+
+
+def test_which_step_right_answer_and_the_reference_get_all_points(capsys):
+    visible, hidden, out = both(nb05.check_which_step, step_right, capsys)
+    assert (visible, hidden) == (3.0, 3.0) and "✗" not in out
+    assert nb05.check_which_step(nb05.which_step, hidden=True) == 3.0
+
+
+@pytest.mark.parametrize("student, words", [
+    (step_det_only, "every control point is in front (depths"),
+    (step_tz_for_depth, "T_z = -2064 mm < 0 only says that the world origin is behind"),
+    (step_exact_orthogonality, "is rounding; compare with a tolerance"),
+    (step_ignores_focal_sign, "a negative focal length is what is left of a wrong sign of s"),
+])
+def test_which_step_mistakes_lose_visible_points_and_a_quarter(student, words, capsys):
+    visible, hidden, out = both(nb05.check_which_step, student, capsys)
+    assert visible < 3.0 and hidden <= 2.25
+    assert words in out
+
+
+@pytest.mark.parametrize("answer, words", [
+    ("2", "returned '2'; return one of the step numbers [0, 2, 6, 7]"),
+    (True, "returned True; return one of the step numbers"),
+    (3, "returned 3; return one of the step numbers"),
+])
+def test_which_step_bad_answers_are_named(answer, words, capsys):
+    score, out = run(nb05.check_which_step, lambda *args: answer, capsys)
+    assert score == 0.0 and words in out
+
+
+def test_which_step_unattempted(capsys):
+    score, out = run(nb05.check_which_step, not_attempted, capsys)
+    assert score == 0.0 and "not attempted yet" in out

@@ -29,7 +29,8 @@ from ..projection import decompose_projection_matrix, estimate_projection_matrix
 from ..target import calibration_cube
 from ._core import Case, _as_number, check_array, grade
 
-__all__ = ["check_projection_system", "check_decomposition", "camera_behind_origin"]
+__all__ = ["check_projection_system", "check_decomposition", "check_which_step",
+           "camera_behind_origin", "which_step"]
 
 SEED = 50_505
 
@@ -72,10 +73,16 @@ def _close(a, b, rtol=RTOL):
 # -- exercise 1: the 2N x 12 system (eq. 33) -----------------------------------------------------
 
 
+def _ordinal(k):
+    """1 -> '1st', 2 -> '2nd', 11 -> '11th' (counting from one, as the text does)."""
+    suffix = "th" if 10 <= k % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(k % 10, "th")
+    return f"{k}{suffix}"
+
+
 def _where(row, col):
     eq = "x" if row % 2 == 0 else "y"
-    return f"row {row} (the {eq} equation of point {row // 2}), column {col} (coefficient of " \
-           f"{_M_NAMES[col]})"
+    return (f"the {_ordinal(row + 1)} row (the {eq} equation of the {_ordinal(row // 2 + 1)} "
+            f"point), {_ordinal(col + 1)} column (coefficient of {_M_NAMES[col]})")
 
 
 def _check_system(actual, expected, *, world, image):
@@ -119,8 +126,9 @@ def _check_system(actual, expected, *, world, image):
         misprint = expected.copy()
         misprint[1::2, 10] = -image[:, 1] * world[:, 1]
         if _close(values, misprint):
-            return ("A: column 10 of the y rows holds -yY; it must be -yZ (the coefficient of "
-                    "m33 is -y Z). The printed eq. (33) repeats Y_1 there: a misprint")
+            return ("A: the 11th column of the y rows holds -yY; it must be -yZ (the "
+                    "coefficient of m33 is -y Z). The printed eq. (33) repeats Y_1 there: a "
+                    "misprint")
         mixed = expected.copy()
         mixed[0::2, 8:], mixed[1::2, 8:] = expected[1::2, 8:], expected[0::2, 8:]
         if _close(values, mixed):
@@ -150,7 +158,7 @@ def _system_cases():
     add("6 cube points (the minimum), a camera with α = 0.80", cube.points[pick], cam1)
     add("the 16 + 16 cube points, another camera", cube.points,
         _camera(4200, 35, 50, 880, 1.25, (320, 256)))
-    add("a single point: two rows", cube.points[[5]], cam1)
+    add("two points, one on each face: four rows", cube.points[[3, 20]], cam1)
     cam4 = _camera(6000, 20, 45, 1300, 0.6, (256, 300))
     add("hidden: 40 random points inside the cube", rng.uniform(100, 900, (40, 3)), cam4,
         hidden=True)
@@ -288,6 +296,9 @@ def _check_decomposition(actual, expected, *, scale, noisy):
         hints.append(f"T_z comes out multiplied by s = {scale:g}: divide q43 by s (step 2)")
     if _close(fx, e.fx**2) or _close(fy, e.fy**2):
         hints.append("you returned f² for f: take the square root in step 5")
+    if _close(R, e.R.T) and not _close(R, e.R):
+        hints.append("R is transposed: R1, R2, R3 are the ROWS of R (R1 from q1, R2 from q2, "
+                     "R3 = q3/s); stack them with np.vstack, not as columns")
     err = float(np.max(np.abs(R.T @ R - np.eye(3))))
     if err > 1e-6:
         hints.append(f"R is not a rotation (max |R^T R - I| = {err:.2g})"
@@ -309,33 +320,48 @@ def _check_decomposition(actual, expected, *, scale, noisy):
     return "; ".join(parts)
 
 
+def _noisy_M(cam, world, rng, pixel_noise=0.5):
+    """An estimated M of ``cam`` from image points with noise: not an exact rotation inside."""
+    image = cam.project(world) + pixel_noise * rng.standard_normal((len(world), 2))
+    return estimate_projection_matrix(world, image)
+
+
 def _decomposition_cases():
     rng = np.random.default_rng(SEED + 1)
     cube = calibration_cube()
     cases = []
 
-    def add(label, M, truth, scale, noisy=False, hidden=False):
+    def add(label, M, scale, truth=None, noisy=False, hidden=False):
+        truth = decompose_projection_matrix(M) if truth is None else truth
         cases.append(Case(label, (M,), expected=truth,
                           check=functools.partial(_check_decomposition, scale=scale,
                                                   noisy=noisy), hidden=hidden))
 
     cam1 = _camera(5000, 25, 35, 1050, 0.8, (300, 240))
-    add("M of a camera with α = 0.80, centre (300, 240)", cam1.projection_matrix(), cam1, 1.0)
+    add("M of a camera with α = 0.80, centre (300, 240), times 2.2",
+        2.2 * cam1.projection_matrix(), 2.2, truth=cam1)
     cam2 = _camera(4200, 35, 50, 880, 1.25, (320, 256))
-    add("the same kind of M times -2.5 (M and -M project alike)",
-        -2.5 * cam2.projection_matrix(), cam2, -2.5)
-    cam3 = _camera(6000, 20, 45, 1300, 0.6, (256, 300))
-    add("M times 0.001", 1e-3 * cam3.projection_matrix(), cam3, 1e-3)
-    image = cam1.project(cube.points) + 0.5 * rng.standard_normal((len(cube.points), 2))
-    M = 7.0 * estimate_projection_matrix(cube.points, image)
-    add("M estimated from image points with 0.5 px noise (times 7)", M,
-        decompose_projection_matrix(M), 7.0, noisy=True)
-    cam5, _ = camera_behind_origin(_camera(4600, 30, 40, 990, 0.9, (270, 250)), cube.points)
-    add("hidden: the world origin lies behind the camera (T_z < 0)",
-        3.0 * cam5.projection_matrix(), cam5, 3.0, hidden=True)
+    add("M estimated from 0.5 px noisy image points, times -2.5 (M and -M project alike)",
+        -2.5 * _noisy_M(cam2, cube.points, rng), -2.5, noisy=True)
+    cam3, world3 = camera_behind_origin(_camera(4600, 30, 40, 990, 0.9, (270, 250)),
+                                        cube.points)
+    add("the world origin lies behind the camera (T_z < 0), a noisy M times 3",
+        3.0 * _noisy_M(cam3, world3, rng), 3.0, noisy=True)
+    cam4 = _camera(6000, 20, 45, 1300, 0.6, (256, 300))
+    add("a noisy M times 0.001", 1e-3 * _noisy_M(cam4, cube.points, rng), 1e-3, noisy=True)
+    cam5, world5 = camera_behind_origin(_camera(3900, 35, 55, 1150, 1.15, (240, 270)),
+                                        cube.points, behind=800.0)
+    add("hidden: origin behind the camera again, a noisy M times -0.02",
+        -0.02 * _noisy_M(cam5, world5, rng), -0.02, noisy=True, hidden=True)
     cam6 = _camera(3800, 40, 30, 760, 1.1, (230, 290))
-    add("hidden: M times -0.02 of a camera with α = 1.10", -0.02 * cam6.projection_matrix(),
-        cam6, -0.02, hidden=True)
+    add("hidden: a noisy M times 40 of a camera with α = 1.10",
+        40.0 * _noisy_M(cam6, cube.points, rng, 1.0), 40.0, noisy=True, hidden=True)
+    cam7, world7 = camera_behind_origin(cam2, cube.points, behind=3000.0)
+    add("hidden: the exact M, world origin 3 m behind the camera, times -1",
+        -cam7.projection_matrix(), -1.0, truth=cam7, hidden=True)
+    cam8 = _camera(5200, 28, 62, 1020, 0.7, (280, 230))
+    add("hidden: a noisy M of a camera with α = 0.70, times 0.37",
+        0.37 * _noisy_M(cam8, cube.points, rng), 0.37, noisy=True, hidden=True)
     return cases
 
 
@@ -343,3 +369,141 @@ def check_decomposition(student, hidden=False):
     """Grade ``student(M) -> (fx, fy, ox, oy, R, T)`` against §3.2.  4 points."""
     return grade("Camera parameters from M (§3.2)", _guarded(student), _decomposition_cases(),
                  4, hidden=hidden)
+
+
+# -- exercise 3: debug this: which step of §3.2 went wrong? -------------------------------------
+
+#: The answers of exercise 3: the step of §3.2 to blame, 0 when the calibration is sound.
+STEPS = {0: "nothing: a valid camera", 2: "step 2, the sign of s",
+         6: "step 6, a sign in R1 or R2", 7: "step 7 skipped, R not orthogonal"}
+
+
+def which_step(fx, fy, R, T, world, tol=1e-6):
+    """The step of §3.2 that produced this calibration's defect (0: none), for the narrative."""
+    R, T, world = (np.asarray(a, dtype=float) for a in (R, T, world))
+    if np.max(np.abs(R @ R.T - np.eye(3))) > tol:
+        return 7
+    depths = world @ R[2] + T[2]
+    if np.all(depths < 0) or fx < 0 or fy < 0:
+        return 2
+    if np.linalg.det(R) < 0:
+        return 6
+    return 0
+
+
+def _step_message(got, want, *, fx, fy, R, T, world):
+    R, T, world = (np.asarray(a, dtype=float) for a in (R, T, world))
+    depths = world @ R[2] + T[2]
+    det = float(np.linalg.det(R))
+    err = float(np.max(np.abs(R @ R.T - np.eye(3))))
+    said = f"you answered {got} ({STEPS[got]}), but it is {want} ({STEPS[want]})"
+    if want == 0:
+        if got == 7:
+            return (f"{said}: max |R R^T - I| = {err:.1e} is rounding; compare with a tolerance "
+                    f"such as 1e-6, not exactly")
+        if T[2] < 0:
+            return (f"{said}: T_z = {T[2]:.0f} mm < 0 only says that the world origin is behind "
+                    f"the camera; the control points' depths (R P_w + T)_z run from "
+                    f"{depths.min():.0f} to {depths.max():.0f} mm, all in front")
+        return f"{said}: f_x, f_y > 0, det R = +1, R orthogonal and every depth positive"
+    if want == 2:
+        if fx < 0 or fy < 0:
+            return (f"{said}: det R = +1 and the points are in front, but f_x = {fx:.1f} px "
+                    f"< 0; a negative focal length is what is left of a wrong sign of s after "
+                    f"R's third row was flipped back (section 6)")
+        return (f"{said}: every control point has negative depth (from {depths.min():.0f} to "
+                f"{depths.max():.0f} mm) and det R = {det:+.0f}: R and T are both negated, "
+                f"which is what the wrong sign of s does")
+    if want == 6:
+        return (f"{said}: det R = {det:+.0f}, but every control point is in front "
+                f"(depths {depths.min():.0f} to {depths.max():.0f} mm), so R3 and T_z, and "
+                f"with them the sign of s, are right; one of R1, R2 has the wrong sign")
+    return (f"{said}: max |R R^T - I| = {err:.1e}, far above rounding: the rows of R are not "
+            f"orthonormal, so step 7 (the nearest rotation, eq. 16-17) is missing")
+
+
+def _check_step(actual, expected, *, fx, fy, R, T, world):
+    if isinstance(actual, bool | np.bool_ | str | bytes) or actual is None:
+        return f"returned {actual!r}; return one of the step numbers {sorted(STEPS)}"
+    try:
+        got = int(actual)
+        exact = float(actual) == got
+    except (TypeError, ValueError):
+        return (f"returned a {type(actual).__name__}; return one of the step numbers "
+                f"{sorted(STEPS)}")
+    if not exact or got not in STEPS:
+        return f"returned {actual!r}; return one of the step numbers {sorted(STEPS)}"
+    if got == expected:
+        return None
+    return _step_message(got, expected, fx=fx, fy=fy, R=R, T=T, world=world)
+
+
+def _step_cases():
+    rng = np.random.default_rng(SEED + 2)
+    cube = calibration_cube().points
+    cases = []
+
+    def add(label, want, fx, fy, R, T, world, hidden=False):
+        args = (float(fx), float(fy), np.array(R, dtype=float), np.array(T, dtype=float),
+                np.array(world, dtype=float))
+        assert which_step(*args) == want, label
+        cases.append(Case(label, args, expected=want,
+                          check=functools.partial(_check_step, fx=args[0], fy=args[1],
+                                                  R=args[2], T=args[3], world=args[4]),
+                          hidden=hidden))
+
+    def noisy(cam, world, noise=0.5):
+        image = cam.project(world) + noise * rng.standard_normal((len(world), 2))
+        return decompose_projection_matrix(estimate_projection_matrix(world, image))
+
+    def step6_rows(cam, world, noise=0.5):
+        """R's rows as step 6 gives them from a noisy M (before step 7)."""
+        image = cam.project(world) + noise * rng.standard_normal((len(world), 2))
+        M = estimate_projection_matrix(world, image)
+        M = M * np.sign(np.linalg.det(M[:, :3])) / np.linalg.norm(M[2, :3])
+        q1, q2, q3 = M[:, :3]
+        ox, oy = q1 @ q3, q2 @ q3
+        fx, fy = np.sqrt(q1 @ q1 - ox**2), np.sqrt(q2 @ q2 - oy**2)
+        R = np.vstack([(ox * q3 - q1) / fx, (oy * q3 - q2) / fy, q3])
+        T = np.array([(ox * M[2, 3] - M[0, 3]) / fx, (oy * M[2, 3] - M[1, 3]) / fy, M[2, 3]])
+        return fx, fy, R, T
+
+    flip1, flip2, flip3 = np.diag([-1.0, 1, 1]), np.diag([1.0, -1, 1]), np.diag([-1.0, -1, 1])
+    cam_b, world_b = camera_behind_origin(_camera(4600, 30, 40, 990, 0.9, (270, 250)), cube)
+    c = noisy(cam_b, world_b)
+    add("a noisy calibration with the world origin 2 m behind the camera (T_z < 0)", 0,
+        c.fx, c.fy, c.R, c.T, world_b)
+    cam2 = _camera(4200, 35, 50, 880, 1.25, (320, 256))
+    add("a calibration whose points all came out behind the camera", 2,
+        cam_b.fx, cam_b.fy, -cam_b.R, -cam_b.T, world_b)
+    c = noisy(cam2, cube)
+    add("det R = -1 although the points are in front", 6, c.fx, c.fy, flip1 @ c.R,
+        flip1 @ c.T, cube)
+    fx, fy, R, T = step6_rows(cam2, cube)
+    add("R from a noisy M, straight out of step 6", 7, fx, fy, R, T, cube)
+    add("negative focal lengths, det R = +1, points in front", 2, -cam_b.fx, -cam_b.fy,
+        flip3 @ cam_b.R, flip3 @ cam_b.T, world_b)
+    cam3 = _camera(3800, 40, 30, 760, 1.1, (230, 290))
+    c = noisy(cam3, cube, 1.0)
+    add("hidden: a sound noisy calibration of another camera", 0, c.fx, c.fy, c.R, c.T, cube,
+        hidden=True)
+    add("hidden: det R = -1, points in front, the second row this time", 6, cam3.fx, cam3.fy,
+        flip2 @ cam3.R, flip2 @ cam3.T, cube, hidden=True)
+    cam4, world4 = camera_behind_origin(cam3, cube, behind=700.0)
+    add("hidden: every point behind the camera, world origin behind it too", 2, cam4.fx,
+        cam4.fy, -cam4.R, -cam4.T, world4, hidden=True)
+    add("hidden: negative focal lengths again, another camera", 2, -cam4.fx, -cam4.fy,
+        flip3 @ cam4.R, flip3 @ cam4.T, world4, hidden=True)
+    c = noisy(cam2, cube, 1.0)
+    add("hidden: negative focal lengths from a noisy calibration", 2, -c.fx, -c.fy,
+        flip3 @ c.R, flip3 @ c.T, cube, hidden=True)
+    fx, fy, R, T = step6_rows(cam4, world4, 1.0)
+    add("hidden: step 6's rows again, origin behind the camera", 7, fx, fy, R, T, world4,
+        hidden=True)
+    return cases
+
+
+def check_which_step(student, hidden=False):
+    """Grade ``student(fx, fy, R, T, world) -> step`` (0, 2, 6 or 7).  3 points."""
+    return grade("Debug this: which step of §3.2 went wrong?", student, _step_cases(), 3,
+                 hidden=hidden)
