@@ -65,8 +65,10 @@ def test_system_right_answer_gets_all_points(capsys):
     assert score == 3.0 and "hidden:" in out and "✗" not in out
 
 
-def test_the_library_is_a_right_answer(capsys):
-    assert nb05.check_projection_system(ck.projection_system, hidden=True) == 3.0
+def test_calling_the_library_earns_nothing(capsys):
+    renamed = ck.projection_system
+    score, out = run(nb05.check_projection_system, renamed, capsys, hidden=True)
+    assert score == 0.0 and "calls calibkit's own projection_system" in out
 
 
 @pytest.mark.parametrize("student, expected_score, words", [
@@ -195,7 +197,15 @@ def test_decomposition_right_answer_gets_all_points(capsys):
 
 
 def test_a_camera_is_accepted_as_well_as_the_tuple(capsys):
-    assert nb05.check_decomposition(decompose_camera, hidden=True) == 4.0
+    def as_camera(M):
+        return ck.Camera(*decompose_right(M))
+
+    assert nb05.check_decomposition(as_camera, hidden=True) == 4.0
+
+
+def test_calling_the_library_decomposition_earns_nothing(capsys):
+    score, out = run(nb05.check_decomposition, decompose_camera, capsys, hidden=True)
+    assert score == 0.0 and "calls calibkit's own decompose_projection_matrix" in out
 
 
 def test_tz_sign_rule_fails_a_visible_case_and_a_quarter_of_all(capsys):
@@ -289,7 +299,7 @@ def step_ignores_focal_sign(fx, fy, R, T, world):
 def test_which_step_right_answer_and_the_reference_get_all_points(capsys):
     visible, hidden, out = both(nb05.check_which_step, step_right, capsys)
     assert (visible, hidden) == (3.0, 3.0) and "✗" not in out
-    assert nb05.check_which_step(nb05.which_step, hidden=True) == 3.0
+    assert nb05.check_which_step(nb05.which_step, hidden=True) == 0.0
 
 
 @pytest.mark.parametrize("student, words", [

@@ -170,7 +170,7 @@ def _system_cases():
 def check_projection_system(student, hidden=False):
     """Grade ``student(world, image) -> A`` against eq. (33), interleaved rows.  3 points."""
     return grade("The 2N x 12 system A m = 0 (eq. 33)", student, _system_cases(), 3,
-                 hidden=hidden)
+                 hidden=hidden, reference=projection_system)
 
 
 # -- exercise 2: the decomposition (§3.2) --------------------------------------------------------
@@ -357,8 +357,8 @@ def _decomposition_cases():
     add("hidden: a noisy M times 40 of a camera with α = 1.10",
         40.0 * _noisy_M(cam6, cube.points, rng, 1.0), 40.0, noisy=True, hidden=True)
     cam7, world7 = camera_behind_origin(cam2, cube.points, behind=3000.0)
-    add("hidden: the exact M, world origin 3 m behind the camera, times -1",
-        -cam7.projection_matrix(), -1.0, truth=cam7, hidden=True)
+    add("hidden: the exact M, world origin 3 m behind the camera, times -1.6",
+        -1.6 * cam7.projection_matrix(), -1.6, truth=cam7, hidden=True)
     cam8 = _camera(5200, 28, 62, 1020, 0.7, (280, 230))
     add("hidden: a noisy M of a camera with α = 0.70, times 0.37",
         0.37 * _noisy_M(cam8, cube.points, rng), 0.37, noisy=True, hidden=True)
@@ -368,7 +368,7 @@ def _decomposition_cases():
 def check_decomposition(student, hidden=False):
     """Grade ``student(M) -> (fx, fy, ox, oy, R, T)`` against §3.2.  4 points."""
     return grade("Camera parameters from M (§3.2)", _guarded(student), _decomposition_cases(),
-                 4, hidden=hidden)
+                 4, hidden=hidden, reference=decompose_projection_matrix)
 
 
 # -- exercise 3: debug this: which step of §3.2 went wrong? -------------------------------------
@@ -506,4 +506,4 @@ def _step_cases():
 def check_which_step(student, hidden=False):
     """Grade ``student(fx, fy, R, T, world) -> step`` (0, 2, 6 or 7).  3 points."""
     return grade("Debug this: which step of §3.2 went wrong?", student, _step_cases(), 3,
-                 hidden=hidden)
+                 hidden=hidden, reference=which_step)
