@@ -67,10 +67,10 @@ print(f"{len(world)} control points; {sum(len(s) for s in segments)} image segme
 
 # %%
 vanishing = [ck.vanishing_point(s) for s in segments]
-exact = {
-    "(a) true o": ck.calibrate_direct(world, image, camera.center),
-    "(b) refined o": ck.refine_center_and_aspect_ratio(world, image, vanishing).calibration,
-    "(c) projection": ck.calibrate_projection(world, image),
+exact = {                                                # short names keep the table narrow
+    "(a)": ck.calibrate_direct(world, image, camera.center),
+    "(b)": ck.refine_center_and_aspect_ratio(world, image, vanishing).calibration,
+    "(c)": ck.calibrate_projection(world, image),
 }
 print(ck.comparison_table(camera, exact, digits=3))
 
@@ -85,10 +85,10 @@ world_noisy, image_noisy = ex.add_noise(world, image, 0.1, 0.5, rng)
 segments_noisy = ex.add_segment_noise(segments, 0.5, rng)
 vanishing_noisy = [ck.vanishing_point(s) for s in segments_noisy]
 one_draw = {
-    "(a) true o": ck.calibrate_direct(world_noisy, image_noisy, camera.center),
-    "(b) refined o": ck.refine_center_and_aspect_ratio(world_noisy, image_noisy,
-                                                       vanishing_noisy).calibration,
-    "(c) projection": ck.calibrate_projection(world_noisy, image_noisy),
+    "(a)": ck.calibrate_direct(world_noisy, image_noisy, camera.center),
+    "(b)": ck.refine_center_and_aspect_ratio(world_noisy, image_noisy,
+                                             vanishing_noisy).calibration,
+    "(c)": ck.calibrate_projection(world_noisy, image_noisy),
 }
 print(ck.comparison_table(camera, one_draw, digits=2))
 
@@ -116,13 +116,11 @@ print(ck.comparison_table(camera, one_draw, digits=2))
 # the **RMS error** $\sqrt{\frac1K \sum e_k^2}$, which combines them:
 # $\mathrm{RMSE}^2 = \bar e^2 + \sigma^2$.
 #
-# `ex.monte_carlo` does this for thousands of trials at once: instead of a Python loop over
-# calibrations it stacks the trials and runs every step of the method on the whole stack
-# (numpy's SVD, QR and solve accept arrays of matrices), which makes a study of 2000 trials
-# quick enough for a slider. The test suite checks that it gives the same cameras as
+# Section 2.1 writes such a loop out. For the big studies we let `ex.monte_carlo` do it: it
+# runs the same steps of each method on a whole stack of noisy data sets at once (numpy's SVD
+# and solvers accept arrays of matrices), and gives the same cameras as calling
 # `ck.calibrate_direct`, `ck.refine_center_and_aspect_ratio` and `ck.calibrate_projection`
-# called in a loop on the same noisy data. `ex.cube_study` runs all three methods with the
-# same noise.
+# trial by trial. `ex.cube_study` runs all three methods with the same noise.
 
 # %%
 studies = ex.cube_study(pixel_noise=0.5, world_noise=0.1, trials=2000, seed=0)
@@ -133,8 +131,15 @@ print(ex.summary_table(studies, stats=("bias", "spread")))
 # always positive, so its bias is simply its mean size.)
 
 # %%
-fig, axes = plt.subplots(2, 3, figsize=(13, 7))
-ex.plot_error_histograms(axes, studies, parameters=("fx", "fy", "ox", "oy", "Tz", "R"))
+fig, axes = plt.subplots(2, 3, figsize=(11, 7))
+ex.plot_error_histograms(axes, studies, parameters=("fx", "fy", "ox", "oy", "Tz", "R"),
+                         legend="short")
+for ax in axes.flat:                       # head room: the legend sits above the peaks
+    ax.set_ylim(0, 1.6 * ax.get_ylim()[1])
+    ax.legend(fontsize=8, loc="upper left")
+fig.legend(handles=[plt.Rectangle((0, 0), 1, 1, color=ex.method_color(name), alpha=0.5)
+                    for name in studies], labels=list(studies), loc="outside lower center",
+           ncol=3, fontsize=10)
 fig.suptitle("2000 calibrations with 0.1 mm 3D and 0.5 px image noise: the error of each "
              "parameter")
 plt.show()
@@ -144,11 +149,8 @@ plt.show()
 #
 # - **Focal lengths and distance.** The projection matrix method is unbiased: its $f_x$ error
 #   is centred on zero with a spread of about 30 px (3 %). The direct method is biased
-#   *low*, by about 40 px in $f_x$ and 180 mm in $T_z$, with a spread that is larger too. The
-#   bias comes from the last step of the direct method: the least squares of eq. (28) has the
-#   noisy image coordinate $x'$ in its coefficients, and least squares with errors in the
-#   coefficients shrinks the fitted $f_x$ (the bias grows with the square of the noise; see
-#   section 3).
+#   *low*, by about 40 px in $f_x$ and 180 mm in $T_z$, with a spread that is larger too
+#   (38 px). Section 2.1 takes that bias apart.
 # - **Image centre.** The vanishing points pin the centre down to about 20-25 px here, no
 #   better than the projection matrix method does. Method (a) has no error in the centre at
 #   all — by construction.
@@ -158,6 +160,78 @@ plt.show()
 #   0.75, is about 300 px off, and with noise the direct method at that centre sometimes puts
 #   a point behind the camera; `ck.refine_center_and_aspect_ratio` then raises. Starting from
 #   the data sheet's α removes most of these.
+#
+# ### 2.1 Where the direct method's bias comes from: a Monte Carlo loop by hand
+#
+# The last step of the direct method, eq. (28), solves for $T_z$ and $f_x$ from one row per
+# point, $x'_i\,T_z + (R_1 \cdot P_i + T_x)\, f_x = -x'_i\,(R_3 \cdot P_i)$, with $R$ and
+# $T_x$ from the earlier steps. Two things in it are noisy: the image coordinate $x'_i$ and
+# the $R$, $T_x$ estimated from the same data. Which one makes $f_x$ too small? An experiment
+# can tell them apart: solve eq. (28) in four ways on the same noisy data sets,
+#
+# 1. with the **true** $R$ and $T_x$ but the noisy $x'$ (and noisy 3D points);
+# 2. with the noisy data's $R$ and $T_x$ but the **exact** $x'$ and 3D points;
+# 3. the full direct method, everything noisy;
+# 4. as 1, but with the normal equations corrected for the noise (below).
+#
+# The loop below is a whole Monte Carlo study: draw, calibrate, record, and average at the
+# end.
+
+# %%
+def eq28(world, image, R, Tx, sigma=0.0):
+    """T_z, f_x from eq. (28) by its normal equations, optionally corrected for noise sigma."""
+    x = image[:, 0] - camera.ox                       # x' (the true centre is known here)
+    A = np.column_stack([x, world @ R[0] + Tx])
+    b = -x * (world @ R[2])
+    AtA, Atb = A.T @ A, A.T @ b
+    AtA[0, 0] -= len(x) * sigma**2                    # the noise's share of sum(x'^2)
+    Atb[0] += sigma**2 * np.sum(world @ R[2])         # ... and of -sum(x'^2 R_3.P)
+    return np.linalg.solve(AtA, Atb)
+
+
+trials = 1000
+rng = np.random.default_rng(28)
+found = np.empty((4, trials, 2))                      # (variant, trial, (T_z, f_x))
+for k in range(trials):
+    world_k, image_k = ex.add_noise(world, image, 0.1, 0.5, rng)
+    direct_k = ck.calibrate_direct(world_k, image_k, camera.center).camera
+    found[0, k] = eq28(world_k, image_k, camera.R, camera.T[0])
+    found[1, k] = eq28(world, image, direct_k.R, direct_k.T[0])
+    found[2, k] = direct_k.T[2], direct_k.fx
+    found[3, k] = eq28(world_k, image_k, camera.R, camera.T[0], sigma=0.5)
+
+variants = ["1. true R, T_x; noisy x'", "2. noisy R, T_x; exact x'", "3. the full method",
+            "4. as 1, noise-corrected"]
+ratio_true = camera.fx / camera.T[2]
+print(f"{'eq. (28) solved with':<28}{'f_x bias':>10}{'T_z bias':>10}{'f_x/T_z bias':>14}")
+for name, (tz, fx) in zip(variants, found.transpose(0, 2, 1), strict=True):
+    print(f"{name:<28}{np.mean(fx) - camera.fx:>7.1f} px{np.mean(tz) - camera.T[2]:>7.0f} mm"
+          f"{100 * (np.mean(fx / tz) / ratio_true - 1):>12.2f} %")
+
+# %% [markdown]
+# Read the table row by row.
+#
+# - **The noisy $x'$ alone** (row 1) already gives about -28 px, two thirds of the full bias,
+#   although $R$ and $T_x$ are exact. The reason is where $x'$ sits: it multiplies the
+#   unknown $T_z$. Least squares minimises the algebraic residual of eq. (28), and with noise
+#   in $x'$ that residual contains a term (noise) x $T_z$, whose expected square,
+#   $N\sigma^2 T_z^2$, grows with the depth. The fit pays for depth, so it pulls $T_z$ down.
+#   The data pin down the *ratio* $f_x/T_z$ (it sets the size of the cube's image: its bias
+#   is a tenth of a per cent), so $f_x$ comes down with $T_z$.
+# - **Errors in $R$ and $T_x$ alone** (row 2), with exact $x'$, give about -18 px more.
+# - **Together** (row 3) they make the -40 px of the study above.
+# - **Remove the noise's share** from the normal equations, $\sum x_i'^2$ overestimates
+#   $\sum x_i^2$ by $N\sigma^2$ on average, and the bias of row 1 drops from about -28 to
+#   about +3 px (row 4): that term was the cause. (The correction needs $\sigma$, and it does
+#   not touch the part that comes from $R$ and $T_x$.)
+#
+# **What this means for §4.** The chapter suggests that the direct method, with its smaller
+# systems (N x 8, then N x 2, after the centre), may be more robust than one 2N x 12 system.
+# For the chapter's own setup the evidence says otherwise: splitting the problem hands the
+# errors of the early steps ($R$, $T_x$) to the last one, whose noisy coefficient biases $f_x$
+# and $T_z$ by several per cent, while the projection matrix method is unbiased and has the
+# smaller spread. Small systems are not by themselves robust ones; only a study like this one
+# can tell.
 #
 # Relative errors of several per cent in $f_x$ and $T_z$ from half a pixel of noise may look
 # alarming. They have a simple cause: the cube is 1 m across and 4.4 m away, so moving the
@@ -178,13 +252,16 @@ for name in ("direct (true centre)", "projection"):
     e = r.errors()
     ratio = r.fx / r.T[:, 2]
     truth = camera.fx / camera.T[2]
-    print(f"{name:<22} correlation of the f_x and T_z errors {np.corrcoef(e['fx'], e['Tz'])[0, 1]:.4f}; "
-          f"f_x/T_z known to {100 * np.std(ratio) / truth:.2f} %, f_x alone to "
-          f"{100 * np.std(r.fx) / camera.fx:.1f} %")
+    spread_ratio, spread_fx = np.std(ratio) / truth, np.std(r.fx) / camera.fx
+    print(f"{name:<22} correlation {np.corrcoef(e['fx'], e['Tz'])[0, 1]:.4f}; "
+          f"f_x/T_z known to {100 * spread_ratio:.2f} %, f_x alone to {100 * spread_fx:.1f} % "
+          f"({spread_fx / spread_ratio:.0f} x worse)")
 
 # %% [markdown]
 # The ratio $f_x/T_z$, which sets the size of the cube's image, is known to a few tenths of a
-# per cent, ten to twenty times better than $f_x$ alone. Only the perspective differences
+# per cent: over 20 times better than $f_x$ alone for the direct method with the true
+# centre, 7 times better for the projection matrix method (which also has to find the
+# centre). Only the perspective differences
 # across the cube's depth separate the two, and those are small from 4.4 m. A closer camera
 # or a deeper target would separate them better.
 
@@ -202,7 +279,7 @@ methods = {"direct (true centre)": ("direct", None),
 noise_sweeps = {name: ex.error_vs_noise(camera, cube, levels, "pixel", m, trials=500, seed=1,
                                         center=c)
                 for name, (m, c) in methods.items()}
-fig, axes = plt.subplots(1, 3, figsize=(14, 4.3))
+fig, axes = plt.subplots(1, 3, figsize=(11, 4.0))
 ex.plot_sweep(axes[0], noise_sweeps, "fx", logx=True, title="RMSE of $f_x$")
 ex.plot_sweep(axes[1], {k: v for k, v in noise_sweeps.items() if "true" not in k}, "ox",
               logx=True, title="RMSE of $o_x$")
@@ -230,7 +307,7 @@ print("failed trials of (b) at each level:", noise_sweeps["direct (refined centr
 point_sweeps = {name: ex.error_vs_points(camera, (3, 4, 5, 6, 8, 10), m, trials=500, seed=2,
                                          center=c)
                 for name, (m, c) in methods.items()}
-fig, axes = plt.subplots(1, 2, figsize=(11, 4.3))
+fig, axes = plt.subplots(1, 2, figsize=(10, 4.0))
 ex.plot_sweep(axes[0], point_sweeps, "fx", logx=True, title="RMSE of $f_x$")
 ex.plot_sweep(axes[1], {k: v for k, v in point_sweeps.items() if "true" not in k}, "ox",
               logx=True, title="RMSE of $o_x$")
@@ -241,11 +318,17 @@ axes[0].legend()
 plt.show()
 print("number of points:           ", n.astype(int))
 print("failed trials of (b), of 500:", point_sweeps["direct (refined centre)"].failed)
+for name, sweep in point_sweeps.items():
+    first, last = sweep.rmse["fx"][0], sweep.rmse["fx"][-1]
+    print(f"RMSE of f_x, {name:<24} {first:5.0f} px at 8 points, {last:4.0f} px at 162: "
+          f"{first / last:.1f} x better")
 
 # %% [markdown]
 # The projection matrix method improves like $1/\sqrt N$, the rate of an average of $N$
 # independent errors: 162 points instead of 32 cut its $f_x$ error from about 30 to 11 px.
-# The direct method improves much less, because its bias does not average out. Its centre
+# The direct method improves just as much: from 8 to 162 points both gain a factor of about
+# 7.6 in $f_x$ (the last lines above), because its bias shrinks with more points too; it
+# stays more than twice as large as the projection method's error throughout. Its centre
 # from the vanishing points hardly improves with more control points (from about 32 to 21 px
 # between 8 and 162 points): it depends mostly on the line segments, not on the corners. And
 # with only 8 points method (b) fails in about 40 % of the trials: a cautionary tale for the
@@ -288,26 +371,41 @@ print(f"RMSE of f_x: 0.1 mm and 0.5 px -> {ex.monte_carlo(camera, world, 'projec
 # ## 6. Try it: noise and point count
 #
 # The histogram of $f_x$, live: it shows at once the direct method's bias and the projection
-# method's wider spread (section 2 has the other parameters). Move the sliders and watch the
-# distributions: each redraw runs fresh Monte Carlo studies of 2000 trials per method
-# (`ex.cube_study`) and redraws in about 0.15 s. Method (b) is not in it: it repeats the
-# direct method a dozen times or more per trial until the centre settles, which takes 0.3-0.4 s
-# for 2000 trials, too slow to follow a slider; sections 3 and 4 show how it fares with noise
-# and with the number of points. First the figure for the chapter's values, for readers
-# without a running kernel:
+# method's narrower spread (section 2 has the other parameters). Each move of a slider runs
+# fresh Monte Carlo studies of 1000 trials per method (`ex.cube_study`). Method (b) is not in
+# it: it repeats the direct method until the centre settles, too slow to follow a slider;
+# sections 3 and 4 show how it fares with noise and with the number of points.
+#
+# **Predict, then run.** Before you touch the sliders, write down what you expect:
+#
+# 1. The image noise goes from 0.5 to 1 px. By what factor does the projection method's spread
+#    grow, and the direct method's bias?
+# 2. With no image noise at all, how much 3D noise gives histograms as wide as 0.5 px does?
+# 3. From 5 squares per side (32 points) down to 3 (8 points): which method suffers more?
+#
+# <details><summary>What the widget shows</summary>
+#
+# 1. The spread doubles (errors proportional to the noise, section 3); the bias roughly
+#    quadruples (it grows with the square of the noise, section 2.1).
+# 2. About 2 mm: one pixel covers some 4 mm of the cube at this distance (section 5).
+# 3. Both spreads roughly triple, and the direct method's bias grows several times: few
+#    points hurt the direct method more.
+# </details>
+#
+# First the figure for the chapter's values, for readers without a running kernel:
 
 # %%
 study_figure = ck.plotting.LiveFigure(figsize=(8.0, 4.4))   # axes drawn again only on a new range
 
 
-def show_study(pixel_noise=0.5, world_noise=0.1, squares=5):
-    found = ex.cube_study(pixel_noise, world_noise, squares, trials=2000, seed=0,
+def show_study(pixel_noise=0.5, world_noise=0.1, squares=5, trials=1000):
+    found = ex.cube_study(pixel_noise, world_noise, squares, trials=trials, seed=0,
                           methods=["direct (true centre)", "projection"])
     n_points = 2 * (squares - 1) ** 2
     failed = sum(r.n_failed for r in found.values())
     ex.plot_study_figure(found, ("fx",), width=8.0, live=study_figure,
                          title=f"{n_points} control points, {world_noise:g} mm 3D noise, "
-                               f"{pixel_noise:g} px image noise, 2000 trials per method"
+                               f"{pixel_noise:g} px image noise, {trials} trials per method"
                                + (f" ({failed} failed)" if failed else ""))
     study_figure.show()
 
@@ -328,73 +426,64 @@ study_widget = widgets.interact(
 # Things to try: set the image noise to 0 and raise the 3D noise until the histograms look
 # like those at 0.5 px (about 2 mm, section 5). Go to 3 squares per side (8 points) and watch
 # both spreads triple (the projection method's from about 30 to 85 px) and the direct
-# method's bias quadruple. Raise the image noise to 2 px and watch the direct method's $f_x$
+# method's bias grow several times. Raise the image noise to 2 px and watch the direct method's $f_x$
 # slide away from zero while the projection method's stays centred.
 
 # %% [markdown]
-# ## 7. Exercise 1 (3 points): a Monte Carlo experiment by hand
+# ## 7. Exercise 1 (3 points): the statistics of a Monte Carlo study
 #
-# `ex.monte_carlo` is fast because it is batched, but the experiment itself is a plain loop.
-# Write it: run the projection matrix method on `trials` noisy copies of the data and return
-# the RMS error of one parameter. Follow the docstring exactly — in particular make the
-# generator **once** and call `ck.experiments.add_noise` once per trial — and your number
-# will equal the library's for the same seed, to many digits.
+# Section 2.1 drew the noise and solved eq. (28) trial by trial. Now the other half of every
+# study: turn a stack of noisy data sets into the three numbers of section 2. You receive $K$
+# noisy copies of the cube's data, `worlds[k]` and `images[k]`, and the true camera. Calibrate
+# every copy with the projection matrix method, take the error of the requested parameter
+# (`ck.parameter_errors(result, camera)` returns every parameter's error, estimate minus truth,
+# angles in degrees, as a dict), and return its bias, spread and RMS error as defined in
+# section 2, with $\frac1K$ in the spread. The library's `ex.monte_carlo` does not count: write
+# the loop.
 
 # %% nbgrader={"grade": false, "grade_id": "nb06_monte_carlo_solution", "locked": false, "schema_version": 3, "solution": true}
-def rms_error_student(camera, world, parameter, trials, seed, pixel_noise=0.5,
-                      world_noise=0.1):
-    """RMS error of one parameter of the projection matrix method under noise.
+def error_statistics_student(camera, worlds, images, parameter):
+    """Bias, spread and RMS error of one parameter of the projection matrix method.
 
     Parameters
     ----------
     camera : ck.Camera
-        The true camera; image = camera.project(world) is the true image.
-    world : (N, 3) array
-        The true control points (mm).
+        The true camera.
+    worlds : (K, N, 3) array
+        K noisy copies of the control points (mm).
+    images : (K, N, 2) array
+        Their K noisy images (px).
     parameter : str
         A key of ck.parameter_errors: "fx", "fy", "ox", "oy", "aspect_ratio", "alpha",
-        "beta", "gamma" (angles in degrees), "Tx", "Ty", "Tz" (mm) or "R" (degrees).
-    trials : int
-    seed : int
-        rng = np.random.default_rng(seed), made once before the loop.
-    pixel_noise, world_noise : float
-        Standard deviations of the image (px) and 3D (mm) noise.
+        "beta", "gamma" (degrees), "Tx", "Ty", "Tz" (mm) or "R" (degrees).
 
     Returns
     -------
-    float
-        sqrt(mean(e**2)) over the trials, where for each trial
-        world_n, image_n = ck.experiments.add_noise(world, image, world_noise, pixel_noise, rng),
-        result = ck.calibrate_projection(world_n, image_n) and
-        e = ck.parameter_errors(result, camera)[parameter].
+    (bias, spread, rmse) : three floats, in the parameter's unit
     """
     ### BEGIN SOLUTION
-    image = camera.project(world)
-    rng = np.random.default_rng(seed)
-    errors = np.empty(trials)
-    for k in range(trials):
-        world_n, image_n = ck.experiments.add_noise(world, image, world_noise, pixel_noise, rng)
-        result = ck.calibrate_projection(world_n, image_n)
-        errors[k] = ck.parameter_errors(result, camera)[parameter]
-    return float(np.sqrt(np.mean(errors**2)))
+    e = np.array([ck.parameter_errors(ck.calibrate_projection(w, i), camera)[parameter]
+                  for w, i in zip(worlds, images, strict=True)])
+    return float(e.mean()), float(e.std()), float(np.sqrt(np.mean(e**2)))
     ### END SOLUTION
 
 
 # %% nbgrader={"grade": true, "grade_id": "nb06_monte_carlo_check", "locked": true, "points": 3, "schema_version": 3, "solution": false}
-ck.exercises.nb06.check_rms_error(rms_error_student)
+ck.exercises.nb06.check_rms_error(error_statistics_student)
 ### BEGIN HIDDEN TESTS
-ck.exercises.nb06.check_rms_error(rms_error_student, hidden=True)
+ck.exercises.nb06.check_rms_error(error_statistics_student, hidden=True)
 ### END HIDDEN TESTS
 
 # %% [markdown]
-# The library's batched study gives the same number. The loop's 0.3 ms per calibration is
-# why it is batched: 2000 trials in a loop take more than half a second per method, too slow
-# for a slider.
+# The library's batched study gives the same kind of numbers for 200 trials of its own;
+# $\mathrm{RMSE}^2 = \mathrm{bias}^2 + \mathrm{spread}^2$ holds for every parameter:
 
 # %%
+study = ex.monte_carlo(camera, world, "projection", 0.5, 0.1, trials=200, seed=1)
 for name in ("fx", "beta"):
-    value = ex.monte_carlo(camera, world, "projection", 0.5, 0.1, trials=200, seed=1).rmse[name]
-    print(f"RMS error of {name} over 200 trials, seed 1: {value:.3f} {ex.UNITS[name]}")
+    b, sd, rmse = study.bias[name], study.spread[name], study.rmse[name]
+    print(f"{name:<5} bias {b:+7.3f}, spread {sd:6.3f}, RMSE {rmse:6.3f} {ex.UNITS[name]}; "
+          f"RMSE^2 = bias^2 + spread^2: {np.isclose(rmse**2, b**2 + sd**2)}")
 
 # %% [markdown]
 # ## 8. Exercise 2 (written, 3 points): compare the methods
@@ -417,19 +506,23 @@ for name in ("fx", "beta"):
 # that holds for any pose (the determinant).
 #
 # *Accuracy at 0.1 mm / 0.5 px.* The projection matrix method is unbiased in $f_x$, $f_y$
-# and $T_z$ (bias below 1 px and 1 mm, spread about 30 px and 140 mm), while the direct
-# method's are biased low by about 40 px and 180 mm, because its final least squares has
-# noisy coefficients; its RMS error in $f_x$ is therefore almost twice as large (about 56
-# against 30 px), and the gap widens with the noise (the bias grows with its square). The
+# and $T_z$ (biases of 0.2 px and about 2 mm against spreads of about 30 px and 140 mm),
+# while the direct method's are biased low by about 40 px and 180 mm: in its last step,
+# eq. (28), the noisy $x'$ multiplies the unknown $T_z$, the algebraic cost then penalises
+# depth and pulls $T_z$ down, and $f_x$ follows because the data fix $f_x/T_z$ (errors of
+# $R$, $T_x$ from the earlier steps add to it). Its RMS error in $f_x$ is therefore almost
+# twice as large (about 56 against 30 px), and the gap widens with the noise (the bias grows
+# with its square). The
 # centre is found to 20-30 px by either route. The rotation is similar for both (about 1.6°)
 # unless the true centre is handed to the direct method, which then gets 0.4°: the centre,
 # not the method, limits the rotation. The ratio $f_x/T_z$ is well determined by both; $f_x$
-# and $T_z$ separately are not, because the target is small and far away. With more points the
-# projection method improves like $1/\sqrt N$ and the direct method hardly does.
+# and $T_z$ separately are not, because the target is small and far away. More points help
+# both methods by about the same factor.
 #
 # *Robustness.* The refinement of the direct method fails in some trials (the first centre,
 # from α = 1, is about 300 px off), often with few points or more noise; the projection method
-# did not fail in any of these studies.
+# did not fail in any of these studies. So §4's suggestion that the direct method's smaller
+# systems may be more robust is not borne out here.
 #
 # *Choice.* For this cube: the projection matrix method, with Hartley normalisation and the
 # determinant sign rule, perhaps followed by a non-linear refinement of the reprojection error
@@ -476,6 +569,40 @@ for name in ("fx", "beta"):
 #   points (for the projection method).
 # - A 3D tolerance counts like an image error of tolerance / (distance / focal length) pixels:
 #   here 0.1 mm is 0.02 px.
+#
+# ## Check yourself
+#
+# 1. A study of 2000 trials gives an $f_x$ bias of -40 px and a spread of 38 px. What is the
+#    RMS error, and which of the two would more trials make smaller?
+# 2. Why does noise in $x'$ make the direct method's $T_z$ too *small*, and not just noisier?
+# 3. The ratio $f_x/T_z$ is known to 0.2-0.4 %, $f_x$ alone only to 3-4 %. What about the
+#    target and the pose causes that, and what would you change?
+# 4. Your target's corners are accurate to 1 mm and the camera is 4 m away with $f_x \approx
+#    930$ px. Is the 3D tolerance or 0.5 px of localisation error the larger problem?
+#
+# <details><summary>Answers</summary>
+#
+# 1. $\sqrt{40^2 + 38^2} \approx 55$ px. More trials make neither smaller: they only pin
+#    down the bias and the spread more precisely. The spread shrinks with more *control
+#    points*, the bias with less noise or a better estimator.
+# 2. In eq. (28) $x'$ multiplies the unknown $T_z$, so the algebraic residual contains noise
+#    times $T_z$; least squares lowers that term by lowering $T_z$, and $f_x$ follows because
+#    the image fixes $f_x/T_z$.
+# 3. The cube is 1 m deep and 4.4 m away: a longer lens further away gives almost the same
+#    image. A closer camera, a deeper target or a wider lens separates the two.
+# 4. One pixel covers $Z/f_x \approx 4.3$ mm at the cube, so 1 mm is worth about 0.23 px:
+#    smaller than 0.5 px, but no longer negligible (they add like independent errors).
+# </details>
+#
+# > **Common mistakes** (what the feedback of exercise 1 names)
+# >
+# > - The spread with $1/(K-1)$ (`ddof=1`) where the text defines it with $1/K$.
+# > - The size of the bias, or truth minus estimate: the bias is the signed mean of estimate
+# >   minus truth.
+# > - The spread, the mean absolute error or the mean square reported as the RMS error.
+# > - Converting angle errors to degrees again: `ck.parameter_errors` gives degrees.
+# > - Calibrating one data set K times, or with the direct method.
+# > - Reading a single noisy draw as the answer: one draw is an anecdote (section 1).
 #
 # **What comes next.** Both methods stop at the solution of a linear system, which is not the
 # same as the camera that best explains the pixels. Notebook 07 refines the linear result by

@@ -1,5 +1,5 @@
-"""Tests of the exercise check of notebook 06 (calibkit.exercises.nb06): the Monte Carlo loop
-written by a student, right, wrong, convention-confused and unattempted."""
+"""Tests of the exercise check of notebook 06 (calibkit.exercises.nb06): the statistics of a
+Monte Carlo experiment written by a student, right, wrong, convention-confused, unattempted."""
 
 import grading
 import numpy as np
@@ -9,94 +9,90 @@ import calibkit as ck
 from calibkit.exercises import nb06
 
 
-def loop(kind="right"):
-    """A student's Monte Carlo loop, right or with one typical mistake."""
+def stats(kind="right"):
+    """A student's loop over the K data sets, right or with one typical mistake."""
 
-    def rms_error(camera, world, parameter, trials, seed, pixel_noise=0.5, world_noise=0.1):
-        image = camera.project(world)
-        rng = np.random.default_rng(seed)
+    def error_statistics(camera, worlds, images, parameter):
         errors = []
-        for _ in range(trials):
-            if kind == "reseeded":
-                rng = np.random.default_rng(seed)
-            wn = 0.0 if kind == "no 3D noise" else world_noise
-            w, i = ck.experiments.add_noise(world, image, wn, pixel_noise, rng)
-            if kind == "own draws":
-                w = world + rng.normal(0.0, world_noise, world.shape)
-                i = image + rng.normal(0.0, pixel_noise, image.shape)
-            if kind == "no noise":
-                w, i = world, image
+        for w, i in zip(worlds, images, strict=True):
+            if kind == "first only":
+                w, i = worlds[0], images[0]
             if kind == "direct":
                 result = ck.calibrate_direct(w, i, camera.center)
             else:
                 result = ck.calibrate_projection(w, i)
             errors.append(ck.parameter_errors(result, camera)[parameter])
         e = np.array(errors)
-        if kind == "std":
-            return float(np.std(e))
-        if kind == "mse":
-            return float(np.mean(e**2))
-        if kind == "mean abs":
-            return float(np.mean(np.abs(e)))
+        if kind == "truth minus estimate":
+            e = -e
         if kind == "radians":
             e = np.radians(e)
         if kind == "degrees twice":
             e = np.degrees(e)
-        if kind == "tuple":
-            return e
-        return float(np.sqrt(np.mean(e**2)))
+        bias, spread, rmse = e.mean(), e.std(), np.sqrt(np.mean(e**2))
+        if kind == "ddof":
+            spread = e.std(ddof=1)
+        if kind == "abs bias":
+            bias = abs(bias)
+        if kind == "rmse is std":
+            rmse = spread
+        if kind == "mse":
+            rmse = np.mean(e**2)
+        if kind == "mean abs":
+            rmse = np.mean(np.abs(e))
+        if kind == "order":
+            return rmse, bias, spread
+        if kind == "list":
+            return [float(bias), float(spread), float(rmse)]
+        if kind == "one number":
+            return rmse
+        return bias, spread, rmse
 
-    return rms_error
+    return error_statistics
 
 
 def run(student, capsys, hidden=False):
     return grading.run(nb06.check_rms_error, student, capsys, hidden)
 
 
-def test_right_loop_gets_all_points(capsys):
-    score, out = run(loop(), capsys)
+@pytest.mark.parametrize("kind", ["right", "list"])
+def test_right_answers_get_all_points(kind, capsys):
+    score, out = run(stats(kind), capsys)
     assert score == 3.0 and "✗" not in out and out.endswith("Score: 3 / 3\n")
-    score, out = run(loop(), capsys, hidden=True)
+    score, out = run(stats(kind), capsys, hidden=True)
     assert score == 3.0 and "✗" not in out and out.count("✓ hidden:") == 2
 
 
-def test_the_reference_is_the_batched_study():
-    cam, cube = ck.chapter_camera(), ck.calibration_cube()
-    value = loop()(cam, cube.points, "fx", 60, 4)
-    assert value == pytest.approx(nb06.reference_rms_error(cam, cube.points, "fx", 60, 4),
-                                  rel=1e-9)
-
-
 @pytest.mark.parametrize("kind, words", [
-    ("std", "that is the standard deviation of the error (its spread)"),
+    ("ddof", "the notebook's spread divides by K"),
+    ("abs bias", "the bias has the wrong sign"),
+    ("truth minus estimate", "the bias has the wrong sign"),
+    ("rmse is std", "that is the spread; the RMS error also counts the bias"),
     ("mse", "that is the mean square error: take the square root"),
     ("mean abs", "that is the mean absolute error"),
-    ("reseeded", "did every trial see the same noise?"),
-    ("no 3D noise", "the 3D noise is missing"),
-    ("direct", "that is the direct method's RMS error"),
-    ("own draws", "Close, and statistically the same, but not the same draw"),
-    ("no noise", "the error is zero, so no noise reached the data"),
+    ("first only", "you calibrated the first data set K times"),
+    ("direct", "these are the direct method's statistics"),
+    ("order", "the right three numbers in the wrong order"),
+    ("radians", "angles in radians"),
+    ("degrees twice", "converted to degrees twice"),
 ])
-def test_mistakes_are_named(kind, words, capsys):
-    score, out = run(loop(kind), capsys)
-    assert score == 0.0
+def test_mistakes_are_named_and_lose_a_quarter(kind, words, capsys):
+    visible, hidden, out = grading.both(nb06.check_rms_error, stats(kind), capsys)
+    assert visible < 3.0 and hidden <= 2.25
     assert words in out
 
 
-def test_radians_are_caught_on_the_angle_case(capsys):
-    score, out = run(loop("radians"), capsys)
-    assert "✗ the angle beta (degrees), 80 trials, seed 11: " in out
-    assert "an angle in radians: ck.parameter_errors gives angle errors in degrees" in out
-    score, out = run(loop("degrees twice"), capsys)
-    assert "converted to degrees twice" in out
+def test_the_batched_study_earns_nothing(capsys):
+    def batched(camera, worlds, images, parameter):
+        r = ck.experiments.monte_carlo(camera, worlds[0], "projection", 0.5, 0.1, len(worlds))
+        return r.bias[parameter], r.spread[parameter], r.rmse[parameter]
+
+    score, out = run(batched, capsys)
+    assert score == 0.0 and "calls calibkit's own monte_carlo" in out
 
 
 def test_wrong_type_and_unattempted(capsys):
-    score, out = run(loop("tuple"), capsys)
-    assert score == 0.0 and "expected a number" in out
-
-    def unattempted(*args, **kwargs):
-        raise NotImplementedError()
-
-    score, out = run(unattempted, capsys, hidden=True)
+    score, out = run(stats("one number"), capsys)
+    assert score == 0.0 and "return the three numbers (bias, spread, rmse)" in out
+    score, out = run(grading.not_attempted, capsys, hidden=True)
     assert score == 0.0 and "not attempted yet" in out
