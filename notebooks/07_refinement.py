@@ -74,6 +74,18 @@ print(f"reprojection RMS, projection matrix:    {projection.rms:.3f} px")
 # where $(\hat x_i, \hat y_i)$ is the prediction by eq. (1). The parameters $p$ are the ten of
 # §1.2: $f_x, f_y, o_x, o_y$, three for the rotation, and $T$.
 #
+# **One convention for "RMS" and "noise".** In this course the reprojection RMS is *per
+# point*: $\mathrm{RMS} = \sqrt{\frac1N \sum_i |r_i|^2}$, the typical length of a point's 2D
+# residual $r_i = (\hat x_i - x_i, \hat y_i - y_i)$. The image noise $\sigma$ is *per
+# coordinate*: each of $x_i$ and $y_i$ gets its own error of standard deviation $\sigma$. A
+# point's error then has mean square $2\sigma^2$, and a perfect fit of $p$ parameters leaves
+# $E \approx (2N - p)\,\sigma^2$, so
+#
+# $$\mathrm{RMS} \approx \sigma \sqrt{2}\,\sqrt{(2N - p)/(2N)}:$$
+#
+# about $0.65$ px for $\sigma = 0.5$ px, $N = 32$, $p = 10$. Compare an RMS with
+# $\sigma\sqrt2$, not with $\sigma$.
+#
 # **The rotation.** Nine entries of $R$ are too many, and the angles $\alpha, \beta, \gamma$
 # have gimbal lock. Instead we keep a reference rotation $R_0$ (the starting estimate) and
 # describe the rotation as a small extra turn,
@@ -93,8 +105,8 @@ print(np.round(Rotation.from_rotvec(w).as_matrix(), 6) + 0.0)
 # %% [markdown]
 # ## Exercise 1 — the residual vector (2 points)
 #
-# Write $r(p)$. The grader calls your function with parameter vectors of other cameras, some
-# with $w \neq 0$.
+# Write $r(p)$. The grader calls your function with parameter vectors of other cameras, every
+# one with a turn $w \neq 0$.
 
 # %% nbgrader={"grade": false, "grade_id": "nb07_residuals_solution", "locked": false, "schema_version": 3, "solution": true}
 def residuals_student(params, R0, world, image):
@@ -254,20 +266,22 @@ print(ck.comparison_table(camera, {"direct": direct, "projection": projection,
 # so its $o_x, o_y$ have no error — an advantage no real calibration has — and yet its $f_x$
 # is 53 px off.)
 #
-# Refinement also repairs a poor start. Give the direct method a centre 16 px off the truth,
-# as an inaccurate orthocenter could (notebook 04), and refine:
+# Refinement also repairs a poor start. Give the direct method a centre offset by
+# $(-16, +14)$ px, 21 px from the truth, as an inaccurate orthocenter could (notebook 04),
+# and refine:
 
 # %%
-wrong = ck.calibrate_direct(world, image, camera.center + [-16.0, 14.0])
+offset = np.array([-16.0, 14.0])
+wrong = ck.calibrate_direct(world, image, camera.center + offset)
 repaired = refine(wrong, world, image)
-print(f"direct method with a centre 16 px off: RMS {wrong.rms:.3f} px, "
+print(f"direct method with a centre {np.hypot(*offset):.1f} px off: RMS {wrong.rms:.3f} px, "
       f"o = ({wrong.camera.ox:.1f}, {wrong.camera.oy:.1f})")
-print(f"after refinement:                      RMS {repaired.rms:.3f} px, "
+print(f"after refinement:                        RMS {repaired.rms:.3f} px, "
       f"o = ({repaired.camera.ox:.1f}, {repaired.camera.oy:.1f})")
 
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(10, 4.6))
-for ax, result, title in [(axes[0], wrong, "direct method, centre 16 px off"),
+for ax, result, title in [(axes[0], wrong, "direct method, centre 21 px off"),
                           (axes[1], repaired, "after refinement")]:
     ck.plotting.setup_image_axes(ax, camera, title=f"{title}: RMS {result.rms:.2f} px")
     ax.plot(*image.T, ".", color=ck.plotting.COLORS["measured"], label="measured points")
@@ -309,6 +323,12 @@ print(f"true k1 = {near.k1:.2f}; largest r on the cube = "
       f"{np.max(np.hypot(*(near.to_camera(world)[:, :2] / near.depths(world)[:, None]).T)):.3f}")
 print(f"pinhole refinement:   RMS {pinhole.rms:.3f} px")
 print(f"with k1:              RMS {radial1.rms:.3f} px, k1 = {radial1.camera.k1:.3f}")
+print(f"noise alone would leave RMS ~ {0.2 * np.sqrt(2) * np.sqrt((64 - 11) / 64):.2f} px "
+      f"(0.2 px per coordinate, 11 parameters)")
+for face, on_face in (("X_w = 0", world[:, 0] == 0), ("Y_w = 0", world[:, 1] == 0)):
+    r_face = pinhole.residuals[on_face]
+    print(f"pinhole residuals on the face {face} (mean x_im {image_near[on_face, 0].mean():.0f}"
+          f" px): RMS {np.sqrt(np.mean(np.sum(r_face**2, axis=1))):.2f} px")
 
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(10, 4.6))
@@ -322,11 +342,11 @@ for ax, result, title in [(axes[0], pinhole, "pinhole model"), (axes[1], radial1
 plt.show()
 
 # %% [markdown]
-# Without $k_1$ the residuals (drawn 100 times longer) are three times the noise and
-# systematic: neighbouring points err the same way, largest on the left face, the one
-# farthest from the image centre. The pinhole model has no way to bend its lines. With $k_1$
-# they shrink to the noise (0.2 px per coordinate), and $k_1$ comes out at $-0.44$, near the
-# true $-0.4$.
+# Without $k_1$ the residuals (drawn 100 times longer) are more than twice what the noise
+# alone leaves, and systematic: neighbouring points err the same way, and they are larger on
+# the face $Y_w = 0$, the right one in the image. The pinhole model has no way to bend its
+# lines. With $k_1$ the RMS drops to what 0.2 px of noise per coordinate leaves by itself,
+# and $k_1$ comes out near the true $-0.4$.
 #
 # ### The same minimum as OpenCV
 #
@@ -381,9 +401,9 @@ print(uncertainty_table(from_projection, world, image, digits=3))
 # The noise estimate, 0.417 px, is low for a true 0.5 px: with 54 degrees of freedom
 # $\hat\sigma$ itself is uncertain by about 10 %, and this sample is unlucky. Now read the first
 # line: $f_x = 903.7 \pm 68.8$ px, nearly 8 % at three sigma, so the 27 px error of this
-# estimate is unremarkable. The chapter's camera is 4.4 m from a 1 m cube, and from there a
-# slightly longer lens and a slightly larger distance produce almost the same image. That is
-# a *correlation*, and the covariance matrix shows it.
+# estimate is unremarkable. Why so uncertain, when the image is fitted to half a pixel? The
+# standard errors tell only half of the story; the other half is in the off-diagonal entries,
+# the *correlations* $\Sigma_{ij}/(\sigma_i\sigma_j)$.
 
 # %%
 corr = cov.correlation()
@@ -399,56 +419,85 @@ print(f"correlation of fx and Tz: {corr[0, 9]:.3f}")
 print(f"correlation of ox and Tx: {corr[2, 7]:.3f}")
 
 # %% [markdown]
-# Three blocks stand out. $f_x, f_y, T_z$: the zoom-against-distance tie above. $o_x, w_2, T_x$:
-# moving the centre sideways, panning the camera a little and shifting it sideways all slide
-# the image of a distant cube the same way; $o_y, w_1, T_y$ are the same story vertically.
-# Only the roll $w_3$, a turn about the optical axis, has nothing to trade with. Strong
-# correlations are why the individual standard errors are large although the image is
-# fitted to half a pixel.
+# Three blocks stand out: $f_x, f_y, T_z$; $o_x, w_2, T_x$; and $o_y, w_1, T_y$. In the
+# second block, moving the centre sideways, panning the camera a little and shifting it
+# sideways all slide the image of a distant cube the same way; the third is the same story
+# vertically. Only the roll $w_3$, a turn about the optical axis, has nothing to trade with.
+# The first block is the subject of the question below.
 
 # %% [markdown]
 # ## Exercise 3 — reading a covariance (2 points)
 #
-# Given a covariance matrix, return the standard errors and the correlation matrix.
+# A correlation near $+1$ means that two parameters err together. Then a combination of them
+# can be far better known than either. Given the covariance matrix $\Sigma$ of the parameters
+# $(f_x, f_y, o_x, o_y, w_1, w_2, w_3, T_x, T_y, T_z)$, possibly followed by distortion terms
+# $k_1$ (and $k_2$), and the values of $f_x$ and $T_z$, return
+#
+# - the standard error of the ratio $f_x/T_z$ (in px/mm), to first order: for a function $g$
+#   of the parameters, $\mathrm{var}\,g \approx \nabla g^T\, \Sigma\, \nabla g$;
+# - the correlation of $f_x$ and $T_z$.
 
 # %% nbgrader={"grade": false, "grade_id": "nb07_reading_solution", "locked": false, "schema_version": 3, "solution": true}
-def read_covariance_student(matrix):
-    """Standard errors and correlation matrix of a covariance matrix.
+def ratio_error_student(matrix, fx, Tz):
+    """How well the covariance says f_x / T_z is known, and how f_x and T_z are correlated.
 
     Parameters
     ----------
     matrix : (p, p) ndarray
-        A covariance matrix (symmetric, positive definite).
+        Covariance of (fx, fy, ox, oy, w1, w2, w3, Tx, Ty, Tz[, k1[, k2]]), p = 10, 11 or 12.
+    fx : float
+        The focal length f_x (px).
+    Tz : float
+        The translation T_z (mm).
 
     Returns
     -------
-    standard_errors : (p,) ndarray
-        sigma_i = sqrt(C_ii).
-    correlation : (p, p) ndarray
-        C_ij / (sigma_i sigma_j); its diagonal is 1.
+    (standard_error, correlation) : two floats
+        The standard error of fx / Tz (px/mm) and the correlation coefficient of fx and Tz.
     """
     ### BEGIN SOLUTION
-    se = np.sqrt(np.diag(matrix))
-    return se, matrix / np.outer(se, se)
+    C = np.asarray(matrix, dtype=float)
+    grad = np.array([1.0 / Tz, -fx / Tz**2])              # d(fx/Tz)/d(fx, Tz)
+    block = C[np.ix_([0, 9], [0, 9])]
+    return float(np.sqrt(grad @ block @ grad)), float(block[0, 1] / np.sqrt(block[0, 0]
+                                                                           * block[1, 1]))
     ### END SOLUTION
 
 
 # %% nbgrader={"grade": true, "grade_id": "nb07_reading_check", "locked": true, "points": 2, "schema_version": 3, "solution": false}
-ck.exercises.nb07.check_reading(read_covariance_student)
+ck.exercises.nb07.check_reading(ratio_error_student)
 ### BEGIN HIDDEN TESTS
-ck.exercises.nb07.check_reading(read_covariance_student, hidden=True)
+ck.exercises.nb07.check_reading(ratio_error_student, hidden=True)
 ### END HIDDEN TESTS
 
+# %% [markdown]
+# For the refined camera of section 4 the library's numbers say the same: the ratio is known
+# several times better, relatively, than $f_x$ alone.
+
+# %%
+c_fx = from_projection.camera
+se = cov.standard_errors
+grad = np.array([1.0 / c_fx.T[2], -c_fx.fx / c_fx.T[2] ** 2])
+se_ratio = np.sqrt(grad @ cov.matrix[np.ix_([0, 9], [0, 9])] @ grad)
+print(f"f_x known to {100 * se[0] / c_fx.fx:.1f} %, T_z to {100 * se[9] / c_fx.T[2]:.1f} %, "
+      f"f_x/T_z to {100 * se_ratio * c_fx.T[2] / c_fx.fx:.2f} %")
+
+# %% [markdown]
+# **Question (written, 2 points).** The correlation of $f_x$ and $T_z$ is 0.99 here. Explain in
+# two or three sentences, from eq. (1), why it is so close to $+1$. Then predict: if the camera
+# came to 2.6 m or to 1.8 m from the cube (same target, same noise), would the correlation
+# rise or fall, and roughly how much? Check your prediction with
+# `ck.uncertainty.cramer_rao_bound(ck.chapter_camera(distance=...), world, 0.5).correlation()`
+# and report the numbers.
+
 # %% [markdown] nbgrader={"grade": true, "grade_id": "nb07_correlation_answer", "locked": false, "points": 2, "schema_version": 3, "solution": true}
-# **Question (2 points).** The correlation of $f_x$ and $T_z$ is close to $+1$. Explain in two
-# or three sentences why, and name one change to the experiment that would lower it.
-#
-# **Model answer.** The cube is small compared with its distance, so the image depends mostly
-# on the ratio $f_x / T_z$ (eq. 1 with $Z \approx T_z$ for every point): a longer focal length
-# and a proportionally larger distance give nearly the same image. Only the depth differences
-# across the cube, about 1 m out of 4.4 m, break the tie. Bringing the camera closer (or using
-# a deeper target, or a wider lens) makes the relative depth differences larger and the
-# correlation smaller.
+# **Model answer.** By eq. (1), $x_{im} - o_x = -f_x X/Z$ with $Z = T_z + R_3 \cdot P_w$. The
+# cube is small against its distance, so $Z \approx T_z$ for every point and the image depends
+# almost only on $f_x/T_z$: a longer focal length with a proportionally larger distance gives
+# nearly the same pixels, and the two errors move together. Only the spread of the depths
+# across the cube (about 1 m against 4 m) tells them apart. Closer, the relative depth
+# differences grow, so the correlation falls: the bound gives 0.993 at the chapter's distance,
+# 0.980 at 2.6 m and 0.953 at 1.8 m (a deeper target or a wider lens would work the same way).
 
 # %% [markdown]
 # ## 7. The Cramér-Rao bound: could any method do better?
@@ -458,6 +507,12 @@ ck.exercises.nb07.check_reading(read_covariance_student, hidden=True)
 # a smaller variance. An estimator's *efficiency* is bound over mean squared error, per
 # parameter; 1 is the best possible. Maximum likelihood — our refinement — reaches 1 as the
 # noise goes to zero. The linear methods do not aim at it.
+#
+# A caution about "best". The bound limits the variance of *unbiased* estimators. A biased
+# estimator can have a mean squared error below the bound (shrinking towards a lucky guess
+# does it), so an efficiency above 1 is possible and does not mean "better than the best".
+# Read an efficiency near 1 as "as good as the unbiased best", and always look at the bias
+# too: the direct method's is large (notebook 06).
 #
 # For the comparison the rotation must be described the same way everywhere: an estimate's
 # rotation error is the rotation vector $w$ of $R_{est} R_{true}^T$, the small turn (about the
@@ -470,13 +525,23 @@ ck.exercises.nb07.check_reading(read_covariance_student, hidden=True)
 
 # %%
 study = efficiency_study(camera, world, sigma=0.5, trials=4000, seed=2024, linear_trials=1000)
-print(study.table(digits=2))
+columns = {"refined": "refined", "direct (true centre)": "direct (a)",
+           "projection": "projection", "projection (raw)": "proj. raw"}
+ratio = study.predicted_over_observed()
+print("efficiency = bound / mean squared error, per parameter (w1..w3 in degrees)")
+print(f"{'':<6}{'bound sd':>10}" + "".join(f"{c:>12}" for c in columns.values())
+      + f"{'pred/obs':>10}")
+for name in study.names:
+    scale = np.degrees(1.0) if name.startswith("w") else 1.0
+    cells = [study.efficiencies[m].get(name) for m in columns]
+    print(f"{name:<6}{study.bound.as_dict()[name] * scale:>10.2f}"
+          + "".join(f"{'known':>12}" if e is None else f"{e:>12.2f}" for e in cells)
+          + f"{ratio[name]:>10.2f}")
 
 # %% [markdown]
 # Read the columns. The refined estimate comes close to the bound everywhere (its column is
-# near 1; with 4000 trials an efficiency is uncertain by about $\pm 0.02$, and the "refined
-# cv" column uses a control variate — the first-order deviation of each trial, whose mean
-# square is exactly the bound — to cut that to about $\pm 0.005$). The projection method is
+# near 1; with 4000 trials an efficiency is uncertain by about $\pm 0.02$). The projection
+# method is
 # nearly as good for $f_x, f_y, T_z$ but loses 20-25 % on $o_x, T_x$ and 70 % on the roll
 # $w_3$. The direct method, scored against the fairer bound that knows the centre, is far
 # behind on most parameters even though it was handed the true centre (its $f_x$ is also
@@ -487,19 +552,11 @@ print(study.table(digits=2))
 # and Jacobian) by the observed spread: within a few per cent of 1, so the $\pm 3\sigma$ table
 # of section 6 can be trusted.
 #
-# One honest caveat. At 0.5 px the chapter's camera is not yet in the regime where the
-# linearisation is exact: $f_x$ is uncertain by 3 %. A longer run (110 000 trials) puts the
-# refined efficiency at 0.95-0.99 for nine parameters but 0.93 for the roll $w_3$, whose
-# bound is 25 times tighter than that of the other two turns, so that second-order terms of
-# their errors show in it. How much shows depends on how the turn is written down: as three
-# small turns about $x$, then $y$, then $z$, the roll's efficiency is 0.99; in the opposite
-# order, 0.79 — the same bound, different second-order terms. In the chapter's own angles
-# $\alpha, \beta, \gamma$ (the ones the $\pm 3\sigma$ table shows) the three turns reach
-# 0.96-0.975, and every one of the chapter's ten parameters is at 0.95 or above; the lowest are
-# $o_x$ and $T_x$, at 0.95, which no way of writing the rotation can change (the line "in the
-# chapter's parameters" of `study.spread_table()`). A yardstick that does not depend on the
-# coordinates, the error of the predicted image points, puts the refinement at 0.99 of the
-# bound. At 0.1 px every efficiency is 1 within the sampling error.
+# One caution. At 0.5 px the linearisation behind the bound is not yet exact ($f_x$ is
+# uncertain by 3 %), so efficiencies a little below 1, the roll's in particular (its bound
+# is 25 times tighter than that of the other two turns), show second-order effects as much as
+# the method; how far below even depends on how the rotation is written down. At 0.1 px every
+# efficiency is 1 within the sampling error.
 
 # %%
 d_ref = study.deviations["refined"][:, 0]
@@ -533,6 +590,40 @@ plt.show()
 # - $\hat\sigma^2 (J^T J)^{-1}$ gives standard errors that match the observed spread; at the
 #   truth it is the Cramér-Rao bound, which the refinement nearly reaches at 0.5 px and the
 #   linear methods do not.
+#
+# ## Check yourself
+#
+# 1. A refined camera has an RMS of 0.70 px on 32 points with 0.5 px of noise per coordinate.
+#    Is the model fine, or is something missing?
+# 2. Why is the turn refined as $R = \exp([w]_\times) R_0$ with $w$ near 0, and not as the
+#    three angles $\alpha, \beta, \gamma$?
+# 3. After a pinhole fit, the measured points near the edges of the image lie farther from the
+#    centre than the predicted ones, and the residuals are small in the middle. What do you add
+#    to the model, and what sign do you expect?
+# 4. An estimator has efficiency 1.1 for $f_x$. Is it better than the best possible?
+#
+# <details><summary>Answers</summary>
+#
+# 1. Fine: noise alone leaves about $0.5\sqrt2\sqrt{54/64} \approx 0.65$ px per point; the
+#    RMS is per point, the noise per coordinate.
+# 2. Angles have gimbal lock and mix the axes; a small turn about the camera's own axes is
+#    well behaved everywhere and its Jacobian is simply $-[R P_w]_\times$.
+# 3. Radial distortion $k_1$ (then $k_2$). The lens pushes the edges out: pincushion,
+#    $k_1 > 0$. Edges pulled in (barrel, the pattern of section 5) would mean $k_1 < 0$.
+# 4. No: the bound holds for unbiased estimators. A value above 1 means a biased estimator
+#    whose bias happens to pay here; look at its bias.
+# </details>
+#
+# > **Common mistakes** (what the feedback of the exercises names)
+# >
+# > - Measured minus predicted where the text asks for predicted minus measured, or an (N, 2)
+# >   array instead of the flat vector $(x_1, y_1, x_2, \dots)$.
+# > - The small turn on the wrong side ($R_0 \exp([w]_\times)$), or $w$ read as degrees.
+# > - OpenCV's $x = o_x + f_x X/Z$ instead of the chapter's minus sign.
+# > - $P = R P_w + T$ in place of $q = R P_w$ in the rotation columns of the Jacobian.
+# > - Propagating an error to $f_x/T_z$ without the covariance term, or with its sign wrong.
+# > - Variances for standard errors, or a correlation divided by the variances.
+# > - Comparing a per-point RMS with a per-coordinate noise level.
 #
 # **What comes next.** Notebook 08 leaves the virtual cube: a college building photographed
 # three times, a real two-plane target with a real lens, and a synthetic data set with a

@@ -2,7 +2,7 @@
 convention-confused and unattempted answers get the expected points and messages."""
 
 import numpy as np
-from grading import run
+from grading import both, run
 from scipy.spatial.transform import Rotation
 
 from calibkit.exercises import nb07
@@ -15,9 +15,10 @@ def exp(w):
 # ------------------------------------------------------------------------- the residuals
 
 
-def predicted(params, R0, world, sign=-1.0, left=True):
+def predicted(params, R0, world, sign=-1.0, left=True, degrees=False):
     p = np.asarray(params, float)
-    R = exp(p[4:7]) @ R0 if left else R0 @ exp(p[4:7])
+    w = np.radians(p[4:7]) if degrees else p[4:7]
+    R = exp(w) @ R0 if left else R0 @ exp(w)
     P = world @ R.T + p[7:10]
     return np.column_stack([p[2] + sign * p[0] * P[:, 0] / P[:, 2],
                             p[3] + sign * p[1] * P[:, 1] / P[:, 2]])
@@ -49,6 +50,17 @@ def test_residuals_sign_shape_order_and_conventions(capsys):
         score, out = run(nb07.check_residuals, student, capsys)
         assert score < 2.0, message
         assert message in out, out
+
+
+def test_rotation_side_and_degrees_earn_nothing(capsys):
+    """No case has w = 0, where the side of the turn and its unit do not matter."""
+    for kwargs, message in (({"left": False}, "not R0 exp([w]x)"),
+                            ({"degrees": True}, "w was read as degrees")):
+        def student(p, R0, w, im, kwargs=kwargs):
+            return (predicted(p, R0, w, **kwargs) - im).ravel()
+
+        visible, hidden, out = both(nb07.check_residuals, student, capsys)
+        assert (visible, hidden) == (0.0, 0.0) and message in out
 
 
 def test_residuals_unattempted_and_broken(capsys):
@@ -118,42 +130,56 @@ def test_jacobian_row_mistakes(capsys):
     assert score == 0.0 and "expected shape (10,)" in out
 
 
-# ----------------------------------------------------------------- reading a covariance
+# ----------------------------------------------- reading a covariance: f_x / T_z
 
 
-def reading_right(matrix):
-    se = np.sqrt(np.diag(matrix))
-    return se, matrix / np.outer(se, se)
+def ratio_right(matrix, fx, Tz):
+    C = np.asarray(matrix)
+    g = np.array([1 / Tz, -fx / Tz**2])
+    return float(np.sqrt(g @ C[np.ix_([0, 9], [0, 9])] @ g)), C[0, 9] / np.sqrt(C[0, 0] * C[9, 9])
 
 
-def test_reading_right_answer(capsys):
-    score, out = run(nb07.check_reading, reading_right, capsys)
-    assert score == 2.0, out
-    assert run(nb07.check_reading, reading_right, capsys, hidden=True)[0] == 2.0
+def ratio_full_gradient(matrix, fx, Tz):
+    """Another correct route: the full gradient, a float32 copy of the matrix, a list."""
+    C = np.asarray(matrix, dtype=np.float32).astype(float)
+    g = np.zeros(len(C))
+    g[0], g[9] = 1 / Tz, -fx / Tz**2
+    sd = np.sqrt(np.diag(matrix))
+    return [np.sqrt(g @ np.asarray(matrix) @ g), (np.asarray(matrix) / np.outer(sd, sd))[0, 9]]
+
+
+def test_reading_right_answers(capsys):
+    for student in (ratio_right, ratio_full_gradient, nb07.ratio_error):
+        visible, hidden, out = both(nb07.check_reading, student, capsys)
+        assert (visible, hidden) == (2.0, 2.0) and "✗" not in out
 
 
 def test_reading_mistakes(capsys):
-    def variances(matrix):
-        return np.diag(matrix), reading_right(matrix)[1]
+    def with_C(f):
+        return lambda C, fx, Tz: f(np.asarray(C), fx, Tz)
 
-    def three_sigma(matrix):
-        se, c = reading_right(matrix)
-        return 3 * se, c
-
-    def by_variances(matrix):
-        d = np.diag(matrix)
-        return np.sqrt(d), matrix / np.outer(d, d)
-
-    def one_sided(matrix):
-        return np.sqrt(np.diag(matrix)), matrix / np.diag(matrix)[:, None]
-
-    for student, message in [(variances, "these are the variances"),
-                             (three_sigma, "these are 3 sigma"),
-                             (by_variances, "you divided by the variances"),
-                             (one_sided, "must be symmetric")]:
-        score, out = run(nb07.check_reading, student, capsys)
-        assert score == 0.0 and message in out, out
-    score, out = run(nb07.check_reading, lambda m: {"se": 1}, capsys)
-    assert score == 0.0 and "return the pair (standard_errors, correlation) as a tuple" in out
-    score, out = run(nb07.check_reading, lambda m: reading_right(m)[0], capsys)
-    assert score == 0.0 and "return the pair" in out
+    mistakes = {
+        with_C(lambda C, fx, Tz: (np.sqrt(C[0, 0] / Tz**2 + C[9, 9] * fx**2 / Tz**4),
+                                  ratio_right(C, fx, Tz)[1])): "you left out the covariance term",
+        with_C(lambda C, fx, Tz: (np.sqrt(C[0, 0] / Tz**2 + C[9, 9] * fx**2 / Tz**4
+                                          + 2 * C[0, 9] * fx / Tz**3),
+                                  ratio_right(C, fx, Tz)[1])): "the covariance term has the wrong",
+        with_C(lambda C, fx, Tz: (ratio_right(C, fx, Tz)[0] ** 2,
+                                  ratio_right(C, fx, Tz)[1])): "that is the variance of the ratio",
+        with_C(lambda C, fx, Tz: (ratio_right(C, fx, Tz)[0] * Tz / fx,
+                                  ratio_right(C, fx, Tz)[1])): "relative standard error",
+        with_C(lambda C, fx, Tz: (ratio_right(C, fx, Tz)[0],
+                                  C[0, 9] / (C[0, 0] * C[9, 9]))): "you divided by the variances",
+        with_C(lambda C, fx, Tz: (ratio_right(C, fx, Tz)[0], C[0, 9])): "that is the covariance",
+        with_C(lambda C, fx, Tz: (ratio_right(C, fx, Tz)[0],
+                                  C[0, -1] / np.sqrt(C[0, 0] * C[-1, -1]))):
+            "the correlation with the last parameter",
+    }
+    for student, message in mistakes.items():
+        visible, hidden, out = both(nb07.check_reading, student, capsys)
+        assert visible < 2.0 and hidden <= 1.5, message
+        assert message in out, out
+    score, out = run(nb07.check_reading, lambda *a: {"se": 1}, capsys)
+    assert score == 0.0 and "returned a dict" in out
+    score, out = run(nb07.check_reading, lambda *a: 0.5, capsys)
+    assert score == 0.0 and "returned a float" in out

@@ -30,7 +30,7 @@ from scipy.spatial.transform import Rotation
 
 from ..camera import chapter_camera
 from ..target import calibration_cube
-from ._core import Case, check_array, grade
+from ._core import Case, _as_number, check_array, grade
 
 __all__ = ["check_residuals", "check_jacobian_row", "check_reading"]
 
@@ -134,8 +134,8 @@ def _residual_cases():
                           check=functools.partial(_check_residuals, params=params, R0=R0,
                                                   world=cube, image=image), hidden=hidden))
 
-    add("w = 0, 0.5 px noise", _camera(4400, 30, 40, 930, 0.75, (256, 256)), [0, 0, 0],
-        [5, -3, 20], 0.5)
+    add("the chapter's camera, 0.5 px noise, a turn w = (0.02, 0.01, -0.03) rad",
+        _camera(4400, 30, 40, 930, 0.75, (256, 256)), [0.02, 0.01, -0.03], [5, -3, 20], 0.5)
     add("a small turn w = (0.01, -0.02, 0.005) rad", _camera(5000, 25, 35, 1050, 0.9,
                                                             (300, 240)),
         [0.01, -0.02, 0.005], [0, 0, 0], 0.2)
@@ -224,52 +224,75 @@ def check_jacobian_row(student, hidden=False):
                  hidden=hidden)
 
 
-# -- exercise 3: reading a covariance ----------------------------------------------------------
+# -- exercise 3: reading a covariance: the ratio f_x / T_z --------------------------------------
+
+
+def ratio_error(matrix, fx, Tz):
+    """Standard error of fx/Tz (first order) and the correlation of fx and Tz (for tests)."""
+    C = np.asarray(matrix, dtype=float)
+    g = np.array([1.0 / Tz, -fx / Tz**2])
+    sub = C[np.ix_([0, 9], [0, 9])]
+    return float(np.sqrt(g @ sub @ g)), float(C[0, 9] / np.sqrt(C[0, 0] * C[9, 9]))
 
 
 def _split(actual):
+    want = "return the pair (standard error of f_x/T_z, correlation of f_x and T_z)"
     if actual is None:
-        return None, "returned None; return the pair (standard_errors, correlation)"
-    if isinstance(actual, dict | str | bytes) or not isinstance(actual, tuple | list):
-        return None, (f"returned a {type(actual).__name__}; return the pair "
-                      f"(standard_errors, correlation) as a tuple")
+        return None, f"returned None; {want}"
+    if isinstance(actual, dict | str | bytes) or not hasattr(actual, "__len__"):
+        return None, f"returned a {type(actual).__name__}; {want}"
     if len(actual) != 2:
-        return None, (f"returned {len(actual)} values; return two: (standard_errors, "
-                      f"correlation)")
-    return actual, None
+        return None, f"returned {len(actual)} values; {want}"
+    out = []
+    for name, value in zip(("standard error", "correlation"), actual, strict=True):
+        number, message = _as_number(value, name)
+        if message:
+            return None, message
+        out.append(number)
+    return out, None
 
 
-def _check_reading(actual, expected, *, matrix):
+def _check_ratio(actual, expected, *, matrix, fx, Tz):
     pair, message = _split(actual)
     if message:
         return message
-    se, corr = expected
-    got_se, got_corr = pair
+    (se, corr), (got_se, got_corr) = expected, pair
+    C = np.asarray(matrix)
+    a, b = C[0, 0] / Tz**2, C[9, 9] * fx**2 / Tz**4
+    cross = 2 * C[0, 9] * fx / Tz**3
     problems = []
-    m1 = check_array(got_se, se, name="standard_errors", rtol=RTOL,
-                     meaning="one per parameter, the square roots of the diagonal")
-    if m1 is not None:
-        if _is_numeric(got_se) and np.shape(got_se) == se.shape and \
-                np.allclose(got_se, se**2, rtol=RTOL):
-            m1 = ("standard_errors: these are the variances (the diagonal itself); the standard "
-                  "error is its square root")
-        elif _is_numeric(got_se) and np.shape(got_se) == se.shape and \
-                np.allclose(got_se, 3 * se, rtol=RTOL):
-            m1 = ("standard_errors: these are 3 sigma, the toolbox's +/- column; return one "
-                  "sigma")
-        problems.append(m1)
-    m2 = check_array(got_corr, corr, name="correlation", rtol=RTOL, atol=1e-9,
-                     meaning="p x p, entry (i, j) = C_ij / (sigma_i sigma_j)")
-    if m2 is not None:
-        if _is_numeric(got_corr) and np.shape(got_corr) == corr.shape:
-            d = np.diag(matrix)
-            if np.allclose(got_corr, matrix / np.outer(d, d), rtol=RTOL):
-                m2 = ("correlation: you divided by the variances; divide C_ij by the product "
-                      "of the standard errors sigma_i sigma_j (the diagonal becomes 1)")
-            elif np.allclose(got_corr, matrix / d[:, None], rtol=RTOL):
-                m2 = ("correlation: divide by sigma_i sigma_j, not by C_ii alone (the result "
-                      "must be symmetric)")
-        problems.append(m2)
+    if not np.isclose(got_se, se, rtol=RTOL):
+        known = [
+            (np.sqrt(a + b), "you left out the covariance term: f_x and T_z err together, and "
+                             "the term -2 C(f_x, T_z) f_x / T_z^3 makes the ratio far more "
+                             "precise than either"),
+            (np.sqrt(a + b + cross), "the covariance term has the wrong sign: d(f/T)/dT = "
+                                     "-f/T^2, so the cross term is -2 C(f_x, T_z) f_x/T_z^3"),
+            (se**2, "that is the variance of the ratio; take its square root"),
+            (se * Tz / fx, "that is the relative standard error (divided by f_x/T_z); return "
+                           "it in px/mm"),
+            (100 * se * Tz / fx, "that is the relative standard error in per cent; return it "
+                                 "in px/mm"),
+        ]
+        why = next((w for v, w in known if np.isclose(got_se, v, rtol=RTOL)), None)
+        found = f"standard error is {got_se:.6g}, expected {se:.6g} px/mm"
+        problems.append(f"{found}: {why}" if why else found)
+    if not np.isclose(got_corr, corr, rtol=RTOL, atol=1e-12):
+        n = len(C)
+        known = [(C[0, 9] / (C[0, 0] * C[9, 9]), "you divided by the variances; divide by the "
+                                                 "product of the standard errors"),
+                 (C[0, 9], "that is the covariance; divide it by sigma_fx sigma_Tz"),
+                 (C[0, 8] / np.sqrt(C[0, 0] * C[8, 8]), "that is the correlation of f_x and "
+                                                        "T_y: T_z is parameter 9 (from 0)"),
+                 (C[1, 9] / np.sqrt(C[1, 1] * C[9, 9]), "that is the correlation of f_y and "
+                                                        "T_z: f_x is parameter 0")]
+        if n > 10:
+            known.append((C[0, n - 1] / np.sqrt(C[0, 0] * C[n - 1, n - 1]),
+                          "that is the correlation with the last parameter, a distortion term "
+                          "here: T_z is parameter 9 (from 0), whatever follows it"))
+        why = next((w for v, w in known if np.isclose(got_corr, v, rtol=RTOL, atol=1e-12)), None)
+        found = f"correlation is {got_corr:.6g}, expected {corr:.6g}"
+        problems.append(f"{found}: {why}" if why else found)
     return "; ".join(problems) if problems else None
 
 
@@ -277,23 +300,28 @@ def _reading_cases():
     un = importlib.import_module("calibkit.uncertainty")
     cube = calibration_cube().points
     cases = []
-    for label, cam, sigma, hidden in [
-        ("Cramér-Rao bound of the chapter camera, 0.5 px", _camera(4400, 30, 40, 930, 0.75,
-                                                                   (256, 256)), 0.5, False),
-        ("bound of a closer camera, 0.2 px", _camera(2600, 35, 45, 700, 1.0, (256, 256)), 0.2,
-         False),
-        ("hidden: bound with the centre known (8 parameters), 1 px",
-         _camera(5000, 25, 35, 1050, 0.9, (300, 240)), 1.0, True),
+    for label, cam, sigma, radial, hidden in [
+        ("Cramér-Rao bound of the chapter camera, 0.5 px (10 parameters)",
+         _camera(4400, 30, 40, 930, 0.75, (256, 256)), 0.5, 0, False),
+        ("bound of a closer camera with k1, k2 (12 parameters), 0.2 px",
+         _camera(2600, 35, 45, 700, 1.0, (256, 256)).replace(k1=-0.2), 0.2, 2, False),
+        ("bound of a camera with f_x != f_y, 1 px", _camera(5000, 25, 35, 1050, 0.9,
+                                                          (300, 240)), 1.0, 0, False),
+        ("hidden: a wide view with k1 (11 parameters), 0.3 px",
+         _camera(2000, 40, 50, 600, 1.2, (240, 270)).replace(k1=0.1), 0.3, 1, True),
+        ("hidden: a far camera, 0.5 px", _camera(7000, 20, 30, 1500, 0.8, (256, 256)), 0.5, 0,
+         True),
     ]:
-        fixed = ("ox", "oy") if hidden else ()
-        cov = un.cramer_rao_bound(cam, cube, sigma, fixed=fixed)
-        M = cov.matrix
-        se = np.sqrt(np.diag(M))
-        cases.append(Case(label, (M.copy(),), expected=(se, M / np.outer(se, se)),
-                          check=functools.partial(_check_reading, matrix=M), hidden=hidden))
+        M = un.cramer_rao_bound(cam, cube, sigma, radial=radial).matrix
+        cases.append(Case(label, (M.copy(), float(cam.fx), float(cam.T[2])),
+                          expected=ratio_error(M, cam.fx, cam.T[2]),
+                          check=functools.partial(_check_ratio, matrix=M, fx=cam.fx,
+                                                  Tz=cam.T[2]), hidden=hidden))
     return cases
 
 
 def check_reading(student, hidden=False):
-    """Grade ``student(matrix) -> (standard_errors, correlation)``.  2 points."""
-    return grade("Reading a covariance matrix", student, _reading_cases(), 2, hidden=hidden)
+    """Grade ``student(matrix, fx, Tz) -> (se of fx/Tz, corr(fx, Tz))``.  2 points."""
+    un = importlib.import_module("calibkit.uncertainty")
+    return grade("Reading a covariance: how well is f_x / T_z known?", student,
+                 _reading_cases(), 2, hidden=hidden, reference=un.ParameterCovariance)
