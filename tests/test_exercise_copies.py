@@ -35,7 +35,6 @@ RUN = 5
 # Notebooks of the other notebook helper (nbB) that hold a copy exercise today; nbB removes the
 # mark when the notebook's exercises are rewritten (strict: a fixed notebook fails the mark).
 XFAIL = {
-    "08_real_data": "08 Ex2 (nb08_unit) repeats an earlier cell (issue 14); nbB fixes it",
 }
 # Notebooks of nbA (00-04), marked until their exercises are rewritten, one commit each.
 XFAIL |= {

@@ -6,15 +6,16 @@ r"""Exercise checks of notebook 08, the real data sets.  They need no data files
     :math:`X_u = X_d (1 + \kappa_1 r_d^2)`) into OpenCV's ``(k1, k2)`` (distortion of the
     normalised coordinates, :math:`x_d = x_u (1 + k_1 r_u^2 + k_2 r_u^4)`), to second order:
     :math:`k_1 = -\kappa_1 f^2`, :math:`k_2 = 3 \kappa_1^2 f^4`.  2 points.
-``check_unit_matrix(unit_projection_matrix_student)``
-    ``unit_projection_matrix_student(M)``: M scaled to unit Frobenius norm with the sign that
-    makes :math:`\det M_{:, :3} > 0`, the form in which two projection matrices can be
-    compared.  2 points.
+``check_projection_distance(projection_distance_student)``
+    ``projection_distance_student(M, P)``: the Frobenius norm of the difference of M and P, each
+    first scaled to unit Frobenius norm with the sign that makes :math:`\det A_{:, :3} > 0`,
+    so that neither scale nor sign matters.  2 points.
 
 Mix-ups that are named: the sign of :math:`k_1` (Tsai undistorts, OpenCV distorts); a missing
 power of ``f`` (millimetres against normalised coordinates); :math:`k_2 = \kappa_1^2 f^4`
 without the 3; the pair in the wrong order; a norm of the last row (the chapter's §3.2 scale)
-instead of the whole matrix; the sign from :math:`m_{34} > 0` instead of the determinant.
+instead of the whole matrix; the sign from :math:`m_{34} > 0` instead of the determinant, or no
+sign fixed at all; the squared norm; the difference matrix itself.
 """
 
 from __future__ import annotations
@@ -24,12 +25,13 @@ import functools
 import numpy as np
 
 from ..camera import chapter_camera
-from ._core import Case, _as_number, check_array, grade
+from ._core import Case, _as_number, grade
 
-__all__ = ["check_tsai_to_opencv", "check_unit_matrix"]
+__all__ = ["check_tsai_to_opencv", "check_projection_distance", "projection_distance",
+           "tsai_to_opencv", "unit_projection_matrix"]
 
 SEED = 80_808
-RTOL = 1e-9
+RTOL = 1e-6
 
 
 def tsai_to_opencv(kappa1, f):
@@ -104,54 +106,95 @@ def _k_cases():
 
 def check_tsai_to_opencv(student, hidden=False):
     """Grade ``student(kappa1, f) -> (k1, k2)``.  2 points."""
-    return grade("Tsai's kappa1 as OpenCV's k1, k2", student, _k_cases(), 2, hidden=hidden)
+    return grade("Tsai's kappa1 as OpenCV's k1, k2", student, _k_cases(), 2, hidden=hidden,
+                 reference=tsai_to_opencv)
 
 
-# -- exercise 2: comparable projection matrices -----------------------------------------------
+# -- exercise 2: the distance of two projection matrices ---------------------------------------
 
 
-def _check_unit(actual, expected, *, M):
-    message = check_array(actual, expected, name="M", rtol=1e-9, atol=1e-12,
-                          meaning="the 3 x 4 matrix, unit Frobenius norm, det M[:, :3] > 0")
-    if message is None:
+def projection_distance(M, P):
+    """||unit(M) - unit(P)||_F, blind to the scale and the sign of either matrix."""
+    return float(np.linalg.norm(unit_projection_matrix(M) - unit_projection_matrix(P)))
+
+
+def _standard(A, scale="frobenius", sign="det"):
+    A = np.asarray(A, dtype=float)
+    A = A / (np.linalg.norm(A) if scale == "frobenius" else np.linalg.norm(A[2, :3]))
+    if sign == "det":
+        return A * np.sign(np.linalg.det(A[:, :3]))
+    if sign == "m34":
+        return A * np.sign(A[2, 3])
+    return A
+
+
+def _check_distance(actual, expected, *, M, P):
+    if actual is not None and np.shape(actual) == (3, 4):
+        return ("returned a 3 x 4 matrix, the difference itself; return its Frobenius norm, "
+                "one number")
+    value, message = _as_number(actual, "distance")
+    if message:
+        return message
+    if np.isclose(value, expected, rtol=1e-6, atol=1e-12):
         return None
-    try:
-        values = np.asarray(actual, dtype=float)
-    except (TypeError, ValueError):
-        return message
-    if values.shape != (3, 4):
-        return message
-    by_row = M / np.linalg.norm(M[2, :3])
-    by_row = by_row * np.sign(np.linalg.det(by_row[:, :3]))
-    if np.allclose(values, by_row, rtol=1e-9):
-        return ("this is the chapter's scale (||(m31, m32, m33)|| = 1, §3.2); here scale the "
-                "whole matrix to unit Frobenius norm, np.linalg.norm(M)")
-    by_m34 = M / np.linalg.norm(M) * np.sign(M[2, 3])
-    if np.allclose(values, by_m34, rtol=1e-9) and not np.allclose(values, expected):
-        return ("the sign follows m34 > 0 (T_z > 0), which fails when the world origin is "
-                "behind the camera; use the sign of det M[:, :3]")
-    return message
+    found = f"distance is {value:.6g}, expected {expected:.6g}"
+    variants = [
+        (np.linalg.norm(_standard(M, "row") - _standard(P, "row")),
+         "that is the chapter's scale, ||(m31, m32, m33)|| = 1 (§3.2); the docstring asks for "
+         "unit Frobenius norm, np.linalg.norm of the whole matrix"),
+        (np.linalg.norm(_standard(M, sign="m34") - _standard(P, sign="m34")),
+         "the sign follows m34 > 0 (T_z > 0), which fails when the world origin is behind the "
+         "camera; use the sign of det M[:, :3]"),
+        (np.linalg.norm(_standard(M, sign=None) - _standard(P, sign=None)),
+         "the sign is not fixed: M and -M are the same camera; multiply each by the sign of "
+         "det A[:, :3]"),
+        (expected**2, "that is the squared norm; take the square root"),
+        (np.linalg.norm(M - P), "the matrices were compared as they are; bring each to the "
+                                "standard form (unit norm, det A[:, :3] > 0) first"),
+    ]
+    for candidate, why in variants:
+        if np.isclose(value, candidate, rtol=1e-6, atol=1e-12) and \
+                not np.isclose(candidate, expected, rtol=1e-6, atol=1e-12):
+            return f"{found}: {why}"
+    return found
 
 
-def _unit_cases():
+def _distance_cases():
     rng = np.random.default_rng(SEED)
     cases = []
 
-    def add(label, cam, scale, hidden=False):
-        M = scale * cam.projection_matrix()
-        cases.append(Case(label, (M.copy(),), expected=unit_projection_matrix(M),
-                          check=functools.partial(_check_unit, M=M), hidden=hidden))
+    def add(label, cam, other, scale_m, scale_p, hidden=False):
+        M = scale_m * cam.projection_matrix()
+        P = scale_p * other.projection_matrix()
+        cases.append(Case(label, (M.copy(), P.copy()), expected=projection_distance(M, P),
+                          check=functools.partial(_check_distance, M=M, P=P), hidden=hidden))
 
-    add("the chapter camera's M times 3.7", chapter_camera(), 3.7)
-    add("the same times -0.002 (a negative scale)", chapter_camera(distance=5000), -0.002)
-    behind = chapter_camera(distance=300.0, target=(2000.0, 2000.0, 0.0))
-    add("world origin behind the camera (T_z < 0), times -12", behind, -12.0)
-    add("hidden: a random scale", chapter_camera(tilt=20.0, azimuth=60.0),
-        float(rng.uniform(-50, -1)), hidden=True)
+    def origin_at(camera, depth):
+        """The same camera with the world origin on its optical axis at ``depth`` mm."""
+        d = camera.position + depth * camera.R[2]
+        return camera.replace(T=camera.T + camera.R @ d)
+
+    cam = chapter_camera()
+    add("the chapter camera times 3.7 against a 5 px longer lens times -0.002", cam,
+        cam.replace(fx=cam.fx + 5, fy=cam.fy + 5), 3.7, -0.002)
+    near = origin_at(chapter_camera(azimuth=50.0), 4.0)
+    add("world origin 4 mm in front of the camera against a pose 10 mm further back "
+        "(T_z < 0), times 12 and -0.5", near, near.replace(T=near.T - [0.0, 0.0, 10.0]), 12.0,
+        -0.5)
+    far = chapter_camera(distance=5000)
+    add("a farther camera, two poses 20 mm apart, times -40 and 0.3", far,
+        far.replace(T=far.T + [20.0, 0.0, 0.0]), -40.0, 0.3)
+    other = chapter_camera(tilt=20.0, azimuth=60.0)
+    straddle = origin_at(other, -3.0)
+    add("hidden: world origin 3 mm behind against 5 mm in front, random scales", straddle,
+        straddle.replace(T=straddle.T + [0.0, 2.0, 8.0]), float(rng.uniform(-50, -1)),
+        float(rng.uniform(1, 50)), hidden=True)
+    add("hidden: another pose, an f_y 10 px off", other, other.replace(fy=other.fy - 10),
+        float(rng.uniform(1, 50)), float(rng.uniform(-50, -1)), hidden=True)
     return cases
 
 
-def check_unit_matrix(student, hidden=False):
-    """Grade ``student(M) -> (3, 4)`` scaled to unit norm with det M[:, :3] > 0.  2 points."""
-    return grade("Projection matrices in comparable form", student, _unit_cases(), 2,
-                 hidden=hidden)
+def check_projection_distance(student, hidden=False):
+    """Grade ``student(M, P) -> float``, the scale- and sign-blind distance.  2 points."""
+    return grade("The distance of two projection matrices", student, _distance_cases(), 2,
+                 hidden=hidden, reference=(projection_distance, unit_projection_matrix))
