@@ -158,7 +158,7 @@ plt.show()
 # %% [markdown]
 # All 32 control points are found, to within half a pixel — and so are 29 other points: the
 # T junctions where a square meets the edge of its board, the board's own corners, the cube's
-# corners. They answer the saddle test too, but at most half as strongly as the weakest
+# corners. They answer the saddle test too, but at most 0.53 times as strongly as the weakest
 # chessboard corner. We do not try to
 # make the detector perfect; the matching step below decides which candidate is which control
 # point, and says what it could not place.
@@ -428,8 +428,10 @@ print("ambiguous (control point, its candidates):", list(report.ambiguous))
 # complete chain, from an image to the camera, with nothing taken from eq. (1). Look at the
 # errors: the focal lengths are right to a few hundredths of a pixel, but the image centre is
 # off by more than a pixel and $T_x$ by several mm — with corners good to 0.02 px. The centre
-# and the translation trade off against each other along the optical axis; of all ten
-# parameters they are the least well determined by 32 points on two faces.
+# and the translation trade off against each other *sideways*: moving $o_x$ and shifting the
+# camera along its own X axis ($T_x$) slide the image of a distant cube the same way, and
+# $o_y$ with $T_y$ likewise; of all ten parameters they are the least well determined by 32
+# points on two faces.
 
 # %%
 calib = ck.calibrate_projection(*matches.pairs(cube.points, candidates))
@@ -584,8 +586,8 @@ _ = widgets.interact(show_corner_error,
 # - A rendered image with exact ground truth turns "sub-pixel accuracy" into a number.
 #   Anti-aliasing by supersampling gives the edge pixels the grey that encodes where the edge is.
 # - Chessboard corners are saddles of the smoothed image: $\det H < 0$. The saddle response
-#   finds all of them to half a pixel, plus T and L junctions that answer about half as
-#   strongly.
+#   finds all of them to half a pixel, plus T and L junctions that answer at most 0.53 times
+#   as strongly.
 # - An iterated quadratic fit on a window centred on the estimate locates a chessboard corner to
 #   about 0.02 px — several times better than `cv2.cornerSubPix` — with or without a pixel of
 #   blur and two grey levels of noise. On an L corner it has no saddle to find: use the
@@ -598,6 +600,37 @@ _ = widgets.interact(show_corner_error,
 #   truth and give the vanishing points of §2.5.
 # - The focal-length error grows linearly with the corner RMS: about 4 % of $f_x$ per pixel
 #   here, so 0.025 px of corner error buys 0.1 % of $f_x$.
+#
+# ## Check yourself
+#
+# 1. Three samples of a peak are 4, 10, 8. Which side of the middle sample is the vertex, and
+#    how far?
+# 2. Why may a control point with two detections inside its radius not simply take the nearer
+#    one?
+# 3. Blur alone does not move the refined corners, noise does, and blur with noise moves them
+#    more than noise alone. Why?
+# 4. To calibrate $f_x$ to 0.1 % with this camera and cube, how well must the corners be
+#    located?
+#
+# <details><summary>Answers</summary>
+#
+# 1. Towards the larger neighbour, 8: $\delta = (4 - 8)/(2(4 - 20 + 8)) = 0.25$ px.
+# 2. One of the two is clutter or another corner, and nothing says which: the nearer one is
+#    right only by luck, and a wrong pair spoils the calibration more than a missing one.
+#    Leave it out and report it; the same for a detection that two control points claim.
+# 3. A blurred saddle stays point-symmetric, so its centre does not move; blur flattens it,
+#    so the same noise shifts the fitted saddle point further.
+# 4. About 0.025 px: the $f_x$ error grows by about 4 % per pixel of corner RMS.
+# </details>
+#
+# > **Common mistakes** (what the feedback of the exercises names)
+# >
+# > - Moving towards the smaller neighbour (a flipped sign) or dropping the factor 2 of the
+# >   parabola's vertex; a position counted from the first sample instead of an offset.
+# > - Dividing by zero for three equal samples: no curvature, return 0.
+# > - Plain nearest neighbours: pairing an ambiguous control point, or two control points with
+# >   the one detection they share.
+# > - Pairs written as (detection, control point), or pairs beyond the radius.
 #
 # **What comes next.** The localisation noise we measured here is the input of the error
 # studies: feed `corner_error_experiment` to the comparison of the direct and the projection

@@ -142,9 +142,12 @@ def test_match_swapped_columns_is_named(capsys):
 
 
 def test_match_greedy_pairs_ambiguous_and_shared(capsys):
+    """Every visible case has an ambiguous point and a shared detection: plain nearest
+    neighbours earn nothing."""
     points = nb09.check_match(match_greedy_nearest)
     out = capsys.readouterr().out
-    assert 0 < points < 3.0
+    assert points == 0.0
+    assert nb09.check_match(match_greedy_nearest, hidden=True) == 0.0
     assert "detections within the radius" in out and "ambiguous, leave it out" in out
     assert "a detection may serve one control point only" in out
 
@@ -173,3 +176,21 @@ def test_match_missing_pairs_are_named(capsys):
 def test_match_unattempted_scores_zero(capsys):
     assert nb09.check_match(match_unattempted) == 0.0
     assert "not attempted yet" in capsys.readouterr().out
+
+
+def test_peak_feedback_never_prints_nan_or_minus_zero(capsys):
+    def nan_on_flat(f_minus, f_zero, f_plus):
+        with np.errstate(all="ignore"):
+            return np.float64(f_minus - f_plus) / (2 * np.float64(f_minus - 2 * f_zero + f_plus))
+
+    nb09.check_parabola_peak(nan_on_flat)
+    out = capsys.readouterr().out
+    assert "is nan" not in out and "-0" not in out.replace("-0.", "")
+    assert "with no curvature the denominator f_minus - 2 f_zero + f_plus is 0; return 0.0" in out
+
+    def one_for_flat(f_minus, f_zero, f_plus):
+        return 1.0 if f_minus == f_zero == f_plus else peak_right(f_minus, f_zero, f_plus)
+
+    nb09.check_parabola_peak(one_for_flat)
+    out = capsys.readouterr().out
+    assert "expected 0 for samples (5.0, 5.0, 5.0)" in out and "expected -0" not in out

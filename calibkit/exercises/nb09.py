@@ -34,9 +34,20 @@ SEED = 20_909  # different from every seed the notebooks use
 
 
 def _check_peak(actual, expected, *, samples):
+    expected = float(expected) + 0.0                  # never print "-0"
+    try:
+        nan = bool(np.isnan(float(np.asarray(actual).reshape(()))))
+    except (TypeError, ValueError):
+        nan = False
+    if nan:
+        if samples[0] - 2 * samples[1] + samples[2] == 0:
+            return (f"offset is not a number (NaN) for samples {samples}: with no curvature the "
+                    f"denominator f_minus - 2 f_zero + f_plus is 0; return 0.0 then")
+        return f"offset is not a number (NaN) for samples {samples}; expected {expected:.6g}"
     value, message = _as_number(actual, "offset")
     if message:
         return message
+    value += 0.0
     if np.isclose(value, expected, rtol=1e-6, atol=1e-9):
         return None
     found = f"offset is {value:.6g}, expected {expected:.6g} for samples {samples}"
@@ -83,7 +94,8 @@ def _peak_cases():
 
 def check_parabola_peak(student, hidden=False):
     """Grade ``student(f_minus, f_zero, f_plus) -> float`` (the parabola's vertex).  2 points."""
-    return grade("Sub-pixel peak from three samples", student, _peak_cases(), 2, hidden=hidden)
+    return grade("Sub-pixel peak from three samples", student, _peak_cases(), 2, hidden=hidden,
+                 reference=parabola_peak)
 
 
 # -- exercise 2: matching detections to control points ------------------------------------------
@@ -163,27 +175,34 @@ def _match_cases():
                           hidden=hidden))
 
     grid = np.array([[x, y] for y in (100.0, 140.0) for x in (50.0, 90.0, 130.0)])
+    pair = np.array([[300.0, 300.0], [306.0, 300.0]])     # two control points 6 px apart
     perm = rng.permutation(6)
     dets = grid[perm] + rng.normal(0, 1.0, (6, 2))
     clutter = np.array([[300.0, 20.0], [10.0, 400.0]])
-    add("6 control points, 6 shuffled detections and 2 far-off clutter points", grid,
-        np.vstack([dets, clutter]), 8.0)
-    add("one corner not detected (missing)", grid, np.delete(dets, 2, axis=0), 8.0)
-    amb = np.vstack([dets, grid[perm[0]] + [3.0, -2.0]])
-    add("two detections near one control point (ambiguous)", grid, amb, 8.0)
-    close = np.array([[50.0, 50.0], [56.0, 50.0], [120.0, 80.0], [200.0, 90.0]])
-    add("one detection between two control points (shared)", close,
-        np.array([[53.0, 50.5], [121.0, 79.0], [198.0, 93.0]]), 5.0)
-    add("no detection near any control point", grid, clutter, 8.0)
+    extra = grid[perm[0]] + [3.0, -2.0]                   # a second detection near one point
+    between = [[303.0, 300.5]]                            # the only detection of both of `pair`
+    add("6 shuffled detections, 2 far-off clutter points, one control point with two "
+        "detections (ambiguous) and one detection shared by two control points",
+        np.vstack([grid, pair]), np.vstack([dets, clutter, extra, between]), 5.0)
+    add("one corner not detected, and one detection between two control points (shared)",
+        np.vstack([grid, pair]), np.vstack([np.delete(dets, 2, axis=0), between]), 5.0)
+    add("clutter, a shared detection and an ambiguous control point together",
+        np.vstack([pair, grid]), np.vstack([clutter, between, dets, extra]), 5.0)
+    add("only clutter, except two detections near one control point and one between two "
+        "others", np.vstack([grid, pair]),
+        np.vstack([clutter, grid[3] + [2.0, 1.0], grid[3] + [-1.5, 2.0], between]), 5.0)
     pts = rng.uniform(0, 500, (30, 2))
     noisy = np.vstack([pts[rng.permutation(30)[:26]] + rng.normal(0, 1.5, (26, 2)),
-                       rng.uniform(0, 500, (10, 2))])
-    add("hidden: 30 random control points, 26 detections and 10 clutter points", pts, noisy,
-        6.0, hidden=True)
+                       rng.uniform(0, 500, (10, 2)), pts[:2] + [3.0, -3.0]])
+    add("hidden: 30 random control points, 26 detections, 10 clutter points and two "
+        "ambiguous points", pts, noisy, 6.0, hidden=True)
+    twins = np.vstack([pts[:5], pts[:5] + [7.0, 0.0]])
+    add("hidden: five pairs of control points 7 px apart, one detection between each", twins,
+        np.vstack([pts[:5] + [3.5, 0.4], rng.uniform(600, 900, (4, 2))]), 5.0, hidden=True)
     return cases
 
 
 def check_match(student, hidden=False):
     """Grade ``student(predicted, detections, radius) -> (P, 2)`` pairs.  3 points."""
     return grade("Match detections to control points", student, _match_cases(), 3,
-                 hidden=hidden)
+                 hidden=hidden, reference=match_nearest)
