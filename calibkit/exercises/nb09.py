@@ -81,7 +81,7 @@ def _peak_cases():
     x = np.array([-1.0, 0.0, 1.0])
     add("a parabola with its vertex at +0.3", parabola(0.3, 2.0, 10.0, x))
     add("a parabola with its vertex at -0.45", parabola(-0.45, 0.5, 3.0, x))
-    add("a symmetric peak (vertex at 0)", parabola(0.0, 1.0, 1.0, x))
+    add("a nearly symmetric peak (vertex at +0.02)", parabola(0.02, 1.0, 1.0, x))
     sig, mu = 1.1, rng.uniform(-0.4, 0.4)
     add("samples of a Gaussian (not a parabola)", 200.0 * np.exp(-(x - mu) ** 2 / (2 * sig**2)))
     add("three equal samples (no curvature)", (5.0, 5.0, 5.0))
@@ -89,6 +89,7 @@ def _peak_cases():
         hidden=True)
     add("hidden: a gradient profile across an edge", 40.0 * np.exp(-(x + 0.31) ** 2 / 2.0),
         hidden=True)
+    add("hidden: three equal negative samples", (-3.0, -3.0, -3.0), hidden=True)
     return cases
 
 
@@ -188,17 +189,21 @@ def _match_cases():
         np.vstack([grid, pair]), np.vstack([np.delete(dets, 2, axis=0), between]), 5.0)
     add("clutter, a shared detection and an ambiguous control point together",
         np.vstack([pair, grid]), np.vstack([clutter, between, dets, extra]), 5.0)
-    add("only clutter, except two detections near one control point and one between two "
-        "others", np.vstack([grid, pair]),
-        np.vstack([clutter, grid[3] + [2.0, 1.0], grid[3] + [-1.5, 2.0], between]), 5.0)
+    add("clutter, one clean detection, two detections near one control point and one "
+        "between two others", np.vstack([grid, pair]),
+        np.vstack([clutter, grid[3] + [2.0, 1.0], grid[3] + [-1.5, 2.0], between,
+                   grid[1] + [0.5, -1.0]]), 5.0)
     pts = rng.uniform(0, 500, (30, 2))
     noisy = np.vstack([pts[rng.permutation(30)[:26]] + rng.normal(0, 1.5, (26, 2)),
                        rng.uniform(0, 500, (10, 2)), pts[:2] + [3.0, -3.0]])
     add("hidden: 30 random control points, 26 detections, 10 clutter points and two "
         "ambiguous points", pts, noisy, 6.0, hidden=True)
     twins = np.vstack([pts[:5], pts[:5] + [7.0, 0.0]])
-    add("hidden: five pairs of control points 7 px apart, one detection between each", twins,
-        np.vstack([pts[:5] + [3.5, 0.4], rng.uniform(600, 900, (4, 2))]), 5.0, hidden=True)
+    twins = np.vstack([twins, pts[10:12]])
+    add("hidden: five pairs of control points 7 px apart, one detection between each, and two "
+        "clean detections", twins,
+        np.vstack([pts[:5] + [3.5, 0.4], rng.uniform(600, 900, (4, 2)), pts[10:12] + 0.7]), 5.0,
+        hidden=True)
     return cases
 
 
