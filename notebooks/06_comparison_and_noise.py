@@ -398,7 +398,11 @@ print(f"RMSE of f_x: 0.1 mm and 0.5 px -> {ex.monte_carlo(camera, world, 'projec
 study_figure = ck.plotting.LiveFigure(figsize=(8.0, 4.4))   # axes drawn again only on a new range
 
 
-def show_study(pixel_noise=0.5, world_noise=0.1, squares=5, trials=1000):
+study_trials = 1000                                        # per method and per move
+
+
+def show_study(pixel_noise=0.5, world_noise=0.1, squares=5):
+    trials = study_trials
     found = ex.cube_study(pixel_noise, world_noise, squares, trials=trials, seed=0,
                           methods=["direct (true centre)", "projection"])
     n_points = 2 * (squares - 1) ** 2
@@ -413,7 +417,7 @@ def show_study(pixel_noise=0.5, world_noise=0.1, squares=5, trials=1000):
 show_study()
 
 # %% tags=["nbval-ignore-output"]
-study_widget = widgets.interact(
+study_widget = ck.widgets.interact(
     show_study,
     pixel_noise=widgets.FloatSlider(value=0.5, min=0.0, max=3.0, step=0.1,
                                     description="image (px)", continuous_update=False),
