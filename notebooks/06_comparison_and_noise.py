@@ -372,7 +372,7 @@ print(f"RMSE of f_x: 0.1 mm and 0.5 px -> {ex.monte_carlo(camera, world, 'projec
 #
 # The histogram of $f_x$, live: it shows at once the direct method's bias and the projection
 # method's narrower spread (section 2 has the other parameters). Each move of a slider runs
-# fresh Monte Carlo studies of 1000 trials per method (`ex.cube_study`). Method (b) is not in
+# fresh Monte Carlo studies of 500 trials per method (`ex.cube_study`). Method (b) is not in
 # it: it repeats the direct method until the centre settles, too slow to follow a slider;
 # sections 3 and 4 show how it fares with noise and with the number of points.
 #
@@ -398,7 +398,7 @@ print(f"RMSE of f_x: 0.1 mm and 0.5 px -> {ex.monte_carlo(camera, world, 'projec
 study_figure = ck.plotting.LiveFigure(figsize=(8.0, 4.4))   # axes drawn again only on a new range
 
 
-study_trials = 1000                                        # per method and per move
+study_trials = 500                                         # per method and per move
 
 
 def show_study(pixel_noise=0.5, world_noise=0.1, squares=5):
@@ -424,6 +424,7 @@ study_widget = ck.widgets.interact(
     world_noise=widgets.FloatSlider(value=0.1, min=0.0, max=5.0, step=0.1,
                                     description="3D (mm)", continuous_update=False),
     squares=widgets.IntSlider(value=5, min=3, max=10, description="squares/side",
+                              style={"description_width": "initial"},
                               continuous_update=False))
 
 # %% [markdown]

@@ -96,3 +96,14 @@ def test_wrong_type_and_unattempted(capsys):
     assert score == 0.0 and "return the three numbers (bias, spread, rmse)" in out
     score, out = run(grading.not_attempted, capsys, hidden=True)
     assert score == 0.0 and "not attempted yet" in out
+
+
+def test_building_the_cases_warns_nothing():
+    """A SkewWarning while the grader computes the expected numbers would reach stderr, and
+    nbgrader scores a grading cell that writes to stderr 0."""
+    import warnings
+
+    nb06._cases.cache_clear()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert len(nb06._cases()) == 5

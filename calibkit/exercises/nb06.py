@@ -18,6 +18,7 @@ K times.
 from __future__ import annotations
 
 import functools
+import warnings
 
 import numpy as np
 
@@ -56,8 +57,10 @@ def _truth_value(camera, parameter):
 def _expected(camera, worlds, images, parameter):
     """The right statistics and, per statistic, what common mistakes give, with messages."""
     def errors(calibrate):
-        return np.array([parameter_errors(calibrate(w, i), camera)[parameter]
-                         for w, i in zip(worlds, images, strict=True)])
+        with warnings.catch_warnings():              # a SkewWarning of a noisy trial is no
+            warnings.simplefilter("ignore")          # news here, and stderr must stay empty
+            return np.array([parameter_errors(calibrate(w, i), camera)[parameter]
+                             for w, i in zip(worlds, images, strict=True)])
 
     e = errors(calibrate_projection)
     bias, spread, rmse = _stats(e)
