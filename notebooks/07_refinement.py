@@ -574,7 +574,7 @@ ax.plot(grid, np.exp(-0.5 * (grid / s_crb) ** 2) / (s_crb * np.sqrt(2 * np.pi)),
 ax.set_xlabel("$f_x$ estimate minus truth (px)")
 ax.set_ylabel("probability density (1/px)")
 ax.set_title("spread of $f_x$ over 4000 trials (1000 for the direct method), 0.5 px noise")
-ax.legend()
+ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))       # beside the histograms
 plt.show()
 
 # %% [markdown]

@@ -143,7 +143,7 @@ else:
 # camera's predictions (cyan crosses). At this scale they coincide. (The photos are drawn at a
 # reduced resolution, `dpi=75`, to keep the notebook small.) One detail of the drawing: the
 # published corners sit one pixel up and left of the features they mark (corner $(x, y)$ is
-# photo pixel $(x + 1, y + 1)$, measured in `tests/test_features.py`), so we draw each photo
+# photo pixel $(x + 1, y + 1)$), so we draw each photo
 # shifted by that pixel, `extent=m.image_extent`, and use the data as published.
 
 # %%

@@ -285,7 +285,7 @@ plt.show()
 
 # %% [markdown]
 # From about 0.3 px to under two hundredths: the saddle fit is several times more accurate than
-# `cornerSubPix` on these corners (`tests/test_features.py` checks that ours is never worse).
+# `cornerSubPix` on these corners.
 # Blur and noise of 2 grey levels barely change it: the fit averages 121 samples. Part of the
 # last hundredth of a pixel is the renderer's own: with 16 x 16 samples per pixel instead of
 # 8 x 8, the clean RMS drops from 0.015 to 0.011 px.
@@ -301,7 +301,7 @@ plt.show()
 # stone texture. `method="harris"` refines exactly that response; started at the published corners
 # it converges on nine in ten and lands 0.38 px RMS (median 0.2 px) from them, and reports the
 # rest with a reason (`return_status=True`), while the edge-intersection methods, ours and
-# OpenCV's, move them by 1.2 px or more (`tests/test_features.py` measures both). Pick the method
+# OpenCV's, move them by 1.2 px or more. Pick the method
 # for the kind of corner you have.
 
 # %% [markdown]
