@@ -78,6 +78,7 @@ __all__ = [
     "load_opencv_chessboard",
     "load_zhang",
     "load_willson",
+    "tsai_to_opencv",
     "merton_line_families",
 ]
 
@@ -696,6 +697,28 @@ class TsaiCamera:
                     break
         return np.column_stack([self.sx * d[:, 0] / self.dpx + self.Cx,
                                 d[:, 1] / self.dpy + self.Cy])
+
+
+def tsai_to_opencv(kappa1, f):
+    r"""OpenCV's radial terms ``(k1, k2)`` equivalent to Tsai's ``kappa1``, to second order.
+
+    Tsai undistorts on the sensor, :math:`X_u = X_d (1 + \kappa_1 r_d^2)` with radii in mm;
+    OpenCV distorts in normalised units, :math:`x_d = x_u (1 + k_1 r^2 + k_2 r^4)`. Inverting
+    the series with :math:`r_{mm} = f r` gives :math:`k_1 = -\kappa_1 f^2`,
+    :math:`k_2 = 3 \kappa_1^2 f^4` (notebook 08 derives it).
+
+    Parameters
+    ----------
+    kappa1 : float
+        Tsai's radial distortion, 1/mm^2.
+    f : float
+        Focal length, mm.
+
+    Returns
+    -------
+    k1, k2 : float
+    """
+    return -kappa1 * f**2, 3 * kappa1**2 * f**4
 
 
 @dataclass(frozen=True)

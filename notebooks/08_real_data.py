@@ -48,7 +48,8 @@ np.set_printoptions(precision=4, suppress=True)
 
 try:
     data_dir = ds.data_directory()
-    print("data sets found:", sorted(p.name for p in data_dir.iterdir() if p.is_dir()))
+    print("data directory found; this notebook reads vgg-merton-college-1, heikkila-cademo "
+          "and tsai-willson-v3.0b3")
 except FileNotFoundError as error:       # the message says where it looked and what to set
     data_dir = None
     print(f"The real data are missing: {error}")
@@ -398,7 +399,7 @@ if data_dir is None:
 else:
     w = ds.load_willson(data_dir)
     t = w.truth
-    k1_eq, k2_eq = ck.exercises.nb08.tsai_to_opencv(t.kappa1, t.f)
+    k1_eq, k2_eq = ds.tsai_to_opencv(t.kappa1, t.f)
     r = np.linspace(0.0, 0.065, 200)                  # undistorted, normalised
     r_d = r * t.f
     for _ in range(100):                              # solve r_u = r_d (1 + kappa1 r_d^2) for r_d

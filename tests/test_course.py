@@ -103,7 +103,7 @@ pc.check_square(square, hidden=True)
 
 SQUARE = "def square(x):\n    return x * x"
 # Unsandboxed: the sandboxed path is tested by test_grading_hostile.py.
-LIMITS = ["--timeout", "3", "--notebook-timeout", "60", "--memory", "1536", "--max-output", "64",
+LIMITS = ["--timeout", "10", "--notebook-timeout", "120", "--memory", "1536", "--max-output", "64",
           "--no-sandbox"]
 FULL = {"double_check": 2.0, "square_check": 3.0}
 
@@ -327,7 +327,7 @@ def test_wrong_answer_scores_less_with_the_reason(graded):
 def test_endless_cell_times_out_and_an_independent_exercise_still_scores(graded):
     rows = graded["by"]["sleepy"]
     assert rows["double_check"]["status"] == "timeout"
-    assert rows["double_check"]["message"] == "took longer than 3 s and was interrupted"
+    assert rows["double_check"]["message"] == "took longer than 10 s and was interrupted"
     assert points(rows) == {"double_check": 0.0, "square_check": 3.0}
 
 

@@ -25,6 +25,7 @@ import functools
 import numpy as np
 
 from ..camera import chapter_camera
+from ..datasets import tsai_to_opencv
 from ._core import Case, _as_number, grade
 
 __all__ = ["check_tsai_to_opencv", "check_projection_distance", "projection_distance",
@@ -32,11 +33,6 @@ __all__ = ["check_tsai_to_opencv", "check_projection_distance", "projection_dist
 
 SEED = 80_808
 RTOL = 1e-6
-
-
-def tsai_to_opencv(kappa1, f):
-    """OpenCV's (k1, k2) for Tsai's kappa1 and focal length f (mm), to second order."""
-    return -kappa1 * f**2, 3 * kappa1**2 * f**4
 
 
 def unit_projection_matrix(M):
