@@ -17,9 +17,9 @@ LAYERS = {
     "methods": ["errors", "_validate", "camera", "target", "result", "svd", "projection",
                 "direct", "vanishing"],
     "beyond": ["refine", "uncertainty", "render", "features", "datasets", "experiments",
-               "studies"],
-    "tooling": ["plotting", "widgets", "exercises", "course", "__main__",
-                "__init__"],
+               "studies", "planar", "chessboard", "photos"],
+    "tooling": ["plotting", "widgets", "exercises", "course", "grading", "sandbox",
+                "__main__", "__init__"],
 }
 RANK = {m: i for i, mods in enumerate(LAYERS.values()) for m in mods}
 
