@@ -128,12 +128,23 @@ def parameter_names(radial=0):
 
 def _start_camera(calibration):
     if isinstance(calibration, Calibration):
-        return calibration.camera, calibration.method
+        return _radial_only(calibration.camera), calibration.method
     if isinstance(calibration, Camera):
-        return calibration, "camera"
+        return _radial_only(calibration), "camera"
     raise TypeError(f"calibration must be a calibkit Calibration (e.g. from calibrate_direct or "
                     f"calibrate_projection) or a Camera to start from; got "
                     f"{type(calibration).__name__}")
+
+
+def _radial_only(camera):
+    """``camera``, if its distortion is radial ``k1, k2`` only (the model refined here)."""
+    extra = {name: getattr(camera, name) for name in ("p1", "p2", "k3") if getattr(camera, name)}
+    if extra:
+        terms = ", ".join(f"{name} = {value:g}" for name, value in extra.items())
+        raise ValueError(f"the camera has distortion terms this refinement does not model "
+                         f"({terms}; it refines radial k1, k2 only): use "
+                         f"ck.calibrate_planar for OpenCV's five terms, or set them to 0")
+    return camera
 
 
 # ------------------------------------------------------------------------- rotation helpers
@@ -286,7 +297,7 @@ def reprojection_jacobian(camera, world, radial=0):
     radial = _check_radial(radial)
     from ._validate import as_points
     world = as_points(world, "world", 3)
-    _, J, Z = project_with_jacobian(*_camera_arrays(camera), world, radial)
+    _, J, Z = project_with_jacobian(*_camera_arrays(_radial_only(camera)), world, radial)
     if np.any(Z <= 0):
         raise ValueError(f"{int(np.sum(Z <= 0))} of {Z.size} points are not in front of the "
                          f"camera (Z <= 0); the Jacobian is undefined there")

@@ -262,6 +262,21 @@ def test_bad_start_type(cube, truth):
         rf.refine(np.eye(3), cube, truth.project(cube))
 
 
+@pytest.mark.parametrize("term", ["p1", "p2", "k3"])
+def test_terms_it_does_not_model_are_refused_not_dropped(cube, truth, term):
+    """A start with tangential or k3 distortion would be refined without them, silently."""
+    import dataclasses
+
+    start = dataclasses.replace(truth, **{term: 0.01})
+    message = re.escape(f"the camera has distortion terms this refinement does not model "
+                        f"({term} = 0.01; it refines radial k1, k2 only): use "
+                        f"ck.calibrate_planar for OpenCV's five terms, or set them to 0")
+    with pytest.raises(ValueError, match=message):
+        rf.refine(start, cube, start.project(cube))
+    with pytest.raises(ValueError, match=message):
+        rf.reprojection_jacobian(start, cube)
+
+
 @pytest.mark.parametrize("radial", [3, -1, 1.5, True, "1"])
 def test_bad_radial(cube, truth, radial):
     with pytest.raises(ValueError, match=re.escape(f"radial must be 0, 1 or 2 (the number of "
