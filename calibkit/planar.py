@@ -62,6 +62,7 @@ from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from .camera import DISTORTION_NAMES, Camera, distort_normalized
+from .chessboard import board_points
 from .errors import CalibrationError, DegenerateConfigurationError
 from .projection import normalizing_transform
 from .refine import left_jacobian
@@ -71,7 +72,7 @@ __all__ = ["PARALLEL_RTOL", "MIN_VIEWS", "MIN_CORNERS", "PlanarCalibration", "ca
            "homography_system", "estimate_homography", "intrinsic_system", "intrinsics_from_b",
            "closed_form_intrinsics", "extrinsics_from_homography", "projection_uncertainty",
            "undistort_points", "undistort_image", "fit_pose", "leave_one_out",
-           "intrinsic_singular_values"]
+           "intrinsic_singular_values", "views_homographies"]
 
 #: :math:`\sigma_5/\sigma_1` of V below this: the views do not determine the intrinsics.
 #: On OpenCV's 13 sample views it is 0.06, on Zhang's five 0.02; views all within 1 degree of
@@ -917,4 +918,22 @@ def leave_one_out(object_points, image_points, image_size, distortion=DISTORTION
         result = calibrate_planar([objs[j] for j in rest], [imgs[j] for j in rest], image_size,
                                   distortion)
         out.append(fit_pose(result, objs[i], imgs[i])[2])
+    return np.array(out)
+
+
+def views_homographies(K, rotvecs, distance=600.0, board=None):
+    """Exact homographies ``K [r1 r2 t]`` of boards turned by ``rotvecs``, for experiments.
+
+    Each board (default: 9 x 6 inner corners, 30 mm squares) is turned about its centre by one
+    rotation vector and put ``distance`` mm in front of the camera ``K`` (3 x 3, OpenCV's
+    form); notebook 10 uses it to show that parallel boards leave ``V b = 0`` undetermined.
+    Returns an array (n_views, 3, 3).
+    """
+    board = board_points((9, 6), 30.0) if board is None else board
+    centre = np.asarray(board, dtype=float).mean(axis=0)
+    out = []
+    for r in rotvecs:
+        R = Rotation.from_rotvec(r).as_matrix()
+        t = -R @ centre + [0, 0, distance]
+        out.append(np.asarray(K, dtype=float) @ np.column_stack([R[:, 0], R[:, 1], t]))
     return np.array(out)

@@ -371,7 +371,7 @@ parallel = [(Rotation.from_rotvec(tilt) * Rotation.from_rotvec([0, 0, a])).as_ro
 spread = [(0.4, 0, 0), (0, 0.4, 0), (-0.3, -0.3, 0.2), (0.3, -0.3, -0.4)]
 fig, ax = plt.subplots(figsize=(6, 3.5), layout="constrained")
 for label, rotvecs in (("4 parallel boards", parallel), ("4 boards tilted differently", spread)):
-    Hv = ck.exercises.nb10.views_homographies(K_demo, rotvecs)
+    Hv = planar.views_homographies(K_demo, rotvecs)
     sv = planar.intrinsic_singular_values(Hv, (640, 480))
     ck.plotting.plot_singular_values(ax, sv, label=label, floor=1e-17)
     ratio = sv[4] / sv[0]
@@ -379,17 +379,18 @@ for label, rotvecs in (("4 parallel boards", parallel), ("4 boards tilted differ
 ax.legend()
 plt.show()
 try:
-    planar.closed_form_intrinsics(ck.exercises.nb10.views_homographies(K_demo, parallel),
+    planar.closed_form_intrinsics(planar.views_homographies(K_demo, parallel),
                                   (640, 480))
 except ck.DegenerateConfigurationError as error:
     print(f"DegenerateConfigurationError: measured {error.quantity} below "
           f"{error.threshold:g}")
 
+# %% [markdown]
+# **Question (written, 2 points, marked by your instructor).** Why do parallel boards leave $V$
+# with four (numerically) zero singular values instead of one? What would a fifth and sixth
+# view of the same kind add, and what is the fix when you take the photos?
+
 # %% [markdown] nbgrader={"grade": true, "grade_id": "nb10_parallel_answer", "locked": false, "points": 2, "schema_version": 3, "solution": true}
-# **Question** (2 points, marked by your instructor). Why do parallel boards leave $V$ with
-# four (numerically) zero singular values instead of one? What would a fifth and sixth view of
-# the same kind add, and what is the fix when you take the photos?
-#
 # **Model answer.** Two boards are parallel when their rotations differ only by a turn about
 # the board's normal, $R' = R\,R_z(\theta)$. Then $r_1', r_2'$ are combinations of $r_1, r_2$:
 # they span the same plane, and the pair of constraints "$K^{-1}h_1, K^{-1}h_2$ orthonormal up

@@ -26,25 +26,13 @@ from scipy.spatial.transform import Rotation
 
 from ..camera import Camera
 from ..chessboard import board_points
-from ..planar import estimate_homography, intrinsic_system, intrinsics_from_b
+from ..planar import estimate_homography, intrinsic_system, intrinsics_from_b, views_homographies
 from ._core import Case, _as_array, check_array, check_up_to_scale, grade
 
 __all__ = ["check_homography", "check_intrinsic_system", "check_intrinsics_from_b",
            "views_homographies"]
 
 SEED = 21_010  # different from every seed the notebooks use
-
-
-def views_homographies(K, rotvecs, distance=600.0, board=None):
-    """Exact homographies ``K [r1 r2 t]`` of a 9 x 6 board (30 mm) turned by ``rotvecs``."""
-    board = board_points((9, 6), 30.0) if board is None else board
-    centre = board.mean(axis=0)
-    out = []
-    for r in rotvecs:
-        R = Rotation.from_rotvec(r).as_matrix()
-        t = -R @ centre + [0, 0, distance]
-        out.append(K @ np.column_stack([R[:, 0], R[:, 1], t]))
-    return np.array(out)
 
 
 # -- exercise 1: the homography of one view -----------------------------------------------------
