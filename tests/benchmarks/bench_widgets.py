@@ -18,6 +18,7 @@ import argparse
 import contextlib
 import io
 import os
+import re
 import statistics
 import sys
 import time
@@ -60,7 +61,9 @@ def load(ip, path):
             continue
         source = "\n".join(line for line in cell.source.splitlines()
                            if not line.startswith("%"))
-        source = source.replace("widgets.interact(", "(lambda *args, **kwargs: None)(")
+        # ipywidgets' interact and calibkit's (ck.widgets.interact) alike
+        source = re.sub(r"\b(?:ck\.)?widgets\.interact\(", "(lambda *args, **kwargs: None)(",
+                        source)
         with contextlib.redirect_stdout(io.StringIO()):
             try:
                 exec(compile(source, str(path), "exec"), ip.user_ns)
