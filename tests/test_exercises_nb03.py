@@ -214,6 +214,8 @@ def direct_own(world, image, center, *, orth=True, est_r_in_28=False, vote="all"
     R1, R2, Tx, Ty = v[4:7] / (g * a), v[:3] / g, v[7] / (g * a), v[3] / g
     if vote == "all":
         s = 1 if np.sum(-np.sign(x * (world @ R1 + Tx))) > 0 else -1
+    elif vote == "none":     # takes the SVD's sign as it comes
+        s = 1
     else:
         s = -int(np.sign(x[0] * (world[0] @ R1 + Tx)))
     R1, R2, Tx, Ty = s * R1, s * R2, s * Tx, s * Ty
@@ -243,6 +245,7 @@ def test_the_direct_method_written_out_gets_full_marks(capsys, student, hidden):
     ({"orth": False}, "R is the estimate (R_1, R_2, R_1 x R_2) as it came out"),
     ({"est_r_in_28": True}, "f_x and T_z come from eq. (28) with the estimated rows"),
     ({"vote": "first"}, "is negative: the sign s is wrong"),
+    ({"vote": "none"}, "is negative: the sign s is wrong"),
     ({"fy_times_alpha": True}, "f_y = f_x α is upside down"),
     ({"pixel": True}, "you used the pixel coordinates x_im, y_im"),
     ({"tz_rule": True}, "T_z < 0 is right: decide s by the vote"),

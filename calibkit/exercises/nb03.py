@@ -492,6 +492,11 @@ def _direct_cases():
     cam = _camera(3900, 36, 48, 1100, 1.1, (290, 230))
     add("hidden: exact data, the world origin behind the camera", cam,
         offset=cam.position - 1500.0 * cam.R[2] - 200.0 * cam.R[1], hidden=True)
+    # numpy's SVD (and eigh of A^T A) return this view's null vector with the wrong sign, so an
+    # assembly that never decides the sign s (§2.4.3) fails here (drawn last: exact data take
+    # no noise, but the other cases keep their draws)
+    add("exact data, α = 1.2, centre (280, 250): the SVD gives this view's v with the wrong sign",
+        _camera(4100, 26, 35, 1050, 1.2, (280, 250)))
     return cases
 
 
