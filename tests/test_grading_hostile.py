@@ -472,7 +472,12 @@ def test_the_sandbox_sees_no_repository_network_or_other_processes(tmp_path):
                               packages=[REPO / "calibkit"])
     out = subprocess.run(command, capture_output=True, text=True, timeout=60).stdout.splitlines()
     assert out[0] == "65534 65534"
-    assert out[1] == "['calibkit']"  # not notebooks/, tests/ or .git
+    # not notebooks/, tests/ or .git; the Python environment too where it lives in the
+    # repository (CI's .ci-venv), since the kernel needs it
+    prefix = Path(sys.prefix).resolve()
+    shown = {"calibkit"} | ({prefix.relative_to(REPO).parts[0]} if prefix.is_relative_to(REPO)
+                            else set())
+    assert out[1] == str(sorted(shown))
     assert out[2] == "True"
     assert out[3].startswith("no network")
     assert out[4] == "[1, 2]"  # bwrap's init and this process
