@@ -5,15 +5,21 @@ r"""Exercise checks of notebook 05, the projection matrix method (§3, Question 
     point interleaved.  3 points.
 ``check_decomposition(decompose_student)``
     The camera parameters from any multiple of M (§3.2), returned as the tuple
-    ``(fx, fy, ox, oy, R, T)``.  4 points.
+    ``(fx, fy, ox, oy, R, T)``; most cases are M estimated from noisy points.  4 points.
+``check_which_step(which_step_student)``
+    Debug this: from a returned calibration ``(fx, fy, R, T)`` and its control points, name
+    the step of §3.2 that went wrong: 2 (the sign of s: all depths negative, or f < 0 after
+    R's third row was flipped back), 6 (a sign in R1 or R2: det R = -1 with the points in
+    front), 7 (skipped: R not orthogonal), or 0 (a valid camera, possibly with T_z < 0).
+    3 points.
 
 Mix-ups that are named.  For ``A``: the rows in block order (all x equations, then all y
 equations: a valid system with the same solution, but not the layout asked for), the y row
 before the x row, a lost minus sign in the last four columns, the whole matrix negated, the
 chapter's misprint in eq. (33) (:math:`-y_1Y_1` where :math:`-y_1Z_1` belongs), a transposed
 result, one row per point.  For the decomposition: :math:`o_x` and :math:`o_y` swapped,
-:math:`f_x` and :math:`f_y` swapped, the sign of M chosen by :math:`T_z > 0` (a hidden case has
-the world origin behind the camera), OpenCV's ``+f`` rows (:math:`D R`, :math:`D T`), the scale
+:math:`f_x` and :math:`f_y` swapped, the sign of M chosen by :math:`T_z > 0` (visible and
+hidden cases have the world origin behind the camera), R transposed, OpenCV's ``+f`` rows (:math:`D R`, :math:`D T`), the scale
 :math:`|s|` not divided out, :math:`f^2` for ``f``, R left unorthogonalised (a case with a noisy
 M), a Camera or a dict instead of the tuple.
 """
