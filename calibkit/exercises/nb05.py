@@ -19,9 +19,9 @@ before the x row, a lost minus sign in the last four columns, the whole matrix n
 chapter's misprint in eq. (33) (:math:`-y_1Y_1` where :math:`-y_1Z_1` belongs), a transposed
 result, one row per point.  For the decomposition: :math:`o_x` and :math:`o_y` swapped,
 :math:`f_x` and :math:`f_y` swapped, the sign of M chosen by :math:`T_z > 0` (visible and
-hidden cases have the world origin behind the camera), R transposed, OpenCV's ``+f`` rows (:math:`D R`, :math:`D T`), the scale
-:math:`|s|` not divided out, :math:`f^2` for ``f``, R left unorthogonalised (a case with a noisy
-M), a Camera or a dict instead of the tuple.
+hidden cases have the world origin behind the camera), R transposed, OpenCV's ``+f`` rows
+(:math:`D R`, :math:`D T`), the scale :math:`|s|` not divided out, :math:`f^2` for ``f``, R left
+unorthogonalised (most cases have a noisy M), a dict instead of the tuple.
 """
 
 from __future__ import annotations
