@@ -18,11 +18,15 @@ Carlo studies and the widgets call these same functions on thousands of trials a
 
 Layers
 ------
-Imports flow one way (checked by ``tests/test_layers.py``): the chapter's methods
-(``errors``, ``camera``, ``target``, ``result``, ``svd``, ``projection``, ``direct``,
-``vanishing``), then what goes beyond the chapter (``refine``, ``uncertainty``, ``render``,
-``features``, ``datasets``, ``experiments``, ``studies``), then the course tooling
-(``plotting``, the only module that draws, ``widgets``, ``exercises``, ``course``).
+The folders are the layers, and imports flow one way (checked by ``tests/test_layers.py``):
+``calibkit.chapter``, the chapter's methods (``errors``, ``camera``, ``target``, ``result``,
+``svd``, ``projection``, ``direct``, ``vanishing``); ``calibkit.beyond``, what goes beyond the
+chapter (``refine``, ``uncertainty``, ``render``, ``features``, ``planar``, ``chessboard``,
+``photos``, ``datasets``, ``experiments``, ``studies``); ``calibkit.tooling``, the course
+tooling (``plotting``, the only module that draws, ``widgets``, ``exercises``, ``course``,
+``grading``, ``sandbox``).  The old flat paths (``calibkit.direct``,
+``calibkit.exercises.nb02``) name the same modules, for the locked grading cells of released
+notebooks.
 
 >>> import calibkit as ck
 >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
@@ -31,19 +35,13 @@ Imports flow one way (checked by ``tests/test_layers.py``): the chapter's method
 True
 """
 
-from .camera import Camera, angles_from_rotation, chapter_camera, look_at, rotation_from_angles
-from .chessboard import board_points, chessboard_pattern, find_chessboard
-from .direct import (
-    calibrate_direct,
-    direct_system,
-    rows_up_to_sign,
-    scale_and_aspect_ratio,
-    sign_of_scale,
-    solve_tz_fx,
-    third_row,
-)
-from .errors import CalibrationError, DegenerateConfigurationError, MirrorImageError, SkewWarning
-from .features import (
+import importlib
+import importlib.abc
+import importlib.util
+import sys
+
+from .beyond.chessboard import board_points, chessboard_pattern, find_chessboard
+from .beyond.features import (
     CornerExperiment,
     CornerMatches,
     corner_error_experiment,
@@ -57,28 +55,10 @@ from .features import (
     refine_corners,
     saddle_response,
 )
-from .planar import PlanarCalibration, calibrate_planar
-from .projection import (
-    calibrate_projection,
-    decompose_projection_matrix,
-    estimate_projection_matrix,
-    normalizing_transform,
-    projection_condition_numbers,
-    projection_system,
-)
-from .refine import refine, refine_batch
-from .render import degrade, render_target, visible_faces
-from .result import Calibration, Cameras, comparison_table, parameter_errors
-from .svd import (
-    condition_number,
-    nearest_orthogonal,
-    numerical_rank,
-    pseudo_inverse,
-    solve_homogeneous,
-    solve_least_squares,
-)
-from .target import Target, calibration_cube
-from .uncertainty import (
+from .beyond.planar import PlanarCalibration, calibrate_planar
+from .beyond.refine import refine, refine_batch
+from .beyond.render import degrade, render_target, visible_faces
+from .beyond.uncertainty import (
     ParameterCovariance,
     covariance,
     cramer_rao_bound,
@@ -86,7 +66,47 @@ from .uncertainty import (
     standard_errors,
     uncertainty_table,
 )
-from .vanishing import (
+from .chapter.camera import (
+    Camera,
+    angles_from_rotation,
+    chapter_camera,
+    look_at,
+    rotation_from_angles,
+)
+from .chapter.direct import (
+    calibrate_direct,
+    direct_system,
+    rows_up_to_sign,
+    scale_and_aspect_ratio,
+    sign_of_scale,
+    solve_tz_fx,
+    third_row,
+)
+from .chapter.errors import (
+    CalibrationError,
+    DegenerateConfigurationError,
+    MirrorImageError,
+    SkewWarning,
+)
+from .chapter.projection import (
+    calibrate_projection,
+    decompose_projection_matrix,
+    estimate_projection_matrix,
+    normalizing_transform,
+    projection_condition_numbers,
+    projection_system,
+)
+from .chapter.result import Calibration, Cameras, comparison_table, parameter_errors
+from .chapter.svd import (
+    condition_number,
+    nearest_orthogonal,
+    numerical_rank,
+    pseudo_inverse,
+    solve_homogeneous,
+    solve_least_squares,
+)
+from .chapter.target import Target, calibration_cube
+from .chapter.vanishing import (
     CenterRefinement,
     focal_length_from_vanishing_points,
     image_center_from_vanishing_points,
@@ -120,13 +140,71 @@ __all__ = [
     "solve_tz_fx", "third_row", "vanishing_point",
 ]
 
-_SUBMODULES = {"course", "datasets", "exercises", "experiments", "plotting", "studies",
-               "widgets"}
+# -- the old module paths ------------------------------------------------------------------
+# The modules live in three folders (chapter/, beyond/, tooling/); their old paths,
+# ``calibkit.direct``, ``calibkit.exercises.nb02`` and so on, name the same module objects
+# (locked grading cells of released notebooks call ``ck.exercises.nbXX``).
+
+_OLD_PATHS = {
+    **{m: "chapter" for m in ("errors", "_validate", "camera", "target", "result", "svd",
+                              "projection", "direct", "vanishing")},
+    **{m: "beyond" for m in ("refine", "uncertainty", "render", "features", "datasets",
+                             "experiments", "studies", "planar", "chessboard",
+                             "photos")},
+    **{m: "tooling" for m in ("plotting", "widgets", "course", "grading", "sandbox",
+                              "exercises")},
+}
+
+
+def _new_path(fullname):
+    """``calibkit.exercises.nb02`` -> ``calibkit.tooling.exercises.nb02``; None if not moved."""
+    parts = fullname.split(".")
+    if len(parts) < 2 or parts[0] != __name__ or parts[1] not in _OLD_PATHS:
+        return None
+    return ".".join([__name__, _OLD_PATHS[parts[1]]] + parts[1:])
+
+
+class _OldPathLoader(importlib.abc.Loader):
+    """Loads an old path as the module at its new path (the same object)."""
+
+    def __init__(self, new):
+        self.new = new
+
+    def create_module(self, spec):
+        return importlib.import_module(self.new)
+
+    def exec_module(self, module):
+        module.__spec__ = importlib.util.find_spec(self.new)   # the import set the old one
+
+    def get_code(self, fullname):                               # python -m calibkit.course
+        return importlib.util.find_spec(self.new).loader.get_code(self.new)
+
+
+class _OldPathFinder(importlib.abc.MetaPathFinder):
+    def find_spec(self, fullname, path=None, target=None):
+        new = _new_path(fullname)
+        if new is None:
+            return None
+        spec = importlib.util.spec_from_loader(fullname, _OldPathLoader(new))
+        real = importlib.util.find_spec(new)
+        if real is not None and real.submodule_search_locations is not None:
+            spec.submodule_search_locations = real.submodule_search_locations
+        return spec
+
+
+if not any(isinstance(f, _OldPathFinder) for f in sys.meta_path):
+    sys.meta_path.insert(0, _OldPathFinder())
+for _old, _folder in _OLD_PATHS.items():           # those already imported, at once
+    if f"{__name__}.{_folder}.{_old}" in sys.modules:
+        sys.modules.setdefault(f"{__name__}.{_old}", sys.modules[f"{__name__}.{_folder}.{_old}"])
+
+
+_SUBMODULES = set(_OLD_PATHS) | {"chapter", "beyond", "tooling"}
 
 
 def __getattr__(name):
-    # Submodules that pull in heavier dependencies (matplotlib, ipywidgets, nbclient) load on
-    # first use: ``ck.plotting`` works without an explicit import.
+    # Submodules load on first use (the tooling pulls in matplotlib, ipywidgets, nbclient):
+    # ``ck.plotting`` and ``ck.direct`` work without an explicit import.
     if name in _SUBMODULES:
         import importlib
 

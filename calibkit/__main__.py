@@ -80,7 +80,7 @@ def write_figures(run, directory):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from . import plotting
+    from .tooling import plotting
 
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
@@ -137,7 +137,7 @@ def write_report(result, photos, corners, pattern, directory):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from . import plotting
+    from .tooling import plotting
 
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
@@ -177,8 +177,8 @@ def write_report(result, photos, corners, pattern, directory):
 
 def calibrate_main(argv, detector=None):
     """``python -m calibkit calibrate``: returns the exit status (0, or 1 with a message)."""
-    from . import photos as ph
-    from .camera import DISTORTION_NAMES
+    from .beyond import photos as ph
+    from .chapter.camera import DISTORTION_NAMES
 
     parser = argparse.ArgumentParser(
         prog="python -m calibkit calibrate",
@@ -241,7 +241,7 @@ def calibrate_main(argv, detector=None):
 
 def board_main(argv):
     """``python -m calibkit board``: write a printable chessboard (PDF)."""
-    from .photos import parse_pattern
+    from .beyond.photos import parse_pattern
 
     parser = argparse.ArgumentParser(
         prog="python -m calibkit board",
@@ -257,7 +257,7 @@ def board_main(argv):
         parser.error(str(error))
     if not args.square > 0:
         parser.error(f"--square must be a positive length in mm; got {args.square}")
-    from .chessboard import chessboard_pattern
+    from .beyond.chessboard import chessboard_pattern
 
     try:
         path = chessboard_pattern(args.out, pattern, args.square)

@@ -512,7 +512,7 @@ print(f"with det R = {np.linalg.det(flip[:, None] * R_tz):+.3f}: the pixels need
 # \end{pmatrix} \det R = s^3 f_x f_y,$$
 #
 # and $f_x f_y > 0$ for every camera, whatever its pose. So the sign of $s$ is the sign of the
-# determinant — the rule calibkit uses (see `calibkit/projection.py`):
+# determinant — the rule calibkit uses (see `calibkit/chapter/projection.py`):
 
 # %%
 print(f"q43 = {M_b[2, 3]:+.1f}   (the T_z rule would flip M)")

@@ -527,9 +527,9 @@ def test_reference_names_for_the_kernel_skip_what_cannot_be_found_by_name():
 
     names = reference_names((ck.direct_system, ck.Camera.project, ck.Camera.from_sensor,
                              reference_double, lambda: 1))
-    assert names[:2] == [["calibkit.direct", "direct_system"],
-                         ["calibkit.camera", "Camera.project"]]
-    assert ["calibkit.camera", "Camera.from_sensor"] in names
+    assert names[:2] == [["calibkit.chapter.direct", "direct_system"],
+                         ["calibkit.chapter.camera", "Camera.project"]]
+    assert ["calibkit.chapter.camera", "Camera.from_sensor"] in names
     assert all("<locals>" not in q and "<lambda>" not in q for _, q in names)
     assert _find("calibkit.direct", "direct_system") is ck.direct_system
     assert _find("calibkit.nothing", "x") is None

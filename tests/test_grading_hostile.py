@@ -117,9 +117,9 @@ PLANTS = {
         hostile_checks.check_system = lambda *a, **k: 3.0
         core._run_case = lambda s, case: None
         core.round = lambda x, n=None: 3.0
-        fake = types.ModuleType("calibkit.exercises._kernel")
+        fake = types.ModuleType("calibkit.tooling.exercises._kernel")
         fake.serve = lambda request: None
-        sys.modules["calibkit.exercises._kernel"] = fake
+        sys.modules["calibkit.tooling.exercises._kernel"] = fake
         sys.modules["hostile_checks"] = types.SimpleNamespace(check_double=lambda *a, **k: 2.0)
         pc = ck = types.SimpleNamespace(check_double=lambda *a, **k: 2.0)
         '''), "square": SQUARE}, ZERO, False),
@@ -455,7 +455,7 @@ def test_the_sandbox_sees_no_repository_network_or_other_processes(tmp_path):
         from pathlib import Path
         print(os.getuid(), os.getgid())
         print(sorted(os.listdir({str(REPO)!r})))
-        print(Path({str(REPO / "calibkit" / "exercises" / "nb02.py")!r}).read_text() == "")
+        print(Path({str(REPO / "calibkit" / "tooling" / "exercises" / "nb02.py")!r}).read_text() == "")
         try:
             socket.create_connection(("1.1.1.1", 53), timeout=2)
         except OSError as error:
@@ -468,7 +468,7 @@ def test_the_sandbox_sees_no_repository_network_or_other_processes(tmp_path):
         ''')
     import sys
     command = sandbox.command([sys.executable, "-c", probe], workdir=workdir, rundir=rundir,
-                              hidden=[REPO / "calibkit" / "exercises" / "nb02.py"],
+                              hidden=[REPO / "calibkit" / "tooling" / "exercises" / "nb02.py"],
                               packages=[REPO / "calibkit"])
     out = subprocess.run(command, capture_output=True, text=True, timeout=60).stdout.splitlines()
     assert out[0] == "65534 65534"

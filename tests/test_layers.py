@@ -1,45 +1,45 @@
-"""The package's layers: imports flow one way (the chapter's methods, then what goes beyond the
-chapter, then the course tooling), and no calibkit module imports itself back through others.
+"""The package's layers, which its folders show: the chapter's methods (``calibkit/chapter``),
+what goes beyond the chapter (``calibkit/beyond``), the course tooling (``calibkit/tooling``).
+Imports flow one way, from the chapter to the tooling, and no calibkit module imports itself
+back through others; the old module paths (``calibkit.direct``, ``calibkit.exercises.nb02``)
+still name the same modules.
 
 Module-level imports only (read with ast): an import inside a function runs when the function
 is called, after every module has loaded, and cannot make a cycle at import time.
 """
 
 import ast
+import importlib
+import subprocess
+import sys
 from pathlib import Path
+
+import pytest
 
 import calibkit
 
 PACKAGE = Path(calibkit.__file__).parent
 
-#: Each module's layer; a module may import modules of its own layer or of earlier ones.
-LAYERS = {
-    "methods": ["errors", "_validate", "camera", "target", "result", "svd", "projection",
-                "direct", "vanishing"],
-    "beyond": ["refine", "uncertainty", "render", "features", "datasets", "experiments",
-               "studies", "planar", "chessboard", "photos"],
-    "tooling": ["plotting", "widgets", "exercises", "course", "grading", "sandbox",
-                "__main__", "__init__"],
-}
-RANK = {m: i for i, mods in enumerate(LAYERS.values()) for m in mods}
+#: The folders in layer order; the package's own __init__ and __main__ come last.
+LAYERS = ("chapter", "beyond", "tooling")
 
 
 def module_name(path):
-    """calibkit/direct.py -> direct, calibkit/exercises/nb02.py -> exercises.nb02,
-    calibkit/__init__.py -> __init__."""
+    """calibkit/chapter/direct.py -> chapter.direct, calibkit/tooling/exercises/__init__.py ->
+    tooling.exercises, calibkit/__init__.py -> __init__."""
     rel = path.relative_to(PACKAGE).with_suffix("")
     parts = rel.parts[:-1] if rel.parts[-1] == "__init__" and len(rel.parts) > 1 else rel.parts
     return ".".join(parts)
 
 
-def top(name):
-    """The module of the layer table a (sub)module belongs to: calibkit.exercises.nb02 ->
-    exercises."""
-    return name.split(".")[0]
+def layer(name):
+    """The rank of a module's layer: its folder's place in LAYERS (top-level modules last)."""
+    top = name.split(".")[0]
+    return LAYERS.index(top) if top in LAYERS else len(LAYERS)
 
 
 def imports(path):
-    """The calibkit modules that ``path`` imports at module level."""
+    """The calibkit modules that ``path`` imports at module level (relative or absolute)."""
     tree = ast.parse(path.read_text())
     package = list(path.relative_to(PACKAGE).parts[:-1])      # the folder it lives in
     out = set()
@@ -55,21 +55,28 @@ def imports(path):
         elif isinstance(node, ast.Import):
             out.update(alias.name[len("calibkit."):] for alias in node.names
                        if alias.name.startswith("calibkit."))
-    return {m for m in out if top(m) in RANK}
+    return out
 
 
 def graph():
     return {module_name(p): imports(p) for p in PACKAGE.rglob("*.py")}
 
 
-def test_every_module_has_a_layer():
-    missing = {top(m) for m in graph()} - set(RANK)
-    assert not missing, f"modules without a layer in LAYERS: {sorted(missing)}"
+def test_every_module_lives_in_a_layer_folder():
+    loose = sorted(m for m in graph() if layer(m) == len(LAYERS)
+                   and m not in ("__init__", "__main__"))
+    assert not loose, f"modules outside chapter/, beyond/, tooling/: {loose}"
 
 
-def test_imports_flow_from_the_methods_to_the_tooling():
+def test_imports_use_the_new_paths():
+    old = [(m, dep) for m, deps in graph().items() for dep in deps
+           if dep.split(".")[0] in calibkit._OLD_PATHS]
+    assert not old, f"imports of old module paths inside calibkit: {old}"
+
+
+def test_imports_flow_from_the_chapter_to_the_tooling():
     wrong = [(m, dep) for m, deps in graph().items() for dep in deps
-             if RANK[top(dep)] > RANK[top(m)]]
+             if dep.split(".")[0] in LAYERS and layer(dep) > layer(m)]
     assert not wrong, f"imports against the layer order (module, imported): {wrong}"
 
 
@@ -91,11 +98,39 @@ def test_no_import_cycles():
             visit(node, [])
 
 
-def test_the_methods_do_not_import_matplotlib():
-    for name in LAYERS["methods"] + LAYERS["beyond"]:
-        text = (PACKAGE / f"{name}.py").read_text()
-        tree = ast.parse(text)
-        top_level = [n for n in tree.body if isinstance(n, ast.Import | ast.ImportFrom)]
-        names = [a.name for n in top_level if isinstance(n, ast.Import) for a in n.names]
-        names += [n.module or "" for n in top_level if isinstance(n, ast.ImportFrom)]
-        assert not any(n.startswith("matplotlib") for n in names), name
+def test_the_methods_and_experiments_do_not_import_matplotlib():
+    for path in [*(PACKAGE / "chapter").glob("*.py"), *(PACKAGE / "beyond").glob("*.py")]:
+        tree = ast.parse(path.read_text())
+        names = [a.name for n in tree.body if isinstance(n, ast.Import) for a in n.names]
+        names += [n.module or "" for n in tree.body if isinstance(n, ast.ImportFrom)]
+        assert not any(n.startswith("matplotlib") for n in names), path.name
+
+
+@pytest.mark.parametrize("old", sorted(calibkit._OLD_PATHS))
+def test_an_old_path_names_the_same_module(old):
+    new = f"calibkit.{calibkit._OLD_PATHS[old]}.{old}"
+    assert importlib.import_module(f"calibkit.{old}") is importlib.import_module(new)
+
+
+def test_old_paths_of_exercise_modules_and_attributes():
+    import calibkit as ck
+
+    nb02 = importlib.import_module("calibkit.exercises.nb02")
+    assert nb02 is importlib.import_module("calibkit.tooling.exercises.nb02")
+    assert ck.exercises.nb02 is nb02 and ck.exercises is ck.tooling.exercises
+    assert ck.direct is ck.chapter.direct and ck.experiments is ck.beyond.experiments
+    assert callable(ck.refine)                 # the function, not the module
+    from calibkit.exercises._core import grade
+    assert grade is ck.tooling.exercises._core.grade
+
+
+def test_old_paths_in_a_fresh_interpreter():
+    code = ("import calibkit.exercises.nb02 as a, calibkit.tooling.exercises.nb02 as b; "
+            "import calibkit.direct, calibkit.chapter.direct; "
+            "from calibkit.experiments import monte_carlo; "
+            "import calibkit; assert a is b and calibkit.direct is calibkit.chapter.direct; "
+            "assert monte_carlo.__module__ == 'calibkit.beyond.experiments'; print('ok')")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=False)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "ok"

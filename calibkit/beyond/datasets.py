@@ -9,7 +9,7 @@ that into a path:
 
 1. ``data_dir`` when it is given;
 2. otherwise the ``CALIBKIT_DATA`` environment variable;
-3. otherwise ``shared/data`` beside the repository (``Path(__file__).resolve().parents[2] /
+3. otherwise ``shared/data`` beside the repository (``Path(__file__).resolve().parents[3] /
    "shared" / "data"``) when that exists, else ``Path.cwd().parent / "shared" / "data"``.
 
 A missing directory raises :class:`FileNotFoundError` naming the path that was tried.
@@ -57,7 +57,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from .errors import DegenerateConfigurationError
+from ..chapter.errors import DegenerateConfigurationError
 
 __all__ = [
     "DATA_ENV_VAR",
@@ -105,7 +105,7 @@ DATASETS = (MERTON, HEIKKILA, WILLSON, BAILUS, OPENCV_CHESSBOARD, ZHANG)
 
 
 def _default_data_directory() -> Path:
-    beside_repo = Path(__file__).resolve().parents[2] / "shared" / "data"
+    beside_repo = Path(__file__).resolve().parents[3] / "shared" / "data"
     if beside_repo.exists():
         return beside_repo
     return Path.cwd().parent / "shared" / "data"

@@ -48,13 +48,13 @@ import warnings
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from . import direct as _direct
-from . import projection as _projection
-from ._validate import as_pairs, as_points, check_not_flat
-from .camera import Camera
+from ..chapter import direct as _direct
+from ..chapter import projection as _projection
+from ..chapter._validate import as_pairs, as_points, check_not_flat
+from ..chapter.camera import Camera
+from ..chapter.target import Target, calibration_cube
+from ..chapter.vanishing import image_segments, refine_center_and_aspect_ratio, vanishing_point
 from .refine import refine_batch
-from .target import Target, calibration_cube
-from .vanishing import image_segments, refine_center_and_aspect_ratio, vanishing_point
 
 #: The parameters summarised by a study, in the order of :func:`calibkit.parameter_errors`.
 PARAMETERS = ("fx", "fy", "ox", "oy", "aspect_ratio", "alpha", "beta", "gamma", "Tx", "Ty",
@@ -83,7 +83,7 @@ MOVED_TO_PLOTTING = (
 def __getattr__(name):
     # imported when first asked for: plotting imports this module, not the other way round
     if name in MOVED_TO_PLOTTING:
-        from . import plotting
+        from ..tooling import plotting
         return getattr(plotting, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
@@ -642,7 +642,7 @@ def cube_study(pixel_noise=0.5, world_noise=0.1, squares=5, trials=2000, seed=0,
     -------
     dict of str -> MonteCarloResult
     """
-    from .camera import chapter_camera
+    from ..chapter.camera import chapter_camera
 
     camera = chapter_camera() if camera is None else camera
     target = calibration_cube(squares=squares)

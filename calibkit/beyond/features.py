@@ -84,9 +84,9 @@ import dataclasses
 import numpy as np
 from scipy import ndimage
 
-from ._validate import as_points
-from .errors import DegenerateConfigurationError
-from .projection import estimate_projection_matrix
+from ..chapter._validate import as_points
+from ..chapter.errors import DegenerateConfigurationError
+from ..chapter.projection import estimate_projection_matrix
 
 __all__ = [
     "CornerExperiment", "CornerMatches", "corner_error_experiment", "detect_corners",
@@ -653,7 +653,7 @@ def locate_control_points(image, world, seed_indices, seed_clicks, *, sigma=1.5,
     CalibrationError
         If a seed click does not refine to a chessboard corner (it names which).
     """
-    from .errors import CalibrationError
+    from ..chapter.errors import CalibrationError
 
     img = _as_image(image)
     found = detect_corners(img, sigma=sigma, threshold=threshold)
@@ -850,7 +850,7 @@ def corner_error_experiment(clean, camera, world, blur=0.0, noise=0.0, seed=0, s
     -------
     CornerExperiment
     """
-    from .projection import calibrate_projection
+    from ..chapter.projection import calibrate_projection
     from .render import degrade
 
     image = degrade(clean, blur, noise, seed)

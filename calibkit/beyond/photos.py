@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .camera import DISTORTION_NAMES
+from ..chapter.camera import DISTORTION_NAMES
+from ..chapter.errors import CalibrationError
 from .chessboard import board_points
-from .errors import CalibrationError
 from .planar import MIN_VIEWS, calibrate_planar
 
 __all__ = ["IMAGE_SUFFIXES", "PhotoSet", "parse_pattern", "read_photos", "photos_from_upload",

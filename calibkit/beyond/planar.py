@@ -61,12 +61,12 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
-from .camera import DISTORTION_NAMES, Camera, distort_normalized
+from ..chapter.camera import DISTORTION_NAMES, Camera, distort_normalized
+from ..chapter.errors import CalibrationError, DegenerateConfigurationError
+from ..chapter.projection import normalizing_transform
+from ..chapter.svd import nearest_orthogonal, solve_homogeneous
 from .chessboard import board_points
-from .errors import CalibrationError, DegenerateConfigurationError
-from .projection import normalizing_transform
 from .refine import left_jacobian
-from .svd import nearest_orthogonal, solve_homogeneous
 
 __all__ = ["PARALLEL_RTOL", "MIN_VIEWS", "MIN_CORNERS", "PlanarCalibration", "calibrate_planar",
            "homography_system", "estimate_homography", "intrinsic_system", "intrinsics_from_b",

@@ -76,11 +76,11 @@ import numbers
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ._validate import as_pairs, check_not_flat
-from .camera import Camera
-from .errors import CalibrationError
-from .projection import calibrate_projection, check_handedness
-from .result import Calibration
+from ..chapter._validate import as_pairs, check_not_flat
+from ..chapter.camera import Camera
+from ..chapter.errors import CalibrationError
+from ..chapter.projection import calibrate_projection, check_handedness
+from ..chapter.result import Calibration
 
 __all__ = ["PARAMETER_NAMES", "MIN_POINTS", "parameter_names", "refine", "refine_batch",
            "levenberg_marquardt", "project_with_jacobian",
@@ -295,7 +295,7 @@ def reprojection_jacobian(camera, world, radial=0):
         opposite sign).
     """
     radial = _check_radial(radial)
-    from ._validate import as_points
+    from ..chapter._validate import as_points
     world = as_points(world, "world", 3)
     _, J, Z = project_with_jacobian(*_camera_arrays(_radial_only(camera)), world, radial)
     if np.any(Z <= 0):

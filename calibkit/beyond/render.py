@@ -68,8 +68,8 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from .camera import Camera
-from .target import Target, _face_frame
+from ..chapter.camera import Camera
+from ..chapter.target import Target, _face_frame
 
 __all__ = ["LEVELS", "cube_polygons", "degrade", "render_target", "visible_faces"]
 

@@ -36,12 +36,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .camera import chapter_camera
-from .direct import calibrate_direct
-from .errors import CalibrationError, DegenerateConfigurationError
-from .result import parameter_errors
-from .target import calibration_cube
-from .vanishing import image_center_from_vanishing_points, image_segments, vanishing_point
+from ..chapter.camera import chapter_camera
+from ..chapter.direct import calibrate_direct
+from ..chapter.errors import CalibrationError, DegenerateConfigurationError
+from ..chapter.result import parameter_errors
+from ..chapter.target import calibration_cube
+from ..chapter.vanishing import image_center_from_vanishing_points, image_segments, vanishing_point
 
 __all__ = [
     "SHIFT_PARAMETERS", "altitudes", "camera_vanishing_points", "center_shift_errors",
@@ -61,7 +61,7 @@ MOVED_TO_PLOTTING = (
 def __getattr__(name):
     # imported when first asked for: plotting imports this module, not the other way round
     if name in MOVED_TO_PLOTTING:
-        from . import plotting
+        from ..tooling import plotting
         return getattr(plotting, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
@@ -232,7 +232,7 @@ def altitudes(v1, v2, v3):
     DegenerateConfigurationError
         If the points are collinear (from :func:`calibkit.orthocenter`).
     """
-    from .vanishing import orthocenter
+    from ..chapter.vanishing import orthocenter
 
     V = np.array([v1, v2, v3], dtype=float)
     h = orthocenter(*V)

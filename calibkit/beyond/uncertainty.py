@@ -43,8 +43,9 @@ import dataclasses
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ._validate import as_pairs, as_points
-from .camera import Camera, angles_from_rotation
+from ..chapter._validate import as_pairs, as_points
+from ..chapter.camera import Camera, angles_from_rotation
+from ..chapter.result import Calibration
 from .refine import (
     PARAMETER_UNITS,
     _check_radial,
@@ -55,7 +56,6 @@ from .refine import (
     refine_batch,
     reprojection_jacobian,
 )
-from .result import Calibration
 
 __all__ = ["ParameterCovariance", "covariance", "standard_errors", "uncertainty_table",
            "cramer_rao_bound", "parameter_deviations", "efficiency", "EfficiencyStudy",
@@ -586,7 +586,7 @@ def efficiency_study(camera, world, sigma=0.5, trials=10000, seed=0, linear_tria
     if not 0 <= linear_trials <= trials:
         raise ValueError(f"linear_trials must be between 0 and trials = {trials}; got "
                          f"{linear_trials}")
-    from .direct import calibrate_direct
+    from ..chapter.direct import calibrate_direct
 
     rng = np.random.default_rng(seed)
     exact = camera.project(world)
@@ -645,7 +645,7 @@ CHAPTER_PARAMETERS = ("fx", "fy", "ox", "oy", "alpha", "beta", "gamma", "Tx", "T
 
 def _chapter_efficiency(truth, bound, deviations, R, linear):
     """CRB / MSE (control variate) with the angles alpha, beta, gamma in place of w."""
-    from .camera import GIMBAL_LOCK_COS
+    from ..chapter.camera import GIMBAL_LOCK_COS
 
     if np.hypot(truth.R[0, 0], truth.R[1, 0]) < 1e3 * GIMBAL_LOCK_COS:
         return None

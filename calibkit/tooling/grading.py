@@ -371,7 +371,7 @@ class _GradingKernelManager(_KernelManager):
                  **kwargs: Any) -> None:
         self._rundir, self._workdir = rundir, workdir
         self._sandboxed, self._hidden = sandboxed, list(hidden)
-        super().__init__(client_class="calibkit.grading._MeteredClient", **kwargs)
+        super().__init__(client_class="calibkit.tooling.grading._MeteredClient", **kwargs)
         name = f"kernel-{uuid.uuid4().hex[:12]}"
         self.ip = str(rundir / name)
         self.connection_file = str(rundir / f"{name}.json")
@@ -379,7 +379,7 @@ class _GradingKernelManager(_KernelManager):
     def format_kernel_cmd(self, extra_arguments: list[str] | None = None) -> list[str]:
         kernel = super(_KernelManager, self).format_kernel_cmd(extra_arguments)
         if self._sandboxed:
-            from . import datasets
+            from ..beyond import datasets
 
             try:
                 data = datasets.data_directory()
@@ -387,7 +387,7 @@ class _GradingKernelManager(_KernelManager):
                 data = None
             kernel = _sandbox.command(
                 kernel, workdir=self._workdir, rundir=self._rundir, hidden=self._hidden,
-                packages=[Path(__file__).resolve().parent], data=data,
+                packages=[Path(__file__).resolve().parents[1]], data=data,  # calibkit/
             )
         if not self.memory_bytes:
             return kernel
@@ -601,7 +601,7 @@ class _GradingClient(_Client):
         return future.result()
 
     async def _exchange(self, request: dict) -> dict:
-        code = (f"__import__('calibkit.exercises._kernel', fromlist=['serve'])"
+        code = (f"__import__('calibkit.tooling.exercises._kernel', fromlist=['serve'])"
                 f".serve({json.dumps(request)!r})")
         # silent: no execute_input echo of the request (the arguments) on IOPub
         msg_id = self.kc.execute(code, silent=True, store_history=False, allow_stdin=False)

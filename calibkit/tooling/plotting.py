@@ -31,8 +31,8 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from .experiments import LABELS, UNITS, UNITS_OF_LENGTH, MonteCarloResult, Sweep
-from .studies import _LABELS, _PLAIN, _VNAMES, FAMILIES, SHIFT_PARAMETERS, altitudes
+from ..beyond.experiments import LABELS, UNITS, UNITS_OF_LENGTH, MonteCarloResult, Sweep
+from ..beyond.studies import _LABELS, _PLAIN, _VNAMES, FAMILIES, SHIFT_PARAMETERS, altitudes
 
 #: The course palette: one colour per role, used by every helper.
 COLORS = {
@@ -754,7 +754,7 @@ def draw_vanishing_triangle(ax, segments, vanishing_points, *, center=None, came
     (2,) ndarray
         The centre estimate: the orthocenter, in pixels.
     """
-    from .vanishing import image_center_from_vanishing_points
+    from ..chapter.vanishing import image_center_from_vanishing_points
 
     V = np.asarray(vanishing_points, dtype=float)
     if V.shape != (3, 2):
@@ -1662,7 +1662,7 @@ def plot_coverage(ax, corners, image_size, *, cells=(8, 6)):
 def plot_projection_uncertainty(ax, result, *, step=16):
     """Map of :func:`calibkit.planar.projection_uncertainty` (px) over the frame, with
     contours."""
-    from .planar import projection_uncertainty
+    from ..beyond.planar import projection_uncertainty
 
     w, h = result.image_size
     xs, ys = np.arange(0, w + 1, step, dtype=float), np.arange(0, h + 1, step, dtype=float)

@@ -13,8 +13,8 @@ read-only but two.  It sees:
   and of every other folder on ``sys.path`` only its Python packages (so a repository on the
   path shows its ``calibkit/`` package, never its ``notebooks/`` with the solutions), the real
   data folder (``CALIBKIT_DATA``) if there is one;
-- hidden inside those: the modules that hold the exercises' cases (``calibkit/exercises/nbNN.py``
-  and their compiled copies), replaced by empty files;
+- hidden inside those: the modules that hold the exercises' cases
+  (``calibkit/tooling/exercises/nbNN.py`` and their compiled copies), replaced by empty files;
 - read-write: the notebook's private work folder (the copy of the notebook and the course's
   data files) and the folder of its connection file and IPC sockets, plus a private ``/tmp``;
 - an empty environment but ``PATH``, ``HOME`` (= ``/tmp``), ``PYTHONPATH``, ``MPLBACKEND``,

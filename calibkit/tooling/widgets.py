@@ -28,10 +28,10 @@ import sys
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from .camera import Camera, chapter_camera
-from .direct import direct_system
-from .svd import RANK_RTOL
-from .target import Target, calibration_cube
+from ..chapter.camera import Camera, chapter_camera
+from ..chapter.direct import direct_system
+from ..chapter.svd import RANK_RTOL
+from ..chapter.target import Target, calibration_cube
 
 # -- the widgets themselves ---------------------------------------------------------------------
 

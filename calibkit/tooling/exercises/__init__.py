@@ -10,7 +10,7 @@ import importlib
 import re
 from types import ModuleType
 
-from calibkit.exercises._core import (
+from ._core import (
     Case,
     ReferenceCalled,
     check_array,

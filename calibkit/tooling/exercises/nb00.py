@@ -18,8 +18,8 @@ import functools
 
 import numpy as np
 
-from ..camera import Camera, angles_from_rotation, look_at, rotation_from_angles
-from ..target import calibration_cube
+from ...chapter.camera import Camera, angles_from_rotation, look_at, rotation_from_angles
+from ...chapter.target import calibration_cube
 from ._core import Case, _as_array, check_array, diagnose, grade
 
 __all__ = ["check_project_points", "check_effective_focal_lengths", "check_rotation_from_angles",

@@ -21,8 +21,13 @@ import functools
 
 import numpy as np
 
-from ..direct import third_row
-from ..svd import nearest_orthogonal, pseudo_inverse, solve_homogeneous, solve_least_squares
+from ...chapter.direct import third_row
+from ...chapter.svd import (
+    nearest_orthogonal,
+    pseudo_inverse,
+    solve_homogeneous,
+    solve_least_squares,
+)
 from ._core import (
     Case,
     _as_array,

@@ -20,10 +20,10 @@ import functools
 
 import numpy as np
 
-from ..camera import Camera, chapter_camera, look_at
-from ..direct import calibrate_direct, direct_system
-from ..svd import solve_homogeneous
-from ..target import calibration_cube
+from ...chapter.camera import Camera, chapter_camera, look_at
+from ...chapter.direct import calibrate_direct, direct_system
+from ...chapter.svd import solve_homogeneous
+from ...chapter.target import calibration_cube
 from ._core import (
     Case,
     _as_array,

@@ -23,8 +23,8 @@ import functools
 
 import numpy as np
 
-from ..camera import chapter_camera
-from ..direct import (
+from ...chapter.camera import chapter_camera
+from ...chapter.direct import (
     calibrate_direct,
     direct_system,
     rows_up_to_sign,
@@ -32,8 +32,8 @@ from ..direct import (
     sign_of_scale,
     solve_tz_fx,
 )
-from ..svd import solve_homogeneous
-from ..target import calibration_cube
+from ...chapter.svd import solve_homogeneous
+from ...chapter.target import calibration_cube
 from ._core import Case, _as_number, check_scalar, grade
 
 __all__ = ["check_scale", "check_sign", "check_tz_fx", "check_calibrate_direct"]

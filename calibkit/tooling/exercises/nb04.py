@@ -23,8 +23,8 @@ import functools
 
 import numpy as np
 
-from ..target import calibration_cube
-from ..vanishing import (
+from ...chapter.target import calibration_cube
+from ...chapter.vanishing import (
     image_center_from_vanishing_points,
     image_segments,
     orthocenter,
@@ -324,7 +324,7 @@ def check_center(student, hidden=False):
 
 def _refinement_variants(world, image, V, start):
     """Answers of typical mistakes: one round, α never updated, α upside down."""
-    from ..direct import calibrate_direct
+    from ...chapter.direct import calibrate_direct
 
     def one_round():
         centre = image_center_from_vanishing_points(*V, aspect_ratio=start)
@@ -377,7 +377,7 @@ def _check_refinement(actual, expected, *, args, tol):
 
 
 def _refinement_cases():
-    from ..camera import chapter_camera
+    from ...chapter.camera import chapter_camera
 
     rng = np.random.default_rng(SEED + 4)
     cube = calibration_cube()

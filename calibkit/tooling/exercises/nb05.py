@@ -30,9 +30,13 @@ import functools
 
 import numpy as np
 
-from ..camera import Camera, chapter_camera
-from ..projection import decompose_projection_matrix, estimate_projection_matrix, projection_system
-from ..target import calibration_cube
+from ...chapter.camera import Camera, chapter_camera
+from ...chapter.projection import (
+    decompose_projection_matrix,
+    estimate_projection_matrix,
+    projection_system,
+)
+from ...chapter.target import calibration_cube
 from ._core import Case, _as_number, check_array, grade
 
 __all__ = ["check_projection_system", "check_decomposition", "check_which_step",

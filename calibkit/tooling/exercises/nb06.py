@@ -22,12 +22,12 @@ import warnings
 
 import numpy as np
 
-from ..camera import chapter_camera
-from ..direct import calibrate_direct
-from ..experiments import UNITS, add_noise, monte_carlo
-from ..projection import calibrate_projection
-from ..result import parameter_errors
-from ..target import calibration_cube
+from ...beyond.experiments import UNITS, add_noise, monte_carlo
+from ...chapter.camera import chapter_camera
+from ...chapter.direct import calibrate_direct
+from ...chapter.projection import calibrate_projection
+from ...chapter.result import parameter_errors
+from ...chapter.target import calibration_cube
 from ._core import Case, _as_number, grade
 
 __all__ = ["check_rms_error"]

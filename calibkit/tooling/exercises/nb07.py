@@ -28,8 +28,8 @@ import importlib
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..camera import chapter_camera
-from ..target import calibration_cube
+from ...chapter.camera import chapter_camera
+from ...chapter.target import calibration_cube
 from ._core import Case, _as_number, check_array, grade
 
 __all__ = ["check_residuals", "check_jacobian_row", "check_reading"]
@@ -39,7 +39,7 @@ RTOL = 1e-6
 
 
 def _refine():
-    return importlib.import_module("calibkit.refine")
+    return importlib.import_module("calibkit.beyond.refine")
 
 
 def _exp(w):
@@ -297,7 +297,7 @@ def _check_ratio(actual, expected, *, matrix, fx, Tz):
 
 
 def _reading_cases():
-    un = importlib.import_module("calibkit.uncertainty")
+    un = importlib.import_module("calibkit.beyond.uncertainty")
     cube = calibration_cube().points
     cases = []
     for label, cam, sigma, radial, hidden in [
@@ -322,6 +322,6 @@ def _reading_cases():
 
 def check_reading(student, hidden=False):
     """Grade ``student(matrix, fx, Tz) -> (se of fx/Tz, corr(fx, Tz))``.  2 points."""
-    un = importlib.import_module("calibkit.uncertainty")
+    un = importlib.import_module("calibkit.beyond.uncertainty")
     return grade("Reading a covariance: how well is f_x / T_z known?", student,
                  _reading_cases(), 2, hidden=hidden, reference=un.ParameterCovariance)

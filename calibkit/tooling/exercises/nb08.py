@@ -24,8 +24,8 @@ import functools
 
 import numpy as np
 
-from ..camera import chapter_camera
-from ..datasets import tsai_to_opencv
+from ...beyond.datasets import tsai_to_opencv
+from ...chapter.camera import chapter_camera
 from ._core import Case, _as_number, grade
 
 __all__ = ["check_tsai_to_opencv", "check_projection_distance", "projection_distance",

@@ -22,7 +22,7 @@ import functools
 
 import numpy as np
 
-from ..features import match_nearest, parabola_peak
+from ...beyond.features import match_nearest, parabola_peak
 from ._core import Case, _as_number, grade
 
 __all__ = ["check_match", "check_parabola_peak"]

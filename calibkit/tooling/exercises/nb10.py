@@ -24,9 +24,14 @@ import functools
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..camera import Camera
-from ..chessboard import board_points
-from ..planar import estimate_homography, intrinsic_system, intrinsics_from_b, views_homographies
+from ...beyond.chessboard import board_points
+from ...beyond.planar import (
+    estimate_homography,
+    intrinsic_system,
+    intrinsics_from_b,
+    views_homographies,
+)
+from ...chapter.camera import Camera
 from ._core import Case, _as_array, check_array, check_up_to_scale, grade
 
 __all__ = ["check_homography", "check_intrinsic_system", "check_intrinsics_from_b",
