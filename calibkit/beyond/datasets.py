@@ -944,8 +944,9 @@ def load_bailus(data_dir=None) -> BailusCube:
 
     The world frame is **left-handed** relative to the image frame (x right, y down): with the
     points as stored, every 3x4 matrix that puts them in front of the camera has
-    :math:`\det M_{:, :3} < 0`, so a proper-rotation calibration fails (all points come out
-    behind the camera).  Use :meth:`BailusCube.right_handed_world` (Y negated) to calibrate.
+    :math:`\det M_{:, :3} < 0`, so the calibrations raise :class:`calibkit.MirrorImageError`
+    (for a proper rotation every point comes out behind the camera; only a reflection puts them
+    in front).  Use :meth:`BailusCube.right_handed_world` (Y negated) to calibrate.
     """
     root = _dataset_directory(BAILUS, data_dir)
     table = _read_table(root / "points.csv", 7)
