@@ -58,14 +58,13 @@ import dataclasses
 from types import MappingProxyType
 
 import numpy as np
-from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
-from .camera import DISTORTION_NAMES, Camera, distort_normalized
+from .camera import DISTORTION_NAMES, Camera, D, distort_normalized
 from .chessboard import board_points
 from .errors import CalibrationError, DegenerateConfigurationError
 from .projection import normalizing_transform
-from .refine import left_jacobian
+from .refine import _exp, levenberg_marquardt, project_with_jacobian
 from .svd import nearest_orthogonal, solve_homogeneous
 
 __all__ = ["PARALLEL_RTOL", "MIN_VIEWS", "MIN_CORNERS", "PlanarCalibration", "calibrate_planar",
@@ -224,27 +223,36 @@ def estimate_homography(board, image, refine=True):
 
 
 def _refine_homography(H, board, image):
-    """Minimise the image distance over H's nine entries (normalised coordinates)."""
+    """Minimise the image distance over H (normalised coordinates), with :math:`H_{33} = 1`.
+
+    Eight unknowns (the scale fixed by :math:`H_{33}`, which in normalised coordinates is the
+    board centroid's image weight, far from 0), by the library's Levenberg-Marquardt
+    (:func:`calibkit.refine.levenberg_marquardt`) on a stack of one view.  A step that sends a
+    point through the line at infinity (:math:`w \\le 0`) is refused.
+    """
     n = len(board)
     P = np.column_stack([board, np.ones(n)])
 
-    def fun(h):
-        return (_apply(h.reshape(3, 3), board) - image).ravel()
+    def evaluate(state, items):
+        q = np.einsum("bij,nj->bni", state["H"], P)          # (b, n, 3): H (X, Y, 1)
+        w = q[..., 2:3]
+        J = np.zeros((len(items), n, 2, 9))                  # d(x, y)/d(H's rows in order)
+        J[..., 0, 0:3] = P / w
+        J[..., 1, 3:6] = P / w
+        J[..., 0, 6:9] = -(q[..., 0:1] / w**2) * P
+        J[..., 1, 6:9] = -(q[..., 1:2] / w**2) * P
+        r = q[..., :2] / w - image
+        return (r.reshape(len(items), 2 * n), J[..., :8].reshape(len(items), 2 * n, 8),
+                np.any(w[..., 0] <= 0, axis=1))
 
-    def jac(h):
-        H = h.reshape(3, 3)
-        q = P @ H.T
-        w = q[:, 2:3]
-        J = np.zeros((n, 2, 9))
-        J[:, 0, 0:3] = P / w
-        J[:, 1, 3:6] = P / w
-        J[:, 0, 6:9] = -(q[:, 0:1] / w**2) * P
-        J[:, 1, 6:9] = -(q[:, 1:2] / w**2) * P
-        return J.reshape(2 * n, 9)
+    def update(state, delta):
+        step = np.concatenate([delta, np.zeros((len(delta), 1))], axis=1)   # H33 stays 1
+        return {"H": state["H"] + step.reshape(-1, 3, 3)}
 
-    # Only a start for the joint refinement: the default tolerances are plenty.
-    result = least_squares(fun, H.ravel() / np.linalg.norm(H), jac=jac, method="lm")
-    return result.x.reshape(3, 3)
+    # Only a start for the joint refinement: the solver's default tolerance is plenty.
+    out, _, _, _ = levenberg_marquardt({"H": (H / H[2, 2])[None]}, evaluate, update,
+                                       lambda state: state["H"].reshape(-1, 9)[:, :8])
+    return out["H"][0]
 
 
 # ------------------------------------------------------------- step 2: intrinsics from V b = 0
@@ -418,52 +426,74 @@ def extrinsics_from_homography(K, H):
 # -------------------------------------------------------------------- step 4: the refinement
 
 
-def _project(intr, dist, R, t, board, view, jacobian=True, free=DISTORTION_NAMES):
-    """Pixels of board points in their views, and the Jacobian pieces.
+def _views_model(intr, dist, R, T, board, view, free, jacobian=True):
+    """Pixels of board points in their views by :func:`calibkit.refine.project_with_jacobian`.
 
-    ``intr = (fx, fy, cx, cy)``, ``dist`` the five coefficients, ``R`` (V, 3, 3), ``t`` (V, 3),
-    ``board`` (M, 3) all views' points stacked, ``view`` (M,) the view of each.  Returns pixels
-    (M, 2), and if asked the derivatives (M, 2, 4 + len(free)) with respect to the intrinsics
-    and the free distortion terms, and (M, 2, 6) with respect to the view's pose: a left turn
-    ``w`` (``R -> exp([w]_x) R`` at w = 0) and ``t``.  Also the depths (M,).
+    ``intr = (fx, fy, cx, cy)``, ``dist`` the five coefficients, ``R`` (V, 3, 3) and ``T``
+    (V, 3) the poses *in the chapter's frame* (``R = D R_cv``, ``T = D t_cv``), ``board``
+    (M, 3) all views' points stacked and ``view`` (M,) the view of each: every point is one
+    item of the model's stack, with its view's pose.  Returns pixels (M, 2), the Jacobian
+    (M, 2, 10 + len(free)) in the model's column order (``fx, fy, ox, oy, w, T``, then
+    ``free``), or None, and the depths (M,).
     """
-    fx, fy, cx, cy = intr
-    k1, k2, p1, p2, k3 = dist
-    q = np.einsum("mij,mj->mi", R[view], board)
-    P = q + t[view]
-    Z = P[:, 2]
-    a, b = P[:, 0] / Z, P[:, 1] / Z
-    xd, yd = distort_normalized(a, b, dist)
-    pix = np.column_stack([fx * xd + cx, fy * yd + cy])
-    if not jacobian:
-        return pix, None, None, Z
     m = len(board)
-    r2 = a * a + b * b
-    radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
-    dradial = k1 + r2 * (2 * k2 + 3 * k3 * r2)          # d radial / d r2
-    dxa = radial + 2 * a * a * dradial + 2 * p1 * b + 6 * p2 * a
-    dxb = 2 * a * b * dradial + 2 * p1 * a + 2 * p2 * b
-    dya = 2 * a * b * dradial + 2 * p1 * a + 2 * p2 * b
-    dyb = radial + 2 * b * b * dradial + 6 * p1 * b + 2 * p2 * a
-    columns = {"k1": (a * r2, b * r2), "k2": (a * r2**2, b * r2**2),
-               "p1": (2 * a * b, r2 + 2 * b * b), "p2": (r2 + 2 * a * a, 2 * a * b),
-               "k3": (a * r2**3, b * r2**3)}
-    Ji = np.zeros((m, 2, 4 + len(free)))
-    Ji[:, 0, 0], Ji[:, 1, 1], Ji[:, 0, 2], Ji[:, 1, 3] = xd, yd, 1.0, 1.0
-    for k, name in enumerate(free):
-        Ji[:, 0, 4 + k], Ji[:, 1, 4 + k] = fx * columns[name][0], fy * columns[name][1]
-    iz = 1 / Z
-    dP = np.empty((m, 2, 3))                             # d(u, v) / d(X, Y, Z)
-    dP[:, 0, 0] = fx * dxa * iz
-    dP[:, 0, 1] = fx * dxb * iz
-    dP[:, 0, 2] = -fx * (dxa * a + dxb * b) * iz
-    dP[:, 1, 0] = fy * dya * iz
-    dP[:, 1, 1] = fy * dyb * iz
-    dP[:, 1, 2] = -fy * (dya * a + dyb * b) * iz
-    Jp = np.empty((m, 2, 6))
-    Jp[..., :3] = np.cross(q[:, None, :], dP)            # dP (-[q]_x) = q x dP, row by row
-    Jp[..., 3:] = dP
-    return pix, Ji, Jp, Z
+    fx, fy, cx, cy, k1, k2, p1, p2, k3 = (np.full(m, v) for v in (*intr, *dist))
+    pix, J, Z = project_with_jacobian(fx, fy, cx, cy, R[view], T[view], k1, k2,
+                                      board[:, None, :], free, jacobian, p1=p1, p2=p2, k3=k3)
+    return pix[:, 0], None if J is None else J[:, 0], Z[:, 0]
+
+
+def _intrinsic_columns(J, n_dist):
+    """The columns of ``fx, fy, cx, cy`` and the distortion terms of the model's Jacobian."""
+    return J[..., [0, 1, 2, 3, *range(10, 10 + n_dist)]]
+
+
+def _refine_views(K0, R0, t0, board, image, view, free, max_iterations):
+    """The joint refinement: one problem for the Levenberg-Marquardt of calibkit.refine.
+
+    Parameters: ``fx, fy, cx, cy``, the ``free`` distortion terms, and per view a left turn
+    ``w`` (re-linearised at every step, as in :func:`calibkit.refine_batch`) and ``T``; the poses
+    in the chapter's frame.  Returns the state at the end, its Jacobian (2M, p) and the solver's
+    ``(cost, converged, iterations)``.
+    """
+    n_views, m, nd = len(R0), len(board), len(free)
+    free_index = [DISTORTION_NAMES.index(n) for n in free]
+    n_intr = 4 + nd
+    p = n_intr + 6 * n_views
+    pose_cols = n_intr + 6 * view[:, None] + np.arange(6)          # (M, 6)
+
+    def jacobian(J):
+        out = np.zeros((m, 2, p))
+        out[:, :, :n_intr] = _intrinsic_columns(J, nd)
+        out[np.arange(m)[:, None, None], np.arange(2)[None, :, None],
+            pose_cols[:, None, :]] = J[..., 4:10]
+        return out.reshape(2 * m, p)
+
+    def evaluate(state, items):
+        pix, J, Z = _views_model(state["intr"][0], state["dist"][0], state["R"][0],
+                                 state["T"][0], board, view, free)
+        bad = np.any(Z <= 0) or not (state["intr"][0, 0] > 0 and state["intr"][0, 1] > 0)
+        return (pix - image).reshape(1, 2 * m), jacobian(J)[None], np.array([bad])
+
+    def update(state, delta):
+        poses = delta[:, n_intr:].reshape(len(delta), n_views, 6)
+        dist = state["dist"].copy()
+        dist[:, free_index] += delta[:, 4:n_intr]
+        return {"intr": state["intr"] + delta[:, :4], "dist": dist,
+                "R": _exp(poses[..., :3]) @ state["R"], "T": state["T"] + poses[..., 3:]}
+
+    def values(state):
+        poses = np.concatenate([np.zeros_like(state["T"]), state["T"]], axis=-1)
+        return np.column_stack([state["intr"], state["dist"][:, free_index],
+                                poses.reshape(len(poses), -1)])
+
+    start = {"intr": K0[[0, 1, 0, 1], [0, 1, 2, 2]][None], "dist": np.zeros((1, 5)),
+             "R": (D @ R0)[None], "T": (t0 @ D)[None]}
+    state, cost, converged, iterations = levenberg_marquardt(
+        start, evaluate, update, values, max_iterations=max_iterations)
+    _, J, _ = evaluate(state, None)
+    return {k: v[0] for k, v in state.items()}, J[0], float(cost[0]), bool(converged[0]), \
+        int(iterations[0])
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -655,53 +685,23 @@ def calibrate_planar(object_points, image_points, image_size,
     board = np.concatenate(objs)
     image = np.concatenate(imgs)
     view = np.repeat(np.arange(n_views), [len(o) for o in objs])
-    nd = len(free)
-    free_index = [DISTORTION_NAMES.index(n) for n in free]
-    n_intr = 4 + nd
+    m, n_intr = len(board), 4 + len(free)
     p = n_intr + 6 * n_views
-    m = len(board)
-    rows = np.arange(2 * m).reshape(m, 2)
-
-    def unpack(x):
-        dist = np.zeros(5)
-        dist[free_index] = x[4:n_intr]
-        poses = x[n_intr:].reshape(n_views, 6)
-        R = Rotation.from_rotvec(poses[:, :3]).as_matrix() @ R0
-        return x[:4], dist, R, poses[:, 3:], poses[:, :3]
-
-    def fun(x):
-        intr, dist, R, t, _ = unpack(x)
-        return (_project(intr, dist, R, t, board, view, jacobian=False)[0] - image).ravel()
-
-    def jac(x):
-        intr, dist, R, t, w = unpack(x)
-        _, Ji, Jp, _ = _project(intr, dist, R, t, board, view, free=free)
-        Jp[..., :3] = Jp[..., :3] @ left_jacobian(w)[view]
-        J = np.zeros((2 * m, p))
-        J[:, :n_intr] = Ji.reshape(2 * m, n_intr)
-        cols = n_intr + 6 * view[:, None] + np.arange(6)
-        J[rows[:, :, None], cols[:, None, :]] = Jp
-        return J
-
-    x0 = np.concatenate([[K0[0, 0], K0[1, 1], K0[0, 2], K0[1, 2]], np.zeros(nd),
-                         np.column_stack([np.zeros((n_views, 3)), t0]).ravel()])
-    start_rms = float(np.sqrt(np.mean(fun(x0) ** 2) * 2))
-    result = least_squares(fun, x0, jac=jac, method="lm", x_scale="jac", ftol=1e-15,
-                           xtol=1e-15, gtol=1e-15, max_nfev=max_nfev)
-    x = _gauss_newton_polish(fun, jac, result.x)
-    intr, dist, R, t, _ = unpack(x)
-    if intr[0] <= 0 or intr[1] <= 0:
-        raise CalibrationError(f"refinement ended with a non-positive focal length (fx = "
-                               f"{intr[0]:.4g}, fy = {intr[1]:.4g})")
-    r = fun(x).reshape(m, 2)
-    Z = _project(intr, dist, R, t, board, view, jacobian=False)[3]
-    if np.any(Z <= 0):
-        bad = sorted(set(view[Z <= 0].tolist()))
-        raise CalibrationError(f"refinement ended with board points behind the camera in "
-                               f"view(s) {bad}")
-    # Covariance at the minimum.  The pose columns are in w about the starting rotations;
-    # another parametrisation of the poses would not change the intrinsics' block.
-    J = jac(x)
+    start_pix = _views_model(K0[[0, 1, 0, 1], [0, 1, 2, 2]], np.zeros(5), D @ R0, t0 @ D,
+                             board, view, free, jacobian=False)[0]
+    start_rms = float(np.sqrt(np.mean(np.sum((image - start_pix) ** 2, axis=1))))
+    s, J, cost, converged, iterations = _refine_views(K0, R0, t0, board, image, view, free,
+                                                      max_nfev - 1)
+    if not converged:
+        raise CalibrationError(f"the joint refinement did not converge within {max_nfev - 1} "
+                               f"iterations (reprojection RMS {np.sqrt(cost / m):.4g} px); "
+                               f"allow more with max_nfev")
+    intr, dist = s["intr"], s["dist"]
+    R, t = D @ s["R"], s["T"] @ D                     # back to OpenCV's frame
+    r = (image - _views_model(intr, dist, s["R"], s["T"], board, view, free, False)[0])
+    # Covariance at the minimum, with the pose columns in OpenCV's frame (w_cv = D w,
+    # t_cv = D T); the intrinsics' block does not depend on how the poses are parametrised.
+    J = J * np.concatenate([np.ones(n_intr), np.tile([-1, -1, 1, -1, -1, 1], n_views)])
     dof = 2 * m - p
     if dof <= 0:
         raise CalibrationError(f"{m} points give {2 * m} coordinates for {p} parameters: too "
@@ -727,33 +727,9 @@ def calibrate_planar(object_points, image_points, image_size,
         residuals=tuple(per_view), image_size=size, distortion=free, parameter_names=names,
         covariance=cov, sigma=float(np.sqrt(sigma2)), closed_form=K0,
         singular_values=singular_values, homographies=H,
-        info=MappingProxyType(dict(start_rms=start_rms, nfev=int(result.nfev),
-                                   status=int(result.status), message=str(result.message))))
-
-
-def _gauss_newton_polish(fun, jac, x, max_steps=20):
-    """Gauss-Newton steps after MINPACK until the cost stops falling beyond rounding.
-
-    MINPACK stops once rounding in the cost hides progress (about 1e-8 relative from the
-    minimum); a few Gauss-Newton steps follow the gradient to the stationary point itself, as
-    :func:`calibkit.refine` does.
-    """
-    r = fun(x)
-    cost = r @ r
-    for _ in range(max_steps):
-        J = jac(x)
-        scale = np.linalg.norm(J, axis=0)
-        scale = np.where(scale > 0, scale, 1.0)
-        Js = J / scale
-        delta = -np.linalg.solve(Js.T @ Js, Js.T @ r) / scale
-        r_new = fun(x + delta)
-        cost_new = r_new @ r_new
-        if not np.isfinite(cost_new) or cost_new > cost * (1 + 1e-13):
-            break
-        x, r, cost = x + delta, r_new, cost_new
-        if np.linalg.norm(delta * scale) <= 1e-12 * (np.linalg.norm(x * scale) + 1e-12):
-            break
-    return x
+        info=MappingProxyType(dict(start_rms=start_rms, nfev=iterations + 1,
+                                   iterations=iterations, status=1,
+                                   message=f"converged in {iterations} iterations")))
 
 
 # ---------------------------------------------------------------------- using the calibration
@@ -813,8 +789,9 @@ def projection_uncertainty(calibration, pixels):
     n = len(ab)
     board = np.column_stack([ab, np.ones(n)])
     intr = calibration.K[[0, 1, 0, 1], [0, 1, 2, 2]]
-    _, Ji, _, _ = _project(intr, calibration.dist, np.eye(3)[None], np.zeros((1, 3)), board,
-                           np.zeros(n, dtype=int), free=calibration.distortion)
+    _, J, _ = _views_model(intr, calibration.dist, D[None], np.zeros((1, 3)), board,
+                           np.zeros(n, dtype=int), calibration.distortion)
+    Ji = _intrinsic_columns(J, len(calibration.distortion))
     cov = np.einsum("nij,jk,nlk->nil", Ji, calibration.intrinsic_covariance, Ji)
     return np.sqrt(np.trace(cov, axis1=1, axis2=2) / 2)
 
@@ -875,28 +852,25 @@ def fit_pose(calibration, board, image):
     (board,), (image,) = _check_views([board], [image])
     ab = undistort_points(calibration, image)
     R0, t0 = extrinsics_from_homography(np.eye(3), estimate_homography(board, ab))
-    intr = calibration.K[[0, 1, 0, 1], [0, 1, 2, 2]]
-    view = np.zeros(len(board), dtype=int)
+    n = len(board)
+    fx, fy, cx, cy, k1, k2, p1, p2, k3 = (np.array([v]) for v in (
+        *calibration.K[[0, 1, 0, 1], [0, 1, 2, 2]], *calibration.dist))
 
-    def unpack(x):
-        return Rotation.from_rotvec(x[:3]).as_matrix()[None] @ R0, x[3:][None]
+    def evaluate(state, items):
+        pix, J, Z = project_with_jacobian(fx, fy, cx, cy, state["R"], state["T"], k1, k2,
+                                          board, 0, p1=p1, p2=p2, k3=k3)
+        return ((pix - image).reshape(-1, 2 * n), J[..., 4:10].reshape(-1, 2 * n, 6),
+                np.any(Z <= 0, axis=1))
 
-    def fun(x):
-        R, t = unpack(x)
-        return (_project(intr, calibration.dist, R, t, board, view, jacobian=False)[0]
-                - image).ravel()
+    def update(state, delta):
+        return {"R": _exp(delta[:, :3]) @ state["R"], "T": state["T"] + delta[:, 3:]}
 
-    def jac(x):
-        R, t = unpack(x)
-        _, _, Jp, _ = _project(intr, calibration.dist, R, t, board, view, free=())
-        Jp[..., :3] = Jp[..., :3] @ left_jacobian(x[:3])
-        return Jp.reshape(2 * len(board), 6)
-
-    x = least_squares(fun, np.concatenate([np.zeros(3), t0]), jac=jac, method="lm").x
-    R, t = unpack(x)
-    r = fun(x).reshape(-1, 2)
-    return (Rotation.from_matrix(R[0]).as_rotvec(), t[0],
-            float(np.sqrt(np.mean(np.sum(r**2, axis=1)))))
+    # the chapter's frame (R = D R_cv, T = D t_cv), one problem for the library's solver
+    state, cost, _, _ = levenberg_marquardt(
+        {"R": (D @ R0)[None], "T": (t0 @ D)[None]}, evaluate, update,
+        lambda state: np.column_stack([np.zeros((len(state["T"]), 3)), state["T"]]))
+    return (Rotation.from_matrix(D @ state["R"][0]).as_rotvec(), state["T"][0] @ D,
+            float(np.sqrt(cost[0] / n)))
 
 
 def leave_one_out(object_points, image_points, image_size, distortion=DISTORTION_NAMES):

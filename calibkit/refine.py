@@ -77,7 +77,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ._validate import as_pairs, check_not_flat
-from .camera import Camera
+from .camera import DISTORTION_NAMES, Camera
 from .errors import CalibrationError
 from .projection import calibrate_projection, check_handedness
 from .result import Calibration
@@ -186,39 +186,82 @@ def _exp(w):
 # ------------------------------------------------------------------------- the model itself
 
 
-def project_with_jacobian(fx, fy, ox, oy, R, T, k1, k2, world, radial, jacobian=True):
-    """The model of the refinement: pixels of a stack of cameras and their Jacobian.
+def _distortion_columns(radial):
+    """The distortion terms whose Jacobian columns :func:`project_with_jacobian` appends."""
+    if isinstance(radial, numbers.Integral):            # bool included: _check_radial says no
+        return DISTORTION_NAMES[:_check_radial(radial)]
+    columns = (radial,) if isinstance(radial, str) else radial
+    if not isinstance(columns, tuple | list) or any(c not in DISTORTION_NAMES for c in columns) \
+            or len(set(columns)) != len(columns):
+        raise ValueError(f"the distortion columns must be 0, 1 or 2 (the first radial terms) "
+                         f"or distinct names among {DISTORTION_NAMES}; got {radial!r}")
+    return tuple(columns)
+
+
+def project_with_jacobian(fx, fy, ox, oy, R, T, k1, k2, world, radial, jacobian=True, *,
+                          p1=None, p2=None, k3=None):
+    r"""The model of the refinement: pixels of a stack of cameras and their Jacobian.
 
     All camera arguments carry a leading batch axis B (scalars per trial as (B,), R (B, 3, 3),
     T (B, 3)); ``world`` is (N, 3) or (B, N, 3).  Returns pixels (B, N, 2) and, if asked, the
-    Jacobian (B, N, 2, 10 + radial) of the pixels with respect to
-    ``(fx, fy, ox, oy, w, T, k1[, k2])``, where ``w`` is a *left* perturbation
-    ``R -> exp([w]_x) R`` at ``w = 0``.  Also returns the depths Z (B, N).
+    Jacobian (B, N, 2, 10 + c) of the pixels with respect to ``(fx, fy, ox, oy, w, T)`` and
+    ``c`` distortion terms, where ``w`` is a *left* perturbation ``R -> exp([w]_x) R`` at
+    ``w = 0``.  Also returns the depths Z (B, N).
+
+    With :math:`a = X/Z`, :math:`b = Y/Z` in the chapter's frame and :math:`r^2 = a^2 + b^2`,
+
+    .. math::
+        d = 1 + k_1 r^2 + k_2 r^4 + k_3 r^6, \quad
+        t_a = 2 p_1 a b + p_2 (r^2 + 2 a^2), \quad t_b = p_1 (r^2 + 2 b^2) + 2 p_2 a b, \\
+        x_{im} = o_x - f_x a\, d + f_x t_a, \qquad y_{im} = o_y - f_y b\, d + f_y t_b .
+
+    This is OpenCV's model with OpenCV's coefficients: its normalised coordinates are
+    :math:`(-a, -b)` (the half turn ``D`` of :mod:`calibkit.camera`), the radial part is odd in
+    them and changes sign with them, the tangential part is even and does not, hence its plus.
+
+    Parameters
+    ----------
+    fx, fy, ox, oy, k1, k2 : (B,) ndarray
+    R : (B, 3, 3) ndarray
+    T : (B, 3) ndarray
+    world : (N, 3) or (B, N, 3) ndarray
+    radial : int or sequence of str
+        The distortion columns: ``0, 1, 2`` for the first radial terms ``k1[, k2]`` (as
+        :func:`refine`), or names among ``("k1", "k2", "p1", "p2", "k3")`` in the order wanted.
+    jacobian : bool
+        Whether to compute the Jacobian (else ``None`` is returned in its place).
+    p1, p2, k3 : (B,) ndarray, optional
+        The other terms of OpenCV's five; ``None`` is 0.
     """
+    columns = _distortion_columns(radial)
+    zero = np.zeros(len(fx))
+    p1, p2, k3 = (zero if v is None else v for v in (p1, p2, k3))
     q = np.einsum("bij,nj->bni" if world.ndim == 2 else "bij,bnj->bni", R, world)  # R P_w
     P = q + T[:, None, :]
     X, Y, Z = P[..., 0], P[..., 1], P[..., 2]
     a, b = X / Z, Y / Z
     r2 = a * a + b * b
-    k1_, k2_ = k1[:, None], k2[:, None]
-    d = 1 + r2 * (k1_ + k2_ * r2)
+    k1_, k2_, k3_, p1_, p2_ = (v[:, None] for v in (k1, k2, k3, p1, p2))
+    d = 1 + r2 * (k1_ + r2 * (k2_ + r2 * k3_))            # radial factor
+    ta = 2 * p1_ * a * b + p2_ * (r2 + 2 * a * a)         # tangential terms
+    tb = p1_ * (r2 + 2 * b * b) + 2 * p2_ * a * b
     fx_, fy_ = fx[:, None], fy[:, None]
-    pix = np.stack([ox[:, None] - fx_ * a * d, oy[:, None] - fy_ * b * d], axis=-1)
+    pix = np.stack([ox[:, None] - fx_ * a * d + fx_ * ta,
+                    oy[:, None] - fy_ * b * d + fy_ * tb], axis=-1)
     if not jacobian:
         return pix, None, Z
     B, N = Z.shape
-    p = 10 + radial
-    J = np.zeros((B, N, 2, p))
-    J[..., 0, 0] = -a * d
-    J[..., 1, 1] = -b * d
+    J = np.zeros((B, N, 2, 10 + len(columns)))
+    J[..., 0, 0] = -a * d + ta
+    J[..., 1, 1] = -b * d + tb
     J[..., 0, 2] = 1.0
     J[..., 1, 3] = 1.0
     # pixels with respect to (a, b)
-    dd = 2 * (k1_ + 2 * k2_ * r2)                        # d(d)/d(r2) * 2
-    du_da = -fx_ * (d + a * a * dd)
-    du_db = -fx_ * a * b * dd
-    dv_da = -fy_ * a * b * dd
-    dv_db = -fy_ * (d + b * b * dd)
+    dd = 2 * (k1_ + r2 * (2 * k2_ + 3 * k3_ * r2))        # d(d)/d(r2) * 2
+    du_da = -fx_ * (d + a * a * dd) + fx_ * (2 * p1_ * b + 6 * p2_ * a)
+    du_db = -fx_ * a * b * dd + fx_ * (2 * p1_ * a + 2 * p2_ * b)
+    dv_da = -fy_ * a * b * dd + fy_ * (2 * p1_ * a + 2 * p2_ * b)
+    dv_db = -fy_ * (d + b * b * dd) + fy_ * (6 * p1_ * b + 2 * p2_ * a)
     # (a, b) with respect to P = (X, Y, Z)
     iz = 1 / Z
     dP = np.zeros((B, N, 2, 3))                          # d(u, v)/dP
@@ -236,12 +279,14 @@ def project_with_jacobian(fx, fy, ox, oy, R, T, k1, k2, world, radial, jacobian=
     J[..., 5] = q2 * d0 - q0 * d2
     J[..., 6] = q0 * d1 - q1 * d0
     J[..., 7:10] = dP
-    if radial >= 1:
-        J[..., 0, 10] = -fx_ * a * r2
-        J[..., 1, 10] = -fy_ * b * r2
-    if radial >= 2:
-        J[..., 0, 11] = -fx_ * a * r2 * r2
-        J[..., 1, 11] = -fy_ * b * r2 * r2
+    # pixels with respect to each distortion term: (d x_im, d y_im)
+    terms = {"k1": (-fx_ * a * r2, -fy_ * b * r2),
+             "k2": (-fx_ * a * r2 * r2, -fy_ * b * r2 * r2),
+             "k3": (-fx_ * a * r2 * r2 * r2, -fy_ * b * r2 * r2 * r2),
+             "p1": (fx_ * 2 * a * b, fy_ * (r2 + 2 * b * b)),
+             "p2": (fx_ * (r2 + 2 * a * a), fy_ * 2 * a * b)}
+    for k, name in enumerate(columns):
+        J[..., 0, 10 + k], J[..., 1, 10 + k] = terms[name]
     return pix, J, Z
 
 
@@ -685,7 +730,7 @@ def levenberg_marquardt(state, evaluate, update, values, *, max_iterations=100, 
         # unless the cost grows beyond rounding, and iterations go on until the step is tiny.
         flat = predicted <= _ROUNDING * cost[a]
         grew = cost_new > cost[a] * (1 + np.where(flat, _ROUNDING, 0.0))
-        ok = ~grew & ~bad_new
+        ok = ~grew & ~bad_new & np.isfinite(cost_new)
         iterations[a] += 1
         # convergence: a step that is tiny relative to the parameters, each parameter scaled by
         # the norm of its Jacobian column (the scaling MINPACK uses)

@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 
 import calibkit as ck
 from calibkit import planar
-from calibkit.camera import DISTORTION_NAMES
+from calibkit.camera import DISTORTION_NAMES, D
 from calibkit.chessboard import board_points
 from calibkit.datasets import load_opencv_chessboard, load_zhang
 
@@ -82,6 +82,20 @@ def test_homography_refinement_lowers_the_image_error():
     assert errors[1] < 0.999 * errors[0]
 
 
+def test_refined_homography_is_opencvs_least_squares_homography():
+    """cv2.findHomography (method 0: DLT, then Levenberg-Marquardt on the image distance)
+    reaches the same minimum; calibkit's is not higher."""
+    _, _, imgs = synthetic(noise=0.3, seed=2)
+    for image in imgs:
+        H = planar.estimate_homography(BOARD, image)
+        H_cv = cv2.findHomography(BOARD[:, :2], image, 0)[0]
+        H_cv /= np.linalg.norm(H_cv)
+        np.testing.assert_allclose(H, H_cv, atol=1e-7)
+        cost, cost_cv = (np.sum((planar._apply(h, BOARD[:, :2]) - image) ** 2)
+                         for h in (H, H_cv))
+        assert cost <= cost_cv * (1 + 1e-12)
+
+
 def test_homography_system_rows():
     A = planar.homography_system([[2.0, 3.0]], [[5.0, 7.0]])
     np.testing.assert_array_equal(A, [[2, 3, 1, 0, 0, 0, -10, -15, -5],
@@ -117,6 +131,9 @@ def test_extrinsics_from_homography_any_sign():
 
 
 def test_analytic_jacobian_matches_finite_differences():
+    """The model the joint refinement uses (calibkit.refine's, each point an item of the stack,
+    poses in the chapter's frame R = D R_cv, T = D t_cv): OpenCV's pixels, and its Jacobian
+    against differences, the pose columns also in OpenCV's frame (w_cv = D w, t_cv = D T)."""
     cams = views()
     K, _, _ = cams[0].to_opencv()
     R = np.stack([c.to_opencv()[1] for c in cams[:3]])
@@ -124,10 +141,20 @@ def test_analytic_jacobian_matches_finite_differences():
     board = np.concatenate([BOARD[::7]] * 3)
     view = np.repeat(np.arange(3), len(BOARD[::7]))
     intr = np.array([K[0, 0], K[1, 1], K[0, 2], K[1, 2]])
-    _, Ji, Jp, _ = planar._project(intr, DIST_TRUE, R, t, board, view)
+    pix, J, Z = planar._views_model(intr, DIST_TRUE, D @ R, t @ D, board, view,
+                                    DISTORTION_NAMES)
+    points = np.ascontiguousarray(BOARD[::7])
+    expected = np.concatenate([
+        cv2.projectPoints(points, Rotation.from_matrix(R[i]).as_rotvec(), t[i], K,
+                          DIST_TRUE)[0][:, 0] for i in range(3)])
+    np.testing.assert_allclose(pix, expected, atol=1e-9)
+    np.testing.assert_allclose(Z, np.concatenate([c.depths(BOARD[::7]) for c in cams[:3]]))
+    Ji = planar._intrinsic_columns(J, 5)
+    Jp = J[..., 4:10] * np.array([-1, -1, 1, -1, -1, 1])     # OpenCV's pose columns
 
     def pixels(intr=intr, dist=DIST_TRUE, R=R, t=t):
-        return planar._project(intr, dist, R, t, board, view, jacobian=False)[0]
+        return planar._views_model(intr, dist, D @ R, t @ D, board, view, (),
+                                   jacobian=False)[0]
 
     h = 1e-6
     for k in range(9):
@@ -436,6 +463,28 @@ def test_fit_pose_recovers_a_view_the_calibration_did_not_see():
     np.testing.assert_allclose(Rotation.from_rotvec(rvec).as_matrix(), R, atol=1e-8)
     np.testing.assert_allclose(tvec, t, rtol=1e-8)
     assert rms < 1e-6
+
+
+def test_fit_pose_reaches_solvePnPs_minimum_on_noisy_distorted_data():
+    cams, objs, imgs = synthetic(noise=0.3, seed=4)
+    result = ck.calibrate_planar(objs[:-1], imgs[:-1], (640, 480))
+    rvec, tvec, rms = planar.fit_pose(result, objs[-1], imgs[-1])
+    ok, rvec_cv, tvec_cv = cv2.solvePnP(BOARD, imgs[-1], result.K, result.dist,
+                                        flags=cv2.SOLVEPNP_ITERATIVE)
+    rvec_cv, tvec_cv = cv2.solvePnPRefineLM(BOARD, imgs[-1], result.K, result.dist, rvec_cv,
+                                            tvec_cv, (3, 1000, 1e-15))
+    np.testing.assert_allclose(rvec, rvec_cv.ravel(), atol=1e-8)
+    np.testing.assert_allclose(tvec, tvec_cv.ravel(), rtol=1e-8)
+    residual = imgs[-1] - cv2.projectPoints(BOARD, rvec_cv, tvec_cv, result.K, result.dist)[0][:, 0]
+    assert rms == pytest.approx(np.sqrt(np.mean(np.sum(residual**2, axis=1))), rel=1e-9)
+
+
+def test_a_joint_refinement_out_of_iterations_raises():
+    _, objs, imgs = synthetic(noise=0.2, seed=1)
+    with pytest.raises(ck.CalibrationError, match=r"^the joint refinement did not converge "
+                       r"within 2 iterations \(reprojection RMS [0-9.]+ px\); allow more with "
+                       r"max_nfev$"):
+        ck.calibrate_planar(objs, imgs, (640, 480), max_nfev=3)
 
 
 def test_leave_one_out_is_close_to_the_fit_for_a_right_model_and_worse_for_a_wrong_one():

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
 
 import calibkit as ck
 from calibkit.errors import DegenerateConfigurationError
@@ -145,6 +146,92 @@ def test_optimiser_jacobian_at_a_nonzero_rotation_vector(cube, truth):
         cols.append((residual(x + e) - residual(x - e)) / (2 * step))
     Jn = np.column_stack(cols)
     assert np.max(np.abs(J - Jn) / np.abs(Jn).max(axis=0)) < 1e-6
+
+
+# --------------------------------------------- the model with OpenCV's tangential and k3 terms
+
+FIVE = dict(k1=-0.3, k2=0.7, p1=0.004, p2=-0.006, k3=-1.5)
+
+
+def _stack(cameras):
+    """Cameras as the stacked arrays of project_with_jacobian (all five terms)."""
+    out = {k: np.array([getattr(c, k) for c in cameras])
+           for k in ("fx", "fy", "ox", "oy", "R", "T", "k1", "k2", "p1", "p2", "k3")}
+    return out
+
+
+def _model(s, world, columns, jacobian=True):
+    return rf.project_with_jacobian(s["fx"], s["fy"], s["ox"], s["oy"], s["R"], s["T"],
+                                    s["k1"], s["k2"], world, columns, jacobian,
+                                    p1=s["p1"], p2=s["p2"], k3=s["k3"])
+
+
+def test_five_term_model_projects_like_camera_and_opencv(cube, truth):
+    """The chapter-frame formula (tangential terms with a plus) is OpenCV's model."""
+    cams = [truth.replace(**FIVE), truth.replace(fx=1.1 * truth.fx, k1=0.2, p1=-0.01, k3=0.4)]
+    pix, _, Z = _model(_stack(cams), cube, DIST, jacobian=False)
+    for cam, p, z in zip(cams, pix, Z, strict=True):
+        np.testing.assert_allclose(p, cam.project(cube), rtol=1e-13)
+        K, R, t = cam.to_opencv()
+        rvec = Rotation.from_matrix(R).as_rotvec()
+        expected = cv2.projectPoints(cube, rvec, t, K, cam.dist_coeffs)[0][:, 0]
+        np.testing.assert_allclose(p, expected, atol=1e-8)
+        np.testing.assert_allclose(z, cam.depths(cube))
+
+
+DIST = ("k1", "k2", "p1", "p2", "k3")
+
+
+@pytest.mark.parametrize("columns", [DIST, ("p2", "k3", "k1"), ("p1",), ()])
+def test_five_term_jacobian_matches_finite_differences(cube, truth, columns):
+    cams = [truth.replace(**FIVE), truth.replace(ox=300.0, k2=-0.2, p2=0.01, k3=0.8)]
+    s = _stack(cams)
+    _, J, _ = _model(s, cube, columns)
+    assert J.shape == (2, len(cube), 2, 10 + len(columns))
+    names = ("fx", "fy", "ox", "oy", "w1", "w2", "w3", "Tx", "Ty", "Tz") + columns
+    for k, name in enumerate(names):
+        # the pixels are linear in the intrinsics and in each distortion term (central
+        # differences are exact there, so a large step beats rounding); not in the pose
+        h = {"w": 1e-6, "T": 1e-4}.get(name[0], 1e-2)
+        plus, minus = ({key: v.copy() for key, v in s.items()} for _ in range(2))
+        if name[0] == "w":
+            e = np.zeros(3)
+            e[int(name[1]) - 1] = h
+            plus["R"] = rf._exp(e) @ s["R"]
+            minus["R"] = rf._exp(-e) @ s["R"]
+        elif name[0] == "T":
+            plus["T"][:, "xyz".index(name[1])] += h
+            minus["T"][:, "xyz".index(name[1])] -= h
+        else:
+            plus[name] = s[name] + h
+            minus[name] = s[name] - h
+        fd = (_model(plus, cube, (), False)[0] - _model(minus, cube, (), False)[0]) / (2 * h)
+        np.testing.assert_allclose(J[..., k], fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max(),
+                                   err_msg=name)
+
+
+def test_radial_columns_are_unchanged_by_the_new_terms(cube, truth):
+    """radial=n is the names k1[, k2]; zero p1, p2, k3 give the very same numbers as None."""
+    s = _stack([truth.replace(k1=-0.3, k2=0.7)] * 2)
+    for radial, columns in ((0, ()), (1, ("k1",)), (2, ("k1", "k2"))):
+        a = rf.project_with_jacobian(s["fx"], s["fy"], s["ox"], s["oy"], s["R"], s["T"],
+                                     s["k1"], s["k2"], cube, radial)
+        b = _model(s, cube, columns)
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(x, y)
+
+
+@pytest.mark.parametrize("columns", [3, True, 2.0, ("k4",), ("k1", "k1"), "k1,k2", None])
+def test_bad_distortion_columns_are_named(cube, truth, columns):
+    s = _stack([truth])
+    with pytest.raises(ValueError) as info:
+        _model(s, cube, columns)
+    if isinstance(columns, int):
+        assert str(info.value).startswith("radial must be 0, 1 or 2")
+    else:
+        assert str(info.value) == (
+            f"the distortion columns must be 0, 1 or 2 (the first radial terms) or distinct "
+            f"names among ('k1', 'k2', 'p1', 'p2', 'k3'); got {columns!r}")
 
 
 # ------------------------------------------------------------------ agreement with OpenCV
