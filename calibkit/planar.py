@@ -10,7 +10,7 @@ OpenCV's frame (see :mod:`calibkit.camera`; Zhang writes the same model),
 1. **Homography per view.**  Each pair gives two rows of a homogeneous system :math:`A h = 0`
    in the nine entries of H, the chapter's eq. (33) with one column of M gone; it is solved by
    SVD (§2.2.4) after Hartley's normalisation (as in §3), and then refined by minimising the
-   distance in the image.
+   distance in the image (Levenberg-Marquardt, :math:`H_{33} = 1`).
 2. **Intrinsics in closed form.**  :math:`r_1, r_2` are orthonormal, so with :math:`B = K^{-T}
    K^{-1}` (the image of the absolute conic) each view gives two linear equations in the six
    distinct entries :math:`b = (B_{11}, B_{12}, B_{22}, B_{13}, B_{23}, B_{33})`:
@@ -27,8 +27,15 @@ OpenCV's frame (see :mod:`calibkit.camera`; Zhang writes the same model),
    made a rotation by SVD (eq. 16-17).
 4. **Joint refinement** of :math:`f_x, f_y, c_x, c_y`, OpenCV's distortion
    ``(k1, k2, p1, p2, k3)`` (any subset held at zero) and every pose, by least squares on the
-   reprojection error with an analytic Jacobian, as :func:`calibkit.refine` does for one view
-   of a 3D target (notebook 07).  This is the same minimum as ``cv2.calibrateCamera``.
+   reprojection error with an analytic Jacobian.  It is the refinement of notebook 07, not a
+   copy: the model is :func:`calibkit.refine.project_with_jacobian` (every board point one item
+   of its stack, with its view's pose) and the solver
+   :func:`calibkit.refine.levenberg_marquardt` (one problem; also for the homographies of
+   step 1 and for :func:`fit_pose`).  This is the same minimum as ``cv2.calibrateCamera``.
+
+Frames: OpenCV's pose ``(R_cv, t_cv)`` is the chapter's ``R = D R_cv``, ``T = D t_cv`` with
+``D = diag(-1, -1, 1)`` and the same ``fx, fy``, ``cx = ox``, ``cy = oy`` and five coefficients
+(:mod:`calibkit.camera`); a small turn ``w_cv`` about OpenCV's axes is ``w = D w_cv``.
 
 Zhang's K has a skew :math:`\gamma` (:math:`K_{12}`); the closed form estimates it, the
 refinement does not (OpenCV's and the chapter's cameras have none; for real sensors it is
@@ -537,7 +544,9 @@ class PlanarCalibration:
         Of V (see :func:`closed_form_intrinsics`).
     homographies : (n_views, 3, 3) ndarray
     info : mapping
-        ``start_rms`` (closed form, no distortion), ``nfev``, ``status``, ``message``.
+        ``start_rms`` (closed form, no distortion), ``nfev`` (evaluations of the model: one
+        per Levenberg-Marquardt iteration and one at the start), ``iterations``, ``status`` (1:
+        converged, the only value returned) and ``message``.
     """
 
     camera: Camera
@@ -639,7 +648,8 @@ def calibrate_planar(object_points, image_points, image_size,
         default, as ``calibrateCamera`` with ``flags=0``); the others stay 0. ``()`` fits the
         chapter's pinhole model.
     max_nfev : int
-        Most evaluations of the least-squares solver.
+        Most evaluations of the model in the joint refinement (one per Levenberg-Marquardt
+        iteration, plus one at the start).
 
     Returns
     -------
@@ -651,7 +661,9 @@ def calibrate_planar(object_points, image_points, image_size,
         Bad shapes or counts (the message names the argument and the view), points off the
         plane Z = 0, unknown distortion names, a bad ``image_size``.
     CalibrationError
-        Fewer than three views; a board behind the camera after refinement.
+        Fewer than three views; a joint refinement that has not converged after ``max_nfev``
+        evaluations.  (It never ends with a board behind the camera or a non-positive focal
+        length: a step there is refused.)
     DegenerateConfigurationError
         Views too close to parallel (:math:`\sigma_5/\sigma_1` of V, see
         :data:`PARALLEL_RTOL`), collinear board points, or a Jacobian of deficient rank.
@@ -833,7 +845,8 @@ def fit_pose(calibration, board, image):
     r"""The pose of one more view of the board with the intrinsics held fixed.
 
     Starts from the homography of the undistorted points (:func:`extrinsics_from_homography`
-    with K = I) and minimises the reprojection error over the six pose parameters alone.
+    with K = I) and minimises the reprojection error over the six pose parameters alone
+    (:func:`calibkit.refine.levenberg_marquardt`; the minimum of ``cv2.solvePnPRefineLM``).
 
     Parameters
     ----------

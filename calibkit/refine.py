@@ -15,7 +15,10 @@ with :math:`\pi` the chapter's projection, eq. (1), extended by OpenCV's radial 
 
 :math:`(X, Y, Z) = R P_w + T`.  Under Gaussian image noise this least-squares estimate is the
 maximum-likelihood one, and it is what ``cv2.calibrateCamera`` computes (see
-:mod:`calibkit.camera` for the mapping between the two frames).
+:mod:`calibkit.camera` for the mapping between the two frames).  The model itself,
+:func:`project_with_jacobian`, also carries the rest of OpenCV's five terms (a third radial
+:math:`k_3 r^6` in :math:`d`, tangential :math:`p_1, p_2`) for Zhang's planar method
+(:mod:`calibkit.planar`); :func:`refine` estimates the radial ones.
 
 Parameters
 ----------
@@ -39,8 +42,8 @@ Functions
 One implementation, in three layers that other models can reuse:
 
 - :func:`project_with_jacobian`: the model, the pixels of a stack of cameras and their
-  Jacobian with respect to ``(fx, fy, ox, oy, w, T, k1, k2)`` (the residual and the analytic
-  Jacobian);
+  Jacobian with respect to ``(fx, fy, ox, oy, w, T)`` and any of OpenCV's ``k1, k2, p1, p2,
+  k3`` (the residual and the analytic Jacobian);
 - :func:`levenberg_marquardt`: the solver, on a stack of least-squares problems given as
   callbacks (evaluate the residuals and Jacobian; take a step);
 - :func:`refine_batch` (a stack of data sets, one camera each) and :func:`refine` (one data
@@ -60,13 +63,25 @@ The batched solver is also faster on one data set (about 14 ms against 21 ms for
 cube, the scipy path paying for its polishing) and by far on many (0.7 ms a trial for 200 at
 once), so it is the one kept.
 
+Zhang's planar method (:mod:`calibkit.planar`) drove ``least_squares`` too, three times (the
+homography per view, the joint refinement of the intrinsics, OpenCV's distortion and every pose,
+then Gauss-Newton polishing, and the pose of one more view), with its own copy of the model.
+It now runs on these two layers: the joint refinement is one problem whose stack is the board
+points, each with its view's pose.  On the same corners as ``cv2.calibrateCamera`` (OpenCV's
+13 left and 13 right photos and Zhang's five views, five choices of free distortion terms
+each) it reaches the same minimum as before without any polishing: the RMS to 2e-14
+(relative), the intrinsics and distortion terms to 1e-7 (1e-9 but for one poorly determined
+``k3``), the standard errors to 6e-8 of ``calibrateCameraExtended``'s, in 8 to 30 iterations,
+and ``calibrate_planar`` takes about 48 ms instead of 117 ms on the 13 left views (one BLAS
+thread).
+
 References
 ----------
 .. [1] R. Hartley and A. Zisserman, *Multiple View Geometry in Computer Vision*, 2nd ed., §4.2
        (geometric error) and appendix A6 (Levenberg-Marquardt).
 .. [2] J. Solà, J. Deray, D. Atchuthan, "A micro Lie theory for state estimation in robotics",
        2018 (the left Jacobian of SO(3), eq. 145).
-.. [3] OpenCV, ``calibrateCamera`` and ``projectPoints``: the radial distortion model.
+.. [3] OpenCV, ``calibrateCamera`` and ``projectPoints``: the distortion model.
 """
 
 from __future__ import annotations
@@ -693,9 +708,11 @@ def levenberg_marquardt(state, evaluate, update, values, *, max_iterations=100, 
 
     Notes
     -----
-    :func:`refine_batch` calls it with the model of one camera per item; a model with shared
-    and per-view parameters (several views of a planar target) calls it with its own
-    ``evaluate`` and ``update`` and one item per calibration.
+    :func:`refine_batch` calls it with the model of one camera per item;
+    :func:`calibkit.calibrate_planar` with one item whose parameters are shared (intrinsics,
+    distortion) and per view (poses), and :func:`calibkit.planar.fit_pose` and the homography
+    refinement of :func:`calibkit.planar.estimate_homography` with one item each.  A step to a
+    non-finite cost is refused like one that raises it.
     """
     state = {k: np.array(v, dtype=float) for k, v in state.items()}
     B = len(next(iter(state.values())))
