@@ -143,23 +143,12 @@ def parameter_names(radial=0):
 
 def _start_camera(calibration):
     if isinstance(calibration, Calibration):
-        return _radial_only(calibration.camera), calibration.method
+        return calibration.camera, calibration.method
     if isinstance(calibration, Camera):
-        return _radial_only(calibration), "camera"
+        return calibration, "camera"
     raise TypeError(f"calibration must be a calibkit Calibration (e.g. from calibrate_direct or "
                     f"calibrate_projection) or a Camera to start from; got "
                     f"{type(calibration).__name__}")
-
-
-def _radial_only(camera):
-    """``camera``, if its distortion is radial ``k1, k2`` only (the model refined here)."""
-    extra = {name: getattr(camera, name) for name in ("p1", "p2", "k3") if getattr(camera, name)}
-    if extra:
-        terms = ", ".join(f"{name} = {value:g}" for name, value in extra.items())
-        raise ValueError(f"the camera has distortion terms this refinement does not model "
-                         f"({terms}; it refines radial k1, k2 only): use "
-                         f"ck.calibrate_planar for OpenCV's five terms, or set them to 0")
-    return camera
 
 
 # ------------------------------------------------------------------------- rotation helpers
@@ -306,10 +295,12 @@ def project_with_jacobian(fx, fy, ox, oy, R, T, k1, k2, world, radial, jacobian=
 
 
 def _camera_arrays(camera):
-    """One camera as the batched arrays :func:`project_with_jacobian` takes (B = 1)."""
+    """One camera as the batched arrays :func:`project_with_jacobian` takes (B = 1): the
+    positional ones, then ``p1, p2, k3`` as keywords."""
     one = lambda v: np.array([float(v)])  # noqa: E731
-    return (one(camera.fx), one(camera.fy), one(camera.ox), one(camera.oy), camera.R[None],
-            camera.T[None], one(camera.k1), one(camera.k2))
+    return ((one(camera.fx), one(camera.fy), one(camera.ox), one(camera.oy), camera.R[None],
+             camera.T[None], one(camera.k1), one(camera.k2)),
+            dict(p1=one(camera.p1), p2=one(camera.p2), k3=one(camera.k3)))
 
 
 def reprojection_residuals(camera, world, image):
@@ -343,7 +334,8 @@ def reprojection_jacobian(camera, world, radial=0):
     Parameters
     ----------
     camera : Camera
-        Where to evaluate it; its ``k1, k2`` are used in the model whatever ``radial`` is.
+        Where to evaluate it; all its distortion terms (``k1, k2, p1, p2, k3``) are used in
+        the model whatever ``radial`` is.
     world : (N, 3) array_like
     radial : {0, 1, 2}
         How many distortion columns (``k1``, ``k2``) to include.
@@ -357,7 +349,8 @@ def reprojection_jacobian(camera, world, radial=0):
     radial = _check_radial(radial)
     from ._validate import as_points
     world = as_points(world, "world", 3)
-    _, J, Z = project_with_jacobian(*_camera_arrays(_radial_only(camera)), world, radial)
+    args, others = _camera_arrays(camera)
+    _, J, Z = project_with_jacobian(*args, world, radial, **others)
     if np.any(Z <= 0):
         raise ValueError(f"{int(np.sum(Z <= 0))} of {Z.size} points are not in front of the "
                          f"camera (Z <= 0); the Jacobian is undefined there")
@@ -401,7 +394,10 @@ def refine(calibration, world, image, radial=0, *, max_iterations=200, xtol=1e-1
     radial : {0, 1, 2}
         Number of radial distortion terms to estimate: none (the chapter's pinhole model),
         ``k1``, or ``k1, k2``.  Terms that are not estimated keep the starting camera's values
-        (0 for a linear start), as OpenCV's ``CALIB_FIX_K*`` flags do.
+        (0 for a linear start), as OpenCV's ``CALIB_FIX_K*`` flags do; so do a starting
+        camera's ``p1, p2, k3``, which are in the model but never estimated here
+        (``CALIB_FIX_TANGENT_DIST | CALIB_FIX_K3``; :func:`calibkit.calibrate_planar` estimates
+        all five).
     max_iterations : int
         Largest number of Levenberg-Marquardt iterations.
     xtol : float
@@ -467,7 +463,7 @@ def refine(calibration, world, image, radial=0, *, max_iterations=200, xtol=1e-1
     if not out["converged"][0]:
         raise CalibrationError(f"the refinement did not converge in {max_iterations} "
                                f"iterations; start from a better estimate or allow more")
-    camera = Camera(*(out[k][0] for k in ("fx", "fy", "ox", "oy", "R", "T", "k1", "k2")))
+    camera = Camera(*(out[k][0] for k in ("fx", "fy", "ox", "oy", "R", "T", *DISTORTION_NAMES)))
     iterations = int(out["iterations"][0])
     return _calibration(camera, world, image, radial, start=start_method,
                         start_rms=_rms(image - camera0.project(world)), nfev=iterations + 1,
@@ -535,11 +531,11 @@ def _start_arrays(start, trials, world, images):
         if missing:
             raise ValueError(f"cameras_or_params is a dict but lacks {missing}; it needs stacked "
                              f"fx, fy, ox, oy (trials,), R (trials, 3, 3), T (trials, 3) and "
-                             f"optionally k1, k2 (trials,)")
+                             f"optionally k1, k2, p1, p2, k3 (trials,)")
         out = {}
         for key, shape in (("fx", (trials,)), ("fy", (trials,)), ("ox", (trials,)),
                            ("oy", (trials,)), ("R", (trials, 3, 3)), ("T", (trials, 3)),
-                           ("k1", (trials,)), ("k2", (trials,))):
+                           *((k, (trials,)) for k in DISTORTION_NAMES)):
             value = np.asarray(start.get(key, np.zeros(trials)), dtype=float)
             if value.shape != shape:
                 raise ValueError(f"cameras_or_params[{key!r}] must have shape {shape} (one per "
@@ -566,12 +562,13 @@ def _start_arrays(start, trials, world, images):
     return {"fx": np.array([c.fx for c in cams]), "fy": np.array([c.fy for c in cams]),
             "ox": np.array([c.ox for c in cams]), "oy": np.array([c.oy for c in cams]),
             "R": np.array([c.R for c in cams]), "T": np.array([c.T for c in cams]),
-            "k1": np.array([c.k1 for c in cams]), "k2": np.array([c.k2 for c in cams])}
+            **{k: np.array([getattr(c, k) for c in cams]) for k in DISTORTION_NAMES}}
 
 
 def _batch_residuals(s, world, images, radial, jacobian):
     pix, J, Z = project_with_jacobian(s["fx"], s["fy"], s["ox"], s["oy"], s["R"], s["T"],
-                                      s["k1"], s["k2"], world, radial, jacobian)
+                                      s["k1"], s["k2"], world, radial, jacobian,
+                                      p1=s["p1"], p2=s["p2"], k3=s["k3"])
     r = pix - images
     bad = np.any(Z <= 0, axis=1)
     return r, J, bad
@@ -605,9 +602,9 @@ def refine_batch(cameras_or_params, world, images, radial=0, *, max_iterations=1
     ----------
     cameras_or_params : Camera, Calibration, sequence of them, dict, or None
         Starting estimates: one per trial (a sequence, or a dict of stacked arrays ``fx, fy, ox,
-        oy`` (trials,), ``R`` (trials, 3, 3), ``T`` (trials, 3), optionally ``k1, k2`` -- e.g. the
-        output of this function), one shared by all trials, or ``None`` for the projection
-        matrix method of every trial (:func:`batched_projection_start`).
+        oy`` (trials,), ``R`` (trials, 3, 3), ``T`` (trials, 3), optionally ``k1, k2, p1, p2,
+        k3`` -- e.g. the output of this function), one shared by all trials, or ``None`` for the
+        projection matrix method of every trial (:func:`batched_projection_start`).
     world : (N, 3) or (trials, N, 3) array_like
         Control points, shared by all trials or one set per trial.
     images : (trials, N, 2) array_like
@@ -622,8 +619,9 @@ def refine_batch(cameras_or_params, world, images, radial=0, *, max_iterations=1
     Returns
     -------
     dict
-        Stacked results: ``fx, fy, ox, oy, k1, k2, rms`` (trials,), ``R`` (trials, 3, 3),
-        ``T`` (trials, 3), ``converged`` (trials,) bool, ``iterations`` (trials,) int.
+        Stacked results: ``fx, fy, ox, oy, k1, k2, p1, p2, k3, rms`` (trials,), ``R``
+        (trials, 3, 3), ``T`` (trials, 3), ``converged`` (trials,) bool, ``iterations``
+        (trials,) int.
 
     Raises
     ------
@@ -788,7 +786,7 @@ def batched_projection_start(world, images, normalize=True):
     -------
     dict
         Stacked ``fx, fy, ox, oy`` (trials,), ``R`` (trials, 3, 3), ``T`` (trials, 3), and
-        ``k1 = k2 = 0``.
+        ``k1 = k2 = p1 = p2 = k3 = 0``.
 
     Raises
     ------
@@ -806,5 +804,5 @@ def batched_projection_start(world, images, normalize=True):
         raise CalibrationError(f"the projection matrix method fails in {int(np.sum(~ok))} "
                                f"trial(s): the estimated M is not the matrix of a camera with "
                                f"every point in front of it")
-    params["k1"], params["k2"] = np.zeros(trials), np.zeros(trials)
+    params.update({k: np.zeros(trials) for k in DISTORTION_NAMES})
     return params

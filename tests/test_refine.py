@@ -88,7 +88,8 @@ def _fd_jacobian(camera, world, radial, h=1e-6):
                    camera.k2])
 
     def proj(x):
-        c = ck.Camera(*x[:4], rf._exp(x[4:7]) @ camera.R, x[7:10], x[10], x[11])
+        c = ck.Camera(*x[:4], rf._exp(x[4:7]) @ camera.R, x[7:10], x[10], x[11], camera.p1,
+                      camera.p2, camera.k3)
         return c.project(world).ravel()
 
     cols = []
@@ -349,19 +350,54 @@ def test_bad_start_type(cube, truth):
         rf.refine(np.eye(3), cube, truth.project(cube))
 
 
-@pytest.mark.parametrize("term", ["p1", "p2", "k3"])
-def test_terms_it_does_not_model_are_refused_not_dropped(cube, truth, term):
-    """A start with tangential or k3 distortion would be refined without them, silently."""
-    import dataclasses
+TANGENTIAL_K3 = dict(p1=0.004, p2=-0.006, k3=-1.5)
 
-    start = dataclasses.replace(truth, **{term: 0.01})
-    message = re.escape(f"the camera has distortion terms this refinement does not model "
-                        f"({term} = 0.01; it refines radial k1, k2 only): use "
-                        f"ck.calibrate_planar for OpenCV's five terms, or set them to 0")
-    with pytest.raises(ValueError, match=message):
-        rf.refine(start, cube, start.project(cube))
-    with pytest.raises(ValueError, match=message):
-        rf.reprojection_jacobian(start, cube)
+
+def test_a_starts_tangential_and_k3_terms_are_modelled_and_kept(cube, truth):
+    """p1, p2, k3 are in the model (held at the start's values, never dropped)."""
+    cam = truth.replace(k1=-0.3, k2=0.7, **TANGENTIAL_K3)
+    image = cam.project(cube)
+    start = ck.calibrate_projection(cube, image).camera.replace(**TANGENTIAL_K3)
+    res = rf.refine(start, cube, image, radial=2)
+    assert res.rms < 1e-8
+    np.testing.assert_allclose(params(res.camera), params(cam), rtol=1e-7, atol=1e-8)
+    assert (res.camera.p1, res.camera.p2, res.camera.k3) == (0.004, -0.006, -1.5)
+    out = rf.refine_batch(start, cube, image[None], 2)
+    assert (out["p1"][0], out["p2"][0], out["k3"][0]) == (0.004, -0.006, -1.5)
+    # the same start without them cannot fit these data
+    assert rf.refine(start.replace(p1=0, p2=0, k3=0), cube, image, radial=2).rms > 0.01
+
+
+@pytest.mark.parametrize("radial", [0, 2])
+def test_jacobian_with_tangential_and_k3_terms_matches_finite_differences(cube, truth, radial):
+    cam = truth.replace(k1=-0.3, k2=0.7, **TANGENTIAL_K3)
+    J = rf.reprojection_jacobian(cam, cube, radial)
+    Jn = _fd_jacobian(cam, cube, radial)
+    assert np.max(np.abs(J - Jn) / np.abs(Jn).max(axis=0)) < 1e-6
+
+
+@pytest.mark.parametrize("radial", [0, 1, 2])
+def test_fixed_tangential_and_k3_terms_reach_opencvs_minimum(cube, truth, radial):
+    """cv2.calibrateCamera with CALIB_FIX_TANGENT_DIST | CALIB_FIX_K3 from the same start."""
+    cam = truth.replace(k1=-0.3, k2=0.7, **TANGENTIAL_K3)
+    image = noisy(cam, cube, 0.3, 11)
+    start = ck.calibrate_projection(cube, image).camera.replace(**TANGENTIAL_K3)
+    ours = rf.refine(start, cube, image, radial)
+    K, R, t = start.to_opencv()
+    flags = (cv2.CALIB_USE_INTRINSIC_GUESS | cv2.CALIB_USE_EXTRINSIC_GUESS
+             | cv2.CALIB_FIX_TANGENT_DIST | cv2.CALIB_FIX_K3
+             | {0: cv2.CALIB_FIX_K1 | cv2.CALIB_FIX_K2, 1: cv2.CALIB_FIX_K2, 2: 0}[radial])
+    criteria = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 10000, 1e-16)
+    rms, K2, dist, rvecs, tvecs = cv2.calibrateCamera(
+        [cube.astype(np.float64)], [image.astype(np.float64)], (512, 512), K.copy(),
+        start.dist_coeffs.copy(), [cv2.Rodrigues(R)[0]], [t.reshape(3, 1).copy()],
+        flags=flags, criteria=criteria)
+    theirs = ck.Camera.from_opencv(K2, rvecs[0], tvecs[0], dist.ravel()[:5])
+    assert abs(ours.rms - rms) <= 1e-9 * rms
+    cost, cost_cv = (np.sum((c.project(cube) - image) ** 2) for c in (ours.camera, theirs))
+    assert cost <= cost_cv * (1 + 1e-12)
+    np.testing.assert_allclose(params(ours.camera), params(theirs), rtol=1e-4, atol=1e-9)
+    np.testing.assert_array_equal(theirs.dist_coeffs[2:], ours.camera.dist_coeffs[2:])
 
 
 @pytest.mark.parametrize("radial", [3, -1, 1.5, True, "1"])
