@@ -70,10 +70,10 @@ It now runs on these two layers: the joint refinement is one problem whose stack
 points, each with its view's pose.  On the same corners as ``cv2.calibrateCamera`` (OpenCV's
 13 left and 13 right photos and Zhang's five views, five choices of free distortion terms
 each) it reaches the same minimum as before without any polishing: the RMS to 2e-14
-(relative), the intrinsics and distortion terms to 1e-7 (1e-9 but for one poorly determined
-``k3``), the standard errors to 6e-8 of ``calibrateCameraExtended``'s, in 8 to 30 iterations,
-and ``calibrate_planar`` takes about 48 ms instead of 117 ms on the 13 left views (one BLAS
-thread).
+(relative), the intrinsics and distortion terms to 2e-9 (1e-8 and 8e-8 with all five terms on
+the right photos and on Zhang's, as before), the standard errors to 6e-8 of
+``calibrateCameraExtended``'s, in 8 to 30 iterations; ``calibrate_planar`` takes about 48 ms
+instead of 119 ms on the 13 left views (all five terms, one BLAS thread).
 
 References
 ----------
