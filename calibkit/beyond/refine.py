@@ -15,7 +15,10 @@ with :math:`\pi` the chapter's projection, eq. (1), extended by OpenCV's radial 
 
 :math:`(X, Y, Z) = R P_w + T`.  Under Gaussian image noise this least-squares estimate is the
 maximum-likelihood one, and it is what ``cv2.calibrateCamera`` computes (see
-:mod:`calibkit.camera` for the mapping between the two frames).
+:mod:`calibkit.camera` for the mapping between the two frames).  The model itself,
+:func:`project_with_jacobian`, also carries the rest of OpenCV's five terms (a third radial
+:math:`k_3 r^6` in :math:`d`, tangential :math:`p_1, p_2`) for Zhang's planar method
+(:mod:`calibkit.planar`); :func:`refine` estimates the radial ones.
 
 Parameters
 ----------
@@ -39,8 +42,8 @@ Functions
 One implementation, in three layers that other models can reuse:
 
 - :func:`project_with_jacobian`: the model, the pixels of a stack of cameras and their
-  Jacobian with respect to ``(fx, fy, ox, oy, w, T, k1, k2)`` (the residual and the analytic
-  Jacobian);
+  Jacobian with respect to ``(fx, fy, ox, oy, w, T)`` and any of OpenCV's ``k1, k2, p1, p2,
+  k3`` (the residual and the analytic Jacobian);
 - :func:`levenberg_marquardt`: the solver, on a stack of least-squares problems given as
   callbacks (evaluate the residuals and Jacobian; take a step);
 - :func:`refine_batch` (a stack of data sets, one camera each) and :func:`refine` (one data
@@ -60,13 +63,25 @@ The batched solver is also faster on one data set (about 14 ms against 21 ms for
 cube, the scipy path paying for its polishing) and by far on many (0.7 ms a trial for 200 at
 once), so it is the one kept.
 
+Zhang's planar method (:mod:`calibkit.planar`) drove ``least_squares`` too, three times (the
+homography per view, the joint refinement of the intrinsics, OpenCV's distortion and every pose,
+then Gauss-Newton polishing, and the pose of one more view), with its own copy of the model.
+It now runs on these two layers: the joint refinement is one problem whose stack is the board
+points, each with its view's pose.  On the same corners as ``cv2.calibrateCamera`` (OpenCV's
+13 left and 13 right photos and Zhang's five views, five choices of free distortion terms
+each) it reaches the same minimum as before without any polishing: the RMS to 2e-14
+(relative), the intrinsics and distortion terms to 2e-9 (1e-8 and 8e-8 with all five terms on
+the right photos and on Zhang's, as before), the standard errors to 6e-8 of
+``calibrateCameraExtended``'s, in 8 to 30 iterations; ``calibrate_planar`` takes about 48 ms
+instead of 119 ms on the 13 left views (all five terms, one BLAS thread).
+
 References
 ----------
 .. [1] R. Hartley and A. Zisserman, *Multiple View Geometry in Computer Vision*, 2nd ed., §4.2
        (geometric error) and appendix A6 (Levenberg-Marquardt).
 .. [2] J. Solà, J. Deray, D. Atchuthan, "A micro Lie theory for state estimation in robotics",
        2018 (the left Jacobian of SO(3), eq. 145).
-.. [3] OpenCV, ``calibrateCamera`` and ``projectPoints``: the radial distortion model.
+.. [3] OpenCV, ``calibrateCamera`` and ``projectPoints``: the distortion model.
 """
 
 from __future__ import annotations
@@ -77,7 +92,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ..chapter._validate import as_pairs, check_not_flat
-from ..chapter.camera import Camera
+from ..chapter.camera import DISTORTION_NAMES, Camera
 from ..chapter.errors import CalibrationError
 from ..chapter.projection import calibrate_projection, check_handedness
 from ..chapter.result import Calibration
@@ -128,23 +143,12 @@ def parameter_names(radial=0):
 
 def _start_camera(calibration):
     if isinstance(calibration, Calibration):
-        return _radial_only(calibration.camera), calibration.method
+        return calibration.camera, calibration.method
     if isinstance(calibration, Camera):
-        return _radial_only(calibration), "camera"
+        return calibration, "camera"
     raise TypeError(f"calibration must be a calibkit Calibration (e.g. from calibrate_direct or "
                     f"calibrate_projection) or a Camera to start from; got "
                     f"{type(calibration).__name__}")
-
-
-def _radial_only(camera):
-    """``camera``, if its distortion is radial ``k1, k2`` only (the model refined here)."""
-    extra = {name: getattr(camera, name) for name in ("p1", "p2", "k3") if getattr(camera, name)}
-    if extra:
-        terms = ", ".join(f"{name} = {value:g}" for name, value in extra.items())
-        raise ValueError(f"the camera has distortion terms this refinement does not model "
-                         f"({terms}; it refines radial k1, k2 only): use "
-                         f"ck.calibrate_planar for OpenCV's five terms, or set them to 0")
-    return camera
 
 
 # ------------------------------------------------------------------------- rotation helpers
@@ -186,39 +190,82 @@ def _exp(w):
 # ------------------------------------------------------------------------- the model itself
 
 
-def project_with_jacobian(fx, fy, ox, oy, R, T, k1, k2, world, radial, jacobian=True):
-    """The model of the refinement: pixels of a stack of cameras and their Jacobian.
+def _distortion_columns(radial):
+    """The distortion terms whose Jacobian columns :func:`project_with_jacobian` appends."""
+    if isinstance(radial, numbers.Integral):            # bool included: _check_radial says no
+        return DISTORTION_NAMES[:_check_radial(radial)]
+    columns = (radial,) if isinstance(radial, str) else radial
+    if not isinstance(columns, tuple | list) or any(c not in DISTORTION_NAMES for c in columns) \
+            or len(set(columns)) != len(columns):
+        raise ValueError(f"the distortion columns must be 0, 1 or 2 (the first radial terms) "
+                         f"or distinct names among {DISTORTION_NAMES}; got {radial!r}")
+    return tuple(columns)
+
+
+def project_with_jacobian(fx, fy, ox, oy, R, T, k1, k2, world, radial, jacobian=True, *,
+                          p1=None, p2=None, k3=None):
+    r"""The model of the refinement: pixels of a stack of cameras and their Jacobian.
 
     All camera arguments carry a leading batch axis B (scalars per trial as (B,), R (B, 3, 3),
     T (B, 3)); ``world`` is (N, 3) or (B, N, 3).  Returns pixels (B, N, 2) and, if asked, the
-    Jacobian (B, N, 2, 10 + radial) of the pixels with respect to
-    ``(fx, fy, ox, oy, w, T, k1[, k2])``, where ``w`` is a *left* perturbation
-    ``R -> exp([w]_x) R`` at ``w = 0``.  Also returns the depths Z (B, N).
+    Jacobian (B, N, 2, 10 + c) of the pixels with respect to ``(fx, fy, ox, oy, w, T)`` and
+    ``c`` distortion terms, where ``w`` is a *left* perturbation ``R -> exp([w]_x) R`` at
+    ``w = 0``.  Also returns the depths Z (B, N).
+
+    With :math:`a = X/Z`, :math:`b = Y/Z` in the chapter's frame and :math:`r^2 = a^2 + b^2`,
+
+    .. math::
+        d = 1 + k_1 r^2 + k_2 r^4 + k_3 r^6, \quad
+        t_a = 2 p_1 a b + p_2 (r^2 + 2 a^2), \quad t_b = p_1 (r^2 + 2 b^2) + 2 p_2 a b, \\
+        x_{im} = o_x - f_x a\, d + f_x t_a, \qquad y_{im} = o_y - f_y b\, d + f_y t_b .
+
+    This is OpenCV's model with OpenCV's coefficients: its normalised coordinates are
+    :math:`(-a, -b)` (the half turn ``D`` of :mod:`calibkit.camera`), the radial part is odd in
+    them and changes sign with them, the tangential part is even and does not, hence its plus.
+
+    Parameters
+    ----------
+    fx, fy, ox, oy, k1, k2 : (B,) ndarray
+    R : (B, 3, 3) ndarray
+    T : (B, 3) ndarray
+    world : (N, 3) or (B, N, 3) ndarray
+    radial : int or sequence of str
+        The distortion columns: ``0, 1, 2`` for the first radial terms ``k1[, k2]`` (as
+        :func:`refine`), or names among ``("k1", "k2", "p1", "p2", "k3")`` in the order wanted.
+    jacobian : bool
+        Whether to compute the Jacobian (else ``None`` is returned in its place).
+    p1, p2, k3 : (B,) ndarray, optional
+        The other terms of OpenCV's five; ``None`` is 0.
     """
+    columns = _distortion_columns(radial)
+    zero = np.zeros(len(fx))
+    p1, p2, k3 = (zero if v is None else v for v in (p1, p2, k3))
     q = np.einsum("bij,nj->bni" if world.ndim == 2 else "bij,bnj->bni", R, world)  # R P_w
     P = q + T[:, None, :]
     X, Y, Z = P[..., 0], P[..., 1], P[..., 2]
     a, b = X / Z, Y / Z
     r2 = a * a + b * b
-    k1_, k2_ = k1[:, None], k2[:, None]
-    d = 1 + r2 * (k1_ + k2_ * r2)
+    k1_, k2_, k3_, p1_, p2_ = (v[:, None] for v in (k1, k2, k3, p1, p2))
+    d = 1 + r2 * (k1_ + r2 * (k2_ + r2 * k3_))            # radial factor
+    ta = 2 * p1_ * a * b + p2_ * (r2 + 2 * a * a)         # tangential terms
+    tb = p1_ * (r2 + 2 * b * b) + 2 * p2_ * a * b
     fx_, fy_ = fx[:, None], fy[:, None]
-    pix = np.stack([ox[:, None] - fx_ * a * d, oy[:, None] - fy_ * b * d], axis=-1)
+    pix = np.stack([ox[:, None] - fx_ * a * d + fx_ * ta,
+                    oy[:, None] - fy_ * b * d + fy_ * tb], axis=-1)
     if not jacobian:
         return pix, None, Z
     B, N = Z.shape
-    p = 10 + radial
-    J = np.zeros((B, N, 2, p))
-    J[..., 0, 0] = -a * d
-    J[..., 1, 1] = -b * d
+    J = np.zeros((B, N, 2, 10 + len(columns)))
+    J[..., 0, 0] = -a * d + ta
+    J[..., 1, 1] = -b * d + tb
     J[..., 0, 2] = 1.0
     J[..., 1, 3] = 1.0
     # pixels with respect to (a, b)
-    dd = 2 * (k1_ + 2 * k2_ * r2)                        # d(d)/d(r2) * 2
-    du_da = -fx_ * (d + a * a * dd)
-    du_db = -fx_ * a * b * dd
-    dv_da = -fy_ * a * b * dd
-    dv_db = -fy_ * (d + b * b * dd)
+    dd = 2 * (k1_ + r2 * (2 * k2_ + 3 * k3_ * r2))        # d(d)/d(r2) * 2
+    du_da = -fx_ * (d + a * a * dd) + fx_ * (2 * p1_ * b + 6 * p2_ * a)
+    du_db = -fx_ * a * b * dd + fx_ * (2 * p1_ * a + 2 * p2_ * b)
+    dv_da = -fy_ * a * b * dd + fy_ * (2 * p1_ * a + 2 * p2_ * b)
+    dv_db = -fy_ * (d + b * b * dd) + fy_ * (6 * p1_ * b + 2 * p2_ * a)
     # (a, b) with respect to P = (X, Y, Z)
     iz = 1 / Z
     dP = np.zeros((B, N, 2, 3))                          # d(u, v)/dP
@@ -236,20 +283,24 @@ def project_with_jacobian(fx, fy, ox, oy, R, T, k1, k2, world, radial, jacobian=
     J[..., 5] = q2 * d0 - q0 * d2
     J[..., 6] = q0 * d1 - q1 * d0
     J[..., 7:10] = dP
-    if radial >= 1:
-        J[..., 0, 10] = -fx_ * a * r2
-        J[..., 1, 10] = -fy_ * b * r2
-    if radial >= 2:
-        J[..., 0, 11] = -fx_ * a * r2 * r2
-        J[..., 1, 11] = -fy_ * b * r2 * r2
+    # pixels with respect to each distortion term: (d x_im, d y_im)
+    terms = {"k1": (-fx_ * a * r2, -fy_ * b * r2),
+             "k2": (-fx_ * a * r2 * r2, -fy_ * b * r2 * r2),
+             "k3": (-fx_ * a * r2 * r2 * r2, -fy_ * b * r2 * r2 * r2),
+             "p1": (fx_ * 2 * a * b, fy_ * (r2 + 2 * b * b)),
+             "p2": (fx_ * (r2 + 2 * a * a), fy_ * 2 * a * b)}
+    for k, name in enumerate(columns):
+        J[..., 0, 10 + k], J[..., 1, 10 + k] = terms[name]
     return pix, J, Z
 
 
 def _camera_arrays(camera):
-    """One camera as the batched arrays :func:`project_with_jacobian` takes (B = 1)."""
+    """One camera as the batched arrays :func:`project_with_jacobian` takes (B = 1): the
+    positional ones, then ``p1, p2, k3`` as keywords."""
     one = lambda v: np.array([float(v)])  # noqa: E731
-    return (one(camera.fx), one(camera.fy), one(camera.ox), one(camera.oy), camera.R[None],
-            camera.T[None], one(camera.k1), one(camera.k2))
+    return ((one(camera.fx), one(camera.fy), one(camera.ox), one(camera.oy), camera.R[None],
+             camera.T[None], one(camera.k1), one(camera.k2)),
+            dict(p1=one(camera.p1), p2=one(camera.p2), k3=one(camera.k3)))
 
 
 def reprojection_residuals(camera, world, image):
@@ -283,7 +334,8 @@ def reprojection_jacobian(camera, world, radial=0):
     Parameters
     ----------
     camera : Camera
-        Where to evaluate it; its ``k1, k2`` are used in the model whatever ``radial`` is.
+        Where to evaluate it; all its distortion terms (``k1, k2, p1, p2, k3``) are used in
+        the model whatever ``radial`` is.
     world : (N, 3) array_like
     radial : {0, 1, 2}
         How many distortion columns (``k1``, ``k2``) to include.
@@ -297,7 +349,8 @@ def reprojection_jacobian(camera, world, radial=0):
     radial = _check_radial(radial)
     from ..chapter._validate import as_points
     world = as_points(world, "world", 3)
-    _, J, Z = project_with_jacobian(*_camera_arrays(_radial_only(camera)), world, radial)
+    args, others = _camera_arrays(camera)
+    _, J, Z = project_with_jacobian(*args, world, radial, **others)
     if np.any(Z <= 0):
         raise ValueError(f"{int(np.sum(Z <= 0))} of {Z.size} points are not in front of the "
                          f"camera (Z <= 0); the Jacobian is undefined there")
@@ -341,7 +394,10 @@ def refine(calibration, world, image, radial=0, *, max_iterations=200, xtol=1e-1
     radial : {0, 1, 2}
         Number of radial distortion terms to estimate: none (the chapter's pinhole model),
         ``k1``, or ``k1, k2``.  Terms that are not estimated keep the starting camera's values
-        (0 for a linear start), as OpenCV's ``CALIB_FIX_K*`` flags do.
+        (0 for a linear start), as OpenCV's ``CALIB_FIX_K*`` flags do; so do a starting
+        camera's ``p1, p2, k3``, which are in the model but never estimated here
+        (``CALIB_FIX_TANGENT_DIST | CALIB_FIX_K3``; :func:`calibkit.calibrate_planar` estimates
+        all five).
     max_iterations : int
         Largest number of Levenberg-Marquardt iterations.
     xtol : float
@@ -407,7 +463,7 @@ def refine(calibration, world, image, radial=0, *, max_iterations=200, xtol=1e-1
     if not out["converged"][0]:
         raise CalibrationError(f"the refinement did not converge in {max_iterations} "
                                f"iterations; start from a better estimate or allow more")
-    camera = Camera(*(out[k][0] for k in ("fx", "fy", "ox", "oy", "R", "T", "k1", "k2")))
+    camera = Camera(*(out[k][0] for k in ("fx", "fy", "ox", "oy", "R", "T", *DISTORTION_NAMES)))
     iterations = int(out["iterations"][0])
     return _calibration(camera, world, image, radial, start=start_method,
                         start_rms=_rms(image - camera0.project(world)), nfev=iterations + 1,
@@ -475,11 +531,11 @@ def _start_arrays(start, trials, world, images):
         if missing:
             raise ValueError(f"cameras_or_params is a dict but lacks {missing}; it needs stacked "
                              f"fx, fy, ox, oy (trials,), R (trials, 3, 3), T (trials, 3) and "
-                             f"optionally k1, k2 (trials,)")
+                             f"optionally k1, k2, p1, p2, k3 (trials,)")
         out = {}
         for key, shape in (("fx", (trials,)), ("fy", (trials,)), ("ox", (trials,)),
                            ("oy", (trials,)), ("R", (trials, 3, 3)), ("T", (trials, 3)),
-                           ("k1", (trials,)), ("k2", (trials,))):
+                           *((k, (trials,)) for k in DISTORTION_NAMES)):
             value = np.asarray(start.get(key, np.zeros(trials)), dtype=float)
             if value.shape != shape:
                 raise ValueError(f"cameras_or_params[{key!r}] must have shape {shape} (one per "
@@ -506,12 +562,13 @@ def _start_arrays(start, trials, world, images):
     return {"fx": np.array([c.fx for c in cams]), "fy": np.array([c.fy for c in cams]),
             "ox": np.array([c.ox for c in cams]), "oy": np.array([c.oy for c in cams]),
             "R": np.array([c.R for c in cams]), "T": np.array([c.T for c in cams]),
-            "k1": np.array([c.k1 for c in cams]), "k2": np.array([c.k2 for c in cams])}
+            **{k: np.array([getattr(c, k) for c in cams]) for k in DISTORTION_NAMES}}
 
 
 def _batch_residuals(s, world, images, radial, jacobian):
     pix, J, Z = project_with_jacobian(s["fx"], s["fy"], s["ox"], s["oy"], s["R"], s["T"],
-                                      s["k1"], s["k2"], world, radial, jacobian)
+                                      s["k1"], s["k2"], world, radial, jacobian,
+                                      p1=s["p1"], p2=s["p2"], k3=s["k3"])
     r = pix - images
     bad = np.any(Z <= 0, axis=1)
     return r, J, bad
@@ -545,9 +602,9 @@ def refine_batch(cameras_or_params, world, images, radial=0, *, max_iterations=1
     ----------
     cameras_or_params : Camera, Calibration, sequence of them, dict, or None
         Starting estimates: one per trial (a sequence, or a dict of stacked arrays ``fx, fy, ox,
-        oy`` (trials,), ``R`` (trials, 3, 3), ``T`` (trials, 3), optionally ``k1, k2`` -- e.g. the
-        output of this function), one shared by all trials, or ``None`` for the projection
-        matrix method of every trial (:func:`batched_projection_start`).
+        oy`` (trials,), ``R`` (trials, 3, 3), ``T`` (trials, 3), optionally ``k1, k2, p1, p2,
+        k3`` -- e.g. the output of this function), one shared by all trials, or ``None`` for the
+        projection matrix method of every trial (:func:`batched_projection_start`).
     world : (N, 3) or (trials, N, 3) array_like
         Control points, shared by all trials or one set per trial.
     images : (trials, N, 2) array_like
@@ -562,8 +619,9 @@ def refine_batch(cameras_or_params, world, images, radial=0, *, max_iterations=1
     Returns
     -------
     dict
-        Stacked results: ``fx, fy, ox, oy, k1, k2, rms`` (trials,), ``R`` (trials, 3, 3),
-        ``T`` (trials, 3), ``converged`` (trials,) bool, ``iterations`` (trials,) int.
+        Stacked results: ``fx, fy, ox, oy, k1, k2, p1, p2, k3, rms`` (trials,), ``R``
+        (trials, 3, 3), ``T`` (trials, 3), ``converged`` (trials,) bool, ``iterations``
+        (trials,) int.
 
     Raises
     ------
@@ -648,9 +706,11 @@ def levenberg_marquardt(state, evaluate, update, values, *, max_iterations=100, 
 
     Notes
     -----
-    :func:`refine_batch` calls it with the model of one camera per item; a model with shared
-    and per-view parameters (several views of a planar target) calls it with its own
-    ``evaluate`` and ``update`` and one item per calibration.
+    :func:`refine_batch` calls it with the model of one camera per item;
+    :func:`calibkit.calibrate_planar` with one item whose parameters are shared (intrinsics,
+    distortion) and per view (poses), and :func:`calibkit.planar.fit_pose` and the homography
+    refinement of :func:`calibkit.planar.estimate_homography` with one item each.  A step to a
+    non-finite cost is refused like one that raises it.
     """
     state = {k: np.array(v, dtype=float) for k, v in state.items()}
     B = len(next(iter(state.values())))
@@ -685,7 +745,7 @@ def levenberg_marquardt(state, evaluate, update, values, *, max_iterations=100, 
         # unless the cost grows beyond rounding, and iterations go on until the step is tiny.
         flat = predicted <= _ROUNDING * cost[a]
         grew = cost_new > cost[a] * (1 + np.where(flat, _ROUNDING, 0.0))
-        ok = ~grew & ~bad_new
+        ok = ~grew & ~bad_new & np.isfinite(cost_new)
         iterations[a] += 1
         # convergence: a step that is tiny relative to the parameters, each parameter scaled by
         # the norm of its Jacobian column (the scaling MINPACK uses)
@@ -726,7 +786,7 @@ def batched_projection_start(world, images, normalize=True):
     -------
     dict
         Stacked ``fx, fy, ox, oy`` (trials,), ``R`` (trials, 3, 3), ``T`` (trials, 3), and
-        ``k1 = k2 = 0``.
+        ``k1 = k2 = p1 = p2 = k3 = 0``.
 
     Raises
     ------
@@ -744,5 +804,5 @@ def batched_projection_start(world, images, normalize=True):
         raise CalibrationError(f"the projection matrix method fails in {int(np.sum(~ok))} "
                                f"trial(s): the estimated M is not the matrix of a camera with "
                                f"every point in front of it")
-    params["k1"], params["k2"] = np.zeros(trials), np.zeros(trials)
+    params.update({k: np.zeros(trials) for k in DISTORTION_NAMES})
     return params
