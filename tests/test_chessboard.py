@@ -231,14 +231,18 @@ def test_none_for_other_sizes_on_every_photo(detections):
 
 
 def render_board(pattern, H, shape=(480, 640), k=0.0, f=500.0, background=110.0,
-                 supersample=4, margin=0.5):
+                 supersample=8, margin=0.5):
     """A chessboard seen through the homography H (board squares -> ideal pixels) and a radial
     distortion: the ideal point p_u shows at p_d with p_u - c = (p_d - c)(1 + k |p_d - c|^2 /
     f^2), c the image centre (k > 0: barrel).  Inner corner (i, j) is at board point (i, j);
     the squares span [-1, cols] x [-1, rows], in a white margin of ``margin`` squares.  Returns the
     image (grey levels 0-255, box-filtered over supersample^2 samples per pixel) and the true
     corners, in board order (row j of cols corners).  Keep supersample even: an odd one puts a
-    sample on every edge through a pixel centre, which moves that edge by a fraction of a px."""
+    sample on every edge through a pixel centre, which moves that edge by a fraction of a px.
+    Point samples place an edge parallel to a pixel axis only to 1/supersample px (an edge at
+    x.875 lies on a sample with 4): with 4 an axis-aligned sharp board renders up to 0.23 px RMS
+    off its true corners, with 8 up to 0.11, with 16 up to 0.05 (measured over 1/16 px phases),
+    so 8 keeps the renderer's own error below the tests' tolerances."""
     cols, rows = pattern
     h, w = shape
     c = np.array([(w - 1) / 2, (h - 1) / 2])
