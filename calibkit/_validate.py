@@ -23,7 +23,7 @@ def as_points(points, name, dim, *, min_points=1, stack=False):
     if (arr.ndim < 2 if stack else arr.ndim != 2) or arr.shape[-1] != dim:
         axes = "(N, 3) world points (X, Y, Z)" if dim == 3 else "(N, 2) image points (x, y)"
         raise ValueError(f"{name} must have shape {axes}; got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         bad = int(np.count_nonzero(~np.isfinite(arr).all(axis=-1)))
         raise ValueError(f"{name} contains non-finite values (NaN or inf) in {bad} row(s)")
     if arr.shape[-2] < min_points:
@@ -63,7 +63,7 @@ def as_vector(value, name, size):
     arr = np.asarray(value, dtype=float)
     if arr.shape != (size,):
         raise ValueError(f"{name} must have shape ({size},); got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{name} must be finite; got {arr}")
     return arr
 
@@ -73,7 +73,7 @@ def as_matrix(value, name, shape):
     arr = np.asarray(value, dtype=float)
     if arr.shape != shape:
         raise ValueError(f"{name} must have shape {shape}; got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{name} must be finite")
     return arr
 

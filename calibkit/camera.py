@@ -25,6 +25,7 @@ world X axis, then ``beta`` about Y, then ``gamma`` about Z (fixed axes), i.e.
 from __future__ import annotations
 
 import dataclasses
+import math
 import warnings
 
 import numpy as np
@@ -88,7 +89,8 @@ def _check_rotation(R, name="R"):
     if err > ROTATION_ATOL:
         raise ValueError(f"{name} must be a rotation matrix: max |R^T R - I| = {err:.3g} "
                          f"exceeds {ROTATION_ATOL:g}")
-    det = R[0] @ (R[1, [1, 2, 0]] * R[2, [2, 0, 1]] - R[1, [2, 0, 1]] * R[2, [1, 2, 0]])
+    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
+    det = a * (e * i - f * h) + b * (f * g - d * i) + c * (d * h - e * g)   # R_1 . (R_2 x R_3)
     if det < 0:
         raise ValueError(f"{name} must be a proper rotation (det R = +1); got det R = {det:.6f} "
                          f"(a reflection)")
@@ -253,7 +255,7 @@ class Camera:
             if not np.isscalar(value) and np.ndim(value) != 0:
                 raise ValueError(f"{name} must be a number; got {type(value).__name__}")
             value = float(value)
-            if not np.isfinite(value):
+            if not math.isfinite(value):
                 raise ValueError(f"{name} must be finite; got {value}")
             object.__setattr__(self, name, value)
         for name in ("fx", "fy"):
@@ -365,7 +367,7 @@ class Camera:
 
     def depths(self, world):
         """Depth ``Z`` of each world point in the camera frame (positive in front)."""
-        return self.to_camera(world)[:, 2]
+        return as_points(world, "world", 3) @ self.R[2] + self.T[2]
 
     def project(self, world):
         r"""Pixel coordinates of world points by eq. (1) (and radial distortion, if any).
@@ -387,11 +389,13 @@ class Camera:
         """
         P = self.to_camera(world)
         behind = P[:, 2] <= 0
-        if np.any(behind):
+        if behind.any():
             raise ValueError(f"{int(behind.sum())} of {len(P)} points are not in front of the "
                              f"camera (Z <= 0); they have no image")
-        a, b = distort_normalized(-P[:, 0] / P[:, 2], -P[:, 1] / P[:, 2], self.dist_coeffs)
-        return np.column_stack([self.ox + self.fx * a, self.oy + self.fy * b])
+        ab = -P[:, :2] / P[:, 2:]                     # a = -X/Z, b = -Y/Z, as in eq. (1)
+        if self.has_distortion:
+            ab = np.column_stack(distort_normalized(ab[:, 0], ab[:, 1], self.dist_coeffs))
+        return ab * [self.fx, self.fy] + [self.ox, self.oy]
 
     def projection_matrix(self):
         r"""The 3 x 4 projection matrix ``M`` of eq. (31).
@@ -425,7 +429,7 @@ class Camera:
     @property
     def has_distortion(self):
         """Whether any distortion coefficient is non-zero."""
-        return bool(np.any(self.dist_coeffs != 0))
+        return any(getattr(self, name) != 0 for name in DISTORTION_NAMES)
 
     def __repr__(self):
         a = np.degrees(self.angles())

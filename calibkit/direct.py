@@ -43,8 +43,8 @@ from .errors import (
     MirrorImageError,
 )
 from .projection import homogeneous
-from .result import Calibration, Cameras, dot
-from .svd import _nearest_orthogonal, _solve_homogeneous, _solve_least_squares
+from .result import Calibration, Cameras
+from .svd import _matvec, _nearest_orthogonal, _solve_homogeneous, _solve_least_squares
 
 #: The direct method's minimum number of point pairs (7 independent unknowns, §2.1).
 MIN_POINTS = 7
@@ -182,13 +182,13 @@ def sign_of_scale(world, image, center, R1, R2, Tx, Ty):
     CalibrationError
         If the vote is tied.
     """
-    world = np.asarray(world, dtype=float)
+    world, R1, R2 = np.asarray(world, dtype=float), np.asarray(R1), np.asarray(R2)
     xy = _centred(np.asarray(image, dtype=float), center)
-    X = dot(world, np.asarray(R1)[..., None, :]) + np.asarray(Tx)[..., None]
-    Y = dot(world, np.asarray(R2)[..., None, :]) + np.asarray(Ty)[..., None]
+    X = _matvec(world, R1) + np.asarray(Tx)[..., None]
+    Y = _matvec(world, R2) + np.asarray(Ty)[..., None]
     votes = -np.sign(np.concatenate([xy[..., 0] * X, xy[..., 1] * Y], axis=-1))
     total = votes.sum(axis=-1)
-    cast = np.count_nonzero(votes, axis=-1)                  # votes of exactly 0 abstain
+    cast = np.sum(votes != 0, axis=-1)                       # votes of exactly 0 abstain
     if total.ndim == 0 and total == 0:
         raise CalibrationError(f"the vote for the sign s is tied ({cast} votes); the image "
                                f"points give no evidence of which side of the centre they lie")
@@ -206,7 +206,7 @@ def third_row(R1, R2):
     The unknown sign cancels: :math:`(s R_1) \times (s R_2) = R_1 \times R_2`.
     """
     a, b = _vector(R1, 3, "R1"), _vector(R2, 3, "R2")
-    (a1, a2, a3), (b1, b2, b3) = np.moveaxis(a, -1, 0), np.moveaxis(b, -1, 0)
+    a1, a2, a3, b1, b2, b3 = a[..., 0], a[..., 1], a[..., 2], b[..., 0], b[..., 1], b[..., 2]
     return np.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], axis=-1)
 
 
@@ -232,12 +232,12 @@ def solve_tz_fx(world, image, center, R, Tx):
     world = np.asarray(world, dtype=float)
     x = _centred(np.asarray(image, dtype=float), center)[..., 0]
     R = np.asarray(R, dtype=float)
-    A = np.stack([x, dot(world, R[..., None, 0, :]) + np.asarray(Tx)[..., None]], axis=-1)
-    b = -x * dot(world, R[..., None, 2, :])
-    Tz, fx = np.moveaxis(_solve_least_squares(A, b), -1, 0)
+    A = np.stack([x, _matvec(world, R[..., 0, :]) + np.asarray(Tx)[..., None]], axis=-1)
+    b = -x * _matvec(world, R[..., 2, :])
+    Tz_fx = _solve_least_squares(A, b)
     if A.ndim == 2:
-        return float(Tz), float(fx)
-    return Tz, fx
+        return float(Tz_fx[0]), float(Tz_fx[1])
+    return Tz_fx[..., 0], Tz_fx[..., 1]
 
 
 def explain_rank_deficiency(error, image, center):
@@ -345,7 +345,7 @@ def calibrate_direct(world, image, center):
     R_estimate = np.stack([R1, R2, third_row(R1, R2)], axis=-2)
     R = _nearest_orthogonal(R_estimate)
     Tz, fx = solve_tz_fx(world, image, center, R, Tx)
-    depths = dot(world, R[..., None, 2, :]) + np.asarray(Tz)[..., None]
+    depths = _matvec(world, R[..., 2, :]) + np.asarray(Tz)[..., None]
     behind = np.sum(~(depths > 0), axis=-1)
     if not stack and (fx <= 0 or behind):
         mirror_fx = reflection_fit(world, image, center, R, Tx)

@@ -47,7 +47,7 @@ from .errors import (
     MirrorImageError,
     SkewWarning,
 )
-from .result import Calibration, Cameras, dot
+from .result import Calibration, Cameras, _rms
 from .svd import _nearest_orthogonal, _solve_homogeneous
 
 #: The projection matrix method's minimum number of point pairs (11 unknowns, 2 equations each).
@@ -125,15 +125,14 @@ def normalizing_transform(points):
         Acts on homogeneous coordinates.
     """
     points = np.asarray(points, dtype=float)
-    d = points.shape[-1]
-    mean = points.mean(axis=-2)
-    rms = np.sqrt(np.mean(np.sum((points - mean[..., None, :]) ** 2, axis=-1), axis=-1))
+    n, d = points.shape[-2:]
+    mean = points.sum(axis=-2) / n
+    rms = np.sqrt(np.sum((points - mean[..., None, :]) ** 2, axis=(-2, -1)) / n)
     if rms.ndim == 0 and rms == 0:
         raise DegenerateConfigurationError("all points coincide", "RMS distance", 0.0, 0.0)
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):
         k = np.sqrt(d) / rms
-    H = np.zeros(rms.shape + (d + 1, d + 1))
-    H[..., range(d), range(d)] = k[..., None]
+        H = k[..., None, None] * np.eye(d + 1)        # k I, then the translation -k mean
     H[..., :d, d] = -k[..., None] * mean
     H[..., d, d] = 1.0
     return nan_where(rms == 0, H)
@@ -292,39 +291,58 @@ def decompose_projection_matrix(M, world=None):
     CalibrationError
         If some, not all, points of ``world`` are behind the camera.
     """
-    M = np.asarray(M, dtype=float)
-    if M.shape[-2:] != (3, 4):
-        raise ValueError(f"M must have shape (3, 4); got shape {M.shape}")
-    if M.ndim == 2 and not np.all(np.isfinite(M)):
-        raise ValueError("M must be finite")
+    M = _as_projection_matrix(M)
     camera = _decompose(_fix_sign_and_scale(M))         # steps 1-2: now s = 1
     if world is not None:
         camera = check_in_front(camera, as_points(world, "world", 3, stack=True))
     return camera
 
 
+def _row_products(M):
+    r"""The dot products :math:`q_i \cdot q_j` of the rows of :math:`M_{:, :3}`, all at once
+    (:math:`Q Q^T`), divided by :math:`\|q_3\|^2` as if M were scaled so that
+    :math:`\|q_3\| = 1`: shape (..., 3, 3)."""
+    Q = M[..., :3]
+    G = Q @ np.swapaxes(Q, -1, -2)
+    return G / G[..., 2:, 2:]
+
+
+def _as_projection_matrix(M):
+    """``M`` as a float array (..., 3, 4), or a ValueError (one M must be finite)."""
+    M = np.asarray(M, dtype=float)
+    if M.shape[-2:] != (3, 4):
+        raise ValueError(f"M must have shape (3, 4); got shape {M.shape}")
+    if M.ndim == 2 and not np.isfinite(M).all():
+        raise ValueError("M must be finite")
+    return M
+
+
 def _decompose(M):
-    """Steps 3-7 of :func:`decompose_projection_matrix`, for an M of sign and scale fixed."""
-    q1, q2, q3 = M[..., 0, :3], M[..., 1, :3], M[..., 2, :3]
-    Tz = M[..., 2, 3]
-    ox, oy = dot(q1, q3), dot(q2, q3)                   # step 4 (q3 = R3 is a unit vector)
-    fx2, fy2 = dot(q1, q1) - ox**2, dot(q2, q2) - oy**2     # step 5
-    bad = ~((fx2 > 0) & (fy2 > 0))
+    """Steps 3-7 of :func:`decompose_projection_matrix`, for an M of sign and scale fixed.
+
+    The x and y parameters are read side by side: ``o = (o_x, o_y)``, ``f = (f_x, f_y)``, and
+    the rows :math:`(R_1, T_x)` and :math:`(R_2, T_y)` of :math:`[R | T]` at once.
+    """
+    G = _row_products(M)                                # G[..., i, j] = q_i+1 . q_j+1
+    o = G[..., :2, 2]                                   # step 4 (q3 = R3 is a unit vector)
+    f2 = np.diagonal(G, axis1=-2, axis2=-1)[..., :2] - o**2                      # step 5
+    bad = ~(f2 > 0).all(axis=-1)
     if bad.ndim == 0 and bad:
+        fx2, fy2 = f2
         name = "fx^2" if fx2 <= 0 else "fy^2"
         raise DegenerateConfigurationError(
             f"{name} = {min(fx2, fy2):.4g} <= 0: M is not the matrix of a camera",
             name, float(min(fx2, fy2)), 0.0)
     with np.errstate(invalid="ignore"):
-        fx, fy = np.sqrt(fx2), np.sqrt(fy2)
-    # steps 3 and 6 ([..., None] lets a stack of scalars multiply a stack of rows)
-    R = np.stack([(ox[..., None] * q3 - q1) / fx[..., None],
-                  (oy[..., None] * q3 - q2) / fy[..., None], q3], axis=-2)
-    Tx, Ty = (ox * Tz - M[..., 0, 3]) / fx, (oy * Tz - M[..., 1, 3]) / fy
-    R = _nearest_orthogonal(R)                                                   # step 7
+        f = np.sqrt(f2)
+    # steps 3 and 6: (R_1, T_x) = (o_x (R_3, T_z) - (q_1, q_41)) / f_x, (R_2, T_y) alike, where
+    # (R_3, T_z) = (q_3, q_43) is M's third row ([..., None] pairs each o and f with its row)
+    RT = np.concatenate([(o[..., None] * M[..., 2:, :] - M[..., :2, :]) / f[..., None],
+                         M[..., 2:, :]], axis=-2)                               # [R | T]
+    R = _nearest_orthogonal(RT[..., :3])                                         # step 7
     if M.ndim == 2:
-        return Camera(fx, fy, ox, oy, R, [Tx, Ty, Tz])
-    return Cameras(fx, fy, ox, oy, R, np.stack([Tx, Ty, Tz], axis=-1)).failing(bad)
+        return Camera(f[0], f[1], o[0], o[1], R, RT[:, 3])
+    return Cameras(f[..., 0], f[..., 1], o[..., 0], o[..., 1], R, RT[..., 3]).failing(bad)
 
 
 def check_in_front(camera, world):
@@ -377,7 +395,10 @@ def skew_of_projection_matrix(M):
     :math:`Y/Z` in :math:`x_{im}` otherwise.  The RQ decomposition of a 3 x 3 block is
     Gram-Schmidt on its rows from the last: with the rows scaled so that :math:`\|q_3\| = 1`,
     :math:`o_y = q_2 \cdot q_3`, :math:`K_{22} = -\|q_2 - o_y q_3\|` and
-    :math:`K_{12} = q_1 \cdot (q_2 - o_y q_3) / K_{22}`.
+    :math:`K_{12} = q_1 \cdot (q_2 - o_y q_3) / K_{22}`.  These are dot products of the rows
+    that the decomposition of §3.2 reads as well: with :math:`o_x = q_1 \cdot q_3`,
+    :math:`K_{22} = -\sqrt{q_2 \cdot q_2 - o_y^2} = -f_y` (step 5) and
+    :math:`K_{12} = -(q_1 \cdot q_2 - o_x o_y) / f_y`.
 
     Parameters
     ----------
@@ -387,25 +408,24 @@ def skew_of_projection_matrix(M):
     -------
     float, or (...) ndarray for a stack
     """
-    M = np.asarray(M, dtype=float)
-    if M.shape[-2:] != (3, 4):
-        raise ValueError(f"M must have shape (3, 4); got shape {M.shape}")
-    if M.ndim == 2 and not np.all(np.isfinite(M)):
-        raise ValueError("M must be finite")
-    with np.errstate(divide="ignore", invalid="ignore"):
-        q = M[..., :3] / np.linalg.norm(M[..., 2, :3], axis=-1)[..., None, None]
-        q1, q2, q3 = q[..., 0, :], q[..., 1, :], q[..., 2, :]
-        w = q2 - dot(q2, q3)[..., None] * q3
-        skew = -dot(q1, w) / np.linalg.norm(w, axis=-1)
+    M = _as_projection_matrix(M)
+    skew = _skew(M)
     return float(skew) if M.ndim == 2 else skew
+
+
+def _skew(M):
+    """:func:`skew_of_projection_matrix` of a checked M (one or a stack)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        G = _row_products(M)
+        ox, oy = G[..., 0, 2], G[..., 1, 2]
+        return -(G[..., 0, 1] - ox * oy) / np.sqrt(G[..., 1, 1] - oy**2)
 
 
 def matrix_reprojection_rms(M, world, image):
     """Reprojection RMS (pixels) of the 3 x 4 matrix M itself on the data (stacks too)."""
     h = homogeneous(np.asarray(world, float)) @ np.swapaxes(np.asarray(M, float), -1, -2)
     with np.errstate(divide="ignore", invalid="ignore"):
-        residuals = image - h[..., :2] / h[..., 2:]
-        rms = np.sqrt(np.mean(np.sum(residuals**2, axis=-1), axis=-1))
+        rms = _rms(image - h[..., :2] / h[..., 2:])
     return float(rms) if rms.ndim == 0 else rms
 
 

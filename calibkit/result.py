@@ -16,6 +16,12 @@ def dot(a, b):
     return np.einsum("...i,...i->...", a, b)
 
 
+def _rms(residuals):
+    r"""RMS of residuals (..., N, 2) over the points,
+    :math:`\sqrt{\mathrm{mean}_i(\Delta x_i^2 + \Delta y_i^2)}`: shape (...)."""
+    return np.sqrt(np.sum(residuals**2, axis=(-2, -1)) / residuals.shape[-2])
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class Cameras:
     """A stack of cameras: what a chapter method returns for a stack of data sets.
@@ -149,7 +155,7 @@ class Calibration:
         """Build a result, computing the reprojection residuals of ``camera`` on the data."""
         residuals = image - camera.project(world)
         s = np.asarray(singular_values, dtype=float)
-        rms = np.sqrt(np.mean(np.sum(residuals**2, axis=-1), axis=-1))
+        rms = _rms(residuals)
         with np.errstate(divide="ignore"):
             cond = np.where(s[..., -2] > 0, s[..., 0] / s[..., -2], np.inf)
         if isinstance(camera, Camera):

@@ -43,8 +43,7 @@ def _as_matrix(A, name="A"):
 
 def _ratio(num, den):
     """``num / den``, and 0 where ``den`` is 0 (a zero matrix must not give 0/0 = nan)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
+    return np.divide(num, den, out=np.zeros(np.shape(num)), where=den > 0)
 
 
 def condition_number(A):
@@ -166,6 +165,8 @@ def _solve_least_squares(A, b, rtol=RANK_RTOL):
     with np.errstate(divide="ignore", invalid="ignore"):
         # x = V D^-1 U^T b, for every matrix of the stack at once
         x = _matvec(np.swapaxes(Vt, -1, -2), _matvec(np.swapaxes(U, -1, -2), b) / s)
+    if A.ndim == 2:                                    # one system has passed the rank test
+        return x
     return nan_where((ratio <= rtol) | ~np.isfinite(b).all(axis=-1), x)
 
 
@@ -177,7 +178,7 @@ def _finite(A):
 
 
 def _matvec(A, x):
-    """``A @ x`` for stacks of matrices (..., m, n) and vectors (..., n)."""
+    """``A @ x`` for stacks of matrices (..., m, n) and vectors (..., n): shape (..., m)."""
     return (A @ x[..., None])[..., 0]
 
 
@@ -223,10 +224,8 @@ def _solve_homogeneous(A, rtol=RANK_RTOL):
     """:func:`solve_homogeneous` for one system or a stack ``(..., m, n)`` (checked by the
     caller); the stack rule for rank-deficient or non-finite items."""
     m, n = A.shape[-2:]
-    finite = np.isfinite(A).all(axis=(-2, -1))
-    A = _finite(A)
     if A.ndim > 2:
-        return _solve_homogeneous_stack(A, rtol, finite)
+        return _solve_homogeneous_stack(_finite(A), rtol, np.isfinite(A).all(axis=(-2, -1)))
     if m > 50 * n:
         # A very tall system has the singular values and right singular vectors of the n x n
         # triangular factor of its QR decomposition, which is far cheaper than U.
@@ -234,7 +233,8 @@ def _solve_homogeneous(A, rtol=RANK_RTOL):
     # With m >= n the thin SVD already holds all n right singular vectors; with m = n - 1 the
     # full one is needed for the last of them.
     _, s, Vt = np.linalg.svd(A, full_matrices=m < n)
-    s = np.concatenate([s, np.zeros(n - s.size)])
+    if m < n:
+        s = np.concatenate([s, np.zeros(n - m)])
     ratio = s[n - 2] / s[0] if s[0] > 0 else 0.0
     if ratio <= rtol:
         raise DegenerateConfigurationError(
@@ -355,18 +355,18 @@ def nearest_orthogonal(M, proper=True):
 def _nearest_orthogonal(M, proper=True):
     """:func:`nearest_orthogonal` for one matrix or a stack ``(..., n, n)``; the stack rule for
     improper or non-finite items."""
-    finite = np.isfinite(M).all(axis=(-2, -1))
-    M = _finite(M)
-    det = np.linalg.det(M)
-    if proper and det.ndim == 0 and det <= 0:
-        raise ValueError(
-            f"M has det {det:.3g} <= 0: the nearest orthogonal matrix is a "
-            f"reflection, not a rotation (a sign is wrong upstream)")
     if M.ndim == 2:
+        det = np.linalg.det(M)
+        if proper and det <= 0:
+            raise ValueError(
+                f"M has det {det:.3g} <= 0: the nearest orthogonal matrix is a "
+                f"reflection, not a rotation (a sign is wrong upstream)")
         U, _, Vt = np.linalg.svd(M)
         return U @ Vt
-    R = _polar_factor(M)
-    return nan_where(((det <= 0) if proper else False) | ~finite, R)
+    finite = np.isfinite(M).all(axis=(-2, -1))
+    M = _finite(M)
+    improper = (np.linalg.det(M) <= 0) if proper else False
+    return nan_where(improper | ~finite, _polar_factor(M))
 
 
 #: Newton's polar iteration stops when no entry changes by more than this.
