@@ -268,6 +268,24 @@ class Camera:
         object.__setattr__(self, "R", R)
         object.__setattr__(self, "T", T)
 
+    @classmethod
+    def _from_rotation(cls, fx, fy, ox, oy, R, T):
+        """``Camera(fx, fy, ox, oy, R, T)`` for an ``R`` that a method has just made a rotation
+        (:func:`calibkit.nearest_orthogonal`) and a finite ``T`` (3,): only the numbers are
+        checked again, which keeps one calibration fast.  Raises as ``Camera`` does."""
+        if not (fx > 0 and fy > 0 and math.isfinite(fx + fy + ox + oy)):
+            return cls(fx, fy, ox, oy, R, T)                  # the error Camera gives
+        camera = object.__new__(cls)
+        for name, value in (("fx", fx), ("fy", fy), ("ox", ox), ("oy", oy)):
+            object.__setattr__(camera, name, float(value))
+        for name in DISTORTION_NAMES:
+            object.__setattr__(camera, name, 0.0)
+        for name, value in (("R", R), ("T", T)):
+            value = np.array(value, dtype=float)               # a copy, stored read-only
+            value.flags.writeable = False
+            object.__setattr__(camera, name, value)
+        return camera
+
     # -- construction ---------------------------------------------------------------------
 
     @classmethod
@@ -429,7 +447,7 @@ class Camera:
     @property
     def has_distortion(self):
         """Whether any distortion coefficient is non-zero."""
-        return any(getattr(self, name) != 0 for name in DISTORTION_NAMES)
+        return any((self.k1, self.k2, self.p1, self.p2, self.k3))
 
     def __repr__(self):
         a = np.degrees(self.angles())

@@ -362,7 +362,7 @@ def calibrate_direct(world, image, center):
         camera = Cameras(fx, fx / alpha, center[..., 0], center[..., 1], R,
                          np.stack([Tx, Ty, Tz], axis=-1)).failing(~(fx > 0) | (behind > 0))
     else:
-        camera = Camera(fx, fx / alpha, center[0], center[1], R, [Tx, Ty, Tz])
+        camera = Camera._from_rotation(fx, fx / alpha, center[0], center[1], R, [Tx, Ty, Tz])
     return Calibration.from_fit(camera, world, image, singular_values, "direct", v=v,
                                 gamma_abs=gamma_abs, alpha=alpha, sign=s, sign_margin=margin,
                                 R_estimate=R_estimate, center=center)

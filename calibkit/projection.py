@@ -108,7 +108,9 @@ def _system(world, image):
 
 def homogeneous(points):
     """Points (..., N, d) with a column of ones appended: (..., N, d + 1)."""
-    return np.concatenate([points, np.ones(points.shape[:-1] + (1,))], axis=-1)
+    out = np.ones(points.shape[:-1] + (points.shape[-1] + 1,))
+    out[..., :-1] = points
+    return out
 
 
 def normalizing_transform(points):
@@ -127,27 +129,31 @@ def normalizing_transform(points):
     points = np.asarray(points, dtype=float)
     n, d = points.shape[-2:]
     mean = points.sum(axis=-2) / n
-    rms = np.sqrt(np.sum((points - mean[..., None, :]) ** 2, axis=(-2, -1)) / n)
+    centred = points - mean[..., None, :]
+    rms = np.sqrt((centred * centred).sum(axis=(-2, -1)) / n)
     if rms.ndim == 0 and rms == 0:
         raise DegenerateConfigurationError("all points coincide", "RMS distance", 0.0, 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         k = np.sqrt(d) / rms
-        H = k[..., None, None] * np.eye(d + 1)        # k I, then the translation -k mean
-    H[..., :d, d] = -k[..., None] * mean
+        translation = -k[..., None] * mean
+    H = np.zeros(rms.shape + (d + 1, d + 1))            # [[k I, -k mean], [0, 1]]
+    for i in range(d):
+        H[..., i, i] = k
+    H[..., :d, d] = translation
     H[..., d, d] = 1.0
     return nan_where(rms == 0, H)
 
 
 def _apply(H, points):
     """The similarity ``H`` (..., d+1, d+1) applied to points (..., N, d)."""
-    return points @ np.swapaxes(H[..., :-1, :-1], -1, -2) + H[..., None, :-1, -1]
+    return points @ H[..., :-1, :-1].mT + H[..., None, :-1, -1]
 
 
 def _fix_sign_and_scale(M):
     """Scale M so that its third row's left part is a unit vector and det(M[:, :3]) > 0."""
     Q = M[..., :3]
-    norm = np.linalg.norm(Q[..., 2, :], axis=-1)
-    scale = np.linalg.norm(Q, axis=(-2, -1))
+    norm = np.sqrt((Q[..., 2, :] ** 2).sum(axis=-1))     # ||q_3||
+    scale = np.sqrt((Q * Q).sum(axis=(-2, -1)))           # ||M[:, :3]|| (Frobenius)
     with np.errstate(divide="ignore", invalid="ignore"):    # M = 0 must not give 0/0 = nan
         det = np.linalg.det(Q)                              # (nor a NaN item of a stack warn)
         ratio = np.where(scale > 0, np.abs(det) / scale**3, 0.0)
@@ -303,7 +309,7 @@ def _row_products(M):
     (:math:`Q Q^T`), divided by :math:`\|q_3\|^2` as if M were scaled so that
     :math:`\|q_3\| = 1`: shape (..., 3, 3)."""
     Q = M[..., :3]
-    G = Q @ np.swapaxes(Q, -1, -2)
+    G = Q @ Q.mT
     return G / G[..., 2:, 2:]
 
 
@@ -325,7 +331,7 @@ def _decompose(M):
     """
     G = _row_products(M)                                # G[..., i, j] = q_i+1 . q_j+1
     o = G[..., :2, 2]                                   # step 4 (q3 = R3 is a unit vector)
-    f2 = np.diagonal(G, axis1=-2, axis2=-1)[..., :2] - o**2                      # step 5
+    f2 = G.diagonal(axis1=-2, axis2=-1)[..., :2] - o**2                          # step 5
     bad = ~(f2 > 0).all(axis=-1)
     if bad.ndim == 0 and bad:
         fx2, fy2 = f2
@@ -341,7 +347,7 @@ def _decompose(M):
                          M[..., 2:, :]], axis=-2)                               # [R | T]
     R = _nearest_orthogonal(RT[..., :3])                                         # step 7
     if M.ndim == 2:
-        return Camera(f[0], f[1], o[0], o[1], R, RT[:, 3])
+        return Camera._from_rotation(f[0], f[1], o[0], o[1], R, RT[:, 3])
     return Cameras(f[..., 0], f[..., 1], o[..., 0], o[..., 1], R, RT[..., 3]).failing(bad)
 
 
@@ -358,13 +364,14 @@ def check_in_front(camera, world):
     Camera or Cameras
         ``camera``; for a stack, with the items that have a point behind them set to NaN.
     """
-    behind = ~(camera.depths(world) > 0)
+    in_front = camera.depths(world) > 0
     if isinstance(camera, Cameras):
-        return camera.failing(behind.any(axis=-1))
-    if behind.all():
-        raise MirrorImageError(MIRROR_MESSAGE.format(n=len(world)))
-    if behind.any():
-        raise CalibrationError(BEHIND_MESSAGE.format(k=int(behind.sum()), n=len(world)))
+        return camera.failing(~in_front.all(axis=-1))
+    if not in_front.all():
+        if not in_front.any():
+            raise MirrorImageError(MIRROR_MESSAGE.format(n=len(world)))
+        behind = int(len(world) - in_front.sum())
+        raise CalibrationError(BEHIND_MESSAGE.format(k=behind, n=len(world)))
     return camera
 
 
@@ -423,7 +430,7 @@ def _skew(M):
 
 def matrix_reprojection_rms(M, world, image):
     """Reprojection RMS (pixels) of the 3 x 4 matrix M itself on the data (stacks too)."""
-    h = homogeneous(np.asarray(world, float)) @ np.swapaxes(np.asarray(M, float), -1, -2)
+    h = homogeneous(np.asarray(world, float)) @ np.asarray(M, float).mT
     with np.errstate(divide="ignore", invalid="ignore"):
         rms = _rms(image - h[..., :2] / h[..., 2:])
     return float(rms) if rms.ndim == 0 else rms

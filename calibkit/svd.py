@@ -164,7 +164,7 @@ def _solve_least_squares(A, b, rtol=RANK_RTOL):
             "sigma_n/sigma_1", float(ratio), rtol)
     with np.errstate(divide="ignore", invalid="ignore"):
         # x = V D^-1 U^T b, for every matrix of the stack at once
-        x = _matvec(np.swapaxes(Vt, -1, -2), _matvec(np.swapaxes(U, -1, -2), b) / s)
+        x = _matvec(Vt.mT, _matvec(U.mT, b) / s)
     if A.ndim == 2:                                    # one system has passed the rank test
         return x
     return nan_where((ratio <= rtol) | ~np.isfinite(b).all(axis=-1), x)
