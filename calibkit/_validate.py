@@ -86,7 +86,7 @@ def check_not_flat(world):
     (..., N, 3) nothing is raised: returns the mask of the flat items (the stack rule);
     for one set, returns False.
     """
-    centred = world - world.mean(axis=-2, keepdims=True)
+    centred = world - world.sum(axis=-2, keepdims=True) / world.shape[-2]
     if world.ndim > 2:
         # sigma_i^2 are the eigenvalues of the 3 x 3 scatter matrix: cheap for a whole stack
         lam = np.linalg.eigvalsh(np.swapaxes(centred, -1, -2) @ centred)

@@ -135,13 +135,14 @@ def scale_and_aspect_ratio(v):
     gamma_abs, alpha : float
     """
     v = _vector(v, 8)
-    gamma_abs = np.linalg.norm(v[..., :3], axis=-1)
+    gamma_abs = np.sqrt((v[..., :3] ** 2).sum(axis=-1))                        # eq. (22)
+    alpha_gamma = np.sqrt((v[..., 4:7] ** 2).sum(axis=-1))                     # eq. (23)
     if v.ndim == 1:
         if gamma_abs == 0:
             raise CalibrationError("v1..v3 are all zero: the second row of R cannot be recovered")
-        return float(gamma_abs), float(np.linalg.norm(v[4:7]) / gamma_abs)
+        return float(gamma_abs), float(alpha_gamma / gamma_abs)
     gamma_abs = nan_where(gamma_abs == 0, gamma_abs)
-    return gamma_abs, np.linalg.norm(v[..., 4:7], axis=-1) / gamma_abs
+    return gamma_abs, alpha_gamma / gamma_abs
 
 
 def rows_up_to_sign(v, gamma_abs, alpha):
@@ -188,16 +189,20 @@ def sign_of_scale(world, image, center, R1, R2, Tx, Ty):
     Y = _matvec(world, R2) + np.asarray(Ty)[..., None]
     votes = -np.sign(np.concatenate([xy[..., 0] * X, xy[..., 1] * Y], axis=-1))
     total = votes.sum(axis=-1)
-    cast = np.sum(votes != 0, axis=-1)                       # votes of exactly 0 abstain
+    cast = (votes != 0).sum(axis=-1)                         # votes of exactly 0 abstain
     if total.ndim == 0 and total == 0:
         raise CalibrationError(f"the vote for the sign s is tied ({cast} votes); the image "
                                f"points give no evidence of which side of the centre they lie")
     s = np.where(total > 0, 1, -1)
     with np.errstate(invalid="ignore"):
-        margin = np.sum(votes == s[..., None], axis=-1) / cast
+        margin = (votes == s[..., None]).sum(axis=-1) / cast
     if total.ndim == 0:
         return int(s), float(margin)
     return nan_where(total == 0, s), margin
+
+
+#: The indices i+1 and i+2 (mod 3) of each entry i of a 3-vector, for the vector product.
+_NEXT, _AFTER_NEXT = np.array([1, 2, 0]), np.array([2, 0, 1])
 
 
 def third_row(R1, R2):
@@ -206,8 +211,8 @@ def third_row(R1, R2):
     The unknown sign cancels: :math:`(s R_1) \times (s R_2) = R_1 \times R_2`.
     """
     a, b = _vector(R1, 3, "R1"), _vector(R2, 3, "R2")
-    a1, a2, a3, b1, b2, b3 = a[..., 0], a[..., 1], a[..., 2], b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], axis=-1)
+    # (a x b)_i = a_{i+1} b_{i+2} - a_{i+2} b_{i+1}, indices mod 3: all three entries at once
+    return a[..., _NEXT] * b[..., _AFTER_NEXT] - a[..., _AFTER_NEXT] * b[..., _NEXT]
 
 
 def solve_tz_fx(world, image, center, R, Tx):

@@ -156,8 +156,8 @@ class Calibration:
         residuals = image - camera.project(world)
         s = np.asarray(singular_values, dtype=float)
         rms = _rms(residuals)
-        with np.errstate(divide="ignore"):
-            cond = np.where(s[..., -2] > 0, s[..., 0] / s[..., -2], np.inf)
+        cond = np.divide(s[..., 0], s[..., -2], out=np.full(s.shape[:-1], np.inf),
+                         where=s[..., -2] > 0)                  # inf where sigma_n-1 = 0
         if isinstance(camera, Camera):
             rms, cond = float(rms), float(cond)
         return cls(camera=camera, rms=rms, residuals=residuals, singular_values=s,
