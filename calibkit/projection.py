@@ -126,7 +126,12 @@ def normalizing_transform(points):
     (..., d+1, d+1) ndarray
         Acts on homogeneous coordinates.
     """
-    points = np.asarray(points, dtype=float)
+    return _normalized(np.asarray(points, dtype=float))[1]
+
+
+def _normalized(points):
+    """The points of a float array (..., N, d) normalised, and the :func:`normalizing_transform`
+    ``H`` that does it."""
     n, d = points.shape[-2:]
     mean = points.sum(axis=-2) / n
     centred = points - mean[..., None, :]
@@ -141,12 +146,9 @@ def normalizing_transform(points):
         H[..., i, i] = k
     H[..., :d, d] = translation
     H[..., d, d] = 1.0
-    return nan_where(rms == 0, H)
-
-
-def _apply(H, points):
-    """The similarity ``H`` (..., d+1, d+1) applied to points (..., N, d)."""
-    return points @ H[..., :-1, :-1].mT + H[..., None, :-1, -1]
+    with np.errstate(invalid="ignore"):
+        normalized = k[..., None, None] * centred          # H applied to the points
+    return normalized, nan_where(rms == 0, H)
 
 
 def _fix_sign_and_scale(M):
@@ -158,7 +160,7 @@ def _fix_sign_and_scale(M):
         det = np.linalg.det(Q)                              # (nor a NaN item of a stack warn)
         ratio = np.where(scale > 0, np.abs(det) / scale**3, 0.0)
         fixed = M * (np.sign(det) / norm)[..., None, None]
-    bad = (norm == 0) | ~(ratio >= SINGULAR_RTOL)
+    bad = ~(ratio >= SINGULAR_RTOL)                         # (q_3 = 0 gives det = 0 too)
     if bad.ndim == 0 and bad:
         raise DegenerateConfigurationError(
             f"the left 3 x 3 block of M is singular (|det| / ||M[:, :3]||^3 = {ratio:.3g}, "
@@ -210,8 +212,8 @@ def _estimate(world, image, normalize):
     ``world`` and ``image`` (:func:`_checked`)."""
     flat = check_not_flat(world)
     if normalize:
-        Hw, Hi = normalizing_transform(world), normalizing_transform(image)
-        A = _system(_apply(Hw, world), _apply(Hi, image))
+        (world_n, Hw), (image_n, Hi) = _normalized(world), _normalized(image)
+        A = _system(world_n, image_n)
     else:
         A = _system(world, image)
     try:
@@ -502,10 +504,9 @@ def projection_condition_numbers(world, image):
         ``{"raw": ..., "normalized": ...}``.
     """
     world, image = as_pairs(world, image, min_points=MIN_POINTS, method="projection matrix method")
-    Hw, Hi = normalizing_transform(world), normalizing_transform(image)
     out = {}
     for key, (w, i) in {"raw": (world, image),
-                        "normalized": (_apply(Hw, world), _apply(Hi, image))}.items():
+                        "normalized": (_normalized(world)[0], _normalized(image)[0])}.items():
         s = np.linalg.svd(projection_system(w, i), compute_uv=False)
         out[key] = float(s[0] / s[-2]) if s[-2] > 0 else float("inf")
     return out
