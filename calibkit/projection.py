@@ -138,16 +138,15 @@ def _normalized(points):
     rms = np.sqrt((centred * centred).sum(axis=(-2, -1)) / n)
     if rms.ndim == 0 and rms == 0:
         raise DegenerateConfigurationError("all points coincide", "RMS distance", 0.0, 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):    # (coincident items of a stack)
         k = np.sqrt(d) / rms
         translation = -k[..., None] * mean
-    H = np.zeros(rms.shape + (d + 1, d + 1))            # [[k I, -k mean], [0, 1]]
+        normalized = k[..., None, None] * centred           # H applied to the points
+    H = np.zeros(rms.shape + (d + 1, d + 1))                # [[k I, -k mean], [0, 1]]
     for i in range(d):
         H[..., i, i] = k
     H[..., :d, d] = translation
     H[..., d, d] = 1.0
-    with np.errstate(invalid="ignore"):
-        normalized = k[..., None, None] * centred          # H applied to the points
     return normalized, nan_where(rms == 0, H)
 
 
@@ -212,8 +211,7 @@ def _estimate(world, image, normalize):
     ``world`` and ``image`` (:func:`_checked`)."""
     flat = check_not_flat(world)
     if normalize:
-        (world_n, Hw), (image_n, Hi) = _normalized(world), _normalized(image)
-        A = _system(world_n, image_n)
+        A, Hw, Hi = _normalized_system(world, image)
     else:
         A = _system(world, image)
     try:
@@ -226,6 +224,13 @@ def _estimate(world, image, normalize):
     if normalize:
         M = _denormalize(M, Hw, Hi)
     return _fix_sign_and_scale(nan_where(flat, M)), singular_values
+
+
+def _normalized_system(world, image):
+    """Eq. (33) of the normalised points, and the transforms ``Hw``, ``Hi`` that normalised
+    them (the normalised points themselves are not kept: for 10^6 points, memory counts)."""
+    (world, Hw), (image, Hi) = _normalized(world), _normalized(image)
+    return _system(world, image), Hw, Hi
 
 
 def _denormalize(M, Hw, Hi):
@@ -331,7 +336,7 @@ def _decompose(M):
     The x and y parameters are read side by side: ``o = (o_x, o_y)``, ``f = (f_x, f_y)``, and
     the rows :math:`(R_1, T_x)` and :math:`(R_2, T_y)` of :math:`[R | T]` at once.
     """
-    G = _row_products(M)                                # G[..., i, j] = q_i+1 . q_j+1
+    G = _row_products(M)                                # G[..., i-1, j-1] = q_i . q_j
     o = G[..., :2, 2]                                   # step 4 (q3 = R3 is a unit vector)
     f2 = G.diagonal(axis1=-2, axis2=-1)[..., :2] - o**2                          # step 5
     bad = ~(f2 > 0).all(axis=-1)
