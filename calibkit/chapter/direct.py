@@ -43,8 +43,8 @@ from .errors import (
     MirrorImageError,
 )
 from .projection import homogeneous
-from .result import Calibration, Cameras, dot
-from .svd import _nearest_orthogonal, _solve_homogeneous, _solve_least_squares
+from .result import Calibration, Cameras
+from .svd import _matvec, _nearest_orthogonal, _solve_homogeneous, _solve_least_squares
 
 #: The direct method's minimum number of point pairs (7 independent unknowns, §2.1).
 MIN_POINTS = 7
@@ -135,13 +135,14 @@ def scale_and_aspect_ratio(v):
     gamma_abs, alpha : float
     """
     v = _vector(v, 8)
-    gamma_abs = np.linalg.norm(v[..., :3], axis=-1)
+    gamma_abs = np.sqrt((v[..., :3] ** 2).sum(axis=-1))                        # eq. (22)
+    alpha_gamma = np.sqrt((v[..., 4:7] ** 2).sum(axis=-1))                     # eq. (23)
     if v.ndim == 1:
         if gamma_abs == 0:
             raise CalibrationError("v1..v3 are all zero: the second row of R cannot be recovered")
-        return float(gamma_abs), float(np.linalg.norm(v[4:7]) / gamma_abs)
+        return float(gamma_abs), float(alpha_gamma / gamma_abs)
     gamma_abs = nan_where(gamma_abs == 0, gamma_abs)
-    return gamma_abs, np.linalg.norm(v[..., 4:7], axis=-1) / gamma_abs
+    return gamma_abs, alpha_gamma / gamma_abs
 
 
 def rows_up_to_sign(v, gamma_abs, alpha):
@@ -182,22 +183,26 @@ def sign_of_scale(world, image, center, R1, R2, Tx, Ty):
     CalibrationError
         If the vote is tied.
     """
-    world = np.asarray(world, dtype=float)
+    world, R1, R2 = np.asarray(world, dtype=float), np.asarray(R1), np.asarray(R2)
     xy = _centred(np.asarray(image, dtype=float), center)
-    X = dot(world, np.asarray(R1)[..., None, :]) + np.asarray(Tx)[..., None]
-    Y = dot(world, np.asarray(R2)[..., None, :]) + np.asarray(Ty)[..., None]
+    X = _matvec(world, R1) + np.asarray(Tx)[..., None]
+    Y = _matvec(world, R2) + np.asarray(Ty)[..., None]
     votes = -np.sign(np.concatenate([xy[..., 0] * X, xy[..., 1] * Y], axis=-1))
     total = votes.sum(axis=-1)
-    cast = np.count_nonzero(votes, axis=-1)                  # votes of exactly 0 abstain
+    cast = (votes != 0).sum(axis=-1)                         # votes of exactly 0 abstain
     if total.ndim == 0 and total == 0:
         raise CalibrationError(f"the vote for the sign s is tied ({cast} votes); the image "
                                f"points give no evidence of which side of the centre they lie")
     s = np.where(total > 0, 1, -1)
     with np.errstate(invalid="ignore"):
-        margin = np.sum(votes == s[..., None], axis=-1) / cast
+        margin = (votes == s[..., None]).sum(axis=-1) / cast
     if total.ndim == 0:
         return int(s), float(margin)
     return nan_where(total == 0, s), margin
+
+
+#: The indices i+1 and i+2 (mod 3) of each entry i of a 3-vector, for the vector product.
+_NEXT, _AFTER_NEXT = np.array([1, 2, 0]), np.array([2, 0, 1])
 
 
 def third_row(R1, R2):
@@ -206,8 +211,8 @@ def third_row(R1, R2):
     The unknown sign cancels: :math:`(s R_1) \times (s R_2) = R_1 \times R_2`.
     """
     a, b = _vector(R1, 3, "R1"), _vector(R2, 3, "R2")
-    (a1, a2, a3), (b1, b2, b3) = np.moveaxis(a, -1, 0), np.moveaxis(b, -1, 0)
-    return np.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], axis=-1)
+    # (a x b)_i = a_{i+1} b_{i+2} - a_{i+2} b_{i+1}, indices mod 3: all three entries at once
+    return a[..., _NEXT] * b[..., _AFTER_NEXT] - a[..., _AFTER_NEXT] * b[..., _NEXT]
 
 
 def solve_tz_fx(world, image, center, R, Tx):
@@ -232,12 +237,12 @@ def solve_tz_fx(world, image, center, R, Tx):
     world = np.asarray(world, dtype=float)
     x = _centred(np.asarray(image, dtype=float), center)[..., 0]
     R = np.asarray(R, dtype=float)
-    A = np.stack([x, dot(world, R[..., None, 0, :]) + np.asarray(Tx)[..., None]], axis=-1)
-    b = -x * dot(world, R[..., None, 2, :])
-    Tz, fx = np.moveaxis(_solve_least_squares(A, b), -1, 0)
+    A = np.stack([x, _matvec(world, R[..., 0, :]) + np.asarray(Tx)[..., None]], axis=-1)
+    b = -x * _matvec(world, R[..., 2, :])
+    Tz_fx = _solve_least_squares(A, b)
     if A.ndim == 2:
-        return float(Tz), float(fx)
-    return Tz, fx
+        return float(Tz_fx[0]), float(Tz_fx[1])
+    return Tz_fx[..., 0], Tz_fx[..., 1]
 
 
 def explain_rank_deficiency(error, image, center):
@@ -345,7 +350,7 @@ def calibrate_direct(world, image, center):
     R_estimate = np.stack([R1, R2, third_row(R1, R2)], axis=-2)
     R = _nearest_orthogonal(R_estimate)
     Tz, fx = solve_tz_fx(world, image, center, R, Tx)
-    depths = dot(world, R[..., None, 2, :]) + np.asarray(Tz)[..., None]
+    depths = _matvec(world, R[..., 2, :]) + np.asarray(Tz)[..., None]
     behind = np.sum(~(depths > 0), axis=-1)
     if not stack and (fx <= 0 or behind):
         mirror_fx = reflection_fit(world, image, center, R, Tx)
@@ -362,7 +367,7 @@ def calibrate_direct(world, image, center):
         camera = Cameras(fx, fx / alpha, center[..., 0], center[..., 1], R,
                          np.stack([Tx, Ty, Tz], axis=-1)).failing(~(fx > 0) | (behind > 0))
     else:
-        camera = Camera(fx, fx / alpha, center[0], center[1], R, [Tx, Ty, Tz])
+        camera = Camera._from_rotation(fx, fx / alpha, center[0], center[1], R, [Tx, Ty, Tz])
     return Calibration.from_fit(camera, world, image, singular_values, "direct", v=v,
                                 gamma_abs=gamma_abs, alpha=alpha, sign=s, sign_margin=margin,
                                 R_estimate=R_estimate, center=center)

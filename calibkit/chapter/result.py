@@ -16,6 +16,12 @@ def dot(a, b):
     return np.einsum("...i,...i->...", a, b)
 
 
+def _rms(residuals):
+    r"""RMS of residuals (..., N, 2) over the points,
+    :math:`\sqrt{\mathrm{mean}_i(\Delta x_i^2 + \Delta y_i^2)}`: shape (...)."""
+    return np.sqrt(np.sum(residuals**2, axis=(-2, -1)) / residuals.shape[-2])
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class Cameras:
     """A stack of cameras: what a chapter method returns for a stack of data sets.
@@ -149,9 +155,9 @@ class Calibration:
         """Build a result, computing the reprojection residuals of ``camera`` on the data."""
         residuals = image - camera.project(world)
         s = np.asarray(singular_values, dtype=float)
-        rms = np.sqrt(np.mean(np.sum(residuals**2, axis=-1), axis=-1))
-        with np.errstate(divide="ignore"):
-            cond = np.where(s[..., -2] > 0, s[..., 0] / s[..., -2], np.inf)
+        rms = _rms(residuals)
+        cond = np.divide(s[..., 0], s[..., -2], out=np.full(s.shape[:-1], np.inf),
+                         where=s[..., -2] > 0)                  # inf where sigma_n-1 = 0
         if isinstance(camera, Camera):
             rms, cond = float(rms), float(cond)
         return cls(camera=camera, rms=rms, residuals=residuals, singular_values=s,
