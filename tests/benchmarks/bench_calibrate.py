@@ -3,6 +3,11 @@
 Run: ``python tests/benchmarks/bench_calibrate.py``.  Prints medians over repeated runs and the
 ratio to the budget: 300 us for each method on the 32-point cube, 3 s for the projection matrix
 method on 10^6 points, whose peak memory is compared with the size of its 2N x 12 system.
+
+The budget was set where a plain numpy DLT with its decomposition (``plain_dlt``: Hartley
+normalisation, one SVD, an RQ decomposition, no checks and no result) took about 150 us; that
+line is printed too, with each method's time as a multiple of it, a figure that does not depend
+on the machine.
 """
 
 from __future__ import annotations
@@ -12,6 +17,7 @@ import time
 import tracemalloc
 
 import numpy as np
+import scipy.linalg
 
 import calibkit as ck
 
@@ -27,19 +33,43 @@ def median_time(fn, repeat, number=1):
     return statistics.median(times)
 
 
+def plain_dlt(world, image):
+    """K, R, t of the 32-point cube the shortest honest way: the speed reference."""
+    def hartley(p):
+        c = p.mean(axis=0)
+        s = np.sqrt(p.shape[1]) / np.linalg.norm(p - c, axis=1).mean()
+        T = np.diag([s] * p.shape[1] + [1.0])
+        T[:-1, -1] = -s * c
+        return T, np.c_[p, np.ones(len(p))] @ T.T
+    Tw, w = hartley(world)
+    Ti, x = hartley(image)
+    A = np.zeros((2 * len(w), 12))
+    A[0::2, 0:4], A[0::2, 8:12] = w, -x[:, :1] * w
+    A[1::2, 4:8], A[1::2, 8:12] = w, -x[:, 1:2] * w
+    M = np.linalg.solve(Ti, np.linalg.svd(A)[2][-1].reshape(3, 4) @ Tw)
+    K, R = scipy.linalg.rq(M[:, :3])
+    D = np.diag(np.sign(np.diag(K)))
+    K, R = K @ D, D @ R
+    return K / K[2, 2], R, np.linalg.solve(K, M[:, 3])
+
+
 def main():
     camera, cube = ck.chapter_camera(), ck.calibration_cube()
     rng = np.random.default_rng(0)
     image = camera.project(cube.points) + rng.normal(0, 0.5, (len(cube.points), 2))
     budget = 300e-6
-    print(f"{'case':<44}{'median':>12}{'budget':>10}{'ratio':>8}")
+    print(f"{'case':<44}{'median':>12}{'budget':>10}{'ratio':>8}{'x plain':>9}")
+    plain = median_time(lambda: plain_dlt(cube.points, image), repeat=50, number=40)
+    print(f"{'plain numpy DLT + RQ (reference)':<44}{plain * 1e6:>9.0f} us{'':>10}{'':>8}"
+          f"{1:>9.2f}")
     for name, fn in [
         ("calibrate_projection, 32 points", lambda: ck.calibrate_projection(cube.points, image)),
         ("calibrate_direct, 32 points (centre known)",
          lambda: ck.calibrate_direct(cube.points, image, camera.center)),
     ]:
         t = median_time(fn, repeat=50, number=40)
-        print(f"{name:<44}{t * 1e6:>9.0f} us{budget * 1e6:>7.0f} us{t / budget:>8.2f}")
+        print(f"{name:<44}{t * 1e6:>9.0f} us{budget * 1e6:>7.0f} us{t / budget:>8.2f}"
+              f"{t / plain:>9.2f}")
 
     n = 10**6
     world = rng.uniform([0, 0, 0], [1000, 1000, 1000], (n, 3))
