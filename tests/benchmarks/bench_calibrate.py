@@ -17,7 +17,6 @@ import time
 import tracemalloc
 
 import numpy as np
-import scipy.linalg
 
 import calibkit as ck
 
@@ -46,8 +45,10 @@ def plain_dlt(world, image):
     A = np.zeros((2 * len(w), 12))
     A[0::2, 0:4], A[0::2, 8:12] = w, -x[:, :1] * w
     A[1::2, 4:8], A[1::2, 8:12] = w, -x[:, 1:2] * w
-    M = np.linalg.solve(Ti, np.linalg.svd(A)[2][-1].reshape(3, 4) @ Tw)
-    K, R = scipy.linalg.rq(M[:, :3])
+    M = np.linalg.solve(Ti, np.linalg.svd(A, full_matrices=False)[2][-1].reshape(3, 4) @ Tw)
+    M *= np.sign(np.linalg.det(M[:, :3]))         # the sign that gives a proper rotation
+    Q, U = np.linalg.qr(M[::-1, :3].T)            # RQ of M's left 3 x 3 by a flipped QR
+    K, R = U.T[::-1, ::-1], Q.T[::-1]
     D = np.diag(np.sign(np.diag(K)))
     K, R = K @ D, D @ R
     return K / K[2, 2], R, np.linalg.solve(K, M[:, 3])
