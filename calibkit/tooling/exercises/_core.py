@@ -559,6 +559,31 @@ def _as_number(actual: Any, name: str) -> tuple[float, str | None]:
     return value, None
 
 
+def _as_items(actual: Any, n: int, want: str, count_hint: str = "") -> tuple[Any, str | None]:
+    """``actual`` if it is a sequence of ``n`` items, or a message saying why not (None, a dict,
+    a string or a single value, another count).  ``want`` tells what to return, e.g. "return
+    the pair (T_z, f_x)"; ``count_hint`` follows it in the message of a wrong count."""
+    if actual is None:
+        return None, f"returned None; {want}"
+    if isinstance(actual, dict | str | bytes) or not hasattr(actual, "__len__"):
+        return None, f"returned a {type(actual).__name__}; {want}"
+    if len(actual) != n:
+        return None, f"returned {len(actual)} values; {want}{count_hint}"
+    return actual, None
+
+
+def _as_numbers(values: Any, names: tuple[str, ...]) -> tuple[list[float] | None, str | None]:
+    """Each of ``values`` as a finite float (:func:`_as_number`, named by ``names``), or the
+    message of the first that is not one."""
+    out = []
+    for name, value in zip(names, values, strict=True):
+        number, message = _as_number(value, name)
+        if message:
+            return None, message
+        out.append(number)
+    return out, None
+
+
 def _try_array(actual: Any) -> np.ndarray | None:
     try:
         return np.asarray(actual)

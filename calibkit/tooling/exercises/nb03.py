@@ -34,7 +34,7 @@ from ...chapter.direct import (
 )
 from ...chapter.svd import solve_homogeneous
 from ...chapter.target import calibration_cube
-from ._core import Case, _as_number, check_scalar, grade
+from ._core import Case, _as_items, _as_number, _as_numbers, check_scalar, grade
 
 __all__ = ["check_scale", "check_sign", "check_tz_fx", "check_calibrate_direct"]
 
@@ -67,13 +67,8 @@ def _pair(actual, names):
         return None, f"returned a single {type(actual).__name__}; return {what}"
     if len(values) != 2:
         return None, f"returned {len(values)} values; return {what}, two numbers"
-    out = []
-    for name, value in zip(names, values, strict=True):
-        number, message = _as_number(value, name)
-        if message:
-            return None, message
-        out.append(number)
-    return tuple(out), None
+    numbers, message = _as_numbers(values, names)
+    return (None, message) if message else (tuple(numbers), None)
 
 
 def _first_match(got, variants):
@@ -367,17 +362,10 @@ def _rotation_angle(A, B):
 
 def _camera_parts(actual):
     """``(fx, fy, R, T)`` as floats and arrays, or a message saying why not."""
-    what = "the tuple (fx, fy, R, T)"
-    if actual is None:
-        return None, f"returned None; return {what}"
-    if isinstance(actual, dict | str | bytes) or not hasattr(actual, "__len__"):
-        return None, f"returned a {type(actual).__name__}; return {what}"
-    if len(actual) != 4:
-        return None, f"returned {len(actual)} values; return {what}: four items"
-    fx, message = _as_number(actual[0], "f_x")
+    actual, message = _as_items(actual, 4, "return the tuple (fx, fy, R, T)", ": four items")
     if message:
         return None, message
-    fy, message = _as_number(actual[1], "f_y")
+    focal, message = _as_numbers(actual[:2], ("f_x", "f_y"))
     if message:
         return None, message
     try:
@@ -389,7 +377,7 @@ def _camera_parts(actual):
         return None, f"R must have shape (3, 3) and T shape (3,); got {R.shape} and {T.shape}"
     if not (np.all(np.isfinite(R)) and np.all(np.isfinite(T))):
         return None, "R or T contains NaN or inf"
-    return (fx, fy, R, T), None
+    return (*focal, R, T), None
 
 
 def _check_direct(actual, expected, *, alpha, R_estimate, behind, args):

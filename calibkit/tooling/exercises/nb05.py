@@ -37,7 +37,7 @@ from ...chapter.projection import (
     projection_system,
 )
 from ...chapter.target import calibration_cube
-from ._core import Case, _as_number, check_array, grade
+from ._core import Case, _as_items, _as_numbers, check_array, grade
 
 __all__ = ["check_projection_system", "check_decomposition", "check_which_step",
            "camera_behind_origin", "which_step"]
@@ -192,22 +192,16 @@ _FIELDS = ("fx", "fy", "ox", "oy", "R", "T")
 def _unpack(actual):
     """``(fx, fy, ox, oy, R, T)`` as floats and arrays, or a message saying why not."""
     want = "return the tuple (fx, fy, ox, oy, R, T)"
-    if actual is None:
-        return None, f"returned None; {want}"
     if isinstance(actual, Camera):
         actual = tuple(getattr(actual, f) for f in _FIELDS)
     if isinstance(actual, dict):
         return None, f"returned a dict; {want} in that order"
-    if isinstance(actual, str | bytes) or not hasattr(actual, "__len__"):
-        return None, f"returned a {type(actual).__name__}; {want}"
-    if len(actual) != 6:
-        return None, f"returned {len(actual)} values; {want}: six values"
-    out = []
-    for name, value in zip(_FIELDS[:4], actual[:4], strict=True):
-        number, message = _as_number(value, name)
-        if message:
-            return None, message
-        out.append(number)
+    actual, message = _as_items(actual, 6, want, ": six values")
+    if message:
+        return None, message
+    out, message = _as_numbers(actual[:4], _FIELDS[:4])
+    if message:
+        return None, message
     for name, value, shape in (("R", actual[4], (3, 3)), ("T", actual[5], (3,))):
         try:
             arr = np.asarray(value, dtype=float)

@@ -28,7 +28,7 @@ from ...chapter.direct import calibrate_direct
 from ...chapter.projection import calibrate_projection
 from ...chapter.result import parameter_errors
 from ...chapter.target import calibration_cube
-from ._core import Case, _as_number, grade
+from ._core import Case, _as_items, _as_numbers, grade
 
 __all__ = ["check_rms_error"]
 
@@ -106,19 +106,12 @@ def _close(a, b):
 
 def _check_stats(actual, expected, *, parameter):
     right, whole, single = expected
-    want = "return the three numbers (bias, spread, rmse)"
-    if actual is None:
-        return f"returned None; {want}"
-    if isinstance(actual, dict | str | bytes) or not hasattr(actual, "__len__"):
-        return f"returned a {type(actual).__name__}; {want}"
-    if len(actual) != 3:
-        return f"returned {len(actual)} values; {want}"
-    got = []
-    for name, value in zip(_NAMES, actual, strict=True):
-        number, message = _as_number(value, name)
-        if message:
-            return message
-        got.append(number)
+    actual, message = _as_items(actual, 3, "return the three numbers (bias, spread, rmse)")
+    if message:
+        return message
+    got, message = _as_numbers(actual, _NAMES)
+    if message:
+        return message
     if all(_close(g, r) for g, r in zip(got, right, strict=True)):
         return None
     for triple, why in whole:

@@ -30,7 +30,7 @@ from scipy.spatial.transform import Rotation
 
 from ...chapter.camera import chapter_camera
 from ...chapter.target import calibration_cube
-from ._core import Case, _as_number, check_array, grade
+from ._core import Case, _as_items, _as_numbers, check_array, grade
 
 __all__ = ["check_residuals", "check_jacobian_row", "check_reading"]
 
@@ -236,20 +236,11 @@ def ratio_error(matrix, fx, Tz):
 
 
 def _split(actual):
-    want = "return the pair (standard error of f_x/T_z, correlation of f_x and T_z)"
-    if actual is None:
-        return None, f"returned None; {want}"
-    if isinstance(actual, dict | str | bytes) or not hasattr(actual, "__len__"):
-        return None, f"returned a {type(actual).__name__}; {want}"
-    if len(actual) != 2:
-        return None, f"returned {len(actual)} values; {want}"
-    out = []
-    for name, value in zip(("standard error", "correlation"), actual, strict=True):
-        number, message = _as_number(value, name)
-        if message:
-            return None, message
-        out.append(number)
-    return out, None
+    actual, message = _as_items(
+        actual, 2, "return the pair (standard error of f_x/T_z, correlation of f_x and T_z)")
+    if message:
+        return None, message
+    return _as_numbers(actual, ("standard error", "correlation"))
 
 
 def _check_ratio(actual, expected, *, matrix, fx, Tz):
