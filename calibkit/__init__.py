@@ -167,28 +167,27 @@ def _new_path(fullname):
 class _OldPathLoader(importlib.abc.Loader):
     """Loads an old path as the module at its new path (the same object)."""
 
-    def __init__(self, new):
-        self.new = new
+    def __init__(self, real):
+        self.real = real                                        # the new path's spec
 
     def create_module(self, spec):
-        return importlib.import_module(self.new)
+        return importlib.import_module(self.real.name)
 
     def exec_module(self, module):
-        module.__spec__ = importlib.util.find_spec(self.new)   # the import set the old one
+        module.__spec__ = self.real                             # the import set the old one
 
     def get_code(self, fullname):                               # python -m calibkit.course
-        return importlib.util.find_spec(self.new).loader.get_code(self.new)
+        return self.real.loader.get_code(self.real.name)
 
 
 class _OldPathFinder(importlib.abc.MetaPathFinder):
     def find_spec(self, fullname, path=None, target=None):
         new = _new_path(fullname)
-        if new is None:
+        real = None if new is None else importlib.util.find_spec(new)
+        if real is None:
             return None
-        spec = importlib.util.spec_from_loader(fullname, _OldPathLoader(new))
-        real = importlib.util.find_spec(new)
-        if real is not None and real.submodule_search_locations is not None:
-            spec.submodule_search_locations = real.submodule_search_locations
+        spec = importlib.util.spec_from_loader(fullname, _OldPathLoader(real))
+        spec.submodule_search_locations = real.submodule_search_locations
         return spec
 
 
@@ -206,7 +205,5 @@ def __getattr__(name):
     # Submodules load on first use (the tooling pulls in matplotlib, ipywidgets, nbclient):
     # ``ck.plotting`` and ``ck.direct`` work without an explicit import.
     if name in _SUBMODULES:
-        import importlib
-
         return importlib.import_module(f"{__name__}.{name}")
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
