@@ -109,12 +109,11 @@ def direct_system(world, image, center):
     (N, 8) ndarray
     """
     world, image = as_pairs(world, image, min_points=1, method="direct system", stack=True)
-    return _system(world, image, center)
+    return _system(world, _centred(image, center))
 
 
-def _system(world, image, center):
-    """:func:`direct_system` of checked arrays."""
-    xy = _centred(image, center)
+def _system(world, xy):
+    """:func:`direct_system` of checked world points and image points relative to the centre."""
     Ph = homogeneous(world)
     return np.concatenate([xy[..., :1] * Ph, -xy[..., 1:] * Ph], axis=-1)
 
@@ -183,8 +182,13 @@ def sign_of_scale(world, image, center, R1, R2, Tx, Ty):
     CalibrationError
         If the vote is tied.
     """
-    world, R1, R2 = np.asarray(world, dtype=float), np.asarray(R1), np.asarray(R2)
     xy = _centred(np.asarray(image, dtype=float), center)
+    return _sign_of_scale(np.asarray(world, dtype=float), xy, np.asarray(R1), np.asarray(R2),
+                          Tx, Ty)
+
+
+def _sign_of_scale(world, xy, R1, R2, Tx, Ty):
+    """:func:`sign_of_scale` of world points and image points relative to the centre."""
     X = _matvec(world, R1) + np.asarray(Tx)[..., None]
     Y = _matvec(world, R2) + np.asarray(Ty)[..., None]
     votes = -np.sign(np.concatenate([xy[..., 0] * X, xy[..., 1] * Y], axis=-1))
@@ -234,9 +238,12 @@ def solve_tz_fx(world, image, center, R, Tx):
     -------
     Tz, fx : float
     """
-    world = np.asarray(world, dtype=float)
     x = _centred(np.asarray(image, dtype=float), center)[..., 0]
-    R = np.asarray(R, dtype=float)
+    return _solve_tz_fx(np.asarray(world, dtype=float), x, np.asarray(R, dtype=float), Tx)
+
+
+def _solve_tz_fx(world, x, R, Tx):
+    """:func:`solve_tz_fx` of world points and the image's x' (relative to the centre)."""
     A = np.stack([x, _matvec(world, R[..., 0, :]) + np.asarray(Tx)[..., None]], axis=-1)
     b = -x * _matvec(world, R[..., 2, :])
     Tz_fx = _solve_least_squares(A, b)
@@ -335,7 +342,8 @@ def calibrate_direct(world, image, center):
     if stack:
         center = np.broadcast_to(center, world.shape[:-2] + (2,))
     flat = check_not_flat(world)
-    A = _system(world, image, center)
+    xy = image - center[..., None, :]           # x', y' of eq. (4), for every step
+    A = _system(world, xy)
     try:
         v, singular_values = _solve_homogeneous(A)
     except DegenerateConfigurationError as error:             # one data set only
@@ -343,13 +351,13 @@ def calibrate_direct(world, image, center):
     v = nan_where(flat, v)
     gamma_abs, alpha = scale_and_aspect_ratio(v)
     R1, R2, Tx, Ty = rows_up_to_sign(v, gamma_abs, alpha)
-    s, margin = sign_of_scale(world, image, center, R1, R2, Tx, Ty)
+    s, margin = _sign_of_scale(world, xy, R1, R2, Tx, Ty)
     # the sign s multiplies a stack of scalars and ([..., None]) a stack of rows
     R1, R2 = s[..., None] * R1 if stack else s * R1, s[..., None] * R2 if stack else s * R2
     Tx, Ty = s * Tx, s * Ty
     R_estimate = np.stack([R1, R2, third_row(R1, R2)], axis=-2)
     R = _nearest_orthogonal(R_estimate)
-    Tz, fx = solve_tz_fx(world, image, center, R, Tx)
+    Tz, fx = _solve_tz_fx(world, xy[..., 0], R, Tx)
     depths = _matvec(world, R[..., 2, :]) + np.asarray(Tz)[..., None]
     behind = np.sum(~(depths > 0), axis=-1)
     if not stack and (fx <= 0 or behind):

@@ -234,12 +234,15 @@ def _normalized_system(world, image):
 
 
 def _denormalize(M, Hw, Hi):
-    r"""The M of the original points from the M of the normalised ones: :math:`H_i^{-1} M H_w`."""
-    if M.ndim == 2:
-        return np.linalg.solve(Hi, M @ Hw)
-    good = np.isfinite(M).all(axis=(-2, -1)) & np.isfinite(Hi).all(axis=(-2, -1))
-    Hi = np.where(good[..., None, None], Hi, np.eye(3))   # a failed item must not stop solve
-    return nan_where(~good, np.linalg.solve(Hi, M @ np.nan_to_num(Hw)))
+    r"""The M of the original points from the M of the normalised ones: :math:`H_i^{-1} M H_w`.
+
+    :math:`H_i = [[k I, t], [0, 1]]` is a similarity, undone row by row: the first two rows of
+    :math:`N = M H_w` become :math:`(N_{1,2} - t N_3) / k`, the third stays (no solve, and a
+    NaN item of a stack stays NaN).
+    """
+    N = M @ Hw
+    k, t = Hi[..., :1, :1], Hi[..., :2, 2:]
+    return np.concatenate([(N[..., :2, :] - t * N[..., 2:, :]) / k, N[..., 2:, :]], axis=-2)
 
 
 def _refuse_ill_conditioned_raw_system(world, image, raw_error):
@@ -304,8 +307,8 @@ def decompose_projection_matrix(M, world=None):
     CalibrationError
         If some, not all, points of ``world`` are behind the camera.
     """
-    M = _as_projection_matrix(M)
-    camera = _decompose(_fix_sign_and_scale(M))         # steps 1-2: now s = 1
+    M = _fix_sign_and_scale(_as_projection_matrix(M))     # steps 1-2: now s = 1
+    camera = _decompose(M, _row_products(M))
     if world is not None:
         camera = check_in_front(camera, as_points(world, "world", 3, stack=True))
     return camera
@@ -330,13 +333,13 @@ def _as_projection_matrix(M):
     return M
 
 
-def _decompose(M):
-    """Steps 3-7 of :func:`decompose_projection_matrix`, for an M of sign and scale fixed.
+def _decompose(M, G):
+    r"""Steps 3-7 of :func:`decompose_projection_matrix`, for an M of sign and scale fixed and
+    its :func:`_row_products` ``G`` (``G[..., i-1, j-1]`` = :math:`q_i \cdot q_j`).
 
     The x and y parameters are read side by side: ``o = (o_x, o_y)``, ``f = (f_x, f_y)``, and
     the rows :math:`(R_1, T_x)` and :math:`(R_2, T_y)` of :math:`[R | T]` at once.
     """
-    G = _row_products(M)                                # G[..., i-1, j-1] = q_i . q_j
     o = G[..., :2, 2]                                   # step 4 (q3 = R3 is a unit vector)
     f2 = G.diagonal(axis1=-2, axis2=-1)[..., :2] - o**2                          # step 5
     bad = ~(f2 > 0).all(axis=-1)
@@ -423,21 +426,22 @@ def skew_of_projection_matrix(M):
     float, or (...) ndarray for a stack
     """
     M = _as_projection_matrix(M)
-    skew = _skew(M)
-    return float(skew) if M.ndim == 2 else skew
+    with np.errstate(divide="ignore", invalid="ignore"):    # (M = 0, or a NaN item of a stack)
+        return _skew(_row_products(M))
 
 
-def _skew(M):
-    """:func:`skew_of_projection_matrix` of a checked M (one or a stack)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        G = _row_products(M)
-        ox, oy = G[..., 0, 2], G[..., 1, 2]
-        return -(G[..., 0, 1] - ox * oy) / np.sqrt(G[..., 1, 1] - oy**2)
+def _skew(G):
+    """:func:`skew_of_projection_matrix` from M's :func:`_row_products` ``G``: a float for
+    one M, an array for a stack."""
+    ox, oy = G[..., 0, 2], G[..., 1, 2]
+    skew = -(G[..., 0, 1] - ox * oy) / np.sqrt(G[..., 1, 1] - oy**2)
+    return float(skew) if G.ndim == 2 else skew
 
 
 def matrix_reprojection_rms(M, world, image):
     """Reprojection RMS (pixels) of the 3 x 4 matrix M itself on the data (stacks too)."""
-    h = homogeneous(np.asarray(world, float)) @ np.asarray(M, float).mT
+    M = np.asarray(M, float)
+    h = np.asarray(world, float) @ M[..., :3].mT + M[..., None, :, 3]    # M (X, Y, Z, 1)
     with np.errstate(divide="ignore", invalid="ignore"):
         rms = _rms(image - h[..., :2] / h[..., 2:])
     return float(rms) if rms.ndim == 0 else rms
@@ -490,11 +494,11 @@ def calibrate_projection(world, image, normalize=True):
     """
     world, image = _checked(world, image)
     M, singular_values = _estimate(world, image, normalize)
-    camera = check_in_front(_decompose(M), world)       # M's sign and scale are fixed
+    G = _row_products(M)                                # M's sign and scale are fixed
+    camera = check_in_front(_decompose(M, G), world)
     result = Calibration.from_fit(camera, world, image, singular_values, "projection", M=M,
                                   normalized=normalize,
-                                  M_rms=matrix_reprojection_rms(M, world, image),
-                                  skew=skew_of_projection_matrix(M))
+                                  M_rms=matrix_reprojection_rms(M, world, image), skew=_skew(G))
     if M.ndim == 2:                                   # a stack reports, one data set warns
         _warn_if_skew_matters(result.rms, result.info["M_rms"], result.info["skew"])
     return result
