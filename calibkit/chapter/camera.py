@@ -405,16 +405,11 @@ class Camera:
         ValueError
             If a point is not in front of the camera (``Z <= 0``): it has no image.
         """
-        world = as_points(world, "world", 3)
-        behind = world @ self.R[2] + self.T[2] <= 0
+        P = self.to_camera(world)
+        behind = P[:, 2] <= 0
         if behind.any():
-            raise ValueError(f"{int(behind.sum())} of {len(world)} points are not in front of "
-                             f"the camera (Z <= 0); they have no image")
-        return self._pixels(world)
-
-    def _pixels(self, world):
-        """:meth:`project` of checked world points (N, 3), all in front of the camera."""
-        P = world @ self.R.T + self.T
+            raise ValueError(f"{int(behind.sum())} of {len(P)} points are not in front of the "
+                             f"camera (Z <= 0); they have no image")
         ab = -P[:, :2] / P[:, 2:]                     # a = -X/Z, b = -Y/Z, as in eq. (1)
         if self.has_distortion:
             ab = np.column_stack(distort_normalized(ab[:, 0], ab[:, 1], self.dist_coeffs))

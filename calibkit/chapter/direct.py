@@ -359,7 +359,7 @@ def calibrate_direct(world, image, center):
     R = _nearest_orthogonal(R_estimate)
     Tz, fx = _solve_tz_fx(world, xy[..., 0], R, Tx)
     depths = _matvec(world, R[..., 2, :]) + np.asarray(Tz)[..., None]
-    behind = np.sum(~(depths > 0), axis=-1)
+    behind = (~(depths > 0)).sum(axis=-1)
     if not stack and (fx <= 0 or behind):
         mirror_fx = reflection_fit(world, image, center, R, Tx)
         if mirror_fx is not None:

@@ -19,7 +19,7 @@ def dot(a, b):
 def _rms(residuals):
     r"""RMS of residuals (..., N, 2) over the points,
     :math:`\sqrt{\mathrm{mean}_i(\Delta x_i^2 + \Delta y_i^2)}`: shape (...)."""
-    return np.sqrt(np.sum(residuals**2, axis=(-2, -1)) / residuals.shape[-2])
+    return np.sqrt((residuals * residuals).sum(axis=(-2, -1)) / residuals.shape[-2])
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -111,8 +111,6 @@ class Cameras:
         return np.stack([self.ox[..., None] - self.fx[..., None] * xn * factor,
                          self.oy[..., None] - self.fy[..., None] * yn * factor], axis=-1)
 
-    _pixels = project                   # (as Camera._pixels: the points are checked already)
-
     def __repr__(self):
         return f"Cameras(shape={self.shape}, ok={int(np.sum(self.ok))} of {self.fx.size})"
 
@@ -154,9 +152,8 @@ class Calibration:
 
     @classmethod
     def from_fit(cls, camera, world, image, singular_values, method, **info):
-        """Build a result, computing the reprojection residuals of ``camera`` on the data
-        (checked arrays, every point in front of the camera)."""
-        residuals = image - camera._pixels(world)
+        """Build a result, computing the reprojection residuals of ``camera`` on the data."""
+        residuals = image - camera.project(world)
         s = np.asarray(singular_values, dtype=float)
         rms = _rms(residuals)
         cond = np.divide(s[..., 0], s[..., -2], out=np.full(s.shape[:-1], np.inf),

@@ -7,7 +7,8 @@ method on 10^6 points, whose peak memory is compared with the size of its 2N x 1
 The budget was set where a plain numpy DLT with its decomposition (``plain_dlt``: Hartley
 normalisation, one SVD, an RQ decomposition, no checks and no result) took about 150 us; that
 line is printed too, with each method's time as a multiple of it, a figure that does not depend
-on the machine.
+on the machine.  So is ``lean_projection``, the projection method's whole work (its checks and
+outputs) for one set in the leanest numpy: the floor for that method on the machine.
 """
 
 from __future__ import annotations
@@ -54,6 +55,53 @@ def plain_dlt(world, image):
     return K / K[2, 2], R, np.linalg.solve(K, M[:, 3])
 
 
+def lean_projection(world, image):
+    """The projection method's whole work for one set in the leanest numpy: the same steps and
+    outputs as ``calibrate_projection`` (camera, residuals, RMS, M's RMS, skew, singular
+    values; checked against it in ``main``) and its main checks (finite input, flatness, rank,
+    depths), but no stacks, no messages, no result objects, and not the singular-M, f^2 > 0
+    and det R > 0 tests.  About the least time this method takes on the machine; not part of
+    the library."""
+    world, image = np.asarray(world, float), np.asarray(image, float)
+    if not (np.isfinite(world).all() and np.isfinite(image).all()):
+        raise ValueError("non-finite input")
+    n = len(world)
+    mw, mi = world.mean(axis=0), image.mean(axis=0)
+    cw, ci = world - mw, image - mi
+    s = np.linalg.svd(cw, compute_uv=False)
+    if s[2] < 1e-3 * s[0]:
+        raise ValueError("flat")
+    kw, ki = np.sqrt(3 * n / (cw * cw).sum()), np.sqrt(2 * n / (ci * ci).sum())
+    w, x = kw * cw, ki * ci
+    A = np.zeros((n, 2, 12))
+    A[:, 0, :3], A[:, 0, 3], A[:, 1, 4:7], A[:, 1, 7] = w, 1, w, 1
+    A[:, 0, 8:11], A[:, 0, 11] = -x[:, :1] * w, -x[:, 0]
+    A[:, 1, 8:11], A[:, 1, 11] = -x[:, 1:] * w, -x[:, 1]
+    _, sv, Vt = np.linalg.svd(A.reshape(-1, 12), full_matrices=False)
+    if sv[10] < 1e-12 * sv[0]:
+        raise ValueError("rank")
+    M = Vt[-1].reshape(3, 4)
+    M = np.column_stack([kw * M[:, :3], M[:, 3] - kw * M[:, :3] @ mw])     # M H_w
+    M[:2] = M[:2] / ki + mi[:, None] * M[2]                                # H_i^-1 M
+    det = np.linalg.det(M[:, :3])
+    M *= np.sign(det) / np.linalg.norm(M[2, :3])
+    G = M[:, :3] @ M[:, :3].T
+    ox, oy = G[0, 2], G[1, 2]
+    fx, fy = np.sqrt(G[0, 0] - ox**2), np.sqrt(G[1, 1] - oy**2)
+    RT = np.vstack([(ox * M[2] - M[0]) / fx, (oy * M[2] - M[1]) / fy, M[2]])
+    U, _, Vt3 = np.linalg.svd(RT[:, :3])
+    R = U @ Vt3
+    P = world @ R.T + RT[:, 3]
+    if (P[:, 2] <= 0).any():
+        raise ValueError("behind")
+    residuals = image - (-P[:, :2] / P[:, 2:] * (fx, fy) + (ox, oy))
+    h = world @ M[:, :3].T + M[:, 3]
+    d = image - h[:, :2] / h[:, 2:]
+    skew = -(G[0, 1] - ox * oy) / fy
+    return (fx, fy, ox, oy, R, RT[:, 3], residuals, np.sqrt((residuals**2).sum() / n),
+            np.sqrt((d * d).sum() / n), skew, sv)
+
+
 def main():
     camera, cube = ck.chapter_camera(), ck.calibration_cube()
     rng = np.random.default_rng(0)
@@ -63,6 +111,13 @@ def main():
     plain = median_time(lambda: plain_dlt(cube.points, image), repeat=50, number=40)
     print(f"{'plain numpy DLT + RQ (reference)':<44}{plain * 1e6:>9.0f} us{'':>10}{'':>8}"
           f"{1:>9.2f}")
+    ours, floor = ck.calibrate_projection(cube.points, image), lean_projection(cube.points, image)
+    gap = max(abs(ours.camera.fx - floor[0]), abs(ours.camera.R - floor[4]).max(),
+              abs(ours.residuals - floor[6]).max(), abs(ours.info["skew"] - floor[9]))
+    assert gap < 1e-9, f"the lean reference disagrees with calibrate_projection by {gap:.3g}"
+    lean = median_time(lambda: lean_projection(cube.points, image), repeat=50, number=40)
+    print(f"{'lean numpy projection method (floor)':<44}{lean * 1e6:>9.0f} us{'':>10}{'':>8}"
+          f"{lean / plain:>9.2f}")
     for name, fn in [
         ("calibrate_projection, 32 points", lambda: ck.calibrate_projection(cube.points, image)),
         ("calibrate_direct, 32 points (centre known)",
