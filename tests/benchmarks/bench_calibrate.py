@@ -7,8 +7,8 @@ method on 10^6 points, whose peak memory is compared with the size of its 2N x 1
 The budget was set where a plain numpy DLT with its decomposition (``plain_dlt``: Hartley
 normalisation, one SVD, an RQ decomposition, no checks and no result) took about 150 us; that
 line is printed too, with each method's time as a multiple of it, a figure that does not depend
-on the machine.  So is ``lean_projection``, the projection method's whole work (its checks and
-outputs) for one set in the leanest numpy: the floor for that method on the machine.
+on the machine.  So is ``lean_projection``, the projection method's steps, outputs and main
+checks for one set in the leanest numpy: about the least time that method takes on the machine.
 """
 
 from __future__ import annotations
