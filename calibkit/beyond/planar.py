@@ -460,8 +460,8 @@ def _refine_views(K0, R0, t0, board, image, view, free, max_iterations):
 
     Parameters: ``fx, fy, cx, cy``, the ``free`` distortion terms, and per view a left turn
     ``w`` (re-linearised at every step, as in :func:`calibkit.refine_batch`) and ``T``; the poses
-    in the chapter's frame.  Returns the state at the end, its Jacobian (2M, p) and the solver's
-    ``(cost, converged, iterations)``.
+    in the chapter's frame.  Returns the state at the end, its residuals ``image - pixels``
+    (M, 2) and Jacobian (2M, p) there, and the solver's ``(cost, converged, iterations)``.
     """
     n_views, m, nd = len(R0), len(board), len(free)
     free_index = [DISTORTION_NAMES.index(n) for n in free]
@@ -498,9 +498,9 @@ def _refine_views(K0, R0, t0, board, image, view, free, max_iterations):
              "R": (D @ R0)[None], "T": (t0 @ D)[None]}
     state, cost, converged, iterations = levenberg_marquardt(
         start, evaluate, update, values, max_iterations=max_iterations)
-    _, J, _ = evaluate(state, None)
-    return {k: v[0] for k, v in state.items()}, J[0], float(cost[0]), bool(converged[0]), \
-        int(iterations[0])
+    r, J, _ = evaluate(state, None)
+    return ({k: v[0] for k, v in state.items()}, -r[0].reshape(m, 2), J[0], float(cost[0]),
+            bool(converged[0]), int(iterations[0]))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -702,15 +702,14 @@ def calibrate_planar(object_points, image_points, image_size,
     start_pix = _views_model(K0[[0, 1, 0, 1], [0, 1, 2, 2]], np.zeros(5), D @ R0, t0 @ D,
                              board, view, free, jacobian=False)[0]
     start_rms = float(np.sqrt(np.mean(np.sum((image - start_pix) ** 2, axis=1))))
-    s, J, cost, converged, iterations = _refine_views(K0, R0, t0, board, image, view, free,
-                                                      max_nfev - 1)
+    s, r, J, cost, converged, iterations = _refine_views(K0, R0, t0, board, image, view, free,
+                                                         max_nfev - 1)
     if not converged:
         raise CalibrationError(f"the joint refinement did not converge within {max_nfev - 1} "
                                f"iterations (reprojection RMS {np.sqrt(cost / m):.4g} px); "
                                f"allow more with max_nfev")
     intr, dist = s["intr"], s["dist"]
     R, t = D @ s["R"], s["T"] @ D                     # back to OpenCV's frame
-    r = (image - _views_model(intr, dist, s["R"], s["T"], board, view, free, False)[0])
     # Covariance at the minimum, with the pose columns in OpenCV's frame (w_cv = D w,
     # t_cv = D T); the intrinsics' block does not depend on how the poses are parametrised.
     J = J * np.concatenate([np.ones(n_intr), np.tile([-1, -1, 1, -1, -1, 1], n_views)])
