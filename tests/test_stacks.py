@@ -2,6 +2,8 @@
 stack returns NaN for the items that would), leading batch axes of any shape, and every stacked
 result equal to a loop over single data sets."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -160,6 +162,18 @@ def test_skew_by_gram_schmidt_is_the_skew_of_an_rq_decomposition():
         K = K * (np.array([-1.0, -1.0, 1.0]) * np.sign(np.diag(K)))
         assert ck.projection.skew_of_projection_matrix(M) == pytest.approx(
             K[0, 1] / K[2, 2], rel=1e-9, abs=1e-9)
+
+
+def test_skew_of_a_stack_item_with_fy_squared_zero_is_nan_without_a_warning():
+    # q2 nearly parallel to q3: det M[:, :3] passes the singular test (1.9e-11 > 1e-12), but
+    # f_y^2 = q2.q2 - (q2.q3)^2 rounds to 0, so its skew is 0 / 0
+    from calibkit.chapter.projection import _row_products, _skew
+
+    M = np.array([[1.0, 0, 0, 0], [0, 1e-10, 1, 0], [0, 0, 1, 5.0]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        skew = _skew(_row_products(np.stack([CAMERA.projection_matrix(), M])))
+    assert np.isfinite(skew[0]) and np.isnan(skew[1])
 
 
 def test_every_direct_step_on_a_stack_equals_a_loop():

@@ -426,15 +426,17 @@ def skew_of_projection_matrix(M):
     float, or (...) ndarray for a stack
     """
     M = _as_projection_matrix(M)
-    with np.errstate(divide="ignore", invalid="ignore"):    # (M = 0, or a NaN item of a stack)
-        return _skew(_row_products(M))
+    with np.errstate(divide="ignore", invalid="ignore"):    # (M = 0 has ||q_3|| = 0)
+        G = _row_products(M)
+    return _skew(G)
 
 
 def _skew(G):
     """:func:`skew_of_projection_matrix` from M's :func:`_row_products` ``G``: a float for
     one M, an array for a stack."""
     ox, oy = G[..., 0, 2], G[..., 1, 2]
-    skew = -(G[..., 0, 1] - ox * oy) / np.sqrt(G[..., 1, 1] - oy**2)
+    with np.errstate(divide="ignore", invalid="ignore"):    # (f_y^2 <= 0: not a camera)
+        skew = -(G[..., 0, 1] - ox * oy) / np.sqrt(G[..., 1, 1] - oy**2)
     return float(skew) if G.ndim == 2 else skew
 
 
