@@ -24,9 +24,9 @@ The folders are the layers, and imports flow one way (checked by ``tests/test_la
 chapter (``refine``, ``uncertainty``, ``render``, ``features``, ``planar``, ``chessboard``,
 ``photos``, ``datasets``, ``experiments``, ``studies``); ``calibkit.tooling``, the course
 tooling (``plotting``, the only module that draws, ``widgets``, ``exercises``, ``course``,
-``grading``, ``sandbox``).  The old flat paths (``calibkit.direct``,
-``calibkit.exercises.nb02``) name the same modules, for the locked grading cells of released
-notebooks.
+``grading``, ``sandbox``).  Import a module by its folder (``calibkit.chapter.direct``,
+``calibkit.tooling.exercises.nb02``); the modules of ``beyond`` and ``tooling`` are also
+attributes of the package (``ck.plotting``, ``ck.exercises.nb02``), loaded on first use.
 
 >>> import calibkit as ck
 >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
@@ -36,9 +36,7 @@ True
 """
 
 import importlib
-import importlib.abc
-import importlib.util
-import sys
+import warnings
 
 from .beyond.chessboard import board_points, chessboard_pattern, find_chessboard
 from .beyond.features import (
@@ -140,70 +138,33 @@ __all__ = [
     "solve_tz_fx", "third_row", "vanishing_point",
 ]
 
-# -- the old module paths ------------------------------------------------------------------
-# The modules live in three folders (chapter/, beyond/, tooling/); their old paths,
-# ``calibkit.direct``, ``calibkit.exercises.nb02`` and so on, name the same module objects
-# (locked grading cells of released notebooks call ``ck.exercises.nbXX``).
+# -- modules as attributes ------------------------------------------------------------------
+# ``ck.plotting``, ``ck.widgets``, ``ck.exercises``, ``ck.studies`` ... name the modules of
+# ``beyond/`` and ``tooling/`` and load on first use (the tooling pulls in matplotlib, ipywidgets
+# and nbclient; ``ck.refine`` is the function, its module calibkit.beyond.refine); the locked grading cells of released notebooks call ``ck.exercises.nbNN``.
+# The chapter's modules were once reached the same way (``ck.direct``); that still works for
+# one more version, with a warning, and their functions are all at the top level anyway.
+# ``calibkit/course.py`` is the command ``python -m calibkit.course`` (calibkit.tooling.course).
 
-_OLD_PATHS = {
-    **{m: "chapter" for m in ("errors", "_validate", "camera", "target", "result", "svd",
-                              "projection", "direct", "vanishing")},
-    **{m: "beyond" for m in ("refine", "uncertainty", "render", "features", "datasets",
-                             "experiments", "studies", "planar", "chessboard",
-                             "photos")},
-    **{m: "tooling" for m in ("plotting", "widgets", "course", "grading", "sandbox",
-                              "exercises")},
+_MODULES = {
+    **{m: "beyond" for m in ("uncertainty", "render", "features", "datasets",
+                             "experiments", "studies", "planar", "chessboard", "photos")},
+    **{m: "tooling" for m in ("plotting", "widgets", "grading", "sandbox", "exercises")},
 }
-
-
-def _new_path(fullname):
-    """``calibkit.exercises.nb02`` -> ``calibkit.tooling.exercises.nb02``; None if not moved."""
-    parts = fullname.split(".")
-    if len(parts) < 2 or parts[0] != __name__ or parts[1] not in _OLD_PATHS:
-        return None
-    return ".".join([__name__, _OLD_PATHS[parts[1]]] + parts[1:])
-
-
-class _OldPathLoader(importlib.abc.Loader):
-    """Loads an old path as the module at its new path (the same object)."""
-
-    def __init__(self, real):
-        self.real = real                                        # the new path's spec
-
-    def create_module(self, spec):
-        return importlib.import_module(self.real.name)
-
-    def exec_module(self, module):
-        module.__spec__ = self.real                             # the import set the old one
-
-    def get_code(self, fullname):                               # python -m calibkit.course
-        return self.real.loader.get_code(self.real.name)
-
-
-class _OldPathFinder(importlib.abc.MetaPathFinder):
-    def find_spec(self, fullname, path=None, target=None):
-        new = _new_path(fullname)
-        real = None if new is None else importlib.util.find_spec(new)
-        if real is None:
-            return None
-        spec = importlib.util.spec_from_loader(fullname, _OldPathLoader(real))
-        spec.submodule_search_locations = real.submodule_search_locations
-        return spec
-
-
-if not any(isinstance(f, _OldPathFinder) for f in sys.meta_path):
-    sys.meta_path.insert(0, _OldPathFinder())
-for _old, _folder in _OLD_PATHS.items():           # those already imported, at once
-    if f"{__name__}.{_folder}.{_old}" in sys.modules:
-        sys.modules.setdefault(f"{__name__}.{_old}", sys.modules[f"{__name__}.{_folder}.{_old}"])
-
-
-_SUBMODULES = set(_OLD_PATHS) | {"chapter", "beyond", "tooling"}
+_OLD_CHAPTER_MODULES = ("errors", "camera", "target", "result", "svd", "projection", "direct",
+                        "vanishing")
+_REMOVED_IN = "0.3"
 
 
 def __getattr__(name):
-    # Submodules load on first use (the tooling pulls in matplotlib, ipywidgets, nbclient):
-    # ``ck.plotting`` and ``ck.direct`` work without an explicit import.
-    if name in _SUBMODULES:
+    if name in ("chapter", "beyond", "tooling"):
         return importlib.import_module(f"{__name__}.{name}")
+    if name in _MODULES:
+        return importlib.import_module(f"{__name__}.{_MODULES[name]}.{name}")
+    if name in _OLD_CHAPTER_MODULES:
+        warnings.warn(
+            f"calibkit.{name} is calibkit.chapter.{name} and the old name goes in calibkit "
+            f"{_REMOVED_IN}: import calibkit.chapter.{name}, or use the function from calibkit "
+            "itself (ck.calibrate_direct, ...)", DeprecationWarning, stacklevel=2)
+        return importlib.import_module(f"{__name__}.chapter.{name}")
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

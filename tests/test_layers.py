@@ -64,13 +64,13 @@ def graph():
 
 def test_every_module_lives_in_a_layer_folder():
     loose = sorted(m for m in graph() if layer(m) == len(LAYERS)
-                   and m not in ("__init__", "__main__"))
+                   and m not in ("__init__", "__main__", "course"))  # the commands
     assert not loose, f"modules outside chapter/, beyond/, tooling/: {loose}"
 
 
 def test_imports_use_the_new_paths():
     old = [(m, dep) for m, deps in graph().items() for dep in deps
-           if dep.split(".")[0] in calibkit._OLD_PATHS]
+           if dep.split(".")[0] in {*calibkit._MODULES, *calibkit._OLD_CHAPTER_MODULES}]
     assert not old, f"imports of old module paths inside calibkit: {old}"
 
 
@@ -106,31 +106,43 @@ def test_the_methods_and_experiments_do_not_import_matplotlib():
         assert not any(n.startswith("matplotlib") for n in names), path.name
 
 
-@pytest.mark.parametrize("old", sorted(calibkit._OLD_PATHS))
-def test_an_old_path_names_the_same_module(old):
-    new = f"calibkit.{calibkit._OLD_PATHS[old]}.{old}"
-    assert importlib.import_module(f"calibkit.{old}") is importlib.import_module(new)
+def test_the_package_holds_no_import_machinery():
+    source = (PACKAGE / "__init__.py").read_text()
+    assert "importlib.abc" not in source and "meta_path" not in source
 
 
-def test_old_paths_of_exercise_modules_and_attributes():
+@pytest.mark.parametrize("name", sorted(calibkit._MODULES))
+def test_a_module_of_beyond_or_tooling_is_an_attribute(name):
+    new = f"calibkit.{calibkit._MODULES[name]}.{name}"
+    assert getattr(calibkit, name) is importlib.import_module(new)
+
+
+def test_the_grading_cells_path_is_a_plain_attribute():
     import calibkit as ck
 
-    nb02 = importlib.import_module("calibkit.exercises.nb02")
-    assert nb02 is importlib.import_module("calibkit.tooling.exercises.nb02")
+    nb02 = importlib.import_module("calibkit.tooling.exercises.nb02")
     assert ck.exercises.nb02 is nb02 and ck.exercises is ck.tooling.exercises
-    assert ck.direct is ck.chapter.direct and ck.experiments is ck.beyond.experiments
     assert callable(ck.refine)                 # the function, not the module
-    from calibkit.exercises._core import grade
-    assert grade is ck.tooling.exercises._core.grade
 
 
-def test_old_paths_in_a_fresh_interpreter():
-    code = ("import calibkit.exercises.nb02 as a, calibkit.tooling.exercises.nb02 as b; "
-            "import calibkit.direct, calibkit.chapter.direct; "
-            "from calibkit.experiments import monte_carlo; "
-            "import calibkit; assert a is b and calibkit.direct is calibkit.chapter.direct; "
-            "assert monte_carlo.__module__ == 'calibkit.beyond.experiments'; print('ok')")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=False)
+@pytest.mark.parametrize("name", calibkit._OLD_CHAPTER_MODULES)
+def test_an_old_chapter_attribute_warns_with_its_removal_version(name):
+    with pytest.warns(DeprecationWarning, match=rf"calibkit\.{name} is calibkit\.chapter\.{name} "
+                      rf"and the old name goes in calibkit {calibkit._REMOVED_IN}"):
+        module = getattr(calibkit, name)
+    assert module is importlib.import_module(f"calibkit.chapter.{name}")
+
+
+def test_an_old_import_path_is_gone_with_a_plain_error():
+    old = "calibkit" + ".direct"               # kept whole by tools that rewrite old paths
+    with pytest.raises(ModuleNotFoundError, match=f"No module named '{old}'"):
+        importlib.import_module(old)
+    with pytest.raises(AttributeError, match="no attribute 'nonsense'"):
+        calibkit.nonsense  # noqa: B018
+
+
+def test_the_course_command_runs_in_a_fresh_interpreter():
+    out = subprocess.run([sys.executable, "-m", "calibkit.course", "--help"],
+                         capture_output=True, text=True, check=False)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "ok"
+    assert "release" in out.stdout and "grade" in out.stdout
