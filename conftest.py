@@ -14,6 +14,17 @@ import pytest
 
 NOTEBOOKS = Path(__file__).resolve().parent / "notebooks"
 
+# --doctest-modules (pyproject.toml) would import every .py file it collects: the notebooks'
+# jupytext sources would run as modules, and the test files hold no examples.
+collect_ignore_glob = ["notebooks/*.py"]
+
+
+def pytest_ignore_collect(collection_path, config):
+    """Doctests are calibkit's: no module of tests/ is imported for them."""
+    if collection_path.suffix == ".py" and collection_path.parent.name == "tests":
+        return None if collection_path.name.startswith("test_") else True
+    return None
+
 #: Notebooks that need the real data directory.
 REAL_DATA_NOTEBOOKS = frozenset({"08_real_data.ipynb", "10_your_own_camera.ipynb"})
 

@@ -111,6 +111,15 @@ def rotation_from_angles(alpha, beta, gamma, degrees=False):
     -------
     (3, 3) ndarray
         A proper rotation.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> R = ck.rotation_from_angles(0.0, 0.0, np.pi / 2)     # a quarter turn about z
+    >>> print(np.round(R @ [1.0, 0.0, 0.0], 6))             # x goes to y
+    [0. 1. 0.]
+    >>> bool(np.isclose(np.linalg.det(R), 1.0))
+    True
     """
     angles = as_vector([alpha, beta, gamma], "angles", 3)
     return Rotation.from_euler("xyz", angles, degrees=degrees).as_matrix()
@@ -132,6 +141,13 @@ def angles_from_rotation(R, degrees=False):
     Returns
     -------
     (3,) ndarray
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> R = ck.rotation_from_angles(10, -20, 30, degrees=True)
+    >>> print(np.round(ck.angles_from_rotation(R, degrees=True), 6))
+    [ 10. -20.  30.]
     """
     R = _check_rotation(R)
     rotation = Rotation.from_matrix(R)
@@ -185,6 +201,17 @@ def look_at(eye, target, up=(0.0, 0.0, 1.0)):
     R : (3, 3) ndarray
     T : (3,) ndarray
         ``T = -R @ eye``.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> R, T = ck.look_at(eye=(0.0, -1000.0, 0.0), target=(0.0, 0.0, 0.0))
+    >>> print(np.round(R @ [0.0, 0.0, 0.0] + T, 6) + 0.0)   # the target: 1 m ahead, on the axis
+    [   0.    0. 1000.]
+    >>> ck.look_at(eye=(0.0, 0.0, 1000.0), target=(0.0, 0.0, 0.0))   # looking straight down z
+    Traceback (most recent call last):
+        ...
+    ValueError: the viewing direction is parallel to up; ...
     """
     eye = as_vector(eye, "eye", 3)
     target = as_vector(target, "target", 3)
@@ -235,6 +262,16 @@ class Camera:
     Notes
     -----
     The arrays are stored read-only, so a ``Camera`` never changes once made.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> cam = ck.Camera(fx=800, fy=800, ox=320, oy=240, R=np.eye(3), T=[0.0, 0.0, 1000.0])
+    >>> print(cam.project([[0.0, 0.0, 0.0], [100.0, 50.0, 0.0]]))   # eq. (1): x_im - o_x = -f_x X/Z
+    [[320. 240.]
+     [240. 200.]]
+    >>> print(cam.aspect_ratio, cam.center)
+    1.0 [320. 240.]
     """
 
     fx: float
@@ -309,6 +346,15 @@ class Camera:
         -------
         Camera
             With :math:`f_x = f/s_x`, :math:`f_y = f/s_y`.
+
+        Examples
+        --------
+        >>> import calibkit as ck
+        >>> import numpy as np
+        >>> pixel = (8.8 / 512, 6.6 / 512)                          # mm: the chapter's sensor
+        >>> cam = ck.Camera.from_sensor(16.0, pixel, (512, 512), np.eye(3), [0, 0, 4000])
+        >>> print(round(cam.fx, 3), round(cam.fy, 3), cam.center)
+        930.909 1241.212 [256. 256.]
         """
         f = float(focal_length)
         if not np.isfinite(f) or f <= 0:
@@ -335,6 +381,15 @@ class Camera:
         ValueError
             If ``K`` has skew or its last row is not ``(0, 0, 1)``: the chapter's model has
             neither.
+
+        Examples
+        --------
+        >>> import numpy as np, calibkit as ck
+        >>> cam = ck.chapter_camera()
+        >>> back = ck.Camera.from_opencv(*cam.to_opencv())
+        >>> world = ck.calibration_cube().points
+        >>> bool(np.allclose(back.project(world), cam.project(world)))
+        True
         """
         K = as_matrix(K, "K", (3, 3))
         if K[0, 1] != 0 or K[1, 0] != 0 or not np.allclose(K[2], [0, 0, 1]):
@@ -375,7 +430,16 @@ class Camera:
         return -self.R.T @ self.T
 
     def angles(self, degrees=False):
-        """Rotation angles ``(alpha, beta, gamma)`` of ``R``; see :func:`angles_from_rotation`."""
+        """Rotation angles ``(alpha, beta, gamma)`` of ``R``; see :func:`angles_from_rotation`.
+
+        Examples
+        --------
+        >>> import numpy as np, calibkit as ck
+        >>> R = ck.rotation_from_angles(0.1, 0.2, 0.3)
+        >>> cam = ck.Camera(fx=800, fy=800, ox=320, oy=240, R=R, T=[0, 0, 1000])
+        >>> print(np.round(cam.angles(), 6))
+        [0.1 0.2 0.3]
+        """
         return angles_from_rotation(self.R, degrees=degrees)
 
     def to_camera(self, world):
@@ -404,6 +468,17 @@ class Camera:
         ------
         ValueError
             If a point is not in front of the camera (``Z <= 0``): it has no image.
+
+        Examples
+        --------
+        >>> import numpy as np, calibkit as ck
+        >>> cam = ck.Camera(fx=800, fy=800, ox=320, oy=240, R=np.eye(3), T=[0.0, 0.0, 1000.0])
+        >>> print(cam.project([[100.0, 0.0, 0.0]]))              # x_im = o_x - f_x X/Z
+        [[240. 240.]]
+        >>> cam.project([100.0, 0.0, 0.0])
+        Traceback (most recent call last):
+            ...
+        ValueError: world must have shape (N, 3) world points (X, Y, Z); ...
         """
         P = self.to_camera(world)
         behind = P[:, 2] <= 0
@@ -423,6 +498,16 @@ class Camera:
         so that :math:`(u, v, w)^T = M (X_w, Y_w, Z_w, 1)^T` and :math:`x_{im} = u/w`,
         :math:`y_{im} = v/w` (eq. 30), with :math:`w = Z` and :math:`\det M_{:, :3} = f_x f_y > 0`.
         M is linear: it ignores ``k1, k2``.
+
+        Examples
+        --------
+        >>> import numpy as np, calibkit as ck
+        >>> cam = ck.chapter_camera()
+        >>> M = cam.projection_matrix()
+        >>> world = ck.calibration_cube().points[:3]
+        >>> xyw = np.c_[world, np.ones(3)] @ M.T
+        >>> bool(np.allclose(xyw[:, :2] / xyw[:, 2:], cam.project(world)))
+        True
         """
         K = np.array([[-self.fx, 0, self.ox], [0, -self.fy, self.oy], [0, 0, 1.0]])
         return K @ np.column_stack([self.R, self.T])
@@ -435,6 +520,16 @@ class Camera:
         :meth:`project`.  (Prefer scipy's ``as_rotvec`` to ``cv2.Rodrigues`` here: ``R_cv`` is
         near a half turn whenever the chapter's ``R`` is near the identity, and OpenCV's
         matrix-to-vector conversion loses up to 1e-3 rad there.)
+
+        Examples
+        --------
+        >>> import numpy as np, calibkit as ck
+        >>> cam = ck.chapter_camera()
+        >>> K, R_cv, t_cv = cam.to_opencv()
+        >>> print(K.round(2).tolist())
+        [[930.91, 0.0, 256.0], [0.0, 1241.21, 256.0], [0.0, 0.0, 1.0]]
+        >>> bool(np.allclose(R_cv, np.diag([-1, -1, 1]) @ cam.R))   # a half turn about the axis
+        True
         """
         K = np.array([[self.fx, 0, self.ox], [0, self.fy, self.oy], [0, 0, 1.0]])
         return K, D @ self.R, D @ self.T
@@ -492,6 +587,15 @@ def chapter_camera(distance=4400.0, tilt=30.0, azimuth=40.0, target=(500.0, 500.
     Returns
     -------
     Camera
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> cam = ck.chapter_camera()
+    >>> print(round(cam.fx, 2), round(cam.fy, 2), cam.center)
+    930.91 1241.21 [256. 256.]
+    >>> bool((cam.depths(ck.calibration_cube().points) > 0).all())
+    True
     """
     target = as_vector(target, "target", 3)
     t, a = np.radians(tilt), np.radians(azimuth)

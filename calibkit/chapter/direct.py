@@ -107,6 +107,14 @@ def direct_system(world, image, center):
     Returns
     -------
     (N, 8) ndarray
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> A = ck.direct_system(cube.points, cam.project(cube.points), center=cam.center)
+    >>> A.shape, ck.numerical_rank(A)            # 32 equations, rank 7: v is A's null vector
+    ((32, 8), 7)
     """
     world, image = as_pairs(world, image, min_points=1, method="direct system", stack=True)
     return _system(world, _centred(image, center))
@@ -132,6 +140,16 @@ def scale_and_aspect_ratio(v):
     Returns
     -------
     gamma_abs, alpha : float
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> A = ck.direct_system(cube.points, cam.project(cube.points), center=cam.center)
+    >>> v, _ = ck.solve_homogeneous(A)
+    >>> gamma_abs, alpha = ck.scale_and_aspect_ratio(v)
+    >>> round(alpha, 6) == round(cam.aspect_ratio, 6)
+    True
     """
     v = _vector(v, 8)
     gamma_abs = np.sqrt((v[..., :3] ** 2).sum(axis=-1))                        # eq. (22)
@@ -153,6 +171,16 @@ def rows_up_to_sign(v, gamma_abs, alpha):
         :math:`s R_1^T` and :math:`s R_2^T`.
     Tx, Ty : float
         :math:`s T_x` and :math:`s T_y`.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> A = ck.direct_system(cube.points, cam.project(cube.points), cam.center)
+    >>> v, _ = ck.solve_homogeneous(A)
+    >>> R1, R2, Tx, Ty = ck.rows_up_to_sign(v, *ck.scale_and_aspect_ratio(v))
+    >>> bool(np.allclose(np.abs(R1), np.abs(cam.R[0])) and np.isclose(abs(Tx), abs(cam.T[0])))
+    True
     """
     v = _vector(v, 8) / np.asarray(gamma_abs)[..., None]
     alpha = np.asarray(alpha)
@@ -181,6 +209,17 @@ def sign_of_scale(world, image, center, R1, R2, Tx, Ty):
     ------
     CalibrationError
         If the vote is tied.
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> image = cam.project(cube.points)
+    >>> v, _ = ck.solve_homogeneous(ck.direct_system(cube.points, image, cam.center))
+    >>> R1, R2, Tx, Ty = ck.rows_up_to_sign(v, *ck.scale_and_aspect_ratio(v))
+    >>> s, margin = ck.sign_of_scale(cube.points, image, cam.center, R1, R2, Tx, Ty)
+    >>> bool(abs(s * Tx - cam.T[0]) < 1e-6), margin
+    (True, 1.0)
     """
     xy = _centred(np.asarray(image, dtype=float), center)
     return _sign_of_scale(np.asarray(world, dtype=float), xy, np.asarray(R1), np.asarray(R2),
@@ -213,6 +252,12 @@ def third_row(R1, R2):
     r"""Third row of R as the vector product of the first two (eq. 25b).
 
     The unknown sign cancels: :math:`(s R_1) \times (s R_2) = R_1 \times R_2`.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> print(ck.third_row(np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])))
+    [0. 0. 1.]
     """
     a, b = _vector(R1, 3, "R1"), _vector(R2, 3, "R2")
     # (a x b)_i = a_{i+1} b_{i+2} - a_{i+2} b_{i+1}, indices mod 3: all three entries at once
@@ -237,6 +282,14 @@ def solve_tz_fx(world, image, center, R, Tx):
     Returns
     -------
     Tz, fx : float
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> Tz, fx = ck.solve_tz_fx(cube.points, cam.project(cube.points), cam.center, cam.R, cam.T[0])
+    >>> bool(abs(Tz - cam.T[2]) < 1e-6), bool(abs(fx - cam.fx) < 1e-6)
+    (True, True)
     """
     x = _centred(np.asarray(image, dtype=float), center)[..., 0]
     return _solve_tz_fx(np.asarray(world, dtype=float), x, np.asarray(R, dtype=float), Tx)
@@ -334,6 +387,19 @@ def calibrate_direct(world, image, center):
         flipped or swapped.
     CalibrationError
         If the result is not a physical camera (``f_x <= 0`` or points behind the camera).
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> result = ck.calibrate_direct(cube.points, cam.project(cube.points), center=cam.center)
+    >>> print(round(result.camera.fx, 3), round(result.camera.fy, 3), result.rms < 1e-9)
+    930.909 1241.212 True
+    >>> face = cube.points[cube.points[:, 0] == 0]               # one face only: a plane
+    >>> ck.calibrate_direct(face, cam.project(face), center=cam.center)
+    Traceback (most recent call last):
+        ...
+    calibkit.chapter.errors.DegenerateConfigurationError: the world points are coplanar: ...
     """
     world, image = as_pairs(world, image, min_points=MIN_POINTS, method="direct method",
                             stack=True)

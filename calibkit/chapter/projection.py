@@ -90,6 +90,14 @@ def projection_system(world, image):
     Returns
     -------
     (..., 2N, 12) ndarray
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> A = ck.projection_system(cube.points, cam.project(cube.points))
+    >>> A.shape, ck.numerical_rank(A)            # 2N rows, rank 11: M is A's null vector
+    ((64, 12), 11)
     """
     world, image = as_pairs(world, image, min_points=1, method="projection system", stack=True)
     return _system(world, image)
@@ -107,7 +115,16 @@ def _system(world, image):
 
 
 def homogeneous(points):
-    """Points (..., N, d) with a column of ones appended: (..., N, d + 1)."""
+    """Points (..., N, d) with a column of ones appended: (..., N, d + 1).
+
+    Examples
+    --------
+    >>> from calibkit.chapter.projection import homogeneous
+    >>> import numpy as np
+    >>> print(homogeneous(np.array([[1.0, 2.0], [3.0, 4.0]])))
+    [[1. 2. 1.]
+     [3. 4. 1.]]
+    """
     out = np.ones(points.shape[:-1] + (points.shape[-1] + 1,))
     out[..., :-1] = points
     return out
@@ -125,6 +142,17 @@ def normalizing_transform(points):
     -------
     (..., d+1, d+1) ndarray
         Acts on homogeneous coordinates.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> points = np.array([[100.0, 200.0], [300.0, 200.0], [200.0, 400.0]])
+    >>> H = ck.normalizing_transform(points)
+    >>> moved = np.c_[points, np.ones(3)] @ H.T
+    >>> print(np.round(moved[:, :2].mean(axis=0), 9) + 0.0)     # centred at the origin
+    [0. 0.]
+    >>> print(round(float((moved[:, :2] ** 2).sum(1).mean()), 6))   # mean squared distance 2
+    2.0
     """
     return _normalized(np.asarray(points, dtype=float))[1]
 
@@ -197,6 +225,15 @@ def estimate_projection_matrix(world, image, normalize=True):
         With ``normalize=False``, if only the raw system fails the rank test: the points
         determine M, but the raw columns are too unequal in size to solve (world coordinates
         of tens of metres in mm, say).
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> M = ck.estimate_projection_matrix(cube.points, cam.project(cube.points))
+    >>> truth = cam.projection_matrix()
+    >>> bool(np.allclose(M / M[2, 3], truth / truth[2, 3]))      # eq. (31) up to scale
+    True
     """
     return _estimate(*_checked(world, image), normalize)[0]
 
@@ -306,6 +343,14 @@ def decompose_projection_matrix(M, world=None):
         world frame, or flipped or swapped image axes).
     CalibrationError
         If some, not all, points of ``world`` are behind the camera.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> cam = ck.chapter_camera()
+    >>> back = ck.decompose_projection_matrix(-3.0 * cam.projection_matrix())  # any scale or sign
+    >>> print(round(back.fx, 3), round(back.fy, 3), bool(np.allclose(back.R, cam.R)))
+    930.909 1241.212 True
     """
     M = _fix_sign_and_scale(_as_projection_matrix(M))     # steps 1-2: now s = 1
     camera = _decompose(M, _row_products(M))
@@ -373,6 +418,18 @@ def check_in_front(camera, world):
     -------
     Camera or Cameras
         ``camera``; for a stack, with the items that have a point behind them set to NaN.
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> ck.chapter.projection.check_in_front(cam, cube.points) is cam
+    True
+    >>> behind = cam.replace(T=-cam.T)
+    >>> ck.chapter.projection.check_in_front(behind, cube.points)
+    Traceback (most recent call last):
+        ...
+    calibkit.chapter.errors.MirrorImageError: all 32 control points come out behind ...
     """
     in_front = camera.depths(world) > 0
     if isinstance(camera, Cameras):
@@ -392,6 +449,17 @@ def check_handedness(world, image):
     :math:`\det M_{:, :3} > 0`, scaled so that its third row gives depths; if every point is
     behind it, only a reflection fits.  Data the linear method cannot handle (degenerate, too
     few points) pass: the caller's own checks report them.
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> ck.chapter.projection.check_handedness(cube.points, cam.project(cube.points))
+    >>> mirrored = cube.points * [1.0, 1.0, -1.0]                 # a left-handed world frame
+    >>> ck.chapter.projection.check_handedness(mirrored, cam.project(cube.points))
+    Traceback (most recent call last):
+        ...
+    calibkit.chapter.errors.MirrorImageError: the linear estimate of M from these data: ...
     """
     try:
         M, _ = _estimate(*_checked(world, image), True)
@@ -424,6 +492,13 @@ def skew_of_projection_matrix(M):
     Returns
     -------
     float, or (...) ndarray for a stack
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> from calibkit.chapter.projection import skew_of_projection_matrix
+    >>> round(abs(skew_of_projection_matrix(ck.chapter_camera().projection_matrix())), 9)
+    0.0
     """
     M = _as_projection_matrix(M)
     with np.errstate(divide="ignore", invalid="ignore"):    # (M = 0 has ||q_3|| = 0)
@@ -441,7 +516,17 @@ def _skew(G):
 
 
 def matrix_reprojection_rms(M, world, image):
-    """Reprojection RMS (pixels) of the 3 x 4 matrix M itself on the data (stacks too)."""
+    """Reprojection RMS (pixels) of the 3 x 4 matrix M itself on the data (stacks too).
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> from calibkit.chapter.projection import matrix_reprojection_rms
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> image = cam.project(cube.points)
+    >>> matrix_reprojection_rms(cam.projection_matrix(), cube.points, image) < 1e-9
+    True
+    """
     M = np.asarray(M, float)
     h = np.asarray(world, float) @ M[..., :3].mT + M[..., None, :, 3]    # M (X, Y, Z, 1)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -493,6 +578,21 @@ def calibrate_projection(world, image, normalize=True):
         If the zero-skew camera's RMS is more than 1.5 times M's own and more than 0.5 px
         above it (:data:`SKEW_WARN_RATIO`, :data:`SKEW_WARN_PX`): M has skew that the
         chapter's model drops.  :func:`calibkit.refine` finds the best zero-skew camera.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> result = ck.calibrate_projection(cube.points, cam.project(cube.points))
+    >>> print(round(result.camera.fx, 3), round(result.camera.ox, 3), result.rms < 1e-9)
+    930.909 256.0 True
+    >>> stack = np.stack([cube.points, cube.points * [1.0, 1.0, 0.0]])   # the second is flat
+    >>> ck.calibrate_projection(stack, cam.project(cube.points)).camera.ok
+    array([ True, False])
+    >>> ck.calibrate_projection(cube.points * [1.0, 1.0, 0.0], cam.project(cube.points))
+    Traceback (most recent call last):
+        ...
+    calibkit.chapter.errors.DegenerateConfigurationError: the world points are coplanar: ...
     """
     world, image = _checked(world, image)
     M, singular_values = _estimate(world, image, normalize)
@@ -513,6 +613,14 @@ def projection_condition_numbers(world, image):
     -------
     dict
         ``{"raw": ..., "normalized": ...}``.
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> c = ck.projection_condition_numbers(cube.points, cam.project(cube.points))
+    >>> bool(c['normalized'] < c['raw'] / 1000)                    # Hartley's normalisation helps
+    True
     """
     world, image = as_pairs(world, image, min_points=MIN_POINTS, method="projection matrix method")
     out = {}

@@ -12,7 +12,14 @@ from .camera import Camera
 
 
 def dot(a, b):
-    """Dot products of the last axes of two stacks of vectors, (..., n) and (..., n) -> (...)."""
+    """Dot products of the last axes of two stacks of vectors, (..., n) and (..., n) -> (...).
+
+    Examples
+    --------
+    >>> from calibkit.chapter.result import dot
+    >>> print(dot([[1.0, 2.0], [3.0, 4.0]], [1.0, 1.0]))
+    [3. 7.]
+    """
     return np.einsum("...i,...i->...", a, b)
 
 
@@ -31,6 +38,17 @@ class Cameras:
     library's rule for stacks, an item whose single calibration would raise holds NaN
     everywhere; :attr:`ok` tells which items are cameras.  ``cameras[i]`` is item ``i`` as a
     :class:`calibkit.Camera`.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> images = cam.project(cube.points) + np.zeros((4, 1, 1))  # four identical data sets
+    >>> cams = ck.calibrate_projection(np.broadcast_to(cube.points, (4, 32, 3)), images).camera
+    >>> cams.shape, cams.ok.tolist()
+    ((4,), [True, True, True, True])
+    >>> print(round(cams[2].fx, 3))
+    930.909
     """
 
     fx: np.ndarray
@@ -140,6 +158,14 @@ class Calibration:
     info : mapping
         Intermediate quantities of the method (e.g. the solution vector, the sign ``s``, the
         estimated ``M``), for teaching and inspection.
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> result = ck.calibrate_projection(cube.points, cam.project(cube.points))
+    >>> result.method, result.residuals.shape, result.singular_values.shape
+    ('projection', (32, 2), (12,))
     """
 
     camera: Camera
@@ -179,6 +205,14 @@ def parameter_errors(estimate, truth):
         ``fx, fy, ox, oy`` (pixels), ``aspect_ratio``, ``alpha, beta, gamma`` (degrees; angle
         differences wrapped to (-180, 180]), ``Tx, Ty, Tz`` (mm) and ``R`` (the angle of the
         rotation :math:`R_{est} R_{true}^T`, degrees), each as estimate minus truth.
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> cam = ck.chapter_camera()
+    >>> errors = ck.parameter_errors(cam.replace(fx=cam.fx + 2.0), cam)
+    >>> round(errors['fx'], 6), round(errors['fy'], 6)
+    (2.0, 0.0)
     """
     est, tru = _camera(estimate), _camera(truth)
     d_angles = (np.degrees(est.angles()) - np.degrees(tru.angles()) + 180.0) % 360.0 - 180.0
@@ -238,6 +272,14 @@ def comparison_table(truth, estimates, digits=4):
     Returns
     -------
     str
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> cam = ck.chapter_camera()
+    >>> table = ck.comparison_table(cam, {'shifted fx': cam.replace(fx=cam.fx + 2.0)})
+    >>> print(table.splitlines()[0])
+    parameter       unit         truth   shifted fx        error
     """
     true_vals = _values(_camera(truth))
     cols = {name: (_values(_camera(e)), parameter_errors(e, truth))

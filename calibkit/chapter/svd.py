@@ -59,6 +59,12 @@ def condition_number(A):
         ``inf`` when the smallest singular value is exactly zero.  The larger it is, the more
         an error in the data is amplified in the solution; when ``1/C`` nears the machine
         precision the matrix is numerically singular.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> ck.condition_number(np.diag([10.0, 2.0, 0.5]))
+    20.0
     """
     s = np.linalg.svd(_as_matrix(A), compute_uv=False)
     if s[-1] == 0:
@@ -79,6 +85,13 @@ def numerical_rank(A, rtol=RANK_RTOL):
     Returns
     -------
     int
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> A = np.outer([1.0, 2.0, 3.0], [1.0, 1.0])       # two equal columns
+    >>> ck.numerical_rank(A)
+    1
     """
     s = np.linalg.svd(_as_matrix(A), compute_uv=False)
     if s[0] == 0:
@@ -101,6 +114,14 @@ def pseudo_inverse(A, rtol=RANK_RTOL):
     Returns
     -------
     (n, m) ndarray
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> A = np.array([[1.0, 0.0], [0.0, 2.0], [0.0, 0.0]])
+    >>> print(ck.pseudo_inverse(A))
+    [[1.  0.  0. ]
+     [0.  0.5 0. ]]
     """
     A = _as_matrix(A)
     U, s, Vt = np.linalg.svd(A, full_matrices=False)
@@ -136,6 +157,13 @@ def solve_least_squares(A, b, rtol=RANK_RTOL):
     DegenerateConfigurationError
         If ``A`` does not have full column rank: then infinitely many ``x`` fit equally well and
         any single answer would be arbitrary.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> A = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    >>> print(np.round(ck.solve_least_squares(A, [1.0, 2.0, 4.0]), 6))
+    [1.333333 2.333333]
     """
     A = _as_matrix(A)
     b = np.asarray(b, dtype=float)
@@ -209,6 +237,18 @@ def solve_homogeneous(A, rtol=RANK_RTOL):
     DegenerateConfigurationError
         If :math:`\sigma_{n-1}/\sigma_1 \le` ``rtol``: the null space has more than one
         dimension, so the solution is not unique up to scale.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> A = np.array([[1.0, -1.0, 0.0], [0.0, 1.0, -1.0]])     # x1 = x2 = x3
+    >>> x, sigma = ck.solve_homogeneous(A)
+    >>> print(np.round(np.abs(x), 6))
+    [0.57735 0.57735 0.57735]
+    >>> ck.solve_homogeneous(np.zeros((3, 3)))                    # every x solves it
+    Traceback (most recent call last):
+        ...
+    calibkit.chapter.errors.DegenerateConfigurationError: the homogeneous system is rank ...
     """
     A = _as_matrix(A)
     m, n = A.shape
@@ -345,6 +385,17 @@ def nearest_orthogonal(M, proper=True):
     ------
     ValueError
         If ``M`` is not square, or ``proper`` and :math:`\det M \le 0`.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> R = ck.nearest_orthogonal(np.array([[1.0, 0.1, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]))
+    >>> bool(np.allclose(R @ R.T, np.eye(3))), round(float(np.linalg.det(R)), 6)
+    (True, 1.0)
+    >>> ck.nearest_orthogonal(np.diag([1.0, 1.0, -1.0]))         # a reflection is not 'fixed'
+    Traceback (most recent call last):
+        ...
+    ValueError: M has det -1 <= 0: the nearest orthogonal matrix is a ...
     """
     M = _as_matrix(M, "M")
     if M.shape[0] != M.shape[1]:

@@ -35,6 +35,15 @@ class Target:
         Corners of the black squares, for drawing.
     size, square, margin : float
         Cube edge, chessboard square and margin, in mm.
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> cube = ck.calibration_cube(faces=('x', 'y', 'z'))
+    >>> cube.points.shape
+    (48, 3)
+    >>> len(cube.segments), [s.shape for s in cube.segments]
+    (3, [(12, 2, 3), (12, 2, 3), (12, 2, 3)])
     """
 
     points: np.ndarray
@@ -88,6 +97,15 @@ def calibration_cube(size=1000.0, squares=5, margin=100.0, faces=("x", "y")):
     -------
     Target
         ``len(faces) * (squares - 1)**2`` control points.
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> cube = ck.calibration_cube()
+    >>> cube.points.shape                  # 4 x 4 inner corners on each of two faces
+    (32, 3)
+    >>> print(cube.points[0], cube.points[-1])
+    [  0. 260. 260.] [740.   0. 740.]
     """
     size = float(size)
     margin = float(margin)

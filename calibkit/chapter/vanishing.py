@@ -37,7 +37,15 @@ COLLINEAR_RTOL = 1e-9
 
 
 def image_segments(camera, segments):
-    """Images of 3D segments: (K, 2, 3) end points in mm -> (K, 2, 2) in pixels."""
+    """Images of 3D segments: (K, 2, 3) end points in mm -> (K, 2, 2) in pixels.
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> ck.image_segments(cam, cube.segments[0]).shape
+    (6, 2, 2)
+    """
     segments = np.asarray(segments, dtype=float)
     if segments.ndim != 3 or segments.shape[1:] != (2, 3):
         raise ValueError(f"segments must have shape (K, 2, 3); got {segments.shape}")
@@ -68,6 +76,17 @@ def vanishing_point(segments):
     DegenerateConfigurationError
         If the lines are parallel in the image (the vanishing point is at infinity), if they
         all lie on one line, or if a segment has zero length.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> segments = np.array([[[0.0, 0.0], [1.0, 1.0]], [[2.0, 0.0], [1.5, 1.0]]])
+    >>> print(np.round(ck.vanishing_point(segments), 6))        # the two lines meet at (4/3, 4/3)
+    [1.333333 1.333333]
+    >>> ck.vanishing_point(np.array([[[0.0, 0.0], [1.0, 0.0]], [[0.0, 1.0], [1.0, 1.0]]]))
+    Traceback (most recent call last):
+        ...
+    calibkit.chapter.errors.DegenerateConfigurationError: the image lines are parallel: ...
     """
     seg = np.asarray(segments, dtype=float)
     if seg.ndim < 3 or seg.shape[-2:] != (2, 2):
@@ -129,6 +148,17 @@ def orthocenter(v1, v2, v3):
     ------
     DegenerateConfigurationError
         If the three points are (nearly) collinear: there is no triangle.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> h = ck.orthocenter([0.0, 0.0], [4.0, 0.0], [0.0, 3.0])     # a right angle at (0, 0)
+    >>> print(np.round(h, 6) + 0.0)
+    [0. 0.]
+    >>> ck.orthocenter([0.0, 0.0], [1.0, 1.0], [2.0, 2.0])
+    Traceback (most recent call last):
+        ...
+    calibkit.chapter.errors.DegenerateConfigurationError: the vanishing points are collinear ...
     """
     v1, v2, v3 = (_point(v, n) for v, n in ((v1, "v1"), (v2, "v2"), (v3, "v3")))
     e = np.stack([v2 - v3, v1 - v3], axis=-2)               # the two altitudes' normals
@@ -178,6 +208,15 @@ def image_center_from_vanishing_points(v1, v2, v3, aspect_ratio=1.0):
     -------
     (2,) ndarray
         ``(o_x, o_y)``.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> v = [ck.vanishing_point(ck.image_segments(cam, cube.segments[a])) for a in range(3)]
+    >>> center = ck.image_center_from_vanishing_points(*v, aspect_ratio=cam.aspect_ratio)
+    >>> bool(np.allclose(center, cam.center))
+    True
     """
     a = np.asarray(aspect_ratio, dtype=float)
     a = _check_aspect(a) if a.ndim == 0 else a
@@ -202,6 +241,15 @@ def focal_length_from_vanishing_points(v1, v2, v3, center, aspect_ratio=1.0):
     DegenerateConfigurationError
         If a pair gives :math:`f_x^2 \le 0` (the points cannot be vanishing points of
         orthogonal directions seen with this centre and aspect ratio).
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> v = [ck.vanishing_point(ck.image_segments(cam, cube.segments[a])) for a in range(3)]
+    >>> fx, fy = ck.focal_length_from_vanishing_points(*v, cam.center, cam.aspect_ratio)
+    >>> bool(np.isclose(fx, cam.fx) and np.isclose(fy, cam.fy))
+    True
     """
     a = _check_aspect(aspect_ratio)
     o = as_vector(center, "center", 2)
@@ -269,6 +317,15 @@ def refine_center_and_aspect_ratio(world, image, vanishing_points, aspect_ratio=
     ------
     CalibrationError
         If the iteration has not settled after ``max_iter`` rounds.
+
+    Examples
+    --------
+    >>> import numpy as np, calibkit as ck
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> v = [ck.vanishing_point(ck.image_segments(cam, cube.segments[a])) for a in range(3)]
+    >>> out = ck.refine_center_and_aspect_ratio(cube.points, cam.project(cube.points), v)
+    >>> bool(np.allclose(out.center, cam.center) and np.isclose(out.aspect_ratio, cam.aspect_ratio))
+    True
     """
     world, image = as_pairs(world, image, min_points=7, method="direct method", stack=True)
     single = world.ndim == 2
