@@ -1,6 +1,7 @@
 """Zhang's planar method (calibkit.planar): each step, the joint refinement against
 cv2.calibrateCamera and the published results, and every error path."""
 
+import dataclasses
 import re
 
 import cv2
@@ -436,23 +437,80 @@ def test_undistort_image_moves_a_dot_to_its_pinhole_position():
     assert np.hypot(u - expected[0], v - expected[1]) > 10           # the dot did move
 
 
-def test_projection_uncertainty_matches_a_monte_carlo_of_the_covariance():
+def _tied_projections(result, poses, points, distance):
+    """Where ``result`` sees points given in the true camera frame, carried through the boards.
+
+    Each point goes into every board's frame with the true pose, back out with ``result``'s
+    pose of that board, averaged over the boards (a direction at infinity), and is projected
+    with ``result``'s intrinsics: the nonlinear quantity that projection_uncertainty linearises.
+    """
+    moved = []
+    for (R0, t0), R, t in zip(poses, Rotation.from_rotvec(result.rvecs).as_matrix(),
+                              result.tvecs, strict=True):
+        turn = R @ R0.T
+        moved.append(points @ turn.T if distance is None else (points - t0) @ turn.T + t)
+    cam = ck.Camera.from_opencv(result.K, np.eye(3), [0, 0, 0], result.dist)
+    return cam.project(np.mean(moved, axis=0))
+
+
+def test_projection_uncertainty_agrees_with_a_monte_carlo_of_the_calibration():
+    """mrcal's check: calibrate again and again from fresh noise, carry fixed points through
+    each calibration's boards, and compare the spread of their pixels with the prediction (the
+    worst direction, within 10 %).  Pixels inside the boards' coverage, at 600 mm and at
+    infinity; the map that holds the poses fixed overstates the centre several times over."""
+    cams, objs, _ = synthetic()
+    poses = [c.to_opencv()[1:] for c in cams]
+    truth = ck.Camera.from_opencv(K_TRUE, np.eye(3), [0, 0, 0], DIST_TRUE)
+    pixels = np.array([[330.0, 245.0], [320.0, 20.0], [160.0, 360.0], [480.0, 150.0]])
+    ab = planar.undistort_points(truth, pixels)
+    ray = np.column_stack([ab, np.ones(len(ab))])
+    points = {None: ray, 600.0: 600.0 * ray / np.linalg.norm(ray, axis=1)[:, None]}
+    noise, rng = 0.2, np.random.default_rng(7)
+    seen = {d: [] for d in points}
+    first = None
+    for _ in range(300):
+        images = [c.project(BOARD) + rng.normal(0, noise, (len(BOARD), 2)) for c in cams]
+        result = ck.calibrate_planar(objs, images, (640, 480))
+        first = first or result
+        for d, p in points.items():
+            seen[d].append(_tied_projections(result, poses, p, d))
+    for d in points:
+        q = np.array(seen[d])                                      # (trials, pixels, 2)
+        observed = [np.sqrt(np.linalg.eigvalsh(np.cov(q[:, j].T))[-1]) for j in range(4)]
+        # the prediction of one calibration, with the true noise in place of its estimate
+        predicted = planar.projection_uncertainty(first, pixels, d) * noise / first.sigma
+        np.testing.assert_allclose(predicted, observed, rtol=0.1)
+    held = planar.projection_uncertainty(first, pixels[:1], fixed_poses=True) * noise / first.sigma
+    assert held[0] > 3 * observed[0]
+
+
+def test_projection_uncertainty_is_the_jacobian_of_the_tied_projection():
+    """The linearisation itself: a tiny change of every parameter moves the tied point's pixel
+    by J dx (finite differences, both distances)."""
     _, objs, imgs = synthetic(noise=0.3, seed=2)
     result = ck.calibrate_planar(objs, imgs, (640, 480))
-    pixels = np.array([[320.0, 240.0], [40.0, 30.0], [600.0, 450.0]])
-    sigma = planar.projection_uncertainty(result, pixels)
-    rng = np.random.default_rng(0)
-    draws = rng.multivariate_normal(result.intrinsic_values, result.intrinsic_covariance, 4000)
+    pixels = np.array([[320.0, 240.0], [160.0, 360.0], [560.0, 60.0]])
+    dx = np.random.default_rng(0).normal(size=len(result.parameter_names)) * 1e-6
+    k = len(result.intrinsic_names)
+    values = result.intrinsic_values + dx[:k]
+    K = np.array([[values[0], 0, values[2]], [0, values[1], values[3]], [0, 0, 1]])
+    poses = dx[k:].reshape(-1, 6)
+    R = Rotation.from_rotvec(poses[:, :3]) * Rotation.from_rotvec(result.rvecs)
+    moved = dataclasses.replace(result, K=K, dist=values[4:], rvecs=R.as_rotvec(),
+                                tvecs=result.tvecs + poses[:, 3:])
+    own = [(Rotation.from_rotvec(r).as_matrix(), t) for r, t in zip(result.rvecs, result.tvecs,
+                                                                      strict=True)]
     ab = planar.undistort_points(result, pixels)
-    spread = []
-    for d in draws:
-        dist = np.zeros(5)
-        dist[:] = d[4:]
-        xd, yd = ck.camera.distort_normalized(ab[:, 0], ab[:, 1], dist)
-        spread.append(np.column_stack([d[0] * xd + d[2], d[1] * yd + d[3]]))
-    mc = np.sqrt(np.var(np.array(spread), axis=0).sum(axis=1) / 2)
-    np.testing.assert_allclose(sigma, mc, rtol=0.1)
-    assert sigma[0] < sigma[1]                     # the corner of the frame is less certain
+    ray = np.column_stack([ab, np.ones(3)])
+    for d, p in ((None, ray), (600.0, 600.0 * ray / np.linalg.norm(ray, axis=1)[:, None])):
+        J = planar._tied_point_jacobian(result, pixels, d)
+        change = _tied_projections(moved, own, p, d) - _tied_projections(result, own, p, d)
+        np.testing.assert_allclose(change, J @ dx, rtol=1e-4, atol=1e-12)
+    sigma, cov = planar.projection_uncertainty(result, pixels, covariance=True)
+    np.testing.assert_allclose(sigma**2, np.linalg.eigvalsh(cov)[:, -1])
+    with pytest.raises(ValueError, match=r"^distance must be a positive number of board units "
+                                         r"or None \(infinity\); got -1$"):
+        planar.projection_uncertainty(result, pixels, -1)
 
 
 def test_fit_pose_recovers_a_view_the_calibration_did_not_see():

@@ -776,35 +776,98 @@ def undistort_points(calibration, pixels, iterations=20):
     return np.column_stack([a, b])
 
 
-def projection_uncertainty(calibration, pixels):
-    r"""Standard deviation (px) of where a fixed ray lands, from the intrinsics' covariance.
+def projection_uncertainty(calibration, pixels, distance=None, *, fixed_poses=False,
+                           covariance=False):
+    r"""How far (px, 1 sigma, worst direction) the image of a fixed point could move.
 
-    For each pixel, take the ray the calibrated camera sees there (:func:`undistort_points`)
-    and propagate the covariance of the intrinsics and distortion terms through the projection
-    of that ray: :math:`\Sigma_x = J \Sigma_{int} J^T` with J the (2, 4 + n_dist) Jacobian.  The
-    result is :math:`\sqrt{\mathrm{trace}\,\Sigma_x / 2}`, the RMS per coordinate.  (mrcal goes
-    further and accounts for the uncertain poses; this map ignores their correlation with the
-    intrinsics, so it is a first look, smallest where the views covered the image.)
+    The way mrcal measures it.  A calibration fixes no world: it places the camera against the
+    boards it saw.  Take the point the calibrated camera sees at each pixel (its ray, at
+    ``distance`` from the camera or at infinity) and tie it to the boards: its coordinates in
+    each board's frame, through that view's pose.  A calibration from other noise moves the
+    intrinsics *and* re-fits the poses; the point, carried back into the camera by the moved
+    poses (averaged over the views, as mrcal does) and projected by the moved intrinsics, lands
+    elsewhere.  To first order that move is :math:`\delta q = J_q\, \delta x` with x every
+    parameter of the fit, so its covariance is :math:`J_q \Sigma J_q^T`, Σ the fit's whole
+    covariance (:attr:`PlanarCalibration.covariance`).  The intrinsics-poses blocks of Σ are
+    the re-fit: a shift of :math:`c_x` that a turn of every pose compensates moves the point
+    with the poses and is not counted (:func:`_tied_point_jacobian`).
 
     Parameters
     ----------
     calibration : PlanarCalibration
     pixels : (N, 2) array_like
+    distance : float, optional
+        Distance of the point from the camera, in board units (mm); ``None`` (default) is
+        infinity, where only the poses' rotations matter.
+    fixed_poses : bool
+        Propagate the intrinsics' covariance alone, with the poses held (the point fixed in
+        the camera's frame): what the poses absorb is then counted too.  For comparison.
+    covariance : bool
+        Also return the (N, 2, 2) covariances.
 
     Returns
     -------
     (N,) ndarray
+        :math:`\sqrt{\lambda_{max}}` of each point's 2 x 2 covariance (px), mrcal's
+        "worst direction" standard deviation; and the covariances if ``covariance``.
+
+    References
+    ----------
+    .. [1] D. Kogan, mrcal, "Projection uncertainty",
+           https://mrcal.secretsauce.net/uncertainty.html
     """
-    pixels = np.asarray(pixels, dtype=float)
+    pixels = np.asarray(pixels, dtype=float).reshape(-1, 2)
+    if distance is not None and not (np.isfinite(distance) and distance > 0):
+        raise ValueError(f"distance must be a positive number of board units or None "
+                         f"(infinity); got {distance!r}")
+    J = _tied_point_jacobian(calibration, pixels, distance)
+    if fixed_poses:
+        k = len(calibration.intrinsic_names)
+        cov = np.einsum("nip,pq,njq->nij", J[..., :k], calibration.intrinsic_covariance,
+                        J[..., :k])
+    else:
+        cov = np.einsum("nip,pq,njq->nij", J, calibration.covariance, J)
+    worst = np.sqrt(np.maximum(np.linalg.eigvalsh(cov)[:, -1], 0.0))
+    return (worst, cov) if covariance else worst
+
+
+def _tied_point_jacobian(calibration, pixels, distance):
+    r""":math:`\partial q / \partial x` (N, 2, p) for points seen at ``pixels``, tied to the boards.
+
+    The point :math:`p` (OpenCV's camera frame) sits on the pixel's ray at ``distance`` (or is
+    its direction, at infinity).  In view i it has board coordinates
+    :math:`R_i^T (p - t_i)`; after a change :math:`(\delta w_i, \delta t_i)` of that pose
+    (:attr:`PlanarCalibration.parameter_names`: a left turn about the camera's axes) the
+    board puts it back at :math:`p + \delta w_i \times (p - t_i) + \delta t_i`.  The mean over
+    the views is the moved point (at infinity only the turns count:
+    :math:`p + \overline{\delta w} \times p`); the pixel moves with the projection's Jacobian
+    in p and in the intrinsics.
+    """
     ab = undistort_points(calibration, pixels)
-    n = len(ab)
-    board = np.column_stack([ab, np.ones(n)])
+    n, n_views = len(ab), len(calibration.rvecs)
+    ray = np.column_stack([ab, np.ones(n)])
+    p = ray if distance is None else distance * ray / np.linalg.norm(ray, axis=1)[:, None]
     intr = calibration.K[[0, 1, 0, 1], [0, 1, 2, 2]]
-    _, J, _ = _views_model(intr, calibration.dist, D[None], np.zeros((1, 3)), board,
-                           np.zeros(n, dtype=int), calibration.distortion)
-    Ji = _intrinsic_columns(J, len(calibration.distortion))
-    cov = np.einsum("nij,jk,nlk->nil", Ji, calibration.intrinsic_covariance, Ji)
-    return np.sqrt(np.trace(cov, axis1=1, axis2=2) / 2)
+    # the chapter's frame: P_ch = D p, so dq/dp = (dq/dT_ch) D
+    _, Jm, _ = _views_model(intr, calibration.dist, D[None], np.zeros((1, 3)), p,
+                            np.zeros(n, dtype=int), calibration.distortion)
+    dq_dp = Jm[..., 7:10] @ D                                            # (n, 2, 3)
+    k = len(calibration.intrinsic_names)
+    J = np.zeros((n, 2, k + 6 * n_views))
+    J[..., :k] = _intrinsic_columns(Jm, len(calibration.distortion))
+    lever = p[:, None, :] - (0.0 if distance is None else calibration.tvecs[None])  # (n, V, 3)
+    cross = np.einsum("ijk,nvk->nvij", _LEVI_CIVITA, lever)     # d(w x u)/dw
+    poses = J[..., k:].reshape(n, 2, n_views, 6)
+    poses[..., :3] = np.einsum("nia,nvab->nivb", dq_dp, cross) / n_views
+    if distance is not None:
+        poses[..., 3:] = dq_dp[:, :, None, :] / n_views
+    return J
+
+
+#: The Levi-Civita symbol: ``einsum("ijk,k->ij", _LEVI_CIVITA, u) @ w`` is :math:`w \times u`.
+_LEVI_CIVITA = np.zeros((3, 3, 3))
+_LEVI_CIVITA[[0, 1, 2], [1, 2, 0], [2, 0, 1]] = 1.0
+_LEVI_CIVITA[[0, 1, 2], [2, 0, 1], [1, 2, 0]] = -1.0
 
 
 def undistort_image(image, calibration, order=1):
