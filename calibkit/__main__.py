@@ -20,6 +20,7 @@ Two subcommands calibrate a real camera (Zhang's method, :mod:`calibkit.planar`)
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -129,81 +130,156 @@ def _progress(i, n, name, label, stream=None):
     stream.flush()
 
 
-def write_report(result, photos, corners, pattern, directory):
-    """The figures of a calibration as PNG files: per-view RMS, residuals, coverage,
-    projection uncertainty and every detection."""
-    import matplotlib
+def report_files(result, photos, corners, pattern, square, directory, undetermined=None):
+    """The report's figures rendered as PNG bytes, ``{path in directory: bytes}``: nothing is
+    written here (the caller writes them with the rest, only if everything succeeded)."""
+    import io
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    from .chapter.errors import CalibrationError
     from .tooling import plotting
 
-    directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
-    plotting.use_style()
     used = [c for c in corners if c is not None]
-    paths = []
+    rejected = {name: "board not found" for name, c in zip(photos.names, corners, strict=True)
+                if c is None}
+    rejected.update(photos.skipped)
+    plotting.use_style()
+    figures = plotting.report_figures(
+        result, used, _board(pattern, square), names=result.info["files"], rejected=rejected,
+        undetermined=undetermined, photos=(photos.names, photos.images, corners),
+        pattern_size=pattern)
+    out = {}
+    for stem, fig in figures.items():
+        buffer = io.BytesIO()
+        try:
+            fig.savefig(buffer, format="png", dpi=100)
+        except (ValueError, RuntimeError) as error:
+            raise CalibrationError(f"the report's figure {stem}.png could not be drawn: "
+                                   f"{error}") from error
+        out[Path(directory) / f"{stem}.png"] = buffer.getvalue()
+    return out
 
-    def save(fig, name):
-        paths.append(directory / name)
-        fig.savefig(paths[-1], dpi=110)
-        plt.close(fig)
 
-    fig, ax = plt.subplots(figsize=(8, 4), layout="constrained")
-    plotting.plot_view_rms(ax, result.view_rms, result.info["files"], overall=result.rms)
-    save(fig, "view_rms.png")
-    fig, ax = plt.subplots(figsize=(8, 6), layout="constrained")
-    plotting.plot_residual_vectors(ax, result, used)
-    save(fig, "residuals.png")
-    fig, ax = plt.subplots(figsize=(8, 6), layout="constrained")
-    fig.colorbar(plotting.plot_coverage(ax, used, result.image_size), ax=ax, shrink=0.8)
-    save(fig, "coverage.png")
-    fig, ax = plt.subplots(figsize=(8, 6), layout="constrained")
-    fig.colorbar(plotting.plot_projection_uncertainty(ax, result), ax=ax, shrink=0.8)
-    save(fig, "projection_uncertainty.png")
-    n = len(photos.names)
-    cols = min(4, n)
-    rows = -(-n // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(3 * cols, 2.4 * rows), layout="constrained",
-                             squeeze=False)
-    for ax, name, image, c in zip(axes.flat, photos.names, photos.images, corners, strict=False):
-        plotting.draw_detection(ax, image, c, pattern, title=name)
-    for ax in list(axes.flat)[n:]:
-        ax.axis("off")
-    save(fig, "detections.png")
-    return paths
+def _board(pattern, square):
+    from .beyond.chessboard import board_points
+
+    return board_points(pattern, square)
+
+
+class _OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line (cause and fix), exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def _square(text):
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (np.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(
+            f"--square must be the side of a square in mm, a positive number such as 30 "
+            f"(measure the print); got {text!r}")
+    return value
+
+
+def _distortion(text):
+    from .chapter.camera import DISTORTION_NAMES
+
+    terms = tuple(d.strip() for d in text.split(",") if d.strip())
+    unknown = [d for d in terms if d not in DISTORTION_NAMES]
+    if unknown or len(set(terms)) != len(terms):
+        what = f"unknown {', '.join(unknown)}" if unknown else "a term twice"
+        raise argparse.ArgumentTypeError(
+            f"--distortion names the terms to estimate among {','.join(DISTORTION_NAMES)}, "
+            f"comma-separated, each once ('' for none); got {text!r} ({what})")
+    return tuple(d for d in DISTORTION_NAMES if d in terms)
+
+
+def _pattern(text):
+    from .beyond.photos import parse_pattern
+
+    try:
+        return parse_pattern(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
+def calibrate_parser():
+    """The arguments of ``python -m calibkit calibrate``; every value is checked as it is
+    parsed, before any photo is read."""
+    from .chapter.camera import DISTORTION_NAMES
+
+    parser = _OneLineParser(
+        prog="python -m calibkit calibrate",
+        description="Calibrate a camera from photos of a printed chessboard (Zhang's method): "
+                    "intrinsics with +/- 3 sigma, per-view RMS, the projection uncertainty, "
+                    "calibration.json and an OpenCV YAML file.  Nothing is written unless "
+                    "everything succeeds.")
+    parser.add_argument("photos", metavar="PHOTOS_DIR", type=Path,
+                        help="folder of photos of the board")
+    parser.add_argument("--pattern", required=True, type=_pattern,
+                        help="inner corners COLSxROWS, e.g. 9x6 for a board of 10 x 7 squares")
+    parser.add_argument("--square", type=_square, required=True,
+                        help="side of a square, in mm (measure the print)")
+    parser.add_argument("--out", default=Path("."), type=Path, metavar="DIR",
+                        help="where to write calibration.json and calibration.yml (default .)")
+    parser.add_argument("--report", metavar="DIR", type=Path,
+                        help="also write the report's figures there as PNG files")
+    parser.add_argument("--distortion", default=DISTORTION_NAMES, type=_distortion,
+                        help="distortion terms to estimate, comma-separated (default "
+                             "k1,k2,p1,p2,k3; '' for none)")
+    return parser
+
+
+def _check_folders(parser, args):
+    from .beyond import photos as ph
+
+    if not args.photos.expanduser().is_dir():
+        parser.error(f"photo folder {args.photos} does not exist or is not a folder: give the "
+                     f"folder that holds the photos")
+    for option, folder in (("--out", args.out), ("--report", args.report)):
+        if folder is None:
+            continue
+        try:
+            ph.check_output_folder(folder)
+        except ValueError as error:
+            parser.error(f"{option} {error}")
+
+
+def _uncertainty_lines(result):
+    """The projection uncertainty in words: centre and the four corners of the frame."""
+    from .beyond.planar import projection_uncertainty
+
+    w, h = result.image_size
+    where = {"centre": (w / 2, h / 2), "top-left": (0, 0), "top-right": (w - 1, 0),
+             "bottom-left": (0, h - 1), "bottom-right": (w - 1, h - 1)}
+    sigma = projection_uncertainty(result, list(where.values()))
+    text = ", ".join(f"{name} {'(no ray)' if not np.isfinite(v) else f'{v:.3g} px'}"
+                     for name, v in zip(where, sigma, strict=True))
+    return ("projection uncertainty (1 sigma, worst direction; a point at infinity tied to the "
+            f"boards, as mrcal computes it): {text}")
 
 
 def calibrate_main(argv, detector=None):
-    """``python -m calibkit calibrate``: returns the exit status (0, or 1 with a message)."""
-    from .beyond import photos as ph
-    from .chapter.camera import DISTORTION_NAMES
+    """``python -m calibkit calibrate``: returns the exit status.
 
-    parser = argparse.ArgumentParser(
-        prog="python -m calibkit calibrate",
-        description="Calibrate a camera from photos of a printed chessboard (Zhang's method): "
-                    "intrinsics with +/- 3 sigma, per-view RMS, calibration.json and an OpenCV "
-                    "YAML file.")
-    parser.add_argument("photos", metavar="PHOTOS_DIR", help="folder of photos of the board")
-    parser.add_argument("--pattern", required=True,
-                        help="inner corners COLSxROWS, e.g. 9x6 for a board of 10 x 7 squares")
-    parser.add_argument("--square", type=float, required=True,
-                        help="side of a square, in mm (measure the print)")
-    parser.add_argument("--out", default=".", metavar="DIR",
-                        help="where to write calibration.json and calibration.yml (default .)")
-    parser.add_argument("--report", metavar="DIR", help="also write the figures as PNG files")
-    parser.add_argument("--distortion", default=",".join(DISTORTION_NAMES),
-                        help="distortion terms to estimate, comma-separated (default "
-                             "k1,k2,p1,p2,k3; '' for none)")
+    0 on success; 2 (from the parser, before any photo is read) for a bad argument or output
+    folder; 1 for photos that cannot be calibrated or a report that cannot be drawn.  Every
+    error is one line on stderr, and then nothing is written.
+    """
+    import shlex
+
+    from .beyond import photos as ph
+
+    argv = list(argv)
+    parser = calibrate_parser()
     args = parser.parse_args(argv)
-    try:
-        pattern = ph.parse_pattern(args.pattern)
-    except ValueError as error:
-        parser.error(str(error))
-    if not args.square > 0:
-        parser.error(f"--square must be a positive length in mm; got {args.square}")
-    distortion = tuple(d.strip() for d in args.distortion.split(",") if d.strip())
+    _check_folders(parser, args)
+    pattern, square = args.pattern, args.square
+    made = ph.provenance("python -m calibkit calibrate " + shlex.join(argv),
+                         args.photos.expanduser().resolve())
     try:
         photos = ph.read_photos(args.photos, progress=lambda i, n, name: _progress(
             i, n, name, "reading"))
@@ -214,29 +290,52 @@ def calibrate_main(argv, detector=None):
         for name, c in zip(photos.names, corners, strict=True):
             if c is None:
                 print(f"board not found in {name}: photo not used", file=sys.stderr)
-        result = ph.calibrate_photos(photos.names, corners, pattern, args.square,
-                                     photos.image_size, distortion=distortion)
+        result = ph.calibrate_photos(photos.names, corners, pattern, square,
+                                     photos.image_size, distortion=args.distortion)
+        undetermined = ph.undetermined_terms(result)
+        files = {args.out / "calibration.json": json.dumps(ph.calibration_record(
+                     result, photos.names, corners, pattern, square, made, photos.skipped),
+                     indent=2) + "\n",
+                 args.out / "calibration.yml": ph.opencv_yaml(
+                     result, pattern_size=pattern, square=square, made=made)}
+        if args.report:
+            files.update(report_files(result, photos, corners, pattern, square, args.report,
+                                      undetermined))
     except (ValueError, FileNotFoundError) as error:     # CalibrationError is a ValueError
         print(f"calibration failed: {error}", file=sys.stderr)
         return 1
+    try:
+        paths = ph.write_outputs(files)
+    except OSError as error:
+        print(f"writing failed: {error}; nothing was written", file=sys.stderr)
+        return 1
+    _print_result(result, photos, pattern, square, undetermined)
+    print()
+    for path in paths:
+        print(f"wrote {path}")
+    return 0
+
+
+def _print_result(result, photos, pattern, square, undetermined):
+    from .beyond import photos as ph
+
     used = result.info["files"]
     print(f"{len(used)} of {len(photos.names)} photos used, {photos.image_size[0]} x "
           f"{photos.image_size[1]} px, board {pattern[0]}x{pattern[1]} corners of "
-          f"{args.square:g} mm\n")
+          f"{square:g} mm\n")
     print(result.table(k=3))
+    print(_uncertainty_lines(result))
+    for name, reason in undetermined.items():
+        print(f"warning: {name} is not determined by these views: {reason}")
+    if undetermined:
+        advice = ph.fix_advice(result, undetermined)
+        print(f"warning: {advice}" if advice else
+              "warning: take photos with more tilt and with the board in the corners")
     print("\nreprojection RMS per view (px):")
     worst = max(result.view_rms)
     for name, rms in zip(used, result.view_rms, strict=True):
         bar = "#" * int(round(30 * rms / worst))
         print(f"  {name:<24.24} {rms:7.4f}  {bar}")
-    record = ph.calibration_record(result, photos.names, corners, pattern, args.square)
-    paths = ph.write_outputs(args.out, record, ph.opencv_yaml(result))
-    if args.report:
-        paths += write_report(result, photos, corners, pattern, args.report)
-    print()
-    for path in paths:
-        print(f"wrote {path}")
-    return 0
 
 
 def board_main(argv):

@@ -503,7 +503,8 @@ def test_projection_uncertainty_is_the_jacobian_of_the_tied_projection():
     ab = planar.undistort_points(result, pixels)
     ray = np.column_stack([ab, np.ones(3)])
     for d, p in ((None, ray), (600.0, 600.0 * ray / np.linalg.norm(ray, axis=1)[:, None])):
-        J = planar._tied_point_jacobian(result, pixels, d)
+        J, valid = planar._tied_point_jacobian(result, pixels, d)
+        assert valid.all()
         change = _tied_projections(moved, own, p, d) - _tied_projections(result, own, p, d)
         np.testing.assert_allclose(change, J @ dx, rtol=1e-4, atol=1e-12)
     sigma, cov = planar.projection_uncertainty(result, pixels, covariance=True)

@@ -809,7 +809,9 @@ def projection_uncertainty(calibration, pixels, distance=None, *, fixed_poses=Fa
     -------
     (N,) ndarray
         :math:`\sqrt{\lambda_{max}}` of each point's 2 x 2 covariance (px), mrcal's
-        "worst direction" standard deviation; and the covariances if ``covariance``.
+        "worst direction" standard deviation; and the covariances if ``covariance``.  NaN
+        where the model has no ray for the pixel (:func:`undistort_points` does not converge
+        there: far outside the boards, a fitted distortion can fold back on itself).
 
     References
     ----------
@@ -820,7 +822,7 @@ def projection_uncertainty(calibration, pixels, distance=None, *, fixed_poses=Fa
     if distance is not None and not (np.isfinite(distance) and distance > 0):
         raise ValueError(f"distance must be a positive number of board units or None "
                          f"(infinity); got {distance!r}")
-    J = _tied_point_jacobian(calibration, pixels, distance)
+    J, valid = _tied_point_jacobian(calibration, pixels, distance)
     if fixed_poses:
         k = len(calibration.intrinsic_names)
         cov = np.einsum("nip,pq,njq->nij", J[..., :k], calibration.intrinsic_covariance,
@@ -828,6 +830,8 @@ def projection_uncertainty(calibration, pixels, distance=None, *, fixed_poses=Fa
     else:
         cov = np.einsum("nip,pq,njq->nij", J, calibration.covariance, J)
     worst = np.sqrt(np.maximum(np.linalg.eigvalsh(cov)[:, -1], 0.0))
+    worst[~valid] = np.nan
+    cov[~valid] = np.nan
     return (worst, cov) if covariance else worst
 
 
@@ -841,7 +845,8 @@ def _tied_point_jacobian(calibration, pixels, distance):
     board puts it back at :math:`p + \delta w_i \times (p - t_i) + \delta t_i`.  The mean over
     the views is the moved point (at infinity only the turns count:
     :math:`p + \overline{\delta w} \times p`); the pixel moves with the projection's Jacobian
-    in p and in the intrinsics.
+    in p and in the intrinsics.  Also returns whether each ray projects back onto its pixel
+    (within :data:`RAY_TOLERANCE`).
     """
     ab = undistort_points(calibration, pixels)
     n, n_views = len(ab), len(calibration.rvecs)
@@ -849,8 +854,8 @@ def _tied_point_jacobian(calibration, pixels, distance):
     p = ray if distance is None else distance * ray / np.linalg.norm(ray, axis=1)[:, None]
     intr = calibration.K[[0, 1, 0, 1], [0, 1, 2, 2]]
     # the chapter's frame: P_ch = D p, so dq/dp = (dq/dT_ch) D
-    _, Jm, _ = _views_model(intr, calibration.dist, D[None], np.zeros((1, 3)), p,
-                            np.zeros(n, dtype=int), calibration.distortion)
+    seen, Jm, _ = _views_model(intr, calibration.dist, D[None], np.zeros((1, 3)), p,
+                               np.zeros(n, dtype=int), calibration.distortion)
     dq_dp = Jm[..., 7:10] @ D                                            # (n, 2, 3)
     k = len(calibration.intrinsic_names)
     J = np.zeros((n, 2, k + 6 * n_views))
@@ -861,8 +866,11 @@ def _tied_point_jacobian(calibration, pixels, distance):
     poses[..., :3] = np.einsum("nia,nvab->nivb", dq_dp, cross) / n_views
     if distance is not None:
         poses[..., 3:] = dq_dp[:, :, None, :] / n_views
-    return J
+    return J, np.all(np.abs(seen - pixels) < RAY_TOLERANCE, axis=1)
 
+
+#: How far (px) a ray found by :func:`undistort_points` may project from its pixel.
+RAY_TOLERANCE = 1e-3
 
 #: The Levi-Civita symbol: ``einsum("ijk,k->ij", _LEVI_CIVITA, u) @ w`` is :math:`w \times u`.
 _LEVI_CIVITA = np.zeros((3, 3, 3))

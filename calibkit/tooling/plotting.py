@@ -1575,10 +1575,41 @@ def plot_tilted_view(ax, view, frame=(512.0, 512.0), max_extent=6000.0, sweep=No
 # --------------------------------------------------------------------------------------------
 
 
-def draw_detection(ax, image, corners, pattern_size=None, *, title=None):
+# The report of a calibration (``--report`` and notebook 10 draw the same figures): per-photo
+# errors with the photos not used, residuals (arrows with a scale, histogram, against radius),
+# coverage, the boards in the camera's frame, the distortion, the correlation of the terms and
+# the projection uncertainty.  ``report_figures`` makes them all.
+
+def _grid(image_size, columns=64):
+    """Pixel centres of a grid of about ``columns`` cells across the frame: (X, Y) meshes."""
+    w, h = image_size
+    step = max(w, h) / columns
+    xs = np.linspace(0, w - 1, max(2, int(round(w / step)) + 1))
+    ys = np.linspace(0, h - 1, max(2, int(round(h / step)) + 1))
+    return np.meshgrid(xs, ys)
+
+
+def _frame_axes(ax, image_size, title=None):
+    w, h = image_size
+    ax.set_xlim(0, w)
+    ax.set_ylim(h, 0)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (px)")
+    ax.set_ylabel("y (px)")
+    ax.grid(False)
+    if title:
+        ax.set_title(title, fontsize=10)
+
+
+def draw_detection(ax, image, corners, pattern_size=None, *, title=None, max_pixels=480):
     """A photo in grey with the detected corners, the first row in red and the first corner
-    ringed, so the order of the grid shows; ``corners=None`` writes "board not found"."""
-    ax.imshow(image, cmap="gray", vmin=0, vmax=255)
+    ringed, so the order of the grid shows; ``corners=None`` writes "board not found".  Photos
+    wider than ``max_pixels`` are shown subsampled (the corners stay exact)."""
+    image = np.asarray(image)
+    k = max(1, int(np.ceil(max(image.shape[:2]) / max_pixels)))
+    h, w = image.shape[:2]
+    ax.imshow(image[::k, ::k], cmap="gray", vmin=0, vmax=255,
+              extent=(-0.5, w - 0.5, h - 0.5, -0.5))
     ax.set_xticks([])
     ax.set_yticks([])
     ax.grid(False)
@@ -1597,20 +1628,36 @@ def draw_detection(ax, image, corners, pattern_size=None, *, title=None):
     return ax
 
 
-def plot_view_rms(ax, view_rms, names=None, *, overall=None):
-    """Bars of the reprojection RMS per view, the worst in red, with the overall RMS as a line."""
+def plot_view_rms(ax, view_rms, names=None, *, overall=None, rejected=None):
+    """Bars of the reprojection RMS per view, the worst in red, with the overall RMS as a line.
+
+    ``rejected`` (``{photo: reason}``) adds the photos that were not used after the bars: a
+    grey cross on the axis, the name in grey and the reason written up the column.
+    """
     view_rms = np.asarray(view_rms, dtype=float)
     names = list(names) if names is not None else [str(i) for i in range(len(view_rms))]
+    rejected = dict(rejected or {})
     colors = [COLORS["x"]] * len(view_rms)
     colors[int(np.argmax(view_rms))] = COLORS["y"]
-    ax.bar(np.arange(len(view_rms)), view_rms, color=colors)
-    ax.set_xticks(np.arange(len(view_rms)))
-    ax.set_xticklabels(names, rotation=60, ha="right", fontsize=8)
+    x = np.arange(len(view_rms))
+    ax.bar(x, view_rms, color=colors)
+    top = round_up(1.15 * view_rms.max())
+    xr = len(view_rms) + np.arange(len(rejected))
+    for xi, reason in zip(xr, rejected.values(), strict=True):
+        ax.plot(xi, 0, "x", color=COLORS["frame"], ms=8, mew=2, clip_on=False)
+        ax.text(xi, 0.04 * top, f"not used: {reason}", rotation=90, ha="center", va="bottom",
+                fontsize=7, color=COLORS["frame"])
+    ax.set_xticks(np.concatenate([x, xr]))
+    ax.set_xticklabels(names + list(rejected), rotation=60, ha="right", fontsize=8)
+    for label in ax.get_xticklabels()[len(names):]:
+        label.set_color(COLORS["frame"])
     if overall is not None:
         ax.axhline(overall, color="k", lw=1, ls="--", label=f"overall {overall:.3f} px")
         ax.legend(loc="upper left")
     ax.set_ylabel("reprojection RMS (px)")
-    ax.set_ylim(0, round_up(1.15 * view_rms.max()))
+    ax.set_ylim(0, top)
+    used = f"{len(view_rms)} photos used"
+    ax.set_title(used + (f", {len(rejected)} not used" if rejected else ""), fontsize=10)
     return ax
 
 
@@ -1618,31 +1665,76 @@ def plot_residual_vectors(ax, result, corners, *, magnify=None):
     """Every view's residuals (measured minus predicted) as arrows over the whole frame.
 
     ``corners`` are the measured points of the views used, in ``result``'s order.  Arrows are
-    magnified (``magnify``, by default so the largest is 40 px long) and a key shows the scale.
+    magnified (``magnify``, by default so the largest is 40 px long); an arrow of known length
+    above the frame gives the scale.
     """
-    w, h = result.image_size
     points = np.concatenate([np.asarray(c, dtype=float) for c in corners])
     res = np.concatenate(result.residuals)
     if magnify is None:
         magnify = 40.0 / max(np.abs(res).max(), 1e-12)
+    arrows = None
     for c, r in zip(corners, result.residuals, strict=True):
         c = np.asarray(c, dtype=float)
-        ax.quiver(c[:, 0], c[:, 1], r[:, 0], r[:, 1], angles="xy", scale_units="xy",
-                  scale=1 / magnify, width=0.0025, color=None)
-    ax.set_xlim(0, w)
-    ax.set_ylim(h, 0)
-    ax.set_aspect("equal")
-    ax.set_title(f"residuals x {magnify:.0f} ({len(points)} corners, RMS {result.rms:.3f} px)",
-                 fontsize=10)
-    ax.set_xlabel("x (px)")
-    ax.set_ylabel("y (px)")
+        arrows = ax.quiver(c[:, 0], c[:, 1], r[:, 0], r[:, 1], angles="xy", scale_units="xy",
+                           scale=1 / magnify, width=0.0025)
+    key = round_up(np.percentile(np.hypot(*res.T), 90))
+    ax.quiverkey(arrows, 0.88, 1.03, key, f"{key:g} px", labelpos="W", coordinates="axes",
+                 color="k")
+    _frame_axes(ax, result.image_size, f"residuals x {magnify:.0f} ({len(points)} corners, "
+                                       f"RMS {result.rms:.3f} px)")
+    return ax
+
+
+def plot_residual_histogram(ax, result, *, bins=40):
+    r"""Histogram of every residual coordinate (x and y), against the normal distribution of the
+    noise the fit estimated, :math:`N(0, \hat\sigma)`: a good fit matches it, tails beyond
+    :math:`3\hat\sigma` are corners to look at."""
+    res = np.concatenate(result.residuals)
+    sigma = result.sigma
+    limit = max(4 * sigma, np.abs(res).max())
+    edges = np.linspace(-limit, limit, bins + 1)
+    ax.hist(res[:, 0], bins=edges, density=True, alpha=0.55, color=COLORS["x"], label="x")
+    ax.hist(res[:, 1], bins=edges, density=True, alpha=0.55, color=COLORS["y"], label="y")
+    t = np.linspace(-limit, limit, 400)
+    ax.plot(t, np.exp(-0.5 * (t / sigma) ** 2) / (sigma * np.sqrt(2 * np.pi)), "k-", lw=1.5,
+            label=f"N(0, {sigma:.3f} px)")
+    outside = int(np.sum(np.abs(res) > 3 * sigma))
+    expected = 0.0027 * res.size
+    ax.set_xlabel("residual (px)")
+    ax.set_ylabel("density (1/px)")
+    ax.set_title(f"residuals against the noise the fit estimated: {outside} beyond "
+                 f"3 sigma (normal: {expected:.0f})", fontsize=10)
+    ax.legend(fontsize=8)
+    return ax
+
+
+def plot_residual_radius(ax, result, corners, *, bins=10):
+    """Length of every residual against the corner's distance from the principal point, with
+    the RMS per ring: a rise towards the edge means the distortion model is too simple there."""
+    points = np.concatenate([np.asarray(c, dtype=float) for c in corners])
+    length = np.hypot(*np.concatenate(result.residuals).T)
+    radius = np.hypot(points[:, 0] - result.K[0, 2], points[:, 1] - result.K[1, 2])
+    ax.plot(radius, length, ".", ms=2, color=COLORS["x"], alpha=0.5, label="one corner")
+    edges = np.linspace(0, radius.max() * (1 + 1e-9), bins + 1)
+    ring = np.digitize(radius, edges) - 1
+    rms = [np.sqrt(np.mean(length[ring == i] ** 2)) if np.any(ring == i) else np.nan
+           for i in range(bins)]
+    ax.plot((edges[:-1] + edges[1:]) / 2, rms, "o-", color=COLORS["y"], label="RMS per ring")
+    ax.axhline(np.sqrt(2) * result.sigma, color="k", ls="--", lw=1,
+               label=f"expected RMS {np.sqrt(2) * result.sigma:.3f} px")
+    ax.set_xlabel("distance from the principal point (px)")
+    ax.set_ylabel("residual length (px)")
+    ax.set_xlim(0, edges[-1])
+    ax.set_ylim(0, None)
+    ax.set_title("residuals against radius", fontsize=10)
+    ax.legend(fontsize=8)
     return ax
 
 
 def plot_coverage(ax, corners, image_size, *, cells=(8, 6)):
     """Where the board's corners fell: a count per cell of a grid over the frame, with every
     corner on top.  Empty cells (especially the corners of the frame) are where distortion is
-    least constrained; take more photos there."""
+    least constrained; take more photos there.  Returns the image (for a colour bar)."""
     w, h = image_size
     points = np.concatenate([np.asarray(c, dtype=float) for c in corners if c is not None])
     counts, xe, ye = np.histogram2d(points[:, 0], points[:, 1], bins=cells,
@@ -1650,34 +1742,205 @@ def plot_coverage(ax, corners, image_size, *, cells=(8, 6)):
     im = ax.imshow(counts.T, extent=(0, w, h, 0), cmap="Greens", vmin=0, alpha=0.8)
     ax.plot(points[:, 0], points[:, 1], ".", color="k", ms=1.5)
     empty = int(np.sum(counts == 0))
-    ax.set_title(f"coverage: corners per cell ({empty} of {counts.size} cells empty)",
-                 fontsize=10)
-    ax.set_xlim(0, w)
-    ax.set_ylim(h, 0)
-    ax.set_aspect("equal")
-    ax.grid(False)
+    _frame_axes(ax, image_size, f"coverage: corners per cell ({empty} of {counts.size} cells "
+                                f"empty)")
     return im
 
 
-def plot_projection_uncertainty(ax, result, *, step=16):
-    """Map of :func:`calibkit.planar.projection_uncertainty` (px) over the frame, with
-    contours."""
-    from ..beyond.planar import projection_uncertainty
+def plot_board_poses(ax, result, board, names=None):
+    """The boards where the calibration put them, in the camera's frame (MATLAB's "show
+    extrinsics", camera-centred): the camera at the origin with its field of view, each board
+    outlined and numbered.  Drawn with depth Z along the axes' second direction and the image's
+    "up" (-Y) upwards."""
+    _check_3d(ax)
+    board = np.asarray(board, dtype=float)
+    R = _rotations(result.rvecs)
+    outline = _board_outline(board)
+
+    def show(P):                                     # camera (X, Y, Z) -> drawn (X, Z, -Y)
+        return P[..., 0], P[..., 2], -P[..., 1]
 
     w, h = result.image_size
-    xs, ys = np.arange(0, w + 1, step, dtype=float), np.arange(0, h + 1, step, dtype=float)
-    X, Y = np.meshgrid(xs, ys)
-    sigma = projection_uncertainty(result, np.column_stack([X.ravel(), Y.ravel()]))
-    sigma = sigma.reshape(X.shape)
-    im = ax.imshow(sigma, extent=(0, w, h, 0), cmap="magma_r", vmin=0)
-    cs = ax.contour(X, Y, sigma, levels=5, colors="k", linewidths=0.6)
-    ax.clabel(cs, fmt="%.2f", fontsize=7)
-    ax.set_xlim(0, w)
-    ax.set_ylim(h, 0)
-    ax.set_aspect("equal")
-    ax.grid(False)
-    ax.set_title("projection uncertainty (px, 1 sigma) from the intrinsics", fontsize=10)
+    ab = np.array([[0, 0], [w, 0], [w, h], [0, h], [0, 0]], dtype=float)
+    ray = np.column_stack([(ab[:, 0] - result.K[0, 2]) / result.K[0, 0],
+                           (ab[:, 1] - result.K[1, 2]) / result.K[1, 1], np.ones(5)])
+    far = 0.5 * float(result.tvecs[:, 2].min()) * ray
+    for p in far[:4]:
+        ax.plot(*show(np.vstack([np.zeros(3), p])), color="k", lw=1.2)
+    ax.plot(*show(far), color="k", lw=1.5)
+    ax.scatter(0, 0, 0, color="k", s=25, depthshade=False)
+    ax.text(0, 0, 0, "camera  ", fontsize=9, ha="right")
+    everything = [np.zeros((1, 3)), far]
+    for i, (Ri, ti) in enumerate(zip(R, result.tvecs, strict=True)):
+        corners = outline @ Ri.T + ti
+        color = _CYCLE[i % len(_CYCLE)]
+        ax.plot(*show(np.vstack([corners, corners[:1]])), color=color, lw=1.5)
+        ax.plot_trisurf(*show(corners), color=color, alpha=0.25, shade=False)
+        ax.text(*show(corners[0]), str(i if names is None else names[i]), fontsize=7,
+                color=color)
+        everything.append(corners)
+    _set_equal_3d(ax, np.vstack([np.column_stack(show(p)) for p in everything]))
+    ax.set_xlabel("X (right)")
+    ax.set_ylabel("Z (depth)")
+    ax.set_zlabel("-Y (up)")
+    ax.view_init(elev=18, azim=-65)
+    ax.set_title(f"the {len(R)} boards in the camera's frame (board units)", fontsize=10)
+    return ax
+
+
+def _rotations(rvecs):
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_rotvec(np.asarray(rvecs, dtype=float)).as_matrix()
+
+
+def _board_outline(board):
+    """The four corners of the board points' bounding rectangle, in order (Z = 0)."""
+    lo, hi = board[:, :2].min(axis=0), board[:, :2].max(axis=0)
+    return np.array([[lo[0], lo[1], 0], [hi[0], lo[1], 0], [hi[0], hi[1], 0], [lo[0], hi[1], 0]])
+
+
+def plot_distortion(ax, result, *, columns=48):
+    """The lens distortion as a map: how far (px) it moves the image of each point from where a
+    pinhole camera with the same K would put it, over the frame, with arrows for the direction.
+    Returns the image (for a colour bar)."""
+    from ..chapter.camera import distort_normalized
+
+    X, Y = _grid(result.image_size, columns)
+    K = result.K
+    a, b = (X - K[0, 2]) / K[0, 0], (Y - K[1, 2]) / K[1, 1]
+    ad, bd = distort_normalized(a.ravel(), b.ravel(), result.dist)
+    dx = (K[0, 0] * ad + K[0, 2]).reshape(X.shape) - X
+    dy = (K[1, 1] * bd + K[1, 2]).reshape(X.shape) - Y
+    size = np.hypot(dx, dy)
+    w, h = result.image_size
+    im = ax.imshow(size, extent=(0, w, h, 0), cmap="viridis", vmin=0, interpolation="bilinear")
+    levels = _nice_levels(size)
+    if len(levels) > 1:
+        cs = ax.contour(X, Y, size, levels=levels, colors="w", linewidths=0.6)
+        ax.clabel(cs, fmt="%g", fontsize=7)
+    k = max(1, X.shape[1] // 12)
+    ax.quiver(X[::k, ::k], Y[::k, ::k], dx[::k, ::k], dy[::k, ::k], angles="xy",
+              color="w", width=0.003)
+    _frame_axes(ax, result.image_size, f"distortion: how far the lens moves a point (px), "
+                                       f"up to {np.nanmax(size):.1f} px in the frame")
     return im
+
+
+def _nice_levels(values, count=6):
+    """Contour levels at 1-2-5 steps spanning the finite values."""
+    finite = values[np.isfinite(values)]
+    if finite.size == 0 or finite.max() <= 0:
+        return []
+    step = round_up(finite.max() / count)
+    return list(np.arange(step, finite.max(), step))
+
+
+def plot_correlation(ax, result, undetermined=None):
+    """The correlation matrix of the intrinsics and distortion terms, each entry written in;
+    ``undetermined`` (:func:`calibkit.photos.undetermined_terms`) names the terms the views do
+    not determine in the title.  Returns the image (for a colour bar)."""
+    names = result.intrinsic_names
+    cov = result.intrinsic_covariance
+    se = np.sqrt(np.diag(cov))
+    corr = cov / np.outer(se, se)
+    im = ax.imshow(corr, cmap="RdBu_r", vmin=-1, vmax=1)
+    for i in range(len(names)):
+        for j in range(len(names)):
+            strong = abs(corr[i, j]) > 0.99 and i != j
+            ax.text(j, i, f"{corr[i, j]:.2f}", ha="center", va="center", fontsize=7,
+                    color="w" if abs(corr[i, j]) > 0.6 else "k",
+                    fontweight="bold" if strong else "normal")
+    ax.set_xticks(range(len(names)))
+    ax.set_yticks(range(len(names)))
+    ax.set_xticklabels(names)
+    ax.set_yticklabels(names)
+    ax.grid(False)
+    if undetermined:
+        ax.set_title(f"correlation of the terms; NOT determined by the views: "
+                     f"{', '.join(undetermined)}", fontsize=10, color=COLORS["y"])
+    else:
+        ax.set_title("correlation of the terms (every term determined)", fontsize=10)
+    return im
+
+
+def plot_projection_uncertainty(ax, result, *, columns=64, distance=None, fixed_poses=False):
+    """Map of :func:`calibkit.planar.projection_uncertainty` (px, 1 sigma, worst direction) over
+    the frame, with contours; blank where the model has no ray.  Returns the image."""
+    from matplotlib.colors import LogNorm
+
+    from ..beyond.planar import projection_uncertainty
+
+    X, Y = _grid(result.image_size, columns)
+    sigma = projection_uncertainty(result, np.column_stack([X.ravel(), Y.ravel()]), distance,
+                                   fixed_poses=fixed_poses).reshape(X.shape)
+    finite = sigma[np.isfinite(sigma) & (sigma > 0)]
+    lo, hi = (finite.min(), finite.max()) if finite.size else (1e-3, 1.0)
+    w, h = result.image_size
+    im = ax.imshow(sigma, extent=(0, w, h, 0), cmap="magma_r",
+                   norm=LogNorm(lo, max(hi, 1.01 * lo)), interpolation="bilinear")
+    levels = [v for v in (0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50) if lo < v < hi]
+    if levels:
+        cs = ax.contour(X, Y, sigma, levels=levels, colors="k", linewidths=0.6)
+        ax.clabel(cs, fmt="%g", fontsize=7)
+    where = "at infinity" if distance is None else f"at {distance:g} board units"
+    how = "poses held (intrinsics alone)" if fixed_poses else "tied to the boards, as mrcal"
+    _frame_axes(ax, result.image_size, f"projection uncertainty (px, 1 sigma, worst direction),"
+                                       f"\na point {where}, {how}")
+    return im
+
+
+def report_figures(result, corners, board, *, names=None, rejected=None, undetermined=None,
+                   photos=None, pattern_size=None):
+    """Every figure of the report, as ``{file stem: Figure}`` (matplotlib's object-oriented
+    figures: nothing is shown, nothing depends on pyplot's state).
+
+    ``corners`` are the measured points of the views used (``result``'s order), ``board`` the
+    board points, ``names`` the photos used, ``rejected`` ``{photo: reason}`` for the others;
+    with ``photos`` (``(names, images, corners_or_None)`` of every photo read) a sheet of the
+    detections is added.
+    """
+    names = list(names) if names is not None else [str(i) for i in range(len(corners))]
+    figures = {}
+
+    def figure(stem, size, **kw):
+        fig = Figure(figsize=size, layout="constrained")
+        figures[stem] = fig
+        return fig, fig.add_subplot(**kw)
+
+    fig, ax = figure("view_rms", (8, 4))
+    plot_view_rms(ax, result.view_rms, names, overall=result.rms, rejected=rejected)
+    fig, ax = figure("residuals", (8, 6.4))
+    plot_residual_vectors(ax, result, corners)
+    fig, ax = figure("residual_histogram", (7, 4))
+    plot_residual_histogram(ax, result)
+    fig, ax = figure("residual_radius", (7, 4))
+    plot_residual_radius(ax, result, corners)
+    fig, ax = figure("coverage", (8, 6))
+    fig.colorbar(plot_coverage(ax, corners, result.image_size), ax=ax, shrink=0.8,
+                 label="corners per cell")
+    fig, ax = figure("board_poses", (7, 6), projection="3d")
+    plot_board_poses(ax, result, board, names=[str(i) for i in range(len(names))])
+    fig, ax = figure("distortion", (8, 6))
+    fig.colorbar(plot_distortion(ax, result), ax=ax, shrink=0.8, label="displacement (px)")
+    fig, ax = figure("correlation", (6.5, 5.5))
+    fig.colorbar(plot_correlation(ax, result, undetermined), ax=ax, shrink=0.8)
+    fig, ax = figure("projection_uncertainty", (8, 6))
+    fig.colorbar(plot_projection_uncertainty(ax, result), ax=ax, shrink=0.8,
+                 label="px (1 sigma)")
+    if photos is not None:
+        all_names, images, found = photos
+        n = len(all_names)
+        cols = min(4, n)
+        rows = -(-n // cols)
+        fig = Figure(figsize=(3 * cols, 2.4 * rows), layout="constrained")
+        figures["detections"] = fig
+        axes = fig.subplots(rows, cols, squeeze=False)
+        for ax, name, image, c in zip(axes.flat, all_names, images, found, strict=False):
+            draw_detection(ax, image, c, pattern_size, title=name)
+        for ax in list(axes.flat)[n:]:
+            ax.axis("off")
+    return figures
 
 
 def draw_cube_on_board(ax, image, camera, size, origin=(0.0, 0.0)):
