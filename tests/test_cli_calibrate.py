@@ -1,9 +1,12 @@
 """``python -m calibkit calibrate`` and ``board``: the outputs, and every bad-input path."""
 
+import dataclasses
 import json
+import re
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -62,13 +65,82 @@ def test_calibrate_writes_json_and_opencv_yaml(photos, tmp_path, capsys):
                                rtol=1e-15)
     assert fs.getNode("image_width").real() == 640 and fs.getNode("image_height").real() == 480
     assert fs.getNode("avg_reprojection_error").real() == pytest.approx(result.rms)
+    # ... and what OpenCV's calibration sample writes besides
+    assert fs.getNode("nframes").real() == 13 and fs.getNode("flags").real() == 0
+    assert fs.getNode("board_width").real() == 9 and fs.getNode("board_height").real() == 6
+    assert fs.getNode("square_size").real() == 30.0
+    np.testing.assert_allclose(fs.getNode("per_view_reprojection_errors").mat().ravel(),
+                               result.view_rms, rtol=1e-15)
+    np.testing.assert_allclose(fs.getNode("extrinsic_parameters").mat(),
+                               np.column_stack([result.rvecs, result.tvecs]), rtol=1e-15)
+    assert fs.getNode("fixed_terms").string() == ""
+    assert fs.getNode("calibkit_version").string() == ck.__version__
+    assert fs.getNode("command").string() == (f"python -m calibkit calibrate {photos} --pattern "
+                                              f"9x6 --square 30 --out {out_dir}")
+    node = fs.getNode("photos")
+    assert [node.at(i).string() for i in range(node.size())] == record["provenance"][
+        "photos_used"]
+    assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ", fs.getNode("calibration_time").string())
     fs.release()
+    # provenance: how the file was made
+    made = record["provenance"]
+    assert made["calibkit_version"] == ck.__version__
+    assert made["command"].startswith("python -m calibkit calibrate ")
+    assert made["date"] == fs_date(out_dir)
+    assert made["photo_folder"] == str(photos.resolve())
+    assert made["photos_used"] == [p.name for p in sorted(photos.iterdir())]
+    assert made["photos_not_used"] == {}
+    assert record["fixed_distortion"] == []
     # what it prints: +/- 3 sigma, a line per view, a progress bar on stderr
     assert "+/- 3 sigma" in out and "13 of 13 photos used" in out
     for name in ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"):
         assert f"\n{name} " in out
     assert out.count(".jpg ") == 13 and "finding [####################] 13/13" in err
     assert f"wrote {out_dir / 'calibration.json'}" in out
+    # the projection uncertainty in words, at the centre and in the four corners
+    line = next(x for x in out.splitlines() if x.startswith("projection uncertainty"))
+    sigma = ck.planar.projection_uncertainty(result, [[320, 240], [0, 0], [639, 0], [0, 479],
+                                                      [639, 479]])
+    assert line == ("projection uncertainty (1 sigma, worst direction; a point at infinity tied "
+                    "to the boards, as mrcal computes it): " + ", ".join(
+                        f"{name} {v:.3g} px" for name, v in zip(
+                            ("centre", "top-left", "top-right", "bottom-left", "bottom-right"),
+                            sigma, strict=True)))
+    assert sigma[0] < 0.2 < sigma[1]
+
+
+def fs_date(out_dir):
+    fs = cv2.FileStorage(str(out_dir / "calibration.yml"), cv2.FILE_STORAGE_READ)
+    try:
+        return fs.getNode("calibration_time").string()
+    finally:
+        fs.release()
+
+
+def test_yaml_flags_are_opencvs_for_the_terms_held(photos, tmp_path, capsys):
+    """--distortion k1,k2: flags CALIB_FIX_K3 + CALIB_ZERO_TANGENT_DIST, and OpenCV run with
+    the flags the file names reaches the camera the file holds."""
+    status, out, err = run([str(photos), "--pattern", "9x6", "--square", "30", "--out",
+                            str(tmp_path), "--distortion", "k1,k2"], capsys)
+    assert status == 0, err
+    text = (tmp_path / "calibration.yml").read_text()
+    assert "# flags: CALIB_FIX_K3 + CALIB_ZERO_TANGENT_DIST\nflags: 136\n" in text
+    fs = cv2.FileStorage(str(tmp_path / "calibration.yml"), cv2.FILE_STORAGE_READ)
+    flags = int(fs.getNode("flags").real())
+    K = fs.getNode("camera_matrix").mat()
+    assert flags == cv2.CALIB_FIX_K3 | cv2.CALIB_ZERO_TANGENT_DIST
+    assert fs.getNode("fixed_terms").string() == "p1,p2,k3"
+    fs.release()
+    record = json.loads((tmp_path / "calibration.json").read_text())
+    assert record["fixed_distortion"] == ["p1", "p2", "k3"]
+    images = [np.asarray(Image.open(p).convert("L")) for p in sorted(photos.iterdir())]
+    corners = [ck.find_chessboard(im, (9, 6)).astype(np.float32) for im in images]
+    board = ck.board_points((9, 6), 30).astype(np.float32)
+    criteria = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 1000, 1e-16)
+    _, K_cv, dist_cv, _, _ = cv2.calibrateCamera([board] * 13, corners, (640, 480), None, None,
+                                                 flags=flags, criteria=criteria)
+    np.testing.assert_allclose(K, K_cv, rtol=1e-5)
+    assert np.all(dist_cv.ravel()[2:5] == 0)
 
 
 def test_report_writes_the_figures(photos, tmp_path, capsys):
@@ -76,10 +148,58 @@ def test_report_writes_the_figures(photos, tmp_path, capsys):
     status, out, err = run([str(photos), "--pattern", "9x6", "--square", "30", "--out",
                             str(tmp_path), "--report", str(report)], capsys)
     assert status == 0, err
-    for name in ("view_rms", "residuals", "coverage", "projection_uncertainty", "detections"):
+    for name in REPORT:
         path = report / f"{name}.png"
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 5000
         assert f"wrote {path}" in out
+    assert sorted(p.name for p in report.iterdir()) == sorted(f"{n}.png" for n in REPORT)
+
+
+REPORT = ("view_rms", "residuals", "residual_histogram", "residual_radius", "coverage",
+          "board_poses", "distortion", "correlation", "projection_uncertainty", "detections")
+
+
+def test_a_failed_report_writes_nothing(photos, tmp_path, capsys, monkeypatch):
+    """The report is drawn before anything is written: when a figure fails, neither the
+    figures nor calibration.json and .yml appear, and the status is 1."""
+    from calibkit.tooling import plotting
+
+    def broken(*args, **kwargs):
+        raise ValueError("no room for the colour bar")
+
+    monkeypatch.setattr(plotting, "plot_distortion", broken)
+    out_dir, report = tmp_path / "out", tmp_path / "report"
+    status, out, err = run([str(photos), "--pattern", "9x6", "--square", "30", "--out",
+                            str(out_dir), "--report", str(report)], capsys)
+    assert status == 1 and out == ""
+    assert err.splitlines()[-1] == "calibration failed: no room for the colour bar"
+    assert not out_dir.exists() and not report.exists()
+
+
+def test_write_outputs_is_all_or_nothing(tmp_path, monkeypatch):
+    """A failure while the temporary files are written leaves no target and no temporary."""
+    import calibkit.beyond.photos as photos_module
+
+    real = photos_module._write_temporary
+    calls = []
+
+    def fail_second(path, content):
+        calls.append(path)
+        if len(calls) == 2:
+            raise OSError(28, "No space left on device")
+        return real(path, content)
+
+    monkeypatch.setattr(photos_module, "_write_temporary", fail_second)
+    (tmp_path / "b.txt").write_text("old")
+    with pytest.raises(OSError, match="No space left on device"):
+        ph.write_outputs({tmp_path / "a.txt": "new a", tmp_path / "b.txt": b"new b"})
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["b.txt"]
+    assert (tmp_path / "b.txt").read_text() == "old"
+    monkeypatch.setattr(photos_module, "_write_temporary", real)
+    paths = ph.write_outputs({tmp_path / "new" / "a.txt": "new a", tmp_path / "b.txt": b"new b"})
+    assert paths == [tmp_path / "new" / "a.txt", tmp_path / "b.txt"]
+    assert (tmp_path / "b.txt").read_text() == "new b"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["b.txt", "new"]
 
 
 def nothing_written(folder):
@@ -96,10 +216,12 @@ def test_no_photos(tmp_path, capsys):
 
 
 def test_missing_folder(tmp_path, capsys):
-    status, _, err = run([str(tmp_path / "nowhere"), "--pattern", "9x6", "--square", "30"],
-                         capsys)
-    assert status == 1
-    assert f"photo folder {tmp_path / 'nowhere'} does not exist or is not a folder" in err
+    with pytest.raises(SystemExit) as exc:
+        calibrate_main([str(tmp_path / "nowhere"), "--pattern", "9x6", "--square", "30"])
+    assert exc.value.code == 2
+    assert capsys.readouterr().err == (
+        f"python -m calibkit calibrate: error: photo folder {tmp_path / 'nowhere'} does not "
+        f"exist or is not a folder: give the folder that holds the photos (see --help)\n")
 
 
 def test_unreadable_file_is_named_and_skipped(photos, tmp_path, capsys):
@@ -133,6 +255,9 @@ def test_board_not_found_is_named_and_the_others_used(photos, tmp_path, capsys):
     blank = next(v for v in views if v["file"] == "blank.png")
     assert blank == {"file": "blank.png", "found": False, "rms": None, "rvec": None,
                      "tvec": None}
+    record = json.loads((tmp_path / "calibration.json").read_text())
+    assert record["provenance"]["photos_not_used"] == {"blank.png": "board not found"}
+    assert "blank.png" not in record["provenance"]["photos_used"]
 
 
 def test_fewer_than_three_usable_views(photos, tmp_path, capsys):
@@ -174,18 +299,121 @@ def test_pattern_that_matches_no_photo(photos, tmp_path, capsys, pattern):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--pattern", "9by6", "--square", "30"], "pattern must be COLSxROWS, the inner corners of "
-                                              "the board (e.g. 9x6 for a board of 10 x 7 "
-                                              "squares); got '9by6'"),
-    (["--pattern", "9x1", "--square", "30"], "pattern must be COLSxROWS"),
-    (["--pattern", "9x6", "--square", "-3"], "--square must be a positive length in mm; got "
-                                             "-3.0"),
+    (["--pattern", "9by6", "--square", "30"], "argument --pattern: pattern must be COLSxROWS, the "
+                                              "inner corners of the board (e.g. 9x6 for a board "
+                                              "of 10 x 7 squares); got '9by6'"),
+    (["--pattern", "9x1", "--square", "30"], "argument --pattern: pattern must be COLSxROWS"),
+    (["--pattern", "9x6", "--square", "-3"], "argument --square: --square must be the side of a "
+                                             "square in mm, a positive number such as 30 "
+                                             "(measure the print); got '-3'"),
+    (["--pattern", "9x6", "--square", "inf"], "got 'inf'"),
+    (["--pattern", "9x6", "--square", "nan"], "got 'nan'"),
+    (["--pattern", "9x6", "--square", "0"], "got '0'"),
+    (["--pattern", "9x6", "--square", "30mm"], "got '30mm'"),
+    (["--pattern", "9x6", "--square", "30", "--distortion", "k1,k9"],
+     "argument --distortion: --distortion names the terms to estimate among k1,k2,p1,p2,k3, "
+     "comma-separated, each once ('' for none); got 'k1,k9' (unknown k9)"),
+    (["--pattern", "9x6", "--square", "30", "--distortion", "k1,k1"], "(a term twice)"),
+    (["--square", "30"], "the following arguments are required: --pattern"),
 ])
-def test_bad_arguments(tmp_path, capsys, args, message):
+def test_bad_arguments(photos, capsys, monkeypatch, args, message):
+    """Every argument is checked before any photo is read: one line, exit status 2."""
+    monkeypatch.setattr(ph, "read_photos", lambda *a, **k: pytest.fail("photos were read"))
     with pytest.raises(SystemExit) as exc:
-        calibrate_main([str(tmp_path)] + args)
+        calibrate_main([str(photos)] + args)
     assert exc.value.code == 2
-    assert message in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert message in err and err.startswith("python -m calibkit calibrate: error: ")
+    assert err.endswith(" (see --help)\n") and err.count("\n") == 1
+
+
+def test_output_folders_are_checked_before_the_work(photos, tmp_path, capsys, monkeypatch):
+    """--out or --report that is a file, or cannot be written: exit 2 before reading a photo."""
+    monkeypatch.setattr(ph, "read_photos", lambda *a, **k: pytest.fail("photos were read"))
+    a_file = tmp_path / "taken.txt"
+    a_file.write_text("x")
+    cases = [(["--out", str(a_file)], f"--out {a_file} is a file, not a folder: give a folder "
+                                      f"(it is created if missing)"),
+             (["--report", str(a_file)], f"--report {a_file} is a file"),
+             (["--out", str(a_file / "sub")], f"--out cannot create {a_file / 'sub'}: {a_file} "
+                                              f"is a file; give a folder")]
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        if not _writable(locked):       # root writes anywhere: try /sys, which nobody writes
+            cases.append((["--out", str(locked)], f"--out {locked} is not writable: "))
+        elif Path("/sys").is_dir() and not _writable(Path("/sys")):
+            cases.append((["--out", "/sys/calibkit"], "--out /sys/calibkit cannot be created "
+                                                      "(/sys is not writable): "))
+        for extra, message in cases:
+            with pytest.raises(SystemExit) as exc:
+                calibrate_main([str(photos), "--pattern", "9x6", "--square", "30"] + extra)
+            err = capsys.readouterr().err
+            assert exc.value.code == 2 and message in err and err.count("\n") == 1, err
+        assert len(cases) == 4
+    finally:
+        locked.chmod(0o700)
+
+
+def _writable(folder):
+    try:
+        (folder / ".probe").write_text("")
+        (folder / ".probe").unlink()
+        return True
+    except OSError:
+        return False
+
+
+def _with_intrinsic_covariance(result, se, corr):
+    cov = result.covariance.copy()
+    k = len(se)
+    cov[:k, :k] = np.outer(se, se) * corr
+    cov[:k, k:] = cov[k:, :k] = 0.0
+    return dataclasses.replace(result, covariance=cov)
+
+
+def test_undetermined_terms_are_named_with_the_fix():
+    """A term whose standard error exceeds its value, or that correlates above 0.99 with
+    another, is flagged; of a correlated pair the higher-order term is the one to fix."""
+    board = ck.board_points((9, 6), 30)
+    K = np.array([[800.0, 0, 320], [0, 790, 240], [0, 0, 1]])
+    cams = [ck.Camera.from_opencv(K, r, [-120, -80, 600], [-0.2, 0.05, 0.001, 0.002, -0.01])
+            for r in ([0.3, 0, 0], [0, 0.35, 0], [-0.2, -0.3, 0.1], [0.25, 0.25, -0.1])]
+    rng = np.random.default_rng(0)
+    result = ck.calibrate_planar([board] * 4, [c.project(board) + rng.normal(0, 0.1, (54, 2))
+                                               for c in cams], (640, 480))
+    values = result.intrinsic_values                # fx fy cx cy k1 k2 p1 p2 k3
+    se = np.abs(values) * [1e-3, 1e-3, 1e-3, 1e-3, 0.1, 0.2, 0.5, 0.5, 2.0]
+    corr = np.eye(9)
+    corr[4, 5] = corr[5, 4] = -0.995                # k1 and k2 trade off
+    corr[0, 1] = corr[1, 0] = 0.999                 # fx and fy: no term to fix
+    flagged = ph.undetermined_terms(_with_intrinsic_covariance(result, se, corr))
+    assert list(flagged) == ["fy", "k2", "k3"]
+    assert flagged["k3"] == (f"k3 = {values[8]:.3g} +/- {se[8]:.2g}: its standard error is "
+                             f"larger than its value")
+    assert flagged["k2"] == "correlation of k1 and k2 is -0.995"
+    assert flagged["fy"] == ("correlation of fx and fy is +0.999 (take photos with more tilt, "
+                             "and the board in the corners)")
+    fixed = _with_intrinsic_covariance(result, se, corr)
+    assert ph.fix_advice(fixed, flagged) == (
+        "fix k2, k3 (hold at 0): calibrate with --distortion k1,p1,p2 or, in Python, "
+        "distortion=('k1', 'p1', 'p2')")
+    assert ph.fix_advice(fixed, {"fy": "..."}) == ""
+    clean = _with_intrinsic_covariance(result, se * [1, 1, 1, 1, 1, 1, 1, 1, 0.1], np.eye(9))
+    assert ph.undetermined_terms(clean) == {}
+
+
+def test_the_command_warns_about_undetermined_terms(photos, tmp_path, capsys):
+    """Four of OpenCV's photos with all five terms: k3 is not determined, and the command says
+    which --distortion to use."""
+    for path in sorted(photos.iterdir())[4:]:
+        path.unlink()
+    status, out, err = run([str(photos), "--pattern", "9x6", "--square", "30", "--out",
+                            str(tmp_path)], capsys)
+    assert status == 0, err
+    assert "warning: k3 is not determined by these views: " in out
+    assert "warning: fix " in out and "calibrate with --distortion " in out
 
 
 def test_parse_pattern():

@@ -244,9 +244,8 @@ def undetermined_terms(result):
                 worse = max(a, b, key=_FIX_ORDER.index)
                 out[worse] = "; ".join(filter(None, [out.get(worse), text]))
             else:
-                key = b if b in result.distortion else a
-                out[key] = "; ".join(filter(None, [out.get(key), text + " (take photos with "
-                                                   "more tilt, and the board in the corners)"]))
+                out[b] = "; ".join(filter(None, [out.get(b), text + " (take photos with more "
+                                                 "tilt, and the board in the corners)"]))
     return {n: out[n] for n in names if n in out}
 
 
