@@ -41,12 +41,64 @@ def test_view_rms_bars_mark_the_worst_view(fit):
     plt.close(fig)
 
 
+def test_view_rms_lists_the_photos_not_used_and_why(fit):
+    result, _ = fit
+    fig, ax = plt.subplots()
+    plotting.plot_view_rms(ax, result.view_rms, ["a", "b", "c", "d"], overall=result.rms,
+                           rejected={"e.jpg": "board not found", "f.txt": "not an image"})
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["a", "b", "c", "d", "e.jpg",
+                                                            "f.txt"]
+    assert [t.get_text() for t in ax.texts] == ["not used: board not found",
+                                                "not used: not an image"]
+    assert ax.get_title() == "4 photos used, 2 not used"
+    plt.close(fig)
+
+
 def test_residual_vectors_one_arrow_per_corner(fit):
     result, images = fit
     fig, ax = plt.subplots()
     plotting.plot_residual_vectors(ax, result, images, magnify=100)
     assert sum(len(q.U) for q in ax.collections) == 4 * 54
     assert ax.get_ylim() == (480, 0) and "x 100" in ax.get_title()
+    # the scale: an arrow of a round length, labelled, 100 x as long on the drawing
+    key = next(a for a in ax.artists if hasattr(a, "U"))
+    lengths = np.hypot(*np.concatenate(result.residuals).T)
+    assert key.U == plotting.round_up(np.percentile(lengths, 90))
+    assert key.text.get_text() == f"{key.U:g} px"
+    assert ax.get_xlabel() == "x (px)" and ax.get_ylabel() == "y (px)"
+    plt.close(fig)
+
+
+def test_residual_histogram_against_the_estimated_noise(fit):
+    result, _ = fit
+    fig, ax = plt.subplots()
+    plotting.plot_residual_histogram(ax, result, bins=20)
+    res = np.concatenate(result.residuals)
+    x_bars = ax.patches[:20]
+    widths = [b.get_width() for b in x_bars]
+    assert sum(b.get_height() * w for b, w in zip(x_bars, widths, strict=True)) == \
+        pytest.approx(1.0)                                   # a density
+    curve = ax.lines[0]
+    t, y = curve.get_data()
+    i = np.argmin(np.abs(t))
+    assert y[i] == pytest.approx(1 / (result.sigma * np.sqrt(2 * np.pi)), rel=1e-3)
+    outside = int(np.sum(np.abs(res) > 3 * result.sigma))
+    assert f": {outside} beyond 3 sigma" in ax.get_title()
+    plt.close(fig)
+
+
+def test_residual_radius_rings(fit):
+    result, images = fit
+    fig, ax = plt.subplots()
+    plotting.plot_residual_radius(ax, result, images, bins=4)
+    dots, rings, expected = ax.lines
+    points = np.concatenate(images)
+    radius = np.hypot(points[:, 0] - result.K[0, 2], points[:, 1] - result.K[1, 2])
+    np.testing.assert_allclose(dots.get_xdata(), radius)
+    length = np.hypot(*np.concatenate(result.residuals).T)
+    assert np.sqrt(np.mean(length**2)) == pytest.approx(result.rms)
+    assert len(rings.get_xdata()) == 4
+    assert expected.get_ydata()[0] == pytest.approx(np.sqrt(2) * result.sigma)
     plt.close(fig)
 
 
@@ -55,17 +107,87 @@ def test_coverage_counts_every_corner(fit):
     fig, ax = plt.subplots()
     im = plotting.plot_coverage(ax, images + [None], (640, 480), cells=(4, 3))
     assert im.get_array().sum() == 4 * 54 and im.get_array().shape == (3, 4)
+    assert ax.get_xlabel() == "x (px)" and ax.get_ylabel() == "y (px)"
     plt.close(fig)
 
 
 def test_projection_uncertainty_map_matches_the_function(fit):
     result, _ = fit
     fig, ax = plt.subplots()
-    im = plotting.plot_projection_uncertainty(ax, result, step=160)
-    expected = ck.planar.projection_uncertainty(result, [[0.0, 0.0], [320.0, 160.0]])
-    data = im.get_array()
-    np.testing.assert_allclose([data[0, 0], data[1, 2]], expected)
+    im = plotting.plot_projection_uncertainty(ax, result, columns=4)
+    data = np.ma.filled(im.get_array(), np.nan)
+    assert data.shape == (4, 5)                      # 640 x 480 in cells of 160 px
+    xs, ys = np.linspace(0, 639, 5), np.linspace(0, 479, 4)
+    expected = ck.planar.projection_uncertainty(result, [[xs[2], ys[1]], [xs[3], ys[2]],
+                                                         [xs[4], ys[3]]])
+    np.testing.assert_allclose([data[1, 2], data[2, 3], data[3, 4]], expected)
+    # this fit's five terms fold back in the far corner: no ray there, left blank
+    assert np.all(np.isfinite(expected[:2])) and np.isnan(expected[2])
+    assert "poses held" not in ax.get_title()
+    held = plotting.plot_projection_uncertainty(ax, result, columns=4, fixed_poses=True)
+    assert held.get_array()[1, 2] > data[1, 2]      # the poses absorb part of the centre's error
     plt.close(fig)
+
+
+def test_board_poses_put_each_board_where_the_calibration_did(fit):
+    result, _ = fit
+    fig = plt.figure()
+    ax = fig.add_subplot(projection="3d")
+    plotting.plot_board_poses(ax, result, BOARD)
+    R = Rotation.from_rotvec(result.rvecs).as_matrix()
+    outlines = [line for line in ax.lines if len(line.get_data_3d()[0]) == 5][1:]
+    assert len(outlines) == 4
+    for line, Ri, ti in zip(outlines, R, result.tvecs, strict=True):
+        x, z, minus_y = line.get_data_3d()
+        first = BOARD[0] @ Ri.T + ti                   # the board's first corner, camera frame
+        np.testing.assert_allclose([x[0], -minus_y[0], z[0]], first, atol=1e-9)
+    assert [t.get_text() for t in ax.texts][1:] == ["0", "1", "2", "3"]
+    assert "4 boards in the camera's frame" in ax.get_title()
+    plt.close(fig)
+
+
+def test_distortion_map_is_the_displacement_of_the_lens(fit):
+    result, _ = fit
+    fig, ax = plt.subplots()
+    im = plotting.plot_distortion(ax, result, columns=4)
+    data = im.get_array()
+    xs, ys = np.linspace(0, 639, 5), np.linspace(0, 479, 4)
+    pinhole = ck.Camera.from_opencv(result.K, np.eye(3), [0, 0, 0])
+    lens = ck.Camera.from_opencv(result.K, np.eye(3), [0, 0, 0], result.dist)
+    K = result.K
+    ray = [(xs[0] - K[0, 2]) / K[0, 0], (ys[0] - K[1, 2]) / K[1, 1], 1.0]
+    moved = lens.project([ray])[0] - pinhole.project([ray])[0]
+    assert data[0, 0] == pytest.approx(np.hypot(*moved))
+    assert data[0, 0] > 20 and data.min() < 1          # k1 = -0.2: the corner moves, not the centre
+    plt.close(fig)
+
+
+def test_correlation_matrix_and_the_warning(fit):
+    result, _ = fit
+    fig, ax = plt.subplots()
+    im = plotting.plot_correlation(ax, result)
+    corr = im.get_array()
+    se = np.sqrt(np.diag(result.intrinsic_covariance))
+    np.testing.assert_allclose(corr, result.intrinsic_covariance / np.outer(se, se))
+    assert len(ax.texts) == 81 and ax.texts[1].get_text() == f"{corr[0, 1]:.2f}"
+    assert [t.get_text() for t in ax.get_xticklabels()] == list(result.intrinsic_names)
+    assert ax.get_title() == "correlation of the terms (every term determined)"
+    plotting.plot_correlation(ax, result, {"k3": "..."})
+    assert ax.get_title().endswith("NOT determined by the views: k3")
+    plt.close(fig)
+
+
+def test_report_figures_are_all_there(fit):
+    result, images = fit
+    photo = np.full((480, 640), 128, dtype=np.uint8)
+    figures = plotting.report_figures(result, images, BOARD, names=list("abcd"),
+                                      rejected={"e": "board not found"},
+                                      photos=(list("abcde"), [photo] * 5, images + [None]),
+                                      pattern_size=(9, 6))
+    assert list(figures) == ["view_rms", "residuals", "residual_histogram", "residual_radius",
+                             "coverage", "board_poses", "distortion", "correlation",
+                             "projection_uncertainty", "detections"]
+    assert len(figures["detections"].axes) == 8
 
 
 def test_detection_and_cube_drawings(fit):
