@@ -95,46 +95,89 @@ fig
 # - Take **10-20 photos**, sharp and evenly lit, the whole board in each one.
 # - Keep the board still while the shutter is open (motion blur moves corners).
 #
-# ## 3. Load a folder of photos
+# ## 3. Your photos, or the sample photos
 #
-# `ph.read_photos` reads every image in a folder (grey levels, with Pillow) and checks they
-# all have the same size. The worked example is OpenCV's `left01.jpg` ... `left14.jpg`.
+# First the board: its **inner** corners, columns x rows (a board of 10 x 7 squares is 9 x 6),
+# and the side of a square as you measured it on the print, in mm.
 
 # %%
-if HAVE_DATA:
-    photos = ph.read_photos(SAMPLES.paths[0].parent, glob="left*")
-    print(f"{len(photos.names)} photos, {photos.image_size[0]} x {photos.image_size[1]} px: "
-          f"{', '.join(photos.names[:4])}, ...")
-    PATTERN, SQUARE = SAMPLES.pattern_size, SAMPLES.square_mm
-else:
-    photos = None
-    print("OpenCV's sample photos are missing: set MY_FOLDER below to a folder of your own")
+MY_PATTERN = (9, 6)       # inner corners (columns, rows) of YOUR board
+MY_SQUARE = 20.0          # side of one square of YOUR print, mm (measured)
 
 # %% [markdown]
-# **Your own photos.** Put their folder here, with your board's pattern and measured square
-# size (mm), and run the notebook again from here: everything below uses `photos`, `PATTERN`
-# and `SQUARE`.
+# Then where the photos come from: `PHOTOS_FROM` is `"folder"`, `"upload"` or `"samples"`.
+#
+# - `"folder"` (the way for more than a few photos): in JupyterLab's file browser (left bar)
+#   make a new folder beside this notebook, named as `MY_FOLDER` below, and drag your photos
+#   into it. The file browser sends big files in pieces, so a whole set of phone photos goes
+#   through.
+# - `"upload"`: the button below, for two or three photos. It sends everything in one message,
+#   and a message of more than about 10 MB (three 12 MP photos) is dropped on the way: the
+#   button then shows (0) and nothing arrives.
+# - `"samples"`: OpenCV's sample photos `left01.jpg` ... `left14.jpg` (13 views of a 9 x 6
+#   board, 30 mm squares), the worked example of this notebook. Every result below says which
+#   photos it came from.
 
 # %%
-MY_FOLDER = None          # e.g. "~/Pictures/calibration"
-MY_PATTERN, MY_SQUARE = (9, 6), 20.0
-if MY_FOLDER is not None:
-    photos = ph.read_photos(MY_FOLDER)
-    PATTERN, SQUARE = MY_PATTERN, MY_SQUARE
-    print(f"{len(photos.names)} of your photos loaded; skipped: {photos.skipped or 'none'}")
-
-# %% [markdown]
-# Or take them from the browser: choose files with the button, then run the cell after it.
-
-# %% tags=["nbval-ignore-output"]
+PHOTOS_FROM = "samples"   # "folder", "upload" or "samples"
+MY_FOLDER = "my_photos"   # for "folder": beside this notebook, or any path
+UPLOAD_LIMIT_MB = 10      # what the upload button carries at most, in all
 upload = widgets.FileUpload(accept="image/*", multiple=True, description="your photos")
 upload
 
+# %% [markdown]
+# After choosing files with the button (if you use it), run the next cell: it reads the photos
+# from where `PHOTOS_FROM` says, and only from there.
+
 # %%
-if upload.value:
-    photos = ph.photos_from_upload(upload.value)
-    PATTERN, SQUARE = MY_PATTERN, MY_SQUARE
-    print(f"{len(photos.names)} uploaded photos")
+def choose_photos(source):
+    """(photos, pattern, square, where) from the chosen source; photos None if none arrived."""
+    if source == "samples":
+        if not HAVE_DATA:
+            print("OpenCV's sample photos are not on this computer: choose 'folder' or 'upload'")
+            return None, MY_PATTERN, MY_SQUARE, "no photos"
+        folder = SAMPLES.paths[0].parent
+        found = ph.read_photos(folder, glob="left*")
+        return found, SAMPLES.pattern_size, SAMPLES.square_mm, "OpenCV's sample photos"
+    if source == "upload":
+        files = list(upload.value)
+        size_mb = sum(len(f["content"]) for f in files) / 1e6
+        print(f"{len(files)} file(s) arrived through the upload button, {size_mb:.1f} MB in all")
+        if not files:
+            print(f"Nothing arrived. If you chose photos and the button shows (0), they were "
+                  f"more than the button carries (about {UPLOAD_LIMIT_MB} MB in all): put them "
+                  f"in the folder {MY_FOLDER!r} with JupyterLab's file browser and set "
+                  f"PHOTOS_FROM = 'folder'")
+            return None, MY_PATTERN, MY_SQUARE, "no photos"
+        return ph.photos_from_upload(files), MY_PATTERN, MY_SQUARE, "your uploaded photos"
+    if source == "folder":
+        folder = Path(MY_FOLDER).expanduser()
+        if not folder.is_dir():
+            print(f"There is no folder {str(folder)!r} here ({Path.cwd()}): make it with "
+                  f"JupyterLab's file browser (New Folder), drag your photos into it and run "
+                  f"this cell again")
+            return None, MY_PATTERN, MY_SQUARE, "no photos"
+        files = [f for f in folder.iterdir() if f.suffix.lower() in ph.IMAGE_SUFFIXES]
+        print(f"{len(files)} photo(s) in {folder}, "
+              f"{sum(f.stat().st_size for f in files) / 1e6:.1f} MB in all")
+        return ph.read_photos(folder), MY_PATTERN, MY_SQUARE, f"your photos in {folder}"
+    raise ValueError(f"PHOTOS_FROM must be 'folder', 'upload' or 'samples'; got {source!r}")
+
+
+try:
+    photos, PATTERN, SQUARE, FROM = choose_photos(PHOTOS_FROM)
+except ValueError as error:           # no images in the folder, sizes that differ, ...
+    print(f"The photos could not be used: {error}")
+    photos, PATTERN, SQUARE, FROM = None, MY_PATTERN, MY_SQUARE, "no photos"
+if photos is not None:
+    FROM = f"{FROM} ({len(photos.names)} photos, {photos.image_size[0]} x " \
+           f"{photos.image_size[1]} px)"
+    print(f"using {FROM}: {', '.join(photos.names[:4])}{', ...' if len(photos.names) > 4 else ''}")
+    print(f"board: {PATTERN[0]} x {PATTERN[1]} inner corners, {SQUARE:g} mm squares")
+    for name, reason in photos.skipped.items():
+        print(f"  skipped {name}: {reason}")
+else:
+    print("no photos: the calibration cells below will say so and skip")
 
 # %% [markdown]
 # ## 4. Find the board
@@ -145,21 +188,31 @@ if upload.value:
 # `None` when the whole board is not there. The first row is red, the first corner ringed.
 
 # %%
+corners = None
 if photos is not None:
-    corners = ph.find_boards(photos.images, PATTERN)
-    found = [c is not None for c in corners]
-    print(f"board found in {sum(found)} of {len(found)} photos"
+    found_corners = ph.find_boards(photos.images, PATTERN)
+    found = [c is not None for c in found_corners]
+    print(f"{FROM}: board found in {sum(found)} of {len(found)} photos"
           + "".join(f"; not in {n}" for n, f in zip(photos.names, found, strict=True) if not f))
     cols = 5
     rows = -(-len(photos.names) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(13, 2.1 * rows), layout="constrained")
+    fig, axes = plt.subplots(rows, cols, figsize=(13, 2.1 * rows), layout="constrained",
+                             squeeze=False)
     for ax in axes.flat[len(photos.names):]:
         ax.axis("off")
-    for ax, name, image, c in zip(axes.flat, photos.names, photos.images, corners, strict=False):
+    for ax, name, image, c in zip(axes.flat, photos.names, photos.images, found_corners,
+                                  strict=False):
         ck.plotting.draw_detection(ax, image, c, PATTERN, title=name)
     plt.show()
+    if sum(found) < planar.MIN_VIEWS:
+        try:                       # the command's own message, with its hint about the pattern
+            ph.calibrate_photos(photos.names, found_corners, PATTERN, SQUARE, photos.image_size,
+                                pattern_name="MY_PATTERN")
+        except ck.CalibrationError as error:
+            print(f"The calibration stops here: {error}")
+    else:
+        corners = found_corners
 else:
-    corners = None
     print("no photos: skipped")
 
 # %% [markdown]
@@ -423,6 +476,7 @@ if corners is not None:
         print(f"{label:<36} RMS {fit.rms:.3f} px   fx {fit.K[0, 0]:7.1f}  fy {fit.K[1, 1]:7.1f}"
               f"  cx {fit.K[0, 2]:6.1f}  cy {fit.K[1, 2]:6.1f}")
     result = fits["OpenCV's five (k1, k2, p1, p2, k3)"]
+    print(f"(from {FROM})")
 else:
     result = None
     print("no photos: skipped")
@@ -440,8 +494,12 @@ else:
 
 # %%
 if result is not None:
-    fig, ax = plt.subplots(figsize=(8, 3.2), layout="constrained")
-    ck.plotting.plot_view_rms(ax, result.view_rms, names, overall=result.rms)
+    rejected = {n: "board not found" for n, c in zip(photos.names, corners, strict=True)
+                if c is None}
+    rejected.update(photos.skipped)
+    fig, ax = plt.subplots(figsize=(8, 3.4), layout="constrained")
+    ck.plotting.plot_view_rms(ax, result.view_rms, names, overall=result.rms, rejected=rejected)
+    ax.set_title(f"{FROM}: " + ax.get_title(), fontsize=10)
     plt.show()
     worst = int(np.argmax(result.view_rms))
     keep = [i for i in range(len(imgs)) if i != worst]
@@ -473,8 +531,29 @@ if result is not None:
     ck.plotting.plot_residual_vectors(axes[1], result, imgs)
     axes[1].set_title("five-term model: " + axes[1].get_title(), fontsize=9)
     fig.colorbar(ck.plotting.plot_coverage(axes[2], imgs, photos.image_size), ax=axes[2],
-                 shrink=0.8)
+                 shrink=0.8, label="corners per cell")
+    fig.suptitle(FROM, fontsize=10)
     plt.show()
+else:
+    print("no photos: skipped")
+
+# %% [markdown]
+# Two more ways to read the same residuals: their histogram against the normal distribution of
+# the noise the fit estimated ($\hat\sigma$ per coordinate), and their length against the
+# distance from the principal point (a model too simple for the lens leaves its error at the
+# edge).
+
+# %%
+if result is not None:
+    fig, axes = plt.subplots(1, 2, figsize=(13, 3.8), layout="constrained")
+    ck.plotting.plot_residual_histogram(axes[0], result)
+    ck.plotting.plot_residual_radius(axes[1], result, imgs)
+    fig.suptitle(FROM, fontsize=10)
+    plt.show()
+    res = np.concatenate(result.residuals)
+    print(f"sigma estimated {result.sigma:.3f} px; {np.sum(np.abs(res) > 3 * result.sigma)} of "
+          f"{res.size} residual coordinates beyond 3 sigma (a normal distribution: "
+          f"{0.0027 * res.size:.1f})")
 else:
     print("no photos: skipped")
 
@@ -494,34 +573,72 @@ else:
 
 # %%
 if result is not None:
+    print(f"{FROM}:")
     print(result.table(k=3, digits=4))
     k = result.intrinsic_names.index("k2")
     C = result.intrinsic_covariance
     print(f"\ncorrelation of k2 and k3: {C[k, k + 3] / np.sqrt(C[k, k] * C[k + 3, k + 3]):.2f}")
+    undetermined = ph.undetermined_terms(result)
+    for term, why in undetermined.items():
+        print(f"warning: {term} is not determined by these views: {why}")
+    print(ph.fix_advice(result, undetermined) or "every term is determined by these views")
+    fig, ax = plt.subplots(figsize=(6.5, 5.2), layout="constrained")
+    fig.colorbar(ck.plotting.plot_correlation(ax, result, undetermined), ax=ax, shrink=0.8)
+    plt.show()
 else:
     print("no photos: skipped")
 
 # %% [markdown]
 # $k_2$ and $k_3$ are uncertain by more than their own size: they trade off against each other
 # (the correlation is close to $-1$). A parameter is not a measurement of the lens on its own;
-# what matters is where the model sends a ray. The map propagates the intrinsics' covariance to
-# the image: how far (1 $\sigma$, px) a fixed ray's image could move.
+# what matters is where the model sends a ray. The map answers that the way mrcal does: take the
+# point the camera sees at a pixel (at infinity here), tie it to the boards through their poses,
+# and ask how far (1 $\sigma$, worst direction, px) its image moves when another calibration,
+# from other noise, moves the intrinsics *and* re-fits the poses. The covariance of every
+# parameter, poses included, carries that re-fit. On the right, for comparison, the poses held:
+# the intrinsics' covariance alone.
 
 # %%
 if result is not None:
-    fig, ax = plt.subplots(figsize=(7, 4.8), layout="constrained")
-    fig.colorbar(ck.plotting.plot_projection_uncertainty(ax, result), ax=ax, shrink=0.8)
+    fig, axes = plt.subplots(1, 2, figsize=(14, 4.8), layout="constrained")
+    for ax, held in zip(axes, (False, True), strict=True):
+        fig.colorbar(ck.plotting.plot_projection_uncertainty(ax, result, fixed_poses=held),
+                     ax=ax, shrink=0.8)
+    fig.suptitle(FROM, fontsize=10)
     plt.show()
-    sigma = planar.projection_uncertainty(result, [[320, 240], [20, 20]])
-    print(f"centre of the frame: {sigma[0]:.2f} px; top-left corner: {sigma[1]:.1f} px")
+    w, h = photos.image_size
+    where = {"centre": (w / 2, h / 2), "top-left": (0, 0), "top-right": (w - 1, 0),
+             "bottom-left": (0, h - 1), "bottom-right": (w - 1, h - 1)}
+    for label, held in (("tied to the boards (mrcal)", False), ("poses held", True)):
+        sigma = planar.projection_uncertainty(result, list(where.values()), fixed_poses=held)
+        print(f"{label:<27}" + ", ".join(f"{n} {v:.2f} px" for n, v in zip(where, sigma,
+                                                                             strict=True)))
 else:
     print("no photos: skipped")
 
 # %% [markdown]
-# Half a pixel in the middle (mostly the uncertainty of $c_x, c_y$, which the poses partly
-# absorb: mrcal's fuller analysis would count that), several pixels in the corners of the
-# frame, where the coverage map was empty. Photos with the board in the corners would flatten
-# this map.
+# With the poses held, half a pixel in the middle: mostly the uncertainty of $c_x, c_y$. Tied to
+# the boards, a seventh of a pixel: a shift of the centre that a turn of every pose undoes moves
+# the point with the boards, and no world point lands elsewhere. In the corners of the frame,
+# where the coverage map was empty, both say about 5 to 12 px: there the distortion model is a
+# guess.
+# Photos with the board in the corners would flatten this map.
+#
+# Where the calibration put the boards (as MATLAB's "show extrinsics" does), and what the lens
+# does to the image: how far the distortion moves each point from where a pinhole camera with
+# the same $K$ would put it.
+
+# %%
+if result is not None:
+    fig = plt.figure(figsize=(14, 5), layout="constrained")
+    ck.plotting.plot_board_poses(fig.add_subplot(1, 2, 1, projection="3d"), result, board)
+    ax = fig.add_subplot(1, 2, 2)
+    fig.colorbar(ck.plotting.plot_distortion(ax, result), ax=ax, shrink=0.8,
+                 label="displacement (px)")
+    fig.suptitle(FROM, fontsize=10)
+    plt.show()
+else:
+    print("no photos: skipped")
 #
 # ## 11. Leave one view out
 #

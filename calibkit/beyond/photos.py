@@ -167,8 +167,11 @@ def find_boards(images, pattern_size, detector=None, progress=None, names=None):
 
 
 def calibrate_photos(names, corners, pattern_size, square, image_size,
-                     distortion=DISTORTION_NAMES):
+                     distortion=DISTORTION_NAMES, pattern_name="--pattern"):
     """Calibrate from the photos where the board was found.
+
+    ``pattern_name`` is what the message calls the pattern size when no board is found (the
+    command's ``--pattern``, a notebook's variable).
 
     Returns
     -------
@@ -187,7 +190,7 @@ def calibrate_photos(names, corners, pattern_size, square, image_size,
     if not used:
         raise CalibrationError(
             f"the {cols}x{rows} board was found in none of the {len(names)} photos. Check "
-            f"--pattern: it counts the INNER corners, columns x rows (a board of 10 x 7 squares "
+            f"{pattern_name}: it counts the INNER corners, columns x rows (a board of 10 x 7 squares "
             f"is 9x6), and the whole board must be in the picture")
     if len(used) < MIN_VIEWS:
         raise CalibrationError(
