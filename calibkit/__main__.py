@@ -151,7 +151,7 @@ def report_files(result, photos, corners, pattern, square, directory, undetermin
     for stem, fig in figures.items():
         buffer = io.BytesIO()
         try:
-            fig.savefig(buffer, format="png", dpi=100)
+            fig.savefig(buffer, format="png", dpi=100, pil_kwargs={"compress_level": 1})
         except (ValueError, RuntimeError) as error:
             raise CalibrationError(f"the report's figure {stem}.png could not be drawn: "
                                    f"{error}") from error

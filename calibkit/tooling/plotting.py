@@ -1922,11 +1922,12 @@ def report_figures(result, corners, board, *, names=None, rejected=None, undeter
     fig, ax = figure("board_poses", (7, 6), projection="3d")
     plot_board_poses(ax, result, board, names=[str(i) for i in range(len(names))])
     fig, ax = figure("distortion", (8, 6))
-    fig.colorbar(plot_distortion(ax, result), ax=ax, shrink=0.8, label="displacement (px)")
+    fig.colorbar(plot_distortion(ax, result, columns=32), ax=ax, shrink=0.8,
+                 label="displacement (px)")
     fig, ax = figure("correlation", (6.5, 5.5))
     fig.colorbar(plot_correlation(ax, result, undetermined), ax=ax, shrink=0.8)
     fig, ax = figure("projection_uncertainty", (8, 6))
-    fig.colorbar(plot_projection_uncertainty(ax, result), ax=ax, shrink=0.8,
+    fig.colorbar(plot_projection_uncertainty(ax, result, columns=40), ax=ax, shrink=0.8,
                  label="px (1 sigma)")
     if photos is not None:
         all_names, images, found = photos
@@ -1937,7 +1938,7 @@ def report_figures(result, corners, board, *, names=None, rejected=None, undeter
         figures["detections"] = fig
         axes = fig.subplots(rows, cols, squeeze=False)
         for ax, name, image, c in zip(axes.flat, all_names, images, found, strict=False):
-            draw_detection(ax, image, c, pattern_size, title=name)
+            draw_detection(ax, image, c, pattern_size, title=name, max_pixels=320)
         for ax in list(axes.flat)[n:]:
             ax.axis("off")
     return figures

@@ -1,20 +1,27 @@
 """Speed of ``python -m calibkit calibrate`` against the same job in OpenCV (not collected).
 
-Run: ``python tests/benchmarks/bench_planar.py [--repeat 5]`` (needs the real data).
+Run: ``python tests/benchmarks/bench_planar.py [--repeat 3] [--sets gesma-webcam ...]`` (needs
+the real data).  Every chessboard photo set of ``../shared/data``: OpenCV's left and right
+samples, the dash camera (udacity-camera_cal), the phone (oppo-k10-phone, 12 MP), the iPhone
+video frames and the webcam (gesma-webcam).
 
-Both read OpenCV's 13 left sample photos from disk and calibrate with all five distortion
-terms:
+Per set, both read the photos from disk and calibrate with all five distortion terms:
 
 - **calibkit**: the command itself, ``calibkit.__main__.main(["calibrate", DIR, "--pattern",
-  "9x6", "--square", "30", "--out", TMP])`` in this process (reading with Pillow,
-  ``find_chessboard``, ``calibrate_planar`` with its covariance, writing the JSON and YAML);
-- **OpenCV**: a script doing ``cv2.imread``, ``findChessboardCornersSB`` + ``cornerSubPix``
-  (winSize (5, 5)) and ``calibrateCamera`` (flags 0, default criteria).
+  ..., "--square", ..., "--out", TMP])`` in this process (reading with Pillow, the board
+  finder, ``calibrate_planar`` with its covariance, the projection uncertainty it prints,
+  writing the JSON and YAML); once more with ``--report`` (ten PNG figures);
+- **OpenCV**: a script doing ``cv2.imread``, ``findChessboardCornersSB`` (flags
+  ``CALIB_CB_NORMALIZE_IMAGE | CALIB_CB_ACCURACY``, as the data's SOURCE.txt baselines) +
+  ``cornerSubPix`` (winSize (5, 5)) and ``calibrateCamera`` (flags 0, default criteria).
 
-Prints the median of ``repeat`` runs of each, the split of calibkit's time into detection and
-calibration, and the ratio calibkit / OpenCV (the issue's aim: at most 3).  The BLAS thread
-count matters on a loaded machine: small matrix products are many times slower with several
-threads competing for two cores, so run it also with ``OPENBLAS_NUM_THREADS=1``.
+The runs alternate (calibkit, calibkit --report, OpenCV, then again) and each prints its median
+of ``repeat``.  Besides the ratio calibkit / OpenCV (the issue's aim: at most 1.5) it splits
+calibkit's time into its steps, measured alone on the same photos: reading, finding the boards,
+calibrating, the rest of the command (uncertainty, provenance, writing), and what ``--report``
+adds (aim: at most 2 s).  The BLAS thread count matters on a loaded machine: small matrix
+products are many times slower with several threads competing for two cores, so run it also
+with ``OPENBLAS_NUM_THREADS=1``.
 """
 
 from __future__ import annotations
@@ -22,6 +29,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import os
 import shutil
 import statistics
 import tempfile
@@ -32,67 +40,108 @@ import cv2
 import numpy as np
 
 import calibkit as ck
+from calibkit import photos as ph
 from calibkit.__main__ import main
-from calibkit.datasets import load_opencv_chessboard
+from calibkit.datasets import data_directory
+
+#: (name, folder, file glob, pattern, square) of every chessboard photo set.
+SETS = [
+    ("opencv-left", "opencv-chessboard-left-right", "left*.jpg", (9, 6), 30.0),
+    ("opencv-right", "opencv-chessboard-left-right", "right*.jpg", (9, 6), 30.0),
+    ("gesma-webcam", "gesma-webcam", "*.png", (9, 6), 1.0),
+    ("iphone6-video-frames", "iphone6-video-frames", "*.png", (9, 7), 21.0),
+    ("udacity-camera_cal", "udacity-camera_cal", "*.jpg", (9, 6), 1.0),
+    ("oppo-k10-phone", "oppo-k10-phone", "*.jpg", (7, 9), 1.0),
+]
 
 
-def median_time(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+def timed(fn):
+    t0 = time.perf_counter()
+    value = fn()
+    return time.perf_counter() - t0, value
 
 
-def run_command(folder, out):
+def run_command(folder, pattern, square, out, report=None):
+    argv = ["calibrate", str(folder), "--pattern", f"{pattern[0]}x{pattern[1]}", "--square",
+            f"{square:g}", "--out", str(out)] + (["--report", str(report)] if report else [])
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-        status = main(["calibrate", str(folder), "--pattern", "9x6", "--square", "30", "--out",
-                       str(out)])
-    assert status == 0
+        return main(argv)
 
 
-def opencv_script(paths):
-    board = ck.board_points((9, 6), 30.0).astype(np.float32)
+def opencv_script(paths, pattern):
+    board = ck.board_points(pattern, 1.0).astype(np.float32)
     criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 30, 0.1)
+    flags = cv2.CALIB_CB_NORMALIZE_IMAGE | cv2.CALIB_CB_ACCURACY
     objs, imgs, size = [], [], None
     for path in paths:
         gray = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
         size = gray.shape[::-1]
-        found, corners = cv2.findChessboardCornersSB(gray, (9, 6))
+        found, corners = cv2.findChessboardCornersSB(gray, pattern, flags=flags)
         if found:
             objs.append(board)
             imgs.append(cv2.cornerSubPix(gray, corners, (5, 5), (-1, -1), criteria))
-    return cv2.calibrateCamera(objs, imgs, size, None, None)[0]
+    if len(objs) < 3:
+        return len(objs), float("nan")
+    return len(objs), cv2.calibrateCamera(objs, imgs, size, None, None)[0]
+
+
+def bench_set(name, folder, glob, pattern, square, repeat, tmp):
+    paths = sorted(Path(folder).glob(glob))
+    photos_dir = Path(tmp) / name
+    photos_dir.mkdir()
+    for path in paths:
+        shutil.copy(path, photos_dir)
+    out, report = Path(tmp) / f"{name}-out", Path(tmp) / f"{name}-report"
+    status = run_command(photos_dir, pattern, square, out)          # warm-up, and the result
+    times = {"command": [], "command --report": [], "OpenCV script": []}
+    found_cv = None
+    for _ in range(repeat):
+        times["command"].append(timed(lambda: run_command(photos_dir, pattern, square, out))[0])
+        times["command --report"].append(timed(lambda: run_command(
+            photos_dir, pattern, square, out, report))[0])
+        t, (found_cv, _) = timed(lambda: opencv_script(paths, pattern))
+        times["OpenCV script"].append(t)
+    med = {k: statistics.median(v) for k, v in times.items()}
+    # calibkit's steps alone, once each (the command's own median above is the number)
+    t_read, photos = timed(lambda: ph.read_photos(photos_dir))
+    t_find, corners = timed(lambda: ph.find_boards(photos.images, pattern))
+    found = sum(c is not None for c in corners)
+    t_cal = float("nan")
+    if found >= 3:
+        t_cal, _ = timed(lambda: ph.calibrate_photos(photos.names, corners, pattern, square,
+                                                     photos.image_size))
+    w, h = photos.image_size
+    print(f"\n{name}: {len(paths)} photos {w} x {h}, board {pattern[0]}x{pattern[1]}; found by "
+          f"calibkit {found}, by OpenCV {found_cv}; command exit status {status}")
+    for k, v in med.items():
+        print(f"  {k:<30}{v:8.3f} s")
+    print(f"    reading {t_read:.3f} s, finding {t_find:.3f} s, calibrating {t_cal:.3f} s, the "
+          f"rest {med['command'] - t_read - t_find - t_cal:.3f} s")
+    ratio = med["command"] / med["OpenCV script"]
+    extra = med["command --report"] - med["command"]
+    print(f"  ratio calibkit / OpenCV {ratio:6.2f} (aim <= 1.5); without the finder "
+          f"{(med['command'] - t_find):.3f} s; --report adds {extra:.3f} s (aim <= 2)")
+    return ratio, extra
 
 
 def main_bench():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--sets", nargs="*", default=[s[0] for s in SETS],
+                        help="which sets (default: all)")
     args = parser.parse_args()
-    photos = load_opencv_chessboard()
+    root = data_directory()
+    print(f"median of {args.repeat} interleaved runs; OPENBLAS_NUM_THREADS="
+          f"{os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}")
+    summary = {}
     with tempfile.TemporaryDirectory() as tmp:
-        folder = Path(tmp) / "photos"
-        folder.mkdir()
-        for path in photos.paths:
-            shutil.copy(path, folder)
-        out = Path(tmp) / "out"
-        run_command(folder, out)                                   # warm-up (imports)
-        t_cmd = median_time(lambda: run_command(folder, out), args.repeat)
-        t_cv = median_time(lambda: opencv_script(photos.paths), args.repeat)
-        images = [photos.read(i) for i in range(len(photos.paths))]
-        t_detect = median_time(lambda: [ck.find_chessboard(im, (9, 6)) for im in images],
-                               args.repeat)
-        corners = [ck.find_chessboard(im, (9, 6)) for im in images]
-        board = ck.board_points((9, 6), 30.0)
-        t_calib = median_time(lambda: ck.calibrate_planar([board] * 13, corners, (640, 480)),
-                              args.repeat)
-    print(f"13 photos, 640 x 480, median of {args.repeat} runs")
-    print(f"  python -m calibkit calibrate (in process): {t_cmd:8.3f} s")
-    print(f"    of which find_chessboard x 13:            {t_detect:8.3f} s")
-    print(f"    and calibrate_planar:                     {t_calib:8.3f} s")
-    print(f"  OpenCV script (SB + cornerSubPix + calib):  {t_cv:8.3f} s")
-    print(f"  ratio calibkit / OpenCV:                    {t_cmd / t_cv:8.2f}  (aim <= 3)")
+        for name, folder, glob, pattern, square in SETS:
+            if name in args.sets:
+                summary[name] = bench_set(name, root / folder, glob, pattern, square,
+                                          args.repeat, tmp)
+    print("\nset                     ratio  --report adds")
+    for name, (ratio, extra) in summary.items():
+        print(f"{name:<22}{ratio:7.2f}{extra:10.2f} s")
 
 
 if __name__ == "__main__":
