@@ -9,10 +9,18 @@ against the ground truth.
 Two subcommands calibrate a real camera (Zhang's method, :mod:`calibkit.planar`):
 
 ``python -m calibkit calibrate PHOTOS_DIR --pattern 9x6 --square 30``
-    finds the board in every photo, calibrates, prints the intrinsics with +/- 3 sigma and the
-    RMS of each view, and writes ``calibration.json`` and ``calibration.yml`` (OpenCV's
-    ``FileStorage`` format) into ``--out`` (default: the current folder); ``--report DIR``
-    adds the figures as PNG files.  Nothing is written unless the calibration succeeds.
+    finds the board in every photo, calibrates, prints the intrinsics with +/- 3 sigma, the
+    projection uncertainty (mrcal's, worst direction, at the centre and the corners of the
+    frame), a warning for every term the views do not determine (with the ``--distortion`` that
+    fixes it) and the RMS of each view, and writes ``calibration.json`` and ``calibration.yml``
+    (OpenCV's ``FileStorage`` format, the keys of OpenCV's calibration sample, and how the
+    file was made: calibkit's version, the command, the date, the photos) into ``--out``
+    (default: the current folder); ``--report DIR`` adds the figures as PNG files.
+
+    Every argument and both output folders are checked before any photo is read (exit status
+    2, one line naming the cause and the fix); photos that cannot be calibrated exit with 1.
+    Nothing is written unless everything, report included, succeeded: the files are made in
+    memory, written to temporary files and renamed into place.
 ``python -m calibkit board --pattern 9x6 --square 30 --out board.pdf``
     writes a board to print at exact scale, with a ruler to check the printer.
 """
