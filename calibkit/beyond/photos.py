@@ -190,8 +190,8 @@ def calibrate_photos(names, corners, pattern_size, square, image_size,
     if not used:
         raise CalibrationError(
             f"the {cols}x{rows} board was found in none of the {len(names)} photos. Check "
-            f"{pattern_name}: it counts the INNER corners, columns x rows (a board of 10 x 7 squares "
-            f"is 9x6), and the whole board must be in the picture")
+            f"{pattern_name}: it counts the INNER corners, columns x rows (a board of 10 x 7 "
+            f"squares is 9x6), and the whole board must be in the picture")
     if len(used) < MIN_VIEWS:
         raise CalibrationError(
             f"the board was found in only {len(used)} photo(s) ({', '.join(names[i] for i in used)}"
