@@ -215,7 +215,7 @@ _FIX_ORDER = ("k1", "p1", "p2", "k2", "k3")
 
 
 def undetermined_terms(result):
-    """The distortion terms the views do not determine, each with why, and which to fix.
+    """The terms the views do not determine, each with why (see :func:`fix_advice`).
 
     A term is flagged when its standard error is larger than its value, or when its
     correlation with another estimated term is above :data:`MAX_CORRELATION` (of the pair, the

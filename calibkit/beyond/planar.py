@@ -825,10 +825,10 @@ def projection_uncertainty(calibration, pixels, distance=None, *, fixed_poses=Fa
     J, valid = _tied_point_jacobian(calibration, pixels, distance)
     if fixed_poses:
         k = len(calibration.intrinsic_names)
-        cov = np.einsum("nip,pq,njq->nij", J[..., :k], calibration.intrinsic_covariance,
-                        J[..., :k])
+        J, sigma = J[..., :k], calibration.intrinsic_covariance
     else:
-        cov = np.einsum("nip,pq,njq->nij", J, calibration.covariance, J)
+        sigma = calibration.covariance
+    cov = np.einsum("nip,njp->nij", J @ sigma, J)
     worst = np.sqrt(np.maximum(np.linalg.eigvalsh(cov)[:, -1], 0.0))
     worst[~valid] = np.nan
     cov[~valid] = np.nan
