@@ -235,10 +235,25 @@ def calibrate_parser():
                         help="where to write calibration.json and calibration.yml (default .)")
     parser.add_argument("--report", metavar="DIR", type=Path,
                         help="also write the report's figures there as PNG files")
+    parser.add_argument("--detector", choices=("calibkit", "opencv"), default="calibkit",
+                        help="the board finder: calibkit's (default) or OpenCV's "
+                             "findChessboardCornersSB (needs opencv-python)")
     parser.add_argument("--distortion", default=DISTORTION_NAMES, type=_distortion,
                         help="distortion terms to estimate, comma-separated (default "
                              "k1,k2,p1,p2,k3; '' for none)")
     return parser
+
+
+def opencv_detector(image, pattern_size):
+    """OpenCV's finder as a detector for :func:`calibkit.photos.find_boards`:
+    ``findChessboardCornersSB`` with ``CALIB_CB_NORMALIZE_IMAGE | CALIB_CB_ACCURACY`` (sub-pixel
+    corners, OpenCV's order), or None."""
+    import cv2
+
+    found, corners = cv2.findChessboardCornersSB(
+        np.ascontiguousarray(image, dtype=np.uint8), tuple(int(v) for v in pattern_size),
+        flags=cv2.CALIB_CB_NORMALIZE_IMAGE | cv2.CALIB_CB_ACCURACY)
+    return corners.reshape(-1, 2).astype(float) if found else None
 
 
 def _check_folders(parser, args):
@@ -247,6 +262,12 @@ def _check_folders(parser, args):
     if not args.photos.expanduser().is_dir():
         parser.error(f"photo folder {args.photos} does not exist or is not a folder: give the "
                      f"folder that holds the photos")
+    if args.detector == "opencv":
+        try:
+            import cv2  # noqa: F401
+        except ImportError:
+            parser.error("--detector opencv needs OpenCV: install it with 'pip install "
+                         "opencv-python-headless', or use --detector calibkit")
     for option, folder in (("--out", args.out), ("--report", args.report)):
         if folder is None:
             continue
@@ -288,6 +309,10 @@ def calibrate_main(argv, detector=None):
     pattern, square = args.pattern, args.square
     made = ph.provenance("python -m calibkit calibrate " + shlex.join(argv),
                          args.photos.expanduser().resolve())
+    made["detector"] = ("calibkit.find_chessboard" if args.detector == "calibkit" else
+                        "cv2.findChessboardCornersSB (NORMALIZE_IMAGE | ACCURACY)")
+    if args.detector == "opencv":
+        detector = detector or opencv_detector
     try:
         photos = ph.read_photos(args.photos, progress=lambda i, n, name: _progress(
             i, n, name, "reading"))

@@ -109,6 +109,23 @@ def test_calibrate_writes_json_and_opencv_yaml(photos, tmp_path, capsys):
     assert sigma[0] < 0.2 < sigma[1]
 
 
+def test_opencv_detector_gives_the_same_camera(photos, tmp_path, capsys):
+    """--detector opencv: OpenCV's SB finder, recorded as such; the camera within 3 sigma of
+    calibkit's own finder's."""
+    a, b = tmp_path / "calibkit", tmp_path / "opencv"
+    for out, extra in ((a, []), (b, ["--detector", "opencv"])):
+        status, _, err = run([str(photos), "--pattern", "9x6", "--square", "30", "--out",
+                              str(out)] + extra, capsys)
+        assert status == 0, err
+    ours, theirs = (json.loads((d / "calibration.json").read_text()) for d in (a, b))
+    assert ours["provenance"]["detector"] == "calibkit.find_chessboard"
+    assert theirs["provenance"]["detector"].startswith("cv2.findChessboardCornersSB")
+    for i, name in ((0, "fx"), (1, "fy")):
+        assert abs(ours["K"][i][i] - theirs["K"][i][i]) < 3 * ours["std"][name]
+    assert abs(ours["K"][0][2] - theirs["K"][0][2]) < 3 * ours["std"]["cx"]
+    assert abs(ours["K"][1][2] - theirs["K"][1][2]) < 3 * ours["std"]["cy"]
+
+
 def fs_date(out_dir):
     fs = cv2.FileStorage(str(out_dir / "calibration.yml"), cv2.FILE_STORAGE_READ)
     try:

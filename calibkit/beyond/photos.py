@@ -389,6 +389,8 @@ def opencv_yaml(result, digits=None, *, pattern_size=None, square=None, made=Non
     if made:
         text += (f"calibkit_version: {_yaml_string(made['calibkit_version'])}\n"
                  f"command: {_yaml_string(made['command'])}\n")
+        if "detector" in made:
+            text += f"detector: {_yaml_string(made['detector'])}\n"
     files = result.info.get("files")
     if files:
         text += f"photos: [ {', '.join(_yaml_string(f) for f in files)} ]\n"
