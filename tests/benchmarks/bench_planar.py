@@ -103,7 +103,12 @@ def bench_set(name, folder, glob, pattern, square, repeat, tmp):
         times["OpenCV script"].append(t)
     med = {k: statistics.median(v) for k, v in times.items()}
     # calibkit's steps alone, once each (the command's own median above is the number)
-    t_read, photos = timed(lambda: ph.read_photos(photos_dir))
+    try:
+        t_read, photos = timed(lambda: ph.read_photos(photos_dir))
+    except ValueError as error:
+        print(f"\n{name}: the command refuses the set ({error}); OpenCV script "
+              f"{med['OpenCV script']:.3f} s, {found_cv} boards")
+        return float("nan"), float("nan")
     t_find, corners = timed(lambda: ph.find_boards(photos.images, pattern))
     found = sum(c is not None for c in corners)
     t_cal = float("nan")
