@@ -118,7 +118,7 @@ MY_SQUARE = 20.0          # side of one square of YOUR print, mm (measured)
 #   board, 30 mm squares), the worked example of this notebook. Every result below says which
 #   photos it came from.
 
-# %%
+# %% tags=["nbval-ignore-output"]
 PHOTOS_FROM = "samples"   # "folder", "upload" or "samples"
 MY_FOLDER = "my_photos"   # for "folder": beside this notebook, or any path
 UPLOAD_LIMIT_MB = 10      # what the upload button carries at most, in all
