@@ -8,6 +8,10 @@
     Write the student version of every notebook into ``OUTDIR``: solutions replaced by
     ``raise NotImplementedError()`` stubs, written answers by ``YOUR ANSWER HERE``, hidden tests
     removed, outputs cleared, nbgrader metadata kept.
+``site OUTDIR``
+    Build the course's website into ``OUTDIR`` (``OUTDIR/index.html``) with Sphinx: the start
+    page, every notebook as a student sees it with the stored outputs, the guides of ``docs/``
+    and the API reference (:mod:`calibkit.tooling.site`). Nothing is executed or downloaded.
 ``grade SUBMISSION... --csv FILE``
     Grade submitted notebooks, each in a fresh kernel (sandboxed with bubblewrap where
     available) under time, memory and output limits, after restoring the locked cells from the
@@ -526,6 +530,10 @@ def _parser() -> argparse.ArgumentParser:
         help="run kernels unsandboxed even where bubblewrap is available",
     )
     grade.set_defaults(run=_run_grade)
+
+    site = commands.add_parser("site", help="build the course's website (OUTDIR/index.html)")
+    site.add_argument("outdir", type=Path, metavar="OUTDIR")
+    site.set_defaults(run=_run_site)
     return parser
 
 
@@ -573,6 +581,18 @@ def _run_grade(args: argparse.Namespace) -> int:
     print()
     print(summary_table(rows))
     print(f"\n{len(rows)} rows written to {args.csv}")
+    return 0
+
+
+def _run_site(args: argparse.Namespace) -> int:
+    from calibkit.tooling.site import SiteError, build_site
+
+    try:
+        seconds = build_site(args.outdir)
+    except SiteError as error:
+        print(f"site: {error}", file=sys.stderr)
+        return 2
+    print(f"wrote {args.outdir / 'index.html'} in {seconds:.0f} s")
     return 0
 
 
