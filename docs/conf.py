@@ -34,11 +34,14 @@ napoleon_numpy_docstring = True
 napoleon_use_rtype = False
 add_module_names = False
 
-exclude_patterns = ["_build", "figures.toml", "**.ipynb_checkpoints"]
+templates_path = ["_templates"]
+exclude_patterns = ["_build", "_templates", "figures.toml", "**.ipynb_checkpoints"]
 source_suffix = {".rst": "restructuredtext", ".md": "myst-nb", ".ipynb": "myst-nb"}
 
 html_theme = "sphinx_book_theme"
 html_title = "calibkit course"
+html_favicon = "_static/favicon.svg"
+html_static_path = ["_static"]
 html_last_updated_fmt = None
 html_copy_source = False
 html_show_sourcelink = False
@@ -48,3 +51,17 @@ html_theme_options = {
     "use_fullscreen_button": False,
     "navigation_with_keys": False,
 }
+html_context = {"default_mode": "light"}   # the theme's switch starts in light mode, no error
+
+# MathJax 3 from the site; $...$ also where MyST leaves the text as HTML (the notebooks'
+# <details> answers), as Jupyter itself typesets it.
+mathjax3_config = {
+    "tex": {"inlineMath": [["\\(", "\\)"], ["$", "$"]], "processEscapes": True},
+    "options": {"processHtmlClass": "tex2jax_process|mathjax_process|math|output_area"},
+}
+
+
+def setup(app):
+    # MathJax on every page, not only on those with MyST maths: the notebooks' <details>
+    # answers hold $...$ that only MathJax in the browser typesets.
+    app.set_html_assets_policy("always")

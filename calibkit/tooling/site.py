@@ -94,7 +94,8 @@ def site_notebook(nb: NotebookNode, name: str, alts: list[tuple[str, str]]) -> N
     written answers say ``YOUR ANSWER HERE``, hidden tests are gone. Cells that are not part of
     an exercise (neither a solution nor a grading cell) keep the instructor's stored outputs;
     exercise cells show none (their outputs come from the instructor's solution). A live
-    widget's output is replaced by a note, and every figure gets its alt text from ``alts``.
+    widget's output is replaced by a note, every figure gets its alt text from ``alts``, and
+    the ``$...$`` of HTML ``<details>`` blocks is marked for MathJax.
 
     Raises
     ------
@@ -105,6 +106,10 @@ def site_notebook(nb: NotebookNode, name: str, alts: list[tuple[str, str]]) -> N
     if len(student.cells) != len(nb.cells):
         raise SiteError(f"{name}: the student version has other cells than the notebook")
     for cell, original in zip(student.cells, nb.cells, strict=True):
+        if cell.cell_type == "markdown":
+            # MyST leaves HTML as it is, and myst-nb has MathJax skip a notebook's text outside
+            # its maths: the self-check answers' $...$ are typeset in the browser
+            cell.source = cell.source.replace("<details>", '<details class="tex2jax_process">')
         if cell.cell_type != "code" or nbgrader(original):        # an exercise's cell
             continue
         outputs = copy.deepcopy(original.get("outputs", []))
