@@ -26,6 +26,7 @@ from pathlib import Path
 from urllib.parse import unquote, urljoin, urlsplit
 
 import nbformat
+import numpy as np
 import pytest
 
 import calibkit
@@ -355,3 +356,101 @@ def test_search_finds_the_orthocenter_notebook(server, browser):
         page.close()
     assert any("04_orthocenter" in href for href in found), found
     assert not visitor.problems, visitor.problems
+
+
+# ------------------------------------------------------- figures for colour-blind readers
+
+#: Machado, Oliveira and Fernandes (2009): full deuteranopia, on linear RGB.
+DEUTERANOPIA = np.array([[0.367322, 0.860646, -0.227968],
+                         [0.280085, 0.672501, 0.047413],
+                         [-0.011820, 0.042940, 0.968881]])
+
+
+def lab(rgb, deuteranopia=False):
+    """CIELAB (D65) of sRGB colours in 0..1, as seen with full deuteranopia if asked."""
+    rgb = np.asarray(rgb, float)[..., :3]
+    linear = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
+    if deuteranopia:
+        linear = np.clip(linear @ DEUTERANOPIA.T, 0.0, 1.0)
+    xyz = linear @ np.array([[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722],
+                             [0.0193, 0.1192, 0.9505]]).T / [0.95047, 1.0, 1.08883]
+    f = np.where(xyz > (6 / 29) ** 3, np.cbrt(xyz), xyz / (3 * (6 / 29) ** 2) + 4 / 29)
+    return np.stack([116 * f[..., 1] - 16, 500 * (f[..., 0] - f[..., 1]),
+                     200 * (f[..., 1] - f[..., 2])], axis=-1)
+
+
+def closest_pair(colours, deuteranopia=True):
+    """The smallest colour difference (CIE76 Delta E) between any two of ``colours``."""
+    from matplotlib.colors import to_rgb
+
+    values = lab([to_rgb(c) for c in colours], deuteranopia)
+    distance = np.linalg.norm(values[:, None] - values[None], axis=-1)
+    np.fill_diagonal(distance, np.inf)
+    return distance.min()
+
+
+def test_the_palette_stays_apart_with_deuteranopia():
+    from calibkit.tooling import plotting
+
+    roles = [plotting.COLORS[k] for k in ("x", "y", "z", "points", "measured", "accent")]
+    assert closest_pair(roles) > 15          # ~2 is a just noticeable difference
+    assert closest_pair(plotting._CYCLE) > 15
+    # the old Tableau red and green (the faces Y_w = 0 and top) fell to 7 here
+    assert closest_pair(["#d62728", "#2ca02c"]) < 8
+
+
+def rendered(figure):
+    """The RGB pixels (0..1) of a matplotlib figure, drawn by Agg."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(figure)
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3] / 255.0
+
+
+def sampled(pixels, ax, xy):
+    """The pixels under the data points ``xy`` of ``ax``."""
+    x, y = ax.transData.transform(xy).T
+    return pixels[np.round(pixels.shape[0] - y).astype(int), np.round(x).astype(int)]
+
+
+def test_main_figures_stay_apart_with_deuteranopia():
+    """Figures 7 and 3 drawn as notebooks 00 and 04 draw them: with a simulated deuteranopia,
+    each face's points and each family's lines keep a colour of their own."""
+    from matplotlib.figure import Figure
+
+    from calibkit.beyond import studies
+    from calibkit.tooling import plotting
+
+    plotting.use_style()
+    camera, cube = calibkit.chapter_camera(), calibkit.calibration_cube()
+    figure = Figure(figsize=(12, 5.8))
+    faces, lines = figure.subplots(1, 2)
+    plotting.draw_image(faces, camera, cube, title="Figure 7")
+    plotting.draw_image(lines, camera, cube, title="Figure 3", show_points=False, legend=False)
+    segments = [calibkit.image_segments(camera, s) for s in cube.segments]
+    for seg, (_, key) in zip(segments, studies.FAMILIES, strict=True):
+        plotting.draw_segments(lines, seg, color=plotting.COLORS[key], lw=3.0)
+    pixels = rendered(figure)
+    seen = {f"face {face}": sampled(pixels, faces, camera.project(cube.points)[cube.face == face])
+            for face in np.unique(cube.face)}
+    for k, seg in enumerate(segments):                  # a third of the way along each line
+        seen[f"family {k}"] = sampled(pixels, lines, seg[:, 0] + (seg[:, 1] - seg[:, 0]) / 3)
+    seen = {name: np.median(lab(colours, deuteranopia=True), axis=0)
+            for name, colours in seen.items()}
+    names = sorted(seen)
+    for a in names:
+        for b in names:
+            if a < b and a[:4] == b[:4]:
+                assert np.linalg.norm(seen[a] - seen[b]) > 20, (a, b)
+
+
+def test_the_colour_map_keeps_its_order_with_deuteranopia():
+    import matplotlib as mpl
+
+    from calibkit.tooling import plotting
+
+    plotting.use_style()
+    colours = mpl.colormaps[mpl.rcParams["image.cmap"]](np.linspace(0, 1, 64))
+    lightness = lab(colours, deuteranopia=True)[:, 0]
+    assert np.all(np.diff(lightness) > 0)

@@ -34,25 +34,27 @@ from matplotlib.figure import Figure
 from ..beyond.experiments import LABELS, UNITS, UNITS_OF_LENGTH, MonteCarloResult, Sweep
 from ..beyond.studies import _LABELS, _PLAIN, _VNAMES, FAMILIES, SHIFT_PARAMETERS, altitudes
 
-#: The course palette: one colour per role, used by every helper.
+#: The course palette: one colour per role, used by every helper. Okabe and Ito's colours, which
+#: stay apart for colour-blind readers (``tests/test_site.py`` checks them, and
+#: Figure 7, under a simulated deuteranopia).
 COLORS = {
-    "x": "#1f77b4",        # world X axis, the chessboard on the face X_w = 0, X-segments
-    "y": "#d62728",        # world Y axis, the face Y_w = 0, Y-segments
-    "z": "#2ca02c",        # world Z axis, the top face, Z-segments
-    "points": "#ff7f0e",   # control points
-    "measured": "#9467bd",  # measured (noisy) image points
+    "x": "#0072b2",        # blue: world X axis, the chessboard on the face X_w = 0, X-segments
+    "y": "#d55e00",        # vermillion: world Y axis, the face Y_w = 0, Y-segments
+    "z": "#009e73",        # bluish green: world Z axis, the top face, Z-segments
+    "points": "#e69f00",   # orange: control points
+    "measured": "#cc79a7",  # reddish purple: measured (noisy) image points
     "camera": "#444444",   # camera centre and frustum
     "edges": "#333333",    # the cube's edges
     "squares": "#111111",  # black squares of the chessboards
     "frame": "#888888",    # the image frame
-    "accent": "#8c564b",
+    "accent": "#6b4226",   # dark brown
 }
 
 #: Colour of each face's chessboard and control points.
 FACE_COLORS = {"x": COLORS["x"], "y": COLORS["y"], "z": COLORS["z"]}
 
-_CYCLE = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2",
-          "#7f7f7f"]
+#: The line colours, in order (Okabe and Ito's, then sky blue and black).
+_CYCLE = ["#0072b2", "#d55e00", "#009e73", "#e69f00", "#cc79a7", "#56b4e9", "#000000"]
 
 _STYLE = {
     "figure.figsize": (7.0, 4.5),

@@ -3,8 +3,9 @@
 The site is built by Sphinx with ``sphinx-book-theme`` and ``myst-nb`` from a staging folder
 that this module fills:
 
-* ``index.md``: the repository's ``README.md`` (the start page lives once, there), its links to
-  ``docs/`` and ``notebooks/`` rewritten for the site, and the site's table of contents;
+* ``index.md``: the repository's ``README.md`` (the start page lives once, there), its links
+  rewritten for the site (:func:`site_links`), and the site's table of contents;
+  ``changelog.md``: ``CHANGELOG.md``;
 * ``docs/*.md`` and ``docs/conf.py``: the instructor's and maintainer's guides and the Sphinx
   configuration;
 * ``notebooks/NN_topic.ipynb``: each notebook as a student sees it (:func:`site_notebook`: the
@@ -161,14 +162,29 @@ def _module_order(module: str) -> tuple[int, str]:
 # ------------------------------------------------------------------------------ the build
 
 
+#: Links between the repository's markdown files, as the site's pages are named.
+SITE_LINKS = ((r"\]\((?:\.\./)?README\.md", "](index.md"),
+              (r"\]\((?:\.\./)?CHANGELOG\.md", "](changelog.md"),
+              (r"\]\(\.\./notebooks/", "](notebooks/"),
+              (r"\]\(docs/", "]("))
+
+
+def site_links(text: str) -> str:
+    """A markdown page's links to other pages of the repository, as links between site pages."""
+    for pattern, replacement in SITE_LINKS:
+        text = re.sub(pattern, replacement, text)
+    return text
+
+
 def _start_page(readme: str, notebook_names: list[str]) -> str:
     """README.md as the site's start page: its links rewritten, the table of contents added."""
-    page = re.sub(r"\]\(docs/([^)#]+)\.md", r"](\1.md", readme)
-    guides = sorted(p for p in re.findall(r"\]\(([a-z_-]+)\.md", page))
+    page = site_links(readme)
+    guides = re.findall(r"\]\(([a-z_-]+)\.md", page)
     toc = ["", "```{toctree}", ":hidden:", ":caption: Notebooks", ""]
     toc += [f"notebooks/{n}" for n in notebook_names]
     toc += ["```", "", "```{toctree}", ":hidden:", ":caption: Guides", ""]
-    toc += list(dict.fromkeys(guides)) + ["api", "```", ""]
+    toc += [g for g in dict.fromkeys(guides) if g not in ("index", "changelog")]
+    toc += ["api", "changelog", "```", ""]
     return page + "\n".join(toc)
 
 
@@ -197,8 +213,12 @@ def stage(root: Path, staging: Path) -> list[str]:
         page = site_notebook(nb, source.stem, alts.get(source.stem, []))
         nbformat.write(page, staging / "notebooks" / stored.name)
         names.append(source.stem)
+    for page in staging.glob("*.md"):
+        page.write_text(site_links(page.read_text(encoding="utf-8")), encoding="utf-8")
     readme = (root / "README.md").read_text(encoding="utf-8")
     (staging / "index.md").write_text(_start_page(readme, names), encoding="utf-8")
+    changelog = (root / "CHANGELOG.md").read_text(encoding="utf-8")
+    (staging / "changelog.md").write_text(site_links(changelog), encoding="utf-8")
     (staging / "api.rst").write_text(api_reference(), encoding="utf-8")
     return names
 
