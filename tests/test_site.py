@@ -254,7 +254,10 @@ RAW_MATH = r"""() => {
 
 IMAGES = """() => Array.from(document.images).map(img => ({
   src: img.getAttribute("src"), alt: img.getAttribute("alt"),
-  ok: img.complete && img.naturalWidth > 0}))"""
+  ok: img.complete && img.naturalWidth > 0, natural: img.naturalWidth,
+  shown: img.getBoundingClientRect().width}))"""
+BODY_FONT = """() => parseFloat(getComputedStyle(document.querySelector("main p")
+                                             || document.body).fontSize)"""
 
 
 @pytest.fixture(scope="module")
@@ -266,7 +269,8 @@ def visits(site, server, browser):
     for path in pages(site):
         rel = path.relative_to(site).as_posix()
         page = visitor.open(server + rel)
-        found = {"math": [], "images": [], "links": [], "axe": []}
+        found = {"math": [], "images": [], "links": [], "axe": [], "small text": []}
+        body = page.evaluate(BODY_FONT)
         if page.evaluate(TYPESET) != "ok":
             found["math"].append("MathJax is not loaded")   # every page loads it (docs/conf.py)
         math = page.locator("main .math").count()
@@ -280,6 +284,10 @@ def visits(site, server, browser):
             alt = (image["alt"] or "").strip()
             if EMPTY_ALT.match(alt) or len(alt.split()) < 4:
                 found["images"].append(f"no meaningful alt: {image['src']} {alt!r}")
+            if image["ok"] and rel.startswith("notebooks/"):
+                text = smallest_figure_text() * image["shown"] / image["natural"]
+                if text < body:
+                    found["small text"].append(f"{image['src']}: {text:.1f} px < {body:g} px")
         hrefs = page.eval_on_selector_all("a[href]", "as => as.map(a => a.href)")
         found["links"] = broken_links(site, server, page.url, hrefs)
         if axe is not None:
@@ -318,6 +326,23 @@ def test_every_image_loads_and_has_a_meaningful_alt_text(visits):
 
 def test_no_broken_internal_link_or_anchor(visits):
     assert not failures(visits, "links")
+
+
+def smallest_figure_text():
+    """The smallest text of the course's figures in image pixels: tick labels at the style's
+    size and resolution."""
+    from calibkit.tooling import plotting
+
+    style = plotting._STYLE
+    return min(style["xtick.labelsize"], style["legend.fontsize"]) * style["figure.dpi"] / 72
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "not done: the figures are 6-15 in wide at 100 dpi with 9 pt tick labels (12.5 px); "
+    "shown in the page's 688 px column (1280 px window) their text is 5-9 px against 16 px "
+    "body text. Meeting it needs smaller figures or larger text in every notebook's cells"))
+def test_figure_text_is_at_least_the_body_text(visits):
+    assert not failures(visits, "small text")
 
 
 def test_no_serious_accessibility_violation(visits):
