@@ -339,7 +339,7 @@ def smallest_figure_text():
 
 @pytest.mark.xfail(strict=True, reason=(
     "not done: the figures are 6-15 in wide at 100 dpi with 9 pt tick labels (12.5 px); "
-    "shown in the page's 688 px column (1280 px window) their text is 5-9 px against 16 px "
+    "shown in the page's 688 px column (1280 px window) their text is 6-12.5 px against 16 px "
     "body text. Meeting it needs smaller figures or larger text in every notebook's cells"))
 def test_figure_text_is_at_least_the_body_text(visits):
     assert not failures(visits, "small text")
