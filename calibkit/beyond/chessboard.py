@@ -96,7 +96,7 @@ import numpy as np
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
-from .features import detect_corners, refine_corners
+from .features import corner_subpix, detect_corners, refine_corners
 
 __all__ = ["PAGES", "board_points", "chessboard_pattern", "find_chessboard", "pattern_figure",
            "read_image", "to_grey"]
@@ -108,7 +108,7 @@ _LUMA = np.array([0.299, 0.587, 0.114])
 # ------------------------------------------------------------------------------------ input
 
 
-def read_image(path):
+def read_image(path, orient=True):
     """Read a photograph with Pillow as a float grey-level array (0-255).
 
     Colour is converted by BT.601 luma (as Pillow's "L" and OpenCV's ``IMREAD_GRAYSCALE``).  An
@@ -304,6 +304,7 @@ class _Grower:
 
     def __init__(self, pts, dirs, max_extent):
         self.pts, self.dirs, self.tree = pts, dirs, cKDTree(pts)
+        self.pts_pad = np.vstack([pts, [np.nan, np.nan]])          # index -1: no point
         self.max_extent = max_extent
         self.cos_tol = np.cos(np.radians(25))
 
@@ -331,50 +332,19 @@ class _Grower:
         return np.column_stack([k, a, b, m])[ok]
 
     def grow(self, seed):
-        """The grid grown from a seed: an (n, n) canvas of candidate indices."""
+        """The grid grown from a seed: an (n, n) canvas of candidate indices (-1: empty)."""
         size = 2 * self.max_extent + 7
         idx = np.full((size, size), -1)            # idx[j, i]
         o = size // 2
         idx[o, o], idx[o, o + 1], idx[o + 1, o], idx[o + 1, o + 1] = seed
         used = np.zeros(len(self.pts), bool)
         used[list(seed)] = True
-        pts_pad = np.vstack([self.pts, [np.nan, np.nan]])          # index -1: no point
         while True:
-            filled = idx >= 0
-            frontier = np.zeros_like(filled)
-            frontier[1:] |= filled[:-1]
-            frontier[:-1] |= filled[1:]
-            frontier[:, 1:] |= filled[:, :-1]
-            frontier[:, :-1] |= filled[:, 1:]
-            frontier &= ~filled
-            jj, ii = np.nonzero(frontier)
-            inside = (jj >= 2) & (jj < size - 2) & (ii >= 2) & (ii < size - 2)
-            jj, ii = jj[inside], ii[inside]
-            win = idx[jj[:, None] + _WIN[None, :, 1].astype(int),
-                      ii[:, None] + _WIN[None, :, 0].astype(int)]          # (F, 25)
-            # a complete 2 x 2 block of cells in the window: a well-posed homography
-            f = (win >= 0).reshape(-1, 5, 5)
-            block = (f[:, :-1, :-1] & f[:, 1:, :-1] & f[:, :-1, 1:] & f[:, 1:, 1:]).any((1, 2))
-            jj, ii, win = jj[block], ii[block], win[block]
+            jj, ii, win = self._frontier(idx)
             if len(jj) == 0:
                 break
-            pred, step = _predict(pts_pad[win], win >= 0)
-            ok = np.all(np.isfinite(pred), axis=1) & (step > 0)
-            dd, m = self.tree.query(np.where(ok[:, None], pred, 0.0), k=2)
-            # the nearest candidate, when it is clearly the nearest and nobody else's
-            ok &= (dd[:, 0] <= 0.3 * step) & (dd[:, 1] >= 2 * dd[:, 0] + 0.1 * step)
-            m = m[:, 0]
-            ok &= ~used[m]
-            counts = np.bincount(m[ok], minlength=len(self.pts))
-            ok &= counts[m] == 1
-            # an edge line of the candidate points at each neighbour already in the grid
-            for di, dj in _STEPS:
-                nb = idx[jj + dj, ii + di]
-                v = pts_pad[nb] - self.pts[m]
-                length = np.hypot(v[:, 0], v[:, 1])
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    cos = np.abs(np.einsum("fkd,fd->fk", self.dirs[m], v)).max(1) / length
-                ok &= (nb < 0) | (cos >= self.cos_tol)
+            m, ok = self._nearest_candidates(win, used)
+            ok &= self._edges_point_at_neighbours(idx, jj, ii, m)
             if not ok.any():
                 break
             idx[jj[ok], ii[ok]] = m[ok]
@@ -384,14 +354,78 @@ class _Grower:
                 break                                # larger than the board asked for
         return idx
 
+    def _frontier(self, idx):
+        """The empty cells next to the grid whose 5 x 5 window holds a whole 2 x 2 block of
+        found cells (a well-posed homography): their rows, columns and windows (F, 25)."""
+        size = len(idx)
+        filled = idx >= 0
+        frontier = np.zeros_like(filled)
+        frontier[1:] |= filled[:-1]
+        frontier[:-1] |= filled[1:]
+        frontier[:, 1:] |= filled[:, :-1]
+        frontier[:, :-1] |= filled[:, 1:]
+        frontier &= ~filled
+        jj, ii = np.nonzero(frontier)
+        inside = (jj >= 2) & (jj < size - 2) & (ii >= 2) & (ii < size - 2)
+        jj, ii = jj[inside], ii[inside]
+        win = idx[jj[:, None] + _WIN[None, :, 1].astype(int),
+                  ii[:, None] + _WIN[None, :, 0].astype(int)]
+        f = (win >= 0).reshape(-1, 5, 5)
+        block = (f[:, :-1, :-1] & f[:, 1:, :-1] & f[:, :-1, 1:] & f[:, 1:, 1:]).any((1, 2))
+        return jj[block], ii[block], win[block]
 
-def _as_array(idx, pts):
-    """The grid on a canvas as an (nj, ni, 2) array of points, or None if it has holes."""
+    def _nearest_candidates(self, win, used):
+        """For each frontier cell, the candidate nearest to where its window's homography puts
+        it, and whether to take it: within 0.3 of the local spacing, the second nearest at least
+        twice as far (plus a tenth of the spacing), not in the grid yet, wanted by no other
+        cell."""
+        pred, step = _predict(self.pts_pad[win], win >= 0)
+        ok = np.all(np.isfinite(pred), axis=1) & (step > 0)
+        dd, m = self.tree.query(np.where(ok[:, None], pred, 0.0), k=2)
+        ok &= (dd[:, 0] <= 0.3 * step) & (dd[:, 1] >= 2 * dd[:, 0] + 0.1 * step)
+        m = m[:, 0]
+        ok &= ~used[m]
+        counts = np.bincount(m[ok], minlength=len(self.pts))
+        return m, ok & (counts[m] == 1)
+
+    def _edges_point_at_neighbours(self, idx, jj, ii, m):
+        """Whether an edge line of each candidate m points at each of its cell's neighbours
+        already in the grid (within the angle tolerance)."""
+        ok = np.ones(len(m), bool)
+        for di, dj in _STEPS:
+            nb = idx[jj + dj, ii + di]
+            v = self.pts_pad[nb] - self.pts[m]
+            length = np.hypot(v[:, 0], v[:, 1])
+            with np.errstate(divide="ignore", invalid="ignore"):
+                cos = np.abs(np.einsum("fkd,fd->fk", self.dirs[m], v)).max(1) / length
+            ok &= (nb < 0) | (cos >= self.cos_tol)
+        return ok
+
+
+def _bounding_grid(idx):
+    """The grown canvas cut to the grid's bounding box (-1: a hole)."""
     rows, cols = np.nonzero(idx >= 0)
-    sub = idx[rows.min():rows.max() + 1, cols.min():cols.max() + 1]
-    if np.any(sub < 0):
-        return None
-    return pts[sub]
+    return idx[rows.min():rows.max() + 1, cols.min():cols.max() + 1]
+
+
+def _pattern_windows(sub, cols, rows):
+    """The hole-free windows of exactly (cols, rows) corners (either way round) in a grown
+    grid with holes or spurious cells, as index arrays, each only when the lines of cells just
+    outside it are at most half filled (else the board is larger than the window)."""
+    filled = sub >= 0
+    out = []
+    for r, c in {(rows, cols), (cols, rows)}:
+        for j in range(sub.shape[0] - r + 1):
+            for i in range(sub.shape[1] - c + 1):
+                if not filled[j:j + r, i:i + c].all():
+                    continue
+                around = [filled[j - 1, i:i + c] if j > 0 else None,
+                          filled[j + r, i:i + c] if j + r < sub.shape[0] else None,
+                          filled[j:j + r, i - 1] if i > 0 else None,
+                          filled[j:j + r, i + c] if i + c < sub.shape[1] else None]
+                if all(a is None or 2 * a.sum() <= len(a) for a in around):
+                    out.append(sub[j:j + r, i:i + c])
+    return out
 
 
 def _smooth_and_convex(g):
@@ -543,7 +577,7 @@ def _search(img, sigma, cols, rows):
     pts, dirs = _candidates(img, smooth, sigma)
     if len(pts) < cols * rows:
         return None, False
-    grower = _Grower(pts, dirs, max(cols, rows) + 1)
+    grower = _Grower(pts, dirs, max(cols, rows) + 2)
     tried = np.zeros(len(pts), bool)
     other_board = False
     for seed in grower.seeds():
@@ -551,20 +585,41 @@ def _search(img, sigma, cols, rows):
             continue
         idx = grower.grow(seed)
         tried[idx[idx >= 0]] = True
-        count = np.count_nonzero(idx >= 0)
-        if 2 * count < cols * rows:
+        if 2 * np.count_nonzero(idx >= 0) < cols * rows:
             continue                     # a part of a board, or clutter
-        g = _as_array(idx, pts)
-        if g is None or not _smooth_and_convex(g):
-            continue
-        colours = _cell_colours(smooth, g)
-        if colours is None:
-            continue
-        if sorted(g.shape[:2]) != sorted((rows, cols)):
-            other_board |= 2 * count >= cols * rows
-            continue
-        return _opencv_order(g, colours, cols, rows), other_board
+        grid, other = _checked_grid(_bounding_grid(idx), pts, smooth, cols, rows)
+        other_board |= other
+        if grid is not None:
+            return grid, other_board
     return None, other_board
+
+
+def _checked_grid(sub, pts, smooth, cols, rows):
+    """The board in a grown grid, in OpenCV's order, or None; and whether the grid is a
+    consistent board of other counts.
+
+    A hole-free grid that passes the checks is the board when it has exactly the asked size and
+    a board of other counts otherwise.  A grid with holes, or one that fails them (the squares
+    printed to the paper's edge give junctions with the desk that the growth may take), is the
+    board when exactly one window of the asked size in it is hole-free, passes the checks and
+    has no more than half filled lines around it.
+    """
+    if np.all(sub >= 0):
+        g = pts[sub]
+        colours = _cell_colours(smooth, g) if _smooth_and_convex(g) else None
+        if colours is not None:
+            if sorted(g.shape[:2]) == sorted((rows, cols)):
+                return _opencv_order(g, colours, cols, rows), False
+            return None, True
+    found = []
+    for window in _pattern_windows(sub, cols, rows):
+        g = pts[window]
+        colours = _cell_colours(smooth, g) if _smooth_and_convex(g) else None
+        if colours is not None:
+            found.append((g, colours))
+    if len(found) != 1:
+        return None, False
+    return _opencv_order(*found[0], cols, rows), False
 
 
 #: Sub-pixel iterations stop when no corner moves more than this, px (cv2.cornerSubPix's EPS).
@@ -595,8 +650,11 @@ def _subpixel(img, coarse, grid, factor, refine):
         own = np.clip(room, 2, largest)
         for win in np.unique(own):
             todo = own == win
-            out[todo] = refine_corners(part, start[todo], window=int(win), sigma=1.0,
-                                       method=refine, tol=_TOL)
+            if refine == "gradient":
+                out[todo] = corner_subpix(part, start[todo], window=int(win), eps=_TOL)
+            else:
+                out[todo] = refine_corners(part, start[todo], window=int(win), sigma=1.0,
+                                           method="saddle", tol=_TOL)
         if np.all(np.isfinite(out)):
             break
     else:

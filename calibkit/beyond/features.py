@@ -89,7 +89,8 @@ from ..chapter.errors import DegenerateConfigurationError
 from ..chapter.projection import estimate_projection_matrix
 
 __all__ = [
-    "CornerExperiment", "CornerMatches", "corner_error_experiment", "detect_corners",
+    "CornerExperiment", "CornerMatches", "corner_error_experiment", "corner_subpix",
+    "detect_corners",
     "fit_edge_lines", "locate_control_points", "match_corners", "match_nearest", "parabola_peak",
     "project_with_matrix", "REFINE_STATUS", "refine_corners", "saddle_response",
 ]
@@ -399,6 +400,95 @@ def refine_corners(image, initial, window=5, sigma=1.0, method="saddle", max_ite
     out = cur.copy()
     out[~converged] = np.nan
     return (out, status) if return_status else out
+
+
+def corner_subpix(image, initial, window=5, max_iter=30, eps=1e-3):
+    r"""The sub-pixel corners ``cv2.cornerSubPix`` returns, computed the same way, vectorised.
+
+    Each iteration samples a ``(2 window + 3)^2`` patch of the *unsmoothed* image around the
+    current estimate ``q`` by bilinear interpolation (``cv2.getRectSubPix``, edge pixels
+    repeated past the border), takes central differences ``g_i`` inside it, weights them by
+    :math:`w_i = e^{-(u_i / window)^2 - (v_i / window)^2}` and moves ``q`` to the solution of
+    :math:`\sum_i w_i g_i g_i^T (q - p_i) = 0` (the least squares of ``method="gradient"`` in
+    :func:`refine_corners`, on raw pixels instead of a smoothed, spline-resampled image).  It
+    stops when a step is shorter than ``eps`` or after ``max_iter`` steps: OpenCV's criteria
+    ``(EPS + COUNT, max_iter, eps)``.  From the same start it reproduces ``cv2.cornerSubPix`` to
+    a few thousandths of a pixel (``tests/test_features.py``).
+
+    Parameters
+    ----------
+    image : (h, w) array_like
+        Grey levels (for OpenCV's numbers, the same 8-bit image it is given).
+    initial : (K, 2) array_like
+        Starting points ``(x, y)``.
+    window : int
+        Half-width, OpenCV's ``winSize=(window, window)``.
+    max_iter, eps
+        OpenCV's termination criteria.
+
+    Returns
+    -------
+    (K, 2) ndarray
+        Refined ``(x, y)``.  Unlike OpenCV (which then returns the start unchanged), a row is NaN
+        where the estimate moved more than ``window`` px along x or y, left the image, met a
+        window without two gradient directions, or was still moving after ``max_iter`` steps.
+    """
+    img = _as_image(image)
+    pts = np.asarray(initial, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ValueError(f"initial must have shape (K, 2), one (x, y) per corner; got shape "
+                         f"{pts.shape}")
+    if int(window) != window or window < 1:
+        raise ValueError(f"window must be a positive integer (half-width in px); got {window!r}")
+    half = int(window)
+    u = np.arange(-half - 1, half + 2, dtype=float)            # the patch, one px beyond
+    uu, vv = np.meshgrid(u, u)
+    inner = np.exp(-(u[1:-1] / half) ** 2)
+    weights = np.outer(inner, inner)                            # (v, u) as OpenCV's mask
+    h, w = img.shape
+    cur = pts.copy()
+    ok = np.all(np.isfinite(pts), axis=1)
+    active = ok.copy()
+    converged = np.zeros(len(pts), bool)
+    for _ in range(int(max_iter)):
+        idx = np.nonzero(active)[0]
+        if len(idx) == 0:
+            break
+        c = cur[idx]
+        # getRectSubPix: one pair of bilinear weights for the whole patch
+        base = np.floor(c)
+        frac = c - base
+        xs = base[:, 0, None, None] + uu[None]
+        ys = base[:, 1, None, None] + vv[None]
+        xi = np.clip(xs, 0, w - 1).astype(int), np.clip(xs + 1, 0, w - 1).astype(int)
+        yi = np.clip(ys, 0, h - 1).astype(int), np.clip(ys + 1, 0, h - 1).astype(int)
+        fx, fy = frac[:, 0, None, None], frac[:, 1, None, None]
+        patch = ((1 - fy) * ((1 - fx) * img[yi[0], xi[0]] + fx * img[yi[0], xi[1]])
+                 + fy * ((1 - fx) * img[yi[1], xi[0]] + fx * img[yi[1], xi[1]]))
+        gx = patch[:, 1:-1, 2:] - patch[:, 1:-1, :-2]
+        gy = patch[:, 2:, 1:-1] - patch[:, :-2, 1:-1]
+        px, py = uu[1:-1, 1:-1], vv[1:-1, 1:-1]
+        gxx, gxy, gyy = gx * gx * weights, gx * gy * weights, gy * gy * weights
+        a, b, cc = gxx.sum((1, 2)), gxy.sum((1, 2)), gyy.sum((1, 2))
+        bb1 = (gxx * px + gxy * py).sum((1, 2))
+        bb2 = (gxy * px + gyy * py).sum((1, 2))
+        det = a * cc - b * b
+        fit = np.abs(det) > 1e-12 * np.maximum((a + cc) ** 2, 1e-300)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.column_stack([(cc * bb1 - b * bb2) / det, (a * bb2 - b * bb1) / det])
+        step[~fit] = 0.0
+        # OpenCV adds the step to the patch's centre, which is the estimate itself
+        new = c + step
+        cur[idx] = new
+        inside = (new[:, 0] >= 0) & (new[:, 0] < w) & (new[:, 1] >= 0) & (new[:, 1] < h)
+        far = np.any(np.abs(new - pts[idx]) > half, axis=1)
+        fail = ~fit | ~inside | far
+        done = ~fail & (np.hypot(*step.T) <= eps)
+        converged[idx[done]] = True
+        active[idx[fail | done]] = False
+    out = cur.copy()
+    out[~converged] = np.nan
+    return out
 
 
 # -------------------------------------------------------------------------------- matching

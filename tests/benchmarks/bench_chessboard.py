@@ -1,18 +1,23 @@
-"""Speed of finding the board in OpenCV's sample photos, against OpenCV (not collected by pytest).
+"""The board finder on every real chessboard photo set, against OpenCV (not collected by pytest).
 
-Run: ``python tests/benchmarks/bench_chessboard.py [--repeat 5] [--data DIR]``.  For each of the
-26 photographs (640 x 480, 9 x 6 inner corners), the median wall and process CPU time over
-``repeat`` calls of
+Run: ``python tests/benchmarks/bench_chessboard.py [--repeat 3] [--sets gesma-webcam,...]
+[--data DIR]``.  Per photo set of ``../shared/data`` (OpenCV's samples, the dash camera, the
+12 MP phone, the iPhone video frames, the webcam), on the stored grey pixels (read with
+:func:`calibkit.chessboard.read_image` for ours and ``cv2.imread`` for OpenCV's; reading is not
+timed):
 
-- ``ck.find_chessboard(grey, (9, 6))`` (default ``refine="gradient"``), on the grey array;
-- ``cv2.findChessboardCornersSB(grey, (9, 6))`` + ``cv2.cornerSubPix(winSize=(5, 5))``, with
-  the default flags, as the issue's reference script calls it (it finds 22 of the 26 boards; the
-  time counts the failures too, which take longest);
+- **found**: boards found by ``ck.find_chessboard(grey, pattern)`` and by
+  ``cv2.findChessboardCornersSB(grey, pattern, CALIB_CB_NORMALIZE_IMAGE | CALIB_CB_ACCURACY)``
+  (the flags of the data sets' own baselines, SOURCE.txt), and photos where only one finds it;
+- **order**: photos where both find it but the corners are not in the same order (must be 0;
+  on a board with ``cols + rows`` even, SB's half turn counts as the same order);
+- **RMS**: corner RMS of ours against SB + ``cv2.cornerSubPix(winSize=(5, 5))`` (the median
+  and the largest over the photos both find);
+- **time**: median wall time per photo over ``repeat`` calls of ours, and
+  of SB + cornerSubPix (the pair a user of OpenCV runs), and their ratio.  OpenCV runs on one
+  thread (``cv2.setNumThreads(1)``, as the data sets' baselines), as calibkit does.
 
-then the medians over the photos and the ratio ours / OpenCV.  Reading the JPEGs is not timed.
-The issue aims for the whole ``calibrate`` command at most 3x OpenCV's time.  On a busy machine
-the CPU time is the fairer number (OpenCV may use several threads: its CPU time can exceed its
-wall time).
+On a busy machine run it twice and compare: timings of a shared machine are noisy.
 """
 
 from __future__ import annotations
@@ -26,59 +31,93 @@ import cv2
 import numpy as np
 
 import calibkit as ck
+from calibkit.beyond.datasets import data_directory
 from calibkit.chessboard import read_image
-from calibkit.datasets import data_directory
 
-PATTERN = (9, 6)
+#: Set -> (pattern, photo glob).
+SETS = {
+    "opencv-chessboard-left-right": ((9, 6), "*.jpg"),
+    "udacity-camera_cal": ((9, 6), "*.jpg"),
+    "gesma-webcam": ((9, 6), "*.png"),
+    "iphone6-video-frames": ((9, 7), "*.png"),
+    "oppo-k10-phone": ((7, 9), "*.jpg"),
+}
+FLAGS = cv2.CALIB_CB_NORMALIZE_IMAGE | cv2.CALIB_CB_ACCURACY
 CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 30, 0.001)
 
 
-def median_times(fn, repeat):
-    """Median wall and CPU time of ``fn()`` in seconds over ``repeat`` calls (after one warm-up)."""
-    fn()
-    wall, cpu = [], []
+def opencv(grey8, pattern):
+    """SB + cornerSubPix((5, 5)): (n, 2) corners or None."""
+    ok, corners = cv2.findChessboardCornersSB(grey8, pattern, flags=FLAGS)
+    if not ok:
+        return None
+    return cv2.cornerSubPix(grey8, corners, (5, 5), (-1, -1), CRITERIA).reshape(-1, 2)
+
+
+def timed(fn, repeat):
+    """``fn()``'s result and its median wall time in seconds over ``repeat`` calls (the first
+    photo of a set pays for any warm-up; the median over the photos does not see it)."""
+    times = []
     for _ in range(repeat):
-        w0, c0 = time.perf_counter(), time.process_time()
-        fn()
-        wall.append(time.perf_counter() - w0)
-        cpu.append(time.process_time() - c0)
-    return statistics.median(wall), statistics.median(cpu)
+        t0 = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - t0)
+    return result, statistics.median(times)
 
 
-def opencv(grey):
-    ok, corners = cv2.findChessboardCornersSB(grey, PATTERN)
-    if ok:
-        corners = cv2.cornerSubPix(grey, corners, (5, 5), (-1, -1), CRITERIA)
-    return ok
+def bench_set(folder, pattern, glob, repeat):
+    files = sorted(folder.glob(glob))
+    rows = []
+    for f in files:
+        grey8 = cv2.imread(str(f), cv2.IMREAD_GRAYSCALE | cv2.IMREAD_IGNORE_ORIENTATION)
+        grey = read_image(f, orient=False)
+        ours, t_ours = timed(lambda g=grey: ck.find_chessboard(g, pattern), repeat)
+        theirs, t_theirs = timed(lambda g=grey8: opencv(g, pattern), repeat)
+        rms = order = None
+        if ours is not None and theirs is not None:
+            # a board with cols + rows even looks the same after a half turn: SB's choice
+            # between the two orders is not tied to the image there (chessboard.py's notes)
+            same = [theirs] + ([theirs[::-1]] if sum(pattern) % 2 == 0 else [])
+            rms = min(float(np.sqrt(np.mean(np.sum((ours - t) ** 2, axis=1)))) for t in same)
+            order = rms > 1.0
+        rows.append((f.name, ours is not None, theirs is not None, rms, order, t_ours, t_theirs))
+        print(f"  {f.name:44s} ours {'yes' if ours is not None else 'NO ':3s} "
+              f"SB {'yes' if theirs is not None else 'NO ':3s} "
+              f"{'' if rms is None else f'rms {rms:.3f} px':14s} "
+              f"{'ORDER DIFFERS' if order else '':14s}"
+              f"{t_ours * 1e3:7.0f} ms {t_theirs * 1e3:7.0f} ms", flush=True)
+    return rows
 
 
 def main(argv=None):
+    cv2.setNumThreads(1)             # as the data sets' baselines; calibkit runs on one core too
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--sets", default=",".join(SETS), help="comma-separated set names")
     parser.add_argument("--data", default=None, help="data directory (default: CALIBKIT_DATA or "
                                                      "../shared/data)")
     args = parser.parse_args(argv)
-    folder = Path(data_directory(args.data)) / "opencv-chessboard-left-right"
-    files = sorted(folder.glob("left*.jpg")) + sorted(folder.glob("right*.jpg"))
-    rows = []
-    print(f"{'photo':12s} {'ours wall':>10s} {'cpu':>7s} {'OpenCV wall':>12s} {'cpu':>7s}  found")
-    for f in files:
-        grey8 = cv2.imread(str(f), cv2.IMREAD_GRAYSCALE)
-        grey = read_image(f)
-        found = ck.find_chessboard(grey, PATTERN) is not None
-        ours = median_times(lambda g=grey: ck.find_chessboard(g, PATTERN), args.repeat)
-        theirs = median_times(lambda g=grey8: opencv(g), args.repeat)
-        rows.append((ours, theirs))
-        print(f"{f.name:12s} {ours[0] * 1e3:8.0f}ms {ours[1] * 1e3:5.0f}ms "
-              f"{theirs[0] * 1e3:10.0f}ms {theirs[1] * 1e3:5.0f}ms  ours {found}, OpenCV "
-              f"{opencv(grey8)}")
-    ours = np.array([r[0] for r in rows])
-    theirs = np.array([r[1] for r in rows])
-    for k, name in enumerate(("wall", "CPU")):
-        a, b = np.median(ours[:, k]), np.median(theirs[:, k])
-        sa, sb = ours[:, k].sum(), theirs[:, k].sum()
-        print(f"{name:4s}: median per photo ours {a * 1e3:.0f} ms, OpenCV {b * 1e3:.0f} ms, ratio "
-              f"{a / b:.2f}; all 26 photos ours {sa:.2f} s, OpenCV {sb:.2f} s, ratio {sa / sb:.2f}")
+    root = Path(data_directory(args.data))
+    summary = []
+    for name in args.sets.split(","):
+        pattern, glob = SETS[name]
+        print(f"{name} (pattern {pattern[0]}x{pattern[1]}):  ours / SB + cornerSubPix")
+        rows = bench_set(root / name, pattern, glob, args.repeat)
+        ours = sum(r[1] for r in rows)
+        theirs = sum(r[2] for r in rows)
+        rms = [r[3] for r in rows if r[3] is not None]
+        a, b = statistics.median(r[5] for r in rows), statistics.median(r[6] for r in rows)
+        summary.append((name, len(rows), ours, theirs,
+                        [r[0] for r in rows if r[2] and not r[1]],
+                        sum(bool(r[4]) for r in rows),
+                        statistics.median(rms) if rms else float("nan"),
+                        max(rms) if rms else float("nan"), a, b))
+    print()
+    print(f"{'set':30s} {'photos':>6s} {'ours':>5s} {'SB':>4s} {'order':>6s} {'rms med':>8s} "
+          f"{'rms max':>8s} {'ours ms':>8s} {'SB ms':>7s} {'ratio':>6s}  missed by ours")
+    for name, n, ours, theirs, missed, order, med, worst, a, b in summary:
+        print(f"{name:30s} {n:6d} {ours:5d} {theirs:4d} {order:6d} {med:8.3f} {worst:8.3f} "
+              f"{a * 1e3:8.0f} {b * 1e3:7.0f} {a / b:6.2f}  {', '.join(missed) or '-'}")
 
 
 if __name__ == "__main__":
