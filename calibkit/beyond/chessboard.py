@@ -98,8 +98,9 @@ from scipy.spatial import cKDTree
 
 from .features import corner_subpix, detect_corners, refine_corners
 
-__all__ = ["PAGES", "board_points", "chessboard_pattern", "find_chessboard", "pattern_figure",
-           "read_image", "to_grey"]
+__all__ = ["HEIC_SUFFIXES", "ORIENTATIONS", "PAGES", "board_points", "chessboard_pattern",
+           "find_chessboard", "load_photo", "orient_pixels", "pattern_figure", "read_image",
+           "to_grey"]
 
 #: Luma weights of ITU-R BT.601, as ``cv2.cvtColor(..., COLOR_RGB2GRAY)`` and Pillow's "L".
 _LUMA = np.array([0.299, 0.587, 0.114])
@@ -108,16 +109,92 @@ _LUMA = np.array([0.299, 0.587, 0.114])
 # ------------------------------------------------------------------------------------ input
 
 
-def read_image(path, orient=True):
-    """Read a photograph with Pillow as a float grey-level array (0-255).
+#: What the EXIF orientation tag (274) asks a viewer to do with the stored pixels (as
+#: ``PIL.ImageOps.exif_transpose`` and ``cv2.imread`` do); 1 (or no tag) is none of these.
+ORIENTATIONS = {2: "mirrored left-right", 3: "turned 180 degrees", 4: "mirrored top-bottom",
+                5: "mirrored about the main diagonal", 6: "turned 90 degrees clockwise",
+                7: "mirrored about the other diagonal", 8: "turned 90 degrees anticlockwise"}
 
-    Colour is converted by BT.601 luma (as Pillow's "L" and OpenCV's ``IMREAD_GRAYSCALE``).  An
-    EXIF orientation tag is *not* applied: calibration needs the sensor's own pixel grid, and a
-    photo turned by the viewer would have other intrinsics.
+#: File endings of HEIC/HEIF photos (iPhones' default), read through the package pillow-heif.
+HEIC_SUFFIXES = (".heic", ".heif")
+
+
+def orient_pixels(pixels, orientation):
+    """The stored pixels as a viewer shows them under an EXIF ``orientation`` (1-8).
+
+    The same arrays as ``PIL.ImageOps.exif_transpose`` gives, on numpy arrays.
+    """
+    a = np.asarray(pixels)
+    turn = {1: lambda x: x, 2: lambda x: x[:, ::-1], 3: lambda x: x[::-1, ::-1],
+            4: lambda x: x[::-1], 5: lambda x: x.swapaxes(0, 1),
+            6: lambda x: np.rot90(x, -1), 7: lambda x: x[::-1, ::-1].swapaxes(0, 1),
+            8: lambda x: np.rot90(x, 1)}
+    if orientation not in turn:
+        raise ValueError(f"orientation must be an EXIF orientation 1-8; got {orientation!r}")
+    return np.ascontiguousarray(turn[orientation](a))
+
+
+def load_photo(source, name=None):
+    """A photo's stored grey pixels and its EXIF orientation (1 when it has none).
+
+    Parameters
+    ----------
+    source : str, path-like or file object
+    name : str, optional
+        The file name (for messages, and to know a HEIC photo given as a file object).
+
+    Returns
+    -------
+    pixels : (h, w) ndarray
+        uint8 for 8-bit photos (colour by BT.601 luma, Pillow's "L", as ``cv2.imread``'s
+        ``IMREAD_GRAYSCALE``), float for 16-bit and float images; the stored pixel grid, not
+        turned.
+    orientation : int
+
+    Raises
+    ------
+    ValueError
+        If it cannot be read as an image, or is a HEIC photo and pillow-heif is not installed
+        (the message names the file and the fix).
+    """
+    from PIL import Image, UnidentifiedImageError
+
+    name = str(name if name is not None else source)
+    if Path(name).suffix.lower() in HEIC_SUFFIXES:
+        try:
+            from pillow_heif import register_heif_opener
+        except ImportError:
+            raise ValueError(f"{name} is a HEIC photo: reading it needs the package "
+                             f"pillow-heif (python -m pip install pillow-heif), or export the "
+                             f"photos as JPEG") from None
+        register_heif_opener()
+    try:
+        with Image.open(source) as im:
+            im.load()
+            orientation = int(im.getexif().get(274, 1) or 1)
+            if im.mode in ("I;16", "I;16B", "I;16L", "I", "F"):
+                pixels = np.asarray(im, dtype=float)
+            else:
+                pixels = np.asarray(im.convert("L"))
+    except (UnidentifiedImageError, OSError) as exc:
+        raise ValueError(f"cannot read {name} as an image ({exc}); give a JPEG, PNG or another "
+                         f"format Pillow reads") from exc
+    return pixels, orientation if orientation in ORIENTATIONS else 1
+
+
+def read_image(path, orient=True):
+    """Read a photograph with Pillow as a float grey-level array (0-255), as viewers show it.
+
+    Colour is converted by BT.601 luma (Pillow's "L", as OpenCV's ``IMREAD_GRAYSCALE``).  The
+    EXIF orientation tag is applied (``orient=True``: the photo as every viewer and
+    ``cv2.imread`` show it, so a photo taken in portrait is taller than wide); with
+    ``orient=False`` the stored pixel grid comes back as it is.  HEIC photos are read where the
+    package pillow-heif is installed.
 
     Parameters
     ----------
     path : str or path-like
+    orient : bool
 
     Returns
     -------
@@ -128,21 +205,16 @@ def read_image(path, orient=True):
     FileNotFoundError
         If ``path`` does not exist.
     ValueError
-        If Pillow cannot read it as an image (the message names the file).
+        If Pillow cannot read it as an image, or it is a HEIC photo without pillow-heif (the
+        message names the file and the fix).
     """
-    from PIL import Image, UnidentifiedImageError
-
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"image file not found: {path}")
-    try:
-        with Image.open(path) as im:
-            im.load()
-            return to_grey(np.asarray(im.convert("RGB") if im.mode not in ("L", "I;16", "I", "F")
-                                      else im))
-    except (UnidentifiedImageError, OSError) as exc:
-        raise ValueError(f"cannot read {path} as an image ({exc}); give a JPEG, PNG or another "
-                         f"format Pillow reads") from exc
+    pixels, orientation = load_photo(path)
+    if orient:
+        pixels = orient_pixels(pixels, orientation)
+    return to_grey(pixels)
 
 
 def to_grey(image, name="image"):

@@ -22,15 +22,18 @@ import numpy as np
 
 from ..chapter.camera import DISTORTION_NAMES
 from ..chapter.errors import CalibrationError
-from .chessboard import board_points
+from .chessboard import HEIC_SUFFIXES, ORIENTATIONS, board_points, load_photo, orient_pixels
 from .planar import MIN_VIEWS, calibrate_planar
 
-__all__ = ["IMAGE_SUFFIXES", "PhotoSet", "parse_pattern", "read_photos", "photos_from_upload",
-           "find_boards",
+__all__ = ["DETECTORS", "IMAGE_SUFFIXES", "PhotoSet", "parse_pattern", "read_photos",
+           "photos_from_upload", "find_boards", "find_chessboard_opencv",
            "calibrate_photos", "calibration_record", "opencv_yaml", "write_outputs"]
 
-#: File endings read as photos (case-insensitive).
-IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp")
+#: File endings read as photos (case-insensitive); HEIC needs the package pillow-heif.
+IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp") + HEIC_SUFFIXES
+
+#: The board finders :func:`find_boards` offers by name.
+DETECTORS = ("calibkit", "opencv")
 
 
 def parse_pattern(text):
@@ -55,21 +58,37 @@ class PhotoSet:
     names : list of str
         File names of the photos that could be read, in sorted order.
     images : list of (H, W) uint8 ndarray
-        Grey-level photos.
+        Grey-level photos, as viewers show them (EXIF orientation applied), unless ``notes``
+        says otherwise.
     skipped : dict
         ``{file name: reason}`` for files that could not be read as images.
     image_size : tuple of int
         ``(width, height)`` shared by every photo.
+    rotated : dict
+        ``{file name: what was done}`` for the photos whose EXIF orientation was applied
+        (e.g. ``"turned 90 degrees clockwise (EXIF orientation 6)"``).
+    notes : list of str
+        Anything else the reader decided about the whole set, in words (e.g. that photos of
+        several EXIF orientations were kept in the sensor's stored pixel grid).
     """
 
     names: list
     images: list
     skipped: dict
     image_size: tuple
+    rotated: dict = dataclasses.field(default_factory=dict)
+    notes: list = dataclasses.field(default_factory=list)
 
 
 def read_photos(folder, progress=None, glob="*"):
-    """Read every photo in ``folder`` as grey levels (Pillow).
+    """Read every photo in ``folder`` as grey levels (Pillow), turned as viewers show them.
+
+    Each photo's EXIF orientation is applied (``PIL.ImageOps.exif_transpose``, as
+    ``cv2.imread`` does), and the photos turned are listed in ``rotated``.  When the photos
+    carry *different* orientations but share one stored size (one camera held in portrait and
+    in landscape), they are all kept in the stored pixel grid, the sensor's, so that one set of
+    intrinsics fits them all; ``notes`` says so.  HEIC photos are read where pillow-heif is
+    installed.
 
     Parameters
     ----------
@@ -84,7 +103,8 @@ def read_photos(folder, progress=None, glob="*"):
     FileNotFoundError
         If ``folder`` is not a directory.
     ValueError
-        If it holds no image files, none can be read, or the photos differ in size.
+        If it holds no image files, none can be read, or the photos differ in size (for
+        photos of two orientations the message says to calibrate each in its own folder).
     """
     folder = Path(folder).expanduser()
     if not folder.is_dir():
@@ -109,52 +129,125 @@ def photos_from_upload(value):
 
 
 def _photo_set(items, progress, where):
-    from PIL import Image, UnidentifiedImageError
-
-    names, images, skipped = [], [], {}
+    names, stored, tags, skipped = [], [], [], {}
     for i, (name, source) in enumerate(items):
         if progress:
             progress(i, len(items), name)
         try:
-            with Image.open(source) as image:
-                images.append(np.asarray(image.convert("L")))
-            names.append(name)
-        except (UnidentifiedImageError, OSError) as error:
-            skipped[name] = f"not a readable image ({type(error).__name__})"
-    if not images:
+            pixels, orientation = load_photo(source, name)
+        except ValueError as error:
+            skipped[name] = str(error)
+            continue
+        names.append(name)
+        stored.append(pixels)
+        tags.append(orientation)
+    if not stored:
         raise ValueError(f"none of the {len(items)} files in {where} could be read as an "
-                         f"image: {', '.join(skipped)}")
+                         f"image: " + "; ".join(skipped.values()))
+    images, rotated, notes = _oriented(names, stored, tags)
+    return PhotoSet(names, images, skipped, _common_size(names, images), rotated, notes)
+
+
+def _oriented(names, stored, tags):
+    """The photos as viewers show them, or all in the stored grid when their EXIF orientations
+    differ but their stored sizes agree: (images, rotated, notes)."""
+    stored_sizes = {p.shape for p in stored}
+    if len(set(tags)) > 1 and len(stored_sizes) == 1:
+        h, w = stored[0].shape
+        turned = sum(t != 1 for t in tags)
+        return stored, {}, [f"{turned} of the {len(tags)} photos carry an EXIF orientation that "
+                            f"turns them, the others another or none: all are used as the "
+                            f"camera stored them ({w} x {h} px), so that one set of intrinsics "
+                            f"fits them all"]
+    images = [orient_pixels(p, t) for p, t in zip(stored, tags, strict=True)]
+    rotated = {n: f"{ORIENTATIONS[t]} (EXIF orientation {t})"
+               for n, t in zip(names, tags, strict=True) if t != 1}
+    return images, rotated, []
+
+
+def _common_size(names, images):
+    """The (width, height) every photo shares; a clear error when they do not."""
     sizes = {}
     for name, image in zip(names, images, strict=True):
         sizes.setdefault((image.shape[1], image.shape[0]), []).append(name)
-    if len(sizes) > 1:
-        parts = "; ".join(f"{w}x{h}: {', '.join(n[:3])}{' ...' if len(n) > 3 else ''}"
-                          for (w, h), n in sizes.items())
-        raise ValueError(f"the photos must all have the same size (one camera, one setting); "
-                         f"found {len(sizes)} sizes: {parts}")
-    return PhotoSet(names, images, skipped, next(iter(sizes)))
+    if len(sizes) == 1:
+        return next(iter(sizes))
+    parts = "; ".join(f"{w}x{h}: {', '.join(n[:3])}{' ...' if len(n) > 3 else ''}"
+                      for (w, h), n in sizes.items())
+    turned = {(w, h) for w, h in sizes} == {(h, w) for w, h in sizes} and len(sizes) == 2
+    if turned:
+        raise ValueError(f"the photos are of two orientations, portrait and landscape ({parts}): "
+                         f"turning the camera by 90 degrees turns its intrinsics too. Put each "
+                         f"orientation in its own folder and calibrate them separately, or turn "
+                         f"the portrait photos back to landscape (all by the same quarter turn) "
+                         f"before calibrating")
+    raise ValueError(f"the photos must all have the same size (one camera, one setting); "
+                     f"found {len(sizes)} sizes: {parts}")
 
 
-def _default_detector():
-    from .chessboard import find_chessboard
+def _detector(detector):
+    """The board finder ``detector(image, pattern_size)`` for a name or a callable."""
+    if callable(detector):
+        return detector
+    if detector is None or detector == "calibkit":
+        from .chessboard import find_chessboard
 
-    return find_chessboard
+        return find_chessboard
+    if detector == "opencv":
+        return find_chessboard_opencv
+    raise ValueError(f"detector must be one of {', '.join(map(repr, DETECTORS))} or a callable "
+                     f"detector(image, pattern_size); got {detector!r}")
 
 
-def find_boards(images, pattern_size, detector=None, progress=None, names=None):
+def find_chessboard_opencv(image, pattern_size):
+    """OpenCV's finder as a user of OpenCV runs it: ``cv2.findChessboardCornersSB`` (with
+    ``CALIB_CB_NORMALIZE_IMAGE | CALIB_CB_ACCURACY``) then ``cv2.cornerSubPix`` (``winSize=(5,
+    5)``), on the 8-bit grey image; (cols * rows, 2) corners in the order of
+    :func:`calibkit.find_chessboard` (SB's own, except that on a board with ``cols + rows`` even,
+    where SB's choice between the two half turns is not tied to the image, the first corner is
+    the one nearer the image's top left), or None.  Needs the package opencv-python-headless.
+    """
+    try:
+        import cv2
+    except ImportError:
+        raise ValueError("the 'opencv' detector needs OpenCV: python -m pip install "
+                         "opencv-python-headless (or use the detector 'calibkit')") from None
+    from .chessboard import to_grey
+
+    grey = np.clip(np.round(to_grey(image)), 0, 255).astype(np.uint8)
+    flags = cv2.CALIB_CB_NORMALIZE_IMAGE | cv2.CALIB_CB_ACCURACY
+    ok, corners = cv2.findChessboardCornersSB(grey, tuple(int(v) for v in pattern_size),
+                                              flags=flags)
+    if not ok:
+        return None
+    criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 30, 0.001)
+    corners = cv2.cornerSubPix(grey, corners, (5, 5), (-1, -1), criteria).reshape(-1, 2)
+    if sum(pattern_size) % 2 == 0 and corners[-1].sum() < corners[0].sum():
+        corners = corners[::-1]          # a half-turn-symmetric board: calibkit's first corner
+    return corners.astype(float)
+
+
+def find_boards(images, pattern_size, detector="calibkit", progress=None, names=None):
     """Corners of the board in each photo, or None where it is not found.
 
     Parameters
     ----------
     images : list of ndarray
     pattern_size : (cols, rows)
-    detector : callable, optional
-        ``detector(image, pattern_size)`` -> (rows*cols, 2) or None;
-        :func:`calibkit.find_chessboard` by default.
+    detector : {"calibkit", "opencv"} or callable
+        ``"calibkit"`` (default, also ``None``): :func:`calibkit.find_chessboard`;
+        ``"opencv"``: :func:`find_chessboard_opencv` (``findChessboardCornersSB`` +
+        ``cornerSubPix``, needs OpenCV); or any ``detector(image, pattern_size)`` -> (rows *
+        cols, 2) or None.
     progress : callable, optional
         ``progress(i, n, name)`` before each photo.
+
+    Raises
+    ------
+    ValueError
+        For an unknown detector name, or ``"opencv"`` without OpenCV installed.
     """
-    detector = detector or _default_detector()
+    detector = _detector(detector)
     out = []
     for i, image in enumerate(images):
         if progress:
