@@ -128,7 +128,9 @@ def test_calibration_from_our_corners_is_no_worse_than_from_opencvs(detections, 
     print(f"\n{side}: calibrateCamera RMS from OpenCV's corners {rms_cv:.4f} px, ours "
           f"{rms_ours:.4f} px, ours with refine='saddle' {rms_saddle:.4f} px; fx {K_cv[0, 0]:.2f}"
           f" / {K_ours[0, 0]:.2f} / {K_saddle[0, 0]:.2f}")
-    assert rms_ours <= rms_cv
+    # the default refinement is cv2.cornerSubPix's own iteration: the same corners to a few
+    # thousandths of a pixel, so the same RMS to a few ten-thousandths
+    assert rms_ours <= rms_cv + 5e-4
     assert rms_saddle < rms_cv - 0.02
     # the same camera: principal point and focal lengths within a pixel
     assert np.abs(K_ours - K_cv).max() < 1.0
@@ -715,3 +717,114 @@ def test_pattern_bad_input(tmp_path):
     with pytest.raises(ValueError, match=r"path must name a .pdf file; got '.*b.png'"):
         ck.chessboard_pattern(tmp_path / "b.png")
     assert set(PAGES) == {"A4", "Letter", "A3"}
+
+
+# --------------------------------------- hard photographs, rendered with their true corners
+
+from hard_boards import CASES, render_photo, same_grid  # noqa: E402
+
+SB_FLAGS = cv2.CALIB_CB_NORMALIZE_IMAGE | cv2.CALIB_CB_ACCURACY
+
+
+def _order_rule_holds(corners, image, pattern):
+    """find_chessboard's documented order: square (0, 0)-(1, 1) lighter, rows turning clockwise
+    into the columns, and on a half-turn-symmetric board the first corner the top left one."""
+    cols, _ = pattern
+    u, v = corners[1] - corners[0], corners[cols] - corners[0]
+    grey = ndimage.gaussian_filter(np.asarray(image, float), 1.0)
+
+    def level(k):                                # the square right of and below corner k
+        x, y = (corners[k] + corners[k + 1] + corners[k + cols] + corners[k + cols + 1]) / 4
+        return grey[int(round(y)), int(round(x))]
+    ok = u[0] * v[1] - u[1] * v[0] > 0 and level(0) > level(1)
+    if sum(pattern) % 2 == 0:
+        ok &= corners[0].sum() <= corners[-1].sum()
+    return ok
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_hard_photographs_are_found_in_order_at_the_true_corners(name):
+    """Each hard case (tests/hard_boards.py), seeded: the whole board, never mislinked, in the
+    documented order, near the true corners; and found wherever OpenCV's SB finds it."""
+    kwargs = CASES[name]
+    pattern = kwargs.get("pattern", (13, 12))
+    image, truth = render_photo(seed=0, **kwargs)
+    found = ck.find_chessboard(image, pattern)
+    if image.size <= 2_000_000:                  # SB on 24 MP takes a minute: not in the tests
+        ok, _ = cv2.findChessboardCornersSB(image, pattern, flags=SB_FLAGS)
+        assert found is not None or not ok, "SB finds it, find_chessboard does not"
+    assert found is not None
+    rms = same_grid(found, truth, pattern)
+    assert _order_rule_holds(found, image, pattern)
+    scale = kwargs.get("upscale", 1)
+    print(f"\n{name}: {rms:.3f} px RMS from the truth")
+    assert rms < 0.15 * scale
+
+
+def test_the_issue_set_in_twenty_seeded_views():
+    """The issue's failing set, re-made: 13 x 12 corners of ~25 px squares printed to the edge,
+    k1 = -0.25, a cluttered desk, in 20 poses (tilts and turns drawn from a seeded generator):
+    every board found, at the truth, where SB finds them."""
+    rng = np.random.default_rng(22)
+    found = sb = 0
+    for seed in range(20):
+        tilt = tuple(rng.uniform(-25, 25, 2))
+        kwargs = dict(tilt=tilt, turn=rng.uniform(-30, 30), square_px=rng.uniform(22, 27),
+                      centre=tuple(rng.uniform(0.45, 0.55, 2)), light=rng.uniform(0, 0.5))
+        image, truth = render_photo(seed=seed, **kwargs)
+        corners = ck.find_chessboard(image, (13, 12))
+        if corners is not None:
+            found += 1
+            assert same_grid(corners, truth, (13, 12)) < 0.15
+        sb += cv2.findChessboardCornersSB(image, (13, 12), flags=SB_FLAGS)[0]
+    print(f"\nthe issue's set, re-made: find_chessboard {found} of 20, SB {sb} of 20")
+    assert found == 20 and found >= sb
+
+
+@pytest.mark.parametrize("other", [(12, 12), (13, 11), (14, 12)])
+def test_hard_photograph_of_another_size_gives_none(other):
+    image, _ = render_photo(seed=0)
+    assert ck.find_chessboard(image, other) is None
+
+
+# ------------------------------------------------------- the other real photo sets, vs SB
+
+#: set -> (pattern, glob, boards SB finds there with SB_FLAGS, as the set's SOURCE.txt says)
+REAL_SETS = {
+    "udacity-camera_cal": ((9, 6), "*.jpg", 18),
+    "gesma-webcam": ((9, 6), "*.png", 14),
+    "iphone6-video-frames": ((9, 7), "*.png", 14),
+    "oppo-k10-phone": ((7, 9), "*.jpg", 14),
+}
+
+
+@pytest.mark.parametrize("name", list(REAL_SETS))
+def test_real_sets_every_board_sb_finds_at_its_corners(data_dir, name):
+    """On each real set: at least SB's count; on the sets up to 1280 px, every board SB finds
+    (checked photo by photo), in SB's order (up to the half turn of a symmetric board), within
+    0.05 px RMS of SB + cornerSubPix.  On the 12 MP phone, SB is not rerun (about 2 s a photo
+    on an idle core, much more on a shared one): the count is checked against its SOURCE.txt."""
+    pattern, glob, sb_count = REAL_SETS[name]
+    folder = Path(data_dir) / name
+    if not folder.is_dir():
+        pytest.skip(f"real data not found at {folder} (data set {name!r} is missing from the "
+                    f"data directory)")
+    files = sorted(folder.glob(glob))
+    found, rms = 0, []
+    for f in files:
+        grey = cv2.imread(str(f), cv2.IMREAD_GRAYSCALE | cv2.IMREAD_IGNORE_ORIENTATION)
+        ours = ck.find_chessboard(grey, pattern)
+        found += ours is not None
+        if max(grey.shape) > 1280:
+            continue
+        ok, sb = cv2.findChessboardCornersSB(grey, pattern, flags=SB_FLAGS)
+        if not ok:
+            continue
+        assert ours is not None, f"{f.name}: SB finds the board, find_chessboard does not"
+        ref = cv2.cornerSubPix(grey, sb, (5, 5), (-1, -1), CRITERIA).reshape(-1, 2)
+        same = [ref] + ([ref[::-1]] if sum(pattern) % 2 == 0 else [])
+        rms.append(min(_rms(ours, r) for r in same))
+        assert rms[-1] < 0.05, f"{f.name}: {rms[-1]:.3f} px RMS from SB + cornerSubPix"
+    print(f"\n{name}: find_chessboard {found} of {len(files)} (SB {sb_count}); RMS vs SB + "
+          f"cornerSubPix median {np.median(rms) if rms else float('nan'):.3f} px")
+    assert found >= sb_count

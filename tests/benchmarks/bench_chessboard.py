@@ -17,6 +17,11 @@ timed):
   of SB + cornerSubPix (the pair a user of OpenCV runs), and their ratio.  OpenCV runs on one
   thread (``cv2.setNumThreads(1)``, as the data sets' baselines), as calibkit does.
 
+With ``--hard``, the rendered hard cases of ``tests/hard_boards.py`` (``CASES``, and the
+harder ``STRESS`` variants below that find the finder's limits), ``--seeds`` seeds each: boards
+found by each finder, their RMS from the true corners, median time.  A mislinked or misordered
+grid would raise (``same_grid``).
+
 On a busy machine run it twice and compare: timings of a shared machine are noisy.
 """
 
@@ -24,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -33,6 +39,22 @@ import numpy as np
 import calibkit as ck
 from calibkit.beyond.datasets import data_directory
 from calibkit.chessboard import read_image
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from hard_boards import CASES, render_photo, same_grid  # noqa: E402
+
+#: Harder than the tests' cases: where the finder's limits are.
+STRESS = {
+    "squares 12 px": dict(square_px=12.0, pattern=(9, 6)),
+    "squares 9 px": dict(square_px=9.0, pattern=(9, 6)),
+    "k1 -0.5": dict(k1=-0.5, square_px=22.0, pattern=(11, 8)),
+    "motion blur 8 px": dict(motion=8.0),
+    "motion blur 12 px": dict(motion=12.0),
+    "JPEG quality 10": dict(jpeg=10),
+    "light falling by 90 %": dict(light=0.9),
+    "blur 2.5 px + noise 8": dict(blur=2.5, noise=8.0),
+    "tilt 60 degrees": dict(tilt=(60, 0), square_px=30.0, pattern=(9, 6)),
+}
 
 #: Set -> (pattern, photo glob).
 SETS = {
@@ -89,6 +111,29 @@ def bench_set(folder, pattern, glob, repeat):
     return rows
 
 
+def bench_hard(seeds):
+    print(f"{'hard case':46s} {'ours':>5s} {'SB':>5s} {'rms ours':>9s} {'rms SB':>7s} "
+          f"{'ours s':>7s} {'SB s':>6s}")
+    for name, kwargs in {**CASES, **STRESS}.items():
+        pattern = kwargs.get("pattern", (13, 12))
+        rows = []
+        for seed in range(seeds):
+            image, truth = render_photo(seed=seed, **kwargs)
+            ours, t_ours = timed(lambda im=image, p=pattern: ck.find_chessboard(im, p), 1)
+            (ok, sb), t_sb = timed(lambda im=image, p=pattern: cv2.findChessboardCornersSB(
+                im, p, flags=FLAGS), 1)
+            rows.append((None if ours is None else same_grid(ours, truth, pattern),
+                         same_grid(sb.reshape(-1, 2), truth, pattern) if ok else None,
+                         t_ours, t_sb))
+        found = [r[0] for r in rows if r[0] is not None]
+        found_sb = [r[1] for r in rows if r[1] is not None]
+        print(f"{name:46s} {len(found):3d}/{seeds} {len(found_sb):3d}/{seeds} "
+              f"{np.median(found) if found else float('nan'):9.3f} "
+              f"{np.median(found_sb) if found_sb else float('nan'):7.3f} "
+              f"{statistics.median(r[2] for r in rows):7.2f} "
+              f"{statistics.median(r[3] for r in rows):6.2f}", flush=True)
+
+
 def main(argv=None):
     cv2.setNumThreads(1)             # as the data sets' baselines; calibkit runs on one core too
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -96,7 +141,11 @@ def main(argv=None):
     parser.add_argument("--sets", default=",".join(SETS), help="comma-separated set names")
     parser.add_argument("--data", default=None, help="data directory (default: CALIBKIT_DATA or "
                                                      "../shared/data)")
+    parser.add_argument("--hard", action="store_true", help="the rendered hard cases instead")
+    parser.add_argument("--seeds", type=int, default=3)
     args = parser.parse_args(argv)
+    if args.hard:
+        return bench_hard(args.seeds)
     root = Path(data_directory(args.data))
     summary = []
     for name in args.sets.split(","):
