@@ -579,3 +579,41 @@ def test_merton_refined_corners_against_the_three_view_geometry():
     g_ref, g_pub = map(np.array, results["gradient"])
     assert np.all(h_ref < 1.25 * h_pub)            # measured ratio 1.10-1.14
     assert np.all(g_ref > h_ref)                   # edge intersections fit the scene worse
+
+
+# ------------------------------------------------------- cv2.cornerSubPix's own iteration
+
+
+def test_corner_subpix_reproduces_cv2_cornersubpix():
+    """From the same starts, on a rendered board with noise and on corners near the border."""
+    import cv2
+    from hard_boards import render_photo
+
+    from calibkit.beyond.features import corner_subpix
+
+    image, truth = render_photo((9, 6), square_px=30, k1=-0.3, seed=4, noise=3.0)
+    rng = np.random.default_rng(5)
+    start = truth + rng.uniform(-1.5, 1.5, truth.shape)
+    criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 30, 0.001)
+    for window in (3, 5, 7):
+        ref = cv2.cornerSubPix(image, start.astype(np.float32).reshape(-1, 1, 2).copy(),
+                               (window, window), (-1, -1), criteria).reshape(-1, 2)
+        ours = corner_subpix(image, start, window)
+        ok = np.all(np.isfinite(ours), axis=1)
+        assert ok.mean() > 0.95
+        assert np.abs(ours[ok] - ref[ok]).max() < 2e-3
+        assert np.sqrt(np.mean(np.sum((ours[ok] - truth[ok]) ** 2, axis=1))) < 0.15
+
+
+def test_corner_subpix_gives_nan_where_opencv_gives_up():
+    from calibkit.beyond.features import corner_subpix
+
+    flat = np.full((40, 40), 100.0)
+    edge = np.where(np.arange(40)[None, :] < 20, 50.0, 200.0) * np.ones((40, 1))
+    assert np.isnan(corner_subpix(flat, [[20.0, 20.0]])).all()      # no gradient
+    assert np.isnan(corner_subpix(edge, [[20.0, 20.0]])).all()      # one direction
+    assert np.isnan(corner_subpix(flat, [[np.nan, 3.0]])).all()
+    with pytest.raises(ValueError, match=r"initial must have shape \(K, 2\)"):
+        corner_subpix(flat, [1.0, 2.0])
+    with pytest.raises(ValueError, match=r"window must be a positive integer"):
+        corner_subpix(flat, [[20.0, 20.0]], window=0)

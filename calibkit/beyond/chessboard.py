@@ -18,25 +18,33 @@ board may be blurred or close to the image border, and the background is full of
    block, predicts where each next corner should be.  The nearest candidate is taken only when
    it lies within 0.3 of the local spacing, clearly nearer than any other (the second nearest at
    least twice as far, plus a tenth of the spacing), claimed by no other cell, and when one of
-   its edge lines points at each of its neighbours in the grid (within 25°).  Homographies follow
-   perspective exactly, and over two cells they follow lens distortion closely enough.
-3. **Checks.**  The grid must be complete and exactly ``pattern_size`` (either way round): a
-   larger grid is a board with more corners than asked for, a smaller one a board cut by the
-   image border or covered in part; both are passed over, never cut to size.  Then every row and
+   its edge lines points at each of its neighbours in the grid (within 25°); a cell closed in
+   by three or four found neighbours needs no edge lines (on a steeply foreshortened board
+   they are poor, and the neighbours place it well).  Homographies follow perspective exactly,
+   and over two cells they follow lens distortion closely enough.
+3. **Checks.**  A grid without holes must be exactly ``pattern_size`` (either way round): a
+   larger one is a board with more corners than asked for, a smaller one a board cut by the
+   image border or covered in part; both are passed over, never cut to size.  Every row and
    column must be a smooth curve (bending below 0.15 of the span of three neighbours, ratios of
    neighbouring intervals in [0.5, 2]), every cell a convex quadrilateral of one winding, and the
-   squares' grey levels must alternate like a chessboard's.  Other seeds are tried until a grid
+   squares' grey levels must alternate like a chessboard's.  A board printed to the edge of the
+   paper meets the desk in junctions that can look like corners, and the growth may take a few
+   of them: a grid with holes or one that fails the checks is the board when exactly one
+   window of ``pattern_size`` in it is complete, passes the checks and has at most half-filled
+   lines of cells around it (more would be a larger board).  Other seeds are tried until a grid
    passes, then the search again at ``sigma`` 3 px (blurred photos), unless the first search saw
    a consistent board of other counts (the scale was right, the pattern size is not); if none
    passes, ``None``: never a wrongly ordered or mislinked grid.
 4. **Order and sub-pixel positions.**  The corners are put in OpenCV's order (below) and refined
-   at full resolution by the gradient least squares of ``cv2.cornerSubPix``
-   (:func:`calibkit.refine_corners` with ``method="gradient"``, ``window=5``: the 11 x 11 window
-   ``winSize=(5, 5)`` of OpenCV's own calibration test), or, with ``refine="saddle"``, by the
-   saddle fit.  On a blurred photo the gradient method can find no fixed point in that window;
-   then the whole board is refined again with a larger one (7, 9, 13, 17, 25 px half-width, at
-   most a third of a square).  A corner closer than the window to the image border gets a
-   window that fits.  Photos larger than 1280 px are searched reduced by an integer factor.
+   at full resolution by ``cv2.cornerSubPix``'s own iteration
+   (:func:`calibkit.features.corner_subpix`: raw pixels, bilinear samples, central differences,
+   its Gaussian mask; ``winSize=(5, 5)`` as OpenCV's own calibration test, criteria
+   ``(EPS + COUNT, 30, 0.001)``), or, with ``refine="saddle"``, by the saddle fit.  Where it
+   finds no fixed point in that window (a blurred photo) the whole board is refined again with
+   a larger one (7, 9, 13, 17, 25 px half-width, at most a third of a square).  A corner closer
+   than the window to the image border gets a window that fits.  Photos larger than 1280 px
+   are searched reduced by an integer factor (a 12 MP photo at a quarter, 1000 x 750), and
+   refined at full resolution.
 
 Conventions
 -----------
@@ -415,8 +423,12 @@ class _Grower:
             jj, ii, win = self._frontier(idx)
             if len(jj) == 0:
                 break
-            m, ok = self._nearest_candidates(win, used)
-            ok &= self._edges_point_at_neighbours(idx, jj, ii, m)
+            m, near = self._nearest_candidates(win, used)
+            # a cell closed in by three or four found neighbours is placed well enough by
+            # them: there the candidate's edge lines (poor on a steeply foreshortened board)
+            # are not asked for
+            closed = sum((idx[jj + dj, ii + di] >= 0).astype(int) for di, dj in _STEPS) >= 3
+            ok = near & (closed | self._edges_point_at_neighbours(idx, jj, ii, m))
             if not ok.any():
                 break
             idx[jj[ok], ii[ok]] = m[ok]
@@ -708,9 +720,10 @@ def _subpixel(img, coarse, grid, factor, refine):
     # method without a fixed point in the 11 x 11 window: then the whole board again with a
     # larger one, while the squares allow it
     windows = [window] + [v for v in (7, 9, 13, 17, 25) if window < v <= step // 3]
+    wide = int(min(step // 3, 5 * factor))              # a large photo's blur, searched reduced
     h, w = img.shape
     # only the board's part of the image (the filters' reach beyond it is a few px)
-    pad = windows[-1] + 12
+    pad = max(windows[-1], wide) + 12
     x0, y0 = (max(0, int(np.floor(v)) - pad) for v in coarse.min(axis=0))
     x1, y1 = (int(np.ceil(v)) + pad + 1 for v in coarse.max(axis=0))
     part, start = img[y0:min(y1, h), x0:min(x1, w)], coarse - (x0, y0)
@@ -718,22 +731,37 @@ def _subpixel(img, coarse, grid, factor, refine):
     room = np.floor(np.minimum.reduce([coarse[:, 0], coarse[:, 1], w - 1 - coarse[:, 0],
                                        h - 1 - coarse[:, 1]])).astype(int) - 2
     for largest in windows:
-        out = np.full_like(coarse, np.nan)
-        own = np.clip(room, 2, largest)
-        for win in np.unique(own):
-            todo = own == win
-            if refine == "gradient":
-                out[todo] = corner_subpix(part, start[todo], window=int(win), eps=_TOL)
-            else:
-                out[todo] = refine_corners(part, start[todo], window=int(win), sigma=1.0,
-                                           method="saddle", tol=_TOL)
+        out = _refine_in_windows(part, start, np.clip(room, 2, largest), refine)
         if np.all(np.isfinite(out)):
             break
     else:
         return None
+    if wide > largest:
+        # on a large, soft photo (a phone's 12 MP, an upscaled one) the 11 x 11 window can see
+        # too little of each edge and settle off the corner: where a window of the search's
+        # reduction factor disagrees with it by more than half a pixel RMS, that one is taken
+        # (on the 12 MP phone photos the two differ by 0.2-0.25 px, and OpenCV's window is
+        # kept; on a photo upscaled five times, by 0.7 px, the larger window is 4 times nearer
+        # the truth)
+        alt = _refine_in_windows(part, start, np.clip(room, 2, wide), refine)
+        if np.all(np.isfinite(alt)) and np.sqrt(np.mean(np.sum((alt - out) ** 2, 1))) > 0.5:
+            out = alt
     out += (x0, y0)
     if np.any(np.hypot(*(out - coarse).T) > max(2.0, 0.5 * factor)):
         return None
+    return out
+
+
+def _refine_in_windows(part, start, own, refine):
+    """Each corner refined with its own half-width ``own``; NaN where it fails."""
+    out = np.full_like(start, np.nan)
+    for win in np.unique(own):
+        todo = own == win
+        if refine == "gradient":
+            out[todo] = corner_subpix(part, start[todo], window=int(win), eps=_TOL)
+        else:
+            out[todo] = refine_corners(part, start[todo], window=int(win), sigma=1.0,
+                                       method="saddle", tol=_TOL)
     return out
 
 

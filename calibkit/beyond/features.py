@@ -262,6 +262,50 @@ def _harris_response(img, sigma, integration, k=0.04):
     return axx * ayy - axy**2 - k * (axx + ayy) ** 2
 
 
+def _refinement(img, method, sigma, integration, uu, vv, weights):
+    """What one method of :func:`refine_corners` samples (spline coefficients of the surfaces)
+    and its step: ``step_of(samples) -> (steps (k, 2), whether the fit is good (k,))``."""
+    if method == "gradient":
+        coeffs = [ndimage.spline_filter(ndimage.gaussian_filter(img, sigma, order=o,
+                                                                mode="nearest"))
+                  for o in ((0, 1), (1, 0))]               # d/dx (columns), d/dy (rows)
+        return coeffs, lambda samples: _gradient_step(samples, uu, vv, weights)
+    surface = (ndimage.gaussian_filter(img, sigma, mode="nearest") if method == "saddle"
+               else _harris_response(img, sigma, integration))
+    A = np.column_stack([uu**2, uu * vv, vv**2, uu, vv, np.ones_like(uu)])
+    Aw = A * weights[:, None]
+    solver = np.linalg.solve(A.T @ Aw, Aw.T)              # (6, n): weighted least squares
+    return [ndimage.spline_filter(surface)], lambda samples: _quadratic_step(
+        solver @ samples[0].T, maximum=method == "harris")
+
+
+def _quadratic_step(coefficients, maximum):
+    """The step to the stationary point of each fitted quadratic (6, k), and whether it is a
+    saddle (``maximum=False``) or a maximum."""
+    a, b, c, d, e, _g = coefficients
+    det = 4 * a * c - b * b
+    scale = np.abs(a) + np.abs(b) + np.abs(c)
+    fit_ok = (det > 1e-12 * scale**2) & (a < 0) if maximum else det < -1e-12 * scale**2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        step = np.column_stack([(-2 * c * d + b * e) / det, (b * d - 2 * a * e) / det])
+    return step, fit_ok
+
+
+def _gradient_step(samples, uu, vv, weights):
+    """The step to the point the window's gradients are orthogonal to, and whether they span
+    two directions."""
+    gx, gy = samples[0] * weights, samples[1]
+    sxx, sxy, syy = (gx * samples[0]).sum(1), (gx * gy).sum(1), \
+        ((samples[1] * weights) * gy).sum(1)
+    bx = (gx * samples[0] * uu + gx * gy * vv).sum(1)
+    by = (gx * gy * uu + (samples[1] * weights) * gy * vv).sum(1)
+    det = sxx * syy - sxy**2
+    fit_ok = det > 1e-12 * (sxx + syy) ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        step = np.column_stack([(syy * bx - sxy * by) / det, (sxx * by - sxy * bx) / det])
+    return step, fit_ok
+
+
 def refine_corners(image, initial, window=5, sigma=1.0, method="saddle", max_iter=30,
                    tol=1e-4, integration=None, return_status=False):
     r"""Sub-pixel positions of corners near ``initial`` (chapter §1.1: "refine them").
@@ -337,19 +381,9 @@ def refine_corners(image, initial, window=5, sigma=1.0, method="saddle", max_ite
     ok = np.all(np.isfinite(pts), axis=1)
     status = np.where(ok, "did not settle", "invalid start").astype("<U14")
     cur = np.where(ok[:, None], pts, 0.0)
-    if method in ("saddle", "harris"):
-        surface = (ndimage.gaussian_filter(img, sigma, mode="nearest") if method == "saddle"
-                   else _harris_response(img, sigma, integration))
-        coeffs = [ndimage.spline_filter(surface)]
-        A = np.column_stack([uu**2, uu * vv, vv**2, uu, vv, np.ones_like(uu)])
-        Aw = A * weights[:, None]
-        solver = np.linalg.solve(A.T @ Aw, Aw.T)          # (6, n): weighted least squares
-        not_good = "not a saddle" if method == "saddle" else "not a maximum"
-    else:
-        coeffs = [ndimage.spline_filter(ndimage.gaussian_filter(img, sigma, order=o,
-                                                                mode="nearest"))
-                  for o in ((0, 1), (1, 0))]               # d/dx (columns), d/dy (rows)
-        not_good = "no corner"
+    coeffs, step_of = _refinement(img, method, sigma, integration, uu, vv, weights)
+    not_good = {"saddle": "not a saddle", "harris": "not a maximum",
+                "gradient": "no corner"}[method]
     active = ok.copy()
     converged = np.zeros(len(pts), bool)
     for _ in range(int(max_iter)):
@@ -363,26 +397,7 @@ def refine_corners(image, initial, window=5, sigma=1.0, method="saddle", max_ite
         coords = np.array([ys.ravel(), xs.ravel()])
         samples = [ndimage.map_coordinates(c, coords, order=3, prefilter=False,
                                            mode="nearest").reshape(xs.shape) for c in coeffs]
-        if method in ("saddle", "harris"):
-            a, b, c, d, e, _g = solver @ samples[0].T        # (6, k)
-            det = 4 * a * c - b * b
-            scale = np.abs(a) + np.abs(b) + np.abs(c)
-            if method == "saddle":
-                fit_ok = det < -1e-12 * scale**2
-            else:                                            # a maximum: H negative definite
-                fit_ok = (det > 1e-12 * scale**2) & (a < 0)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                step = np.column_stack([(-2 * c * d + b * e) / det, (b * d - 2 * a * e) / det])
-        else:
-            gx, gy = samples[0] * weights, samples[1]
-            sxx, sxy, syy = (gx * samples[0]).sum(1), (gx * gy).sum(1), \
-                ((samples[1] * weights) * gy).sum(1)
-            bx = (gx * samples[0] * uu + gx * gy * vv).sum(1)
-            by = (gx * gy * uu + (samples[1] * weights) * gy * vv).sum(1)
-            det = sxx * syy - sxy**2
-            fit_ok = det > 1e-12 * (sxx + syy) ** 2
-            with np.errstate(divide="ignore", invalid="ignore"):
-                step = np.column_stack([(syy * bx - sxy * by) / det, (sxx * by - sxy * bx) / det])
+        step, fit_ok = step_of(samples)
         good = fit_ok & inside
         step[~good] = 0.0
         cur[idx] += step
