@@ -711,7 +711,8 @@ _TOL = 1e-3
 
 
 def _subpixel(img, coarse, grid, factor, refine):
-    """Refine the (n, 2) corners at full resolution; None if any fails or jumps."""
+    """Refine the (n, 2) corners at full resolution; None if any fails or jumps in every
+    window."""
     g = grid * factor
     step = min(np.linalg.norm(np.diff(g, axis=0), axis=-1).min(),
                np.linalg.norm(np.diff(g, axis=1), axis=-1).min())
@@ -730,9 +731,13 @@ def _subpixel(img, coarse, grid, factor, refine):
     # near the image border the window shrinks so that it stays inside the image
     room = np.floor(np.minimum.reduce([coarse[:, 0], coarse[:, 1], w - 1 - coarse[:, 0],
                                        h - 1 - coarse[:, 1]])).astype(int) - 2
+    # a corner that jumps further than the search's own precision went astray: larger
+    # windows are tried then too (the search's window among them)
+    windows = sorted(set(windows) | ({wide} if wide > window else set()))
+    jump = max(2.0, 0.5 * factor)
     for largest in windows:
         out = _refine_in_windows(part, start, np.clip(room, 2, largest), refine)
-        if np.all(np.isfinite(out)):
+        if np.all(np.hypot(*(out - start).T) <= jump):          # NaN compares False
             break
     else:
         return None
@@ -744,12 +749,10 @@ def _subpixel(img, coarse, grid, factor, refine):
         # kept; on a photo upscaled five times, by 0.7 px, the larger window is 4 times nearer
         # the truth)
         alt = _refine_in_windows(part, start, np.clip(room, 2, wide), refine)
-        if np.all(np.isfinite(alt)) and np.sqrt(np.mean(np.sum((alt - out) ** 2, 1))) > 0.5:
+        if np.all(np.hypot(*(alt - start).T) <= jump) and \
+                np.sqrt(np.mean(np.sum((alt - out) ** 2, 1))) > 0.5:
             out = alt
-    out += (x0, y0)
-    if np.any(np.hypot(*(out - coarse).T) > max(2.0, 0.5 * factor)):
-        return None
-    return out
+    return out + (x0, y0)
 
 
 def _refine_in_windows(part, start, own, refine):
