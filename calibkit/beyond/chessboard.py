@@ -735,13 +735,18 @@ def _subpixel(img, coarse, grid, factor, refine):
     # windows are tried then too (the search's window among them)
     windows = sorted(set(windows) | ({wide} if wide > window else set()))
     jump = max(2.0, 0.5 * factor)
-    for largest in windows:
-        out = _refine_in_windows(part, start, np.clip(room, 2, largest), refine)
+    # where the gradient method finds no fixed point in any window (a strongly blurred photo:
+    # OpenCV's cornerSubPix then returns where it stopped), the saddle fit, whose fixed point
+    # a blur does not move
+    tries = [(refine, v) for v in windows] + ([("saddle", v) for v in windows]
+                                             if refine == "gradient" else [])
+    for method, largest in tries:
+        out = _refine_in_windows(part, start, np.clip(room, 2, largest), method)
         if np.all(np.hypot(*(out - start).T) <= jump):          # NaN compares False
             break
     else:
         return None
-    if wide > largest:
+    if wide > largest and method == refine:
         # on a large, soft photo (a phone's 12 MP, an upscaled one) the 11 x 11 window can see
         # too little of each edge and settle off the corner: where a window of the search's
         # reduction factor disagrees with it by more than half a pixel RMS, that one is taken

@@ -54,6 +54,12 @@ STRESS = {
     "light falling by 90 %": dict(light=0.9),
     "blur 2.5 px + noise 8": dict(blur=2.5, noise=8.0),
     "tilt 60 degrees": dict(tilt=(60, 0), square_px=30.0, pattern=(9, 6)),
+    "tilt 70 degrees": dict(tilt=(70, 0), square_px=30.0, pattern=(9, 6)),
+    "squares 7 px": dict(square_px=7.0, pattern=(9, 6)),
+    "squares 5 px": dict(square_px=5.0, pattern=(9, 6)),
+    "motion blur 20 px": dict(motion=20.0),
+    "blur 4 px + noise 8": dict(blur=4.0, noise=8.0),
+    "JPEG quality 5": dict(jpeg=5),
 }
 
 #: Set -> (pattern, photo glob).
@@ -111,10 +117,12 @@ def bench_set(folder, pattern, glob, repeat):
     return rows
 
 
-def bench_hard(seeds):
+def bench_hard(seeds, only=""):
     print(f"{'hard case':46s} {'ours':>5s} {'SB':>5s} {'rms ours':>9s} {'rms SB':>7s} "
           f"{'ours s':>7s} {'SB s':>6s}")
     for name, kwargs in {**CASES, **STRESS}.items():
+        if only not in name:
+            continue
         pattern = kwargs.get("pattern", (13, 12))
         rows = []
         for seed in range(seeds):
@@ -143,9 +151,10 @@ def main(argv=None):
                                                      "../shared/data)")
     parser.add_argument("--hard", action="store_true", help="the rendered hard cases instead")
     parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--only", default="", help="only the hard cases whose names hold this")
     args = parser.parse_args(argv)
     if args.hard:
-        return bench_hard(args.seeds)
+        return bench_hard(args.seeds, args.only)
     root = Path(data_directory(args.data))
     summary = []
     for name in args.sets.split(","):
