@@ -66,21 +66,41 @@ one of the two candidates nearer the image's top left corner (smaller ``x + y``)
 but tied to the image, not to the board.  OpenCV advises boards of the first kind for that
 reason.
 
-Accuracy (``tests/test_chessboard.py`` measures it).  On OpenCV's 26 sample photographs the
-default corners agree with ``findChessboardCornersSB`` + ``cornerSubPix(winSize=(5, 5))`` within
-0.03-0.05 px RMS per view (0.15 px at most for a single corner), and ``cv2.calibrateCamera`` on
-them gives the same camera with an RMS no larger (0.1915 px against 0.1954 px for the left
-camera, 0.2047 against 0.2070 for the right).  The saddle fit (``refine="saddle"``) lands
-0.1-0.2 px from cornerSubPix, and its calibration RMS is lower (0.164 and 0.162 px): the point
-symmetry of an X corner locates it better than edge gradients do.  On rendered boards with known
-corners (perspective, barrel distortion moving corners by 20 px and more) the gradient method is
-within 0.03-0.09 px RMS of the truth and the saddle fit within 0.01-0.03 px.
+Accuracy and reach (``tests/test_chessboard.py`` checks them, ``python
+tests/benchmarks/bench_chessboard.py`` prints them per photo).  Against
+``findChessboardCornersSB(..., CALIB_CB_NORMALIZE_IMAGE | CALIB_CB_ACCURACY)`` +
+``cornerSubPix(winSize=(5, 5))`` on the real sets of the data directory: OpenCV's 26 samples
+26 found (SB 26), corners 0.000-0.001 px RMS from OpenCV's (the same iteration from the same
+start); the dash camera (1280 x 720, strong barrel distortion, boards at the border) 18 of 20
+(SB 17 in the benchmark, 18 in its SOURCE.txt; both miss calibration1 and 5, cut by the
+border), 0.000-0.001 px; the webcam 14 of 14 (SB 14), 0.004-0.006 px; the iPhone video frames
+14 of 14 (SB 14), 0.004-0.008 px (there Pillow's and OpenCV's grey levels of the colour PNGs
+differ by a level); the 12 MP phone photos 14 of 15 (SB 14; both miss BURST027), where the two
+refinements agree within 0.005 px.  ``cv2.calibrateCamera`` on OpenCV's samples gives the same
+RMS from these corners as from OpenCV's (0.1954 and 0.2070 px for the left and right camera).
+With ``refine="saddle"`` the corners land 0.1-0.2 px from cornerSubPix's and calibrate with a
+lower RMS (0.164 and 0.162 px): the point symmetry of an X corner locates it better than edge
+gradients do.  Per photo the search and refinement take about half the time of SB +
+cornerSubPix at 640 x 480 and 1280 x 720, and a small fraction of it at 12 MP.
 
-What defeats it: a hard shadow edge running through corners (those corners are no saddles;
-a soft one, as cast by a hand or a lamp, is fine), squares smaller than about 6 px, and two
-boards of the asked size in one photo (the first that passes is returned).  These give ``None``
-or the other board, never a mislinked grid.  A white margin around the squares helps OpenCV's
-detectors; this one also finds boards printed to the edge of the paper.
+On rendered photos with known corners (``tests/hard_boards.py``: 13 x 12 corners of 25 px
+squares printed to the paper's edge, k1 = -0.25, a cluttered desk, and one hardship at a time;
+3 seeds each, ``bench_chessboard.py --hard``) every board is found, in order, never mislinked,
+and where SB finds it: squares of 5-25 px (0.05-0.10 px RMS from the truth), k1 from -0.5 to
++0.2 (0.05 px), boards touching the image border (0.11 px; SB finds 2 of 3), light falling by
+90 % across the image (0.07 px), motion blur up to 12 px (0.05-0.20 px), Gaussian blur 4 px
+with noise (0.12 px, through the saddle-fit fallback), JPEG quality down to 5 (0.10 px at
+quality 30, 0.41 px at 5), a dark desk against the black edge squares, tilts up to 70 degrees
+(0.12 px; SB finds none of 3 at 70), and 6000 x 4000 photos (a 1200 x 800 render upscaled 5
+times, 0.22 px at full size).  The 20 views of the issue's failing set, re-made, are all
+found (SB 20).  Where cornerSubPix's 11 x 11 window is too small for the blur (motion blur 12
+px, JPEG quality 5, Gaussian blur 2.5 px) SB's own ``CALIB_CB_ACCURACY`` corners are 2-4.5 times
+nearer the truth than cornerSubPix's and ours.
+
+What defeats it, measured: motion blur of 20 px (0 of 3; SB 3 of 3, at 0.15 px), a hard shadow
+edge running through corners (those corners are no saddles; a soft one, as cast by a hand or a
+lamp, is fine), and two boards of the asked size in one photo (the first that passes is
+returned).  These give ``None`` or the other board, never a mislinked grid.
 
 :func:`chessboard_pattern` writes such a board as a PDF to print at 100 %, with a 100 mm ruler
 to check the print.
@@ -732,13 +752,12 @@ def _subpixel(img, coarse, grid, factor, refine):
     room = np.floor(np.minimum.reduce([coarse[:, 0], coarse[:, 1], w - 1 - coarse[:, 0],
                                        h - 1 - coarse[:, 1]])).astype(int) - 2
     # a corner that jumps further than the search's own precision went astray: larger
-    # windows are tried then too (the search's window among them)
-    windows = sorted(set(windows) | ({wide} if wide > window else set()))
+    # windows are tried then too (the search's window among them); where the gradient method
+    # finds no fixed point in any window (a strongly blurred photo: OpenCV's cornerSubPix then
+    # returns where it stopped), the saddle fit, whose fixed point a blur does not move
     jump = max(2.0, 0.5 * factor)
-    # where the gradient method finds no fixed point in any window (a strongly blurred photo:
-    # OpenCV's cornerSubPix then returns where it stopped), the saddle fit, whose fixed point
-    # a blur does not move
-    tries = [(refine, v) for v in windows] + ([("saddle", v) for v in windows]
+    ladder = sorted(set(windows) | ({wide} if wide > window else set()))
+    tries = [(refine, v) for v in ladder] + ([("saddle", v) for v in ladder]
                                              if refine == "gradient" else [])
     for method, largest in tries:
         out = _refine_in_windows(part, start, np.clip(room, 2, largest), method)
@@ -746,6 +765,19 @@ def _subpixel(img, coarse, grid, factor, refine):
             break
     else:
         return None
+    # a blurred photo (the first window failed) settles in a window that sees enough of each
+    # edge: the next larger one (by more than 2 px) is taken while it moves the corners by
+    # more than a quarter px RMS (a photo upscaled 3.5 times: 9 -> 13 px half-width, 0.63 ->
+    # 0.32 px from the truth)
+    while largest > window and method == refine:
+        larger = [v for v in windows if v > largest + 2]
+        if not larger:
+            break
+        more = _refine_in_windows(part, start, np.clip(room, 2, larger[0]), method)
+        if not (np.all(np.hypot(*(more - start).T) <= jump)
+                and np.sqrt(np.mean(np.sum((more - out) ** 2, 1))) > 0.25):
+            break
+        largest, out = larger[0], more
     if wide > largest and method == refine:
         # on a large, soft photo (a phone's 12 MP, an upscaled one) the 11 x 11 window can see
         # too little of each edge and settle off the corner: where a window of the search's
