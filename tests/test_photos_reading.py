@@ -176,3 +176,11 @@ def test_opencv_detector_without_opencv_names_the_package(monkeypatch):
     with pytest.raises(ValueError, match=r"needs OpenCV: python -m pip install "
                                          r"opencv-python-headless"):
         ph.find_chessboard_opencv(np.zeros((20, 20)), PATTERN)
+
+
+def test_a_folder_of_heic_only_without_pillow_heif_says_what_to_install(tmp_path, monkeypatch):
+    (tmp_path / "IMG_0001.heic").write_bytes(b"\0\0\0\x18ftypheic")
+    monkeypatch.setitem(sys.modules, "pillow_heif", None)
+    with pytest.raises(ValueError, match=r"none of the 1 files .* could be read as an image: "
+                                         r"IMG_0001.heic \(.*needs the package pillow-heif"):
+        ph.read_photos(tmp_path)

@@ -136,14 +136,18 @@ def _photo_set(items, progress, where):
         try:
             pixels, orientation = load_photo(source, name)
         except ValueError as error:
-            skipped[name] = str(error)
+            cause = error.__cause__
+            skipped[name] = (str(error) if cause is None
+                             else f"not a readable image ({type(cause).__name__})")
             continue
         names.append(name)
         stored.append(pixels)
         tags.append(orientation)
     if not stored:
+        heic = {r for r in skipped.values() if "pillow-heif" in r}
         raise ValueError(f"none of the {len(items)} files in {where} could be read as an "
-                         f"image: " + "; ".join(skipped.values()))
+                         f"image: {', '.join(skipped)}"
+                         + (f" ({sorted(heic)[0]})" if heic else ""))
     images, rotated, notes = _oriented(names, stored, tags)
     return PhotoSet(names, images, skipped, _common_size(names, images), rotated, notes)
 
