@@ -613,13 +613,14 @@ def find_chessboard(image, pattern_size, *, refine="gradient", sigma=None):
         ``(cols, rows)`` **inner corners**, as OpenCV's ``patternSize``: ``(9, 6)`` for a board
         of 10 x 7 squares.  Both at least 2.
     refine : {"gradient", "saddle"}
-        Sub-pixel method (:func:`calibkit.refine_corners`): ``"gradient"`` is the least squares
-        of ``cv2.cornerSubPix`` with its ``winSize=(5, 5)`` (agrees with OpenCV within a few
-        hundredths of a pixel); ``"saddle"`` the point-symmetric fit of notebook 09, which
-        calibrates with a lower RMS on OpenCV's samples (module notes).  The window shrinks to
-        a third of the square side on boards imaged smaller than 15 px a square, to what fits
-        at the image border, and grows where the gradient method finds no fixed point in it
-        (a blurred photo).
+        Sub-pixel method: ``"gradient"`` is ``cv2.cornerSubPix``'s own iteration with its
+        ``winSize=(5, 5)`` (:func:`calibkit.features.corner_subpix`: OpenCV's corners to a
+        few thousandths of a pixel); ``"saddle"`` the point-symmetric fit of notebook 09
+        (:func:`calibkit.refine_corners`), which calibrates with a lower RMS on OpenCV's
+        samples (module notes).  The window shrinks to a third of the square side on boards
+        imaged smaller than 15 px a square, to what fits at the image border, and grows where
+        the gradient method finds no fixed point in it (a blurred photo; where it finds none
+        in any window, the saddle fit is used).
     sigma : float, optional
         Scale of the corner detector, px.  By default 1.5 and then 3 (for blurred photos and
         large squares) on images up to 1280 px wide; larger photos are first reduced by an

@@ -107,7 +107,10 @@ def bench_set(folder, pattern, glob, repeat):
             # between the two orders is not tied to the image there (chessboard.py's notes)
             same = [theirs] + ([theirs[::-1]] if sum(pattern) % 2 == 0 else [])
             rms = min(float(np.sqrt(np.mean(np.sum((ours - t) ** 2, axis=1)))) for t in same)
-            order = rms > 1.0
+            # the same order: each of our corners nearest to SB's corner of the same index
+            nearest = [np.argmin(np.hypot(*(t[None] - ours[:, None]).transpose(2, 0, 1)), 1)
+                       for t in same]
+            order = not any(np.array_equal(n, np.arange(len(ours))) for n in nearest)
         rows.append((f.name, ours is not None, theirs is not None, rms, order, t_ours, t_theirs))
         print(f"  {f.name:44s} ours {'yes' if ours is not None else 'NO ':3s} "
               f"SB {'yes' if theirs is not None else 'NO ':3s} "
