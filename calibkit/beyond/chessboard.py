@@ -75,13 +75,17 @@ start); the dash camera (1280 x 720, strong barrel distortion, boards at the bor
 (SB 17 in the benchmark, 18 in its SOURCE.txt; both miss calibration1 and 5, cut by the
 border), 0.000-0.001 px; the webcam 14 of 14 (SB 14), 0.004-0.006 px; the iPhone video frames
 14 of 14 (SB 14), 0.004-0.008 px (there Pillow's and OpenCV's grey levels of the colour PNGs
-differ by a level); the 12 MP phone photos 14 of 15 (SB 14; both miss BURST027), where the two
-refinements agree within 0.005 px.  ``cv2.calibrateCamera`` on OpenCV's samples gives the same
+differ by a level); the 12 MP phone photos 14 of 15 (SB 13 in the benchmark, 14 in its
+SOURCE.txt; both miss BURST027), 0.000-0.003 px, except BURST041, blurred, where OpenCV's
+cornerSubPix gives up (it moves more than its window) and keeps SB's own corners while this
+refinement settles in a 17 px window, 2.0 px RMS away (both fit one homography equally well,
+1.22 and 1.20 px RMS).  ``cv2.calibrateCamera`` on OpenCV's samples gives the same
 RMS from these corners as from OpenCV's (0.1954 and 0.2070 px for the left and right camera).
 With ``refine="saddle"`` the corners land 0.1-0.2 px from cornerSubPix's and calibrate with a
 lower RMS (0.164 and 0.162 px): the point symmetry of an X corner locates it better than edge
-gradients do.  Per photo the search and refinement take about half the time of SB +
-cornerSubPix at 640 x 480 and 1280 x 720, and a small fraction of it at 12 MP.
+gradients do.  Per photo the search and refinement take 0.42-0.52 of the time of SB +
+cornerSubPix at 640 x 480 to 1280 x 720 (medians per set), and 0.03 of it at 12 MP (2.0 s
+against 76 s on a shared, loaded machine; SOURCE.txt times SB alone at 1.8 s on an idle core).
 
 On rendered photos with known corners (``tests/hard_boards.py``: 13 x 12 corners of 25 px
 squares printed to the paper's edge, k1 = -0.25, a cluttered desk, and one hardship at a time;
