@@ -244,18 +244,6 @@ def calibrate_parser():
     return parser
 
 
-def opencv_detector(image, pattern_size):
-    """OpenCV's finder as a detector for :func:`calibkit.photos.find_boards`:
-    ``findChessboardCornersSB`` with ``CALIB_CB_NORMALIZE_IMAGE | CALIB_CB_ACCURACY`` (sub-pixel
-    corners, OpenCV's order), or None."""
-    import cv2
-
-    found, corners = cv2.findChessboardCornersSB(
-        np.ascontiguousarray(image, dtype=np.uint8), tuple(int(v) for v in pattern_size),
-        flags=cv2.CALIB_CB_NORMALIZE_IMAGE | cv2.CALIB_CB_ACCURACY)
-    return corners.reshape(-1, 2).astype(float) if found else None
-
-
 def _check_folders(parser, args):
     from .beyond import photos as ph
 
@@ -310,9 +298,9 @@ def calibrate_main(argv, detector=None):
     made = ph.provenance("python -m calibkit calibrate " + shlex.join(argv),
                          args.photos.expanduser().resolve())
     made["detector"] = ("calibkit.find_chessboard" if args.detector == "calibkit" else
-                        "cv2.findChessboardCornersSB (NORMALIZE_IMAGE | ACCURACY)")
-    if args.detector == "opencv":
-        detector = detector or opencv_detector
+                        "cv2.findChessboardCornersSB (NORMALIZE_IMAGE | ACCURACY) + "
+                        "cv2.cornerSubPix (5 x 5)")
+    detector = detector or args.detector
     try:
         photos = ph.read_photos(args.photos, progress=lambda i, n, name: _progress(
             i, n, name, "reading"))

@@ -18,25 +18,33 @@ board may be blurred or close to the image border, and the background is full of
    block, predicts where each next corner should be.  The nearest candidate is taken only when
    it lies within 0.3 of the local spacing, clearly nearer than any other (the second nearest at
    least twice as far, plus a tenth of the spacing), claimed by no other cell, and when one of
-   its edge lines points at each of its neighbours in the grid (within 25°).  Homographies follow
-   perspective exactly, and over two cells they follow lens distortion closely enough.
-3. **Checks.**  The grid must be complete and exactly ``pattern_size`` (either way round): a
-   larger grid is a board with more corners than asked for, a smaller one a board cut by the
-   image border or covered in part; both are passed over, never cut to size.  Then every row and
+   its edge lines points at each of its neighbours in the grid (within 25°); a cell closed in
+   by three or four found neighbours needs no edge lines (on a steeply foreshortened board
+   they are poor, and the neighbours place it well).  Homographies follow perspective exactly,
+   and over two cells they follow lens distortion closely enough.
+3. **Checks.**  A grid without holes must be exactly ``pattern_size`` (either way round): a
+   larger one is a board with more corners than asked for, a smaller one a board cut by the
+   image border or covered in part; both are passed over, never cut to size.  Every row and
    column must be a smooth curve (bending below 0.15 of the span of three neighbours, ratios of
    neighbouring intervals in [0.5, 2]), every cell a convex quadrilateral of one winding, and the
-   squares' grey levels must alternate like a chessboard's.  Other seeds are tried until a grid
+   squares' grey levels must alternate like a chessboard's.  A board printed to the edge of the
+   paper meets the desk in junctions that can look like corners, and the growth may take a few
+   of them: a grid with holes or one that fails the checks is the board when exactly one
+   window of ``pattern_size`` in it is complete, passes the checks and has at most half-filled
+   lines of cells around it (more would be a larger board).  Other seeds are tried until a grid
    passes, then the search again at ``sigma`` 3 px (blurred photos), unless the first search saw
    a consistent board of other counts (the scale was right, the pattern size is not); if none
    passes, ``None``: never a wrongly ordered or mislinked grid.
 4. **Order and sub-pixel positions.**  The corners are put in OpenCV's order (below) and refined
-   at full resolution by the gradient least squares of ``cv2.cornerSubPix``
-   (:func:`calibkit.refine_corners` with ``method="gradient"``, ``window=5``: the 11 x 11 window
-   ``winSize=(5, 5)`` of OpenCV's own calibration test), or, with ``refine="saddle"``, by the
-   saddle fit.  On a blurred photo the gradient method can find no fixed point in that window;
-   then the whole board is refined again with a larger one (7, 9, 13, 17, 25 px half-width, at
-   most a third of a square).  A corner closer than the window to the image border gets a
-   window that fits.  Photos larger than 1280 px are searched reduced by an integer factor.
+   at full resolution by ``cv2.cornerSubPix``'s own iteration
+   (:func:`calibkit.features.corner_subpix`: raw pixels, bilinear samples, central differences,
+   its Gaussian mask; ``winSize=(5, 5)`` as OpenCV's own calibration test, criteria
+   ``(EPS + COUNT, 30, 0.001)``), or, with ``refine="saddle"``, by the saddle fit.  Where it
+   finds no fixed point in that window (a blurred photo) the whole board is refined again with
+   a larger one (7, 9, 13, 17, 25 px half-width, at most a third of a square).  A corner closer
+   than the window to the image border gets a window that fits.  Photos larger than 1280 px
+   are searched reduced by an integer factor (a 12 MP photo at a quarter, 1000 x 750), and
+   refined at full resolution.
 
 Conventions
 -----------
@@ -58,21 +66,45 @@ one of the two candidates nearer the image's top left corner (smaller ``x + y``)
 but tied to the image, not to the board.  OpenCV advises boards of the first kind for that
 reason.
 
-Accuracy (``tests/test_chessboard.py`` measures it).  On OpenCV's 26 sample photographs the
-default corners agree with ``findChessboardCornersSB`` + ``cornerSubPix(winSize=(5, 5))`` within
-0.03-0.05 px RMS per view (0.15 px at most for a single corner), and ``cv2.calibrateCamera`` on
-them gives the same camera with an RMS no larger (0.1915 px against 0.1954 px for the left
-camera, 0.2047 against 0.2070 for the right).  The saddle fit (``refine="saddle"``) lands
-0.1-0.2 px from cornerSubPix, and its calibration RMS is lower (0.164 and 0.162 px): the point
-symmetry of an X corner locates it better than edge gradients do.  On rendered boards with known
-corners (perspective, barrel distortion moving corners by 20 px and more) the gradient method is
-within 0.03-0.09 px RMS of the truth and the saddle fit within 0.01-0.03 px.
+Accuracy and reach (``tests/test_chessboard.py`` checks them, ``python
+tests/benchmarks/bench_chessboard.py`` prints them per photo).  Against
+``findChessboardCornersSB(..., CALIB_CB_NORMALIZE_IMAGE | CALIB_CB_ACCURACY)`` +
+``cornerSubPix(winSize=(5, 5))`` on the real sets of the data directory: OpenCV's 26 samples
+26 found (SB 26), corners 0.000-0.001 px RMS from OpenCV's (the same iteration from the same
+start); the dash camera (1280 x 720, strong barrel distortion, boards at the border) 18 of 20
+(SB 17 in the benchmark, 18 in its SOURCE.txt; both miss calibration1 and 5, cut by the
+border), 0.000-0.001 px; the webcam 14 of 14 (SB 14), 0.004-0.006 px; the iPhone video frames
+14 of 14 (SB 14), 0.004-0.008 px (there Pillow's and OpenCV's grey levels of the colour PNGs
+differ by a level); the 12 MP phone photos 14 of 15 (SB 13 in the benchmark, 14 in its
+SOURCE.txt; both miss BURST027), 0.000-0.003 px, except BURST041, blurred, where OpenCV's
+cornerSubPix gives up (it moves more than its window) and keeps SB's own corners while this
+refinement settles in a 17 px window, 2.0 px RMS away (both fit one homography equally well,
+1.22 and 1.20 px RMS).  ``cv2.calibrateCamera`` on OpenCV's samples gives the same
+RMS from these corners as from OpenCV's (0.1954 and 0.2070 px for the left and right camera).
+With ``refine="saddle"`` the corners land 0.1-0.2 px from cornerSubPix's and calibrate with a
+lower RMS (0.164 and 0.162 px): the point symmetry of an X corner locates it better than edge
+gradients do.  Per photo the search and refinement take 0.42-0.52 of the time of SB +
+cornerSubPix at 640 x 480 to 1280 x 720 (medians per set), and 0.03 of it at 12 MP (2.0 s
+against 76 s on a shared, loaded machine; SOURCE.txt times SB alone at 1.8 s on an idle core).
 
-What defeats it: a hard shadow edge running through corners (those corners are no saddles;
-a soft one, as cast by a hand or a lamp, is fine), squares smaller than about 6 px, and two
-boards of the asked size in one photo (the first that passes is returned).  These give ``None``
-or the other board, never a mislinked grid.  A white margin around the squares helps OpenCV's
-detectors; this one also finds boards printed to the edge of the paper.
+On rendered photos with known corners (``tests/hard_boards.py``: 13 x 12 corners of 25 px
+squares printed to the paper's edge, k1 = -0.25, a cluttered desk, and one hardship at a time;
+3 seeds each, ``bench_chessboard.py --hard``) every board is found, in order, never mislinked,
+and where SB finds it: squares of 5-25 px (0.05-0.10 px RMS from the truth), k1 from -0.5 to
++0.2 (0.05 px), boards touching the image border (0.11 px; SB finds 2 of 3), light falling by
+90 % across the image (0.07 px), motion blur up to 12 px (0.05-0.20 px), Gaussian blur 4 px
+with noise (0.12 px, through the saddle-fit fallback), JPEG quality down to 5 (0.10 px at
+quality 30, 0.41 px at 5), a dark desk against the black edge squares, tilts up to 70 degrees
+(0.12 px; SB finds none of 3 at 70), and 6000 x 4000 photos (a 1200 x 800 render upscaled 5
+times, 0.22 px at full size).  The 20 views of the issue's failing set, re-made, are all
+found (SB 20).  Where cornerSubPix's 11 x 11 window is too small for the blur (motion blur 12
+px, JPEG quality 5, Gaussian blur 2.5 px) SB's own ``CALIB_CB_ACCURACY`` corners are 2-4.5 times
+nearer the truth than cornerSubPix's and ours.
+
+What defeats it, measured: motion blur of 20 px (0 of 3; SB 3 of 3, at 0.15 px), a hard shadow
+edge running through corners (those corners are no saddles; a soft one, as cast by a hand or a
+lamp, is fine), and two boards of the asked size in one photo (the first that passes is
+returned).  These give ``None`` or the other board, never a mislinked grid.
 
 :func:`chessboard_pattern` writes such a board as a PDF to print at 100 %, with a 100 mm ruler
 to check the print.
@@ -96,10 +128,11 @@ import numpy as np
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
-from .features import detect_corners, refine_corners
+from .features import corner_subpix, detect_corners, refine_corners
 
-__all__ = ["PAGES", "board_points", "chessboard_pattern", "find_chessboard", "pattern_figure",
-           "read_image", "to_grey"]
+__all__ = ["HEIC_SUFFIXES", "ORIENTATIONS", "PAGES", "board_points", "chessboard_pattern",
+           "find_chessboard", "load_photo", "orient_pixels", "pattern_figure", "read_image",
+           "to_grey"]
 
 #: Luma weights of ITU-R BT.601, as ``cv2.cvtColor(..., COLOR_RGB2GRAY)`` and Pillow's "L".
 _LUMA = np.array([0.299, 0.587, 0.114])
@@ -108,16 +141,92 @@ _LUMA = np.array([0.299, 0.587, 0.114])
 # ------------------------------------------------------------------------------------ input
 
 
-def read_image(path):
-    """Read a photograph with Pillow as a float grey-level array (0-255).
+#: What the EXIF orientation tag (274) asks a viewer to do with the stored pixels (as
+#: ``PIL.ImageOps.exif_transpose`` and ``cv2.imread`` do); 1 (or no tag) is none of these.
+ORIENTATIONS = {2: "mirrored left-right", 3: "turned 180 degrees", 4: "mirrored top-bottom",
+                5: "mirrored about the main diagonal", 6: "turned 90 degrees clockwise",
+                7: "mirrored about the other diagonal", 8: "turned 90 degrees anticlockwise"}
 
-    Colour is converted by BT.601 luma (as Pillow's "L" and OpenCV's ``IMREAD_GRAYSCALE``).  An
-    EXIF orientation tag is *not* applied: calibration needs the sensor's own pixel grid, and a
-    photo turned by the viewer would have other intrinsics.
+#: File endings of HEIC/HEIF photos (iPhones' default), read through the package pillow-heif.
+HEIC_SUFFIXES = (".heic", ".heif")
+
+
+def orient_pixels(pixels, orientation):
+    """The stored pixels as a viewer shows them under an EXIF ``orientation`` (1-8).
+
+    The same arrays as ``PIL.ImageOps.exif_transpose`` gives, on numpy arrays.
+    """
+    a = np.asarray(pixels)
+    turn = {1: lambda x: x, 2: lambda x: x[:, ::-1], 3: lambda x: x[::-1, ::-1],
+            4: lambda x: x[::-1], 5: lambda x: x.swapaxes(0, 1),
+            6: lambda x: np.rot90(x, -1), 7: lambda x: x[::-1, ::-1].swapaxes(0, 1),
+            8: lambda x: np.rot90(x, 1)}
+    if orientation not in turn:
+        raise ValueError(f"orientation must be an EXIF orientation 1-8; got {orientation!r}")
+    return np.ascontiguousarray(turn[orientation](a))
+
+
+def load_photo(source, name=None):
+    """A photo's stored grey pixels and its EXIF orientation (1 when it has none).
+
+    Parameters
+    ----------
+    source : str, path-like or file object
+    name : str, optional
+        The file name (for messages, and to know a HEIC photo given as a file object).
+
+    Returns
+    -------
+    pixels : (h, w) ndarray
+        uint8 for 8-bit photos (colour by BT.601 luma, Pillow's "L", as ``cv2.imread``'s
+        ``IMREAD_GRAYSCALE``), float for 16-bit and float images; the stored pixel grid, not
+        turned.
+    orientation : int
+
+    Raises
+    ------
+    ValueError
+        If it cannot be read as an image, or is a HEIC photo and pillow-heif is not installed
+        (the message names the file and the fix).
+    """
+    from PIL import Image, UnidentifiedImageError
+
+    name = str(name if name is not None else source)
+    if Path(name).suffix.lower() in HEIC_SUFFIXES:
+        try:
+            from pillow_heif import register_heif_opener
+        except ImportError:
+            raise ValueError(f"{name} is a HEIC photo: reading it needs the package "
+                             f"pillow-heif (python -m pip install pillow-heif), or export the "
+                             f"photos as JPEG") from None
+        register_heif_opener()
+    try:
+        with Image.open(source) as im:
+            im.load()
+            orientation = int(im.getexif().get(274, 1) or 1)
+            if im.mode in ("I;16", "I;16B", "I;16L", "I", "F"):
+                pixels = np.asarray(im, dtype=float)
+            else:
+                pixels = np.asarray(im.convert("L"))
+    except (UnidentifiedImageError, OSError) as exc:
+        raise ValueError(f"cannot read {name} as an image ({exc}); give a JPEG, PNG or another "
+                         f"format Pillow reads") from exc
+    return pixels, orientation if orientation in ORIENTATIONS else 1
+
+
+def read_image(path, orient=True):
+    """Read a photograph with Pillow as a float grey-level array (0-255), as viewers show it.
+
+    Colour is converted by BT.601 luma (Pillow's "L", as OpenCV's ``IMREAD_GRAYSCALE``).  The
+    EXIF orientation tag is applied (``orient=True``: the photo as every viewer and
+    ``cv2.imread`` show it, so a photo taken in portrait is taller than wide); with
+    ``orient=False`` the stored pixel grid comes back as it is.  HEIC photos are read where the
+    package pillow-heif is installed.
 
     Parameters
     ----------
     path : str or path-like
+    orient : bool
 
     Returns
     -------
@@ -128,21 +237,16 @@ def read_image(path):
     FileNotFoundError
         If ``path`` does not exist.
     ValueError
-        If Pillow cannot read it as an image (the message names the file).
+        If Pillow cannot read it as an image, or it is a HEIC photo without pillow-heif (the
+        message names the file and the fix).
     """
-    from PIL import Image, UnidentifiedImageError
-
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"image file not found: {path}")
-    try:
-        with Image.open(path) as im:
-            im.load()
-            return to_grey(np.asarray(im.convert("RGB") if im.mode not in ("L", "I;16", "I", "F")
-                                      else im))
-    except (UnidentifiedImageError, OSError) as exc:
-        raise ValueError(f"cannot read {path} as an image ({exc}); give a JPEG, PNG or another "
-                         f"format Pillow reads") from exc
+    pixels, orientation = load_photo(path)
+    if orient:
+        pixels = orient_pixels(pixels, orientation)
+    return to_grey(pixels)
 
 
 def to_grey(image, name="image"):
@@ -304,6 +408,7 @@ class _Grower:
 
     def __init__(self, pts, dirs, max_extent):
         self.pts, self.dirs, self.tree = pts, dirs, cKDTree(pts)
+        self.pts_pad = np.vstack([pts, [np.nan, np.nan]])          # index -1: no point
         self.max_extent = max_extent
         self.cos_tol = np.cos(np.radians(25))
 
@@ -331,50 +436,23 @@ class _Grower:
         return np.column_stack([k, a, b, m])[ok]
 
     def grow(self, seed):
-        """The grid grown from a seed: an (n, n) canvas of candidate indices."""
+        """The grid grown from a seed: an (n, n) canvas of candidate indices (-1: empty)."""
         size = 2 * self.max_extent + 7
         idx = np.full((size, size), -1)            # idx[j, i]
         o = size // 2
         idx[o, o], idx[o, o + 1], idx[o + 1, o], idx[o + 1, o + 1] = seed
         used = np.zeros(len(self.pts), bool)
         used[list(seed)] = True
-        pts_pad = np.vstack([self.pts, [np.nan, np.nan]])          # index -1: no point
         while True:
-            filled = idx >= 0
-            frontier = np.zeros_like(filled)
-            frontier[1:] |= filled[:-1]
-            frontier[:-1] |= filled[1:]
-            frontier[:, 1:] |= filled[:, :-1]
-            frontier[:, :-1] |= filled[:, 1:]
-            frontier &= ~filled
-            jj, ii = np.nonzero(frontier)
-            inside = (jj >= 2) & (jj < size - 2) & (ii >= 2) & (ii < size - 2)
-            jj, ii = jj[inside], ii[inside]
-            win = idx[jj[:, None] + _WIN[None, :, 1].astype(int),
-                      ii[:, None] + _WIN[None, :, 0].astype(int)]          # (F, 25)
-            # a complete 2 x 2 block of cells in the window: a well-posed homography
-            f = (win >= 0).reshape(-1, 5, 5)
-            block = (f[:, :-1, :-1] & f[:, 1:, :-1] & f[:, :-1, 1:] & f[:, 1:, 1:]).any((1, 2))
-            jj, ii, win = jj[block], ii[block], win[block]
+            jj, ii, win = self._frontier(idx)
             if len(jj) == 0:
                 break
-            pred, step = _predict(pts_pad[win], win >= 0)
-            ok = np.all(np.isfinite(pred), axis=1) & (step > 0)
-            dd, m = self.tree.query(np.where(ok[:, None], pred, 0.0), k=2)
-            # the nearest candidate, when it is clearly the nearest and nobody else's
-            ok &= (dd[:, 0] <= 0.3 * step) & (dd[:, 1] >= 2 * dd[:, 0] + 0.1 * step)
-            m = m[:, 0]
-            ok &= ~used[m]
-            counts = np.bincount(m[ok], minlength=len(self.pts))
-            ok &= counts[m] == 1
-            # an edge line of the candidate points at each neighbour already in the grid
-            for di, dj in _STEPS:
-                nb = idx[jj + dj, ii + di]
-                v = pts_pad[nb] - self.pts[m]
-                length = np.hypot(v[:, 0], v[:, 1])
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    cos = np.abs(np.einsum("fkd,fd->fk", self.dirs[m], v)).max(1) / length
-                ok &= (nb < 0) | (cos >= self.cos_tol)
+            m, near = self._nearest_candidates(win, used)
+            # a cell closed in by three or four found neighbours is placed well enough by
+            # them: there the candidate's edge lines (poor on a steeply foreshortened board)
+            # are not asked for
+            closed = sum((idx[jj + dj, ii + di] >= 0).astype(int) for di, dj in _STEPS) >= 3
+            ok = near & (closed | self._edges_point_at_neighbours(idx, jj, ii, m))
             if not ok.any():
                 break
             idx[jj[ok], ii[ok]] = m[ok]
@@ -384,14 +462,78 @@ class _Grower:
                 break                                # larger than the board asked for
         return idx
 
+    def _frontier(self, idx):
+        """The empty cells next to the grid whose 5 x 5 window holds a whole 2 x 2 block of
+        found cells (a well-posed homography): their rows, columns and windows (F, 25)."""
+        size = len(idx)
+        filled = idx >= 0
+        frontier = np.zeros_like(filled)
+        frontier[1:] |= filled[:-1]
+        frontier[:-1] |= filled[1:]
+        frontier[:, 1:] |= filled[:, :-1]
+        frontier[:, :-1] |= filled[:, 1:]
+        frontier &= ~filled
+        jj, ii = np.nonzero(frontier)
+        inside = (jj >= 2) & (jj < size - 2) & (ii >= 2) & (ii < size - 2)
+        jj, ii = jj[inside], ii[inside]
+        win = idx[jj[:, None] + _WIN[None, :, 1].astype(int),
+                  ii[:, None] + _WIN[None, :, 0].astype(int)]
+        f = (win >= 0).reshape(-1, 5, 5)
+        block = (f[:, :-1, :-1] & f[:, 1:, :-1] & f[:, :-1, 1:] & f[:, 1:, 1:]).any((1, 2))
+        return jj[block], ii[block], win[block]
 
-def _as_array(idx, pts):
-    """The grid on a canvas as an (nj, ni, 2) array of points, or None if it has holes."""
+    def _nearest_candidates(self, win, used):
+        """For each frontier cell, the candidate nearest to where its window's homography puts
+        it, and whether to take it: within 0.3 of the local spacing, the second nearest at least
+        twice as far (plus a tenth of the spacing), not in the grid yet, wanted by no other
+        cell."""
+        pred, step = _predict(self.pts_pad[win], win >= 0)
+        ok = np.all(np.isfinite(pred), axis=1) & (step > 0)
+        dd, m = self.tree.query(np.where(ok[:, None], pred, 0.0), k=2)
+        ok &= (dd[:, 0] <= 0.3 * step) & (dd[:, 1] >= 2 * dd[:, 0] + 0.1 * step)
+        m = m[:, 0]
+        ok &= ~used[m]
+        counts = np.bincount(m[ok], minlength=len(self.pts))
+        return m, ok & (counts[m] == 1)
+
+    def _edges_point_at_neighbours(self, idx, jj, ii, m):
+        """Whether an edge line of each candidate m points at each of its cell's neighbours
+        already in the grid (within the angle tolerance)."""
+        ok = np.ones(len(m), bool)
+        for di, dj in _STEPS:
+            nb = idx[jj + dj, ii + di]
+            v = self.pts_pad[nb] - self.pts[m]
+            length = np.hypot(v[:, 0], v[:, 1])
+            with np.errstate(divide="ignore", invalid="ignore"):
+                cos = np.abs(np.einsum("fkd,fd->fk", self.dirs[m], v)).max(1) / length
+            ok &= (nb < 0) | (cos >= self.cos_tol)
+        return ok
+
+
+def _bounding_grid(idx):
+    """The grown canvas cut to the grid's bounding box (-1: a hole)."""
     rows, cols = np.nonzero(idx >= 0)
-    sub = idx[rows.min():rows.max() + 1, cols.min():cols.max() + 1]
-    if np.any(sub < 0):
-        return None
-    return pts[sub]
+    return idx[rows.min():rows.max() + 1, cols.min():cols.max() + 1]
+
+
+def _pattern_windows(sub, cols, rows):
+    """The hole-free windows of exactly (cols, rows) corners (either way round) in a grown
+    grid with holes or spurious cells, as index arrays, each only when the lines of cells just
+    outside it are at most half filled (else the board is larger than the window)."""
+    filled = sub >= 0
+    out = []
+    for r, c in {(rows, cols), (cols, rows)}:
+        for j in range(sub.shape[0] - r + 1):
+            for i in range(sub.shape[1] - c + 1):
+                if not filled[j:j + r, i:i + c].all():
+                    continue
+                around = [filled[j - 1, i:i + c] if j > 0 else None,
+                          filled[j + r, i:i + c] if j + r < sub.shape[0] else None,
+                          filled[j:j + r, i - 1] if i > 0 else None,
+                          filled[j:j + r, i + c] if i + c < sub.shape[1] else None]
+                if all(a is None or 2 * a.sum() <= len(a) for a in around):
+                    out.append(sub[j:j + r, i:i + c])
+    return out
 
 
 def _smooth_and_convex(g):
@@ -475,13 +617,14 @@ def find_chessboard(image, pattern_size, *, refine="gradient", sigma=None):
         ``(cols, rows)`` **inner corners**, as OpenCV's ``patternSize``: ``(9, 6)`` for a board
         of 10 x 7 squares.  Both at least 2.
     refine : {"gradient", "saddle"}
-        Sub-pixel method (:func:`calibkit.refine_corners`): ``"gradient"`` is the least squares
-        of ``cv2.cornerSubPix`` with its ``winSize=(5, 5)`` (agrees with OpenCV within a few
-        hundredths of a pixel); ``"saddle"`` the point-symmetric fit of notebook 09, which
-        calibrates with a lower RMS on OpenCV's samples (module notes).  The window shrinks to
-        a third of the square side on boards imaged smaller than 15 px a square, to what fits
-        at the image border, and grows where the gradient method finds no fixed point in it
-        (a blurred photo).
+        Sub-pixel method: ``"gradient"`` is ``cv2.cornerSubPix``'s own iteration with its
+        ``winSize=(5, 5)`` (:func:`calibkit.features.corner_subpix`: OpenCV's corners to a
+        few thousandths of a pixel); ``"saddle"`` the point-symmetric fit of notebook 09
+        (:func:`calibkit.refine_corners`), which calibrates with a lower RMS on OpenCV's
+        samples (module notes).  The window shrinks to a third of the square side on boards
+        imaged smaller than 15 px a square, to what fits at the image border, and grows where
+        the gradient method finds no fixed point in it (a blurred photo; where it finds none
+        in any window, the saddle fit is used).
     sigma : float, optional
         Scale of the corner detector, px.  By default 1.5 and then 3 (for blurred photos and
         large squares) on images up to 1280 px wide; larger photos are first reduced by an
@@ -543,7 +686,7 @@ def _search(img, sigma, cols, rows):
     pts, dirs = _candidates(img, smooth, sigma)
     if len(pts) < cols * rows:
         return None, False
-    grower = _Grower(pts, dirs, max(cols, rows) + 1)
+    grower = _Grower(pts, dirs, max(cols, rows) + 2)
     tried = np.zeros(len(pts), bool)
     other_board = False
     for seed in grower.seeds():
@@ -551,20 +694,41 @@ def _search(img, sigma, cols, rows):
             continue
         idx = grower.grow(seed)
         tried[idx[idx >= 0]] = True
-        count = np.count_nonzero(idx >= 0)
-        if 2 * count < cols * rows:
+        if 2 * np.count_nonzero(idx >= 0) < cols * rows:
             continue                     # a part of a board, or clutter
-        g = _as_array(idx, pts)
-        if g is None or not _smooth_and_convex(g):
-            continue
-        colours = _cell_colours(smooth, g)
-        if colours is None:
-            continue
-        if sorted(g.shape[:2]) != sorted((rows, cols)):
-            other_board |= 2 * count >= cols * rows
-            continue
-        return _opencv_order(g, colours, cols, rows), other_board
+        grid, other = _checked_grid(_bounding_grid(idx), pts, smooth, cols, rows)
+        other_board |= other
+        if grid is not None:
+            return grid, other_board
     return None, other_board
+
+
+def _checked_grid(sub, pts, smooth, cols, rows):
+    """The board in a grown grid, in OpenCV's order, or None; and whether the grid is a
+    consistent board of other counts.
+
+    A hole-free grid that passes the checks is the board when it has exactly the asked size and
+    a board of other counts otherwise.  A grid with holes, or one that fails them (the squares
+    printed to the paper's edge give junctions with the desk that the growth may take), is the
+    board when exactly one window of the asked size in it is hole-free, passes the checks and
+    has no more than half filled lines around it.
+    """
+    if np.all(sub >= 0):
+        g = pts[sub]
+        colours = _cell_colours(smooth, g) if _smooth_and_convex(g) else None
+        if colours is not None:
+            if sorted(g.shape[:2]) == sorted((rows, cols)):
+                return _opencv_order(g, colours, cols, rows), False
+            return None, True
+    found = []
+    for window in _pattern_windows(sub, cols, rows):
+        g = pts[window]
+        colours = _cell_colours(smooth, g) if _smooth_and_convex(g) else None
+        if colours is not None:
+            found.append((g, colours))
+    if len(found) != 1:
+        return None, False
+    return _opencv_order(*found[0], cols, rows), False
 
 
 #: Sub-pixel iterations stop when no corner moves more than this, px (cv2.cornerSubPix's EPS).
@@ -572,7 +736,8 @@ _TOL = 1e-3
 
 
 def _subpixel(img, coarse, grid, factor, refine):
-    """Refine the (n, 2) corners at full resolution; None if any fails or jumps."""
+    """Refine the (n, 2) corners at full resolution; None if any fails or jumps in every
+    window."""
     g = grid * factor
     step = min(np.linalg.norm(np.diff(g, axis=0), axis=-1).min(),
                np.linalg.norm(np.diff(g, axis=1), axis=-1).min())
@@ -581,29 +746,67 @@ def _subpixel(img, coarse, grid, factor, refine):
     # method without a fixed point in the 11 x 11 window: then the whole board again with a
     # larger one, while the squares allow it
     windows = [window] + [v for v in (7, 9, 13, 17, 25) if window < v <= step // 3]
+    wide = int(min(step // 3, 5 * factor))              # a large photo's blur, searched reduced
     h, w = img.shape
     # only the board's part of the image (the filters' reach beyond it is a few px)
-    pad = windows[-1] + 12
+    pad = max(windows[-1], wide) + 12
     x0, y0 = (max(0, int(np.floor(v)) - pad) for v in coarse.min(axis=0))
     x1, y1 = (int(np.ceil(v)) + pad + 1 for v in coarse.max(axis=0))
     part, start = img[y0:min(y1, h), x0:min(x1, w)], coarse - (x0, y0)
     # near the image border the window shrinks so that it stays inside the image
     room = np.floor(np.minimum.reduce([coarse[:, 0], coarse[:, 1], w - 1 - coarse[:, 0],
                                        h - 1 - coarse[:, 1]])).astype(int) - 2
-    for largest in windows:
-        out = np.full_like(coarse, np.nan)
-        own = np.clip(room, 2, largest)
-        for win in np.unique(own):
-            todo = own == win
-            out[todo] = refine_corners(part, start[todo], window=int(win), sigma=1.0,
-                                       method=refine, tol=_TOL)
-        if np.all(np.isfinite(out)):
+    # a corner that jumps further than the search's own precision went astray: larger
+    # windows are tried then too (the search's window among them); where the gradient method
+    # finds no fixed point in any window (a strongly blurred photo: OpenCV's cornerSubPix then
+    # returns where it stopped), the saddle fit, whose fixed point a blur does not move
+    jump = max(2.0, 0.5 * factor)
+    ladder = sorted(set(windows) | ({wide} if wide > window else set()))
+    tries = [(refine, v) for v in ladder] + ([("saddle", v) for v in ladder]
+                                             if refine == "gradient" else [])
+    for method, largest in tries:
+        out = _refine_in_windows(part, start, np.clip(room, 2, largest), method)
+        if np.all(np.hypot(*(out - start).T) <= jump):          # NaN compares False
             break
     else:
         return None
-    out += (x0, y0)
-    if np.any(np.hypot(*(out - coarse).T) > max(2.0, 0.5 * factor)):
-        return None
+    # a blurred photo (the first window failed) settles in a window that sees enough of each
+    # edge: the next larger one (by more than 2 px) is taken while it moves the corners by
+    # more than a quarter px RMS (a photo upscaled 3.5 times: 9 -> 13 px half-width, 0.63 ->
+    # 0.32 px from the truth)
+    while largest > window and method == refine:
+        larger = [v for v in windows if v > largest + 2]
+        if not larger:
+            break
+        more = _refine_in_windows(part, start, np.clip(room, 2, larger[0]), method)
+        if not (np.all(np.hypot(*(more - start).T) <= jump)
+                and np.sqrt(np.mean(np.sum((more - out) ** 2, 1))) > 0.25):
+            break
+        largest, out = larger[0], more
+    if wide > largest and method == refine:
+        # on a large, soft photo (a phone's 12 MP, an upscaled one) the 11 x 11 window can see
+        # too little of each edge and settle off the corner: where a window of the search's
+        # reduction factor disagrees with it by more than half a pixel RMS, that one is taken
+        # (on the 12 MP phone photos the two differ by 0.2-0.25 px, and OpenCV's window is
+        # kept; on a photo upscaled five times, by 0.7 px, the larger window is 4 times nearer
+        # the truth)
+        alt = _refine_in_windows(part, start, np.clip(room, 2, wide), refine)
+        if np.all(np.hypot(*(alt - start).T) <= jump) and \
+                np.sqrt(np.mean(np.sum((alt - out) ** 2, 1))) > 0.5:
+            out = alt
+    return out + (x0, y0)
+
+
+def _refine_in_windows(part, start, own, refine):
+    """Each corner refined with its own half-width ``own``; NaN where it fails."""
+    out = np.full_like(start, np.nan)
+    for win in np.unique(own):
+        todo = own == win
+        if refine == "gradient":
+            out[todo] = corner_subpix(part, start[todo], window=int(win), eps=_TOL)
+        else:
+            out[todo] = refine_corners(part, start[todo], window=int(win), sigma=1.0,
+                                       method="saddle", tol=_TOL)
     return out
 
 
