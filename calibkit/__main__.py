@@ -306,6 +306,10 @@ def calibrate_main(argv, detector=None):
             i, n, name, "reading"))
         for name, reason in photos.skipped.items():
             print(f"skipped {name}: {reason}", file=sys.stderr)
+        for name, how in photos.rotated.items():
+            print(f"rotated {name}: {how}", file=sys.stderr)
+        for note in photos.notes:
+            print(f"note: {note}", file=sys.stderr)
         corners = ph.find_boards(photos.images, pattern, detector=detector, names=photos.names,
                                  progress=lambda i, n, name: _progress(i, n, name, "finding"))
         for name, c in zip(photos.names, corners, strict=True):
