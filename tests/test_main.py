@@ -9,7 +9,7 @@ import pytest
 import calibkit as ck
 from calibkit.__main__ import main, run_project
 
-PARAMETERS = ["fx", "fy", "ox", "oy", "alpha = fx/fy", "angle alpha", "angle beta", "angle gamma",
+PARAMETERS = ["fx", "fy", "ox", "oy", "alpha = fx/fy", "rot. angle a", "rot. angle b", "rot. angle c",
               "Tx", "Ty", "Tz", "reprojection RMS"]
 
 

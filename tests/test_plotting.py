@@ -379,3 +379,62 @@ def test_plot_corner_errors_draws_the_widget_figure(camera, cube):
     assert right.get_title().startswith(f"RMS {run.rms:.3f} px")
     expected = _full_draw(live)
     np.testing.assert_array_equal(live.render(), expected)
+
+
+# -- the figures the chapter lacks: Figure 2 and Figure 5 (issue 24) ----------------------------
+
+
+def test_draw_image_frames_shows_both_frames_the_centre_and_the_pixel(camera):
+    fig, ax = plt.subplots()
+    assert plotting.draw_image_frames(ax, camera, pixel_scale=(8.8 / 512, 6.6 / 512)) is ax
+    fig.canvas.draw()
+    texts = " ".join(t.get_text() for t in ax.texts)
+    for key in ("$x_{im}$", "$y_{im}$", "$x$ (mm)", "$y$ (mm)", "$o_x = 256$", "$o_y = 256$",
+                "$s_x$ = 17.2 µm", "$s_y$ = 12.9 µm", "(0, 0)"):
+        assert key in texts, key
+    arrows = [a for a in ax.texts if getattr(a, "arrow_patch", None) is not None]
+    tips = {(round(a.xy[0]), round(a.xy[1])) for a in arrows}
+    assert (256 - round(512 * 0.22), 256) in tips          # image-plane x points left
+    assert (256, 256 - round(512 * 0.22)) in tips          # and y up
+    assert ax.yaxis_inverted()                              # rows grow downwards
+
+
+def test_draw_image_frames_defaults_to_the_chapter_camera():
+    fig, ax = plt.subplots()
+    plotting.draw_image_frames(ax)
+    assert "$o_x = 256$ px" in [t.get_text() for t in ax.texts]
+
+
+def test_orthocenter_proof_geometry_meets_the_proofs_claims():
+    g = plotting.orthocenter_proof_geometry(focal=2.0)
+    O, o, V, h = g["O"], g["o"], g["V"], g["h"]
+    assert np.allclose(V[:, 2], 2.0) and np.allclose(o, [0, 0, 2.0])
+    rays = V - O
+    for i in range(3):                       # OV_i are mutually perpendicular
+        j, k = (i + 1) % 3, (i + 2) % 3
+        assert abs(rays[i] @ rays[j]) < 1e-9
+        side = V[k] - V[j]
+        assert abs((V[i] - h[i]) @ side) < 1e-9                 # h_i: foot of the altitude
+        assert abs(np.cross(h[i] - V[i], o - V[i])[2]) < 1e-9   # o lies on the altitude
+
+
+def test_orthocenter_proof_geometry_rejects_a_direction_in_the_image_plane():
+    with pytest.raises(ValueError, match="parallel to the image plane"):
+        plotting.orthocenter_proof_geometry(np.eye(3))
+
+
+def test_draw_orthocenter_proof_draws_the_labelled_points_and_one_altitude_plane():
+    fig = plt.figure()
+    ax = fig.add_subplot(projection="3d")
+    assert plotting.draw_orthocenter_proof(ax, altitude=1) is ax
+    fig.canvas.draw()
+    labels = {t.get_text().strip() for t in ax.texts}
+    assert {"$O$", "$o$", "$V_1$", "$V_2$", "$V_3$", "$h_1$", "$h_2$", "$h_3$"} <= labels
+    assert len(ax.collections) >= 2                      # the image plane and the altitude plane
+    assert "$V_2$" in ax.get_title()
+
+
+def test_draw_orthocenter_proof_needs_a_3d_axes():
+    fig, ax = plt.subplots()
+    with pytest.raises(ValueError, match="3D axes"):
+        plotting.draw_orthocenter_proof(ax)

@@ -11,7 +11,7 @@ from strategies import CUBE, cube_views
 
 import calibkit as ck
 
-LABELS = ["fx", "fy", "ox", "oy", "alpha = fx/fy", "angle alpha", "angle beta", "angle gamma",
+LABELS = ["fx", "fy", "ox", "oy", "alpha = fx/fy", "rot. angle a", "rot. angle b", "rot. angle c",
           "Tx", "Ty", "Tz"]
 KEYS = ["fx", "fy", "ox", "oy", "aspect_ratio", "alpha", "beta", "gamma", "Tx", "Ty", "Tz", "R"]
 

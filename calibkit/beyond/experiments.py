@@ -66,8 +66,8 @@ UNITS = {"fx": "px", "fy": "px", "ox": "px", "oy": "px", "aspect_ratio": "", "al
 
 #: Labels for tables and figures.
 LABELS = {"fx": "$f_x$", "fy": "$f_y$", "ox": "$o_x$", "oy": "$o_y$",
-          "aspect_ratio": r"$\alpha = f_x/f_y$", "alpha": r"angle $\alpha$",
-          "beta": r"angle $\beta$", "gamma": r"angle $\gamma$", "Tx": "$T_x$", "Ty": "$T_y$",
+          "aspect_ratio": r"$\alpha = f_x/f_y$", "alpha": "rot. angle a",
+          "beta": "rot. angle b", "gamma": "rot. angle c", "Tx": "$T_x$", "Ty": "$T_y$",
           "Tz": "$T_z$", "R": "rotation error"}
 
 METHODS = ("direct", "projection", "refined")

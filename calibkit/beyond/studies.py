@@ -76,16 +76,16 @@ SHIFT_PARAMETERS = {
 }
 
 _LABELS = {
-    "fx": "$f_x$", "fy": "$f_y$", "aspect_ratio": r"$\alpha$", "alpha": "angle α",
-    "beta": "angle β", "gamma": "angle γ", "R": "rotation", "Tx": "$T_x$", "Ty": "$T_y$",
+    "fx": "$f_x$", "fy": "$f_y$", "aspect_ratio": r"$\alpha$", "alpha": "rot. angle a",
+    "beta": "rot. angle b", "gamma": "rot. angle c", "R": "rotation", "Tx": "$T_x$", "Ty": "$T_y$",
     "Tz": "$T_z$", "rms": "RMS",
 }
 #: Names of the three vanishing points (Unicode subscripts: no mathtext needed).
 _VNAMES = ("v₁", "v₂", "v₃")
 
 # Plain-text names for the widget's bar chart: mathtext costs redraw time.
-_PLAIN = {"fx": "fx", "fy": "fy", "alpha": "angle α", "beta": "angle β", "gamma": "angle γ",
-          "R": "rotation", "Tx": "Tx", "Ty": "Ty", "Tz": "Tz"}
+_PLAIN = {"fx": "fx", "fy": "fy", "alpha": "rot. angle a", "beta": "rot. angle b",
+          "gamma": "rot. angle c", "R": "rotation", "Tx": "Tx", "Ty": "Ty", "Tz": "Tz"}
 
 
 # =============================================================================================

@@ -171,8 +171,8 @@ class ParameterCovariance:
         names, values, cov = self.chapter_parameters()
         errors = k * np.sqrt(np.diag(cov))
         units = dict(PARAMETER_UNITS, alpha="deg", beta="deg", gamma="deg", aspect_ratio="")
-        labels = dict(aspect_ratio="fx/fy", alpha="angle alpha", beta="angle beta",
-                      gamma="angle gamma")
+        labels = dict(aspect_ratio="fx/fy", alpha="rot. angle a", beta="rot. angle b",
+                      gamma="rot. angle c")
         head = "bound" if self.kind == "bound" else "estimate"
         width = max(12, digits + 9)
         lines = [f"{'parameter':<14}{'unit':<6}{head:>{width}}   {f'+/- {k} sigma':>{width}}",

@@ -200,8 +200,8 @@ def _camera(obj):
 
 
 _ROWS = [("fx", "fx", "px"), ("fy", "fy", "px"), ("ox", "ox", "px"), ("oy", "oy", "px"),
-         ("aspect_ratio", "alpha = fx/fy", ""), ("alpha", "angle alpha", "deg"),
-         ("beta", "angle beta", "deg"), ("gamma", "angle gamma", "deg"), ("Tx", "Tx", "mm"),
+         ("aspect_ratio", "alpha = fx/fy", ""), ("alpha", "rot. angle a", "deg"),
+         ("beta", "rot. angle b", "deg"), ("gamma", "rot. angle c", "deg"), ("Tx", "Tx", "mm"),
          ("Ty", "Ty", "mm"), ("Tz", "Tz", "mm")]
 
 

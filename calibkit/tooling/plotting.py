@@ -1703,3 +1703,179 @@ def draw_cube_on_board(ax, image, camera, size, origin=(0.0, 0.0)):
     ax.set_yticks([])
     ax.grid(False)
     return ax
+
+
+# =============================================================================================
+# Figures the chapter lacks (issue 24, helper "text"): Figure 2 and Figure 5.
+# Other helpers: append your sections below this one, not inside it.
+# =============================================================================================
+
+def draw_image_frames(ax, camera=None, *, size=None, pixel_scale=None):
+    r"""Figure 2 of the chapter: the image plane (mm) against the pixel frame (px).
+
+    The pixel frame has its origin in the top-left corner, :math:`x_{im}` to the right and
+    :math:`y_{im}` down.  The image plane has its origin at the image centre
+    :math:`o = (o_x, o_y)` and, in the chapter's model (eq. 1 with
+    :math:`x = -(x_{im} - o_x) s_x`, :math:`y = -(y_{im} - o_y) s_y`), its :math:`x` axis
+    points left and its :math:`y` axis up.  One pixel, drawn enlarged, shows :math:`s_x` and
+    :math:`s_y`.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        A 2D axes.
+    camera : Camera, optional
+        Gives the centre and the frame size (default: :func:`calibkit.chapter_camera`).
+    size : (width, height), optional
+        The frame in pixels (default ``(2 o_x, 2 o_y)``).
+    pixel_scale : (s_x, s_y), optional
+        Pixel size in mm, printed next to the enlarged pixel when given.
+
+    Returns
+    -------
+    ax
+    """
+    if camera is None:
+        from ..chapter.camera import chapter_camera
+        camera = chapter_camera()
+    width, height = image_size(camera, size)
+    ox, oy = camera.ox, camera.oy
+    arrow = max(width, height) * 0.22
+    ax.plot([0, width, width, 0, 0], [0, 0, height, height, 0], "-", color=COLORS["frame"],
+            lw=1.4)
+    kw = dict(arrowstyle="-|>", lw=1.8, mutation_scale=14)
+    # the pixel frame: origin top-left, x_im right, y_im down
+    ax.annotate("", xy=(arrow, 0), xytext=(0, 0), arrowprops=dict(color=COLORS["x"], **kw))
+    ax.annotate("", xy=(0, arrow), xytext=(0, 0), arrowprops=dict(color=COLORS["y"], **kw))
+    ax.text(arrow, -0.03 * height, r"$x_{im}$ (px)", color=COLORS["x"], ha="center",
+            va="bottom")
+    ax.text(-0.03 * width, arrow, r"$y_{im}$ (px)", color=COLORS["y"], ha="right",
+            va="center")
+    ax.text(-0.02 * width, -0.02 * height, "(0, 0)", ha="right", va="bottom", fontsize=9)
+    # the image plane: origin at o, x left, y up (the chapter's signs)
+    ax.annotate("", xy=(ox - arrow, oy), xytext=(ox, oy),
+                arrowprops=dict(color=COLORS["x"], linestyle="--", **kw))
+    ax.annotate("", xy=(ox, oy - arrow), xytext=(ox, oy),
+                arrowprops=dict(color=COLORS["y"], linestyle="--", **kw))
+    ax.text(ox - arrow, oy + 0.03 * height, r"$x$ (mm)", color=COLORS["x"], ha="center",
+            va="top")
+    ax.text(ox + 0.02 * width, oy - arrow, r"$y$ (mm)", color=COLORS["y"], ha="left",
+            va="center")
+    ax.plot([ox], [oy], "o", color=COLORS["camera"])
+    ax.text(ox + 0.02 * width, oy + 0.02 * height, r"$o$: the optical axis meets the sensor",
+            ha="left", va="top", fontsize=9)
+    # o_x and o_y measured from the pixel origin
+    dim = dict(arrowstyle="<->", lw=1.0, color=COLORS["accent"])
+    ax.annotate("", xy=(ox, 0.93 * height), xytext=(0, 0.93 * height), arrowprops=dim)
+    ax.text(ox / 2, 0.92 * height, rf"$o_x = {ox:g}$ px", ha="center", va="bottom",
+            color=COLORS["accent"])
+    ax.annotate("", xy=(0.93 * width, oy), xytext=(0.93 * width, 0), arrowprops=dim)
+    ax.text(0.92 * width, oy / 2, rf"$o_y = {oy:g}$ px", ha="right", va="center",
+            color=COLORS["accent"], rotation=90)
+    # one pixel, enlarged, with s_x and s_y
+    px = 0.07 * width
+    corner = (0.68 * width, 0.12 * height)
+    aspect = (camera.fx / camera.fy)                      # s_y / s_x
+    box_w, box_h = px, px * aspect
+    ax.fill([corner[0], corner[0] + box_w, corner[0] + box_w, corner[0]],
+            [corner[1], corner[1], corner[1] + box_h, corner[1] + box_h],
+            color=COLORS["points"], alpha=0.5)
+    sx = sy = ""
+    if pixel_scale is not None:
+        sx, sy = (f" = {1000 * v:.1f} µm" for v in pixel_scale)
+    ax.text(corner[0] + box_w / 2, corner[1] - 0.01 * height, rf"$s_x${sx}", ha="center",
+            va="bottom", fontsize=9)
+    ax.text(corner[0] + box_w + 0.01 * width, corner[1] + box_h / 2, rf"$s_y${sy}", ha="left",
+            va="center", fontsize=9)
+    ax.text(corner[0] + box_w / 2, corner[1] + box_h + 0.015 * height, "one pixel, enlarged",
+            ha="center", va="top", fontsize=8)
+    pad = 0.12 * max(width, height)
+    ax.set_xlim(-pad, width + 0.05 * width)
+    ax.set_ylim(height + 0.05 * height, -pad)
+    ax.set_aspect("equal")
+    ax.set_xticks([0, ox, width])
+    ax.set_yticks([0, oy, height])
+    ax.grid(False)
+    ax.set_title("Figure 2: the pixel frame (px) and the image plane (mm)")
+    return ax
+
+
+def orthocenter_proof_geometry(R=None, focal=1.0):
+    r"""The points of the orthocentre proof (§2.5.2), for a camera at O looking along +Z.
+
+    ``R`` (default: a view into a cube's corner, each axis 47-61° off the optical axis) gives
+    three orthogonal directions, its rows, in camera coordinates.  Each vanishing point is
+    where the ray from O along a direction meets the image plane :math:`Z = f`:
+    :math:`V_i = f d_i / d_{i,z}`.
+
+    Returns
+    -------
+    dict
+        ``O`` (origin), ``o`` (:math:`(0, 0, f)`), ``V`` (3, 3) the vanishing points, ``h``
+        (3, 3) the feet of the altitudes (``h[i]`` on the side opposite ``V[i]``).
+    """
+    if R is None:                   # rows whose Z components are 0.68, 0.55, 0.48
+        c = np.array([0.68, 0.55, 0.48]) / np.linalg.norm([0.68, 0.55, 0.48])
+        u = np.cross(c, [0.0, 0.0, 1.0])
+        u /= np.linalg.norm(u)
+        R = np.column_stack([u, np.cross(c, u), c])
+    R = np.asarray(R, dtype=float)
+    if np.any(np.abs(R[:, 2]) < 1e-6):
+        raise ValueError("orthocenter_proof_geometry: a direction of R is parallel to the "
+                         "image plane (its Z component is 0), so its vanishing point is at "
+                         "infinity; choose R with every row's third entry non-zero")
+    V = focal * R / R[:, 2:3]
+    h = np.empty((3, 3))
+    for i in range(3):
+        a, b = V[(i + 1) % 3], V[(i + 2) % 3]
+        t = np.dot(V[i] - a, b - a) / np.dot(b - a, b - a)
+        h[i] = a + t * (b - a)
+    return {"O": np.zeros(3), "o": np.array([0.0, 0.0, focal]), "V": V, "h": h}
+
+
+def draw_orthocenter_proof(ax, R=None, *, focal=1.0, altitude=0):
+    r"""Figure 5 of the chapter (missing there): the geometry of the orthocentre proof.
+
+    Draws the centre of projection O, the image plane, the vanishing points
+    :math:`V_1 V_2 V_3` and their triangle, the rays :math:`OV_i` (mutually perpendicular),
+    the image centre o (the foot of the perpendicular from O), the three altitudes, and one
+    *altitude plane*: the plane through O and the altitude from ``V[altitude]``.  That plane
+    contains :math:`OV_i` and :math:`Oo`, both perpendicular to the opposite side, so the
+    side is perpendicular to the whole plane and the altitude passes through o.
+
+    ``ax`` must be a 3D axes.  Returns ``ax``.
+    """
+    _check_3d(ax)
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    g = orthocenter_proof_geometry(R, focal)
+    O, o, V, h = g["O"], g["o"], g["V"], g["h"]
+    tri = np.vstack([V, V[:1]])
+    lo, hi = V[:, :2].min(axis=0), V[:, :2].max(axis=0)
+    pad = 0.25 * (hi - lo)
+    plane = [[lo[0] - pad[0], lo[1] - pad[1], focal], [hi[0] + pad[0], lo[1] - pad[1], focal],
+             [hi[0] + pad[0], hi[1] + pad[1], focal], [lo[0] - pad[0], hi[1] + pad[1], focal]]
+    ax.add_collection3d(Poly3DCollection([plane], facecolor="#dddddd", alpha=0.25,
+                                         edgecolor=COLORS["frame"]))
+    i = int(altitude)
+    ax.add_collection3d(Poly3DCollection([[O, V[i], h[i]]], facecolor=COLORS["points"],
+                                         alpha=0.3, edgecolor="none"))
+    ax.plot(*tri.T, "-", color=COLORS["edges"], lw=1.8)
+    axis_colors = (COLORS["x"], COLORS["y"], COLORS["z"])
+    for k in range(3):
+        ax.plot(*np.vstack([O, V[k]]).T, "-", color=axis_colors[k], lw=1.4)
+        ax.plot(*np.vstack([V[k], h[k]]).T, "--", color=COLORS["accent"], lw=1.0)
+        ax.scatter(*V[k], color=axis_colors[k], s=30)
+        ax.text(*V[k], f"  $V_{k + 1}$", color=axis_colors[k])
+        ax.text(*h[k], f" $h_{k + 1}$", fontsize=9)
+    ax.plot(*np.vstack([O, o]).T, ":", color=COLORS["camera"], lw=1.4)
+    ax.scatter(*O, color="k", s=30)
+    ax.text(*O, "  $O$")
+    ax.scatter(*o, color=COLORS["camera"], s=30)
+    ax.text(*o, "  $o$")
+    _set_equal_3d(ax, np.vstack([O, V, plane]), pad=-0.2)
+    ax.view_init(elev=22, azim=-115)
+    ax.set_axis_off()
+    ax.set_title(f"Figure 5: the orthocentre proof (altitude plane through O and $V_{i + 1}$)",
+                 fontsize=10)
+    return ax
