@@ -20,6 +20,27 @@
 # Throughout the course points are *rows*: `world` has shape `(N, 3)` in mm, `image` has
 # shape `(N, 2)` in pixels.
 
+# %% [markdown]
+# > **Notation in this notebook**, and where the course uses a symbol for something else
+# >
+# > | symbol | here | elsewhere in the course |
+# > |---|---|---|
+# > | $P_w = (X_w, Y_w, Z_w)$ | a world point, mm | 02-06: $(X_i, Y_i, Z_i)$ is control point $i$ in world coordinates |
+# > | $P = (X, Y, Z)$ | the same point in camera coordinates, mm; $Z$ is its depth | 06: $Z_i$ the depth of point $i$ |
+# > | $p = (x, y)$ | the point on the image plane, mm | 02-04: $(x, y)$ or $(x', y')$ are *pixels* measured from the centre; 05: raw pixels in eq. (32) |
+# > | $(x_{im}, y_{im})$ | pixel coordinates, origin top-left | 10 (Zhang, OpenCV): $(u, v)$ |
+# > | $f$; $f_x, f_y$ | focal length (mm); effective focal lengths $f/s_x$, $f/s_y$ (px, eq. 2) | 10 (Zhang): $\alpha, \beta$ stand for $f_x, f_y$ |
+# > | $s_x, s_y$ | width and height of one pixel, mm | 03: $s$ is the sign of §2.4.3; 05: $s$ is the scale in $\hat M = sM$ |
+# > | $o_x, o_y$ | the image centre, px | OpenCV: $c_x, c_y$; Zhang: $u_0, v_0$ |
+# > | $\alpha$ | the aspect ratio $f_x/f_y = s_y/s_x$; in section 4 and Exercises 3-4 also the first rotation angle (code: `alpha`) | 10 (Zhang): $\alpha = f_x$ |
+# > | $\beta, \gamma$ | the second and third rotation angles (only in section 4 and Exercises 3-4) | 02-03: $\gamma$ is the unknown scale of $\bar v$ (eq. 5, 20); 10: Zhang's $\beta = f_y$ and skew $\gamma$ |
+# > | $R, T$ | rotation and translation, world to camera: $P = R P_w + T$ | OpenCV: $R_{cv} = DR$, $t_{cv} = DT$ (section 6) |
+# > | $D$ | $\mathrm{diag}(-1, -1, 1)$, the half turn about the optical axis | |
+# >
+# > Comparison tables later in the course print the rotation angles as "rot. angle a, b, c" so
+# > that "alpha" there always means $f_x/f_y$. The signs of every method are collected in
+# > [Signs in one page](#signs-in-one-page), section 8 of this notebook.
+
 # %%
 # %matplotlib inline
 import ipywidgets as widgets
@@ -83,6 +104,20 @@ np.set_printoptions(precision=3, suppress=True)
 # $Z$. Keep the two minus signs in mind; section 6 explains them.
 
 # %% [markdown]
+# The chapter's Figure 2 is missing from our copy; the sketch below draws its lower half for
+# the chapter's camera: the pixel frame with its origin in the top-left corner and
+# $y_{im}$ pointing down, and the image plane in mm with its origin at the centre
+# $o = (o_x, o_y)$, where the optical axis meets the sensor. In the chapter's model the two
+# frames point opposite ways, $x = -(x_{im} - o_x)\,s_x$ and $y = -(y_{im} - o_y)\,s_y$; with the
+# pinhole projection $x = f X/Z$ this is exactly eq. (1). The orange box is one pixel, enlarged:
+# $s_x$ wide and $s_y$ tall (the values of section 4).
+
+# %%
+fig, ax = plt.subplots(figsize=(6.5, 6.5))
+ck.plotting.draw_image_frames(ax, ck.chapter_camera(), pixel_scale=(8.8 / 512, 6.6 / 512))
+plt.show()
+
+# %% [markdown]
 # ## 3. The virtual calibration cube (§5.2 a)
 #
 # The chapter's project asks for a 1 m cube with chessboards on its sides (its Figure 1).
@@ -101,6 +136,30 @@ print(cube.points[:4])
 # %% [markdown]
 # The first points lie on the face $X_w = 0$, row by row: $Y_w$ grows by one square, 160 mm,
 # from one point to the next.
+
+# %% [markdown]
+# **Your turn (§5.2 a, not graded).** The chapter's project asks you to draw your cube with
+# its control points marked. Do it before you look at ours: `cube.edges` holds the 12 edges
+# as an array of shape (12, 2, 3) (two end points each), `cube.points` the 32 control points
+# and `cube.face` which face each point lies on (`"x"` or `"y"`). Draw the edges as lines and
+# the points of each face in its own colour. Our drawing is below your cell.
+
+# %%
+fig = plt.figure(figsize=(5.5, 5))
+ax = fig.add_subplot(projection="3d")
+ax.set(xlabel="X_w (mm)", ylabel="Y_w (mm)", zlabel="Z_w (mm)")
+# your drawing here: the edges, then the points of each face
+
+plt.show()
+
+# %% [markdown]
+# The reference drawing (`ck.plotting.draw_cube_3d`):
+
+# %%
+fig = plt.figure(figsize=(5.5, 5))
+ax = fig.add_subplot(projection="3d")
+ck.plotting.draw_cube_3d(ax, cube, title="reference: the cube and its 32 control points")
+plt.show()
 
 # %% [markdown]
 # ## 4. The virtual camera, from its data sheet (§5.2 b)
@@ -137,7 +196,7 @@ R, T = ck.look_at(eye, aim)
 camera = ck.Camera.from_sensor(f, pixel_size, image_size, R, T)
 
 print(camera)
-print("centre of projection (world, mm):", np.round(camera.position, 1) + 0.0)
+print("centre of projection (world, mm):", np.round(camera.position, 1))
 print("same as ck.chapter_camera():",
       np.allclose(camera.projection_matrix(), ck.chapter_camera().projection_matrix()))
 
@@ -149,7 +208,7 @@ print("same as ck.chapter_camera():",
 
 # %%
 angles = camera.angles(degrees=True)
-print("alpha, beta, gamma (degrees):", np.round(angles, 2) + 0.0)
+print("rotation angles alpha, beta, gamma (degrees):", np.round(angles, 2))
 R_again = ck.rotation_from_angles(*angles, degrees=True)
 print("R rebuilt from the angles:", np.allclose(R_again, camera.R))
 print("R is a rotation: R^T R = I:", np.allclose(camera.R.T @ camera.R, np.eye(3)),
@@ -180,7 +239,7 @@ Pw = cube.points[5]
 P = camera.R @ Pw + camera.T
 X, Y, Z = P
 print("world point P_w (mm):   ", Pw)
-print("camera point P (mm):    ", np.round(P, 1) + 0.0)
+print("camera point P (mm):    ", np.round(P, 1))
 
 # %% [markdown]
 # About 4 m in front of the camera, as planned. Then divide by the depth and scale by the
@@ -227,6 +286,28 @@ except ValueError as error:
 # %% [markdown]
 # ## 6. Conventions: the chapter's minus signs, and OpenCV
 #
+# **Predict first.** Put a point 4 m straight ahead of the camera and 30 cm along the
+# camera's own $+X_c$ axis. Where does it land: left or right of the image centre, above or
+# below, and about how many pixels away? And a point 30 cm along $+Y_c$? Use eq. (1) and the
+# focal lengths of section 4, write your answer down, then run the cell below.
+
+# %%
+c = camera.position
+for name, axis, k in (("X_c", camera.R[0], 0), ("Y_c", camera.R[1], 1)):
+    p = c + 4000.0 * camera.R[2] + 300.0 * axis     # 4 m ahead, 30 cm along the axis
+    moved = camera.project(p[None])[0] - camera.center
+    print(f"30 cm along +{name}: {'xy'[k]}_im - o_{'xy'[k]} = {moved[k]:+.1f} px; "
+          f"the other pixel coordinate unchanged: {abs(moved[1 - k]) < 1e-6}")
+
+# %% [markdown]
+# <details><summary>Answer</summary>
+#
+# Along $+X_c$ the point lands $f_x \cdot 300/4000 pprox 69.8$ px to the **left** of the
+# centre ($x_{im}$ decreases); along $+Y_c$ it lands $f_y \cdot 300/4000 pprox 93.1$ px
+# **up** ($y_{im}$ decreases, rows count downwards). The two distances differ because
+# $f_y > f_x$. If you said "right" and "down", you used OpenCV's convention (below).
+# </details>
+#
 # **What the minus signs mean.** Eq. (1) says that a point with $X > 0$ lands at
 # $x_{im} < o_x$, on the *left* of the image centre, and a point with $Y > 0$ lands at
 # $y_{im} < o_y$, *above* the centre (rows count downwards). One way to read this: the pixel
@@ -240,20 +321,7 @@ except ValueError as error:
 # - its $Y$ axis points **up**,
 # - its $Z$ axis points forward, into the scene.
 #
-# That is a right-handed frame (left x up = forward). Let us check it with two points just off
-# the optical axis:
-
-# %%
-c = camera.position
-for name, axis in (("X_c", camera.R[0]), ("Y_c", camera.R[1])):
-    p = c + 4000.0 * camera.R[2] + 300.0 * axis     # 4 m ahead, 30 cm along the axis
-    x, y = camera.project(p[None])[0]
-    dx, dy = round(x - camera.ox, 1) + 0.0, round(y - camera.oy, 1) + 0.0   # + 0.0: no "-0.0"
-    print(f"30 cm along +{name}: ({dx:+.1f}, {dy:+.1f}) px from the centre")
-
-# %% [markdown]
-# Along $+X_c$: about 70 px to the **left** ($x$ decreases). Along $+Y_c$: about 93 px **up**
-# ($y$ decreases). The two shifts differ because $f_y > f_x$.
+# That is a right-handed frame (left x up = forward), and the two points above confirm it.
 #
 # **OpenCV** (and most computer-vision software) writes the same camera without the minus
 # signs, $x = f_x X/Z + c_x$, $y = f_y Y/Z + c_y$, with
@@ -498,9 +566,35 @@ ck.exercises.nb00.check_cube_points(cube_points_student, hidden=True)
 # the optical axis). `ck.widgets.posed_camera` makes the camera; `ck.widgets.cube_view`
 # projects the points, or explains why it cannot when part of the cube is behind the camera.
 #
-# Things to try: pan by 20° and watch the cube slide sideways *without changing shape* (a pure
-# rotation about the centre of projection); move in to 2 m and watch the perspective grow;
-# roll by 90°; go below the cube (a negative tilt); come closer than 1 m.
+# **Predict first.** Panning turns the camera about its own centre of projection, without
+# moving it. Pan by 5° and then by 20°: does the cube's image only slide sideways, or does its
+# shape change as well? And how many of the 32 control points stay in the 512 x 512 frame at
+# 20°? Write your guess down; the cell below measures both.
+
+# %%
+base = ck.widgets.posed_camera().project(cube.points)
+for pan in (5.0, 20.0):
+    moved = ck.widgets.posed_camera(pan=pan).project(cube.points)
+    shift = (moved - base).mean(axis=0)             # the best common slide
+    change = np.linalg.norm(moved - base - shift, axis=1).max()
+    inside = np.all((moved >= 0) & (moved <= 512), axis=1).sum()
+    print(f"pan {pan:4.1f} deg: slide {shift[0]:+6.1f} px in x; what no slide explains: up to "
+          f"{change:4.1f} px; {inside} of 32 points in the frame")
+
+# %% [markdown]
+# <details><summary>Answer</summary>
+#
+# The image does not just slide. A turn about the centre of projection maps the old image to
+# the new one by a *homography* (notebook 10 meets them), which for a small turn is nearly a
+# shift but stretches the picture more and more as the turn grows: no slide explains the
+# new image to better than 1.9 px at 5° or 20.8 px at 20°, and at 20° only 8 of the 32
+# points are still in the frame. What a pure rotation does keep is the *depth order*
+# and every ray: no point hides behind another that it did not hide behind before.
+# </details>
+#
+# Things to try in the widget: pan by 5° and by 20° and compare with the numbers above; move
+# in to 2 m and watch the perspective grow; roll by 90°; go below the cube (a negative tilt);
+# come closer than 1 m.
 #
 # Next to the image, the widget shows the scene from outside: the cube, the camera's centre
 # and axes, and its *viewing frustum*, the four rays through the image corners, drawn out to
@@ -545,7 +639,7 @@ def scene_3d(ax, distance=4400.0, tilt=30.0, azimuth=40.0, pan=0.0, pitch=0.0, r
     rays = [[cam.position, corner] for corner in corners]
     rim = [[corners[k], corners[(k + 1) % 4]] for k in range(4)]
     axes_tips = [[cam.position, cam.position + 700.0 * cam.R[k]] for k in range(3)]
-    # few artists, no autoscaling: each plot call costs milliseconds, and a move has 0.2 s
+    # one collection for all lines, fixed limits: the widget redraws quickly
     lines = np.concatenate([cube.edges, rays, rim, axes_tips])
     colors = ([ck.plotting.COLORS["edges"]] * 12 + [ck.plotting.COLORS["camera"]] * 8
               + [ck.plotting.COLORS[k] for k in "xyz"])
@@ -602,6 +696,23 @@ pose_ui = ck.widgets.interact(pose_widget,
                  roll=slider(0, -180, 180, 1, "roll °"))
 
 # %% [markdown]
+# <a id="signs-in-one-page"></a>
+# ## 8. Signs in one page
+#
+# Every method of the course meets a sign that the equations alone do not fix. Each rule below
+# says which sign it decides, where, and why it works; notebooks 03, 05 and 10 link back here.
+#
+# | where | the sign | the rule | why it is safe (or not) |
+# |---|---|---|---|
+# | eq. (1), all notebooks | the minus in $x_{im} - o_x = -f_x X/Z$ | a convention: the pixel axes point against $X_c, Y_c$ | OpenCV drops the minus and turns the camera frame by $D$ (section 6); mixing the two turns the image by 180° |
+# | SVD, every linear method | the null vector $v$ of $A v = 0$ | none: $v$ and $-v$ are both unit solutions | every later step must fix the sign from physics, never from the SVD's output |
+# | direct method, §2.4.3 (notebook 03) | $s$ in $s R_1, s R_2, s T_x, s T_y$ | $X$ and $x'$ have opposite signs (eq. 26 with $f_x > 0$, $Z > 0$); let every point vote | $T_z > 0$ **cannot** decide $s$ here: $R_3 = (sR_1) \times (sR_2)$ is the same for both signs, so eq. (28) returns the same $T_z$ and only $f_x$ changes sign. The test is $f_x > 0$, equivalently the vote |
+# | projection matrix, §3.2 step 2 (notebook 05) | $s$ in $\hat M = sM$ | the chapter: $m_{34} = T_z > 0$; the course: $\det M_{:, :3} > 0$ | $T_z = q_{43}/s$ does flip with $s$, but $T_z > 0$ only says the *world origin* is in front of the camera. With a cube measured in a frame of our choosing (a survey marker, a robot's base) the origin may lie behind the camera and the rule picks the wrong sign; the determinant ($f_x f_y > 0$ in the chapter's model) holds for every camera |
+# | Zhang's method (notebook 10) | $\lambda$ in $[r_1\ r_2\ t] = \lambda K^{-1} H$ | $t_z > 0$ | safe here: Zhang puts the world origin on the board, a point the camera sees, so it is always in front |
+# | every result | $\det R$ | $\det R = +1$, a right-handed world frame | data in a left-handed frame (or with flipped image axes) fit only a mirror, $\det R = -1$; calibkit raises `MirrorImageError` (section 6, notebook 05) |
+# | every result | $f_x, f_y$ and the depths | $f_x, f_y > 0$; every control point has $Z > 0$ | a camera sees only what is in front of it; a result that breaks either is wrong, whatever its residuals |
+
+# %% [markdown]
 # ## Summary
 #
 # - A point has four descriptions: world, camera (mm), image plane (mm), pixel frame (px).
@@ -623,10 +734,13 @@ pose_ui = ck.widgets.interact(pose_widget,
 #    <details><summary>Answer</summary>Chapter: left and up ($x_{im} < o_x$, $y_{im} < o_y$).
 #    OpenCV: right and down. The two frames differ by a half turn about the optical axis.
 #    </details>
-# 2. A sensor is 6.4 x 4.8 mm with 1280 x 720 pixels and a 8 mm lens. Which is larger, $f_x$ or
-#    $f_y$, and what is $\alpha$?
-#    <details><summary>Answer</summary>$s_x = 5\,\mu m$, $s_y = 6.67\,\mu m$, so $f_x = 1600$
-#    px $> f_y = 1200$ px and $\alpha = 4/3$.</details>
+# 2. A 6.4 x 4.8 mm sensor has 1280 x 960 pixels behind an 8 mm lens. What are $f_x$, $f_y$
+#    and $\alpha$? Its 16:9 video mode reads 1280 x 720 of those pixels: what changes?
+#    <details><summary>Answer</summary>$s_x = 6.4/1280 = 5\,\mu m$ and $s_y = 4.8/960 =
+#    5\,\mu m$: square pixels, $f_x = f_y = 1600$ px, $\alpha = 1$. The video mode crops the
+#    sensor to 6.4 x 3.6 mm (and moves $o_y$ to 360), it does not stretch the pixels: $f_x$,
+#    $f_y$ and $\alpha$ stay the same. A data sheet that pairs a 4:3 sensor with a 16:9 pixel
+#    count without saying it crops is read wrongly as $\alpha = 4/3$.</details>
 # 3. At $\beta = 90°$, can you recover $\alpha$ and $\gamma$ from $R$?
 #    <details><summary>Answer</summary>Only their difference: the turns about $X$ and $Z$ become
 #    turns about the same axis (gimbal lock). Any split gives the same $R$.</details>
@@ -653,11 +767,44 @@ pose_ui = ck.widgets.interact(pose_widget,
 # | eq. (32) | $y_i = u_i / w_i$ | $y_i = v_i / w_i$ |
 # | eq. (33), second row of $A$ | $\dots, -y_1 X_1, -y_1 Y_1, -y_1 Y_1, -y_1$ | $\dots, -y_1 X_1, -y_1 Y_1, -y_1 Z_1, -y_1$ |
 # | §2.4.5, after eq. (29) | "we obtain Tx and fx" | $T_z$ and $f_x$ |
-# | equation numbers | (15) is used twice (the least-squares solution of §2.2.3 and $Ax = 0$ of §2.2.4), (26) twice (the projection equations of §2.4.3 and $\hat R^T \hat R = I$ of §2.4.4), (28) twice ($R = UIV^T$ of §2.4.4 and the $T_z, f_x$ system of §2.4.5) | the course cites eq. (15) for the least-squares solution and "§2.2.4" for $Ax = 0$; eq. (26) for the projection equations and "§2.4.4" for the orthogonality check; eq. (28) for the $T_z, f_x$ system and "§2.4.4, eq. (27)" for $R = UIV^T$ |
-# | §2.6.2, the starting aspect ratio | "1:1 (or 4:3 by using the manufacturer's information)" | 4:3 is the sensor's width to height; with $\alpha = f_x/f_y = s_y/s_x$ the chapter's camera has $\alpha = 3/4$. Starting from 4/3 is the classic reciprocal slip (notebook 03, section 2) |
-# | $\alpha$ and $\gamma$ | $\alpha$ is both the aspect ratio and the first rotation angle, $\gamma$ both the scale factor of eq. (20) and the third angle (§3.1, §5.2) | the angles $\alpha, \beta, \gamma$ appear only in this notebook (sections 4 and Exercises 3-4) and in code (`rotation_from_angles(alpha, beta, gamma)`); from notebook 02 on, $\alpha$ is always the aspect ratio $f_x/f_y$ and $\gamma$ the scale factor of eq. (20) |
+# | equation numbers | (15) is used twice (the least-squares solution of §2.2.3 and $Ax = 0$ of §2.2.4), (26) twice (the projection equations of §2.4.3 and $\hat R^T \hat R = I$ of §2.4.4), (28) twice ($R = UIV^T$ of §2.4.4 and the $T_z, f_x$ system of §2.4.5) | the course cites eq. (15) for the least-squares solution and "§2.2.4" for $Ax = 0$; eq. (26) for the projection equations and "§2.4.4" for the orthogonality check; eq. (28) for the $T_z, f_x$ system and "the first eq. (28), §2.4.4" for $R = UIV^T$ (eq. (27) is $\hat R = UDV^T$) |
+# | §2.6.2, the starting aspect ratio | "1:1 (or 4:3 by using the manufacturer's information)" | ambiguous rather than wrong: 4:3 is right read as the pixel's $s_x : s_y$ (8.8/512 : 6.6/512), which gives $\alpha = s_y/s_x = 3/4$. Only read as $\alpha$ itself is 4/3 the reciprocal of the truth (notebook 03, section 2) |
+# | $\alpha$, $\beta$ and $\gamma$ | $\alpha$ is both the aspect ratio and the first rotation angle, $\gamma$ both the scale factor of eq. (20) and the third angle (§3.1, §5.2) | in the text, $\alpha$ is the aspect ratio $f_x/f_y$ from notebook 01 on, and $\gamma$ the scale of eq. (20) in 02-03; the rotation angles appear in formulas only here (section 4, Exercises 3-4), but every comparison table of 03-07 lists them as "rot. angle a, b, c" (code: `angles()`, `rotation_from_angles(alpha, beta, gamma)`). Notebook 10 follows Zhang, whose $\alpha, \beta, \gamma$ are $f_x$, $f_y$ and the skew: its notation box says so |
+# | §2.4.1, after eq. (22) | "the 5th and 7th components" give $\alpha\lvert\gamma\rvert$ | the 5th **to** 7th components, $\bar v_5, \bar v_6, \bar v_7$, as eq. (23) itself sums |
+# | §2.1 | "$c\,v_0$ ... where $c$ is any real value including 0" | every $c \ne 0$: $c = 0$ gives the trivial solution $v = 0$, which the SVD's unit-norm solution excludes (notebook 01) |
+# | §2.4.3 | "Referring to Figure 1" for the projection equations, and "the first components of the translational vector" | Figure 2 (the camera model, drawn in section 2 here); the **first two** components, $T_x$ and $T_y$ ($T_z$ comes only in §2.4.5) |
+# | §2.5.2, the proof | "From question 1 at the end of this chapter you should have proved" that $OV_i$ is parallel to the lines | circular: Question 1 *is* the proof of this theorem. The fact comes from the camera-model chapter (its Question 2, as Question 1(1) says); notebook 04 derives it |
+# | §3.1 | $M$ holds "altogether 10 independent parameters" | true of the chapter's camera, but the $M$ estimated from data has 11 degrees of freedom (12 entries up to scale): the eleventh is a skew, which step 7 removes (notebook 05) |
+# | §3.2, step 2 | the sign of $s$ "from the knowledge that $m_{34} = T_z > 0$" | holds only when the world origin is in front of the camera; the course decides by $\det M_{:,:3} > 0$ (notebook 05, section 6, and [Signs in one page](#signs-in-one-page)) |
 # | §1.1 and §5.2 b | the control points should "span across the camera's field of view", and the suggested pose is "4 meters away ... tilt angle of 30 degree" | in that pose (section 4) the 32 control points cover only 46 % x 37 % of the 512 x 512 frame (the whole cube 62 % x 87 %). The rule is good advice; the suggested pose does not follow it, which is one reason the direct method's errors under noise are as large as notebook 06 finds |
 #
 # **What comes next.** Calibration runs eq. (1) backwards, and the tool for that is the
 # singular value decomposition: notebook 01 builds it up on small matrices, and notebook 02
 # uses it to turn eq. (1) into the linear system $A v = 0$ of the direct method.
+#
+# ## References
+#
+# - The chapter: *Camera calibration* (`../shared/chapter/camera-calibration-chapter.txt`), §1.1-1.2 and §5.2 a-b.
+# - E. Trucco and A. Verri, *Introductory Techniques for 3-D Computer Vision*, Prentice Hall
+#   1998, ch. 2 (the camera model and its parameters) and ch. 6 (calibration).
+# - R. Y. Tsai, "A versatile camera calibration technique for high-accuracy 3D machine vision
+#   metrology using off-the-shelf TV cameras and lenses", *IEEE J. Robotics and Automation*
+#   3(4), 1987.
+# - R. I. Hartley, "In defense of the eight-point algorithm", *IEEE PAMI* 19(6), 1997 (the
+#   normalisation of notebook 05).
+# - J. Heikkilä and O. Silvén, "A four-step camera calibration procedure with implicit image
+#   correction", *CVPR* 1997.
+# - Z. Zhang, "A flexible new technique for camera calibration", *IEEE PAMI* 22(11), 2000.
+# - R. Hartley and A. Zisserman, *Multiple View Geometry in Computer Vision*, 2nd ed., Cambridge
+#   University Press 2004, ch. 6 (camera models), 7 (computing $P$) and 8 (vanishing points).
+# - J.-Y. Bouguet, *Camera Calibration Toolbox for Matlab*, Caltech (its "intrinsic parameters"
+#   page uses OpenCV's $+f$ model).
+# - OpenCV, the `calib3d` module: "Camera Calibration and 3D Reconstruction", whose model
+#   section 6 compares with the chapter's.
+#
+# **Further research (leaves the chapter).** Photography and graphics describe a pinhole
+# camera by its *field of view*. Derive the horizontal and vertical field of view of the
+# chapter's camera from $f$ and the sensor size, find how Blender or OpenGL specify a camera
+# (a vertical field of view and an aspect ratio), and write the conversion between their
+# parameters and $f_x, f_y, o_x, o_y$. Which of the ten parameters can such a camera not
+# represent?
