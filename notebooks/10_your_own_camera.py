@@ -30,6 +30,28 @@
 # them the notebook still runs: the sections that need them say so, and your own photos work
 # all the same.
 
+# %% [markdown]
+# > **Notation in this notebook.** This notebook follows Zhang and OpenCV, not the chapter, so
+# > several symbols change meaning; the bridge below shows that the cameras are the same.
+# >
+# > | symbol | here (Zhang, OpenCV) | in the chapter and notebooks 00-09 |
+# > |---|---|---|
+# > | $K$ | $\begin{pmatrix} f_x & \gamma & c_x \\ 0 & f_y & c_y \\ 0 & 0 & 1 \end{pmatrix}$, with $+f$ | 05: $M = K_{ch}[R \mid T]$ with $K_{ch} = \begin{pmatrix} -f_x & 0 & o_x \\ 0 & -f_y & o_y \\ 0 & 0 & 1 \end{pmatrix}$ |
+# > | $\alpha, \beta$ | Zhang's names for $f_x, f_y$ (exercise 3, section 12) | $\alpha$ is the aspect ratio $f_x/f_y$; $\alpha, \beta, \gamma$ the rotation angles in 00 |
+# > | $\gamma$ | Zhang's skew, $K_{12}$ | 02-03: the unknown scale of $\bar v$ (eq. 5, 20) |
+# > | $c_x, c_y$ = $u_0, v_0$ | the principal point (OpenCV, Zhang) | $o_x, o_y$, the image centre |
+# > | $(x, y)$, $(u, v)$ | pixels (OpenCV, Zhang) | $(x_{im}, y_{im})$ |
+# > | $R, t$ | OpenCV's camera frame ($X$ right, $Y$ down) | $R, T$ with $X$ left, $Y$ up: $R_{cv} = DR$, $t_{cv} = DT$ (00, section 6) |
+# > | $r_1, r_2, r_3$ | the *columns* of $R$ | 03: $R_1, R_2, R_3$ are its *rows* |
+# > | $\lambda$ | Zhang's scale factors: of $[r_1\ r_2\ t] = \lambda K^{-1}H$ (section 7) and of $B$ in his appendix | 07: $\lambda$ is the damping of Levenberg-Marquardt |
+# > | $s$ | the unknown scale in $s\,(x, y, 1)^T = K[R \mid t]\,(X, Y, Z, 1)^T$ | 03: the sign of §2.4.3; 05: the scale of $\hat M = sM$; 00: $s_x, s_y$ the pixel size |
+# > | $H$, $h_i$ | a view's homography and its columns | |
+# > | $B$, $b$, $V$ | $B = K^{-T}K^{-1}$, its six entries, the system $V b = 0$ | |
+# > | $k_1, k_2, k_3, p_1, p_2$ | OpenCV's distortion terms | 07-08: $k_1$ radial; Tsai's $\kappa_1$ |
+# >
+# > The sign rules of this method (the sign of $b$, and of $\lambda$ from $t_z > 0$) are in
+# > notebook 00's [Signs in one page](00_camera_model.ipynb#signs-in-one-page).
+
 # %%
 # %matplotlib inline
 import tempfile
@@ -38,6 +60,7 @@ from pathlib import Path
 import ipywidgets as widgets
 import matplotlib.pyplot as plt
 import numpy as np
+import cv2
 from scipy.spatial.transform import Rotation
 
 import calibkit as ck
@@ -59,12 +82,32 @@ except FileNotFoundError as error:
     print(f"The real data are missing, so the worked example is skipped: {error}")
 
 # %% [markdown]
+# **From the chapter's $-f$ to OpenCV's $+f$.** Eq. (31) is $M = K_{ch}[R \mid T]$ with the
+# minus signs inside $K_{ch}$. Since $K_{ch} = K\,D$ with $D = \mathrm{diag}(-1, -1, 1)$ and
+# $D^2 = I$, the same matrix is $M = K\,D\,[R \mid T] = K\,[R_{cv} \mid t_{cv}]$: OpenCV's $K$
+# with $+f$, and the camera frame turned by a half turn about the optical axis. The chapter's
+# camera, checked:
+
+# %%
+chapter = ck.chapter_camera()
+K_ch = np.array([[-chapter.fx, 0, chapter.ox], [0, -chapter.fy, chapter.oy], [0, 0, 1]])
+K_cv, R_cv, t_cv = chapter.to_opencv()
+print("eq. (31) = K_ch [R | T]:", np.allclose(chapter.projection_matrix(),
+                                             K_ch @ np.column_stack([chapter.R, chapter.T])))
+print("K_ch = K D:", np.allclose(K_ch, K_cv @ np.diag([-1.0, -1.0, 1.0])))
+print("eq. (31) = K [R_cv | t_cv]:", np.allclose(chapter.projection_matrix(),
+                                                K_cv @ np.column_stack([R_cv, t_cv])))
+
+# %% [markdown]
 # ## 1. Print a board
 #
 # `ck.chessboard_pattern` writes a one-page PDF: the board, and a 100 mm ruler beside it. Print
 # it at **100 % (no "fit to page")**, measure the ruler and a row of squares with a real ruler,
-# and use the *measured* square size: a printer that scales by 2 % scales every translation by
-# 2 % (the intrinsics do not care, the poses do). Glue the print on something flat and stiff
+# and use the *measured* square size, **in both directions**. A printer that scales the page
+# by 2 % in both directions scales every translation by 2 % and leaves the intrinsics alone (a
+# uniformly larger board farther away gives the same photos). One that stretches only one
+# direction (paper feed is a common culprit) makes the squares rectangles: the board model is
+# then wrong, and no camera fits it exactly, so the intrinsics absorb part of the error. Glue the print on something flat and stiff
 # (a board that bends is not a plane). OpenCV counts the **inner** corners: 10 x 7 squares give
 # a 9 x 6 pattern; with one count even and the other odd, the board has no symmetry that would
 # make its first corner ambiguous.
@@ -241,7 +284,7 @@ else:
 
 # %% [markdown]
 # About a pixel, far above the corner noise: the lens bends the board's straight rows, and a
-# homography maps lines to lines. Distortion will be the refinement's business (section 8).
+# homography maps lines to lines. Distortion will be the refinement's business (section 7).
 #
 # ## 6. All views: the intrinsics from $V b = 0$
 #
@@ -303,6 +346,11 @@ ck.exercises.nb10.check_intrinsic_system(intrinsic_system_student, hidden=True)
 #
 # **Exercise 3** (2 points). $K$ from $b$.
 
+# %% [markdown]
+# > **Before you use Zhang's appendix B:** its formula for $u_0$ has a widely reported typo.
+# > The printed version divides $\gamma v_0$ by $\alpha$; it must be divided by $\beta$. Derive
+# > that line yourself (or use the Cholesky route); the check's skewed case catches the typo.
+
 # %% nbgrader={"grade": false, "grade_id": "nb10_k_solution", "locked": false, "schema_version": 3, "solution": true}
 def intrinsics_from_b_student(b):
     """K = [[alpha, gamma, u0], [0, beta, v0], [0, 0, 1]] from b = (B11, B12, B22, B13, B23, B33).
@@ -335,6 +383,24 @@ ck.exercises.nb10.check_intrinsics_from_b(intrinsics_from_b_student, hidden=True
 ### END HIDDEN TESTS
 
 # %% [markdown]
+# **$K$ from $b$, written out** (Zhang's appendix B, with the $u_0$ line corrected). With $b$
+# scaled so that $B = \mu K^{-T}K^{-1}$ for some $\mu > 0$ (flip the sign of $b$ if
+# $B_{11} < 0$):
+#
+# $$v_0 = \frac{B_{12}B_{13} - B_{11}B_{23}}{B_{11}B_{22} - B_{12}^2}, \qquad
+# \mu = B_{33} - \frac{B_{13}^2 + v_0\,(B_{12}B_{13} - B_{11}B_{23})}{B_{11}},$$
+#
+# $$\alpha = \sqrt{\mu / B_{11}}, \qquad
+# \beta = \sqrt{\frac{\mu B_{11}}{B_{11}B_{22} - B_{12}^2}}, \qquad
+# \gamma = -\frac{B_{12}\,\alpha^2\beta}{\mu}, \qquad
+# u_0 = \frac{\gamma v_0}{\beta} - \frac{B_{13}\,\alpha^2}{\mu}.$$
+#
+# (Zhang calls the scale $\lambda$; we write $\mu$ to keep $\lambda$ for the scale of the
+# extrinsics in section 7.) The typo matters only when there is a skew: with $\gamma = 0$ the
+# first term of $u_0$ vanishes either way, which is why it survives tests on skew-free cameras.
+# A negative $\mu$ means $B$ is not positive definite: the views do not determine a camera.
+
+# %% [markdown]
 # calibkit's `planar.closed_form_intrinsics` chains the two steps (in image coordinates centred
 # and scaled by the image size, so that $V$ is well conditioned) and checks the singular values.
 # On the sample photos:
@@ -362,6 +428,11 @@ else:
 #
 # Take views whose boards are all parallel: the board slides and turns *within its own plane*
 # from one photo to the next, but never tilts differently.
+#
+# **Predict first.** Each view adds two rows to $V$, so four views give eight rows for six
+# unknowns. With four *parallel* boards, what rank will $V$ have, that is, how many of its six
+# singular values will be (numerically) zero? And with four boards tilted in different
+# directions? Write your two numbers down, then run the cell.
 
 # %%
 K_demo = np.array([[800.0, 0, 320], [0, 790, 240], [0, 0, 1]])
@@ -384,6 +455,15 @@ try:
 except ck.DegenerateConfigurationError as error:
     print(f"DegenerateConfigurationError: measured {error.quantity} below "
           f"{error.threshold:g}")
+
+# %% [markdown]
+# <details><summary>Answer</summary>
+#
+# Parallel boards: rank 2, four singular values at rounding level (the plot's floor), however
+# many views there are, and the closed form refuses them. Boards tilted differently: rank 5,
+# one zero singular value whose vector is the solution $b$ ($\sigma_5/\sigma_1 = 0.07$
+# above). The written question below asks why.
+# </details>
 
 # %% [markdown]
 # **Question (written, 2 points, marked by your instructor).** Why do parallel boards leave $V$
@@ -410,8 +490,12 @@ except ck.DegenerateConfigurationError as error:
 # ($r_1 = \lambda K^{-1}h_1$, $r_2 = \lambda K^{-1}h_2$, $r_3 = r_1 \times r_2$,
 # $t = \lambda K^{-1} h_3$, then the nearest rotation, eq. (16)-(17)), and then refines
 # *everything at once* as in notebook 07: $f_x, f_y, c_x, c_y$, the distortion terms you ask
-# for, and six pose parameters per view, with an analytic Jacobian. That is the same minimum
-# `cv2.calibrateCamera` reaches (the tests check it to 1e-6 in the RMS).
+# for, and six pose parameters per view, with an analytic Jacobian.
+#
+# **Predict first.** Without a distortion model the best pinhole camera fits the corners with
+# an RMS of about 1.5 px (you will see the exact value). How far will OpenCV's five
+# distortion terms bring it down: to half, to a tenth, or to the corner noise itself? And will
+# $f_x$ move?
 
 # %%
 if corners is not None:
@@ -428,9 +512,65 @@ else:
     print("no photos: skipped")
 
 # %% [markdown]
-# Distortion takes the RMS from 1.5 px to 0.2 px, the size of the corner noise.
-# The five-term model buys little over $k_1, k_2$ here; section 11 asks whether it is worth its
-# extra parameters.
+# <details><summary>Answer</summary>
+#
+# From 1.548 px to 0.192 px, eight times less, and $f_x$ drops by 21 px (554.1 to 532.8): the
+# pinhole model had stretched its focal length to absorb part of the barrel distortion. The
+# RMS here is per corner, of the distance in the image; section 10 turns it into the noise per
+# coordinate that the course compares with corner detectors (notebook 07's convention box).
+# The five-term model buys little over $k_1, k_2$ (0.192 against 0.200 px); section 11 asks
+# whether it is worth its extra parameters.
+# </details>
+#
+# The same photos through `cv2.calibrateCamera`, with its default model (the same five terms):
+
+# %%
+if result is not None:
+    rms_cv, K_cv, dist_cv, _, _ = cv2.calibrateCamera(
+        [o.astype(np.float32) for o in objs], [c.astype(np.float32) for c in imgs],
+        photos.image_size, None, None)
+    print(f"OpenCV:   RMS {rms_cv:.3f} px, fx {K_cv[0, 0]:.1f}, fy {K_cv[1, 1]:.1f}, "
+          f"cx {K_cv[0, 2]:.1f}, cy {K_cv[1, 2]:.1f}")
+    print(f"calibkit: RMS {result.rms:.3f} px, fx {result.K[0, 0]:.1f}, fy {result.K[1, 1]:.1f}, "
+          f"cx {result.K[0, 2]:.1f}, cy {result.K[1, 2]:.1f}")
+else:
+    print("no photos: skipped")
+
+# %% [markdown]
+# **The sign and size of $\lambda$.** $[r_1\; r_2\; t] = \lambda K^{-1} H$ fixes $\lambda$ only
+# up to sign, and $H$ comes out of the SVD with either sign. Here a sign rule is safe: the
+# world origin is the board's first corner, a point the camera sees, so it lies in front of the
+# camera and $t_z > 0$ decides (notebook 00, [Signs in one page](00_camera_model.ipynb#signs-in-one-page);
+# for the cube of notebook 05 the same rule was not safe). Its size should make $r_1$ *and*
+# $r_2$ unit vectors, but with noise (and distortion) $\|K^{-1}h_1\|$ and $\|K^{-1}h_2\|$
+# differ: taking $\lambda$ from $h_1$ alone, as Zhang does, leaves $r_2$ a little too long or
+# short, which the nearest rotation (eq. 16-17) and then the refinement absorb. On the sample
+# photos, with the closed-form $K$:
+
+# %%
+if corners is not None:
+    Kinv = np.linalg.inv(K0)
+    ratios, flipped, depths = [], 0, []
+    for H in Hs:
+        a1, a2 = np.linalg.norm(Kinv @ H[:, 0]), np.linalg.norm(Kinv @ H[:, 1])
+        t = Kinv @ H[:, 2] / a1                     # lambda = +1/|K^-1 h1| ...
+        if t[2] < 0:                                # ... unless that puts the board behind
+            t, flipped = -t, flipped + 1
+        ratios.append(a2 / a1)
+        depths.append(t[2])
+    print(f"lambda from h1 / lambda from h2: {min(ratios):.4f} to {max(ratios):.4f} over "
+          f"{len(Hs)} views")
+    print(f"t_z > 0 flipped the sign of lambda for {flipped} of {len(Hs)} homographies; "
+          f"t_z then from {min(depths):.0f} to {max(depths):.0f} mm")
+else:
+    print("no photos: skipped")
+
+# %% [markdown]
+# The two scales differ by up to 5 % (0.9531 to 1.0521): more than the corner noise alone
+# would do, because the closed-form $K$ ignores distortion. calibkit's homographies come with
+# a sign that already puts every board in front (no flip was needed), but the rule is there
+# for any $H$, and the boards lie 268 to 535 mm from the camera, all in front.
+
 #
 # ## 8. Which views fit worst?
 #
@@ -479,6 +619,19 @@ else:
     print("no photos: skipped")
 
 # %% [markdown]
+# Mind the scales: each panel magnifies its arrows until the longest is 40 px long, so the two
+# use different magnifications, given in their titles and here:
+
+# %%
+if result is not None:
+    for label, fit in (("no distortion", fits["pinhole (no distortion)"]), ("five-term", result)):
+        largest = np.abs(np.concatenate(fit.residuals)).max()
+        print(f"{label:<14} largest residual component {largest:.2f} px: arrows x "
+              f"{40 / largest:.0f}")
+else:
+    print("no photos: skipped")
+
+# %% [markdown]
 # Without distortion the arrows form a radial pattern about the middle of the frame, outwards at
 # the rim of the covered area and inwards between it and the centre: the pinhole camera has
 # stretched its focal length to absorb what it can of the lens's radial distortion, and the
@@ -490,7 +643,8 @@ else:
 # As in notebook 07, the covariance $\hat\sigma^2 (J^T J)^{-1}$ of all parameters comes from
 # the Jacobian at the minimum, with $\hat\sigma^2 = \|r\|^2/(2N - p)$. It is what Bouguet's
 # toolbox prints as $\pm 3\sigma$ (and what `cv2.calibrateCameraExtended` returns as standard
-# deviations; the tests check they agree).
+# deviations). The table's last line gives $\hat\sigma$, the noise *per coordinate*: about
+# $1/\sqrt 2$ of the per-corner RMS of section 7, less a little for the parameters fitted.
 
 # %%
 if result is not None:
@@ -528,6 +682,10 @@ else:
 # A model with too many parameters fits its own data better and new data worse. Calibrate
 # without each view in turn, fit only that view's pose with the intrinsics held, and measure
 # its RMS: the *validation* error.
+#
+# **Predict first.** Which of the three models will have the lowest validation error: the
+# five-term model, which fits best, or $k_1, k_2$ with three parameters fewer? And will the
+# pinhole model's validation error be above or below its fit RMS of 1.548 px?
 
 # %%
 if result is not None:
@@ -548,9 +706,15 @@ else:
     print("no photos: skipped")
 
 # %% [markdown]
-# Validation errors close to the fit's own RMS: neither distortion model overfits 13 views. The
-# five-term model does not generalise better than $k_1, k_2$ here, so either is a sound choice;
-# the pinhole model is a pixel off on every view.
+# <details><summary>Answer</summary>
+#
+# Validation medians of 0.194 px (five terms) and 0.200 px ($k_1, k_2$), each close to its own
+# fit RMS: neither distortion model overfits 13 views, and the extra terms gain a hundredth of a
+# pixel, so either is a sound choice. The pinhole model's validation median, 1.451 px, is not
+# above its fit RMS, but a median over views is not an RMS over all corners (the views with
+# most of the frame's rim, where distortion is largest, lie above it); what matters is that the
+# pinhole camera stays more than a pixel off, seven times the distortion models' error.
+# </details>
 #
 # ## 12. Zhang's own data
 #
@@ -574,9 +738,9 @@ else:
     print("Zhang's data are missing: skipped")
 
 # %% [markdown]
-# Within a third of a pixel of his focal lengths and centre, and within 0.001 of his
-# distortion: the differences are below the $3\sigma$ of five views, and his skew of 0.2 px
-# (an angle of 0.014 degrees between the pixel axes) accounts for part of them.
+# Within 0.3 px of his focal lengths and 0.22 px of his centre, and within 0.001 of his
+# distortion terms. The models differ (his has a skew of 0.204 px, ours none), so the last
+# tenths of a pixel are not expected to agree.
 #
 # ## 13. Use it: OpenCV, undistortion, a virtual cube
 #
@@ -650,3 +814,78 @@ else:
 # - Judge a calibration by more than its RMS: per-view errors, residual patterns, coverage,
 #   $\pm 3\sigma$, projection uncertainty over the frame, and validation on views it did not
 #   see.
+#
+# ### The methods of the course side by side
+#
+# | method | unknowns | minimal data | critical configurations (no unique answer) |
+# |---|---|---|---|
+# | direct method, §2.3-2.4 (02-03) | 8 entries of $\bar v$ (7 up to scale), then $T_z$ and $f_x$; the centre is given | 7 non-coplanar points | all points on a plane (rank 5, notebook 02); a wrong centre biases everything (03, section 8) |
+# | vanishing points, §2.5 (04) | $o_x, o_y$, then $f_x$; $\alpha$ is given | 3 vanishing points of mutually orthogonal directions, 2 lines each | a family of lines parallel to the image plane (vanishing point at infinity, e.g. a level camera); an unknown $\alpha$ (Question 1.3) |
+# | projection matrix, §3 (05) | 11 (the 12 entries of $M$ up to scale): 10 camera parameters and a skew | 6 points (5½ in principle), not all on a plane | all points on a plane; points on a twisted cubic through the camera centre (Hartley and Zisserman, §7.1) |
+# | Zhang's planar method (10) | 5 intrinsics (4 without skew), 6 per view, plus distortion | 3 views of a plane (2 without skew), 4 points each | boards that are all parallel (rank 2, section 6), which includes views that differ by a pure translation |
+#
+# ### Self-check
+#
+# 1. A board seen in one photo gives a homography with 8 degrees of freedom; the pose takes 6.
+#    How many constraints on $K$ does one view give, and how many views do you need?
+#    <details><summary>Answer</summary>8 - 6 = 2 per view ($r_1 \perp r_2$, $|r_1| = |r_2|$).
+#    $b$ has 5 degrees of freedom, so 3 views in general position (2 if the skew is fixed to
+#    0).</details>
+# 2. Your solution of $V b = 0$ has $B_{11} < 0$. Is it wrong?
+#    <details><summary>Answer</summary>No: the SVD's null vector has an arbitrary sign. Flip
+#    $b$ so that $B$ is positive definite before taking square roots; if it is still not
+#    positive definite, the views do not determine a camera.</details>
+# 3. Your $K$ from $b$ matches the truth on every test camera without skew but not on one with
+#    a 2 px skew; only $u_0$ is off. What happened?
+#    <details><summary>Answer</summary>The $u_0$ formula with $\gamma v_0/\alpha$ (the typo in
+#    Zhang's appendix) instead of $\gamma v_0/\beta$: the two agree whenever $\gamma = 0$.</details>
+# 4. OpenCV reports $c_x = 342.6$ for these photos. What are the chapter's $o_x$ and the
+#    entries of its $K_{ch}$?
+#    <details><summary>Answer</summary>$o_x = c_x = 342.6$: the centre is the same number in
+#    both models. $K_{ch}$ has $-f_x$ and $-f_y$ on its diagonal; the rotation and
+#    translation differ by $D$.</details>
+# 5. Your calibration has an RMS of 0.19 px. Is the camera known to 0.19 px everywhere in the
+#    image?
+#    <details><summary>Answer</summary>No: the RMS measures the fit at the corners you gave it.
+#    Where no corner fell (the coverage map's empty cells) the model is extrapolated; the
+#    uncertainty map of section 10 shows several pixels in the frame's corners.</details>
+#
+# ### Common mistakes (the grader names each)
+#
+# - The DLT on raw pixels and millimetres (badly conditioned); rows of $A$ in the wrong order;
+#   $H$ returned for the normalised points without undoing $T$.
+# - $v_{ij}$ without the doubled mixed terms, or with the indices of $h$ swapped (rows for
+#   columns).
+# - $K$ from $b$ without fixing the sign of $b$ first; the $u_0$ typo; $\alpha$ and $\beta$ swapped.
+# - In the photos: parallel boards, a board that never reaches the frame's corners, autofocus
+#   left on, a printed square size taken from the PDF instead of measured.
+#
+# **What comes next.** This is the end of the course's path from the chapter to your own
+# camera. From here: calibrate two cameras together (stereo calibration, OpenCV's
+# `stereoCalibrate`, and rectification), a camera on a robot (hand-eye calibration), or a lens
+# that needs more than five terms (fisheye models, mrcal's splined models and its fuller
+# uncertainty analysis).
+#
+# ## References
+#
+# - The chapter: *Camera calibration* (`../shared/chapter/camera-calibration-chapter.txt`),
+#   §2.2.4 (the SVD of a homogeneous system) and §4.1 (the guidelines).
+# - Z. Zhang, "A flexible new technique for camera calibration", *IEEE PAMI* 22(11), 2000, and
+#   its technical report MSR-TR-98-71 (appendix B: $K$ from $b$; mind the $u_0$ line).
+# - E. Trucco and A. Verri, *Introductory Techniques for 3-D Computer Vision*, 1998, ch. 6.
+# - R. Y. Tsai, "A versatile camera calibration technique ...", *IEEE J. Robotics and
+#   Automation* 3(4), 1987.
+# - R. I. Hartley, "In defense of the eight-point algorithm", *IEEE PAMI* 19(6), 1997.
+# - J. Heikkilä and O. Silvén, "A four-step camera calibration procedure with implicit image
+#   correction", *CVPR* 1997 (the distortion model OpenCV uses).
+# - R. Hartley and A. Zisserman, *Multiple View Geometry in Computer Vision*, 2nd ed., 2004,
+#   ch. 7 (computing $P$, degenerate configurations) and 8 (the image of the absolute conic).
+# - J.-Y. Bouguet, *Camera Calibration Toolbox for Matlab*, Caltech (the $\pm 3\sigma$ output).
+# - OpenCV, `calib3d`: `calibrateCamera`, `calibrateCameraExtended`, `findChessboardCorners`.
+#
+# **Further research (leaves the chapter).** Build a right-angle target from two boards glued
+# at 90° (two printed boards on the inside faces of a box lid) and photograph it once. Calibrate
+# that single photo with the projection matrix method of notebook 05 (the two planes make it
+# non-coplanar), then with Zhang's method on ten photos of one of the boards, and compare $K$
+# and the uncertainty of each. Then reproduce Zhang's noise study (his section 5.1): error in
+# $f_x$ and $c_x$ against the corner noise from 0.1 to 1.5 px, for 3 to 15 views.
