@@ -20,6 +20,22 @@
 # **You need** notebooks 00 (the camera model and its signs), 01 (the SVD) and 02 (the system
 # $A v = 0$ of eq. 4-6).
 
+# %% [markdown]
+# > **Notation in this notebook**, and where the course uses a symbol for something else
+# >
+# > | symbol | here | elsewhere in the course |
+# > |---|---|---|
+# > | $\bar v$ | the unit solution of $A v = 0$ (eq. 6, notebook 02) | |
+# > | $\gamma$ | the unknown scale of $\bar v$, $\bar v = \gamma\,(r_{21}, \dots, \alpha T_x)$ (eq. 20) | 00: the third rotation angle; 10: Zhang's skew |
+# > | $\alpha$ | the aspect ratio $f_x/f_y$ | 00: also the first rotation angle (tables: "rot. angle a"); 10: Zhang's $f_x$ |
+# > | $s$ | the common sign $\pm 1$ of eq. (25) | 00: $s_x, s_y$ the pixel size; 05: the scale of $\hat M = sM$; 10: the scale of a homogeneous point |
+# > | $R_1, R_2, R_3$ | the *rows* of $R$ (as column vectors) | 10: $r_1, r_2, r_3$ are its *columns* |
+# > | $x', y'$ | pixel coordinates measured from the assumed centre, $x_{im} - o_x$ | 00: $(x, y)$ is the image plane in mm |
+# > | $X_i, Y_i, Z_i$ | point $i$ in world coordinates (eq. 4) | 00: $(X, Y, Z)$ are camera coordinates |
+# >
+# > Every sign rule of the course, and why $T_z > 0$ cannot decide $s$ here, is in notebook
+# > 00's [Signs in one page](00_camera_model.ipynb#signs-in-one-page).
+
 # %%
 # %matplotlib inline
 import ipywidgets as widgets
@@ -372,6 +388,31 @@ print(f"f_x = {fx:.3f} px    (true {camera.fx:.3f}),  f_y = f_x / alpha = {fx / 
 # only this number. That is the same caution as notebook 02's about $\sigma_1/\sigma_7$.
 
 # %% [markdown]
+# **Could $T_z > 0$ decide $s$ instead?** The projection matrix method fixes its sign by
+# requiring $T_z > 0$ (§3.2, notebook 05). *Predict first:* if we take the wrong sign here,
+# $-R_1, -R_2, -T_x$, and solve eq. (28), what happens to $T_z$, and what to $f_x$? Then run
+# the cell (on the noisy data of section 5).
+
+# %%
+for sign in (+1, -1):
+    R1_s, R2_s, Tx_s = sign * R1_n, sign * R2_n, sign * Tx_n
+    R_s = ck.nearest_orthogonal(np.vstack([R1_s, R2_s, ck.third_row(R1_s, R2_s)]))
+    Tz_s, fx_s = ck.solve_tz_fx(world, noisy, center, R_s, Tx_s)
+    label = "the voted sign" if sign == 1 else "the other sign"
+    print(f"{label:<15} T_z = {Tz_s:8.2f} mm, f_x = {fx_s:+8.2f} px")
+
+# %% [markdown]
+# <details><summary>Answer</summary>
+#
+# $T_z$ comes out the same for both signs, and only $f_x$ flips. Negating $R_1$ and $R_2$ leaves
+# $R_3 = (sR_1) \times (sR_2)$ unchanged, and in eq. (28) the column that multiplies $f_x$,
+# $R_1 \cdot P_w + T_x$, changes sign while the one that multiplies $T_z$ does not: the
+# least-squares solution keeps $T_z$ and negates $f_x$. So "$T_z > 0$" cannot tell the two
+# signs apart in the direct method; "$f_x > 0$" can, and it is the same test as the vote of
+# section 4. (In notebook 05 it is different: there $T_z = q_{43}/s$ flips with $s$.)
+# </details>
+
+# %% [markdown]
 # ## Exercise 3 — $T_z$ and $f_x$ (2 points)
 #
 # The cell above called `ck.solve_tz_fx`; build the $N \times 2$ system of eq. (28) yourself
@@ -441,8 +482,9 @@ print(ck.comparison_table(camera, {"exact data": exact_fit, "0.5 px noise": nois
 # point**, $\sqrt{\mathrm{mean}_i \|r_i\|^2}$ over the 2D residuals $r_i$, while the noise
 # $\sigma = 0.5$ px is **per coordinate**. Noise of $\sigma$ in $x$ and in $y$ puts a point
 # $\sigma\sqrt 2 \approx 0.71$ px from where it belongs, on average in the RMS sense; a
-# least-squares fit of the 10 parameters to the $2N = 64$ coordinates would absorb part of it
-# and leave about $\sigma\sqrt{2}\sqrt{(64 - 10)/64} \approx 0.65$ px. The direct method does
+# least-squares fit of the camera's 8 free parameters (the centre is given) to the $2N = 64$
+# coordinates would absorb part of it and leave about
+# $\sigma\sqrt{2}\sqrt{(64 - 8)/64} \approx 0.66$ px. The direct method does
 # not minimise this number, so it ends a little above: the camera explains the image about as
 # well as the noise allows. Notebook 06 studies noise properly.
 
@@ -511,6 +553,13 @@ ck.exercises.nb03.check_calibrate_direct(calibrate_direct_student, hidden=True)
 # few to a few tens of pixels (notebook 08 meets real ones). `ck.chapter_camera(center=...)`
 # builds the same camera with its principal point elsewhere. Take one at (268, 249) and
 # calibrate it twice: with its true centre, and with the middle of the frame.
+#
+# **Predict first.** Write down your answers before you run the cells of this section:
+#
+# 1. A pure shift of $o_x$ by +20 px: which translation component moves most, $T_x$, $T_y$ or
+#    $T_z$, and which focal length more, $f_x$ or $f_y$?
+# 2. A pure shift of $o_y$: does $T_x$ move at all?
+# 3. At (+40, +40) px, will the reprojection RMS be above or below 1 px?
 
 # %%
 off_camera = ck.chapter_camera(center=(268.0, 249.0))
@@ -563,19 +612,31 @@ plt.show()
 
 # %%
 def cell(value, width, digits):
-    """A number rounded to the digits shown, without a "-0.0" for rounding noise."""
-    return f"{round(value, digits) + 0.0:{width}.{digits}f}"
+    """``value`` with ``digits`` decimals; one that rounds to zero is printed as plain 0."""
+    text = f"{value:.{digits}f}"
+    return f"{text.lstrip('-') if float(text) == 0 else text:>{width}}"
 
 
 print(f"{'shift (px)':>14} {'fx (px)':>9} {'fy (px)':>9} {'alpha':>8} {'R (deg)':>8} "
       f"{'Tx (mm)':>9} {'Tz (mm)':>9} {'RMS (px)':>9}")
-for shift in [(10, 0), (20, 0), (40, 0), (0, 20), (20, 20)]:
+for shift in [(10, 0), (20, 0), (40, 0), (0, 20), (20, 20), (40, 40)]:
     e = ck.studies.center_shift_errors(world, image, camera, shift)
     print(f"{str(shift):>14} {cell(e['fx'], 9, 2)} {cell(e['fy'], 9, 2)} "
           f"{cell(e['aspect_ratio'], 8, 4)} {cell(e['R'], 8, 2)} {cell(e['Tx'], 9, 1)} "
           f"{cell(e['Tz'], 9, 1)} {cell(e['rms'], 9, 3)}")
 
 # %% [markdown]
+# <details><summary>Answers to the predictions</summary>
+#
+# 1. $T_x$, by far: 86.2 mm at +20 px, against -49.9 mm for $T_z$; and $f_y$ more than $f_x$
+#    (-16.03 against -11.81 px), since both follow from the same $f_x/\alpha$ with
+#    $\alpha = 0.75$.
+# 2. No: for (0, 20) the $T_x$ column reads 0.0. A vertical shift moves $T_y$, $T_z$ and the
+#    focal lengths instead.
+# 3. Below: 0.386 px at (40, 40), the table's last row, while $R$ is 3.07° off and $T_x$
+#    172.3 mm. A wrong centre hides in a slightly wrong pose.
+# </details>
+#
 # So the answer to §2.6.2's first question is *no*: the direct method needs the image centre
 # from somewhere else, and it needs it accurately. The chapter's source for it is the subject of
 # the next notebook.
@@ -583,15 +644,7 @@ for shift in [(10, 0), (20, 0), (40, 0), (0, 20), (20, 20)]:
 # ### Shift the centre yourself
 #
 # The bar chart shows every parameter's error for one assumed centre; the widget below lets you
-# move it. **Predict first, then run.** Write down your answers to these before you touch the
-# sliders:
-#
-# 1. A pure shift of $o_x$ by +20 px: which translation component moves most, $T_x$, $T_y$ or
-#    $T_z$, and which focal length?
-# 2. A pure shift of $o_y$: does $T_x$ move at all?
-# 3. At (+40, +40) px, will the reprojection RMS be above or below 1 px?
-#
-# Then try a pure $x$ shift and a pure $y$ shift and see which parameters react to which; push
+# move it. Check your third prediction at (+40, +40), then try a pure $x$ shift and a pure $y$ shift and see which parameters react to which; push
 # to 40 px in both directions and watch the RMS in the title. Here it is once for a shift of
 # (+20, -10) px.
 
@@ -651,10 +704,12 @@ shift_widget = ck.widgets.interact(show_center_shift, dx=shift_slider(20, "dx (p
 #    <details><summary>Answer</summary>$-\bar v$ solves $A v = 0$ as well. One point near the
 #    centre column or row votes at random under noise; the majority of all points does not.
 #    </details>
-# 3. The world origin lies behind the camera. Does the direct method still work? Which rule
-#    must you not use?
-#    <details><summary>Answer</summary>Yes, the vote of eq. (26) does not care where the
-#    origin is; only "$T_z > 0$", which fails there (Exercise 4's third case).</details>
+# 3. A classmate proposes to decide $s$ the way §3.2 decides the sign of $M$, by $T_z > 0$.
+#    Why does that not work in the direct method, and what does?
+#    <details><summary>Answer</summary>$R_3 = (sR_1) \times (sR_2)$ does not depend on $s$,
+#    so eq. (28) gives the same $T_z$ for both signs and only $f_x$ flips (section 6: the same
+#    $T_z$ both ways, $f_x$ of opposite signs). Require $f_x > 0$, which is what the vote of
+#    eq. (26) does; it also works wherever the world origin is.</details>
 # 4. Your calibration returns $f_x < 0$. Which step is wrong?
 #    <details><summary>Answer</summary>The sign $s$ (or OpenCV's $+f$ in eq. 28). $R_3$ is
 #    built as $R_1 \times R_2$, so $\det R$ stays $+1$ either way: a wrong $s$ shows in
@@ -668,8 +723,35 @@ shift_widget = ck.widgets.interact(show_center_shift, dx=shift_slider(20, "dx (p
 # - $(f_x, T_z)$ for $(T_z, f_x)$; OpenCV's $+f$ in eq. (28); two points instead of least
 #   squares.
 # - In the whole method: no orthogonalisation, or eq. (28) solved with the estimated,
-#   non-orthogonal rows; $f_y = f_x\alpha$; deciding $s$ by $T_z > 0$.
+#   non-orthogonal rows; $f_y = f_x\alpha$; a sign test that cannot fail, such as $T_z > 0$
+#   (the same for both signs), in place of the vote.
 #
 # **What comes next.** Notebook 04 finds the image centre before calibrating, from the
 # vanishing points of the cube's edges and the orthocenter theorem (§2.5), and then untangles
 # the centre from the aspect ratio (§2.6.2).
+#
+# ## References
+#
+# - The chapter, *Camera calibration* (`../shared/chapter/camera-calibration-chapter.txt`): §2.4 (eq. 20-29) and §2.6.1, steps 4-10.
+# - E. Trucco and A. Verri, *Introductory Techniques for 3-D Computer Vision*, Prentice Hall
+#   1998, ch. 6 (camera calibration: the direct method and the projection matrix).
+# - R. Y. Tsai, "A versatile camera calibration technique for high-accuracy 3D machine vision
+#   metrology using off-the-shelf TV cameras and lenses", *IEEE J. Robotics and Automation*
+#   3(4), 1987.
+# - R. I. Hartley, "In defense of the eight-point algorithm", *IEEE PAMI* 19(6), 1997
+#   (normalising the data before the SVD).
+# - J. Heikkilä and O. Silvén, "A four-step camera calibration procedure with implicit image
+#   correction", *CVPR* 1997.
+# - Z. Zhang, "A flexible new technique for camera calibration", *IEEE PAMI* 22(11), 2000.
+# - R. Hartley and A. Zisserman, *Multiple View Geometry in Computer Vision*, 2nd ed., Cambridge
+#   University Press 2004, ch. 7 (computing the camera matrix) and 8 (more single-view
+#   geometry: vanishing points, the image of the absolute conic).
+# - J.-Y. Bouguet, *Camera Calibration Toolbox for Matlab*, Caltech.
+# - OpenCV, the `calib3d` module (camera calibration and 3D reconstruction).
+#
+# **Further research (leaves the chapter).** Tsai's 1987 method, on which §2.3-2.4 are built, does
+# not stop at eq. (28): it adds radial distortion and refines $T_z$, $f$ and $\kappa_1$ by
+# non-linear least squares, and it has a variant for a *coplanar* target, which the chapter's
+# method cannot use. Read Tsai's section on the coplanar case, write down its linear system
+# (how many unknowns, how many points?), and try it on one face of the cube: what does it need
+# to know that the non-coplanar version does not?
