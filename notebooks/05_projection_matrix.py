@@ -24,6 +24,24 @@
 # (the direct method and the image centre). As everywhere in the course, points are rows:
 # `world` is `(N, 3)` in mm, `image` is `(N, 2)` in pixels.
 
+# %% [markdown]
+# > **Notation in this notebook**, and where the course uses a symbol for something else
+# >
+# > | symbol | here | elsewhere in the course |
+# > |---|---|---|
+# > | $M$, $m_{ij}$, $m$ | the 3 x 4 projection matrix (eq. 31), its entries, and the entries as a 12-vector (eq. 33) | |
+# > | $K$ | in $M = K[R \mid T]$: $\begin{pmatrix} -f_x & 0 & o_x \\ 0 & -f_y & o_y \\ 0 & 0 & 1 \end{pmatrix}$, the chapter's $-f$ | 10 (OpenCV, Zhang): $K$ has $+f_x, +f_y$ (and a skew); $K_{ch} = K D$ |
+# > | $(x_i, y_i)$ | **raw** pixel coordinates $(x_{im}, y_{im})$ of point $i$ (eq. 32-33) | 02-03, eq. (4): pixels measured from the assumed centre |
+# > | $(u, v, w)$ | homogeneous image coordinates, $x = u/w$, $y = v/w$ | 10: $(u, v)$ are pixels |
+# > | $\hat M$, $s$ | the estimated matrix and its unknown scale, $\hat M = sM$ (eq. 35) | 03: $s$ is the sign of §2.4.3; 00: $s_x, s_y$ the pixel size |
+# > | $q_1, q_2, q_3$, $q_{4i}$ | the rows of $\hat M$'s left 3 x 3 block and its last column (eq. 34) | |
+# > | $R_1^T, R_2^T, R_3^T$ | the rows of $R$ | 10: $r_1, r_2, r_3$ its columns |
+# > | $\alpha$ | the aspect ratio $f_x/f_y$ | tables print the rotation angles as "rot. angle a, b, c" |
+# >
+# > The sign of $s$ is decided in section 6; notebook 00's
+# > [Signs in one page](00_camera_model.ipynb#signs-in-one-page) compares it with the other
+# > methods' signs.
+
 # %%
 # %matplotlib inline
 import ipywidgets as widgets
@@ -75,9 +93,10 @@ print("u/w, v/w equal eq. (1) to 1e-9 px:", np.allclose(pixels, image, rtol=0, a
 print("w equals the depth Z:             ", np.allclose(uvw[:, 2], camera.depths(world)))
 
 # %% [markdown]
-# The entries span seven orders of magnitude: the first three entries of the third row are
-# those of the unit vector $R_3$, below 1 in size, while $m_{34} = T_z$ is about 4000 and
-# $m_{14}$, $m_{24}$ approach $10^6$. Remember that; it comes back in section 4.
+# The entries span more than six orders of magnitude: the first three entries of the third row
+# are those of the unit vector $R_3$, below 1 in size, while $m_{34} = T_z$ is about 4000,
+# $m_{14}$ about $10^6$ and $m_{24}$ about $2 \cdot 10^6$. Remember that; it comes back in
+# section 4.
 #
 # **Counting unknowns.** $M$ has 12 entries, but $M$ and $cM$ give the same pixels for any
 # $c \ne 0$ (the factor cancels in $u/w$), so only 11 numbers are determined by the data. The
@@ -85,6 +104,46 @@ print("w equals the depth Z:             ", np.allclose(uvw[:, 2], camera.depths
 # translations). The eleventh freedom of a general 3 x 4 matrix is a *skew* between the pixel
 # axes, which the chapter's model does not have. With exact data the estimated $M$ has no skew;
 # with noisy data it has a little, and step 7 of the decomposition (section 5) throws it away.
+#
+# **Mind which pixels.** In eq. (32)-(33) below, $x_i$ and $y_i$ are the *raw* pixel
+# coordinates $x_{im}, y_{im}$: the image centre is unknown here and hides inside $M$. In the
+# direct method's eq. (4) (notebook 02) the same letters meant pixels measured from an assumed
+# centre, $x_{im} - o_x$.
+
+# %% [markdown]
+# ### What $M$ knows: the camera centre and the vanishing points (the link to notebook 04)
+#
+# **Predict first.** $M$ maps every world point to an image point, except one: which point
+# has $M (X_w, Y_w, Z_w, 1)^T = 0$, that is, no image at all? And where does $M$ send the
+# *point at infinity* along the world's $X_w$ axis, $(1, 0, 0, 0)^T$, which is $M$'s first
+# column?
+
+# %%
+null, _ = ck.solve_homogeneous(M)                  # M is 3 x 4 of rank 3: one null vector
+centre_from_M = null[:3] / null[3]
+print("null vector of M, as a point (mm):", np.round(centre_from_M, 1))
+print("the camera's centre (mm):         ", np.round(camera.position, 1))
+vps = np.array([ck.vanishing_point(ck.image_segments(camera, cube.segments[k]))
+                for k in range(3)])
+for k, name in enumerate(("X_w", "Y_w", "Z_w")):
+    column = M[:, k]
+    print(f"column {k + 1}: ({column[0] / column[2]:8.2f}, {column[1] / column[2]:8.2f}) px; "
+          f"vanishing point of the cube's {name} edges (notebook 04): ({vps[k, 0]:8.2f}, "
+          f"{vps[k, 1]:8.2f}) px")
+
+# %% [markdown]
+# <details><summary>Answer</summary>
+#
+# The point with no image is the **centre of projection** itself: $M\,(c, 1)^T = K(Rc + T) = 0$
+# exactly when $c = -R^T T$, the camera's position. So $M$'s null vector, scaled to a last
+# entry of 1, is the camera centre, as the two lines above agree. And $M$'s first three
+# columns are the images of the directions $X_w$, $Y_w$, $Z_w$: points at infinity, whose
+# images are the **vanishing points** of lines parallel to the world axes. Notebook 04 found
+# them from the cube's edges; here they are read straight off $M$. This is how the projection
+# matrix method contains the orthocenter construction: the centre $(o_x, o_y)$ that steps 4-5
+# compute is the orthocenter of the triangle of $M$'s first three columns (when $\alpha = 1$,
+# or after rescaling $y$ by $\alpha$).
+# </details>
 
 # %% [markdown]
 # ## 2. Two equations per point (eq. 32-33)
@@ -676,43 +735,68 @@ print(f"skew read from M: {skewed.info['skew']:.2f} px; after ck.refine: "
 # - The chapter's $M$ has no skew; `result.info` reports the skew of the estimated $M$ and
 #   its own RMS, and `ck.SkewWarning` says when dropping the skew costs accuracy.
 #
-# ## Check yourself
+# ### Self-check
 #
-# 1. Why does a 3 x 4 projection matrix have 11 degrees of freedom and not 12, and which of the
-#    11 does the chapter's camera model not have?
-# 2. You scale the world coordinates from millimetres to metres. What happens to the raw and
-#    to the normalised condition number, and to the estimated camera?
-# 3. A decomposition returns $\det R = -1$ and every control point at negative depth. Which
-#    step went wrong, and how do you repair it?
-# 4. Why may you not simply drop step 7 when $\hat M$ was estimated from exact data, and why
-#    must you keep it for noisy data?
+# 1. Why does a 3 x 4 projection matrix have 11 degrees of freedom and not 12, and which of the 11
+#    does the chapter's camera model not have?
+#    <details><summary>Answer</summary>$M$ and $cM$ give the same pixels, so the overall scale is not
+#    determined: 12 - 1 = 11. The camera has 10 parameters; the eleventh freedom is a skew between
+#    the pixel axes.</details>
+# 2. You scale the world coordinates from millimetres to metres. What happens to the raw and to
+#    the normalised condition number, and to the estimated camera?
+#    <details><summary>Answer</summary>The raw condition number changes (here it falls, towards its
+#    minimum near a unit of a few decimetres) and the raw estimate from noisy data changes with it;
+#    the normalised condition number and the normalised estimate do not change at all.</details>
+# 3. A decomposition returns $\det R = -1$ and every control point at negative depth. Which step
+#    went wrong, and how do you repair it?
+#    <details><summary>Answer</summary>Step 2, the sign of $s$: $-M$ projects like $M$, and the wrong
+#    sign gives $-R$, $-T$. Take the sign from $\det \hat M_{:, :3} = s^3 f_x f_y$, which is positive
+#    for every pose.</details>
+# 4. With exact data, step 7 changes nothing. Why, and why must you keep it for noisy data?
+#    <details><summary>Answer</summary>Exact data give $\hat M = sM$ without skew, so the rows from
+#    step 6 are already orthonormal and their nearest rotation is themselves. With noise $\hat M$ has
+#    a skew, the rows are not orthonormal, and step 7 replaces them by the nearest rotation (eq.
+#    16-17).</details>
 #
-# <details><summary>Answers</summary>
+# ### Common mistakes (what the feedback of the exercises names)
 #
-# 1. $M$ and $cM$ give the same pixels, so the overall scale is not determined: 12 - 1 = 11.
-#    The camera has 10 parameters; the eleventh freedom is a skew between the pixel axes.
-# 2. The raw condition number changes (here it falls, towards its minimum near a unit of a
-#    few decimetres) and the raw estimate from noisy data changes with it; the normalised
-#    condition number and the normalised estimate do not change at all.
-# 3. Step 2, the sign of $s$: $-M$ projects like $M$, and the wrong sign gives $-R$, $-T$.
-#    Take the sign from $\det \hat M_{:, :3} = s^3 f_x f_y$, which is positive for every pose.
-# 4. With exact data you may: steps 4-6 already give a rotation. With noise $\hat M$ has a
-#    skew, so the rows from step 6 are not orthonormal; step 7 replaces them by the nearest
-#    rotation (eq. 16-17).
-# </details>
-#
-# > **Common mistakes** (what the feedback of the exercises names)
-# >
-# > - All x equations first and then all y equations: a valid system, but not the layout of
-# >   eq. (33) with each point's two rows together.
-# > - Copying eq. (33)'s misprint: the coefficient of $m_{33}$ in the y row is $-y_iZ_i$.
-# > - Choosing the sign of $s$ by $T_z > 0$: it fails when the world origin is behind the
-# >   camera; use the determinant.
-# > - Forgetting to divide by $|s|$ (or by $s^2$ in the dot products of steps 4-5).
-# > - Stacking $R_1, R_2, R_3$ as the columns of $R$ instead of its rows.
-# > - Skipping step 7 on noisy data, or testing orthogonality without a tolerance.
-# > - Judging "behind the camera" by $T_z$, which is the depth of the world origin, instead of
-# >   the depths of the control points.
+# - All x equations first and then all y equations: a valid system, but not the layout of
+#   eq. (33) with each point's two rows together.
+# - Copying eq. (33)'s misprint: the coefficient of $m_{33}$ in the y row is $-y_iZ_i$.
+# - Choosing the sign of $s$ by $T_z > 0$: it fails when the world origin is behind the
+#   camera; use the determinant.
+# - Forgetting to divide by $|s|$ (or by $s^2$ in the dot products of steps 4-5).
+# - Stacking $R_1, R_2, R_3$ as the columns of $R$ instead of its rows.
+# - Skipping step 7 on noisy data, or testing orthogonality without a tolerance.
+# - Judging "behind the camera" by $T_z$, which is the depth of the world origin, instead of
+#   the depths of the control points.
 #
 # **What comes next.** Notebook 06 puts the two methods side by side, first on exact data and
 # then under the chapter's 0.1 mm and 0.5 px of noise, with thousands of trials.
+#
+# ## References
+#
+# - The chapter, *Camera calibration* (`../shared/chapter/camera-calibration-chapter.txt`): §3 (eq. 30-35), Question 2, and §4 for the comparison with the direct method.
+# - E. Trucco and A. Verri, *Introductory Techniques for 3-D Computer Vision*, Prentice Hall
+#   1998, ch. 6 (camera calibration: the direct method and the projection matrix).
+# - R. Y. Tsai, "A versatile camera calibration technique for high-accuracy 3D machine vision
+#   metrology using off-the-shelf TV cameras and lenses", *IEEE J. Robotics and Automation*
+#   3(4), 1987.
+# - R. I. Hartley, "In defense of the eight-point algorithm", *IEEE PAMI* 19(6), 1997
+#   (normalising the data before the SVD).
+# - J. Heikkilä and O. Silvén, "A four-step camera calibration procedure with implicit image
+#   correction", *CVPR* 1997.
+# - Z. Zhang, "A flexible new technique for camera calibration", *IEEE PAMI* 22(11), 2000.
+# - R. Hartley and A. Zisserman, *Multiple View Geometry in Computer Vision*, 2nd ed., Cambridge
+#   University Press 2004, ch. 7 (computing the camera matrix) and 8 (more single-view
+#   geometry: vanishing points, the image of the absolute conic).
+# - J.-Y. Bouguet, *Camera Calibration Toolbox for Matlab*, Caltech.
+# - OpenCV, the `calib3d` module (camera calibration and 3D reconstruction).
+#
+# **Further research (leaves the chapter).** The chapter needs 3D control points on at least two
+# planes. Find out (Hartley and Zisserman, §7.1 and the discussion of degenerate
+# configurations) which point sets make the 2N x 12 system rank-deficient besides a plane,
+# construct one of them for the chapter's camera (the camera centre and the points on one
+# twisted cubic), and show with `numerical_rank` what happens to $A$. Then read how
+# `cv2.calibrateCamera` initialises a *non-planar* target (its `CALIB_USE_INTRINSIC_GUESS`
+# requirement) and explain why.
