@@ -22,6 +22,19 @@
 # **You need** notebook 00 (the camera model and its signs) and notebook 03 (the direct
 # method, `ck.calibrate_direct`).
 
+# %% [markdown]
+# > **Notation in this notebook**, and where the course uses a symbol for something else
+# >
+# > | symbol | here | elsewhere in the course |
+# > |---|---|---|
+# > | $d$ | a 3D direction, in world coordinates; $Rd$ the same in camera coordinates | |
+# > | $v_1, v_2, v_3$ (the chapter's $V_1, V_2, V_3$, VP1-VP3) | the vanishing points of the world's $X$, $Y$, $Z$ families, in pixels | 02-03: $v$ (no index) is the 8-vector of $A v = 0$ |
+# > | $h_1, h_2, h_3$ | the feet of the altitudes (on the side opposite $v_i$) | 10: $h_i$ are the columns of a homography |
+# > | $O$; $o$ | the centre of projection; the image centre $(o_x, o_y)$, where $Oo$ meets the image plane | |
+# > | $\alpha$ | the aspect ratio $f_x/f_y = s_y/s_x$ | 00: also the first rotation angle; 10: Zhang's $f_x$ |
+# > | $(x_{im}, \alpha y_{im})$ | square-pixel coordinates, in which perpendicular means perpendicular on the sensor | |
+# > | tilt, azimuth, roll | the pose of `ck.widgets.posed_camera` (notebook 00, section 7) | |
+
 # %%
 # %matplotlib inline
 import ipywidgets as widgets
@@ -204,6 +217,21 @@ plt.show()
 # Perpendicularity is measured in the physical image plane, which is why the pixels must be
 # square (aspect ratio 1), or the $y$ axis rescaled first. (A full answer names the
 # parallel-ray property, the orthogonality of the rays, and why $o$ lies on each altitude.)
+
+# %% [markdown]
+# **Figure 5, drawn.** The chapter announces a figure for this proof but leaves it "TO DO".
+# Here it is: the centre of projection $O$ above the image plane, the three mutually
+# perpendicular rays $OV_1, OV_2, OV_3$ (in the colours of the world's axes), the triangle
+# $V_1V_2V_3$ with its altitudes (dashed) and their feet $h_i$, and the image centre $o$, the
+# foot of the perpendicular from $O$ (dotted). The orange triangle is the plane of step 4: it
+# holds $OV_1$ and $Oo$, the side $V_2V_3$ is perpendicular to it, and it cuts the image plane
+# along the altitude $V_1h_1$, which therefore passes through $o$.
+
+# %%
+fig = plt.figure(figsize=(7, 5.5))
+ax = fig.add_subplot(projection="3d")
+ck.plotting.draw_orthocenter_proof(ax, altitude=0)
+plt.show()
 
 # %% [markdown]
 # ## Exercise 2 — the orthocenter (2 points)
@@ -448,6 +476,25 @@ ck.exercises.nb04.check_refinement(refine_center_student, hidden=True)
 ### END HIDDEN TESTS
 
 # %% [markdown]
+# ## Question 1.2 — the focal length too? (2 points, graded by hand)
+#
+# The chapter's Question 1(2): if you do **not** know the focal length, can you still find the
+# image centre with the orthocenter theorem, and the focal length along with it? Answer before
+# you read section 5, in a few sentences or a short calculation. Hint: write the ray from $O$
+# to $v_i$ in camera coordinates, and use that two of these rays are perpendicular.
+
+# %% [markdown] nbgrader={"grade": true, "grade_id": "nb04_q12", "locked": false, "points": 2, "schema_version": 3, "solution": true}
+# **Model answer.** Yes, provided the aspect ratio is known. The proof of Question 1.1 never
+# used $f$: the orthocenter of the vanishing triangle (in square-pixel coordinates
+# $(x, \alpha y)$) is the centre, whatever the focal length. Once the centre $o$ is known, the
+# ray to $v_i$ is $\left(-(v_i - o)_x/f_x,\ -(v_i - o)_y/f_y,\ 1\right)$ in camera coordinates,
+# and two perpendicular rays give $(v_i - o)_x (v_j - o)_x + \alpha^2 (v_i - o)_y (v_j - o)_y
+# = -f_x^2$: the focal length from any pair (and $f_y = f_x/\alpha$). The three pairs must
+# agree, which is a check of the vanishing points. The right-hand side must be negative, so
+# the triangle must be acute (its orthocenter inside it). (A full answer says that the centre
+# does not need $f$, gives the equation for $f$, and names the condition on $\alpha$.)
+
+# %% [markdown]
 # ## 5. The focal length from the vanishing points (Question 1.2)
 #
 # The proof of Question 1.1 contains more than the centre. In camera coordinates the ray to
@@ -535,6 +582,11 @@ except ck.DegenerateConfigurationError as exc:
 # Let us measure. For each tilt, we add 0.5 px of noise to every segment end point, 100 times,
 # find the centre with the orthocenter (true $\alpha$), and record how far it lands from the
 # truth.
+#
+# **Predict first**, before you run the sweep and the widget at the end of this section:
+# (1) between 2° and 60°, at which tilt do you expect the centre error to be smallest?
+# (2) which vertex leaves first as you go towards 85°? (3) at the chapter's 30°, will the
+# median centre error be above or below 20 px, and at 2°?
 
 # %%
 def centre_errors(cam, rng, trials=100, noise_px=0.5):
@@ -586,10 +638,17 @@ plt.show()
 # orthocenter is a clever idea and a fragile measurement; a target that shows long edges in all
 # three directions, seen obliquely, helps it most.
 #
+# <details><summary>Answers to the predictions</summary>
+#
+# (1) Around 10°: 19.0 px, against 22.7 px at 5° and 26.0 px at 30°. (2) $v_1$ and $v_2$,
+# whose horizontal edges turn parallel in the image as the camera looks straight down.
+# (3) Above at both: 26.0 px at 30° and 28.1 px at 2°.
+# </details>
+##
 # The tilt is not the only part of the pose that matters (§5.2 c.iii asks to vary the pose).
 # The same loop over the azimuth (turning round the cube, 40° in the chapter's pose), the roll
 # about the optical axis, and the distance, each from the chapter's pose with the other
-# parameters kept:
+# parameters kept. **Predict first:** which of the three will matter least, and why?
 
 # %%
 pose_axes = {
@@ -619,9 +678,12 @@ plt.show()
 # %% [markdown]
 # Near an azimuth of 0° or 90° the camera looks straight at one face, whose horizontal edges
 # then run parallel in the image (the vanishing point of the other face's direction flies off):
-# the same failure as a level camera, in another direction. The roll turns the whole image
-# about the principal point and leaves the vanishing triangle's shape alone, so it hardly
-# matters: its medians stay within the scatter of 30 draws. Distance matters a lot: far away the cube's edges are short in the image and their
+# the same failure as a level camera, in another direction. The roll matters least: it turns
+# the camera about its optical axis, which in square-pixel coordinates $(x_{im}, \alpha
+# y_{im})$ is a rotation about the principal point. That leaves the vanishing triangle's shape
+# alone there (in raw pixels, with $\alpha = 0.75$, the shape does change: a rotation in
+# $(x, \alpha y)$ is a rotation and a shear in $(x, y)$), so the roll's medians stay within the
+# scatter of 30 draws (24 to 41 px). Distance matters a lot: far away the cube's edges are short in the image and their
 # images nearly parallel, so every vanishing point becomes a long extrapolation.
 
 # %% [markdown]
@@ -632,10 +694,9 @@ plt.show()
 # vertex that runs off the plot is marked by an arrow with its position in pixels. The title
 # compares this draw's centre error with the median of the curve above.
 #
-# **Predict first, then run.** Before you move the slider, write down: (1) between 2° and 60°,
-# at which tilt do you expect the triangle to be smallest on the plot? (2) which vertex leaves
-# first as you go towards 85°? (3) at 45°, will this one draw's centre error be above or below
-# 20 px? Then watch $v_3$ leave as you approach 0°, and $v_1$, $v_2$ as you approach 90°.
+# Check the predictions you wrote down at the start of this section: find the tilt with the
+# smallest triangle, see which vertex leaves first towards 85°, and compare this draw's error
+# with the median in the title. Then watch $v_3$ leave as you approach 0°, and $v_1$, $v_2$ as you approach 90°.
 # Here it is first at a tilt of 2°.
 
 # %%
@@ -706,4 +767,32 @@ tilt_widget = ck.widgets.interact(
 #   method, stopping before it settles.
 #
 # **What comes next.** Notebook 05 estimates everything at once — centre, focal lengths and pose
-# — from the 3 x 4 projection matrix (§3), with no vanishing points at all.
+# — from the 3 x 4 projection matrix (§3), with no vanishing points at all; its first three
+# columns turn out to be the three vanishing points again.
+#
+# ## References
+#
+# - The chapter, *Camera calibration* (`../shared/chapter/camera-calibration-chapter.txt`): §2.5 (Figures 3, 4 and 6; Figure 5 is drawn in section 2 here), §2.6.2 and Question 1.
+# - E. Trucco and A. Verri, *Introductory Techniques for 3-D Computer Vision*, Prentice Hall
+#   1998, ch. 6 (camera calibration: the direct method and the projection matrix).
+# - R. Y. Tsai, "A versatile camera calibration technique for high-accuracy 3D machine vision
+#   metrology using off-the-shelf TV cameras and lenses", *IEEE J. Robotics and Automation*
+#   3(4), 1987.
+# - R. I. Hartley, "In defense of the eight-point algorithm", *IEEE PAMI* 19(6), 1997
+#   (normalising the data before the SVD).
+# - J. Heikkilä and O. Silvén, "A four-step camera calibration procedure with implicit image
+#   correction", *CVPR* 1997.
+# - Z. Zhang, "A flexible new technique for camera calibration", *IEEE PAMI* 22(11), 2000.
+# - R. Hartley and A. Zisserman, *Multiple View Geometry in Computer Vision*, 2nd ed., Cambridge
+#   University Press 2004, ch. 7 (computing the camera matrix) and 8 (more single-view
+#   geometry: vanishing points, the image of the absolute conic).
+# - J.-Y. Bouguet, *Camera Calibration Toolbox for Matlab*, Caltech.
+# - OpenCV, the `calib3d` module (camera calibration and 3D reconstruction).
+#
+# **Further research (leaves the chapter).** The orthocenter theorem needs three *mutually
+# orthogonal* directions. Man-made scenes (a building, a room) provide them, which is how
+# single-view metrology and "Manhattan world" methods calibrate from one photo. Read how
+# Hartley and Zisserman (§8.8) get $K$ from three vanishing points through the image of the
+# absolute conic, then take a photo of a room or a building, mark two lines per direction by
+# hand, and estimate the centre and the focal length of your camera. How does your result
+# compare with the data sheet, and with notebook 10's calibration?
