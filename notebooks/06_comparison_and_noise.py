@@ -21,6 +21,20 @@
 # **You need** notebooks 03-04 (the direct method, vanishing points and the refinement of the
 # image centre) and 05 (the projection matrix method).
 
+# %% [markdown]
+# > **Notation in this notebook**, and where the course uses a symbol for something else
+# >
+# > | symbol | here | elsewhere in the course |
+# > |---|---|---|
+# > | (a), (b), (c) | direct method with the true centre, with the centre from vanishing points, projection matrix (section 1) | |
+# > | $\sigma_{2D}$, $\sigma_{3D}$ | the image noise per coordinate (px) and the 3D noise per coordinate (mm) | 07: $\sigma$ also the noise estimated from the residuals |
+# > | $K$ | the number of Monte Carlo trials | 05, 10: the intrinsic matrix |
+# > | $e_k$, $\bar e$ | the error (estimate minus truth) of trial $k$, and its mean: the **bias** | |
+# > | spread, RMSE | $\sqrt{\mathrm{mean}(e_k - \bar e)^2}$ and $\sqrt{\mathrm{mean}\, e_k^2}$ | |
+# > | $x'_i$ | pixels measured from the centre, $x_{im} - o_x$ (eq. 26-28) | 05: $x_i$ raw pixels |
+# > | $Z_i$ | the depth of control point $i$ in the camera frame, $R_3 \cdot P_i + T_z$ | 00: $Z$ of one point |
+# > | $\alpha$ | the aspect ratio $f_x/f_y$; tables print the rotation angles as "rot. angle a, b, c" | 10: Zhang's $f_x$ |
+
 # %%
 # %matplotlib inline
 import ipywidgets as widgets
@@ -121,6 +135,10 @@ print(ck.comparison_table(camera, one_draw, digits=2))
 # and solvers accept arrays of matrices), and gives the same cameras as calling
 # `ck.calibrate_direct`, `ck.refine_center_and_aspect_ratio` and `ck.calibrate_projection`
 # trial by trial. `ex.cube_study` runs all three methods with the same noise.
+#
+# **Predict first.** Over 2000 draws, which method will have the smallest spread in $f_x$,
+# and will any of them err on one side (a bias clearly away from zero)? Which will have the
+# best rotation?
 
 # %%
 studies = ex.cube_study(pixel_noise=0.5, world_noise=0.1, trials=2000, seed=0)
@@ -158,8 +176,7 @@ plt.show()
 #   worth a lot. Without that gift, (b) and (c) both miss by about 1.6°.
 # - **Failures.** A few trials of (b) fail: the first centre, from the guess α = 1 instead of
 #   0.75, is about 300 px off, and with noise the direct method at that centre sometimes puts
-#   a point behind the camera; `ck.refine_center_and_aspect_ratio` then raises. Starting from
-#   the data sheet's α removes most of these.
+#   a point behind the camera; `ck.refine_center_and_aspect_ratio` then raises.
 #
 # ### 2.1 Where the direct method's bias comes from: a Monte Carlo loop by hand
 #
@@ -214,8 +231,10 @@ for name, (tz, fx) in zip(variants, found.transpose(0, 2, 1), strict=True):
 # - **The noisy $x'$ alone** (row 1) already gives about -28 px, two thirds of the full bias,
 #   although $R$ and $T_x$ are exact. The reason is where $x'$ sits: it multiplies the
 #   unknown $T_z$. Least squares minimises the algebraic residual of eq. (28), and with noise
-#   in $x'$ that residual contains a term (noise) x $T_z$, whose expected square,
-#   $N\sigma^2 T_z^2$, grows with the depth. The fit pays for depth, so it pulls $T_z$ down.
+#   $n_i$ in $x'_i$ that residual gains $n_i\,(T_z + R_3 \cdot P_i) = n_i Z_i$, the noise
+#   times the point's *depth*, whose expected square summed over the points is
+#   $\sigma^2 \sum_i Z_i^2$. The fit pays for depth, so it pulls $T_z$ down (the correction in
+#   `eq28` above removes exactly this term, both its $T_z^2$ and its $T_z\,R_3 \cdot P_i$ part).
 #   The data pin down the *ratio* $f_x/T_z$ (it sets the size of the cube's image: its bias
 #   is a tenth of a per cent), so $f_x$ comes down with $T_z$.
 # - **Errors in $R$ and $T_x$ alone** (row 2), with exact $x'$, give about -18 px more.
@@ -270,6 +289,9 @@ for name in ("direct (true centre)", "projection"):
 #
 # How do the errors scale with the image noise? Each point of the figure is a study of 500
 # trials (the 3D noise stays at 0.1 mm).
+#
+# **Predict first.** Double the noise: what happens to the projection method's RMSE of $f_x$,
+# and to the direct method's bias?
 
 # %%
 levels = [0.1, 0.2, 0.5, 1.0, 2.0]
@@ -286,13 +308,19 @@ ex.plot_sweep(axes[1], {k: v for k, v in noise_sweeps.items() if "true" not in k
 ex.plot_sweep(axes[2], noise_sweeps, "fx", show="bias", logx=True, title="|bias| of $f_x$")
 plt.show()
 print("failed trials of (b) at each level:", noise_sweeps["direct (refined centre)"].failed)
+bias = np.abs(noise_sweeps["direct (true centre)"].bias["fx"])
+print("image noise (px):              ", levels)
+print("|bias| of f_x, (a) (px):       ", np.round(bias, 1))
+print("growth from one level to the next:", np.round(bias[1:] / bias[:-1], 1))
 
 # %% [markdown]
 # On log-log axes a straight line of slope 1 means "error proportional to noise". The
 # projection matrix method follows it closely: twice the noise, twice the error; 0.1 px would
-# give about 6 px in $f_x$. Its bias stays negligible. The direct method's bias grows with the
-# *square* of the noise (slope 2 in the right panel): harmless at 0.1 px, dominant from
-# 0.5 px on, and at 2 px it is off by 40 % on average. Method (b) also fails more and more
+# give about 6 px in $f_x$. Its bias stays negligible. The direct method's bias grows about
+# with the *square* of the noise up to 0.5 px (slope 2 in the right panel): harmless at
+# 0.1 px, dominant from 0.5 px on. Beyond that it grows more slowly, as the printed ratios
+# show: doubling the noise from 0.5 to 1 px multiplies it by 3.5 rather than 4, and less again
+# from 1 to 2 px. Method (b) also fails more and more
 # often (the counts above): with 2 px of noise the refinement breaks down in one trial out of
 # seven.
 
@@ -302,6 +330,9 @@ print("failed trials of (b) at each level:", noise_sweeps["direct (refined centr
 # More control points average the noise down. To keep the rest of the experiment fixed we
 # keep the cube and refine its chessboards: $k$ squares per side give $2(k-1)^2$ inner corners
 # on the two faces, spread over the same part of the image.
+#
+# **Predict first.** From 8 to 162 points, by what factor should an average of independent
+# errors improve? Will the direct method's bias shrink as well, or only its spread?
 
 # %%
 point_sweeps = {name: ex.error_vs_points(camera, (3, 4, 5, 6, 8, 10), m, trials=500, seed=2,
@@ -341,6 +372,9 @@ for name, sweep in point_sweeps.items():
 # accurately than the accuracy you want. How do the two error sources compare? The grid
 # below is the RMSE of $f_x$ (projection matrix method, 300 trials per cell) for 3D errors up
 # to 8 mm and image errors up to 2 px.
+#
+# **Predict first.** With the chapter's 0.1 mm and 0.5 px, how much of the $f_x$ error comes
+# from the 0.1 mm? (Hint: how many millimetres of the cube does one pixel cover at 4 m?)
 
 # %%
 world_levels = np.array([0.0, 0.5, 1.0, 2.0, 4.0, 8.0])
@@ -385,8 +419,8 @@ print(f"RMSE of f_x: 0.1 mm and 0.5 px -> {ex.monte_carlo(camera, world, 'projec
 #
 # <details><summary>What the widget shows</summary>
 #
-# 1. The spread doubles (errors proportional to the noise, section 3); the bias roughly
-#    quadruples (it grows with the square of the noise, section 2.1).
+# 1. The spread doubles (errors proportional to the noise, section 3); the bias grows by
+#    about 3.5, a little less than the square of the noise would give (section 3's ratios).
 # 2. About 2 mm: one pixel covers some 4 mm of the cube at this distance (section 5).
 # 3. Both spreads roughly triple, and the direct method's bias grows several times: few
 #    points hurt the direct method more.
@@ -555,7 +589,7 @@ for name in ("fx", "beta"):
 # - [ ] **Run the algorithms on real images of the target.** Notebook 08 calibrates from
 #   published real data, and notebook 09 finds the control points in the pixels.
 # - [ ] **If the results are poor:** check the distribution of the control points (more points
-#   and a deeper target separate $f$ from $T_z$, section 4), check the 3D and 2D accuracy
+#   spread over a deeper target separate $f$ from $T_z$, sections 2 and 4), check the 3D and 2D accuracy
 #   (section 5), check the robustness of the algorithm (the direct method's bias, the
 #   refinement's failures), and if need be develop your own.
 
@@ -575,41 +609,68 @@ for name in ("fx", "beta"):
 # - A 3D tolerance counts like an image error of tolerance / (distance / focal length) pixels:
 #   here 0.1 mm is 0.02 px.
 #
-# ## Check yourself
+# ### Self-check
 #
-# 1. A study of 2000 trials gives an $f_x$ bias of -40 px and a spread of 38 px. What is the
-#    RMS error, and which of the two would more trials make smaller?
+# 1. A study of 2000 trials gives an $f_x$ bias of -40 px and a spread of 38 px. What is the RMS
+#    error, and which of the two would more trials make smaller?
+#    <details><summary>Answer</summary>$\sqrt{40^2 + 38^2} \approx 55$ px. More trials make neither
+#    smaller: they only pin down the bias and the spread more precisely. More *control points* shrink
+#    both (section 4: the direct method's error falls by 7.6 times from 8 to 162 points, bias
+#    included), and so does less noise; only a better estimator (or the noise correction of section
+#    2.1) removes the bias at a given noise and number of points.</details>
 # 2. Why does noise in $x'$ make the direct method's $T_z$ too *small*, and not just noisier?
-# 3. The ratio $f_x/T_z$ is known to 0.2-0.4 %, $f_x$ alone only to 3-4 %. What about the
-#    target and the pose causes that, and what would you change?
-# 4. Your target's corners are accurate to 1 mm and the camera is 4 m away with $f_x \approx
-#    930$ px. Is the 3D tolerance or 0.5 px of localisation error the larger problem?
+#    <details><summary>Answer</summary>In eq. (28) $x'_i$ multiplies the unknown $T_z$, so the
+#    algebraic residual of each point contains its noise times its depth, $n_i Z_i$, with expected
+#    square $\sigma^2 \sum_i Z_i^2$; least squares lowers that term by lowering $T_z$, and $f_x$
+#    follows because the image fixes $f_x/T_z$.</details>
+# 3. The ratio $f_x/T_z$ is known to 0.2-0.4 %, $f_x$ alone only to 3-4 %. What about the target
+#    and the pose causes that, and what would you change?
+#    <details><summary>Answer</summary>The cube is 1 m deep and 4.4 m away: a longer lens further
+#    away gives almost the same image. A closer camera, a deeper target or a wider lens separates the
+#    two.</details>
+# 4. Your target's corners are accurate to 1 mm and the camera is 4 m away with $f_x \approx 930$
+#    px. Is the 3D tolerance or 0.5 px of localisation error the larger problem?
+#    <details><summary>Answer</summary>One pixel covers $Z/f_x \approx 4.3$ mm at the cube, so 1 mm
+#    is worth about 0.23 px: smaller than 0.5 px, but no longer negligible (they add like independent
+#    errors).</details>
 #
-# <details><summary>Answers</summary>
+# ### Common mistakes (what the feedback of exercise 1 names)
 #
-# 1. $\sqrt{40^2 + 38^2} \approx 55$ px. More trials make neither smaller: they only pin
-#    down the bias and the spread more precisely. The spread shrinks with more *control
-#    points*, the bias with less noise or a better estimator.
-# 2. In eq. (28) $x'$ multiplies the unknown $T_z$, so the algebraic residual contains noise
-#    times $T_z$; least squares lowers that term by lowering $T_z$, and $f_x$ follows because
-#    the image fixes $f_x/T_z$.
-# 3. The cube is 1 m deep and 4.4 m away: a longer lens further away gives almost the same
-#    image. A closer camera, a deeper target or a wider lens separates the two.
-# 4. One pixel covers $Z/f_x \approx 4.3$ mm at the cube, so 1 mm is worth about 0.23 px:
-#    smaller than 0.5 px, but no longer negligible (they add like independent errors).
-# </details>
-#
-# > **Common mistakes** (what the feedback of exercise 1 names)
-# >
-# > - The spread with $1/(K-1)$ (`ddof=1`) where the text defines it with $1/K$.
-# > - The size of the bias, or truth minus estimate: the bias is the signed mean of estimate
-# >   minus truth.
-# > - The spread, the mean absolute error or the mean square reported as the RMS error.
-# > - Converting angle errors to degrees again: `ck.parameter_errors` gives degrees.
-# > - Calibrating one data set K times, or with the direct method.
-# > - Reading a single noisy draw as the answer: one draw is an anecdote (section 1).
+# - The spread with $1/(K-1)$ (`ddof=1`) where the text defines it with $1/K$.
+# - The size of the bias, or truth minus estimate: the bias is the signed mean of estimate
+#   minus truth.
+# - The spread, the mean absolute error or the mean square reported as the RMS error.
+# - Converting angle errors to degrees again: `ck.parameter_errors` gives degrees.
+# - Calibrating one data set K times, or with the direct method.
+# - Reading a single noisy draw as the answer: one draw is an anecdote (section 1).
 #
 # **What comes next.** Both methods stop at the solution of a linear system, which is not the
 # same as the camera that best explains the pixels. Notebook 07 refines the linear result by
 # minimising the reprojection error, adds lens distortion, and asks how precise the result can
 # be at best; notebooks 08 and 09 then turn to real data.
+#
+# ## References
+#
+# - The chapter, *Camera calibration* (`../shared/chapter/camera-calibration-chapter.txt`): §4 (the comparison and §4.1's guidelines) and §5.2 c.iii.
+# - E. Trucco and A. Verri, *Introductory Techniques for 3-D Computer Vision*, Prentice Hall
+#   1998, ch. 6 (camera calibration: the direct method and the projection matrix).
+# - R. Y. Tsai, "A versatile camera calibration technique for high-accuracy 3D machine vision
+#   metrology using off-the-shelf TV cameras and lenses", *IEEE J. Robotics and Automation*
+#   3(4), 1987.
+# - R. I. Hartley, "In defense of the eight-point algorithm", *IEEE PAMI* 19(6), 1997
+#   (normalising the data before the SVD).
+# - J. Heikkilä and O. Silvén, "A four-step camera calibration procedure with implicit image
+#   correction", *CVPR* 1997.
+# - Z. Zhang, "A flexible new technique for camera calibration", *IEEE PAMI* 22(11), 2000.
+# - R. Hartley and A. Zisserman, *Multiple View Geometry in Computer Vision*, 2nd ed., Cambridge
+#   University Press 2004, ch. 7 (computing the camera matrix) and 8 (more single-view
+#   geometry: vanishing points, the image of the absolute conic).
+# - J.-Y. Bouguet, *Camera Calibration Toolbox for Matlab*, Caltech.
+# - OpenCV, the `calib3d` module (camera calibration and 3D reconstruction).
+#
+# **Further research (leaves the chapter).** Zhang's paper (section 5.1) runs the same kind of
+# study for his planar method: the error of $f_x$, $f_y$ and $u_0$ against the corner noise
+# from 0.1 to 1.5 px, and against the number of views and the angle between board and image.
+# Reproduce his two figures with `planar.views_homographies` and `ck.calibrate_planar`
+# (notebook 10) and compare the planar method's error at 0.5 px with the cube's projection
+# matrix method above: how many views of a board buy the accuracy of one photo of the cube?
