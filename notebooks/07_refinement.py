@@ -23,6 +23,20 @@
 # **You need** notebooks 00 (the camera model), 03 (the direct method), 05 (the projection
 # matrix) and 06 (Monte Carlo experiments).
 
+# %% [markdown]
+# > **Notation in this notebook**, and where the course uses a symbol for something else
+# >
+# > | symbol | here | elsewhere in the course |
+# > |---|---|---|
+# > | $p$ | the ten camera parameters $(f_x, f_y, o_x, o_y, w_1, w_2, w_3, T_x, T_y, T_z)$ (plus $k_1$, $k_2$) | |
+# > | $w = (w_1, w_2, w_3)$ | a small turn as a rotation vector, $R = \exp([w]_\times) R_0$ | 00: the rotation angles $\alpha, \beta, \gamma$ ("rot. angle a, b, c" in tables) |
+# > | $r$, $J$ | the residual vector (length $2N$) and its Jacobian | 10: $r_1, r_2, r_3$ are the columns of $R$ |
+# > | $\lambda$ | the damping of Levenberg-Marquardt | 10: Zhang's scale factors |
+# > | $k_1, k_2$ | radial distortion (OpenCV's model) | 08: Tsai's $\kappa_1$ (a different model, Exercise 1 there) |
+# > | $a, b$ | normalised coordinates $X/Z$, $Y/Z$ | |
+# > | $\sigma$, $\hat\sigma$ | the noise per coordinate, and its estimate from the residuals | the RMS of the course is per *point*: about $\sqrt 2\,\sigma$ |
+# > | efficiency | Cramér-Rao bound over mean squared error, per parameter | |
+
 # %%
 # %matplotlib inline
 import cv2
@@ -243,7 +257,9 @@ ck.exercises.nb07.check_jacobian_row(jacobian_row_student, hidden=True)
 # Levenberg-Marquardt on $r$ and $J$ (the solver that `refine_batch` runs on thousands of
 # trials at once) and returns a `Calibration`.
 #
-# Start from either linear estimate: both end at the same camera.
+# **Predict first.** Start the refinement once from the direct method's camera and once from
+# the projection matrix method's. Will the two runs end at the same camera? Will the refined
+# camera be closer to the truth than both linear ones in every parameter?
 
 # %%
 from_direct = refine(direct, world, image)
@@ -259,6 +275,9 @@ print(ck.comparison_table(camera, {"direct": direct, "projection": projection,
                                    "refined": from_projection}, digits=2))
 
 # %% [markdown]
+# <details><summary>Answer</summary>The same camera from both starts, yes; closer to the
+# truth in every parameter, no, as the table shows.</details>
+#
 # The refined RMS, 0.542 px, is lower than either linear one, as it must be: it is the
 # minimum of the very quantity both report. Being closest to the *data* does not make it
 # closest to the *truth* in one sample: look at $o_y$, 35-36 px off for both the projection
@@ -313,6 +332,10 @@ plt.show()
 #
 # The chapter's camera sees the cube in a narrow field ($r \le 0.14$), where distortion is
 # weak and hard to tell apart from the focal length. A camera 2.5 m away sees more of it.
+#
+# **Predict first.** The camera below has $k_1 = -0.4$ and 0.2 px of noise. Refined without a
+# distortion term, will its residuals look like noise, only larger, or will they show a
+# pattern? Where in the image will they be largest?
 
 # %%
 near = ck.chapter_camera(distance=2500.0).replace(k1=-0.4)
@@ -342,10 +365,27 @@ for ax, result, title in [(axes[0], pinhole, "pinhole model"), (axes[1], radial1
     ax.legend(loc="lower left")
 plt.show()
 
+# %%
+def neighbour_agreement(residuals, points):
+    """Mean cosine between each point's residual and that of its nearest neighbour."""
+    d = np.linalg.norm(points[:, None] - points[None], axis=2)
+    np.fill_diagonal(d, np.inf)
+    other = residuals[d.argmin(axis=1)]
+    cos = np.sum(residuals * other, axis=1) / (np.linalg.norm(residuals, axis=1)
+                                                * np.linalg.norm(other, axis=1))
+    return float(np.mean(cos))
+
+
+for label, result in (("pinhole", pinhole), ("with k1", radial1)):
+    print(f"{label:<8} mean cosine between neighbouring residuals: "
+          f"{neighbour_agreement(result.residuals, image_near):+.2f}")
+
 # %% [markdown]
 # Without $k_1$ the residuals (drawn 100 times longer) are more than twice what the noise
-# alone leaves, and systematic: neighbouring points err the same way, and they are larger on
-# the face $Y_w = 0$, the right one in the image. The pinhole model has no way to bend its
+# alone leaves, and systematic: neighbouring points err the same way (the mean cosine between
+# a point's residual and its nearest neighbour's is +0.45, against -0.11 with $k_1$, where
+# what is left is noise), and they are larger
+# on the face $Y_w = 0$, the right one in the image. The pinhole model has no way to bend its
 # lines. With $k_1$ the RMS drops to what 0.2 px of noise per coordinate leaves by itself,
 # and $k_1$ comes out near the true $-0.4$.
 #
@@ -506,8 +546,9 @@ print(f"f_x known to {100 * se[0] / c_fx.fx:.1f} %, T_z to {100 * se[9] / c_fx.T
 # The same formula evaluated at the **true** camera with the **true** noise,
 # $\sigma^2 (J^T J)^{-1}$, is the Cramér-Rao bound: no unbiased estimator, however clever, has
 # a smaller variance. An estimator's *efficiency* is bound over mean squared error, per
-# parameter; 1 is the best possible. Maximum likelihood — our refinement — reaches 1 as the
-# noise goes to zero. The linear methods do not aim at it.
+# parameter. For an *unbiased* estimator 1 is the best possible; maximum likelihood — our
+# refinement — reaches 1 as the noise goes to zero, and the linear methods do not aim at it.
+# For a biased one the number can exceed 1, which is the caution that follows.
 #
 # A caution about "best". The bound limits the variance of *unbiased* estimators. A biased
 # estimator can have a mean squared error below the bound (shrinking towards a lucky guess
@@ -518,6 +559,9 @@ print(f"f_x known to {100 * se[0] / c_fx.fx:.1f} %, T_z to {100 * se[9] / c_fx.T
 # For the comparison the rotation must be described the same way everywhere: an estimate's
 # rotation error is the rotation vector $w$ of $R_{est} R_{true}^T$, the small turn (about the
 # camera's axes) that carries the truth to the estimate — the $w$ of the bound.
+#
+# **Predict first.** Which method will come closest to the bound (efficiency near 1), and
+# for which parameter will the projection matrix method lose most?
 #
 # A Monte Carlo run: 4000 noisy images of the cube, each calibrated by the direct method (true
 # centre, 1000 of them), the projection matrix method with and without Hartley normalisation,
@@ -538,13 +582,18 @@ for name in study.names:
     print(f"{name:<6}{study.bound.as_dict()[name] * scale:>10.2f}"
           + "".join(f"{'known':>12}" if e is None else f"{e:>12.2f}" for e in cells)
           + f"{ratio[name]:>10.2f}")
+known = study.bound_known_center.as_dict()
+print("the bound for a method that is told the centre (the direct method's yardstick):")
+print("  " + ", ".join(f"{n} {known[n] * (np.degrees(1.0) if n.startswith('w') else 1.0):.2f}"
+                       for n in study.names if n in known))
 
 # %% [markdown]
 # Read the columns. The refined estimate comes close to the bound everywhere (its column is
 # near 1; with 4000 trials an efficiency is uncertain by about $\pm 0.02$). The projection
 # method is
 # nearly as good for $f_x, f_y, T_z$ but loses 20-25 % on $o_x, T_x$ and 70 % on the roll
-# $w_3$. The direct method, scored against the fairer bound that knows the centre, is far
+# $w_3$. The direct method, scored against the bound that knows the centre (the last lines
+# above; for $f_x$ 28.46 px instead of 29.47), is far
 # behind on most parameters even though it was handed the true centre (its $f_x$ is also
 # biased, by about $-40$ px; see the histogram below). Normalisation helps the projection
 # method, a little.
@@ -556,8 +605,7 @@ for name in study.names:
 # One caution. At 0.5 px the linearisation behind the bound is not yet exact ($f_x$ is
 # uncertain by 3 %), so efficiencies a little below 1, the roll's in particular (its bound
 # is 25 times tighter than that of the other two turns), show second-order effects as much as
-# the method; how far below even depends on how the rotation is written down. At 0.1 px every
-# efficiency is 1 within the sampling error.
+# the method; how far below even depends on how the rotation is written down.
 
 # %%
 d_ref = study.deviations["refined"][:, 0]
@@ -592,40 +640,66 @@ plt.show()
 #   truth it is the Cramér-Rao bound, which the refinement nearly reaches at 0.5 px and the
 #   linear methods do not.
 #
-# ## Check yourself
+# ### Self-check
 #
-# 1. A refined camera has an RMS of 0.70 px on 32 points with 0.5 px of noise per coordinate.
-#    Is the model fine, or is something missing?
-# 2. Why is the turn refined as $R = \exp([w]_\times) R_0$ with $w$ near 0, and not as the
-#    three angles $\alpha, \beta, \gamma$?
+# 1. A refined camera has an RMS of 0.70 px on 32 points with 0.5 px of noise per coordinate. Is
+#    the model fine, or is something missing?
+#    <details><summary>Answer</summary>Fine: noise alone leaves about $0.5\sqrt2\sqrt{54/64} \approx
+#    0.65$ px per point; the RMS is per point, the noise per coordinate.</details>
+# 2. Why is the turn refined as $R = \exp([w]_\times) R_0$ with $w$ near 0, and not as the three
+#    angles $\alpha, \beta, \gamma$?
+#    <details><summary>Answer</summary>Angles have gimbal lock and mix the axes; a small turn about
+#    the camera's own axes is well behaved everywhere and its Jacobian is simply $-[R
+#    P_w]_\times$.</details>
 # 3. After a pinhole fit, the measured points near the edges of the image lie farther from the
-#    centre than the predicted ones, and the residuals are small in the middle. What do you add
-#    to the model, and what sign do you expect?
+#    centre than the predicted ones, and the residuals are small in the middle. What do you add to
+#    the model, and what sign do you expect?
+#    <details><summary>Answer</summary>Radial distortion $k_1$ (then $k_2$). The lens pushes the
+#    edges out: pincushion, $k_1 > 0$. Edges pulled in (barrel, the pattern of section 5) would mean
+#    $k_1 < 0$.</details>
 # 4. An estimator has efficiency 1.1 for $f_x$. Is it better than the best possible?
+#    <details><summary>Answer</summary>No: the bound holds for unbiased estimators. A value above 1
+#    means a biased estimator whose bias happens to pay here; look at its bias.</details>
 #
-# <details><summary>Answers</summary>
+# ### Common mistakes (what the feedback of the exercises names)
 #
-# 1. Fine: noise alone leaves about $0.5\sqrt2\sqrt{54/64} \approx 0.65$ px per point; the
-#    RMS is per point, the noise per coordinate.
-# 2. Angles have gimbal lock and mix the axes; a small turn about the camera's own axes is
-#    well behaved everywhere and its Jacobian is simply $-[R P_w]_\times$.
-# 3. Radial distortion $k_1$ (then $k_2$). The lens pushes the edges out: pincushion,
-#    $k_1 > 0$. Edges pulled in (barrel, the pattern of section 5) would mean $k_1 < 0$.
-# 4. No: the bound holds for unbiased estimators. A value above 1 means a biased estimator
-#    whose bias happens to pay here; look at its bias.
-# </details>
-#
-# > **Common mistakes** (what the feedback of the exercises names)
-# >
-# > - Measured minus predicted where the text asks for predicted minus measured, or an (N, 2)
-# >   array instead of the flat vector $(x_1, y_1, x_2, \dots)$.
-# > - The small turn on the wrong side ($R_0 \exp([w]_\times)$), or $w$ read as degrees.
-# > - OpenCV's $x = o_x + f_x X/Z$ instead of the chapter's minus sign.
-# > - $P = R P_w + T$ in place of $q = R P_w$ in the rotation columns of the Jacobian.
-# > - Propagating an error to $f_x/T_z$ without the covariance term, or with its sign wrong.
-# > - Variances for standard errors, or a correlation divided by the variances.
-# > - Comparing a per-point RMS with a per-coordinate noise level.
+# - Measured minus predicted where the text asks for predicted minus measured, or an (N, 2)
+#   array instead of the flat vector $(x_1, y_1, x_2, \dots)$.
+# - The small turn on the wrong side ($R_0 \exp([w]_\times)$), or $w$ read as degrees.
+# - OpenCV's $x = o_x + f_x X/Z$ instead of the chapter's minus sign.
+# - $P = R P_w + T$ in place of $q = R P_w$ in the rotation columns of the Jacobian.
+# - Propagating an error to $f_x/T_z$ without the covariance term, or with its sign wrong.
+# - Variances for standard errors, or a correlation divided by the variances.
+# - Comparing a per-point RMS with a per-coordinate noise level.
 #
 # **What comes next.** Notebook 08 leaves the virtual cube: a college building photographed
 # three times, a real two-plane target with a real lens, and a synthetic data set with a
 # known truth in Tsai's distortion model.
+#
+# ## References
+#
+# - The chapter, *Camera calibration* (`../shared/chapter/camera-calibration-chapter.txt`): §2.1 and §2.6.2 (what the linear methods leave out: distortion, the best fit to the pixels).
+# - E. Trucco and A. Verri, *Introductory Techniques for 3-D Computer Vision*, Prentice Hall
+#   1998, ch. 6 (camera calibration: the direct method and the projection matrix).
+# - R. Y. Tsai, "A versatile camera calibration technique for high-accuracy 3D machine vision
+#   metrology using off-the-shelf TV cameras and lenses", *IEEE J. Robotics and Automation*
+#   3(4), 1987.
+# - R. I. Hartley, "In defense of the eight-point algorithm", *IEEE PAMI* 19(6), 1997
+#   (normalising the data before the SVD).
+# - J. Heikkilä and O. Silvén, "A four-step camera calibration procedure with implicit image
+#   correction", *CVPR* 1997.
+# - Z. Zhang, "A flexible new technique for camera calibration", *IEEE PAMI* 22(11), 2000.
+# - R. Hartley and A. Zisserman, *Multiple View Geometry in Computer Vision*, 2nd ed., Cambridge
+#   University Press 2004, ch. 7 (computing the camera matrix) and 8 (more single-view
+#   geometry: vanishing points, the image of the absolute conic).
+# - J.-Y. Bouguet, *Camera Calibration Toolbox for Matlab*, Caltech.
+# - OpenCV, the `calib3d` module (camera calibration and 3D reconstruction).
+# - K. Levenberg (1944) and D. W. Marquardt, "An algorithm for least-squares estimation of
+#   nonlinear parameters", *J. SIAM* 11(2), 1963.
+#
+# **Further research (leaves the chapter).** Our refinement treats the 3D points as exact. Real
+# targets are not (notebook 06, section 5): read how *bundle adjustment* with uncertain
+# control points (Hartley and Zisserman, appendix A6; mrcal's documentation on "board
+# deformation") adds the 3D coordinates as parameters with a prior of their tolerance, then
+# extend `refine` for the cube with 1 mm of 3D noise and compare its $f_x$ spread with this
+# notebook's. When does modelling the target's error pay off?
