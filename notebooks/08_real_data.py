@@ -30,6 +30,20 @@
 # says that they are missing and does nothing else, and both exercises, which need no data,
 # run and score as usual.
 
+# %% [markdown]
+# > **Notation in this notebook**, and where the course uses a symbol for something else
+# >
+# > | symbol | here | elsewhere in the course |
+# > |---|---|---|
+# > | $P$ | a *published* 3 x 4 projection matrix (Merton College) | 05: the same object is called $M$; 00: $P$ is a point in camera coordinates |
+# > | $M$ | our estimate of it, in the chapter's convention | |
+# > | $k_1, k_2$ | OpenCV's radial distortion, on normalised coordinates $a = X/Z$ (notebook 07) | |
+# > | $\kappa_1$, $X_d, Y_d$, $r_d$ | Tsai's radial distortion, on *distorted* sensor coordinates in mm (section 3) | |
+# > | $s_x$ (Tsai) | Tsai's horizontal scale factor, not a pixel size | 00: $s_x, s_y$ the pixel size |
+# > | $d'_x, d'_y$ | Tsai's effective pixel spacing (mm) | |
+# > | $D$ | $\mathrm{diag}(-1, -1, 1)$: Tsai's frame and OpenCV's lack the chapter's minus signs | |
+# > | RMS | per point, $\sqrt{\mathrm{mean}\,\|r_i\|^2}$ | 07: the noise $\sigma$ is per coordinate |
+
 # %%
 # %matplotlib inline
 import matplotlib.image as mpimg
@@ -93,6 +107,11 @@ else:
 # centre of the frame, $((1024-1)/2, (768-1)/2)$. Then we refine (pinhole, and with $k_1$).
 # The last column is the distance between our matrix and the published one, made independent
 # of the scale and the sign of either (exercise 2 asks how).
+#
+# **Predict first.** The frame centre of a 1024 x 768 photo is (511.5, 383.5). If the real
+# principal point is some tens of pixels away, what will the direct method's RMS be with the
+# frame centre: below 1 px, as notebook 03's virtual camera suggested, or well above? And will
+# $k_1$ matter for these photos?
 
 # %%
 if data_dir is None:
@@ -132,7 +151,7 @@ else:
 #   tenths of a pixel.
 # - **The refined pinhole camera** has the smallest RMS of the pinhole fits, equal to the
 #   published one to the fourth decimal: the published matrices are (almost) the
-#   maximum-likelihood cameras of these points. $k_1$ comes out tiny ($|k_1| \le 0.001$) and
+#   maximum-likelihood cameras of these points. $k_1$ comes out tiny ($|k_1| \le 0.0011$) and
 #   lowers the RMS by at most 0.0005 px: these photos have been corrected for distortion, or
 #   the lens has little.
 # - **The direct method is as good as the centre it is given.** With the projection method's
@@ -204,6 +223,11 @@ else:
 # family meets in a vanishing point, and by the orthocenter theorem (§2.5.2) the image centre
 # is the orthocenter of the three. We use the aspect ratio of the projection method,
 # $f_x/f_y \approx 1.01$.
+#
+# **Predict first.** One vanishing point, that of the vertical edges, lies some 13 000 to
+# 16 000 px above the photos (you will see the numbers). From notebook 04's tilt study, how
+# close to the projection method's centre do you expect the orthocenter to land: within a
+# few pixels, or tens?
 
 # %%
 if data_dir is None:
@@ -269,6 +293,10 @@ else:
 # perpendicular planes covered in circles (491 control points). The camera is a 768 x 576
 # CCD with a nominal 8.5 mm lens on a 6.2 x 4.65 mm sensor, so $f_x \approx f_y \approx 1052$
 # px (eq. 2). No photograph is kept with the data; we plot in the image frame.
+#
+# **Predict first.** An 8.5 mm lens on a small CCD is a wide lens. Will the pinhole fits reach
+# the corner noise (a tenth of a pixel or so), and if not, will refining the pinhole camera
+# close the gap?
 
 # %%
 if data_dir is None:
@@ -545,40 +573,65 @@ ck.exercises.nb08.check_projection_distance(projection_distance_student, hidden=
 #   are translated into each other ($k_1 \approx -\kappa_1 f^2$, $k_2 \approx 3\kappa_1^2
 #   f^4$) and the frames are aligned ($D = \mathrm{diag}(-1, -1, 1)$).
 #
-# ## Check yourself
+# ### Self-check
 #
-# 1. The direct method, given the middle of the frame as its centre, fits the Merton photos
-#    with an RMS of 5-8 px, the projection method with 0.2 px. What does that tell you about
-#    the camera, and about the direct method?
-# 2. A pinhole fit of a real target leaves residuals that grow with the distance from the
-#    image centre and point along the radius. What is missing, and which parameters besides
-#    the residuals does it corrupt?
-# 3. Why does an orthocenter from real building edges pin down $o_y$ well and $o_x$ badly in
-#    these photos?
+# 1. The direct method, given the middle of the frame as its centre, fits the Merton photos with
+#    an RMS of 5-8 px, the projection method with 0.2 px. What does that tell you about the camera,
+#    and about the direct method?
+#    <details><summary>Answer</summary>The principal point is 65-85 px from the middle of the frame;
+#    the direct method is only as good as the centre it is given.</details>
+# 2. A pinhole fit of a real target leaves residuals that grow with the distance from the image
+#    centre and point along the radius. What is missing, and which parameters besides the residuals
+#    does it corrupt?
+#    <details><summary>Answer</summary>Radial distortion. Without it the focal length and the centre
+#    move by tens of pixels to absorb the bending (Heikkilä: 66 px in $f$, 30 px in $o_y$).</details>
+# 3. Why does an orthocenter from real building edges pin down $o_y$ well and $o_x$ badly in these
+#    photos?
+#    <details><summary>Answer</summary>The camera looks almost horizontally, so the vertical
+#    vanishing point is some 14 000 px away and the triangle is a thin sliver: its altitudes cross at
+#    a shallow angle, and a small error in a direction moves the orthocenter far sideways.</details>
 # 4. Two published projection matrices differ by a factor of -3. Are they the same camera?
+#    <details><summary>Answer</summary>Yes: $M$ and $cM$ project every point alike for any $c \ne 0$;
+#    compare them after scaling both to unit norm with $\det M_{:,:3} > 0$.</details>
 #
-# <details><summary>Answers</summary>
+# ### Common mistakes (what the feedback of the exercises names)
 #
-# 1. The principal point is 65-85 px from the middle of the frame; the direct method is only
-#    as good as the centre it is given.
-# 2. Radial distortion. Without it the focal length and the centre move by tens of pixels to
-#    absorb the bending (Heikkilä: 66 px in $f$, 30 px in $o_y$).
-# 3. The camera looks almost horizontally, so the vertical vanishing point is some 14 000 px
-#    away and the triangle is a thin sliver: its altitudes cross at a shallow angle, and a
-#    small error in a direction moves the orthocenter far sideways.
-# 4. Yes: $M$ and $cM$ project every point alike for any $c \ne 0$; compare them after scaling
-#    both to unit norm with $\det M_{:,:3} > 0$.
-# </details>
-#
-# > **Common mistakes** (what the feedback of the exercises names)
-# >
-# > - The sign of $k_1$: Tsai's $\kappa_1$ undistorts, OpenCV's $k_1$ distorts.
-# > - Forgetting the units: Tsai's radius is in millimetres on the sensor, OpenCV's is
-# >   normalised, $r_{mm} = f\,r$.
-# > - Dropping the factor 3 of the second-order term, or the term itself.
-# > - Fixing the sign of a projection matrix by $m_{34} > 0$ (it fails when the world origin
-# >   is behind or beside the camera) or not at all; scaling by the last row instead of the
-# >   whole matrix.
+# - The sign of $k_1$: Tsai's $\kappa_1$ undistorts, OpenCV's $k_1$ distorts.
+# - Forgetting the units: Tsai's radius is in millimetres on the sensor, OpenCV's is
+#   normalised, $r_{mm} = f\,r$.
+# - Dropping the factor 3 of the second-order term, or the term itself.
+# - Fixing the sign of a projection matrix by $m_{34} > 0$ (it fails when the world origin
+#   is behind or beside the camera) or not at all; scaling by the last row instead of the
+#   whole matrix.
 #
 # **What comes next.** Notebook 09 starts from the pixels themselves: finding the control
 # points in an image.
+#
+# ## References
+#
+# - The chapter, *Camera calibration* (`../shared/chapter/camera-calibration-chapter.txt`): §4.1 ("run algorithms on the real data") and §2.5 for the vanishing points.
+# - E. Trucco and A. Verri, *Introductory Techniques for 3-D Computer Vision*, Prentice Hall
+#   1998, ch. 6 (camera calibration: the direct method and the projection matrix).
+# - R. Y. Tsai, "A versatile camera calibration technique for high-accuracy 3D machine vision
+#   metrology using off-the-shelf TV cameras and lenses", *IEEE J. Robotics and Automation*
+#   3(4), 1987.
+# - R. I. Hartley, "In defense of the eight-point algorithm", *IEEE PAMI* 19(6), 1997
+#   (normalising the data before the SVD).
+# - J. Heikkilä and O. Silvén, "A four-step camera calibration procedure with implicit image
+#   correction", *CVPR* 1997.
+# - Z. Zhang, "A flexible new technique for camera calibration", *IEEE PAMI* 22(11), 2000.
+# - R. Hartley and A. Zisserman, *Multiple View Geometry in Computer Vision*, 2nd ed., Cambridge
+#   University Press 2004, ch. 7 (computing the camera matrix) and 8 (more single-view
+#   geometry: vanishing points, the image of the absolute conic).
+# - J.-Y. Bouguet, *Camera Calibration Toolbox for Matlab*, Caltech.
+# - OpenCV, the `calib3d` module (camera calibration and 3D reconstruction).
+# - VGG, *Merton College I* multi-view data set, University of Oxford; J. Heikkilä's
+#   calibration toolbox demo data (cademo); R. Willson's Tsai calibration code v3.0b3.
+#
+# **Further research (leaves the chapter).** The Merton College photos come with matched 3D lines
+# and points from a reconstruction, not from a surveyed target. Read how the Visual Geometry
+# Group computed those published matrices (the data set's page and Hartley and Zisserman,
+# ch. 18-19 on auto-calibration), then take three photos of a building near you, pick a few
+# dozen points whose 3D positions you can measure or look up (a floor plan, window spacing),
+# and calibrate with the projection matrix method. How many points and how much 3D accuracy
+# do you need to get $f_x$ to 1 %?
