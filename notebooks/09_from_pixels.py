@@ -24,6 +24,18 @@
 # **You need** notebook 00 (the cube and the chapter's camera), notebook 04 (vanishing points)
 # and notebook 05 (the projection matrix method, `ck.calibrate_projection`).
 
+# %% [markdown]
+# > **Notation in this notebook**, and where the course uses a symbol for something else
+# >
+# > | symbol | here | elsewhere in the course |
+# > |---|---|---|
+# > | $(x, y)$ | pixel coordinates in the rendered image, origin top-left, $y$ down | 00: $(x, y)$ is the image plane in mm, $(x_{im}, y_{im})$ the pixels |
+# > | point / corner $k$ | control point number $k$ counted **from 0**, as Python indexes `cube.points[k]` | the chapter numbers its points from 1: its $X_1$ is our point 0 |
+# > | blur | the standard deviation of the Gaussian blur, px | |
+# > | noise | the standard deviation of the added grey-level noise (0-255 scale) | 06-07: the noise is in pixels of position |
+# > | corner RMS | per corner, $\sqrt{\mathrm{mean}\,\|e_k\|^2}$ of the 2D error $e_k$ | per coordinate it is $1/\sqrt 2$ of that |
+# > | $v_1, v_2, v_3$ | vanishing points, as in notebook 04 | |
+
 # %%
 # %matplotlib inline
 import cv2
@@ -287,8 +299,8 @@ plt.show()
 # From about 0.3 px to under two hundredths: the saddle fit is several times more accurate than
 # `cornerSubPix` on these corners.
 # Blur and noise of 2 grey levels barely change it: the fit averages 121 samples. Part of the
-# last hundredth of a pixel is the renderer's own: with 16 x 16 samples per pixel instead of
-# 8 x 8, the clean RMS drops from 0.015 to 0.011 px.
+# last hundredth of a pixel may be the renderer's own, which samples each pixel on a finite
+# grid.
 #
 # One warning before we use this on photographs. A real corner — of a window, a roof, a
 # building's edge — is usually an **L**: one bright wedge on a dark ground. It is not
@@ -468,6 +480,8 @@ alpha = calib.camera.aspect_ratio
 centre = ck.image_center_from_vanishing_points(*vps, aspect_ratio=alpha)
 print(f"image centre by the orthocenter (alpha = {alpha:.4f}): ({centre[0]:.2f}, "
       f"{centre[1]:.2f}); truth ({camera.ox:.0f}, {camera.oy:.0f})")
+print(f"the projection matrix method on the same corners:    ({calib.camera.ox:.2f}, "
+      f"{calib.camera.oy:.2f})")
 
 # %%
 fig, ax = plt.subplots(figsize=(6.5, 6.5))
@@ -483,13 +497,21 @@ plt.show()
 # The vanishing points lie 1000-2200 px from the image centre, so a line that is off by a few
 # hundredths of a pixel moves its vanishing point by up to a pixel. The orthocenter (with the
 # aspect ratio from the calibration above) still puts the image centre within a quarter of a
-# pixel of (256, 256) — closer than the projection matrix method did. That is the chapter's
-# divide-and-conquer argument (§4) at work: estimate the centre first, from lines.
+# pixel of (256, 256), closer than the projection matrix method on the same corners. Read
+# this with care: it is one noise-free render, in which the edge lines are fitted to a few
+# hundredths of a pixel. It is not evidence for the chapter's divide-and-conquer argument
+# (§4) in general: under the chapter's noise, notebook 06 found the vanishing-point centre no
+# better than the projection matrix method's (about 20-30 px either way), and on the real
+# building of notebook 08 the orthocenter landed 27-78 px from the projection method's
+# centre. The lines win only when they are measured much more precisely than the corners, as
+# long, sharp, straight edges in a clean image can be.
 #
 # ## 7. From corner error to calibration error (§1.1)
 #
 # The chapter's rule is qualitative: sub-pixel localisation is needed for an accurate
-# calibration. Now we can put numbers on the whole chain. For several levels of blur and noise
+# calibration. Now we can put numbers on the whole chain. **Predict first:** if the corners
+# are off by 0.1 px RMS, by how many per cent will $f_x$ be off? And does it matter whether
+# that error comes from blur, from image noise, or from plain Gaussian noise of the same size? For several levels of blur and noise
 # we degrade the clean render, refine the corners (starting from the truth rounded to the
 # nearest pixel, as a click would be), and calibrate on them. `corner_error_experiment` does one
 # such run; it is a pure function, so the same arguments always give the same numbers.
@@ -552,7 +574,8 @@ plt.show()
 #
 # The widget below re-runs `corner_error_experiment` for the blur and noise you choose (a new
 # noise sample with each seed) and shows the corners with their error vectors, magnified 300
-# times. First the same figure once, at blur 1.5 px and noise 5.
+# times. **Predict first:** which hurts the corners more, a blur of 2.5 px with no noise, or
+# noise of 20 grey levels on a sharp image? Check it with the sliders. First the same figure once, at blur 1.5 px and noise 5.
 
 # %%
 corner_figure = ck.plotting.LiveFigure(1, 2, figsize=(10, 4.4))   # axes drawn once
@@ -601,38 +624,64 @@ _ = ck.widgets.interact(show_corner_error,
 # - The focal-length error grows linearly with the corner RMS: about 4 % of $f_x$ per pixel
 #   here, so 0.025 px of corner error buys 0.1 % of $f_x$.
 #
-# ## Check yourself
+# ### Self-check
 #
-# 1. Three samples of a peak are 4, 10, 8. Which side of the middle sample is the vertex, and
-#    how far?
-# 2. Why may a control point with two detections inside its radius not simply take the nearer
-#    one?
-# 3. Blur alone does not move the refined corners, noise does, and blur with noise moves them
-#    more than noise alone. Why?
-# 4. To calibrate $f_x$ to 0.1 % with this camera and cube, how well must the corners be
-#    located?
+# 1. Three samples of a peak are 4, 10, 8. Which side of the middle sample is the vertex, and how
+#    far?
+#    <details><summary>Answer</summary>Towards the larger neighbour, 8: $\delta = (4 - 8)/(2(4 - 20 +
+#    8)) = 0.25$ px.</details>
+# 2. Why may a control point with two detections inside its radius not simply take the nearer one?
+#    <details><summary>Answer</summary>One of the two is clutter or another corner, and nothing says
+#    which: the nearer one is right only by luck, and a wrong pair spoils the calibration more than a
+#    missing one. Leave it out and report it; the same for a detection that two control points
+#    claim.</details>
+# 3. Blur alone does not move the refined corners, noise does, and blur with noise moves them more
+#    than noise alone. Why?
+#    <details><summary>Answer</summary>A blurred saddle stays point-symmetric, so its centre does not
+#    move; blur flattens it, so the same noise shifts the fitted saddle point further.</details>
+# 4. To calibrate $f_x$ to 0.1 % with this camera and cube, how well must the corners be located?
+#    <details><summary>Answer</summary>About 0.025 px: the $f_x$ error grows by about 4 % per pixel
+#    of corner RMS.</details>
 #
-# <details><summary>Answers</summary>
+# ### Common mistakes (what the feedback of the exercises names)
 #
-# 1. Towards the larger neighbour, 8: $\delta = (4 - 8)/(2(4 - 20 + 8)) = 0.25$ px.
-# 2. One of the two is clutter or another corner, and nothing says which: the nearer one is
-#    right only by luck, and a wrong pair spoils the calibration more than a missing one.
-#    Leave it out and report it; the same for a detection that two control points claim.
-# 3. A blurred saddle stays point-symmetric, so its centre does not move; blur flattens it,
-#    so the same noise shifts the fitted saddle point further.
-# 4. About 0.025 px: the $f_x$ error grows by about 4 % per pixel of corner RMS.
-# </details>
-#
-# > **Common mistakes** (what the feedback of the exercises names)
-# >
-# > - Moving towards the smaller neighbour (a flipped sign) or dropping the factor 2 of the
-# >   parabola's vertex; a position counted from the first sample instead of an offset.
-# > - Dividing by zero for three equal samples: no curvature, return 0.
-# > - Plain nearest neighbours: pairing an ambiguous control point, or two control points with
-# >   the one detection they share.
-# > - Pairs written as (detection, control point), or pairs beyond the radius.
+# - Moving towards the smaller neighbour (a flipped sign) or dropping the factor 2 of the
+#   parabola's vertex; a position counted from the first sample instead of an offset.
+# - Dividing by zero for three equal samples: no curvature, return 0.
+# - Plain nearest neighbours: pairing an ambiguous control point, or two control points with
+#   the one detection they share.
+# - Pairs written as (detection, control point), or pairs beyond the radius.
 #
 # **What comes next.** The localisation noise we measured here is the input of the error
 # studies: feed `corner_error_experiment` to the comparison of the direct and the projection
 # matrix methods (notebook 06), or give the corners to the non-linear refinement that removes
 # the bias of the linear methods.
+#
+# ## References
+#
+# - The chapter, *Camera calibration* (`../shared/chapter/camera-calibration-chapter.txt`): §1.1 (locating the control points to sub-pixel accuracy) and §2.5 (lines and vanishing points).
+# - E. Trucco and A. Verri, *Introductory Techniques for 3-D Computer Vision*, Prentice Hall
+#   1998, ch. 6 (camera calibration: the direct method and the projection matrix).
+# - R. Y. Tsai, "A versatile camera calibration technique for high-accuracy 3D machine vision
+#   metrology using off-the-shelf TV cameras and lenses", *IEEE J. Robotics and Automation*
+#   3(4), 1987.
+# - R. I. Hartley, "In defense of the eight-point algorithm", *IEEE PAMI* 19(6), 1997
+#   (normalising the data before the SVD).
+# - J. Heikkilä and O. Silvén, "A four-step camera calibration procedure with implicit image
+#   correction", *CVPR* 1997.
+# - Z. Zhang, "A flexible new technique for camera calibration", *IEEE PAMI* 22(11), 2000.
+# - R. Hartley and A. Zisserman, *Multiple View Geometry in Computer Vision*, 2nd ed., Cambridge
+#   University Press 2004, ch. 7 (computing the camera matrix) and 8 (more single-view
+#   geometry: vanishing points, the image of the absolute conic).
+# - J.-Y. Bouguet, *Camera Calibration Toolbox for Matlab*, Caltech.
+# - OpenCV, the `calib3d` module (camera calibration and 3D reconstruction).
+# - L. Lucchese and S. K. Mitra, "Using saddle points for subpixel feature detection in camera
+#   calibration targets", *APCCAS* 2002 (the quadratic saddle fit).
+#
+# **Further research (leaves the chapter).** Chessboard saddle points are not the only target:
+# circle grids and fiducial markers (ArUco, AprilTag, ChArUco) trade accuracy for robustness.
+# Read about the perspective bias of circle centres (Heikkilä's 1997 paper and Mallon and
+# Whelan, "Which pattern? Biasing aspects of planar calibration patterns", 2007), render a
+# grid of circles on the cube with the same camera, and measure how far the centroid of each
+# ellipse lies from the projected centre. At what tilt does it exceed the 0.02 px of the
+# saddle fit?
