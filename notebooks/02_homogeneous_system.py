@@ -10,11 +10,25 @@
 #
 # - derive eq. (3)-(6) from eq. (1), step by step, and check each step on the cube (§2.1);
 # - build the matrix $A$ for the chapter's cube and camera, and solve $A v = 0$ by SVD (§2.3);
-# - read its singular values: rank 7 for points that are not coplanar, rank 5 for points on a
-#   plane, and rank 8 (a small but non-zero $\sigma_8$) with noise.
+# - read its singular values, and see what they say about points that are coplanar, too few,
+#   or noisy.
 #
 # **You need** notebook 00 (eq. 1, the cube and the chapter's camera) and notebook 01 (SVD,
 # rank, the homogeneous system).
+
+# %% [markdown]
+# > **Notation in this notebook**, and where the course uses a symbol for something else
+# >
+# > | symbol | here | elsewhere in the course |
+# > |---|---|---|
+# > | $(X_i, Y_i, Z_i)$ | control point $i$ in **world** coordinates (the chapter drops the $w$) | 00: $(X, Y, Z)$ are camera coordinates; 06: $Z_i$ the depth |
+# > | $(x_i, y_i)$ | its pixel coordinates **measured from the image centre**, $x_i = x_{im} - o_x$ (the chapter's $x'$) | 05: $x_i$ are raw pixels; 00: $(x, y)$ the image plane in mm |
+# > | point $i$ | counted **from 0** in code and printouts (`world[0]` is point 0) | the chapter counts from 1: its $X_1$ is our point 0 |
+# > | $v$, $\bar v$ | the 8 unknowns of eq. (5); the unit solution from the SVD | 04: $v_1, v_2, v_3$ are vanishing points |
+# > | $v_1, \dots, v_8$; columns 1-8 of $A$ | numbered from 1 as in eq. (5) (`v[0]` in Python is $v_1$) | |
+# > | $\gamma$ | the unknown scale, $\bar v = \gamma v$ (eq. 20) | 00: the third rotation angle; 10: Zhang's skew |
+# > | $\alpha$ | the aspect ratio $f_x/f_y$ | 00: also the first rotation angle; 10: Zhang's $f_x$ |
+# > | $\sigma_1 \ge \dots \ge \sigma_8$ | the singular values of $A$ | 06-07: $\sigma$ is also a noise level |
 
 # %%
 # %matplotlib inline
@@ -141,8 +155,8 @@ v_true = np.array([*R[1], T[1], *(alpha * R[0]), alpha * T[0]])      # eq. (5)
 print("v_true =", np.round(v_true, 3) + 0.0)
 
 A = ck.direct_system(world, image, camera.center)
-print("point 1: (X, Y, Z) =", world[0], " (x_im, y_im) =", np.round(image[0], 3))
-print("row 1 of A:", np.round(A[0], 1) + 0.0)
+print("point 0: (X, Y, Z) =", world[0], " (x_im, y_im) =", np.round(image[0], 3))
+print("row 0 of A:", np.round(A[0], 1) + 0.0)
 print("A has shape", A.shape)
 print("|A v_true| / (|A| |v_true|) < 1e-12:",
       np.linalg.norm(A @ v_true) / (np.linalg.norm(A) * np.linalg.norm(v_true)) < 1e-12)
@@ -293,19 +307,33 @@ ck.exercises.nb02.check_solve_for_v(solve_for_v_student, hidden=True)
 ### END HIDDEN TESTS
 
 # %% [markdown]
-# ## 4. Coplanar points: rank 5
+# ## 4. Coplanar points
 #
-# Why does the chapter insist on points that are *not* coplanar? Take only the 16 points on
-# the face $X_w = 0$. Then $X_i = 0$ for every point, so columns 1 and 5 of $A$ are zero and
-# $v_1$, $v_5$ can be anything: two more directions solve $A v = 0$. The same happens on any
-# plane $n \cdot P_w = d$ (notebook 01 fitted one): there the constant 1 in each half of the row
-# can be traded for $n \cdot P_w / d$, and the vectors $(n, -d, 0, 0, 0, 0)$ and
-# $(0, 0, 0, 0, n, -d)$ solve the system as well. Three independent solutions, rank
-# $8 - 3 = 5$:
+# Why does the chapter insist on points that are *not* coplanar? **Predict first.** Keep only
+# the 16 points on one face, $X_w = 0$. $A$ then has 16 rows and 8 columns, and for the whole
+# cube its rank was 7. What rank will it have now: still 7, or less, and if less, by how much?
+# (Hint: look at what $X_i = 0$ does to two of the columns.) Then run the cell.
 
 # %%
 on_face = cube.face == "x"
 A_face = ck.direct_system(world[on_face], image[on_face], camera.center)
+print("face X_w = 0:  rank", ck.numerical_rank(A_face))
+
+# %% [markdown]
+# <details><summary>Answer</summary>
+#
+# Rank 5: one less than the two zero columns alone would explain (8 - 2 = 6). With $X_i = 0$ for every
+# point, so columns 1 and 5 of $A$ are zero and
+# $v_1$, $v_5$ can be anything: two more directions solve $A v = 0$. The same happens on any
+# plane $n \cdot P_w = d$ (notebook 01 fitted one): there the constant 1 in each half of the row
+# can be traded for $n \cdot P_w / d$, and the vectors $(n, -d, 0, 0, 0, 0)$ and
+# $(0, 0, 0, 0, n, -d)$ solve the system as well. Three independent solutions, rank
+# $8 - 3 = 5$. (For the face $X_w = 0$, $n = (1, 0, 0)$ and $d = 0$: the two extra solutions
+# are the zero columns, and the third is the true $v$.) The cell below checks it on the face
+# and on a tilted plane.
+# </details>
+
+# %%
 s_face = np.linalg.svd(A_face, compute_uv=False)
 print("face X_w = 0:  rank", ck.numerical_rank(A_face),
       "; columns 1 and 5 are zero:", np.all(A_face[:, [0, 4]] == 0))
@@ -346,10 +374,14 @@ ax.legend(loc="lower left", fontsize=8)
 plt.show()
 
 # %% [markdown]
-# ## 5. Noise makes the rank 8
+# ## 5. Noise and the rank
 #
-# Real image points are located to a fraction of a pixel, not exactly. With noise, eq. (4) no
-# longer holds exactly for any $v$, so no singular value is zero: $A$ has full rank 8. The
+# Real image points are located to a fraction of a pixel, not exactly. **Predict first:** with
+# 0.5 px of noise on the 32 points, what happens to the rank of $A$, and to $\sigma_8$? Will
+# the SVD's solution still be usable?
+#
+# With noise, eq. (4) no longer holds exactly for any $v$, so no singular value is zero: $A$
+# has full rank 8. The
 # chapter's remedy (§2.3) is the one of notebook 01: take the singular vector of the *smallest*
 # singular value, which minimises $\|A v\|$ over unit vectors. It works as long as $\sigma_8$
 # stays well separated from $\sigma_7$. With the chapter's suggested 0.5 px of noise:
@@ -400,7 +432,9 @@ print(f"slope of sigma_8 against the noise (log-log, below 0.3 px): {slope:.2f}"
 #
 # `ck.widgets.direct_spectrum(n_points, coplanar, noise, seed)` picks `n_points` of the cube's
 # control points at random (only the face $X_w = 0$ when `coplanar`), adds image noise and
-# returns the singular values of $A$. Four settings first:
+# returns the singular values of $A$. **Predict first:** for 7 points without noise, and for 16
+# coplanar points with 0.5 px of noise, how many singular values will sit near the floor?
+# Four settings first:
 
 # %%
 settings = [(32, False, 0.0), (32, False, 0.5), (16, True, 0.5), (7, False, 0.0)]
@@ -498,3 +532,30 @@ spectrum_ui = ck.widgets.interact(spectrum_widget,
 # **What comes next.** $v$ is known only up to a factor $\gamma$: $\bar v = \gamma\,(r_{21},
 # \dots, \alpha T_x)$ (eq. 20). Notebook 03 uses the orthogonality of $R$ to recover $|\gamma|$
 # and $\alpha$ (eq. 22-24), then the rows of $R$, $T_x$, $T_y$ and the sign $s$ (§2.4).
+#
+# ## References
+#
+# - The chapter, *Camera calibration* (`../shared/chapter/camera-calibration-chapter.txt`): §2.1 (eq. 3-6), §2.2.4 and §2.3.
+# - E. Trucco and A. Verri, *Introductory Techniques for 3-D Computer Vision*, Prentice Hall
+#   1998, ch. 6 (camera calibration: the direct method and the projection matrix).
+# - R. Y. Tsai, "A versatile camera calibration technique for high-accuracy 3D machine vision
+#   metrology using off-the-shelf TV cameras and lenses", *IEEE J. Robotics and Automation*
+#   3(4), 1987.
+# - R. I. Hartley, "In defense of the eight-point algorithm", *IEEE PAMI* 19(6), 1997
+#   (normalising the data before the SVD).
+# - J. Heikkilä and O. Silvén, "A four-step camera calibration procedure with implicit image
+#   correction", *CVPR* 1997.
+# - Z. Zhang, "A flexible new technique for camera calibration", *IEEE PAMI* 22(11), 2000.
+# - R. Hartley and A. Zisserman, *Multiple View Geometry in Computer Vision*, 2nd ed., Cambridge
+#   University Press 2004, ch. 7 (computing the camera matrix) and 8 (more single-view
+#   geometry: vanishing points, the image of the absolute conic).
+# - J.-Y. Bouguet, *Camera Calibration Toolbox for Matlab*, Caltech.
+# - OpenCV, the `calib3d` module (camera calibration and 3D reconstruction).
+#
+# **Further research (leaves the chapter).** Eq. (3) is Tsai's *radial alignment constraint*: it
+# holds whatever the focal length and the radial distortion, which is why Tsai's method can
+# estimate distortion later. Read Tsai's 1987 derivation, then verify the claim numerically:
+# give the chapter's camera a radial distortion $k_1 = -0.3$ (`Camera(..., k1=)`), build $A$
+# from the distorted image, and check that $\bar v$ is unchanged while the reprojection error of
+# the pinhole camera is not. What breaks the constraint (a wrong centre? tangential
+# distortion?)?
