@@ -17,6 +17,22 @@
 #
 # **You need** notebook 00 only for the notation; otherwise numpy and matrix products.
 
+# %% [markdown]
+# > **Notation in this notebook**, and where the course uses a symbol for something else
+# >
+# > | symbol | here | elsewhere in the course |
+# > |---|---|---|
+# > | $A = U D V^T$ | the SVD: $U$, $V$ orthogonal, $D$ diagonal with $\sigma_1 \ge \sigma_2 \ge \dots \ge 0$ (eq. 7) | |
+# > | $u_i$, $v_i$ | the columns of $U$ and $V$, the singular vectors | 02-03: $v$ is the 8-vector of eq. (5); 04: $v_i$ are vanishing points |
+# > | $C = \sigma_1/\sigma_n$ | the condition number (eq. 8) | |
+# > | $A^+$ | the pseudo-inverse $V D^+ U^T$ (eq. 10) | |
+# > | $\hat R$, $R$ | an estimated, almost orthogonal matrix, and the nearest rotation $U V^T$ (eq. 16-17) | |
+# > | $\varepsilon$, $E$ | the size and direction of a perturbation, $\|E\|_F = 1$ | |
+# > | $\sigma$ | a singular value | 06-07: $\sigma$ is also a noise level |
+# >
+# > Rows in code are points (notebook 00); `np.linalg.svd` returns $V^T$, not $V$, so $v_i$ is
+# > *row* $i$ of `Vt`.
+
 # %%
 # %matplotlib inline
 import ipywidgets as widgets
@@ -170,7 +186,8 @@ print("numerical rank:", ck.numerical_rank(S), " (numpy agrees:", np.linalg.matr
 # For a square matrix, $C = \sigma_1/\sigma_n$ says how much a relative error in the data can
 # grow in the solution of $A x = b$. A matrix is *ill-conditioned* when $1/C$ approaches the
 # machine precision ($\approx 2 \cdot 10^{-16}$ in double precision). Two nearly parallel rows
-# make a bad matrix:
+# make a bad matrix. **Predict first:** change the second entry of $b$ by 0.001, a change of
+# 0.035 %. By how much, in per cent, will the solution $x$ change?
 
 # %%
 N = np.array([[1.0, 1.0], [1.0, 1.001]])
@@ -233,9 +250,11 @@ print("A^T A v_i = sigma_i^2 v_i:", np.allclose(A.T @ A @ Vt_a.T, Vt_a.T * s_a**
 # ## 3. Perturb a matrix, watch its singular values
 #
 # How fragile is "rank 2"? Add a small random matrix $\varepsilon E$ (with $\|E\|_F = 1$) to
-# the singular matrix $S$ above. The two large singular values barely move; the third jumps
-# from rounding noise to about $\varepsilon$, and the condition number falls as $1/\varepsilon$.
-# With noisy data a singular matrix is never exactly singular — which is why the chapter says
+# the singular matrix $S$ above. **Predict first:** what happens to the two large singular
+# values, and to the third, which was rounding noise? How does the condition number change
+# with $\varepsilon$? Then look at the figure: the two large singular values barely move; the
+# third jumps from rounding noise to about $\varepsilon$, and the condition number falls as
+# $1/\varepsilon$. With noisy data a singular matrix is never exactly singular — which is why the chapter says
 # that noise makes the rank of the calibration matrix "maximum" (§2.3), and why we must look
 # at the *size* of the smallest singular value, not at whether it is zero.
 # `ck.widgets.perturbed_spectrum` computes the spectrum; first for four fixed sizes:
@@ -435,6 +454,9 @@ ck.exercises.nb01.check_plane(fit_plane_student, hidden=True)
 # orthogonal matrix every singular value is 1, so the repair is: take the SVD
 # $\hat R = U D V^T$ (eq. 16) and replace $D$ by the identity, $R = U V^T$ (eq. 17). Among
 # all orthogonal matrices, this one is the closest to $\hat R$ in the Frobenius norm.
+#
+# **Predict first:** the repaired $R$ is the nearest rotation to the *estimate*. Will it also
+# be closer to the *true* rotation than the estimate was?
 
 # %%
 rng = np.random.default_rng(3)
@@ -545,5 +567,33 @@ ck.exercises.nb01.check_rotation_from_rows(rotation_from_rows_student, hidden=Tr
 #   Gram-Schmidt, which gives a rotation but not the nearest one.
 #
 # **What comes next.** Notebook 02 turns eq. (1) into a homogeneous system $A v = 0$ with eight
-# unknowns, looks at its singular values for the cube — rank 7 — and at what coplanar points
-# and noise do to them.
+# unknowns, looks at its singular values for the cube, and at what coplanar points and noise
+# do to them.
+#
+# ## References
+#
+# - The chapter, *Camera calibration* (`../shared/chapter/camera-calibration-chapter.txt`): §2.2 (eq. 7-17).
+# - E. Trucco and A. Verri, *Introductory Techniques for 3-D Computer Vision*, Prentice Hall
+#   1998, ch. 6 (camera calibration: the direct method and the projection matrix).
+# - R. Y. Tsai, "A versatile camera calibration technique for high-accuracy 3D machine vision
+#   metrology using off-the-shelf TV cameras and lenses", *IEEE J. Robotics and Automation*
+#   3(4), 1987.
+# - R. I. Hartley, "In defense of the eight-point algorithm", *IEEE PAMI* 19(6), 1997
+#   (normalising the data before the SVD).
+# - J. Heikkilä and O. Silvén, "A four-step camera calibration procedure with implicit image
+#   correction", *CVPR* 1997.
+# - Z. Zhang, "A flexible new technique for camera calibration", *IEEE PAMI* 22(11), 2000.
+# - R. Hartley and A. Zisserman, *Multiple View Geometry in Computer Vision*, 2nd ed., Cambridge
+#   University Press 2004, ch. 7 (computing the camera matrix) and 8 (more single-view
+#   geometry: vanishing points, the image of the absolute conic).
+# - J.-Y. Bouguet, *Camera Calibration Toolbox for Matlab*, Caltech.
+# - OpenCV, the `calib3d` module (camera calibration and 3D reconstruction).
+# - G. H. Golub and C. F. Van Loan, *Matrix Computations*, 4th ed., Johns Hopkins 2013, ch. 2
+#   and 8 (the SVD, its computation and its perturbation theory).
+#
+# **Further research (leaves the chapter).** numpy's `svd` calls LAPACK's `gesdd`. Read how the
+# SVD is actually computed (Golub and Van Loan, *Matrix Computations*, ch. 8: bidiagonalisation,
+# then implicit QR or divide and conquer), and why nobody solves $A v = 0$ through the
+# eigenvectors of $A^T A$ as §2.2.4 describes it. Show the reason numerically: build a 30 x 8
+# matrix with $\sigma_8/\sigma_1 = 10^{-9}$ and compare the singular vector of `svd(A)` with the
+# eigenvector of `eigh(A.T @ A)`. How many correct digits does each give, and why?
