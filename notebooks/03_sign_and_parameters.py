@@ -675,6 +675,41 @@ shift_widget = ck.widgets.interact(show_center_shift, dx=shift_slider(20, "dx (p
                                 dy=shift_slider(-10, "dy (px)"))
 
 # %% [markdown]
+# ## 9. The direct method in one page (§2.6.1)
+#
+# **Before you read the table:** without looking back, name the three places where notebooks
+# 02 and 03 used the SVD, and the three ideas that make the direct method work (the chapter
+# calls them its "important techniques"). Then open the answer and check your list.
+#
+# | step of §2.6.1 | what it does | where | calibkit |
+# |---|---|---|---|
+# | 1 | the image centre (and the aspect ratio?) | notebook 04 | `image_center_from_vanishing_points`, `refine_center_and_aspect_ratio` |
+# | 2-3 | measure the 3D points, locate their images | 00, 09 | `calibration_cube`, `features` |
+# | 4 | build $A$ of $A v = 0$ (eq. 4-6) | 02 | `direct_system` |
+# | 5 | solve it by the SVD | 02 | `solve_homogeneous` |
+# | 6 | $\alpha$ and $\lvert\gamma\rvert$ (eq. 22-24) | 03, section 2 | `scale_and_aspect_ratio` |
+# | 7 | $R_1, R_2, T_x, T_y$ up to the sign $s$ (eq. 25) | 03, section 3 | `rows_up_to_sign` |
+# | 8 | the sign $s$ (eq. 26) | 03, section 4 | `sign_of_scale` |
+# | 9 | $R_3 = R_1 \times R_2$, then the nearest rotation | 03, section 5 | `third_row`, `nearest_orthogonal` |
+# | 10 | $T_z$, $f_x$ by least squares (eq. 28-29), $f_y = f_x/\alpha$ | 03, section 6 | `solve_tz_fx` |
+#
+# <details><summary>Answer: three techniques, three uses of the SVD</summary>
+#
+# The techniques: (1) **divide and conquer**, above all by finding the image centre first
+# (step 1), which makes everything after it linear; (2) **linear systems with fewer unknowns**:
+# eight unknowns in $A v = 0$, then two in eq. (28), instead of all ten at once; (3) **physical
+# constraints** to untangle intrinsic from extrinsic parameters: the unit rows of $R$ for
+# $\lvert\gamma\rvert$ and $\alpha$, their orthogonality for $R_3$ and step 9, the sign of the
+# depth and of $f_x$ for $s$.
+#
+# The SVD: (1) the **homogeneous system** $A v = 0$ (step 5, §2.2.4: the singular vector of
+# the smallest singular value); (2) **orthogonality**, the nearest rotation $U V^T$ (step 9,
+# §2.2.5); (3) the **least-squares** problem of eq. (28) (step 10, §2.2.3: the pseudo-inverse).
+# Notebook 06 tests the chapter's claim that the smaller systems make the method more robust;
+# under noise they do not.
+# </details>
+
+# %% [markdown]
 # ## Summary
 #
 # - The solution of $A v = 0$ is the camera times an unknown $\gamma$. The unit rows of $R$
