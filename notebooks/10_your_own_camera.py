@@ -57,10 +57,10 @@
 import tempfile
 from pathlib import Path
 
+import cv2
 import ipywidgets as widgets
 import matplotlib.pyplot as plt
 import numpy as np
-import cv2
 from scipy.spatial.transform import Rotation
 
 import calibkit as ck

@@ -9,8 +9,8 @@ import pytest
 import calibkit as ck
 from calibkit.__main__ import main, run_project
 
-PARAMETERS = ["fx", "fy", "ox", "oy", "alpha = fx/fy", "rot. angle a", "rot. angle b", "rot. angle c",
-              "Tx", "Ty", "Tz", "reprojection RMS"]
+PARAMETERS = ["fx", "fy", "ox", "oy", "alpha = fx/fy", "rot. angle a", "rot. angle b",
+              "rot. angle c", "Tx", "Ty", "Tz", "reprojection RMS"]
 
 
 def test_exact_run_recovers_the_chapter_camera():
