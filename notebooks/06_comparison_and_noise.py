@@ -70,6 +70,9 @@ print(f"{len(world)} control points; {sum(len(s) for s in segments)} image segme
 # | linear systems | N x 8, then N x 2 | the same, repeated until the centre settles | 2N x 12 |
 # | model | 10 parameters | 10 parameters | 11 (the general $M$ has a skew), cut to 10 by step 7 |
 #
+# (Notebook 10 ends with the same comparison for every method of the course, Zhang's included:
+# unknowns, minimal data and the configurations in which each has no unique answer.)
+#
 # Every method assumes a lens without distortion. Method (a) is the chapter's algorithm as
 # stated in §2.6.1: it *assumes* a known centre. It is a fair baseline only if you have the
 # centre from somewhere else; on a real camera you rarely do, and a wrong centre biases
