@@ -79,7 +79,7 @@ def test_table_reports_three_sigma_in_chapter_parameters(cube, fitted):
     lines = text.splitlines()
     assert "+/- 3 sigma" in lines[0]
     labels = [line.split()[0] for line in lines[2:-1]]
-    assert labels == ["fx", "fy", "fx/fy", "ox", "oy", "angle", "angle", "angle", "Tx", "Ty", "Tz"]
+    assert labels == ["fx", "fy", "fx/fy", "ox", "oy", "rot.", "rot.", "rot.", "Tx", "Ty", "Tz"]
     fx_row = lines[2].split()
     assert float(fx_row[2]) == pytest.approx(res.camera.fx, abs=1e-4)
     assert float(fx_row[4]) == pytest.approx(3 * cov.as_dict()["fx"], abs=1e-4)
