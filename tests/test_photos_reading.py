@@ -184,3 +184,18 @@ def test_a_folder_of_heic_only_without_pillow_heif_says_what_to_install(tmp_path
     with pytest.raises(ValueError, match=r"none of the 1 files .* could be read as an image: "
                                          r"IMG_0001.heic \(.*needs the package pillow-heif"):
         ph.read_photos(tmp_path)
+
+
+def test_the_command_lists_the_photos_it_turned(tmp_path, capsys):
+    from calibkit.__main__ import calibrate_main
+
+    tagged = tmp_path / "tagged"
+    tagged.mkdir()
+    for i, v in enumerate(_views()):
+        _save(tagged / f"v{i}.png", v, 6)
+    status = calibrate_main([str(tagged), "--pattern", "9x6", "--square", "25",
+                             "--distortion", "k1,k2", "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert status == 0, err
+    for i in range(5):
+        assert f"rotated v{i}.png: turned 90 degrees clockwise (EXIF orientation 6)" in err
