@@ -48,7 +48,7 @@ from .errors import (
     SkewWarning,
 )
 from .result import Calibration, Cameras, _rms
-from .svd import _nearest_orthogonal, _solve_homogeneous
+from .svd import _nearest_orthogonal, _solve_homogeneous, _solve_homogeneous_stack
 
 #: The projection matrix method's minimum number of point pairs (11 unknowns, 2 equations each).
 MIN_POINTS = 6
@@ -104,6 +104,27 @@ def _system(world, image):
     np.multiply(-image[..., :1], Ph, out=A[..., 0, 8:12])
     np.multiply(-image[..., 1:], Ph, out=A[..., 1, 8:12])
     return A.reshape(Ph.shape[:-2] + (-1, 12))
+
+
+def _gram(world, image):
+    r""":math:`A^T A` of the stacked systems of eq. (33), (..., 12, 12), without forming ``A``.
+
+    With :math:`P = (X, Y, Z, 1)` a point's two rows are :math:`(P, 0, -xP)` and
+    :math:`(0, P, -yP)`, so :math:`A^T A` is made of the 4 x 4 blocks :math:`S_1 = \sum PP^T`,
+    :math:`S_x = \sum x PP^T`, :math:`S_y = \sum y PP^T` and
+    :math:`S_r = \sum (x^2 + y^2) PP^T`: :math:`[[S_1, 0, -S_x], [0, S_1, -S_y],
+    [-S_x, -S_y, S_r]]`.
+    """
+    P = homogeneous(world)
+    x, y = image[..., 0, None], image[..., 1, None]
+    Pt = P.mT
+    S1, Sx, Sy, Sr = Pt @ P, Pt @ (x * P), Pt @ (y * P), Pt @ ((x * x + y * y) * P)
+    G = np.zeros(P.shape[:-2] + (3, 4, 3, 4))
+    G[..., 0, :, 0, :] = G[..., 1, :, 1, :] = S1
+    G[..., 0, :, 2, :] = G[..., 2, :, 0, :] = -Sx
+    G[..., 1, :, 2, :] = G[..., 2, :, 1, :] = -Sy
+    G[..., 2, :, 2, :] = Sr
+    return G.reshape(P.shape[:-2] + (12, 12))
 
 
 def homogeneous(points):
@@ -210,20 +231,37 @@ def _estimate(world, image, normalize):
     """M (..., 3, 4) and the singular values of the system solved (..., 12), from checked
     ``world`` and ``image`` (:func:`_checked`)."""
     flat = check_not_flat(world)
-    if normalize:
-        A, Hw, Hi = _normalized_system(world, image)
+    if world.ndim > 2:
+        m, singular_values, Hw, Hi = _solve_stack(world, image, normalize)
     else:
-        A = _system(world, image)
-    try:
-        m, singular_values = _solve_homogeneous(A)
-    except DegenerateConfigurationError as raw_error:
         if normalize:
-            raise
-        _refuse_ill_conditioned_raw_system(world, image, raw_error)
+            A, Hw, Hi = _normalized_system(world, image)
+        else:
+            A = _system(world, image)
+        try:
+            m, singular_values = _solve_homogeneous(A)
+        except DegenerateConfigurationError as raw_error:
+            if normalize:
+                raise
+            _refuse_ill_conditioned_raw_system(world, image, raw_error)
     M = m.reshape(m.shape[:-1] + (3, 4))
     if normalize:
         M = _denormalize(M, Hw, Hi)
     return _fix_sign_and_scale(nan_where(flat, M)), singular_values
+
+
+def _solve_stack(world, image, normalize):
+    """Eq. (33) of every data set of a stack, solved from its :func:`_gram` matrix (``A`` is
+    built only for the items whose own SVD or QR decomposition is needed); the unit solution
+    vectors (..., 12), the singular values (..., 12) and the normalising transforms (or None)."""
+    Hw = Hi = None
+    if normalize:
+        (world, Hw), (image, Hi) = _normalized(world), _normalized(image)
+    batch = world.shape[:-2]
+    world, image = world.reshape((-1,) + world.shape[-2:]), image.reshape((-1,) + image.shape[-2:])
+    m, s = _solve_homogeneous_stack(lambda items: _system(world[items], image[items]),
+                                    _gram(world, image), 2 * world.shape[-2])
+    return m.reshape(batch + (12,)), s.reshape(batch + (12,)), Hw, Hi
 
 
 def _normalized_system(world, image):

@@ -225,7 +225,10 @@ def _solve_homogeneous(A, rtol=RANK_RTOL):
     caller); the stack rule for rank-deficient or non-finite items."""
     m, n = A.shape[-2:]
     if A.ndim > 2:
-        return _solve_homogeneous_stack(_finite(A), rtol, np.isfinite(A).all(axis=(-2, -1)))
+        batch = A.shape[:-2]
+        A = _finite(A).reshape((-1, m, n))
+        x, s = _solve_homogeneous_stack(A.__getitem__, np.swapaxes(A, 1, 2) @ A, m, rtol)
+        return x.reshape(batch + (n,)), s.reshape(batch + (n,))
     if m > 50 * n:
         # A very tall system has the singular values and right singular vectors of the n x n
         # triangular factor of its QR decomposition, which is far cheaper than U.
@@ -261,10 +264,10 @@ GRAM_MAX_RATIO = 1e3
 RANK_DOUBT = 1e-6
 
 
-def _solve_homogeneous_stack(A, rtol, finite):
+def _solve_homogeneous_stack(systems, G, m, rtol=RANK_RTOL):
     r"""The stack case of :func:`solve_homogeneous`: the same vectors, without an SVD per item.
 
-    The right singular vectors of A are the eigenvectors of :math:`A^T A = R^T R`, with R
+    The right singular vectors of A are the eigenvectors of :math:`G = A^T A = R^T R`, with R
     triangular, and its singular values the square roots of the eigenvalues.  The wanted
     vector, the eigenvector of the smallest eigenvalue, is the dominant one of
     :math:`(R^T R)^{-1}`, which *inverse iteration* finds: a few small products for the whole
@@ -273,54 +276,83 @@ def _solve_homogeneous_stack(A, rtol, finite):
     squares the condition number, harmless there), else from A's QR decomposition.  Items
     that do not converge, or whose rank is in doubt, get their own SVD and the rank test of
     :func:`solve_homogeneous`.
+
+    Parameters
+    ----------
+    systems : callable
+        ``systems(index)`` returns the systems A (k, m, n) of the items ``index`` (a boolean
+        mask): only the items that need A itself are built (a caller may have G without A).
+    G : (t, n, n) ndarray
+        :math:`A^T A` of every item of the stack.
+    m : int
+        Rows of each A.
+
+    Returns
+    -------
+    x : (t, n) ndarray
+        NaN for a rank-deficient or non-finite item.
+    s : (t, n) ndarray
     """
-    m, n = A.shape[-2:]
-    batch = A.shape[:-2]
-    A = A.reshape((-1, m, n))
-    G = np.swapaxes(A, 1, 2) @ A
+    n = G.shape[-1]
+    finite = np.isfinite(G).all(axis=(1, 2))
+    G = _finite(G)
     s = np.sqrt(np.maximum(np.linalg.eigvalsh(G)[:, ::-1], 0.0))
-    x = np.full((len(A), n), np.nan)
-    done = np.zeros(len(A), dtype=bool)
+    x = np.full((len(G), n), np.nan)
+    done = np.zeros(len(G), dtype=bool)
     if m >= n:
         with np.errstate(all="ignore"):
             gram = s[:, n - 1] > 1e-8 * s[:, 0]                  # Cholesky works (G is definite)
             gram &= s[:, n - 2] * GRAM_MAX_RATIO > s[:, 0]
-            R = np.empty((len(A), n, n))
+            R = np.empty((len(G), n, n))
             R[gram] = np.swapaxes(np.linalg.cholesky(G[gram]), 1, 2)
-            R[~gram] = np.linalg.qr(A[~gram], mode="r") if m > n else A[~gram]
+            if not gram.all():
+                R[~gram] = np.linalg.qr(_finite(systems(~gram)), mode="r")
             x, done = _inverse_iteration(R)
     # sigma_{n-1}/sigma_1 read from A^T A is only good to about 1e-8: items near the rank
     # threshold, like those that did not converge, get their own SVD
     redo = ~done | ~(_ratio(s[:, n - 2], s[:, 0]) > RANK_DOUBT)
     if redo.any():
-        _, s_bad, Vt = np.linalg.svd(A[redo], full_matrices=m < n)
+        _, s_bad, Vt = np.linalg.svd(_finite(systems(redo)), full_matrices=m < n)
         x[redo] = Vt[:, -1, :]
         s[redo] = np.concatenate([s_bad, np.zeros((len(s_bad), n - s_bad.shape[1]))], axis=1)
     ratio = _ratio(s[:, n - 2], s[:, 0])
-    x = nan_where((ratio <= rtol) | ~finite.reshape(-1), x)
-    return x.reshape(batch + (n,)), s.reshape(batch + (n,))
+    return nan_where((ratio <= rtol) | ~finite, x), s
 
 
 def _inverse_iteration(R):
-    r"""Right singular vector of the smallest singular value of each triangular factor ``R`` of
-    a stack, by inverse iteration on :math:`(R^T R)^{-1} = R^{-1} R^{-T}`, and which items
-    converged (each step shrinks the error by :math:`(\sigma_n/\sigma_{n-1})^2`)."""
+    r"""Right singular vector of the smallest singular value of each upper triangular factor
+    ``R`` of a stack, by inverse iteration on :math:`(R^T R)^{-1} = R^{-1} R^{-T}`, and which
+    items converged (each step shrinks the error by :math:`(\sigma_n/\sigma_{n-1})^2`)."""
     t, n, _ = R.shape
-    singular = ~(np.abs(np.linalg.det(R)) > 0)
-    Rinv = np.linalg.inv(np.where(singular[:, None, None], np.eye(n), R))  # inv must not stop
-    RinvT = np.swapaxes(Rinv, 1, 2)
-    step = lambda x: _matvec(Rinv, _matvec(RinvT, x))                       # noqa: E731
+    singular = ~(np.abs(np.prod(R.diagonal(axis1=1, axis2=2), axis=1)) > 0)
+    Rinv = _triangular_inverse(np.where(singular[:, None, None], np.eye(n), R))
+    Ginv = Rinv @ np.swapaxes(Rinv, 1, 2)                              # (R^T R)^-1
     x = np.full((t, n), 1.0 / np.sqrt(n))
     done = np.zeros(t, dtype=bool)
     for _ in range(INVERSE_ITERATION_MAX):
-        y = step(x)
-        y /= np.linalg.norm(y, axis=1, keepdims=True)
-        y *= np.where(np.einsum("ti,ti->t", y, x) < 0, -1.0, 1.0)[:, None]   # keep the sign
-        done = np.max(np.abs(y - x), axis=1) <= INVERSE_ITERATION_TOL
+        y = _matvec(Ginv, x)
+        y /= np.sqrt((y * y).sum(axis=1, keepdims=True))
+        y *= np.where((y * x).sum(axis=1) < 0, -1.0, 1.0)[:, None]         # keep the sign
+        done = np.abs(y - x).max(axis=1) <= INVERSE_ITERATION_TOL
         x = y
         if done.all():
             break
     return x, done & np.isfinite(x).all(axis=1) & ~singular
+
+
+def _triangular_inverse(R):
+    """The inverses of a stack of upper triangular matrices (t, n, n) with non-zero diagonals,
+    by back substitution done for the whole stack at once (n small steps, no LAPACK call per
+    item)."""
+    n = R.shape[-1]
+    inv = np.zeros_like(R)
+    d = 1.0 / R.diagonal(axis1=1, axis2=2)
+    for i in range(n - 1, -1, -1):
+        # row i of R^-1: (e_i - R[i, i+1:] R^-1[i+1:, :]) / R[i, i]
+        row = -(R[:, i:i + 1, i + 1:] @ inv[:, i + 1:, :])[:, 0]
+        row[:, i] += 1.0
+        inv[:, i, :] = row * d[:, i, None]
+    return inv
 
 
 def nearest_orthogonal(M, proper=True):
