@@ -89,8 +89,8 @@ def check_not_flat(world):
     centred = world - world.sum(axis=-2, keepdims=True) / world.shape[-2]
     if world.ndim > 2:
         # sigma_i^2 are the eigenvalues of the 3 x 3 scatter matrix: cheap for a whole stack
-        lam = np.linalg.eigvalsh(np.swapaxes(centred, -1, -2) @ centred)
-        return ~(lam[..., 0] >= FLATNESS_RTOL**2 * lam[..., 2])
+        lam_min, lam_max = _extreme_eigenvalues(np.swapaxes(centred, -1, -2) @ centred)
+        return ~(lam_min >= FLATNESS_RTOL**2 * lam_max)
     s = np.linalg.svd(centred, compute_uv=False)
     if s[0] == 0 or s[1] / s[0] < FLATNESS_RTOL:
         ratio = 0.0 if s[0] == 0 else s[1] / s[0]
@@ -105,6 +105,22 @@ def check_not_flat(world):
             f"faces of the cube", "sigma3/sigma1 of the centred world points",
             s[2] / s[0], FLATNESS_RTOL)
     return np.False_
+
+
+def _extreme_eigenvalues(C):
+    r"""The smallest and largest eigenvalues of a stack of symmetric 3 x 3 matrices (..., 3, 3),
+    in closed form (the trigonometric solution of the characteristic cubic): no LAPACK call
+    per item.  Their error is a few :math:`10^{-9}` of the largest eigenvalue at worst (two
+    equal eigenvalues), far below :data:`FLATNESS_RTOL` squared."""
+    q = np.trace(C, axis1=-2, axis2=-1) / 3
+    D = C - q[..., None, None] * np.eye(3)
+    p = np.sqrt((D * D).sum(axis=(-2, -1)) / 6)
+    with np.errstate(divide="ignore", invalid="ignore"):         # p = 0: all three equal
+        a, b, c = D[..., 0, 0], D[..., 1, 1], D[..., 2, 2]
+        d, e, f = D[..., 0, 1], D[..., 1, 2], D[..., 0, 2]
+        r = (a * (b * c - e * e) - d * (d * c - e * f) + f * (d * e - b * f)) / (2 * p**3)
+    phi = np.arccos(np.clip(np.nan_to_num(r), -1.0, 1.0)) / 3
+    return q + 2 * p * np.cos(phi + 2 * np.pi / 3), q + 2 * p * np.cos(phi)
 
 
 def nan_where(bad, values):

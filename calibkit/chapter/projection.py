@@ -106,25 +106,57 @@ def _system(world, image):
     return A.reshape(Ph.shape[:-2] + (-1, 12))
 
 
+#: The 10 distinct products P_a P_b of P = (X, Y, Z, 1), a <= b.
+_GRAM_PAIRS = [(a, b) for a in range(4) for b in range(a, 4)]
+
+
+def _gram_layout():
+    """Where each entry of eq. (33)'s :math:`A^T A` sits among the moment sums of :func:`_gram`:
+    the index into the (10 products x 4 weights) sums, and the sign (0 for the zero blocks)."""
+    pair = {}
+    for k, (a, b) in enumerate(_GRAM_PAIRS):
+        pair[a, b] = pair[b, a] = k
+    weight = {(0, 0): (0, 1), (1, 1): (0, 1), (0, 2): (1, -1), (2, 0): (1, -1),
+              (1, 2): (2, -1), (2, 1): (2, -1), (2, 2): (3, 1)}
+    index, sign = np.zeros((12, 12), dtype=int), np.zeros((12, 12))
+    for r in range(12):
+        for c in range(12):
+            w, sg = weight.get((r // 4, c // 4), (0, 0))
+            index[r, c], sign[r, c] = 4 * pair[r % 4, c % 4] + w, sg
+    return index.ravel(), sign.ravel()
+
+
+_GRAM_LAYOUT = _gram_layout()
+
+
 def _gram(world, image):
-    r""":math:`A^T A` of the stacked systems of eq. (33), (..., 12, 12), without forming ``A``.
+    r""":math:`A^T A` of the stacked systems of eq. (33), (t, 12, 12), without forming ``A``.
 
     With :math:`P = (X, Y, Z, 1)` a point's two rows are :math:`(P, 0, -xP)` and
     :math:`(0, P, -yP)`, so :math:`A^T A` is made of the 4 x 4 blocks :math:`S_1 = \sum PP^T`,
     :math:`S_x = \sum x PP^T`, :math:`S_y = \sum y PP^T` and
     :math:`S_r = \sum (x^2 + y^2) PP^T`: :math:`[[S_1, 0, -S_x], [0, S_1, -S_y],
-    [-S_x, -S_y, S_r]]`.
+    [-S_x, -S_y, S_r]]`.  All of them are one matrix product per item: the 10 distinct
+    products :math:`P_a P_b` of each point against the 4 weights :math:`1, x, y, x^2 + y^2`.
+    ``world`` (t, N, 3) and ``image`` (t, N, 2) are best stored coordinate by coordinate
+    (``world[..., 0]`` contiguous): every step below runs along the points.
     """
-    P = homogeneous(world)
-    x, y = image[..., 0, None], image[..., 1, None]
-    Pt = P.mT
-    S1, Sx, Sy, Sr = Pt @ P, Pt @ (x * P), Pt @ (y * P), Pt @ ((x * x + y * y) * P)
-    G = np.zeros(P.shape[:-2] + (3, 4, 3, 4))
-    G[..., 0, :, 0, :] = G[..., 1, :, 1, :] = S1
-    G[..., 0, :, 2, :] = G[..., 2, :, 0, :] = -Sx
-    G[..., 1, :, 2, :] = G[..., 2, :, 1, :] = -Sy
-    G[..., 2, :, 2, :] = Sr
-    return G.reshape(P.shape[:-2] + (12, 12))
+    t, n = world.shape[:2]
+    P = [world[..., 0], world[..., 1], world[..., 2]]
+    products = np.empty((t, 10, n))
+    for k, (a, b) in enumerate(_GRAM_PAIRS):
+        if b < 3:
+            np.multiply(P[a], P[b], out=products[:, k])
+        else:
+            products[:, k] = P[a] if a < 3 else 1.0
+    x, y = image[..., 0], image[..., 1]
+    weights = np.empty((t, 4, n))
+    weights[:, 0] = 1.0
+    weights[:, 1], weights[:, 2] = x, y
+    np.add(x * x, y * y, out=weights[:, 3])
+    S = products @ weights.mT                               # (t, 10, 4)
+    index, sign = _GRAM_LAYOUT
+    return (S.reshape(t, 40)[:, index] * sign).reshape(t, 12, 12)
 
 
 def homogeneous(points):
@@ -254,11 +286,14 @@ def _solve_stack(world, image, normalize):
     """Eq. (33) of every data set of a stack, solved from its :func:`_gram` matrix (``A`` is
     built only for the items whose own SVD or QR decomposition is needed); the unit solution
     vectors (..., 12), the singular values (..., 12) and the normalising transforms (or None)."""
+    batch, n = world.shape[:-2], world.shape[-2]
+    # coordinate by coordinate in memory: every elementwise step runs along the points
+    world = np.ascontiguousarray(world.reshape(-1, n, 3).mT).mT
+    image = np.ascontiguousarray(image.reshape(-1, n, 2).mT).mT
     Hw = Hi = None
     if normalize:
         (world, Hw), (image, Hi) = _normalized(world), _normalized(image)
-    batch = world.shape[:-2]
-    world, image = world.reshape((-1,) + world.shape[-2:]), image.reshape((-1,) + image.shape[-2:])
+        Hw, Hi = Hw.reshape(batch + (4, 4)), Hi.reshape(batch + (3, 3))
     m, s = _solve_homogeneous_stack(lambda items: _system(world[items], image[items]),
                                     _gram(world, image), 2 * world.shape[-2])
     return m.reshape(batch + (12,)), s.reshape(batch + (12,)), Hw, Hi
