@@ -5,6 +5,8 @@ NaN for the items that would.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from .errors import DegenerateConfigurationError
@@ -78,33 +80,45 @@ def as_matrix(value, name, shape):
     return arr
 
 
-def check_not_flat(world):
+def check_not_flat(world, reasons=None):
     """Raise DegenerateConfigurationError if the 3D points are collinear or coplanar.
 
     Measures the singular values of the centred points: sigma2/sigma1 for a line,
     sigma3/sigma1 for a plane (both relative, so independent of the units).  For a stack
     (..., N, 3) nothing is raised: returns the mask of the flat items (the stack rule);
-    for one set, returns False.
+    for one set, returns False.  ``reasons`` (a stack's :func:`failure_reasons`) gets the
+    message of each flat item.
     """
     centred = world - world.sum(axis=-2, keepdims=True) / world.shape[-2]
     if world.ndim > 2:
         # sigma_i^2 are the eigenvalues of the 3 x 3 scatter matrix: cheap for a whole stack
         lam_min, lam_max = _extreme_eigenvalues(np.swapaxes(centred, -1, -2) @ centred)
-        return ~(lam_min >= FLATNESS_RTOL**2 * lam_max)
-    s = np.linalg.svd(centred, compute_uv=False)
+        flat = ~(lam_min >= FLATNESS_RTOL**2 * lam_max)
+        record(reasons, flat, lambda item: _flatness_error(world[item]))
+        return flat
+    error = _flatness_error(world)
+    if error is not None:
+        raise error
+    return np.False_
+
+
+def _flatness_error(world):
+    """The error of one set of world points (N, 3) that is collinear or coplanar, else None."""
+    s = np.linalg.svd(world - world.sum(axis=-2, keepdims=True) / world.shape[-2],
+                      compute_uv=False)
     if s[0] == 0 or s[1] / s[0] < FLATNESS_RTOL:
         ratio = 0.0 if s[0] == 0 else s[1] / s[0]
-        raise DegenerateConfigurationError(
+        return DegenerateConfigurationError(
             f"the world points are collinear: sigma2/sigma1 of the centred points is "
             f"{ratio:.3g} (threshold {FLATNESS_RTOL:g}); the cube's points must span 3D",
             "sigma2/sigma1 of the centred world points", ratio, FLATNESS_RTOL)
     if s[2] / s[0] < FLATNESS_RTOL:
-        raise DegenerateConfigurationError(
+        return DegenerateConfigurationError(
             f"the world points are coplanar: sigma3/sigma1 of the centred points is "
             f"{s[2] / s[0]:.3g} (threshold {FLATNESS_RTOL:g}); use control points on two "
             f"faces of the cube", "sigma3/sigma1 of the centred world points",
             s[2] / s[0], FLATNESS_RTOL)
-    return np.False_
+    return None
 
 
 def _extreme_eigenvalues(C):
@@ -121,6 +135,41 @@ def _extreme_eigenvalues(C):
         r = (a * (b * c - e * e) - d * (d * c - e * f) + f * (d * e - b * f)) / (2 * p**3)
     phi = np.arccos(np.clip(np.nan_to_num(r), -1.0, 1.0)) / 3
     return q + 2 * p * np.cos(phi + 2 * np.pi / 3), q + 2 * p * np.cos(phi)
+
+
+def failure_reasons(shape):
+    """The reasons of a stack's items, all empty: an object array of strings of the stack's
+    shape, filled in by :func:`record` as the steps find items that fail."""
+    return np.full(shape, "", dtype=object)
+
+
+def record(reasons, bad, error):
+    """Keep, for each item of a stack where ``bad`` is True and that has no reason yet, the
+    message a single data set would have raised there: ``str(error(item))``.
+
+    The first failing step names an item's failure, as it would stop one data set.  ``error``
+    is called only for those items (few), with each item's index; it returns the exception (or
+    a message) that the one-set code raises.  ``reasons`` None (nobody asked) records nothing.
+    """
+    if reasons is None or np.ndim(bad) == 0:
+        return
+    for item in zip(*np.nonzero(bad & (reasons == "")), strict=True):
+        found = error(item)
+        reasons[item] = "" if found is None else str(found)
+
+
+def one_set_error(calibrate, *args):
+    """The error that ``calibrate(*args)`` raises on one data set (its warnings silenced): the
+    reason of a stack item that no step has named.  A stack item can fail where its one-set
+    call, rounding a little differently, does not; the reason then says so."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            calibrate(*args)
+    except ValueError as error:
+        return error
+    return ("the stacked computation failed for this item, although its single data set "
+            "calibrates (a rounding difference at a threshold)")
 
 
 def nan_where(bad, values):

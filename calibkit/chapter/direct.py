@@ -34,7 +34,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validate import as_pairs, as_vector, check_not_flat, nan_where
+from ._validate import (
+    as_pairs,
+    as_vector,
+    check_not_flat,
+    failure_reasons,
+    nan_where,
+    one_set_error,
+    record,
+)
 from .camera import Camera
 from .errors import (
     MIRROR_IMAGE_FIX,
@@ -44,7 +52,13 @@ from .errors import (
 )
 from .projection import homogeneous
 from .result import Calibration, Cameras
-from .svd import _matvec, _nearest_orthogonal, _solve_homogeneous, _solve_least_squares
+from .svd import (
+    _matvec,
+    _nearest_orthogonal,
+    _rank_error,
+    _solve_homogeneous,
+    _solve_least_squares,
+)
 
 #: The direct method's minimum number of point pairs (7 independent unknowns, §2.1).
 MIN_POINTS = 7
@@ -341,13 +355,16 @@ def calibrate_direct(world, image, center):
     stack = world.ndim > 2
     if stack:
         center = np.broadcast_to(center, world.shape[:-2] + (2,))
-    flat = check_not_flat(world)
+    reasons = failure_reasons(world.shape[:-2]) if stack else None
+    flat = check_not_flat(world, reasons)
     xy = image - center[..., None, :]           # x', y' of eq. (4), for every step
     A = _system(world, xy)
     try:
         v, singular_values = _solve_homogeneous(A)
     except DegenerateConfigurationError as error:             # one data set only
         raise explain_rank_deficiency(error, image, center) from None
+    record(reasons, ~np.isfinite(v).all(axis=-1), lambda item: explain_rank_deficiency(
+        _rank_error(singular_values[item]), image[item], center[item]))
     v = nan_where(flat, v)
     gamma_abs, alpha = scale_and_aspect_ratio(v)
     R1, R2, Tx, Ty = rows_up_to_sign(v, gamma_abs, alpha)
@@ -361,21 +378,35 @@ def calibrate_direct(world, image, center):
     depths = _matvec(world, R[..., 2, :]) + np.asarray(Tz)[..., None]
     behind = (~(depths > 0)).sum(axis=-1)
     if not stack and (fx <= 0 or behind):
-        mirror_fx = reflection_fit(world, image, center, R, Tx)
-        if mirror_fx is not None:
-            raise MirrorImageError(DIRECT_MIRROR_MESSAGE.format(
-                margin=margin, fx=fx, behind=int(behind), n=len(world), mirror_fx=mirror_fx))
-        if fx <= 0:
-            raise CalibrationError(f"the least-squares f_x is {fx:.4g} <= 0: the data do not "
-                                   f"fit a camera with this centre (sign vote margin "
-                                   f"{margin:.2f})")
-        raise CalibrationError(f"{int(behind)} of {len(world)} control points come "
-                               f"out behind the camera (Z <= 0)")
+        raise _physical_error(world, image, center, R, Tx, fx, behind, margin)
     if stack:
         camera = Cameras(fx, fx / alpha, center[..., 0], center[..., 1], R,
-                         np.stack([Tx, Ty, Tz], axis=-1)).failing(~(fx > 0) | (behind > 0))
+                         np.stack([Tx, Ty, Tz], axis=-1))
+        bad = ~(fx > 0) | (behind > 0)
+        record(reasons, bad & camera.ok, lambda item: _physical_error(
+            world[item], image[item], center[item], R[item], Tx[item], fx[item],
+            behind[item], margin[item]))
+        camera = camera.failing(bad)
+        record(reasons, ~camera.ok, lambda item: one_set_error(
+            calibrate_direct, world[item], image[item], center[item]))
     else:
         camera = Camera._from_rotation(fx, fx / alpha, center[0], center[1], R, [Tx, Ty, Tz])
+    failure = {} if reasons is None else {"failure": reasons}
     return Calibration.from_fit(camera, world, image, singular_values, "direct", v=v,
                                 gamma_abs=gamma_abs, alpha=alpha, sign=s, sign_margin=margin,
-                                R_estimate=R_estimate, center=center)
+                                R_estimate=R_estimate, center=center, **failure)
+
+
+def _physical_error(world, image, center, R, Tx, fx, behind, margin):
+    """The error of one data set whose camera has ``f_x <= 0`` or points behind it: a mirror
+    image if the reflected frame fits (:func:`reflection_fit`), else what is wrong."""
+    mirror_fx = reflection_fit(world, image, center, R, Tx)
+    if mirror_fx is not None:
+        return MirrorImageError(DIRECT_MIRROR_MESSAGE.format(
+            margin=margin, fx=fx, behind=int(behind), n=len(world), mirror_fx=mirror_fx))
+    if fx <= 0:
+        return CalibrationError(f"the least-squares f_x is {fx:.4g} <= 0: the data do not "
+                                f"fit a camera with this centre (sign vote margin "
+                                f"{margin:.2f})")
+    return CalibrationError(f"{int(behind)} of {len(world)} control points come "
+                            f"out behind the camera (Z <= 0)")

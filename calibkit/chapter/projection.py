@@ -38,7 +38,15 @@ import warnings
 
 import numpy as np
 
-from ._validate import as_pairs, as_points, check_not_flat, nan_where
+from ._validate import (
+    as_pairs,
+    as_points,
+    check_not_flat,
+    failure_reasons,
+    nan_where,
+    one_set_error,
+    record,
+)
 from .camera import Camera
 from .errors import (
     MIRROR_IMAGE_FIX,
@@ -48,7 +56,7 @@ from .errors import (
     SkewWarning,
 )
 from .result import Calibration, Cameras, _rms
-from .svd import _nearest_orthogonal, _solve_homogeneous, _solve_homogeneous_stack
+from .svd import _nearest_orthogonal, _rank_error, _solve_homogeneous, _solve_homogeneous_stack
 
 #: The projection matrix method's minimum number of point pairs (11 unknowns, 2 equations each).
 MIN_POINTS = 6
@@ -203,7 +211,7 @@ def _normalized(points):
     return normalized, nan_where(rms == 0, H)
 
 
-def _fix_sign_and_scale(M):
+def _fix_sign_and_scale(M, reasons=None):
     """Scale M so that its third row's left part is a unit vector and det(M[:, :3]) > 0."""
     Q = M[..., :3]
     norm = np.sqrt((Q[..., 2, :] ** 2).sum(axis=-1))     # ||q_3||
@@ -214,11 +222,17 @@ def _fix_sign_and_scale(M):
         fixed = M * (np.sign(det) / norm)[..., None, None]
     bad = ~(ratio >= SINGULAR_RTOL)                         # (q_3 = 0 gives det = 0 too)
     if bad.ndim == 0 and bad:
-        raise DegenerateConfigurationError(
-            f"the left 3 x 3 block of M is singular (|det| / ||M[:, :3]||^3 = {ratio:.3g}, "
-            f"threshold {SINGULAR_RTOL:g}): it is not the matrix of a camera",
-            "|det M[:, :3]| / ||M[:, :3]||^3", float(ratio), SINGULAR_RTOL)
+        raise _singular_error(ratio)
+    record(reasons, bad & np.isfinite(M).all(axis=(-2, -1)),
+           lambda item: _singular_error(ratio[item]))
     return nan_where(bad, fixed)
+
+
+def _singular_error(ratio):
+    return DegenerateConfigurationError(
+        f"the left 3 x 3 block of M is singular (|det| / ||M[:, :3]||^3 = {ratio:.3g}, "
+        f"threshold {SINGULAR_RTOL:g}): it is not the matrix of a camera",
+        "|det M[:, :3]| / ||M[:, :3]||^3", float(ratio), SINGULAR_RTOL)
 
 
 def estimate_projection_matrix(world, image, normalize=True):
@@ -259,12 +273,14 @@ def _checked(world, image):
                     stack=True)
 
 
-def _estimate(world, image, normalize):
+def _estimate(world, image, normalize, reasons=None):
     """M (..., 3, 4) and the singular values of the system solved (..., 12), from checked
-    ``world`` and ``image`` (:func:`_checked`)."""
-    flat = check_not_flat(world)
+    ``world`` and ``image`` (:func:`_checked`); a stack's failures go into ``reasons``."""
+    flat = check_not_flat(world, reasons)
     if world.ndim > 2:
         m, singular_values, Hw, Hi = _solve_stack(world, image, normalize)
+        record(reasons, ~np.isfinite(m).all(axis=-1), lambda item: _solve_failure(
+            world[item], image[item], singular_values[item], normalize))
     else:
         if normalize:
             A, Hw, Hi = _normalized_system(world, image)
@@ -279,7 +295,20 @@ def _estimate(world, image, normalize):
     M = m.reshape(m.shape[:-1] + (3, 4))
     if normalize:
         M = _denormalize(M, Hw, Hi)
-    return _fix_sign_and_scale(nan_where(flat, M)), singular_values
+    return _fix_sign_and_scale(nan_where(flat, M), reasons), singular_values
+
+
+def _solve_failure(world, image, singular_values, normalize):
+    """Why eq. (33) of one data set has no unique solution: the error its one-set solve raises
+    (for the raw system, after the normalised one has said whether the points are to blame)."""
+    error = _rank_error(singular_values)
+    if normalize or error is None:
+        return error
+    try:
+        _refuse_ill_conditioned_raw_system(world, image, error)
+    except CalibrationError as refused:
+        return refused
+    return None
 
 
 def _solve_stack(world, image, normalize):
@@ -406,7 +435,7 @@ def _as_projection_matrix(M):
     return M
 
 
-def _decompose(M, G):
+def _decompose(M, G, reasons=None):
     r"""Steps 3-7 of :func:`decompose_projection_matrix`, for an M of sign and scale fixed and
     its :func:`_row_products` ``G`` (``G[..., i-1, j-1]`` = :math:`q_i \cdot q_j`).
 
@@ -417,11 +446,8 @@ def _decompose(M, G):
     f2 = G.diagonal(axis1=-2, axis2=-1)[..., :2] - o**2                          # step 5
     bad = ~(f2 > 0).all(axis=-1)
     if bad.ndim == 0 and bad:
-        fx2, fy2 = f2
-        name = "fx^2" if fx2 <= 0 else "fy^2"
-        raise DegenerateConfigurationError(
-            f"{name} = {min(fx2, fy2):.4g} <= 0: M is not the matrix of a camera",
-            name, float(min(fx2, fy2)), 0.0)
+        raise _focal_error(*f2)
+    record(reasons, bad & np.isfinite(f2).all(axis=-1), lambda item: _focal_error(*f2[item]))
     with np.errstate(invalid="ignore"):
         f = np.sqrt(f2)
     # steps 3 and 6: (R_1, T_x) = (o_x (R_3, T_z) - (q_1, q_41)) / f_x, (R_2, T_y) alike, where
@@ -434,7 +460,14 @@ def _decompose(M, G):
     return Cameras(f[..., 0], f[..., 1], o[..., 0], o[..., 1], R, RT[..., 3]).failing(bad)
 
 
-def check_in_front(camera, world):
+def _focal_error(fx2, fy2):
+    name = "fx^2" if fx2 <= 0 else "fy^2"
+    return DegenerateConfigurationError(
+        f"{name} = {min(fx2, fy2):.4g} <= 0: M is not the matrix of a camera",
+        name, float(min(fx2, fy2)), 0.0)
+
+
+def check_in_front(camera, world, reasons=None):
     r"""Raise unless every control point has positive depth; name a mirror image as such.
 
     With the sign of M fixed by :math:`\det M_{:, :3} > 0` (a proper rotation), a scene seen
@@ -449,13 +482,20 @@ def check_in_front(camera, world):
     """
     in_front = camera.depths(world) > 0
     if isinstance(camera, Cameras):
-        return camera.failing(~in_front.all(axis=-1))
+        bad = ~in_front.all(axis=-1)
+        record(reasons, bad & camera.ok, lambda item: _behind_error(in_front[item]))
+        return camera.failing(bad)
     if not in_front.all():
-        if not in_front.any():
-            raise MirrorImageError(MIRROR_MESSAGE.format(n=len(world)))
-        behind = int(len(world) - in_front.sum())
-        raise CalibrationError(BEHIND_MESSAGE.format(k=behind, n=len(world)))
+        raise _behind_error(in_front)
     return camera
+
+
+def _behind_error(in_front):
+    """The error for one set of points of which some (``in_front`` False) are behind."""
+    n = len(in_front)
+    if not in_front.any():
+        return MirrorImageError(MIRROR_MESSAGE.format(n=n))
+    return CalibrationError(BEHIND_MESSAGE.format(k=int(n - in_front.sum()), n=n))
 
 
 def check_handedness(world, image):
@@ -568,12 +608,18 @@ def calibrate_projection(world, image, normalize=True):
         chapter's model drops.  :func:`calibkit.refine` finds the best zero-skew camera.
     """
     world, image = _checked(world, image)
-    M, singular_values = _estimate(world, image, normalize)
+    reasons = failure_reasons(world.shape[:-2]) if world.ndim > 2 else None
+    M, singular_values = _estimate(world, image, normalize, reasons)
     G = _row_products(M)                                # M's sign and scale are fixed
-    camera = check_in_front(_decompose(M, G), world)
+    camera = check_in_front(_decompose(M, G, reasons), world, reasons)
+    if reasons is not None:
+        record(reasons, ~camera.ok, lambda item: one_set_error(
+            calibrate_projection, world[item], image[item], normalize))
+    failure = {} if reasons is None else {"failure": reasons}
     result = Calibration.from_fit(camera, world, image, singular_values, "projection", M=M,
                                   normalized=normalize,
-                                  M_rms=matrix_reprojection_rms(M, world, image), skew=_skew(G))
+                                  M_rms=matrix_reprojection_rms(M, world, image), skew=_skew(G),
+                                  **failure)
     if M.ndim == 2:                                   # a stack reports, one data set warns
         _warn_if_skew_matters(result.rms, result.info["M_rms"], result.info["skew"])
     return result

@@ -238,13 +238,23 @@ def _solve_homogeneous(A, rtol=RANK_RTOL):
     _, s, Vt = np.linalg.svd(A, full_matrices=m < n)
     if m < n:
         s = np.concatenate([s, np.zeros(n - m)])
+    error = _rank_error(s, rtol)
+    if error is not None:
+        raise error
+    return Vt[-1].copy(), s
+
+
+def _rank_error(s, rtol=RANK_RTOL):
+    """The error of a homogeneous system with singular values ``s`` (n,) whose null space has
+    more than one dimension, else None."""
+    n = len(s)
     ratio = s[n - 2] / s[0] if s[0] > 0 else 0.0
     if ratio <= rtol:
-        raise DegenerateConfigurationError(
+        return DegenerateConfigurationError(
             f"the homogeneous system is rank deficient: sigma_{n - 1}/sigma_1 = {ratio:.3g} "
             f"(threshold {rtol:g}), so its solution is not unique up to scale",
             f"sigma_{n - 1}/sigma_1", ratio, rtol)
-    return Vt[-1].copy(), s
+    return None
 
 
 #: Inverse iteration stops when no component of the unit vector changes by more than this.

@@ -20,10 +20,11 @@ returns NaN for those items (the library's rule for stacks, stated in :mod:`cali
 from __future__ import annotations
 
 import dataclasses
+from types import MappingProxyType
 
 import numpy as np
 
-from ._validate import as_pairs, as_vector, nan_where
+from ._validate import as_pairs, as_vector, failure_reasons, nan_where, one_set_error, record
 from .direct import calibrate_direct
 from .errors import CalibrationError, DegenerateConfigurationError
 from .result import dot
@@ -273,7 +274,7 @@ def refine_center_and_aspect_ratio(world, image, vanishing_points, aspect_ratio=
     world, image = as_pairs(world, image, min_points=7, method="direct method", stack=True)
     single = world.ndim == 2
     v1, v2, v3 = (_point(v, f"vanishing_points[{i}]") for i, v in enumerate(vanishing_points))
-    alpha = _check_aspect(aspect_ratio)
+    alpha = alpha0 = _check_aspect(aspect_ratio)
     # one data set is the batch of one: every array below has a leading axis of data sets
     batch = world.shape[:-2]
     world, image = world.reshape((-1,) + world.shape[-2:]), image.reshape((-1,) + image.shape[-2:])
@@ -320,7 +321,13 @@ def refine_center_and_aspect_ratio(world, image, vanishing_points, aspect_ratio=
         return CenterRefinement(calibrate_direct(world[0], image[0], center[0]), center[0],
                                 float(alpha[0]), [(c[0], float(a[0])) for c, a in history],
                                 int(iterations[0]))
-    calibration = dataclasses.replace(calibration, camera=calibration.camera.failing(~ok))
+    reasons = failure_reasons(len(world))
+    record(reasons, ~ok, lambda item: one_set_error(
+        refine_center_and_aspect_ratio, world[item], image[item],
+        [v1[item], v2[item], v3[item]], alpha0, tol, max_iter))
+    info = dict(calibration.info, failure=reasons.reshape(batch))
+    calibration = dataclasses.replace(calibration, camera=calibration.camera.failing(~ok),
+                                      info=MappingProxyType(info))
     shape = lambda x: x.reshape(batch + x.shape[1:])      # noqa: E731
     return CenterRefinement(calibration, shape(nan_where(~ok, center)),
                             shape(nan_where(~ok, alpha)), history, shape(iterations))
