@@ -290,3 +290,83 @@ def test_refine_center_on_a_stack_reports_per_item_iterations_and_history():
         assert stack.iterations[t] == one.iterations
         np.testing.assert_allclose(stack.center[t], one.center, rtol=1e-9)
         assert stack.aspect_ratio[t] == pytest.approx(one.aspect_ratio, rel=1e-9)
+
+
+# ------------------------------------------------------- the reasons of failed stack items
+
+
+def one_set_message(calibrate, *args):
+    """The message one data set raises, or "" if it calibrates."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ck.SkewWarning)
+            calibrate(*args)
+    except ck.CalibrationError as error:
+        return str(error)
+    return ""
+
+
+def failing_stack():
+    """Eight data sets of the cube: good ones and one of each way the methods refuse."""
+    W, I = noisy(8, 21)
+    W, I = W.copy(), I.copy()
+    W[1] = W[1] * [1.0, 1.0, -1.0]                 # left-handed world frame: a mirror image
+    W[2, :, 0] = 0.0                               # coplanar
+    W[3] = WORLD[0] + np.outer(np.arange(32.0), [1.0, 2.0, 3.0])     # collinear
+    I[4] = I[4, ::-1]                              # scrambled correspondences
+    I[5] = I[5] * [1.0, -1.0]                      # image y axis flipped
+    return W, I
+
+
+@pytest.mark.parametrize("method", ["projection", "projection (raw)", "direct"])
+def test_each_failed_item_keeps_the_message_its_single_data_set_raises(method):
+    W, I = failing_stack()
+    run = {"projection": lambda w, i: ck.calibrate_projection(w, i),
+           "projection (raw)": lambda w, i: ck.calibrate_projection(w, i, normalize=False),
+           "direct": lambda w, i: ck.calibrate_direct(w, i, CAMERA.center)}[method]
+    stack = run(W, I)
+    failure = stack.info["failure"]
+    assert failure.shape == (8,)
+    expected = [one_set_message(run, W[t], I[t]) for t in range(8)]
+    assert list(failure) == expected
+    assert np.array_equal(failure != "", ~stack.camera.ok)
+    assert {"coplanar", "collinear", "left-handed"} <= {
+        word for message in expected for word in ("coplanar", "collinear", "left-handed")
+        if word in message}
+    assert expected[0] == expected[6] == expected[7] == ""
+
+
+def test_reasons_keep_the_leading_batch_axes():
+    W, I = failing_stack()
+    stack = ck.calibrate_projection(W.reshape(2, 4, 32, 3), I.reshape(2, 4, 32, 2))
+    failure = stack.info["failure"]
+    assert failure.shape == (2, 4)
+    assert failure[0, 2] == one_set_message(ck.calibrate_projection, W[2], I[2])
+    assert failure[0, 0] == ""
+
+
+def test_a_rank_deficient_direct_item_keeps_the_explained_message():
+    W, I = noisy(3, 22)
+    I = I.copy()
+    centre = CAMERA.center
+    I[1, :, 1] = centre[1]                          # every point on the row y' = 0
+    stack = ck.calibrate_direct(W, I, centre)
+    expected = one_set_message(ck.calibrate_direct, W[1], I[1], centre)
+    assert "rank deficient" in expected and "row y' = 0" in expected
+    assert stack.info["failure"][1] == expected
+    assert list(stack.info["failure"][[0, 2]]) == ["", ""]
+
+
+def test_a_failed_refine_center_item_keeps_its_message():
+    W, I = noisy(4, 23)
+    S = ex.add_segment_noise([ck.image_segments(CAMERA, s) for s in CUBE.segments], 0.5, 24,
+                             trials=4)
+    vps = [ck.vanishing_point(f) for f in S]
+    vps[2] = vps[2].copy()
+    vps[2][3] = (vps[0][3] + vps[1][3]) / 2         # item 3: collinear vanishing points
+    stack = ck.refine_center_and_aspect_ratio(W, I, vps)
+    failure = stack.calibration.info["failure"]
+    expected = one_set_message(ck.refine_center_and_aspect_ratio, W[3], I[3],
+                               [v[3] for v in vps])
+    assert expected and failure[3] == expected
+    assert list(failure[:3]) == ["", "", ""]
