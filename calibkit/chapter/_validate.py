@@ -80,6 +80,16 @@ def as_matrix(value, name, shape):
     return arr
 
 
+def by_coordinate(points):
+    """A stack of points (..., N, d) stored coordinate by coordinate (each ``points[..., k]``
+    contiguous): the same values, but every elementwise step then runs along the N points
+    instead of across d = 2 or 3 coordinates.  One data set, or a stack shared by broadcasting
+    (never copied), is returned as it is."""
+    if points.ndim <= 2 or 0 in points.strides:
+        return points
+    return np.ascontiguousarray(np.swapaxes(points, -1, -2)).swapaxes(-1, -2)
+
+
 def check_not_flat(world, reasons=None):
     """Raise DegenerateConfigurationError if the 3D points are collinear or coplanar.
 

@@ -37,6 +37,7 @@ import numpy as np
 from ._validate import (
     as_pairs,
     as_vector,
+    by_coordinate,
     check_not_flat,
     failure_reasons,
     nan_where,
@@ -349,8 +350,8 @@ def calibrate_direct(world, image, center):
     CalibrationError
         If the result is not a physical camera (``f_x <= 0`` or points behind the camera).
     """
-    world, image = as_pairs(world, image, min_points=MIN_POINTS, method="direct method",
-                            stack=True)
+    world, image = (by_coordinate(p) for p in as_pairs(
+        world, image, min_points=MIN_POINTS, method="direct method", stack=True))
     center = _as_center(center)
     stack = world.ndim > 2
     if stack:

@@ -41,6 +41,7 @@ import numpy as np
 from ._validate import (
     as_pairs,
     as_points,
+    by_coordinate,
     check_not_flat,
     failure_reasons,
     nan_where,
@@ -316,9 +317,7 @@ def _solve_stack(world, image, normalize):
     built only for the items whose own SVD or QR decomposition is needed); the unit solution
     vectors (..., 12), the singular values (..., 12) and the normalising transforms (or None)."""
     batch, n = world.shape[:-2], world.shape[-2]
-    # coordinate by coordinate in memory: every elementwise step runs along the points
-    world = np.ascontiguousarray(world.reshape(-1, n, 3).mT).mT
-    image = np.ascontiguousarray(image.reshape(-1, n, 2).mT).mT
+    world, image = by_coordinate(world.reshape(-1, n, 3)), by_coordinate(image.reshape(-1, n, 2))
     Hw = Hi = None
     if normalize:
         (world, Hw), (image, Hi) = _normalized(world), _normalized(image)
@@ -607,7 +606,7 @@ def calibrate_projection(world, image, normalize=True):
         above it (:data:`SKEW_WARN_RATIO`, :data:`SKEW_WARN_PX`): M has skew that the
         chapter's model drops.  :func:`calibkit.refine` finds the best zero-skew camera.
     """
-    world, image = _checked(world, image)
+    world, image = (by_coordinate(p) for p in _checked(world, image))
     reasons = failure_reasons(world.shape[:-2]) if world.ndim > 2 else None
     M, singular_values = _estimate(world, image, normalize, reasons)
     G = _row_products(M)                                # M's sign and scale are fixed

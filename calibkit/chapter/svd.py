@@ -332,11 +332,16 @@ def _solve_homogeneous_stack(systems, G, m, rtol=RANK_RTOL):
 def _inverse_iteration(R):
     r"""Right singular vector of the smallest singular value of each upper triangular factor
     ``R`` of a stack, by inverse iteration on :math:`(R^T R)^{-1} = R^{-1} R^{-T}`, and which
-    items converged (each step shrinks the error by :math:`(\sigma_n/\sigma_{n-1})^2`)."""
+    items converged (each step, a product with :math:`(R^T R)^{-4}`, shrinks the error by
+    :math:`(\sigma_n/\sigma_{n-1})^8`)."""
     t, n, _ = R.shape
     singular = ~(np.abs(np.prod(R.diagonal(axis1=1, axis2=2), axis=1)) > 0)
     Rinv = _triangular_inverse(np.where(singular[:, None, None], np.eye(n), R))
     Ginv = Rinv @ np.swapaxes(Rinv, 1, 2)                              # (R^T R)^-1
+    # four steps in one: (R^T R)^-4, scaled so that its powers neither overflow nor vanish
+    Ginv /= np.abs(Ginv).max(axis=(1, 2), keepdims=True)
+    Ginv = Ginv @ Ginv
+    Ginv = Ginv @ Ginv
     x = np.full((t, n), 1.0 / np.sqrt(n))
     done = np.zeros(t, dtype=bool)
     for _ in range(INVERSE_ITERATION_MAX):
