@@ -441,6 +441,38 @@ def monte_carlo(camera, world, method="direct", pixel_noise=0.5, world_noise=0.1
     -------
     MonteCarloResult
     """
+    world, segments, trials = _check_study(camera, world, method, trials, center, radial,
+                                           segments)
+    image = camera.project(world)
+    W, I = add_noise(world, image, world_noise, pixel_noise, seed, trials=trials)
+    fixed_center = None
+    if method == "projection":
+        label = "projection" if normalize else "projection (raw)"
+        run = lambda w, i, _s: _params(                                      # noqa: E731
+            _projection.calibrate_projection(w, i, normalize).camera)
+    elif method == "refined":
+        label = "refined" if radial == 0 else f"refined (radial={radial})"
+        run = lambda w, i, _s: _refined(w, i, normalize, radial)            # noqa: E731
+    elif isinstance(center, str):
+        label = "direct (refined centre)"
+        run = _refined_centre_runner(camera, image, segments, pixel_noise, segment_noise, seed,
+                                     trials, initial_aspect_ratio)
+    else:
+        fixed_center = camera.center if center is None else np.asarray(center, dtype=float)
+        if fixed_center.shape != (2,) or not np.all(np.isfinite(fixed_center)):
+            raise ValueError(f"center must be a finite (ox, oy) pair; got {center!r}")
+        label = "direct"
+        run = lambda w, i, _s: _params(                                      # noqa: E731
+            _direct.calibrate_direct(w, i, fixed_center).camera)
+    params, ok = _run_in_chunks(run, W, I, trials)
+    return MonteCarloResult(method=label, truth=camera, failed=~ok, pixel_noise=float(pixel_noise),
+                            world_noise=float(world_noise), n_points=len(world), seed=seed,
+                            center=fixed_center, **params)
+
+
+def _check_study(camera, world, method, trials, center, radial, segments):
+    """:func:`monte_carlo`'s arguments checked: the world points (N, 3), the segments to use
+    (a Target's own unless given) and the number of trials."""
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}; got {method!r}")
     if not isinstance(camera, Camera):
@@ -448,8 +480,7 @@ def monte_carlo(camera, world, method="direct", pixel_noise=0.5, world_noise=0.1
     world, target_segments = _as_world(world)
     segments = target_segments if segments is None else segments
     trials = _trials(trials)
-    refine = isinstance(center, str)
-    if refine and center != "refine":
+    if isinstance(center, str) and center != "refine":
         raise ValueError(f"center must be None, an (ox, oy) pair or 'refine'; got {center!r}")
     if method != "refined" and radial != 0:
         raise ValueError(f"radial applies to method='refined' only; got radial={radial!r} with "
@@ -462,49 +493,37 @@ def monte_carlo(camera, world, method="direct", pixel_noise=0.5, world_noise=0.1
         raise ValueError(f"the {method} method needs at least {minimum} points; got "
                          f"{len(world)}")
     check_not_flat(world)
-    image = camera.project(world)
-    W, I = add_noise(world, image, world_noise, pixel_noise, seed, trials=trials)
+    return world, segments, trials
 
-    fixed_center = None
-    if method == "projection":
-        label = "projection" if normalize else "projection (raw)"
-        run = lambda w, i, _s: _params(                                      # noqa: E731
-            _projection.calibrate_projection(w, i, normalize).camera)
-    elif method == "refined":
-        label = "refined" if radial == 0 else f"refined (radial={radial})"
-        run = lambda w, i, _s: _refined(w, i, normalize, radial)            # noqa: E731
-    elif refine:
-        if segments is None:
-            raise ValueError("center='refine' needs line segments: pass a Target as world or "
-                             "segments=target.segments")
-        label = "direct (refined centre)"
-        seg_rng = np.random.default_rng(None if seed is None else [seed, 1])
-        noise = pixel_noise if segment_noise is None else segment_noise
-        S = add_segment_noise([image_segments(camera, s) for s in segments], noise, seg_rng,
-                              trials=trials)
-        alpha0 = float(initial_aspect_ratio)
-        if not np.isfinite(alpha0) or alpha0 <= 0:
-            raise ValueError(f"initial_aspect_ratio must be positive; got {initial_aspect_ratio}")
-        run = lambda w, i, s: _params(refine_center_and_aspect_ratio(        # noqa: E731
-            w, i, [vanishing_point(f[s]) for f in S], alpha0).calibration.camera)
-    else:
-        fixed_center = camera.center if center is None else np.asarray(center, dtype=float)
-        if fixed_center.shape != (2,) or not np.all(np.isfinite(fixed_center)):
-            raise ValueError(f"center must be a finite (ox, oy) pair; got {center!r}")
-        label = "direct"
-        run = lambda w, i, _s: _params(                                      # noqa: E731
-            _direct.calibrate_direct(w, i, fixed_center).camera)
 
+def _refined_centre_runner(camera, image, segments, pixel_noise, segment_noise, seed, trials,
+                           initial_aspect_ratio):
+    """The direct method with the centre refined from vanishing points (``center="refine"``):
+    the noisy image segments of every trial, drawn once, and the function that runs a chunk
+    of trials (``run(world, image, trial_slice)``)."""
+    if segments is None:
+        raise ValueError("center='refine' needs line segments: pass a Target as world or "
+                         "segments=target.segments")
+    seg_rng = np.random.default_rng(None if seed is None else [seed, 1])
+    noise = pixel_noise if segment_noise is None else segment_noise
+    S = add_segment_noise([image_segments(camera, s) for s in segments], noise, seg_rng,
+                          trials=trials)
+    alpha0 = float(initial_aspect_ratio)
+    if not np.isfinite(alpha0) or alpha0 <= 0:
+        raise ValueError(f"initial_aspect_ratio must be positive; got {initial_aspect_ratio}")
+    return lambda w, i, s: _params(refine_center_and_aspect_ratio(           # noqa: E731
+        w, i, [vanishing_point(f[s]) for f in S], alpha0).calibration.camera)
+
+
+def _run_in_chunks(run, W, I, trials):
+    """``run`` on the trials :data:`CHUNK` at a time; the stacked parameters and ``ok``."""
     parts = []
     for start in range(0, trials, CHUNK):
         sl = slice(start, min(start + CHUNK, trials))
         parts.append(run(W[sl], I[sl], sl))
     params = {k: np.concatenate([p[0][k] for p in parts])
               for k in ("fx", "fy", "ox", "oy", "R", "T")}
-    ok = np.concatenate([p[1] for p in parts])
-    return MonteCarloResult(method=label, truth=camera, failed=~ok, pixel_noise=float(pixel_noise),
-                            world_noise=float(world_noise), n_points=len(world), seed=seed,
-                            center=fixed_center, **params)
+    return params, np.concatenate([p[1] for p in parts])
 
 
 # ----------------------------------------------------------------------------- the sweeps

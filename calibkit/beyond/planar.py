@@ -685,20 +685,9 @@ def calibrate_planar(object_points, image_points, image_size,
     if len(objs) < MIN_VIEWS:
         raise CalibrationError(f"Zhang's method needs at least {MIN_VIEWS} views of the board "
                                f"in different orientations; got {len(objs)}")
-    H = np.stack([estimate_homography(o, i) for o, i in zip(objs, imgs, strict=True)])
-    K0, singular_values = closed_form_intrinsics(H, size)
-    K0_noskew = K0.copy()
-    K0_noskew[0, 1] = 0.0
-    poses = [extrinsics_from_homography(K0_noskew, h) for h in H]
-    R0 = np.stack([p[0] for p in poses])
-    t0 = np.stack([p[1] for p in poses])
-
-    n_views = len(objs)
-    board = np.concatenate(objs)
-    image = np.concatenate(imgs)
-    view = np.repeat(np.arange(n_views), [len(o) for o in objs])
-    m, n_intr = len(board), 4 + len(free)
-    p = n_intr + 6 * n_views
+    H, K0, singular_values, R0, t0 = _closed_form_start(objs, imgs, size)
+    board, image = np.concatenate(objs), np.concatenate(imgs)
+    view = np.repeat(np.arange(len(objs)), [len(o) for o in objs])
     start_pix = _views_model(K0[[0, 1, 0, 1], [0, 1, 2, 2]], np.zeros(5), D @ R0, t0 @ D,
                              board, view, free, jacobian=False)[0]
     start_rms = float(np.sqrt(np.mean(np.sum((image - start_pix) ** 2, axis=1))))
@@ -706,12 +695,41 @@ def calibrate_planar(object_points, image_points, image_size,
                                                          max_nfev - 1)
     if not converged:
         raise CalibrationError(f"the joint refinement did not converge within {max_nfev - 1} "
-                               f"iterations (reprojection RMS {np.sqrt(cost / m):.4g} px); "
-                               f"allow more with max_nfev")
-    intr, dist = s["intr"], s["dist"]
+                               f"iterations (reprojection RMS {np.sqrt(cost / len(board)):.4g} "
+                               f"px); allow more with max_nfev")
+    cov, sigma2 = _covariance_at_minimum(J, r, 4 + len(free), len(objs))
+    K = np.array([[s["intr"][0], 0, s["intr"][2]], [0, s["intr"][1], s["intr"][3]],
+                  [0, 0, 1.0]])
     R, t = D @ s["R"], s["T"] @ D                     # back to OpenCV's frame
-    # Covariance at the minimum, with the pose columns in OpenCV's frame (w_cv = D w,
-    # t_cv = D T); the intrinsics' block does not depend on how the poses are parametrised.
+    return _planar_result(
+        K, s["dist"], R, t, r, view, size, free, cov, sigma2,
+        dict(closed_form=K0, singular_values=singular_values, homographies=H),
+        dict(start_rms=start_rms, nfev=iterations + 1, iterations=iterations, status=1,
+             message=f"converged in {iterations} iterations"))
+
+
+def _closed_form_start(objs, imgs, size):
+    """Zhang's linear steps: a homography per view, the intrinsics in closed form (with
+    their skew, and without it for the poses), and every view's pose from its homography.
+
+    Returns ``H`` (V, 3, 3), ``K0``, the singular values of :math:`V b = 0`, ``R0`` (V, 3, 3)
+    and ``t0`` (V, 3), the poses in OpenCV's frame.
+    """
+    H = np.stack([estimate_homography(o, i) for o, i in zip(objs, imgs, strict=True)])
+    K0, singular_values = closed_form_intrinsics(H, size)
+    K0_noskew = K0.copy()
+    K0_noskew[0, 1] = 0.0
+    poses = [extrinsics_from_homography(K0_noskew, h) for h in H]
+    return (H, K0, singular_values, np.stack([p[0] for p in poses]),
+            np.stack([p[1] for p in poses]))
+
+
+def _covariance_at_minimum(J, r, n_intr, n_views):
+    """The parameters' covariance at the minimum, :math:`\sigma^2 (J^T J)^{-1}`, with the
+    pose columns of the Jacobian (the chapter's frame) turned into OpenCV's frame
+    (:math:`w_{cv} = D w`, :math:`t_{cv} = D T`; the intrinsics' block does not depend on how
+    the poses are parametrised), and :math:`\sigma^2` from the residuals ``r`` (M, 2)."""
+    m, p = len(r), n_intr + 6 * n_views
     J = J * np.concatenate([np.ones(n_intr), np.tile([-1, -1, 1, -1, -1, 1], n_views)])
     dof = 2 * m - p
     if dof <= 0:
@@ -725,7 +743,14 @@ def calibrate_planar(object_points, image_points, image_size,
     except ValueError as error:
         raise DegenerateConfigurationError(
             f"the views do not determine every parameter: {error}") from error
-    K = np.array([[intr[0], 0, intr[2]], [0, intr[1], intr[3]], [0, 0, 1.0]])
+    return cov, sigma2
+
+
+def _planar_result(K, dist, R, t, r, view, size, free, cov, sigma2, linear, info):
+    """The :class:`PlanarCalibration` of the refined ``K``, ``dist`` and poses (OpenCV's
+    frame), with the residuals ``r`` of every point split by view; ``linear`` holds the
+    closed-form steps' outputs."""
+    n_views = len(R)
     cameras = tuple(Camera.from_opencv(K, Ri, ti, dist) for Ri, ti in zip(R, t, strict=True))
     per_view = [r[view == i] for i in range(n_views)]
     names = ("fx", "fy", "cx", "cy") + free + tuple(
@@ -736,11 +761,8 @@ def calibrate_planar(object_points, image_points, image_size,
         rms=float(np.sqrt(np.mean(np.sum(r**2, axis=1)))),
         view_rms=np.array([np.sqrt(np.mean(np.sum(v**2, axis=1))) for v in per_view]),
         residuals=tuple(per_view), image_size=size, distortion=free, parameter_names=names,
-        covariance=cov, sigma=float(np.sqrt(sigma2)), closed_form=K0,
-        singular_values=singular_values, homographies=H,
-        info=MappingProxyType(dict(start_rms=start_rms, nfev=iterations + 1,
-                                   iterations=iterations, status=1,
-                                   message=f"converged in {iterations} iterations")))
+        covariance=cov, sigma=float(np.sqrt(sigma2)), **linear,
+        info=MappingProxyType(info))
 
 
 # ---------------------------------------------------------------------- using the calibration
