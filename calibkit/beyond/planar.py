@@ -725,7 +725,7 @@ def _closed_form_start(objs, imgs, size):
 
 
 def _covariance_at_minimum(J, r, n_intr, n_views):
-    """The parameters' covariance at the minimum, :math:`\sigma^2 (J^T J)^{-1}`, with the
+    r"""The parameters' covariance at the minimum, :math:`\sigma^2 (J^T J)^{-1}`, with the
     pose columns of the Jacobian (the chapter's frame) turned into OpenCV's frame
     (:math:`w_{cv} = D w`, :math:`t_{cv} = D T`; the intrinsics' block does not depend on how
     the poses are parametrised), and :math:`\sigma^2` from the residuals ``r`` (M, 2)."""
