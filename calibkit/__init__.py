@@ -12,7 +12,9 @@ matrices ``(..., 3, 4)``, solution vectors ``(..., 8)``.  The library's one rule
 **one data set raises** where a step fails (bad geometry, a mirror image, a result that is not
 a camera), with the error that names the cause; **in a stack, the items that would raise come
 back as NaN** (every number of their result) and the others are computed as usual, so
-``numpy.isfinite(result.camera.fx)`` (or ``result.camera.ok``) tells which items succeeded.
+``numpy.isfinite(result.camera.fx)`` (or ``result.camera.ok``) tells which items succeeded,
+and ``result.info["failure"]`` why the others failed: an array of strings of the stack's shape
+holding, per item, the message its single data set raises ("" where it succeeded).
 Bad input (wrong shapes, non-finite values, too few points) raises in both cases.  The Monte
 Carlo studies and the widgets call these same functions on thousands of trials at once.
 

@@ -334,7 +334,8 @@ def calibrate_direct(world, image, center):
         ``method="direct"``; ``info`` holds ``v`` (the unit solution of eq. 6), ``gamma_abs``,
         ``alpha``, ``sign``, ``sign_margin``, ``R_estimate`` (before orthogonalisation) and
         ``center``.  For a stack every field is stacked (``camera`` is a
-        :class:`calibkit.result.Cameras`), NaN for the items that fail.
+        :class:`calibkit.result.Cameras`), NaN for the items that fail, and ``info`` also
+        holds ``failure``, each item's reason (the stack rule of :mod:`calibkit`).
 
     Raises
     ------

@@ -586,7 +586,8 @@ def calibrate_projection(world, image, normalize=True):
         reprojection RMS of M itself, pixels) and ``skew`` (M's skew in pixels, see
         :func:`skew_of_projection_matrix`).  To compare the raw and the normalised systems, see
         :func:`projection_condition_numbers`.  For a stack, every field is stacked (``camera``
-        is a :class:`calibkit.result.Cameras`), NaN for the items that fail.
+        is a :class:`calibkit.result.Cameras`), NaN for the items that fail, and ``info``
+        also holds ``failure``, each item's reason (the stack rule of :mod:`calibkit`).
 
     Raises
     ------

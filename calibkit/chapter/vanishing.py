@@ -263,8 +263,9 @@ def refine_center_and_aspect_ratio(world, image, vanishing_points, aspect_ratio=
     -------
     CenterRefinement
         For a stack of data sets (``world (..., N, 3)``, vanishing points ``(..., 2)``) its
-        fields are stacked; an item that fails or does not settle is NaN, and ``history``
-        holds the whole stack's centres and ratios after each round.
+        fields are stacked; an item that fails or does not settle is NaN (its reason in
+        ``calibration.info["failure"]``), and ``history`` holds the whole stack's centres and
+        ratios after each round.
 
     Raises
     ------

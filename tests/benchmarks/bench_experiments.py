@@ -1,7 +1,8 @@
 """Speed of the batched Monte Carlo studies against a loop over the library (not collected by
 pytest).
 
-Run: ``python tests/benchmarks/bench_experiments.py [--trials 10000] [--repeat 5]``.
+Run: ``python tests/benchmarks/bench_experiments.py [--trials 10000] [--repeat 5]
+[--methods projection direct refine]``.
 
 The same noisy data for both (``calibkit.experiments.add_noise``, 0.1 mm and 0.5 px, the
 chapter's 32-point cube): ``calibkit.experiments.monte_carlo`` against a Python loop that calls
@@ -77,6 +78,9 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=10_000)
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--methods", nargs="+", default=["projection", "direct", "refine"],
+                        choices=["projection", "direct", "refine"],
+                        help="the studies to time (the loop of 10^4 refine trials takes minutes)")
     args = parser.parse_args(argv)
     camera, cube = ck.chapter_camera(), ck.calibration_cube()
     batched("projection", camera, cube, 200, 0)                  # warm up
@@ -85,7 +89,7 @@ def main(argv=None):
           f"{args.repeat} runs")
     print(f"{'method':<12}{'trials':>8}{'batched':>12}{'loop':>12}{'speed-up':>10}"
           f"{'max rel. diff':>15}")
-    for method in ("projection", "direct", "refine"):
+    for method in args.methods:
         for trials in (2000, args.trials):
             t_batch = median_time(lambda m=method, n=trials: batched(m, camera, cube, n, 1),
                                   args.repeat)
