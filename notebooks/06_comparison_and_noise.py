@@ -398,7 +398,7 @@ print(f"RMSE of f_x: 0.1 mm and 0.5 px -> {ex.monte_carlo(camera, world, 'projec
 study_figure = ck.plotting.LiveFigure(figsize=(8.0, 4.4))   # axes drawn again only on a new range
 
 
-study_trials = 2000                                        # per method and per move
+study_trials = 500                                         # per method and per move
 
 
 def show_study(pixel_noise=0.5, world_noise=0.1, squares=5):

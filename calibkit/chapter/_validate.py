@@ -161,7 +161,7 @@ def record(reasons, bad, error):
     is called only for those items (few), with each item's index; it returns the exception (or
     a message) that the one-set code raises.  ``reasons`` None (nobody asked) records nothing.
     """
-    if reasons is None or np.ndim(bad) == 0:
+    if reasons is None or np.ndim(bad) == 0 or not bad.any():
         return
     for item in zip(*np.nonzero(bad & (reasons == "")), strict=True):
         found = error(item)
