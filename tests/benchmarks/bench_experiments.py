@@ -9,6 +9,19 @@ chapter's 32-point cube): ``calibkit.experiments.monte_carlo`` against a Python 
 ``ck.calibrate_projection`` (or ``ck.calibrate_direct``, ``ck.refine_center_and_aspect_ratio``)
 once per trial.  Prints the median time of each over ``repeat`` runs, the speed-up, and the
 largest relative difference between the two sets of cameras (it should be below 1e-9).
+
+Where the time goes (issue 26; CPU time of ``calibrate_projection`` on 10^4 trials, 2 cores
+shared, December 2026): 307 ms before the issue's changes, 233 ms after (``monte_carlo``
+300 -> 203 ms).  After them, the largest single step is ``numpy.linalg.eigvalsh`` of the 10^4
+12 x 12 Gram matrices, ~69 ms: the stacked result reports every item's singular values
+(``Calibration.singular_values``, ``condition_number``) and the rank tests read them.  Then
+the inverse iteration for the null vectors (~48 ms), the Hartley normalisation and eq. (33)'s
+Gram matrix from moment sums (~45 ms), the residuals and M's own RMS (~21 ms), the
+decomposition with its polar iteration (~16 ms) and the flatness test (~14 ms).  Before, the
+inverse iteration (LAPACK ``inv`` and ``det`` per item, ~64 ms), building the (2N, 12) systems
+and ``A^T A`` (~45 ms), the residuals (~29 ms) and the flatness test by ``eigvalsh`` per item
+(~18 ms) came next to the same ``eigvalsh``.  Validation, the NaN rule's masking and
+``errstate`` and building one ``Cameras`` and one ``Calibration`` per stack cost under 5 ms.
 """
 
 from __future__ import annotations
