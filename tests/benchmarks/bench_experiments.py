@@ -21,7 +21,8 @@ decomposition with its polar iteration (~16 ms) and the flatness test (~14 ms). 
 inverse iteration (LAPACK ``inv`` and ``det`` per item, ~64 ms), building the (2N, 12) systems
 and ``A^T A`` (~45 ms), the residuals (~29 ms) and the flatness test by ``eigvalsh`` per item
 (~18 ms) came next to the same ``eigvalsh``.  Validation, the NaN rule's masking and
-``errstate`` and building one ``Cameras`` and one ``Calibration`` per stack cost under 5 ms.
+``errstate`` and building one ``Cameras`` and one ``Calibration`` per stack cost about 7 ms
+together (mostly the two copies of ``Cameras.failing``, ~3 ms each).
 """
 
 from __future__ import annotations
