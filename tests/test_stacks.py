@@ -370,3 +370,17 @@ def test_a_failed_refine_center_item_keeps_its_message():
                                [v[3] for v in vps])
     assert expected and failure[3] == expected
     assert list(failure[:3]) == ["", "", ""]
+
+
+def test_every_failed_refine_center_item_of_a_small_board_keeps_its_single_message():
+    target = ck.calibration_cube(squares=3)                # 8 points: many trials fail
+    world, image = target.points, CAMERA.project(target.points)
+    W, I = ex.add_noise(world, image, 0.1, 0.5, np.random.default_rng(25), trials=40)
+    S = ex.add_segment_noise([ck.image_segments(CAMERA, s) for s in target.segments], 0.5, 26,
+                             trials=40)
+    vps = [ck.vanishing_point(f) for f in S]
+    stack = ck.refine_center_and_aspect_ratio(W, I, vps)
+    expected = [one_set_message(ck.refine_center_and_aspect_ratio, W[t], I[t],
+                                [v[t] for v in vps]) for t in range(40)]
+    assert 0 < sum(m != "" for m in expected) < 40
+    assert list(stack.calibration.info["failure"]) == expected

@@ -239,6 +239,12 @@ class CenterRefinement:
     iterations: int
 
 
+def _unsettled_error(max_iter, d_alpha, d_center):
+    return CalibrationError(f"the centre/aspect-ratio iteration did not settle in {max_iter} "
+                            f"rounds (last changes: alpha {d_alpha:.3g}, centre "
+                            f"{d_center:.3g})")
+
+
 def refine_center_and_aspect_ratio(world, image, vanishing_points, aspect_ratio=1.0,
                                    tol=1e-10, max_iter=100):
     r"""Alternate the orthocenter and the direct method until centre and α settle (§2.6.2).
@@ -275,7 +281,7 @@ def refine_center_and_aspect_ratio(world, image, vanishing_points, aspect_ratio=
     world, image = as_pairs(world, image, min_points=7, method="direct method", stack=True)
     single = world.ndim == 2
     v1, v2, v3 = (_point(v, f"vanishing_points[{i}]") for i, v in enumerate(vanishing_points))
-    alpha = alpha0 = _check_aspect(aspect_ratio)
+    alpha = _check_aspect(aspect_ratio)
     # one data set is the batch of one: every array below has a leading axis of data sets
     batch = world.shape[:-2]
     world, image = world.reshape((-1,) + world.shape[-2:]), image.reshape((-1,) + image.shape[-2:])
@@ -288,44 +294,46 @@ def refine_center_and_aspect_ratio(world, image, vanishing_points, aspect_ratio=
         image_center_from_vanishing_points(v1[0], v2[0], v3[0], alpha[0])   # raises its error
     history = [(center.copy(), alpha.copy())]
     ok = np.isfinite(center).all(axis=-1)
+    reasons = failure_reasons(len(world))       # a stack's: the message each item raises alone
+    record(reasons, ~ok, lambda i: one_set_error(
+        image_center_from_vanishing_points, v1[i], v2[i], v3[i], alpha[i]))
     active = ok.copy()                          # items still iterating
     iterations = np.zeros(len(world), dtype=int)
-    d_alpha = d_center = np.zeros(len(world))
+    d_alpha, d_center = np.zeros(len(world)), np.zeros(len(world))    # each item's last changes
     for iteration in range(1, max_iter + 1):
         idx = np.flatnonzero(active)
         if idx.size == 0:
             break
-        fit = calibrate_direct(world[idx], image[idx], center[idx]).camera
-        failed = ~fit.ok
+        round_fit = calibrate_direct(world[idx], image[idx], center[idx])
+        fit, failed = round_fit.camera, ~round_fit.camera.ok
         if single and failed[0]:
             calibrate_direct(world[0], image[0], center[0])         # raises the round's error
+        reasons[idx[failed]] = round_fit.info["failure"][failed]
         ok[idx[failed]] = active[idx[failed]] = False
         idx, new_alpha = idx[~failed], (fit.fx / fit.fy)[~failed]
         new_center = image_center_from_vanishing_points(v1[idx], v2[idx], v3[idx], new_alpha)
         lost = ~np.isfinite(new_center).all(axis=-1)           # collinear after the stretch
         if single and lost.any():
             image_center_from_vanishing_points(v1[0], v2[0], v3[0], new_alpha[0])  # raises
+        for k in np.flatnonzero(lost):
+            reasons[idx[k]] = str(one_set_error(image_center_from_vanishing_points, v1[idx[k]],
+                                                v2[idx[k]], v3[idx[k]], new_alpha[k]))
         ok[idx[lost]] = active[idx[lost]] = False
         idx, new_alpha, new_center = idx[~lost], new_alpha[~lost], new_center[~lost]
-        d_alpha = np.abs(new_alpha - alpha[idx]) / new_alpha
-        d_center = np.linalg.norm(new_center - center[idx], axis=-1) / size[idx]
+        d_alpha[idx] = np.abs(new_alpha - alpha[idx]) / new_alpha
+        d_center[idx] = np.linalg.norm(new_center - center[idx], axis=-1) / size[idx]
         alpha[idx], center[idx], iterations[idx] = new_alpha, new_center, iteration
         history.append((center.copy(), alpha.copy()))
-        active[idx[(d_alpha < tol) & (d_center < tol)]] = False
+        active[idx[(d_alpha[idx] < tol) & (d_center[idx] < tol)]] = False
     if single and active[0]:
-        raise CalibrationError(f"the centre/aspect-ratio iteration did not settle in {max_iter} "
-                               f"rounds (last changes: alpha {d_alpha[0]:.3g}, centre "
-                               f"{d_center[0]:.3g})")
+        raise _unsettled_error(max_iter, d_alpha[0], d_center[0])
+    record(reasons, active, lambda i: _unsettled_error(max_iter, d_alpha[i], d_center[i]))
     ok &= ~active                               # not settled after max_iter: failed
     calibration = calibrate_direct(world, image, np.where(ok[:, None], center, 0.0))
     if single:
         return CenterRefinement(calibrate_direct(world[0], image[0], center[0]), center[0],
                                 float(alpha[0]), [(c[0], float(a[0])) for c, a in history],
                                 int(iterations[0]))
-    reasons = failure_reasons(len(world))
-    record(reasons, ~ok, lambda item: one_set_error(
-        refine_center_and_aspect_ratio, world[item], image[item],
-        [v1[item], v2[item], v3[item]], alpha0, tol, max_iter))
     info = dict(calibration.info, failure=reasons.reshape(batch))
     calibration = dataclasses.replace(calibration, camera=calibration.camera.failing(~ok),
                                       info=MappingProxyType(info))
