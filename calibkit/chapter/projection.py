@@ -38,7 +38,16 @@ import warnings
 
 import numpy as np
 
-from ._validate import as_pairs, as_points, check_not_flat, nan_where
+from ._validate import (
+    as_pairs,
+    as_points,
+    by_coordinate,
+    check_not_flat,
+    failure_reasons,
+    nan_where,
+    one_set_error,
+    record,
+)
 from .camera import Camera
 from .errors import (
     MIRROR_IMAGE_FIX,
@@ -48,7 +57,7 @@ from .errors import (
     SkewWarning,
 )
 from .result import Calibration, Cameras, _rms
-from .svd import _nearest_orthogonal, _solve_homogeneous
+from .svd import _nearest_orthogonal, _rank_error, _solve_homogeneous, _solve_homogeneous_stack
 
 #: The projection matrix method's minimum number of point pairs (11 unknowns, 2 equations each).
 MIN_POINTS = 6
@@ -112,6 +121,59 @@ def _system(world, image):
     np.multiply(-image[..., :1], Ph, out=A[..., 0, 8:12])
     np.multiply(-image[..., 1:], Ph, out=A[..., 1, 8:12])
     return A.reshape(Ph.shape[:-2] + (-1, 12))
+
+
+#: The 10 distinct products P_a P_b of P = (X, Y, Z, 1), a <= b.
+_GRAM_PAIRS = [(a, b) for a in range(4) for b in range(a, 4)]
+
+
+def _gram_layout():
+    """Where each entry of eq. (33)'s :math:`A^T A` sits among the moment sums of :func:`_gram`:
+    the index into the (10 products x 4 weights) sums, and the sign (0 for the zero blocks)."""
+    pair = {}
+    for k, (a, b) in enumerate(_GRAM_PAIRS):
+        pair[a, b] = pair[b, a] = k
+    weight = {(0, 0): (0, 1), (1, 1): (0, 1), (0, 2): (1, -1), (2, 0): (1, -1),
+              (1, 2): (2, -1), (2, 1): (2, -1), (2, 2): (3, 1)}
+    index, sign = np.zeros((12, 12), dtype=int), np.zeros((12, 12))
+    for r in range(12):
+        for c in range(12):
+            w, sg = weight.get((r // 4, c // 4), (0, 0))
+            index[r, c], sign[r, c] = 4 * pair[r % 4, c % 4] + w, sg
+    return index.ravel(), sign.ravel()
+
+
+_GRAM_LAYOUT = _gram_layout()
+
+
+def _gram(world, image):
+    r""":math:`A^T A` of the stacked systems of eq. (33), (t, 12, 12), without forming ``A``.
+
+    With :math:`P = (X, Y, Z, 1)` a point's two rows are :math:`(P, 0, -xP)` and
+    :math:`(0, P, -yP)`, so :math:`A^T A` is made of the 4 x 4 blocks :math:`S_1 = \sum PP^T`,
+    :math:`S_x = \sum x PP^T`, :math:`S_y = \sum y PP^T` and
+    :math:`S_r = \sum (x^2 + y^2) PP^T`: :math:`[[S_1, 0, -S_x], [0, S_1, -S_y],
+    [-S_x, -S_y, S_r]]`.  All of them are one matrix product per item: the 10 distinct
+    products :math:`P_a P_b` of each point against the 4 weights :math:`1, x, y, x^2 + y^2`.
+    ``world`` (t, N, 3) and ``image`` (t, N, 2) are best stored coordinate by coordinate
+    (``world[..., 0]`` contiguous): every step below runs along the points.
+    """
+    t, n = world.shape[:2]
+    P = [world[..., 0], world[..., 1], world[..., 2]]
+    products = np.empty((t, 10, n))
+    for k, (a, b) in enumerate(_GRAM_PAIRS):
+        if b < 3:
+            np.multiply(P[a], P[b], out=products[:, k])
+        else:
+            products[:, k] = P[a] if a < 3 else 1.0
+    x, y = image[..., 0], image[..., 1]
+    weights = np.empty((t, 4, n))
+    weights[:, 0] = 1.0
+    weights[:, 1], weights[:, 2] = x, y
+    np.add(x * x, y * y, out=weights[:, 3])
+    S = products @ weights.mT                               # (t, 10, 4)
+    index, sign = _GRAM_LAYOUT
+    return (S.reshape(t, 40)[:, index] * sign).reshape(t, 12, 12)
 
 
 def homogeneous(points):
@@ -178,7 +240,7 @@ def _normalized(points):
     return normalized, nan_where(rms == 0, H)
 
 
-def _fix_sign_and_scale(M):
+def _fix_sign_and_scale(M, reasons=None):
     """Scale M so that its third row's left part is a unit vector and det(M[:, :3]) > 0."""
     Q = M[..., :3]
     norm = np.sqrt((Q[..., 2, :] ** 2).sum(axis=-1))     # ||q_3||
@@ -189,11 +251,17 @@ def _fix_sign_and_scale(M):
         fixed = M * (np.sign(det) / norm)[..., None, None]
     bad = ~(ratio >= SINGULAR_RTOL)                         # (q_3 = 0 gives det = 0 too)
     if bad.ndim == 0 and bad:
-        raise DegenerateConfigurationError(
-            f"the left 3 x 3 block of M is singular (|det| / ||M[:, :3]||^3 = {ratio:.3g}, "
-            f"threshold {SINGULAR_RTOL:g}): it is not the matrix of a camera",
-            "|det M[:, :3]| / ||M[:, :3]||^3", float(ratio), SINGULAR_RTOL)
+        raise _singular_error(ratio)
+    record(reasons, bad & np.isfinite(M).all(axis=(-2, -1)),
+           lambda item: _singular_error(ratio[item]))
     return nan_where(bad, fixed)
+
+
+def _singular_error(ratio):
+    return DegenerateConfigurationError(
+        f"the left 3 x 3 block of M is singular (|det| / ||M[:, :3]||^3 = {ratio:.3g}, "
+        f"threshold {SINGULAR_RTOL:g}): it is not the matrix of a camera",
+        "|det M[:, :3]| / ||M[:, :3]||^3", float(ratio), SINGULAR_RTOL)
 
 
 def estimate_projection_matrix(world, image, normalize=True):
@@ -243,24 +311,57 @@ def _checked(world, image):
                     stack=True)
 
 
-def _estimate(world, image, normalize):
+def _estimate(world, image, normalize, reasons=None):
     """M (..., 3, 4) and the singular values of the system solved (..., 12), from checked
-    ``world`` and ``image`` (:func:`_checked`)."""
-    flat = check_not_flat(world)
-    if normalize:
-        A, Hw, Hi = _normalized_system(world, image)
+    ``world`` and ``image`` (:func:`_checked`); a stack's failures go into ``reasons``."""
+    flat = check_not_flat(world, reasons)
+    if world.ndim > 2:
+        m, singular_values, Hw, Hi = _solve_stack(world, image, normalize)
+        record(reasons, ~np.isfinite(m).all(axis=-1), lambda item: _solve_failure(
+            world[item], image[item], singular_values[item], normalize))
     else:
-        A = _system(world, image)
-    try:
-        m, singular_values = _solve_homogeneous(A)
-    except DegenerateConfigurationError as raw_error:
         if normalize:
-            raise
-        _refuse_ill_conditioned_raw_system(world, image, raw_error)
+            A, Hw, Hi = _normalized_system(world, image)
+        else:
+            A = _system(world, image)
+        try:
+            m, singular_values = _solve_homogeneous(A)
+        except DegenerateConfigurationError as raw_error:
+            if normalize:
+                raise
+            _refuse_ill_conditioned_raw_system(world, image, raw_error)
     M = m.reshape(m.shape[:-1] + (3, 4))
     if normalize:
         M = _denormalize(M, Hw, Hi)
-    return _fix_sign_and_scale(nan_where(flat, M)), singular_values
+    return _fix_sign_and_scale(nan_where(flat, M), reasons), singular_values
+
+
+def _solve_failure(world, image, singular_values, normalize):
+    """Why eq. (33) of one data set has no unique solution: the error its one-set solve raises
+    (for the raw system, after the normalised one has said whether the points are to blame)."""
+    error = _rank_error(singular_values)
+    if normalize or error is None:
+        return error
+    try:
+        _refuse_ill_conditioned_raw_system(world, image, error)
+    except CalibrationError as refused:
+        return refused
+    return None
+
+
+def _solve_stack(world, image, normalize):
+    """Eq. (33) of every data set of a stack, solved from its :func:`_gram` matrix (``A`` is
+    built only for the items whose own SVD or QR decomposition is needed); the unit solution
+    vectors (..., 12), the singular values (..., 12) and the normalising transforms (or None)."""
+    batch, n = world.shape[:-2], world.shape[-2]
+    world, image = by_coordinate(world.reshape(-1, n, 3)), by_coordinate(image.reshape(-1, n, 2))
+    Hw = Hi = None
+    if normalize:
+        (world, Hw), (image, Hi) = _normalized(world), _normalized(image)
+        Hw, Hi = Hw.reshape(batch + (4, 4)), Hi.reshape(batch + (3, 3))
+    m, s = _solve_homogeneous_stack(lambda items: _system(world[items], image[items]),
+                                    _gram(world, image), 2 * world.shape[-2])
+    return m.reshape(batch + (12,)), s.reshape(batch + (12,)), Hw, Hi
 
 
 def _normalized_system(world, image):
@@ -378,7 +479,7 @@ def _as_projection_matrix(M):
     return M
 
 
-def _decompose(M, G):
+def _decompose(M, G, reasons=None):
     r"""Steps 3-7 of :func:`decompose_projection_matrix`, for an M of sign and scale fixed and
     its :func:`_row_products` ``G`` (``G[..., i-1, j-1]`` = :math:`q_i \cdot q_j`).
 
@@ -389,11 +490,8 @@ def _decompose(M, G):
     f2 = G.diagonal(axis1=-2, axis2=-1)[..., :2] - o**2                          # step 5
     bad = ~(f2 > 0).all(axis=-1)
     if bad.ndim == 0 and bad:
-        fx2, fy2 = f2
-        name = "fx^2" if fx2 <= 0 else "fy^2"
-        raise DegenerateConfigurationError(
-            f"{name} = {min(fx2, fy2):.4g} <= 0: M is not the matrix of a camera",
-            name, float(min(fx2, fy2)), 0.0)
+        raise _focal_error(*f2)
+    record(reasons, bad & np.isfinite(f2).all(axis=-1), lambda item: _focal_error(*f2[item]))
     with np.errstate(invalid="ignore"):
         f = np.sqrt(f2)
     # steps 3 and 6: (R_1, T_x) = (o_x (R_3, T_z) - (q_1, q_41)) / f_x, (R_2, T_y) alike, where
@@ -406,7 +504,14 @@ def _decompose(M, G):
     return Cameras(f[..., 0], f[..., 1], o[..., 0], o[..., 1], R, RT[..., 3]).failing(bad)
 
 
-def check_in_front(camera, world):
+def _focal_error(fx2, fy2):
+    name = "fx^2" if fx2 <= 0 else "fy^2"
+    return DegenerateConfigurationError(
+        f"{name} = {min(fx2, fy2):.4g} <= 0: M is not the matrix of a camera",
+        name, float(min(fx2, fy2)), 0.0)
+
+
+def check_in_front(camera, world, reasons=None):
     r"""Raise unless every control point has positive depth; name a mirror image as such.
 
     With the sign of M fixed by :math:`\det M_{:, :3} > 0` (a proper rotation), a scene seen
@@ -433,13 +538,20 @@ def check_in_front(camera, world):
     """
     in_front = camera.depths(world) > 0
     if isinstance(camera, Cameras):
-        return camera.failing(~in_front.all(axis=-1))
+        bad = ~in_front.all(axis=-1)
+        record(reasons, bad & camera.ok, lambda item: _behind_error(in_front[item]))
+        return camera.failing(bad)
     if not in_front.all():
-        if not in_front.any():
-            raise MirrorImageError(MIRROR_MESSAGE.format(n=len(world)))
-        behind = int(len(world) - in_front.sum())
-        raise CalibrationError(BEHIND_MESSAGE.format(k=behind, n=len(world)))
+        raise _behind_error(in_front)
     return camera
+
+
+def _behind_error(in_front):
+    """The error for one set of points of which some (``in_front`` False) are behind."""
+    n = len(in_front)
+    if not in_front.any():
+        return MirrorImageError(MIRROR_MESSAGE.format(n=n))
+    return CalibrationError(BEHIND_MESSAGE.format(k=int(n - in_front.sum()), n=n))
 
 
 def check_handedness(world, image):
@@ -559,7 +671,8 @@ def calibrate_projection(world, image, normalize=True):
         reprojection RMS of M itself, pixels) and ``skew`` (M's skew in pixels, see
         :func:`skew_of_projection_matrix`).  To compare the raw and the normalised systems, see
         :func:`projection_condition_numbers`.  For a stack, every field is stacked (``camera``
-        is a :class:`calibkit.result.Cameras`), NaN for the items that fail.
+        is a :class:`calibkit.result.Cameras`), NaN for the items that fail, and ``info``
+        also holds ``failure``, each item's reason (the stack rule of :mod:`calibkit`).
 
     Raises
     ------
@@ -594,13 +707,19 @@ def calibrate_projection(world, image, normalize=True):
         ...
     calibkit.chapter.errors.DegenerateConfigurationError: the world points are coplanar: ...
     """
-    world, image = _checked(world, image)
-    M, singular_values = _estimate(world, image, normalize)
+    world, image = (by_coordinate(p) for p in _checked(world, image))
+    reasons = failure_reasons(world.shape[:-2]) if world.ndim > 2 else None
+    M, singular_values = _estimate(world, image, normalize, reasons)
     G = _row_products(M)                                # M's sign and scale are fixed
-    camera = check_in_front(_decompose(M, G), world)
+    camera = check_in_front(_decompose(M, G, reasons), world, reasons)
+    if reasons is not None:
+        record(reasons, ~camera.ok, lambda item: one_set_error(
+            calibrate_projection, world[item], image[item], normalize))
+    failure = {} if reasons is None else {"failure": reasons}
     result = Calibration.from_fit(camera, world, image, singular_values, "projection", M=M,
                                   normalized=normalize,
-                                  M_rms=matrix_reprojection_rms(M, world, image), skew=_skew(G))
+                                  M_rms=matrix_reprojection_rms(M, world, image), skew=_skew(G),
+                                  **failure)
     if M.ndim == 2:                                   # a stack reports, one data set warns
         _warn_if_skew_matters(result.rms, result.info["M_rms"], result.info["skew"])
     return result

@@ -1,13 +1,28 @@
 """Speed of the batched Monte Carlo studies against a loop over the library (not collected by
 pytest).
 
-Run: ``python tests/benchmarks/bench_experiments.py [--trials 10000] [--repeat 5]``.
+Run: ``python tests/benchmarks/bench_experiments.py [--trials 10000] [--repeat 5]
+[--methods projection direct refine]``.
 
 The same noisy data for both (``calibkit.experiments.add_noise``, 0.1 mm and 0.5 px, the
 chapter's 32-point cube): ``calibkit.experiments.monte_carlo`` against a Python loop that calls
 ``ck.calibrate_projection`` (or ``ck.calibrate_direct``, ``ck.refine_center_and_aspect_ratio``)
 once per trial.  Prints the median time of each over ``repeat`` runs, the speed-up, and the
 largest relative difference between the two sets of cameras (it should be below 1e-9).
+
+Where the time goes (issue 26; CPU time of ``calibrate_projection`` on 10^4 trials, 2 cores
+shared, December 2026): 307 ms before the issue's changes, 233 ms after (``monte_carlo``
+300 -> 203 ms).  After them, the largest single step is ``numpy.linalg.eigvalsh`` of the 10^4
+12 x 12 Gram matrices, ~69 ms: the stacked result reports every item's singular values
+(``Calibration.singular_values``, ``condition_number``) and the rank tests read them.  Then
+the inverse iteration for the null vectors (~48 ms), the Hartley normalisation and eq. (33)'s
+Gram matrix from moment sums (~45 ms), the residuals and M's own RMS (~21 ms), the
+decomposition with its polar iteration (~16 ms) and the flatness test (~14 ms).  Before, the
+inverse iteration (LAPACK ``inv`` and ``det`` per item, ~64 ms), building the (2N, 12) systems
+and ``A^T A`` (~45 ms), the residuals (~29 ms) and the flatness test by ``eigvalsh`` per item
+(~18 ms) came next to the same ``eigvalsh``.  Validation, the NaN rule's masking and
+``errstate`` and building one ``Cameras`` and one ``Calibration`` per stack cost about 7 ms
+together (mostly the two copies of ``Cameras.failing``, ~3 ms each).
 """
 
 from __future__ import annotations
@@ -77,6 +92,9 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=10_000)
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--methods", nargs="+", default=["projection", "direct", "refine"],
+                        choices=["projection", "direct", "refine"],
+                        help="the studies to time (the loop of 10^4 refine trials takes minutes)")
     args = parser.parse_args(argv)
     camera, cube = ck.chapter_camera(), ck.calibration_cube()
     batched("projection", camera, cube, 200, 0)                  # warm up
@@ -85,7 +103,7 @@ def main(argv=None):
           f"{args.repeat} runs")
     print(f"{'method':<12}{'trials':>8}{'batched':>12}{'loop':>12}{'speed-up':>10}"
           f"{'max rel. diff':>15}")
-    for method in ("projection", "direct", "refine"):
+    for method in args.methods:
         for trials in (2000, args.trials):
             t_batch = median_time(lambda m=method, n=trials: batched(m, camera, cube, n, 1),
                                   args.repeat)
