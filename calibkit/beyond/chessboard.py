@@ -643,6 +643,23 @@ def find_chessboard(image, pattern_size, *, refine="gradient", sigma=None):
     ------
     ValueError
         Bad ``image`` (shape, dtype, non-finite values), ``pattern_size`` or ``refine``.
+
+    Examples
+    --------
+    A board of 10 x 7 squares of 20 px on a white page (pixel centres at whole numbers):
+
+    >>> import numpy as np, calibkit as ck
+    >>> board = np.kron(np.indices((7, 10)).sum(0) % 2 * 255.0, np.ones((20, 20)))
+    >>> image = np.pad(board, 40, constant_values=255.0)
+    >>> corners = ck.find_chessboard(image, (9, 6))
+    >>> corners.shape
+    (54, 2)
+    >>> print(np.round(corners[[0, 1, -1]], 2))
+    [[219.5 159.5]
+     [199.5 159.5]
+     [ 59.5  59.5]]
+    >>> print(ck.find_chessboard(image, (8, 6)))        # not the board's inner corners
+    None
     """
     if isinstance(image, (str, os.PathLike)):
         img = read_image(image)

@@ -440,6 +440,21 @@ def monte_carlo(camera, world, method="direct", pixel_noise=0.5, world_noise=0.1
     Returns
     -------
     MonteCarloResult
+
+    Examples
+    --------
+    >>> import calibkit as ck
+    >>> from calibkit.beyond.experiments import monte_carlo
+    >>> cam, cube = ck.chapter_camera(), ck.calibration_cube()
+    >>> study = monte_carlo(cam, cube, method="projection", trials=200, seed=1)
+    >>> study.trials, study.n_failed
+    (200, 0)
+    >>> round(study.spread["fx"])          # px: how far f_x scatters over the trials
+    29
+    >>> monte_carlo(cam, cube, method="dlt")
+    Traceback (most recent call last):
+        ...
+    ValueError: method must be one of ('direct', 'projection', 'refined'); got 'dlt'
     """
     world, segments, trials = _check_study(camera, world, method, trials, center, radial,
                                            segments)
