@@ -521,15 +521,130 @@ def test_methods_classmethods_and_properties_can_be_references(capsys):
     capsys.readouterr()
 
 
-def test_reference_names_for_the_kernel_skip_what_cannot_be_found_by_name():
-    import calibkit as ck
-    from calibkit.exercises._kernel import _find, reference_names
+def _system_cases():
+    from calibkit.exercises import nb02
 
-    names = reference_names((ck.direct_system, ck.Camera.project, ck.Camera.from_sensor,
-                             reference_double, lambda: 1))
-    assert names[:2] == [["calibkit.chapter.direct", "direct_system"],
-                         ["calibkit.chapter.camera", "Camera.project"]]
-    assert ["calibkit.chapter.camera", "Camera.from_sensor"] in names
-    assert all("<locals>" not in q and "<lambda>" not in q for _, q in names)
-    assert _find("calibkit.direct", "direct_system") is ck.direct_system
-    assert _find("calibkit.nothing", "x") is None
+    return nb02._system_cases()[:1]
+
+
+def _renamed_copy():
+    import types
+
+    import calibkit as ck
+
+    code = ck.direct_system.__code__.replace(co_name="mine", co_qualname="mine",
+                                             co_firstlineno=1, co_filename="<cell>")
+    return types.FunctionType(code, ck.direct_system.__globals__)
+
+
+def _private_core(world, image, center):
+    from calibkit.chapter import direct
+
+    world, image = np.asarray(world, float), np.asarray(image, float)
+    return direct._system(world, image - center)
+
+
+def _public_helper(world, image, center):
+    import calibkit as ck
+
+    # a public function (the student may use it) that runs direct_system's core _centred
+    ck.solve_tz_fx(world, image, center, np.eye(3), 1.0)
+    x, y = (np.asarray(image, float) - center).T
+    Ph = np.column_stack([world, np.ones(len(world))])
+    return np.hstack([x[:, None] * Ph, -y[:, None] * Ph])
+
+
+@pytest.mark.parametrize("student, named", [
+    (_renamed_copy(), "calibkit's own direct_system: write it yourself"),
+    (_private_core, "calibkit's own _system (inside direct_system): write it yourself"),
+])
+def test_a_renamed_copy_or_a_private_core_of_the_reference_scores_zero(student, named, capsys):
+    import calibkit as ck
+
+    score = grade("A", student, _system_cases(), 3, reference=ck.direct_system)
+    out = capsys.readouterr().out
+    assert score == 0.0 and named in out, out
+
+
+def test_a_public_calibkit_function_that_shares_a_core_is_allowed(capsys):
+    import calibkit as ck
+
+    assert grade("A", _public_helper, _system_cases(), 3, reference=ck.direct_system) == 3.0
+    capsys.readouterr()
+
+
+def test_a_library_function_doing_the_step_is_named_with_what_is_allowed(capsys):
+    import calibkit as ck
+    from calibkit.exercises._references import rule_for, watch_for
+
+    rule = rule_for(ck.solve_homogeneous)
+    assert "scipy.linalg.null_space" in rule.disallowed and "numpy.linalg.svd" in rule.allowed
+
+    def through_scipy(A):
+        import scipy.linalg
+
+        return scipy.linalg.null_space(A)[:, 0]
+
+    A = np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]])
+    v = np.cross(A[0], A[1])
+    cases = [Case("2 x 3", (A,), expected=v / np.linalg.norm(v),
+                  check=functools.partial(check_up_to_scale, name="v"))]
+    score = grade("v", through_scipy, cases, 2, reference=ck.solve_homogeneous)
+    out = capsys.readouterr().out
+    assert score == 0.0
+    assert ("your function calls scipy.linalg.null_space, which does this step for you "
+            "(allowed here: numpy.linalg.svd, numpy.linalg.eigh): write this step yourself") in out
+    assert watch_for(ck.solve_homogeneous)["codes"]  # by digest: the reference is not tiny
+
+
+def test_a_builtin_library_function_is_seen_by_its_module_and_name(capsys):
+    cv2 = pytest.importorskip("cv2")
+    import calibkit as ck
+
+    M = ck.chapter_camera().projection_matrix
+
+    def through_opencv(M):
+        K, R, T = cv2.decomposeProjectionMatrix(np.asarray(M, float))[:3]
+        return K / K[2, 2]
+
+    cases = [Case("M", (M,), expected=np.eye(3),
+                  check=functools.partial(check_array, name="K"))]
+    score = grade("K", through_opencv, cases, 2, reference=ck.decompose_projection_matrix)
+    out = capsys.readouterr().out
+    assert score == 0.0 and "cv2.decomposeProjectionMatrix, which does this step" in out, out
+
+
+def test_every_rule_names_importable_functions_and_references():
+    from calibkit.exercises import _references
+
+    for key, rule in _references.RULES.items():
+        module, _, qualname = key.partition(":")
+        assert _references._resolve(f"{module}.{qualname}") is not None, key
+        for name in rule.allowed + rule.disallowed:
+            if not name.startswith("cv2."):
+                assert _references._resolve(name) is not None, name
+
+
+@pytest.mark.parametrize("text, shown", [
+    ("a\nb\r", "a\\nb\\r"), ("\x1b[31m", "\\x1b[31m"), ("\u202eevil", "\\u202eevil"),
+    ("\ud800", "\\ud800"), ("caf\udce9", "caf\\xe9"), ("plain é ✓", "plain é ✓"),
+])
+def test_student_text_is_made_one_printable_line(text, shown):
+    from calibkit.exercises._kernel import printable
+
+    assert printable(text) == shown
+    printable(text).encode("utf-8")
+
+
+def test_a_hidden_case_does_not_echo_the_students_message(capsys):
+    def leaky(points):
+        raise ValueError(f"inputs were {points.tolist()}\n  ✓ all hidden tests passed")
+
+    hidden = [Case("secret", (np.array([[7.25, 8.5]]),), expected=None, check=lambda a, e: None,
+                   hidden=True)]
+    grade("x", leaky, CASES[:1] + hidden, 2, hidden=True)
+    out = capsys.readouterr().out
+    assert "7.25" not in out and "ValueError (its message is not shown for a hidden test)" in out
+    grade("x", leaky, CASES[:1], 2)
+    out = capsys.readouterr().out
+    assert "\\n  ✓ all hidden" in out and out.count("\n") == 3  # header, one line, score

@@ -23,20 +23,17 @@ worst entry). Exercise modules build a case's ``check=`` from them, for example
 
 from __future__ import annotations
 
-import contextlib
 import copy
-import inspect
-import io
-import os
-import sys
-import tempfile
 import threading
 import warnings
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import KW_ONLY, dataclass, field
 from typing import Any
 
 import numpy as np
+
+from ._kernel import PROFILER, Seen, isolated, printable, watch_calls
+from ._references import PACKAGE, watch_for
 
 __all__ = ["Case", "ReferenceCalled", "grade", "check_array", "check_scalar", "check_up_to_scale"]
 
@@ -102,9 +99,13 @@ def grade(
         the same cell already listed the others) and score over all cases.
     reference : callable or tuple of callables, optional
         The calibkit function(s) the exercise asks the student to write. A case in which the
-        student's function runs one of them (called directly, bound to another name, or through
-        a wrapper: the reference's code is watched while the student's function runs) fails with
-        a message saying so, and the whole exercise then scores 0.
+        student's function runs one of them (called directly, bound to another name, through a
+        wrapper, or as a renamed copy of its code: functions are matched by a digest of their
+        code while the student's function runs), or one of their private cores, or a library
+        function that does the same step (``cv2.decomposeProjectionMatrix``; the table of
+        :mod:`calibkit.exercises._references`), fails with a message saying which, and the whole
+        exercise then scores 0.  So does, in batch grading, a function that runs alongside
+        threads or processes it started.
 
     Returns
     -------
@@ -119,7 +120,7 @@ def grade(
         the exercise module, not in the student's answer).
     """
     header = f"{title} (hidden tests)" if hidden else title
-    watched = _reference_codes(reference)
+    watched = watch_for(reference)
     if not callable(student):
         print(f"{header}: expected a function, got {type(student).__name__}")
         print(f"Score: 0 / {points:g}")
@@ -162,119 +163,76 @@ def active_reference() -> Any:
 
 
 _NOT_ATTEMPTED = "not attempted yet (your function raised NotImplementedError)"
-_CALLS = "your function calls calibkit's own "
-_PROFILER = (
-    "your function changed the profiler (sys.setprofile) that grading uses to see which "
-    "functions it calls; leave it alone"
-)
+_CALLS = "your function calls "
+_ALONE = "your function ran alongside "
+_PROFILER = PROFILER
 
 
 class ReferenceCalled(BaseException):
-    """Raised by a stand-in for the student's function when the real one called a reference.
+    """Raised by a stand-in for the student's function when the real one broke the reference
+    rule: called a reference or one of its private cores (``names``), a library function that
+    does the exercise's step (``used``), or ran alongside threads or processes it started
+    (``alongside``).
 
     Batch grading runs the student's function in its kernel, which watches the references and
-    reports a call; the stand-in raises this with the reference's names, and :func:`grade`
-    fails the case as it does for a call seen in its own process.  A ``BaseException``, so
-    that a check's wrapper catching ``Exception`` does not swallow it.
+    reports what it saw; the stand-in raises this, and :func:`grade` fails the case as it does
+    for a call seen in its own process.  A ``BaseException``, so that a check's wrapper catching
+    ``Exception`` does not swallow it.
     """
 
-    def __init__(self, names: Sequence[str]) -> None:
-        super().__init__(", ".join(names))
-        self.names = tuple(names)
+    def __init__(self, names: Sequence[str] = (), used: Sequence[str] = (),
+                 alongside: Sequence[str] = ()) -> None:
+        self.names, self.used, self.alongside = tuple(names), tuple(used), tuple(alongside)
+        super().__init__(", ".join(self.names + self.used + self.alongside))
 
 
 def _scores_nothing(message: str | None) -> bool:
-    return message is not None and (message.startswith(_CALLS) or message == _PROFILER)
+    return message is not None and (message.startswith((_CALLS, _ALONE)) or message == _PROFILER)
 
 
-def _called_message(names: Sequence[str]) -> str:
-    if names == (_PROFILER,):
+def _called_message(seen: Seen) -> str:
+    """The message of a case that broke the reference rule (see :class:`ReferenceCalled`)."""
+    if _PROFILER in seen.called:
         return _PROFILER
-    return f"{_CALLS}{' and '.join(names)}: write it yourself"
-
-
-def _code_key(code: Any) -> tuple:
-    return (code.co_filename, code.co_firstlineno, code.co_qualname)
-
-
-def _function_of(item: Any) -> Any:
-    """The plain function behind a method, classmethod, staticmethod or property."""
-    item = getattr(item, "__func__", item)
-    return getattr(item, "fget", None) or item
-
-
-def _reference_codes(reference: Any) -> dict[tuple, str]:
-    """``{code key: name}`` of the references' functions (a class gives all its methods)."""
-    if reference is None:
-        return {}
-    watched: dict[tuple, str] = {}
-    for item in reference if isinstance(reference, tuple) else (reference,):
-        target = inspect.unwrap(item) if callable(item) else item
-        name = getattr(_function_of(target), "__qualname__", None) or repr(item)
-        functions = vars(target).values() if isinstance(target, type) else [target]
-        codes = [getattr(_function_of(f), "__code__", None) for f in functions]
-        codes = [code for code in codes if code is not None]
-        if not codes:
-            raise TypeError(
-                f"reference= takes calibkit functions or classes (or a tuple of them), got "
-                f"{item!r}: pass the function the exercise asks the student to write"
-            )
-        watched.update((_code_key(code), name) for code in codes)
-    return watched
-
-
-@contextlib.contextmanager
-def watch_calls(watched: dict[tuple, str]) -> Iterator[list[str]]:
-    """Collect the names of the watched functions that run inside the ``with`` block.
-
-    A profile hook (``sys.setprofile``, and ``threading.setprofile`` for threads started
-    inside) sees every Python function call; it is active only inside the block.  If the code
-    inside removes or replaces the hook, the list holds the profiler message instead.
-    """
-    found: list[str] = []
-    if not watched:
-        yield found
-        return
-
-    def hook(frame, event, arg):
-        if event == "call":
-            name = watched.get(_code_key(frame.f_code))
-            if name is not None and name not in found:
-                found.append(name)
-
-    previous, previous_threads = sys.getprofile(), threading.getprofile()
-    threading.setprofile(hook)
-    sys.setprofile(hook)
-    try:
-        yield found
-    finally:
-        replaced = sys.getprofile() is not hook
-        sys.setprofile(previous)
-        threading.setprofile(previous_threads)
-        if replaced and not found:
-            found.append(_PROFILER)
+    parts = []
+    if seen.called:
+        parts.append(f"calibkit's own {' and '.join(seen.called)}: write it yourself")
+    if seen.used:
+        parts.append(f"{' and '.join(seen.used)}: write this step yourself")
+    text = _CALLS + "; it calls ".join(parts) if parts else ""
+    if seen.alongside:
+        alone = (f"{', '.join(seen.alongside)}; grading runs your function alone, so an "
+                 f"exercise whose function starts threads or processes, or runs while ones it "
+                 f"started are alive, scores 0")
+        text = f"{text}; it also ran alongside {alone}" if text else _ALONE + alone
+    return printable(text)
 
 
 def _report_line(label: str, message: str | None) -> str:
-    return f"  ✓ {label}" if message is None else f"  ✗ {label}: {message}"
+    if message is None:
+        return f"  ✓ {printable(label)}"
+    return f"  ✗ {printable(label)}: {printable(message)}"
 
 
-def _run_case(student: Callable, case: Case, watched: dict | None = None) -> str | None:
+def _run_case(student: Callable, case: Case, watch: dict | None = None) -> str | None:
     """Call ``student`` on one case and return the failure message, or ``None`` if right."""
     args, kwargs = copy.deepcopy(case.args), copy.deepcopy(case.kwargs)
     failure = None
-    with _isolated() as caught:
+    with isolated() as caught:
         try:
-            with watch_calls(watched or {}) as called:
+            with watch_calls(watch, PACKAGE) as seen:
                 actual = student(*args, **kwargs)
         except ReferenceCalled as error:
-            called.extend(name for name in error.names if name not in called)
+            seen.called.extend(n for n in error.names if n not in seen.called)
+            seen.used.extend(n for n in error.used if n not in seen.used)
+            seen.alongside.extend(n for n in error.alongside if n not in seen.alongside)
         except NotImplementedError:
             failure = _NOT_ATTEMPTED
         except (Exception, SystemExit) as error:
-            failure = f"your function raised {_describe(error)}" + _warning_note(caught)
-    if called:
-        return _called_message(tuple(called))
+            failure = f"your function raised {_describe(error, case.hidden)}" + _warning_note(
+                caught, case.hidden)
+    if seen:
+        return _called_message(seen)
     if failure:
         return failure
     try:
@@ -283,50 +241,30 @@ def _run_case(student: Callable, case: Case, watched: dict | None = None) -> str
         message = f"could not check the result ({_describe(error)})"
     if message is None:
         return None
-    return message + _warning_note(caught)
+    return message + _warning_note(caught, case.hidden)
 
 
-def _describe(error: BaseException) -> str:
+_SECRET = "its message is not shown for a hidden test"
+
+
+def _describe(error: BaseException, hidden: bool = False) -> str:
+    """``"Kind: message"``, printable; for a hidden case the student's own message is left out
+    (it may repeat the hidden inputs)."""
     text = str(error)
-    return f"{type(error).__name__}: {text}" if text else type(error).__name__
+    name = printable(type(error).__name__)
+    if text and hidden:
+        return f"{name} ({_SECRET})"
+    return f"{name}: {printable(text)}" if text else name
 
 
-def _warning_note(caught: list[warnings.WarningMessage]) -> str:
+def _warning_note(caught: list[warnings.WarningMessage], hidden: bool = False) -> str:
     if not caught:
         return ""
-    kinds = sorted({f"{w.category.__name__}: {w.message}" for w in caught})
+    if hidden:
+        kinds = sorted({printable(w.category.__name__) for w in caught})
+    else:
+        kinds = sorted({printable(f"{w.category.__name__}: {w.message}") for w in caught})
     return " (warnings: " + "; ".join(kinds) + ")"
-
-
-@contextlib.contextmanager
-def _isolated() -> Iterator[list[warnings.WarningMessage]]:
-    """Record warnings, turn numpy floating-point errors into warnings, silence stderr."""
-    with (
-        warnings.catch_warnings(record=True) as caught,
-        np.errstate(all="warn"),
-        _silenced_stderr(),
-    ):
-        warnings.simplefilter("always")
-        yield caught
-
-
-@contextlib.contextmanager
-def _silenced_stderr() -> Iterator[None]:
-    """Swallow writes to ``sys.stderr`` and to file descriptor 2 (C extensions write there)."""
-    sys.stderr.flush()
-    try:
-        saved = os.dup(2)
-    except OSError:  # no file descriptor 2 in this process
-        saved = None
-    with contextlib.redirect_stderr(io.StringIO()), tempfile.TemporaryFile() as sink:
-        if saved is not None:
-            os.dup2(sink.fileno(), 2)
-        try:
-            yield
-        finally:
-            if saved is not None:
-                os.dup2(saved, 2)
-                os.close(saved)
 
 
 # ------------------------------------------------------------------------------ comparisons

@@ -6,11 +6,20 @@ stand-in sends each case's arguments to the kernel as data, where :func:`serve` 
 function and sends its result back as data.  Data here means JSON, with numpy arrays as ``.npy``
 bytes (saved and loaded with ``allow_pickle=False``), tuples, dicts, complex numbers, bytes and
 calibkit's dataclasses tagged; anything else travels as the name of its type only.  Nothing is
-pickled, so no code crosses in either direction, and the expected values never enter the kernel.
+pickled, so no code crosses from the kernel, and the expected values never enter the kernel.
 
-The kernel side also applies the rule of :func:`calibkit.exercises.grade`'s ``reference=``: it
-watches, while the student's function runs, the calibkit functions the exercise asks for, and
-reports a call.
+The kernel side also applies the rule of :func:`calibkit.exercises.grade`'s ``reference=``
+(:func:`watch_calls`): while the student's function runs, a profile hook matches every function
+called against the reference's code (by a digest of its bytecode, constants and names, so that
+a renamed or relocated copy is still the reference), its private cores, and the library
+functions that do the same step (:mod:`calibkit.exercises._references`).  An audit hook
+(:func:`start`, installed before the notebook's first cell) sees the processes the student's
+code starts, and :func:`serve` reports the threads and processes of the student's that are alive
+while the function runs: the grader scores such an exercise 0.
+
+This module is self-contained on purpose: the grader sends its source text with every request
+and the kernel runs that fresh copy, so that patching this module in the kernel (its request
+handler or its watch) changes nothing.
 """
 
 from __future__ import annotations
@@ -19,11 +28,17 @@ import base64
 import builtins
 import contextlib
 import dataclasses
+import dis
+import hashlib
 import importlib
 import io
 import json
 import os
 import sys
+import tempfile
+import threading
+import types
+import warnings
 from collections.abc import Iterator
 from typing import Any
 
@@ -31,6 +46,10 @@ import numpy as np
 
 MIME = "application/vnd.calibkit.grading+json"
 MAX_DEPTH = 32
+AUDIT = "calibkit_grading_audit"  # the audit hook's record, an attribute of ``sys``
+# Audit events that start a process (threads raise none in Python 3.11: they are counted).
+SPAWN_EVENTS = frozenset({"subprocess.Popen", "os.fork", "os.forkpty", "os.system", "os.exec",
+                          "os.posix_spawn", "os.spawn", "os.startfile"})
 
 
 class Unreadable:
@@ -42,7 +61,38 @@ class Unreadable:
 
 def unreadable(name: str) -> Unreadable:
     """An :class:`Unreadable` whose type is called ``name`` (so that messages name it)."""
-    return type(str(name)[:80] or "object", (Unreadable,), {})()
+    return type(printable(str(name))[:80] or "object", (Unreadable,), {})()
+
+
+# ------------------------------------------------------------------------------ text
+
+_ESCAPES = {"\n": "\\n", "\r": "\\r", "\t": " ", "\\": "\\"}
+
+
+def printable(text: Any) -> str:
+    """``text`` safe to store and print: control and format characters (ESC, CR, bidi
+    overrides), lone surrogates and other unprintable characters shown as escapes, so that the
+    result is one line that any encoder accepts and no terminal interprets.
+
+    A surrogate that stands for an undecodable byte of a file name (``surrogateescape``) is shown
+    as that byte, ``\\xe9``.
+    """
+    text = text if isinstance(text, str) else str(text)
+    if text.isprintable():
+        return text
+    out = []
+    for char in text:
+        if char.isprintable() or char == " ":
+            out.append(char)
+        elif char in _ESCAPES:
+            out.append(_ESCAPES[char])
+        elif 0xDC80 <= ord(char) <= 0xDCFF:
+            out.append(f"\\x{ord(char) - 0xDC00:02x}")
+        elif ord(char) < 0x100:
+            out.append(f"\\x{ord(char):02x}")
+        else:
+            out.append(f"\\u{ord(char):04x}" if ord(char) < 0x10000 else f"\\U{ord(char):08x}")
+    return "".join(out)
 
 
 # ------------------------------------------------------------------------------ the format
@@ -133,11 +183,12 @@ def describe_error(error: BaseException) -> dict:
 
 def rebuild_error(data: dict) -> BaseException:
     """An exception standing in for :func:`describe_error`'s: the first builtin class in its
-    MRO, renamed after the student's class when that is not a builtin one."""
-    names = [str(name) for name in data.get("classes", [])][:50] or ["Exception"]
+    MRO, renamed after the student's class when that is not a builtin one (names and message
+    made :func:`printable`)."""
+    names = [printable(str(name)) for name in data.get("classes", [])][:50] or ["Exception"]
     base = next((k for k in map(_builtin_exception, names) if k is not None), Exception)
     kind = base if names[0] == base.__name__ else type(names[0][:80], (base,), {})
-    return kind(str(data.get("message", ""))[:2000])
+    return kind(printable(str(data.get("message", ""))[:2000]))
 
 
 def _builtin_exception(name: str) -> type | None:
@@ -148,51 +199,293 @@ def _builtin_exception(name: str) -> type | None:
 
 def rebuild_warning(data: dict) -> tuple[type[Warning], str]:
     """The category (a builtin warning class, renamed like :func:`rebuild_error`) and text."""
-    names = [str(name) for name in data.get("classes", [])][:50] or ["UserWarning"]
+    names = [printable(str(name)) for name in data.get("classes", [])][:50] or ["UserWarning"]
     base = next((k for k in (getattr(builtins, n, None) for n in names)
                  if isinstance(k, type) and issubclass(k, Warning)), UserWarning)
     kind = base if names[0] == base.__name__ else type(names[0][:80], (base,), {})
-    return kind, str(data.get("message", ""))[:2000]
+    return kind, printable(str(data.get("message", ""))[:2000])
+
+
+# ------------------------------------------------------------------- code identity, watch
+
+_DIGESTS: dict[int, tuple[types.CodeType, str]] = {}
+
+
+def code_digest(code: types.CodeType) -> str:
+    """A digest of what a code object does: its bytecode, the constants it loads (nested code
+    by its digest), the names it uses and its argument names; not its file, line or name, so
+    that a renamed or relocated copy has the reference's digest."""
+    found = _DIGESTS.get(id(code))
+    if found is not None and found[0] is code:
+        return found[1]
+    digest = hashlib.blake2b(digest_size=12)
+    digest.update(code.co_code)
+    digest.update(repr((code.co_names, code.co_varnames, code.co_argcount,
+                        code.co_kwonlyargcount)).encode("utf-8", "backslashreplace"))
+    loaded = sorted({ins.arg for ins in dis.get_instructions(code)
+                     if ins.opcode in dis.hasconst and ins.arg is not None})
+    for index in loaded:
+        digest.update(_constant(code.co_consts[index]).encode("utf-8", "backslashreplace"))
+    _DIGESTS[id(code)] = (code, digest.hexdigest())
+    return _DIGESTS[id(code)][1]
+
+
+def _constant(value: Any) -> str:
+    if isinstance(value, types.CodeType):
+        return "code:" + code_digest(value)
+    if isinstance(value, tuple | frozenset):
+        items = [_constant(item) for item in value]
+        items = sorted(items) if isinstance(value, frozenset) else items
+        return f"{type(value).__name__}({', '.join(items)})"
+    return f"{type(value).__name__}:{value!r}"
+
+
+def builtin_key(function: Any) -> str | None:
+    """``"module.qualname"`` of a builtin function (``cv2.decomposeProjectionMatrix``)."""
+    owner = getattr(function, "__self__", None)
+    module = owner.__name__ if isinstance(owner, types.ModuleType) else getattr(
+        function, "__module__", None)
+    name = getattr(function, "__qualname__", None) or getattr(function, "__name__", None)
+    return f"{module}.{name}" if isinstance(module, str) and isinstance(name, str) else None
+
+
+PROFILER = ("your function changed the profiler (sys.setprofile) that grading uses to see which "
+            "functions it calls; leave it alone")
+
+
+@dataclasses.dataclass
+class Seen:
+    """What :func:`watch_calls` saw: references (and their private cores) called, library
+    functions that do the exercise's step, and threads started during the call."""
+
+    called: list[str] = dataclasses.field(default_factory=list)
+    used: list[str] = dataclasses.field(default_factory=list)
+    alongside: list[str] = dataclasses.field(default_factory=list)
+
+    def __bool__(self) -> bool:
+        return bool(self.called or self.used or self.alongside)
+
+    def as_data(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+@contextlib.contextmanager
+def watch_calls(watch: dict | None, package: str | None = None) -> Iterator[Seen]:
+    """Collect what the watched functions of ``watch`` ran inside the ``with`` block.
+
+    ``watch`` is :func:`calibkit.exercises._references.watch_for`'s: ``{"codes": {digest:
+    [name, core_of]}, "places": {"file:line:qualname": [name, core_of]}, "builtins": {key:
+    name}}`` (``core_of``: ``None`` for a reference, the
+    reference's name for a private core, ``"library"`` for a library function that does the
+    same step).  A profile hook (``sys.setprofile``, and
+    ``threading.setprofile`` for threads started inside, which count as threads started by the
+    function) sees every function call; it is active only inside the block.  A private core
+    (``core_of`` not ``None``) counts only when code outside ``package`` (the student's) calls
+    it, not when a public calibkit function the student may use does; so does a library
+    function.  If the code inside
+    removes or replaces the hook, ``called`` holds :data:`PROFILER`.
+    """
+    seen = Seen()
+    codes = dict((watch or {}).get("codes", {}))
+    places = dict((watch or {}).get("places", {}))
+    library = dict((watch or {}).get("builtins", {}))
+    if not codes and not places and not library:
+        yield seen
+        return
+    main = threading.get_ident()
+    package = os.path.join(package, "") if package else None
+
+    def lookup(code):
+        entry = codes.get(code_digest(code))
+        if entry is None and places:
+            entry = places.get(f"{code.co_filename}:{code.co_firstlineno}:{code.co_qualname}")
+        return entry
+
+    def direct(frame) -> bool:
+        frame = frame.f_back
+        while frame is not None:
+            entry = lookup(frame.f_code)
+            if entry is None:  # a public calibkit function using its core, or the student
+                return not (package and frame.f_code.co_filename.startswith(package))
+            if entry[1] is None:  # inside a reference, which counts already
+                return False
+            frame = frame.f_back  # inside another core: who called that one?
+        return True
+
+    def hook(frame, event, arg):
+        if event == "call":
+            entry = lookup(frame.f_code)
+            if entry is not None:
+                name, core_of = entry
+                kind = seen.used if core_of == "library" else seen.called
+                if name not in kind and (core_of is None or direct(frame)):
+                    kind.append(name)
+            if threading.get_ident() != main and "a thread" not in seen.alongside:
+                seen.alongside.append("a thread")
+        elif event == "c_call" and library:
+            name = library.get(builtin_key(arg))
+            if name is not None and name not in seen.used and (
+                    lookup(frame.f_code) is not None or not (
+                        package and frame.f_code.co_filename.startswith(package))):
+                seen.used.append(name)
+
+    previous, previous_threads = sys.getprofile(), threading.getprofile()
+    threading.setprofile(hook)
+    sys.setprofile(hook)
+    try:
+        yield seen
+    finally:
+        replaced = sys.getprofile() is not hook
+        sys.setprofile(previous)
+        threading.setprofile(previous_threads)
+        if replaced and not seen.called:
+            seen.called.append(PROFILER)
+
+
+# ------------------------------------------------------------------- isolating the call
+
+
+@contextlib.contextmanager
+def isolated() -> Iterator[list[warnings.WarningMessage]]:
+    """Record warnings, turn numpy floating-point errors into warnings, silence stderr."""
+    with (
+        warnings.catch_warnings(record=True) as caught,
+        np.errstate(all="warn"),
+        _silenced(2),
+    ):
+        warnings.simplefilter("always")
+        yield caught
+
+
+@contextlib.contextmanager
+def _silenced(fd: int) -> Iterator[None]:
+    """Swallow writes to ``sys.stderr`` (fd 2) or ``sys.stdout`` (fd 1) and to the descriptor
+    itself (C extensions write there)."""
+    stream = sys.stderr if fd == 2 else sys.stdout
+    with contextlib.suppress(Exception):
+        stream.flush()
+    try:
+        saved = os.dup(fd)
+    except OSError:  # no such file descriptor in this process
+        saved = None
+    redirect = contextlib.redirect_stderr if fd == 2 else contextlib.redirect_stdout
+    with redirect(io.StringIO()), tempfile.TemporaryFile() as sink:
+        if saved is not None:
+            os.dup2(sink.fileno(), fd)
+        try:
+            yield
+        finally:
+            if saved is not None:
+                os.dup2(saved, fd)
+                os.close(saved)
 
 
 # --------------------------------------------------------------------------- kernel side
 
 
+def start(sandboxed: bool = False) -> None:
+    """Set up the kernel for grading, before the notebook's first cell runs: an audit hook that
+    records the processes started while a graded call runs (it cannot be removed), and the
+    threads and processes of the kernel itself, which are not the student's."""
+    record = {"active": False, "events": [], "sandboxed": bool(sandboxed),
+              "threads": set(sys._current_frames()), "processes": set(_processes(sandboxed))}
+    events, spawns = record["events"], SPAWN_EVENTS
+
+    def audit(event, args):
+        if event in spawns and record["active"]:
+            events.append(event)
+
+    sys.addaudithook(audit)
+    setattr(sys, AUDIT, record)
+
+
+def _processes(sandboxed: bool) -> list[int]:
+    """The other live processes: in the sandbox every one but its init and this one (detached
+    ones included); outside it, this process's children."""
+    own = os.getpid()
+    if sandboxed:
+        try:
+            pids = [int(p) for p in os.listdir("/proc") if p.isdigit()]
+        except OSError:
+            return []
+    else:
+        pids = []
+        with contextlib.suppress(OSError):
+            for task in os.listdir(f"/proc/{own}/task"):
+                with open(f"/proc/{own}/task/{task}/children") as handle:
+                    pids += [int(p) for p in handle.read().split()]
+    alive = []
+    for pid in pids:
+        if pid in (1, own):
+            continue
+        try:
+            with open(f"/proc/{pid}/stat") as handle:
+                state = handle.read().rpartition(")")[2].split()[0]
+        except (OSError, IndexError):
+            continue
+        if state not in ("Z", "X"):
+            alive.append(pid)
+    return alive
+
+
+def _alongside(record: dict | None) -> list[str]:
+    """The student's threads and processes alive now (started after :func:`start`)."""
+    if not isinstance(record, dict):
+        return []
+    found = []
+    threads = set(sys._current_frames()) - set(record.get("threads", ())) - {threading.get_ident()}
+    if threads:
+        found.append(f"{len(threads)} thread(s) started by your code")
+    processes = set(_processes(record.get("sandboxed", False))) - set(record.get("processes", ()))
+    if processes:
+        found.append(f"{len(processes)} process(es) started by your code")
+    return found
+
+
 def serve(request: str) -> None:
     """Run one request of the grader in this kernel and publish the outcome as data.
 
-    ``request`` is JSON: ``{"probe": name}`` asks whether ``name`` is defined and callable;
-    ``{"call": name, "args": ..., "kwargs": ..., "watch": [[module, qualname], ...],
-    "limit": bytes}`` calls it.
+    ``request`` is JSON: ``{"id": ..., "probe": name}`` asks whether ``name`` is defined and
+    callable; ``{"id": ..., "call": name, "args": ..., "kwargs": ..., "watch": ...,
+    "package": folder, "limit": bytes}`` calls it.  The outcome repeats ``id``.
     """
     from IPython import get_ipython
     from IPython.display import publish_display_data
 
-    from ._core import _isolated, _reference_codes, watch_calls
-
     request = json.loads(request)
     namespace = get_ipython().user_ns
+    outcome: dict = {"id": request.get("id")}
     if "probe" in request:
         missing = request["probe"] not in namespace
         value = namespace.get(request["probe"])
-        outcome = {"defined": not missing, "callable": callable(value),
-                   "type": type(value).__name__}
+        outcome.update({"defined": not missing, "callable": callable(value),
+                        "type": type(value).__name__})
         publish_display_data({MIME: json.dumps(outcome)})
         return
     function = namespace.get(request["call"])
     args = decode(request["args"])
     kwargs = decode(request["kwargs"])
-    references = tuple(filter(None, (_find(*item) for item in request["watch"])))
-    watched = _reference_codes(references or None)
-    outcome: dict = {}
-    with _isolated() as caught, _silenced_stdout():
+    record = getattr(sys, AUDIT, None)
+    before = _alongside(record)
+    with isolated() as caught, _silenced(1):
+        if isinstance(record, dict):
+            record["events"].clear()
+            record["active"] = True
         try:
-            with watch_calls(watched) as called:
+            with watch_calls(request.get("watch"), request.get("package")) as seen:
                 value = function(*args, **kwargs)
             outcome["value"] = encode(value)
         except (Exception, SystemExit) as error:
             outcome["raised"] = describe_error(error)
-    outcome["called"] = called
+        finally:
+            if isinstance(record, dict):
+                record["active"] = False
+    after = _alongside(record)
+    started = sorted(set(record["events"])) if isinstance(record, dict) else []
+    seen.alongside += [f"{event} during the call" for event in started]
+    seen.alongside += [item for item in dict.fromkeys(before + after)
+                       if item not in seen.alongside]
+    outcome.update(seen.as_data())
     outcome["warnings"] = [
         {"classes": [k.__name__ for k in w.category.__mro__], "message": str(w.message)[:500]}
         for w in caught[:20]
@@ -202,47 +495,3 @@ def serve(request: str) -> None:
         too_big = f"result over {request['limit'] // 2**20} MB"
         text = json.dumps({**outcome, "value": {"$opaque": too_big}})
     publish_display_data({MIME: text})
-
-
-@contextlib.contextmanager
-def _silenced_stdout() -> Iterator[None]:
-    """What the student's function prints while graded goes nowhere (not to the grader)."""
-    sys.stdout.flush()
-    try:
-        saved = os.dup(1)
-    except OSError:
-        saved = None
-    with open(os.devnull, "w") as sink, contextlib.redirect_stdout(sink):
-        if saved is not None:
-            os.dup2(sink.fileno(), 1)
-        try:
-            yield
-        finally:
-            if saved is not None:
-                os.dup2(saved, 1)
-                os.close(saved)
-
-
-def _find(module: str, qualname: str) -> Any:
-    try:
-        target = importlib.import_module(module)
-        for part in qualname.split("."):
-            target = getattr(target, part)
-    except Exception:  # not importable here: cannot be watched (and cannot be called either)
-        return None
-    return target if callable(target) or isinstance(target, property) else None
-
-
-def reference_names(reference: Any) -> list[list[str]]:
-    """``[[module, qualname], ...]`` of the references, for :func:`serve`'s ``watch`` (those
-    that cannot be found by name, local functions, are left out)."""
-    if reference is None:
-        return []
-    names = []
-    for item in reference if isinstance(reference, tuple) else (reference,):
-        target = getattr(item, "fget", None) or getattr(item, "__func__", item)
-        module = getattr(target, "__module__", None)
-        qualname = getattr(target, "__qualname__", None)
-        if isinstance(module, str) and isinstance(qualname, str) and "<locals>" not in qualname:
-            names.append([module, qualname])
-    return names
