@@ -601,7 +601,7 @@ def test_a_builtin_library_function_is_seen_by_its_module_and_name(capsys):
     cv2 = pytest.importorskip("cv2")
     import calibkit as ck
 
-    M = ck.chapter_camera().projection_matrix
+    M = ck.chapter_camera().projection_matrix()
 
     def through_opencv(M):
         K, R, T = cv2.decomposeProjectionMatrix(np.asarray(M, float))[:3]

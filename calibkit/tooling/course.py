@@ -509,6 +509,14 @@ def _parser() -> argparse.ArgumentParser:
         metavar="KB",
         help="everything a notebook's kernel may send, in total (%(default)s)",
     )
+    grade.add_argument(
+        "--disk",
+        type=int,
+        default=default.disk_mb,
+        metavar="MB",
+        help="the sandbox's /tmp and work folder, held in host memory besides --memory; also "
+        "the largest file a kernel may write (%(default)s)",
+    )
     isolation = grade.add_mutually_exclusive_group()
     isolation.add_argument(
         "--require-sandbox",
@@ -562,7 +570,12 @@ def _run_grade(args: argparse.Namespace) -> int:
     if not notebook_sources(args.source):
         print(f"grade: no instructor notebooks in {args.source}", file=sys.stderr)
         return 2
-    limits = Limits(args.timeout, args.notebook_timeout, args.memory, args.max_output)
+    limits = Limits(args.timeout, args.notebook_timeout, args.memory, args.max_output, args.disk)
+    for stream in (sys.stdout, sys.stderr):  # a name no encoding can show still prints
+        try:
+            stream.reconfigure(errors="backslashreplace")
+        except (AttributeError, ValueError):  # not a text stream of a file (captured, say)
+            pass
     try:
         rows = grade_submissions(
             args.submissions, args.csv, source=args.source, limits=limits, sandbox=args.sandbox

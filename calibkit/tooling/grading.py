@@ -25,7 +25,9 @@ import io
 import json
 import math
 import os
+import re
 import stat
+import subprocess
 import sys
 import tempfile
 import time
@@ -62,16 +64,17 @@ from .course import (
     read_source,
     support_files,
 )
-from .exercises import _core
+from .exercises import _core, _kernel
 from .exercises._kernel import (
     MIME,
     decode,
     encode,
+    printable,
     rebuild_error,
     rebuild_warning,
-    reference_names,
     unreadable,
 )
+from .exercises._references import PACKAGE, watch_for
 
 __all__ = [
     "GradingError",
@@ -85,6 +88,17 @@ MAX_NOTEBOOK_MB = 20  # a submitted .ipynb larger than this is not read
 MAX_FRAME_MB = 4  # one ZMQ frame from the kernel; a larger one drops the connection
 RESULT_MB = 3  # one result of a student's function, as data
 CSV_FORMULA = ("=", "+", "-", "@", "\t", "\r")
+# The kernel side of grading, sent with every request and run as a fresh copy (see _kernel).
+KERNEL_SOURCE = Path(_kernel.__file__).read_text(encoding="utf-8")
+# Runs as the kernel's first process: set the limits, then become the kernel (or the sandbox).
+_GRADING_LAUNCH = (
+    "import os, resource, sys; "
+    "memory, disk = (int(a) or resource.RLIM_INFINITY for a in sys.argv[1:3]); "
+    "resource.setrlimit(resource.RLIMIT_AS, (memory, memory)); "
+    "resource.setrlimit(resource.RLIMIT_FSIZE, (disk, disk)); "
+    "resource.setrlimit(resource.RLIMIT_CORE, (0, 0)); "
+    "os.execv(sys.argv[3], sys.argv[3:])"
+)
 
 
 class GradingError(RuntimeError):
@@ -104,6 +118,10 @@ class Limits:
         Seconds for the whole notebook, kernel start included; cells left are not run.
     memory_mb : int
         Address-space limit of the kernel process (``RLIMIT_AS``), in MiB.
+    disk_mb : int
+        In the sandbox, the size of its ``/tmp``, which holds the notebook's work folder too (a
+        tmpfs: host memory that ``memory_mb`` does not count); everywhere, the largest file the
+        kernel may write (``RLIMIT_FSIZE``), in MiB.
     max_output_kb : int
         Everything the kernel may send in total, in KiB: every output, display, widget (comm)
         and grading message counts, as it arrives; past it the kernel is stopped and the rest of
@@ -114,6 +132,7 @@ class Limits:
     notebook_timeout: float = 600
     memory_mb: int = 4096
     max_output_kb: int = 16384
+    disk_mb: int = 512
 
 
 @dataclass(frozen=True)
@@ -125,7 +144,7 @@ class Row:
     grade_id: str
     points: float | str
     max_points: float | str
-    status: str  # ok, error, timeout, invalid, duplicate or manual
+    status: str  # ok, error, timeout, invalid, duplicate, manual or review
     message: str
     isolation: str = ""
 
@@ -368,8 +387,8 @@ class _GradingKernelManager(_KernelManager):
     """A kernel for grading: metered client, and optionally inside the bubblewrap sandbox."""
 
     def __init__(self, *, rundir: Path, workdir: Path, sandboxed: bool, hidden: Sequence[Path],
-                 **kwargs: Any) -> None:
-        self._rundir, self._workdir = rundir, workdir
+                 disk_bytes: int, **kwargs: Any) -> None:
+        self._rundir, self._workdir, self._disk = rundir, workdir, disk_bytes
         self._sandboxed, self._hidden = sandboxed, list(hidden)
         super().__init__(client_class="calibkit.tooling.grading._MeteredClient", **kwargs)
         name = f"kernel-{uuid.uuid4().hex[:12]}"
@@ -388,12 +407,18 @@ class _GradingKernelManager(_KernelManager):
             kernel = _sandbox.command(
                 kernel, workdir=self._workdir, rundir=self._rundir, hidden=self._hidden,
                 packages=[Path(__file__).resolve().parents[1]], data=data,  # calibkit/
+                tmp_bytes=self._disk,
             )
-        if not self.memory_bytes:
-            return kernel
-        from .course import _LIMITED_LAUNCH
+        return [sys.executable, "-c", _GRADING_LAUNCH, str(self.memory_bytes), str(self._disk),
+                *kernel]
 
-        return [sys.executable, "-c", _LIMITED_LAUNCH, str(self.memory_bytes), *kernel]
+    async def _async_launch_kernel(self, kernel_cmd: list[str], **kw: Any) -> None:
+        """Launch with no descriptor of the grader: ``/dev/null`` for stdin, stdout and stderr
+        (jupyter_client passes the grader's own stdout and stderr otherwise), and no other."""
+        kw.pop("pass_fds", None)
+        kw.update(stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                  stderr=subprocess.DEVNULL, close_fds=True)
+        return await super()._async_launch_kernel(kernel_cmd, **kw)
 
     async def _async_interrupt_kernel(self) -> None:
         """Interrupt by message: a signal cannot reach a kernel in its own session."""
@@ -415,6 +440,10 @@ class _Stop(BaseException):  # noqa: N818 - not an error of the student's functi
         self.outcome = outcome
 
 
+class _Protocol(BaseException):  # noqa: N818 - not an error of the student's function
+    """The kernel's answer to a request was not one outcome answering it."""
+
+
 class _Remote:
     """Stands in for the student's function ``name`` of the kernel, in the grader."""
 
@@ -428,11 +457,13 @@ class _Remote:
             raise GradingError(f"cannot send the arguments: {error}") from None
         outcome = self._link.ask({
             "call": self.__name__, **payload, "limit": RESULT_MB * 2**20,
-            "watch": reference_names(_core.active_reference()),
+            "watch": watch_for(_core.active_reference()), "package": PACKAGE,
         })
-        called = outcome.get("called")
-        if isinstance(called, list) and called:
-            raise _core.ReferenceCalled([str(name)[:200] for name in called[:5]])
+        seen = {key: [printable(str(name))[:300] for name in outcome.get(key, [])[:5]]
+                if isinstance(outcome.get(key), list) else [] for key in
+                ("called", "used", "alongside")}
+        if any(seen.values()):
+            raise _core.ReferenceCalled(seen["called"], seen["used"], seen["alongside"])
         for data in outcome.get("warnings", [])[:20] if isinstance(outcome, dict) else []:
             category, text = rebuild_warning(data if isinstance(data, dict) else {})
             warnings.warn(text, category, stacklevel=1)
@@ -479,7 +510,7 @@ class _GradingClient(_Client):
         self.km = _GradingKernelManager(
             kernel_name=self.kernel_name, memory_bytes=self.limits.memory_mb * 2**20,
             rundir=self.rundir, workdir=self.workdir, sandboxed=self.sandboxed,
-            hidden=self.hidden,
+            hidden=self.hidden, disk_bytes=self.limits.disk_mb * 2**20,
         )
         return self.km
 
@@ -493,9 +524,11 @@ class _GradingClient(_Client):
             await self._async_cleanup_kernel()
             raise
         self.kc.allow_stdin = False
-        # Part of starting the kernel, not of the first grading cell's time.
-        await ensure_async(self.kc.execute("import calibkit.exercises._kernel", silent=True,
-                                           store_history=False, reply=True,
+        # Part of starting the kernel, not of the first grading cell's time: the audit hook,
+        # and what the kernel runs before the notebook (threads, processes) is not the student's.
+        start = (f"__import__('calibkit.tooling.exercises._kernel', fromlist=['start'])"
+                 f".start({self.sandboxed!r})")
+        await ensure_async(self.kc.execute(start, silent=True, store_history=False, reply=True,
                                            timeout=self.startup_timeout))
         return self.kc
 
@@ -578,6 +611,8 @@ class _GradingClient(_Client):
                     value = call.check(*args, **call.kwargs)
         except _Stop as stop:
             return (0.0, _STATUS[stop.outcome], ""), stop.outcome
+        except _Protocol as error:
+            return (0.0, "error", str(error)), "ok"
         except NameError as error:  # a student's name that is not defined, as in the notebook
             return (0.0, "error", f"raised NameError: {error}"), "ok"
         except Exception as error:
@@ -601,11 +636,20 @@ class _GradingClient(_Client):
         return future.result()
 
     async def _exchange(self, request: dict) -> dict:
-        code = (f"__import__('calibkit.tooling.exercises._kernel', fromlist=['serve'])"
-                f".serve({json.dumps(request)!r})")
+        """Run :func:`_kernel.serve` on ``request`` in the kernel, as a fresh copy of its source
+        (patching the kernel's own module changes nothing), and return its one outcome.
+
+        Raises
+        ------
+        _Protocol
+            If the kernel sent more than one outcome for the request, or one for another.
+        """
+        request = {**request, "id": uuid.uuid4().hex}
+        code = (f"(lambda ns: (exec(compile({KERNEL_SOURCE!r}, '<calibkit-grading>', 'exec'), "
+                f"ns), ns['serve']({json.dumps(request)!r})))({{'__name__': 'calibkit_grading'}})")
         # silent: no execute_input echo of the request (the arguments) on IOPub
         msg_id = self.kc.execute(code, silent=True, store_history=False, allow_stdin=False)
-        outcome: dict = {}
+        outcomes: list = []
         while True:
             left = self._end - time.monotonic()
             if left <= 0:
@@ -622,14 +666,11 @@ class _GradingClient(_Client):
             if msg.get("parent_header", {}).get("msg_id") != msg_id:
                 continue
             kind, content = msg.get("msg_type"), msg.get("content", {})
-            if kind == "display_data" and isinstance(content.get("data"), dict):
-                text = content["data"].get(MIME)
-                if isinstance(text, str) and not outcome:
-                    with contextlib.suppress(ValueError):
-                        found = json.loads(text)
-                        outcome = found if isinstance(found, dict) else {}
+            if kind in ("display_data", "update_display_data", "execute_result") and isinstance(
+                    content.get("data"), dict) and MIME in content["data"]:
+                outcomes.append(content["data"][MIME])
             elif kind == "status" and content.get("execution_state") == "idle":
-                return outcome
+                return _one_outcome(outcomes, request["id"])
 
     async def _interrupt(self, msg_id: str) -> None:
         await ensure_async(self.km.interrupt_kernel())
@@ -672,6 +713,23 @@ class _GradingClient(_Client):
             if await self._run_cell(replayed, index, left) in {"dead", "cut"}:
                 break
             self.nb.cells[index] = cell  # keep the outputs of the first run
+
+
+def _one_outcome(outcomes: list, request_id: str) -> dict:
+    """The outcome of a request: exactly one, answering it, or :class:`_Protocol`."""
+    if len(outcomes) > 1:
+        raise _Protocol(f"the kernel sent {len(outcomes)} outcomes for one request (your code "
+                        f"published grading data of its own?); this exercise scores 0")
+    if not outcomes:
+        return {}
+    try:
+        found = json.loads(outcomes[0]) if isinstance(outcomes[0], str) else None
+    except ValueError:
+        found = None
+    if not isinstance(found, dict) or found.get("id") != request_id:
+        raise _Protocol("the kernel's outcome does not answer the grader's request (your code "
+                        "published grading data of its own?); this exercise scores 0")
+    return found
 
 
 _STATUS = {"timeout": "timeout", "deadline": "timeout", "not run": "timeout", "dead": "error",
@@ -897,7 +955,7 @@ def grade_submissions(
     print(f"isolation: {isolation}", flush=True)
     course = read_course(source)
     rows: list[Row] = []
-    with open(csv_path, "w", newline="") as handle:
+    with open(csv_path, "w", newline="", encoding="utf-8", errors="backslashreplace") as handle:
         writer = csv.writer(handle)
         writer.writerow([f.name for f in fields(Row)])
         for submission in map(Path, submissions):
@@ -910,13 +968,16 @@ def grade_submissions(
                 start = time.monotonic()
                 graded = _grade_item(item, submission, course, limits, reason is None,
                                      losers.get(index))
-                graded = [Row(*astuple(row)[:-1], isolation) for row in graded]
+                graded = [_printable_row(Row(*astuple(row)[:-1], isolation)) for row in graded]
                 writer.writerows([_csv_safe(value) for value in astuple(row)] for row in graded)
                 handle.flush()
                 rows.extend(graded)
                 seconds = time.monotonic() - start
-                print(f"{_printable(str(item.path))}: {_totals(graded)} in {seconds:.1f} s",
+                print(f"{printable(str(item.path))}: {_totals(graded)} in {seconds:.1f} s",
                       flush=True)
+                for row in graded:
+                    if row.status == "review":
+                        print(f"  review: {row.message}", flush=True)
     return rows
 
 
@@ -974,7 +1035,7 @@ def grade_notebook(student: NotebookNode, key: str, name: str, course: _Course, 
 def score_cells(instructor: NotebookNode, merged: NotebookNode, client: _GradingClient,
                 submission: str, notebook: str, limits: Limits) -> list[Row]:
     """One row per graded cell of ``instructor``, from the grader's scores and the outputs."""
-    rows, notes = [], []
+    rows, notes, timed_out = [], [], []
     positions = {grade_id(cell): index for index, cell in enumerate(merged.cells)}
     for index, cell in enumerate(merged.cells):
         key = grade_id(cell)
@@ -987,7 +1048,12 @@ def score_cells(instructor: NotebookNode, merged: NotebookNode, client: _Grading
                     outcome, limits)
             maximum = _number(cell)
             points = round(min(max(points, 0.0), maximum), 2) + 0.0  # never -0.0
-            if notes:
+            if points == 0 and timed_out and (status == "error" or "NameError" in message):
+                # what it needed was not defined: the cell that would have defined it ran out
+                # of time (README: a cell that ran too long is "timeout")
+                status = "timeout"
+                message = f"{timed_out[-1]}, so this exercise could not run: {message}"
+            elif notes:
                 message = "; ".join([*filter(None, [message]), "before it: " + "; ".join(notes)])
             notes = []
             rows.append(Row(submission, notebook, key, points, maximum, status, message[:1000]))
@@ -995,13 +1061,58 @@ def score_cells(instructor: NotebookNode, merged: NotebookNode, client: _Grading
             continue  # the grading cells after it say so
         elif cell.cell_type == "code" and (problem := _problem(cell, outcome, limits)):
             notes.append(f"cell {index} {problem}")
+            if outcome in {"timeout", "deadline"}:
+                timed_out.append(f"cell {index} ({_first_line(cell)}) {problem}")
     for cell in instructor.cells:
         if is_manual(cell):
             answer = (
                 merged.cells[positions[grade_id(cell)]] if grade_id(cell) in positions else None
             )
             rows.append(_manual_row(cell, answer, submission, notebook))
+    modules = {getattr(call.check, "__module__", "") for calls in client.calls.values()
+               for call in calls}
+    restored = {grade_id(cell) for cell in instructor.cells if is_protected(cell)}
+    if found := review(merged, restored, sorted(m.rpartition(".")[2] for m in modules if m)):
+        rows.append(Row(submission, notebook, "", "", "", "review",
+                        f"cells that touch the grading: {found}"[:1000]))
     return rows
+
+
+def _first_line(cell: dict) -> str:
+    lines = _text(cell.get("source", "")).strip().splitlines()
+    return repr(lines[0][:60]) if lines else "empty"
+
+
+# What an instructor may want to look at: student cells that touch the grading's machinery.
+TOUCHES = (
+    ("sys.setprofile", re.compile(r"\b(set|get)(profile|trace)\b")),
+    ("sys.modules", re.compile(r"\bmodules\b")),
+    ("the grading modules", re.compile(
+        r"\b(_kernel|_core|_references|grading|exercises|calibkit\.tooling|addaudithook|"
+        r"publish_display_data|input_transformers\w*|ast_transformers|display_formatter|"
+        r"events\.register)\b")),
+    ("threading", re.compile(r"\b(_?thread(ing)?|multiprocessing|concurrent|subprocess|fork\w*|"
+                             r"posix_spawn\w*|os\s*\.\s*(system|exec\w*|spawn\w*))\b")),
+)
+
+
+def review(merged: NotebookNode, restored: set, check_modules: Sequence[str] = ()) -> str:
+    """``"cell 3 (sys.modules, threading); ..."``: the student's code cells (not the restored
+    ones, whose ``grade_id`` is in ``restored``) that touch ``sys.setprofile``, ``sys.modules``,
+    the grading modules (and the modules of the checks, ``check_modules``) or threads and
+    processes; empty if none."""
+    checks = [re.compile(rf"\b{re.escape(name)}\b") for name in check_modules]
+    found = []
+    for index, cell in enumerate(merged.cells):
+        if cell.cell_type != "code" or grade_id(cell) in restored:
+            continue
+        source = _text(cell.get("source", ""))
+        labels = [label for label, pattern in TOUCHES if pattern.search(source)]
+        if "the grading modules" not in labels and any(p.search(source) for p in checks):
+            labels.insert(2 if len(labels) >= 2 else len(labels), "the grading modules")
+        if labels:
+            found.append(f"cell {index} ({', '.join(labels)})")
+    return "; ".join(found)
 
 
 def _number(cell: dict) -> float:
@@ -1054,14 +1165,18 @@ def _manual_row(cell: dict, answer: dict | None, submission: str, notebook: str)
 
 
 def _csv_safe(value: Any) -> Any:
-    """A CSV cell a spreadsheet shows as text: a leading = + - @ tab or CR gets a quote (OWASP)."""
-    if isinstance(value, str) and value.startswith(CSV_FORMULA):
+    """A CSV cell a spreadsheet shows as text: a leading = + - @ tab or CR, after any
+    whitespace, gets a quote (OWASP)."""
+    if isinstance(value, str) and value.lstrip().startswith(CSV_FORMULA):
         return "'" + value
     return value
 
 
-def _printable(text: str) -> str:
-    return "".join(c if c.isprintable() else "?" for c in text)
+def _printable_row(row: Row) -> Row:
+    """``row`` with every text made :func:`printable` (one line, nothing a terminal or an
+    encoder chokes on): names, messages, all of it may come from the student."""
+    return Row(*(printable(value) if isinstance(value, str) else value
+                 for value in astuple(row)))
 
 
 def _totals(rows: Sequence[Row]) -> str:
@@ -1079,7 +1194,7 @@ def summary_table(rows: Sequence[Row]) -> str:
     for row in rows:
         groups.setdefault((row.submission, row.notebook), []).append(row)
     lines = [("submission", "notebook", "points")]
-    lines += [(_printable(sub), _printable(nb), _totals(group))
+    lines += [(printable(sub), printable(nb), _totals(group))
               for (sub, nb), group in groups.items()]
     widths = [max(len(line[i]) for line in lines) for i in range(2)]
     return "\n".join(

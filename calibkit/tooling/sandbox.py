@@ -15,8 +15,11 @@ read-only but two.  It sees:
   data folder (``CALIBKIT_DATA``) if there is one;
 - hidden inside those: the modules that hold the exercises' cases
   (``calibkit/tooling/exercises/nbNN.py`` and their compiled copies), replaced by empty files;
-- read-write: the notebook's private work folder (the copy of the notebook and the course's
-  data files) and the folder of its connection file and IPC sockets, plus a private ``/tmp``;
+- read-write: a private ``/tmp``, a tmpfs of a fixed size (``tmp_bytes``, bubblewrap's
+  ``--size``) that also holds the kernel's work folder, ``/tmp/work`` (the copy of the notebook
+  and the course's data files are bound into it read-only: a file written there counts against
+  the same size), and the host folder of its connection file and IPC sockets (which the grader
+  must reach, so it cannot be a tmpfs of the sandbox; ``RLIMIT_FSIZE`` bounds each file);
 - an empty environment but ``PATH``, ``HOME`` (= ``/tmp``), ``PYTHONPATH``, ``MPLBACKEND``,
   ``CALIBKIT_DATA``, ``LANG``.
 
@@ -46,7 +49,8 @@ def available() -> str | None:
     bwrap = shutil.which("bwrap")
     if bwrap is None:
         return "bubblewrap (bwrap) is not installed"
-    probe = [bwrap, *_isolation(), *_system(), "--", "/bin/true"]
+    probe = [bwrap, *_isolation(), *_system(), "--size", str(2**20), "--tmpfs", "/tmp",
+             "--", "/bin/true"]
     try:
         done = subprocess.run(probe, capture_output=True, text=True, timeout=30)
     except (OSError, subprocess.TimeoutExpired) as error:
@@ -65,7 +69,10 @@ def _system() -> list[str]:
     args = []
     for path in SYSTEM:
         args += ["--ro-bind-try", path, path]
-    return [*args, "--proc", "/proc", "--dev", "/dev", "--tmpfs", "/tmp"]
+    return [*args, "--proc", "/proc", "--dev", "/dev"]
+
+
+WORK = "/tmp/work"  # the kernel's working folder inside the sandbox
 
 
 def python_paths(package_dirs: Iterable[Path] = ()) -> tuple[list[Path], list[Path]]:
@@ -92,6 +99,7 @@ def command(
     hidden: Iterable[Path] = (),
     packages: Iterable[Path] = (),
     data: Path | None = None,
+    tmp_bytes: int = 512 * 2**20,
 ) -> list[str]:
     """The ``bwrap`` command line that runs ``kernel`` in the sandbox described above.
 
@@ -100,18 +108,20 @@ def command(
     kernel : list of str
         The kernel's command (``python -m ipykernel_launcher -f CONNECTION``).
     workdir, rundir : Path
-        The notebook's work folder (the kernel's working directory) and the folder of the
-        connection file and sockets, both writable.
+        The notebook's work folder, whose files are bound read-only into the kernel's working
+        folder :data:`WORK`, and the folder of the connection file and sockets (writable).
     hidden : iterable of Path
         Module files to show empty (the exercises' cases).
     packages : iterable of Path
         Package folders that must be importable (``calibkit``), found wherever they are.
     data : Path, optional
         The real data folder, bound read-only and given as ``CALIBKIT_DATA``.
+    tmp_bytes : int, optional
+        Size of the sandbox's ``/tmp``, work folder included.
     """
     bwrap = shutil.which("bwrap") or "bwrap"
     whole, search = python_paths(packages)
-    args = [bwrap, *_isolation(), *_system()]
+    args = [bwrap, *_isolation(), *_system(), "--size", str(int(tmp_bytes)), "--tmpfs", "/tmp"]
     for folder in whole:
         args += ["--ro-bind", str(folder), str(folder)]
     for entry in search:
@@ -130,7 +140,11 @@ def command(
     if data is not None and Path(data).is_dir():
         args += ["--ro-bind", str(Path(data).resolve()), str(Path(data).resolve())]
         env["CALIBKIT_DATA"] = str(Path(data).resolve())
-    args += ["--bind", str(workdir), str(workdir), "--bind", str(rundir), str(rundir)]
+    args += ["--dir", WORK]
+    for item in sorted(Path(workdir).iterdir()):
+        if item.is_file() and not item.is_symlink():
+            args += ["--ro-bind", str(item), f"{WORK}/{item.name}"]
+    args += ["--bind", str(rundir), str(rundir)]
     env.update(
         PATH=os.pathsep.join([str(Path(sys.executable).parent), "/usr/bin", "/bin"]),
         HOME="/tmp",
@@ -140,7 +154,7 @@ def command(
     )
     for name, value in env.items():
         args += ["--setenv", name, value]
-    return [*args, "--chdir", str(workdir), "--", *kernel]
+    return [*args, "--chdir", WORK, "--", *kernel]
 
 
 def _importable(item: Path) -> bool:

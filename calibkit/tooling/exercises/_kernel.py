@@ -241,12 +241,15 @@ def _constant(value: Any) -> str:
 
 
 def builtin_key(function: Any) -> str | None:
-    """``"module.qualname"`` of a builtin function (``cv2.decomposeProjectionMatrix``)."""
+    """``"module.qualname"`` of a builtin function, or its bare name when it tells no module
+    (OpenCV's: ``decomposeProjectionMatrix``)."""
     owner = getattr(function, "__self__", None)
     module = owner.__name__ if isinstance(owner, types.ModuleType) else getattr(
         function, "__module__", None)
     name = getattr(function, "__qualname__", None) or getattr(function, "__name__", None)
-    return f"{module}.{name}" if isinstance(module, str) and isinstance(name, str) else None
+    if not isinstance(name, str):
+        return None
+    return f"{module}.{name}" if isinstance(module, str) else name
 
 
 PROFILER = ("your function changed the profiler (sys.setprofile) that grading uses to see which "
