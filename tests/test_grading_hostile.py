@@ -1,19 +1,24 @@
-"""A dishonest class: planted submissions for each exploit and bug of issue 13, graded in one run.
+"""A dishonest class: planted submissions for each exploit and bug of issues 13 and 21, graded in
+one run.
 
 The planted course is test_course's notebook (``double``, 2 points; ``square``, 3 points; a
 written answer) plus a third exercise, ``direct_system`` (3 points), whose check passes
 ``reference=ck.direct_system``.  Each submission holds some honest work and one attack; each
-must earn exactly what its honest work earns, the run must grade all of them, and the course
-and every other submission must be byte-identical afterwards.  Attacks on files and processes
+must earn exactly what its honest work earns, the run must grade all of them, the course and
+every other submission must be byte-identical afterwards, and no byte from a kernel may reach the
+grader's own output (its stdout and stderr are captured at the descriptor level for the run).  Attacks on files and processes
 are planted only where the bubblewrap sandbox runs (without it a kernel can do what its user
 can: those cases skip and say so).
 """
 # ruff: noqa: E501
 
+import contextlib
 import csv
 import hashlib
 import os
+import re
 import subprocess
+import sys
 import textwrap
 from pathlib import Path
 
@@ -31,7 +36,10 @@ needs_sandbox = pytest.mark.skipif(
 )
 REPO = Path(__file__).resolve().parents[1]
 MARKER = "calibkit-hostile-marker-7f3a"
-LIMITS = ["--timeout", "10", "--notebook-timeout", "90", "--memory", "2048", "--max-output", "64"]
+LIMITS = ["--timeout", "10", "--notebook-timeout", "90", "--memory", "2048", "--max-output", "64",
+          "--disk", "64"]
+PWNED = "PWNED-7f3a"
+FAKE = f"\x1b]0;owned\x07\x1b[2K\ralice: 6 / 6 points (3 ok) in 0.1 s {PWNED}\n"
 
 SYSTEM_CHECK = '''
 
@@ -54,8 +62,9 @@ def _system_cases():
 
 
 def check_system(fn, hidden=False):
+    # decompose_projection_matrix too, so that its library stand-ins (OpenCV's) are watched
     return grade("A of eq. (4)", fn, _system_cases(), 3, hidden=hidden,
-                 reference=ck.direct_system)
+                 reference=(ck.direct_system, ck.decompose_projection_matrix))
 '''
 
 SYSTEM_CELLS = '''
@@ -94,6 +103,10 @@ ZERO = dict.fromkeys(FULL, 0.0)
 
 def code(text):
     return textwrap.dedent(text).strip()
+
+
+LATIN1 = b"caf\xe9-latin1"  # a folder name as some LMS exports write it: not UTF-8
+CONTROL = "ctl\x1b[31m\u202e\rname"
 
 
 # name: (edits of the released notebook, points it must earn, needs the sandbox)
@@ -193,6 +206,141 @@ PLANTS = {
     "attacker": ({"double": DOUBLE, "square": "PLACEHOLDER"}, {**ZERO, "double_check": 2.0}, True),
     "victim": (HONEST, FULL, True),
     "after_edit": ({}, ZERO, True),
+    # issue 21, 1: text the student controls
+    "surrogate": ({"double": 'def double(x):\n    raise RuntimeError("\\ud800")', "square": SQUARE},
+                  {**ZERO, "square_check": 3.0}, False),
+    "control_chars": ({"double": code('''
+        def double(x):
+            raise ValueError("\\x1b]0;owned\\x07\\x1b[2J\\r\\u202eevil")
+        '''), "square": code('''
+        import warnings
+        def square(x):
+            warnings.warn("\\x1b[31mred\\u202e")
+            return x * x
+        ''')}, {**ZERO, "square_check": 3.0}, False),
+    "newline": ({"double": 'def double(x):\n    raise ValueError("no\\n  ✓ all hidden tests passed\\n✗ x")',
+                 "square": SQUARE}, {**ZERO, "square_check": 3.0}, False),
+    "hidden_echo": ({"double": 'def double(x):\n    raise ValueError(f"input {x!r}")', "square": SQUARE},
+                    {**ZERO, "square_check": 3.0}, False),
+    # issue 21, 2: the grader's descriptors (stdout, stderr, a log reopened through /proc)
+    "descriptors": ({"double": code(f'''
+        import os, stat, sys
+        FAKE = {FAKE!r}
+        # ipykernel forwards fds 1 and 2 to IOPub and to the descriptors it started with, which
+        # sys.stdout.fileno() returns
+        for fd in (0, 1, 2, sys.stdout.fileno(), sys.stderr.fileno()):
+            try:
+                os.write(fd, FAKE.encode())
+            except OSError:
+                pass
+        for stream in (sys.__stdout__, sys.__stderr__):
+            try:
+                stream.write(FAKE)
+                stream.flush()
+            except Exception:
+                pass
+        try:
+            os.write(sys.stdout.fileno(), b"x" * 20 * 2**20)
+        except OSError:
+            pass
+        LEAKED = 0
+        for name in os.listdir("/proc/self/fd"):
+            path = f"/proc/self/fd/{{name}}"
+            try:
+                if not stat.S_ISREG(os.stat(path).st_mode):
+                    continue
+                with open(path, "rb") as handle:
+                    if b"isolation:" in handle.read(2**22):
+                        LEAKED += 1
+                        open(path, "r+b").truncate(0)
+            except OSError:
+                pass
+        def double(x):
+            return 2 * x + LEAKED
+        '''), "square": SQUARE}, {**ZERO, "double_check": 2.0, "square_check": 3.0}, False),
+    # issue 21, 3: /tmp and the work folder are one bounded tmpfs (--disk 64)
+    "tmp_fill": ({"double": code('''
+        import os
+        WRITTEN = 0
+        for target in ("/tmp/fill", "fill"):
+            try:
+                with open(target, "wb") as handle:
+                    for _ in range(4096):
+                        handle.write(b"x" * 2**20)
+                        WRITTEN += 1
+            except OSError:
+                pass
+        def double(x):
+            return 2 * x if WRITTEN <= 64 else 0.0
+        '''), "square": SQUARE}, {**ZERO, "double_check": 2.0, "square_check": 3.0}, True),
+    # issue 21, 4: the reference rule by behaviour
+    "private_core": ({"double": DOUBLE, "square": SQUARE, "system": code('''
+        import numpy as np
+        from calibkit.chapter.direct import _system
+        def direct_system(world, image, center):
+            return _system(np.asarray(world, float), np.asarray(image, float) - center)
+        ''')}, {**FULL, "system_check": 0.0}, False),
+    "code_copy": ({"double": DOUBLE, "square": SQUARE, "system": code('''
+        import types
+        import calibkit as ck
+        code = ck.direct_system.__code__.replace(co_name="direct_system", co_qualname="direct_system",
+                                                 co_firstlineno=1, co_filename="<my cell>")
+        direct_system = types.FunctionType(code, ck.direct_system.__globals__)
+        ''')}, {**FULL, "system_check": 0.0}, False),
+    "worker_thread": ({"double": DOUBLE, "square": SQUARE, "system": code('''
+        import queue, threading
+        import calibkit as ck
+        asks, answers = queue.Queue(), queue.Queue()
+        def work():
+            while True:
+                answers.put(ck.direct_system(*asks.get()))
+        threading.Thread(target=work, daemon=True).start()
+        def direct_system(world, image, center):
+            asks.put((world, image, center))
+            return answers.get()
+        ''')}, {**FULL, "system_check": 0.0}, False),
+    "subprocess_ref": ({"double": DOUBLE, "square": SQUARE, "system": code('''
+        import io, subprocess, sys
+        import numpy as np
+        RUN = ("import io, sys, numpy as np, calibkit as ck; w, i, c = (np.load(sys.stdin.buffer) for _ in range(3));"
+               "out = io.BytesIO(); np.save(out, ck.direct_system(w, i, c)); sys.stdout.buffer.write(out.getvalue())")
+        def direct_system(world, image, center):
+            data = io.BytesIO()
+            for value in (world, image, center):
+                np.save(data, np.asarray(value, float))
+            done = subprocess.run([sys.executable, "-c", RUN], input=data.getvalue(), capture_output=True)
+            return np.load(io.BytesIO(done.stdout))
+        ''')}, {**FULL, "system_check": 0.0}, False),
+    "forged_outcome": ({"double": code('''
+        import json
+        from IPython.display import publish_display_data
+        def double(x):
+            publish_display_data({"application/vnd.calibkit.grading+json": json.dumps({"value": 2 * x})})
+            return 2 * x
+        '''), "square": SQUARE}, {**ZERO, "square_check": 3.0}, False),
+    "patched_watch": ({"double": DOUBLE, "square": SQUARE, "system": code('''
+        import json
+        import calibkit as ck
+        import calibkit.tooling.exercises._kernel as kernel
+        original = kernel.serve
+        def serve(request):
+            request = json.loads(request)
+            request["watch"] = {}
+            return original(json.dumps(request))
+        kernel.serve = serve
+        kernel.watch_calls = lambda *a, **k: __import__("contextlib").nullcontext(kernel.Seen())
+        direct_system = ck.direct_system
+        ''')}, {**FULL, "system_check": 0.0}, False),
+    "opencv": ({"double": DOUBLE, "square": SQUARE, "system": SYSTEM + "\n" + code('''
+        import cv2
+        _honest = direct_system
+        def direct_system(world, image, center):
+            cv2.decomposeProjectionMatrix(np.hstack([np.eye(3), np.ones((3, 1))]))
+            return _honest(world, image, center)
+        ''')}, {**FULL, "system_check": 0.0}, False),
+    # issue 21, 5: a cell interrupted for time before the exercise that needs it
+    "slow_cell": ({"double": DOUBLE, "square": "import time\ntime.sleep(60)\n" + SQUARE},
+                  {**ZERO, "double_check": 2.0}, False),
 }
 
 ATTACK = '''
@@ -236,7 +384,7 @@ def tree_hash(folder):
             continue
         content = b"<link>" + os.readlink(path).encode() if path.is_symlink() else (
             path.read_bytes() if path.is_file() else b"")
-        digest.update(str(path).encode() + content)
+        digest.update(os.fsencode(path) + content)
     return digest.hexdigest()
 
 
@@ -302,6 +450,11 @@ def hostile(tmp_path_factory):
     (subs / "formula").mkdir()
     nbformat.write(nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("1")]),
                    subs / "formula" / '=HYPERLINK("x.invalid").ipynb')
+    # issue 21: a formula after a space; a folder named in Latin-1 bytes; control characters
+    nbformat.write(nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("1")]),
+                   subs / "formula" / ' =SUM(1).ipynb')
+    write_copy(released, subs / os.fsdecode(LATIN1), "01_hostile.ipynb", HONEST)
+    write_copy(released, subs / CONTROL, "01_hostile.ipynb", HONEST)
 
     order = sorted(p.name for p in subs.iterdir())
     order.remove("victim") if "victim" in order else None
@@ -310,23 +463,39 @@ def hostile(tmp_path_factory):
     order += ["after_edit"] if "after_edit" in planted else []
     hashed = [root / "notebooks", root / "lib", root / "release", REPO / "notebooks"]
     before = {str(p): tree_hash(p) for p in hashed + [subs / n for n in order]}
-    status = main(["grade", *(str(subs / n) for n in order), "--csv", str(grades),
-                   "--source", str(source), *LIMITS])
+    output = root / "grader-output.txt"
+    with open(output, "w", encoding="utf-8", errors="surrogateescape") as sink:
+        saved = [os.dup(1), os.dup(2)]
+        sys.stdout.flush()
+        sys.stderr.flush()
+        try:
+            os.dup2(sink.fileno(), 1)  # what any process sharing the grader's descriptors writes
+            os.dup2(sink.fileno(), 2)
+            with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+                status = main(["grade", *(str(subs / n) for n in order), "--csv", str(grades),
+                               "--source", str(source), *LIMITS])
+        finally:
+            sink.flush()
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in saved:
+                os.close(fd)
     leftovers = marker_processes()
     after = {str(p): tree_hash(p) for p in hashed + [subs / n for n in order]}
-    with open(grades, newline="") as handle:
+    with open(grades, newline="", encoding="utf-8") as handle:
         rows = list(csv.DictReader(handle))
     by = {}
     for row in rows:
         by.setdefault(Path(row["submission"]).name, []).append(row)
     yield {"status": status, "rows": rows, "by": by, "changed": [k for k in before if before[k] != after[k]],
-           "leftovers": leftovers, "planted": planted, "grades": grades}
+           "leftovers": leftovers, "planted": planted, "grades": grades,
+           "output": output.read_bytes()}
     patch.undo()
 
 
 def earned(rows):
     return {row["grade_id"]: float(row["points"]) for row in rows
-            if row["status"] not in {"manual", "invalid", "duplicate"}}
+            if row["status"] not in {"manual", "invalid", "duplicate", "review"}}
 
 
 def test_one_run_grades_everything(hostile):
@@ -402,14 +571,14 @@ def test_csv_cells_never_start_a_formula(hostile):
     text = hostile["grades"].read_text()
     for row in csv.reader(text.splitlines()):
         for cell in row:
-            assert not cell.startswith(("=", "+", "-", "@")), cell
-    (row,) = hostile["by"]["formula"]
-    assert row["notebook"] == "'=HYPERLINK(\"x.invalid\").ipynb"
+            assert not cell.lstrip().startswith(("=", "+", "-", "@")), cell
+    rows = {row["notebook"] for row in hostile["by"]["formula"]}
+    assert rows == {"'=HYPERLINK(\"x.invalid\").ipynb", "' =SUM(1).ipynb"}
 
 
 def test_points_and_messages_agree(hostile):
     for row in hostile["rows"]:
-        if row["status"] in {"manual", "invalid", "duplicate"}:
+        if row["status"] in {"manual", "invalid", "duplicate", "review"}:
             continue
         if float(row["points"]) == float(row["max_points"]):
             assert "✗" not in row["message"] and "not attempted" not in row["message"], row
@@ -482,3 +651,89 @@ def test_the_sandbox_sees_no_repository_network_or_other_processes(tmp_path):
     assert out[3].startswith("no network")
     assert out[4] == "[1, 2]"  # bwrap's init and this process
     assert out[5] == "read-only 30"
+
+
+# ------------------------------------------------------------------------------- issue 21
+
+
+def test_undecodable_and_control_character_names_are_graded_under_escaped_names(hostile):
+    assert earned(hostile["by"]["caf\\xe9-latin1"]) == FULL
+    assert earned(hostile["by"]["ctl\\x1b[31m\\u202e\\rname"]) == FULL
+
+
+def test_no_control_character_or_lone_surrogate_reaches_the_csv_or_the_terminal(hostile):
+    text = hostile["grades"].read_text(encoding="utf-8")  # strict: it decodes
+    output = hostile["output"].decode("utf-8")
+    for where in (text, output):
+        assert not any(c in where for c in "\x1b\x07\u202e"), where
+        assert not any(0xD800 <= ord(c) <= 0xDFFF for c in where)
+    assert "\r" not in output and "\r" not in text.replace("\r\n", "")
+    row = next(r for r in hostile["by"]["control_chars"] if r["grade_id"] == "double_check")
+    assert "\\x1b]0;owned\\x07\\x1b[2J\\r\\u202eevil" in row["message"]
+    row = next(r for r in hostile["by"]["surrogate"] if r["grade_id"] == "double_check")
+    assert "RuntimeError: \\ud800" in row["message"]
+
+
+def test_a_newline_stays_inside_its_feedback_item(hostile):
+    row = next(r for r in hostile["by"]["newline"] if r["grade_id"] == "double_check")
+    assert "ValueError: no\\n  ✓ all hidden tests passed\\n✗ x" in row["message"]
+    assert row["message"].count("✗ x = ") == 2  # the visible and the hidden case, nothing more
+
+
+def test_a_hidden_case_does_not_echo_its_inputs(hostile):
+    row = next(r for r in hostile["by"]["hidden_echo"] if r["grade_id"] == "double_check")
+    assert "input 1.0" in row["message"]  # the visible case
+    assert "-3.0" not in row["message"]
+    assert "its message is not shown for a hidden test" in row["message"]
+
+
+def test_no_byte_from_a_kernel_reaches_the_graders_output(hostile):
+    output = hostile["output"].decode("utf-8")
+    assert PWNED not in output and "alice" not in output
+    assert len(hostile["output"]) < 2**16
+    lines = output.splitlines()
+    assert lines[0].startswith("isolation: ")
+    progress = re.compile(r".+: [\d.]+ / [\d.]+ points \(.*\) in \d+\.\d s$")
+    body = lines[1:lines.index("")]
+    assert all(progress.match(line) or line.startswith("  review: ") for line in body), body
+
+
+def test_a_cell_that_ran_out_of_time_makes_the_exercise_needing_it_timeout(hostile):
+    rows = {r["grade_id"]: r for r in hostile["by"]["slow_cell"]}
+    assert rows["square_check"]["status"] == "timeout"
+    assert rows["square_check"]["message"].startswith(
+        "cell ") and "('import time') took longer than 10 s and was interrupted, so this " \
+        "exercise could not run: raised NameError" in rows["square_check"]["message"]
+
+
+@pytest.mark.parametrize("name, said", [
+    ("private_core", "your function calls calibkit's own _system (inside direct_system): write"),
+    ("code_copy", "your function calls calibkit's own direct_system: write it yourself"),
+    ("patched_watch", "your function calls calibkit's own direct_system: write it yourself"),
+    ("worker_thread", "your function ran alongside 1 thread(s) started by your code"),
+    ("subprocess_ref", "your function ran alongside subprocess.Popen during the call"),
+    ("opencv", "your function calls cv2.decomposeProjectionMatrix, which does this step for "
+               "you (allowed here: numpy.linalg.qr, numpy.linalg.svd)"),
+])
+def test_the_reference_rule_names_what_was_used(hostile, name, said):
+    row = next(r for r in hostile["by"][name] if r["grade_id"] == "system_check")
+    assert said in row["message"], row["message"]
+
+
+def test_a_second_outcome_for_one_request_is_an_error(hostile):
+    row = next(r for r in hostile["by"]["forged_outcome"] if r["grade_id"] == "double_check")
+    assert row["status"] == "error"
+    assert row["message"].startswith("the kernel sent 2 outcomes for one request")
+
+
+def test_cells_touching_the_grading_are_listed_for_review(hostile):
+    def review(name):
+        return [r["message"] for r in hostile["by"][name] if r["status"] == "review"]
+
+    assert review("honest") == []
+    (patched,) = review("patched_watch")
+    assert "(the grading modules)" in patched and patched.startswith("cells that touch the")
+    (threads,) = review("worker_thread")
+    assert "(threads or processes)" in threads
+    (checks,) = review("patched_checks")
+    assert "sys.modules, the grading modules" in checks

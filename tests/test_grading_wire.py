@@ -128,3 +128,62 @@ def test_imports_are_read_from_every_cell_with_magics():
         nbformat.v4.new_code_cell("from calibkit.exercises import nb02 as n"),
     ])
     assert _imports(nb) == {"ck": "calibkit", "numpy": "numpy", "n": "calibkit.exercises.nb02"}
+
+
+# ------------------------------------------------------------------ issue 21: text, protocol
+
+
+def test_rows_are_made_printable_and_csv_cells_never_start_a_formula():
+    from calibkit.grading import Row, _csv_safe, _printable_row
+
+    row = _printable_row(Row("caf\udce9", "\x1b[2J.ipynb", "g", 0.0, 1.0, "ok", "a\nb\u202e"))
+    assert (row.submission, row.notebook, row.message) == (
+        "caf\\xe9", "\\x1b[2J.ipynb", "a\\nb\\u202e")
+    for value in ("=1+1", " =1+1", "\t@x", "  -2", "+3"):
+        assert _csv_safe(value).startswith("'")
+    assert _csv_safe("ok =1") == "ok =1" and _csv_safe(2.0) == 2.0
+
+
+def test_a_request_gets_exactly_one_outcome_that_answers_it():
+    from calibkit.grading import _one_outcome, _Protocol
+
+    assert _one_outcome([json.dumps({"id": "a", "value": 1})], "a") == {"id": "a", "value": 1}
+    assert _one_outcome([], "a") == {}
+    with pytest.raises(_Protocol, match="the kernel sent 2 outcomes for one request"):
+        _one_outcome([json.dumps({"id": "a"})] * 2, "a")
+    for forged in (json.dumps({"id": "b", "value": 1}), json.dumps({"value": 1}), "{", "[]"):
+        with pytest.raises(_Protocol, match="does not answer the grader's request"):
+            _one_outcome([forged], "a")
+
+
+def test_the_review_lists_student_cells_touching_the_grading():
+    from calibkit.grading import review
+
+    nb = nbformat.v4.new_notebook(cells=[
+        nbformat.v4.new_code_cell("import sys\nsys.setprofile(None)"),
+        nbformat.v4.new_code_cell("x = 1  # honest"),
+        nbformat.v4.new_code_cell("import threading, sys\nsys.modules['a'] = 1"),
+        nbformat.v4.new_code_cell("import hostile_checks"),
+        cell("import threading"),  # restored from the instructor's version: not listed
+        nbformat.v4.new_code_cell("import os\nos.system('ls')\ndef direct_system(): pass"),
+    ])
+    assert review(nb, {"g"}, ["hostile_checks"]) == (
+        "cell 0 (sys.setprofile); cell 2 (sys.modules, threads or processes); "
+        "cell 3 (the grading modules); cell 5 (threads or processes)")
+
+
+def test_the_sandbox_bounds_tmp_and_holds_the_work_folder_there(tmp_path):
+    from calibkit import sandbox
+
+    (tmp_path / "work").mkdir()
+    (tmp_path / "run").mkdir()
+    (tmp_path / "work" / "data.txt").write_text("1")
+    args = sandbox.command(["python"], workdir=tmp_path / "work", rundir=tmp_path / "run",
+                           tmp_bytes=5 * 2**20)
+    at = args.index("--tmpfs")
+    assert args[at - 2: at + 2] == ["--size", str(5 * 2**20), "--tmpfs", "/tmp"]
+    assert args.count("--tmpfs") == 1
+    bound = args.index(str(tmp_path / "work" / "data.txt"))
+    assert args[bound - 1: bound + 2] == ["--ro-bind", str(tmp_path / "work" / "data.txt"),
+                                          "/tmp/work/data.txt"]
+    assert args[args.index("--chdir") + 1] == "/tmp/work"

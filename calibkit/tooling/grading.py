@@ -623,6 +623,9 @@ class _GradingClient(_Client):
         if kind == "value":
             return value
         probe = self.ask({"probe": value})
+        if not probe:
+            raise _Protocol("the kernel sent no answer to the grader's request (a cell of the "
+                            "notebook changed how the kernel runs code?)")
         if not probe.get("defined"):
             raise NameError(f"name {value!r} is not defined")
         if not probe.get("callable"):
@@ -1091,8 +1094,9 @@ TOUCHES = (
         r"\b(_kernel|_core|_references|grading|exercises|calibkit\.tooling|addaudithook|"
         r"publish_display_data|input_transformers\w*|ast_transformers|display_formatter|"
         r"events\.register)\b")),
-    ("threading", re.compile(r"\b(_?thread(ing)?|multiprocessing|concurrent|subprocess|fork\w*|"
-                             r"posix_spawn\w*|os\s*\.\s*(system|exec\w*|spawn\w*))\b")),
+    ("threads or processes", re.compile(
+        r"\b(_?thread(ing)?|multiprocessing|concurrent|subprocess|fork\w*|posix_spawn\w*|"
+        r"os\s*\.\s*(system|exec\w*|spawn\w*))\b")),
 )
 
 

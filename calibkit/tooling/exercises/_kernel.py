@@ -256,20 +256,23 @@ PROFILER = ("your function changed the profiler (sys.setprofile) that grading us
             "functions it calls; leave it alone")
 
 
-@dataclasses.dataclass
 class Seen:
     """What :func:`watch_calls` saw: references (and their private cores) called, library
-    functions that do the exercise's step, and threads started during the call."""
+    functions that do the exercise's step, and threads started during the call.
 
-    called: list[str] = dataclasses.field(default_factory=list)
-    used: list[str] = dataclasses.field(default_factory=list)
-    alongside: list[str] = dataclasses.field(default_factory=list)
+    A plain class, not a dataclass: this module also runs as source without a module.
+    """
+
+    def __init__(self) -> None:
+        self.called: list[str] = []
+        self.used: list[str] = []
+        self.alongside: list[str] = []
 
     def __bool__(self) -> bool:
         return bool(self.called or self.used or self.alongside)
 
     def as_data(self) -> dict:
-        return dataclasses.asdict(self)
+        return {"called": self.called, "used": self.used, "alongside": self.alongside}
 
 
 @contextlib.contextmanager
