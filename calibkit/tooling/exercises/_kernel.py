@@ -375,7 +375,7 @@ def _silenced(fd: int) -> Iterator[None]:
     except OSError:  # no such file descriptor in this process
         saved = None
     redirect = contextlib.redirect_stderr if fd == 2 else contextlib.redirect_stdout
-    with redirect(io.StringIO()), tempfile.TemporaryFile() as sink:
+    with open(os.devnull, "w") as null, redirect(null), tempfile.TemporaryFile() as sink:
         if saved is not None:
             os.dup2(sink.fileno(), fd)
         try:

@@ -28,15 +28,17 @@ from typing import Any
 from ._kernel import builtin_key, code_digest
 
 PACKAGE = str(Path(__file__).resolve().parents[2])  # calibkit/
-# A code object this small (in instructions) is matched by its place (file, line, name), not by
-# its digest: a student may well write the same two lines as the reference.
-MIN_INSTRUCTIONS = 16
+# A code object is matched by its digest when a student could not have written the same
+# bytecode independently: it is long, or it uses calibkit's private names.  Any other (the
+# obvious one-line formula of an exercise) is matched by its place (file, line, name) only.
+MIN_INSTRUCTIONS = 40
 
 
 def _entries(code: types.CodeType) -> list[tuple[str, Any]]:
-    """Where :func:`watch_for` files a code object: ``("codes", digest)`` when it is big enough
-    for its digest to mean "a copy", else ``("places", [file, line, qualname])``."""
-    if len(list(dis.get_instructions(code))) >= MIN_INSTRUCTIONS:
+    """Where :func:`watch_for` files a code object: ``("codes", digest)`` when its digest
+    means "a copy", else ``("places", "file:line:qualname")``."""
+    private = any(name.startswith("_") and not name.startswith("__") for name in code.co_names)
+    if private or len(list(dis.get_instructions(code))) >= MIN_INSTRUCTIONS:
         return [("codes", code_digest(code))]
     return [("places", place(code))]
 
@@ -70,11 +72,7 @@ RULES: dict[str, Rule] = {
     "calibkit.chapter.camera:angles_from_rotation": Rule(
         ("cv2.RQDecomp3x3", "cv2.decomposeProjectionMatrix"),
         (f"{_ROTATION}.from_matrix", f"{_ROTATION}.as_euler")),
-    "calibkit.chapter.svd:solve_least_squares": Rule(
-        ("numpy.linalg.lstsq", "numpy.linalg.pinv", "scipy.linalg.lstsq", "scipy.linalg.pinv",
-         "cv2.solve"), ("numpy.linalg.svd", "numpy.linalg.qr")),
-    "calibkit.chapter.svd:pseudo_inverse": Rule(
-        ("numpy.linalg.pinv", "scipy.linalg.pinv"), ("numpy.linalg.svd",)),
+    # solve_least_squares: numpy's lstsq and pinv are "another stable method" (notebook 01)
     "calibkit.chapter.svd:solve_homogeneous": Rule(
         ("scipy.linalg.null_space", "cv2.SVDecomp"), ("numpy.linalg.svd", "numpy.linalg.eigh")),
     "calibkit.chapter.svd:nearest_orthogonal": Rule(
@@ -176,7 +174,8 @@ def private_cores(reference: Any) -> dict[Any, str]:
                     candidates = [module_globals.get(name)]
                     candidates += [vars(cls).get(name) for cls in classes]
                     for value in list(candidates):
-                        if isinstance(value, types.ModuleType):
+                        if isinstance(value, types.ModuleType) and value.__name__.startswith(
+                                "calibkit."):
                             candidates += [getattr(value, other, None) for other in names]
                     for value in candidates:
                         value = _function_of(value)
