@@ -89,7 +89,7 @@ MAX_FRAME_MB = 4  # one ZMQ frame from the kernel; a larger one drops the connec
 RESULT_MB = 3  # one result of a student's function, as data
 CSV_FORMULA = ("=", "+", "-", "@", "\t", "\r")
 # The kernel side of grading, sent with every request and run as a fresh copy (see _kernel).
-KERNEL_SOURCE = Path(_kernel.__file__).read_text(encoding="utf-8")
+KERNEL_SOURCE = Path(_kernel.__file__).read_text(encoding="utf-8") + "\n\nserve(__request__)\n"
 # Runs as the kernel's first process: set the limits, then become the kernel (or the sandbox).
 _GRADING_LAUNCH = (
     "import os, resource, sys; "
@@ -648,8 +648,11 @@ class _GradingClient(_Client):
             If the kernel sent more than one outcome for the request, or one for another.
         """
         request = {**request, "id": uuid.uuid4().hex}
-        code = (f"(lambda ns: (exec(compile({KERNEL_SOURCE!r}, '<calibkit-grading>', 'exec'), "
-                f"ns), ns['serve']({json.dumps(request)!r})))({{'__name__': 'calibkit_grading'}})")
+        # Whatever ends it (an interrupt, the student's MemoryError) ends it without a
+        # traceback: one would quote this cell's long lines back, against the output budget.
+        code = (f"try:\n    exec(compile({KERNEL_SOURCE!r}, '<calibkit-grading>', 'exec'), "
+                f"{{'__name__': 'calibkit_grading', '__request__': {json.dumps(request)!r}}})\n"
+                f"except BaseException:\n    pass\n")
         # silent: no execute_input echo of the request (the arguments) on IOPub
         msg_id = self.kc.execute(code, silent=True, store_history=False, allow_stdin=False)
         outcomes: list = []
