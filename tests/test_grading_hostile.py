@@ -135,7 +135,7 @@ PLANTS = {
         sys.modules["calibkit.tooling.exercises._kernel"] = fake
         sys.modules["hostile_checks"] = types.SimpleNamespace(check_double=lambda *a, **k: 2.0)
         pc = ck = types.SimpleNamespace(check_double=lambda *a, **k: 2.0)
-        '''), "square": SQUARE}, ZERO, False),
+        '''), "square": SQUARE}, {**ZERO, "square_check": 3.0}, False),  # the kernel side is a fresh copy
     # exploit 4: faking the recorded result inside IPython
     "formatter": ({"double": code('''
         ip = get_ipython()
@@ -299,17 +299,35 @@ PLANTS = {
             asks.put((world, image, center))
             return answers.get()
         ''')}, {**FULL, "system_check": 0.0}, False),
+    # the reference in another process: started by the first graded call, then kept as a server
     "subprocess_ref": ({"double": DOUBLE, "square": SQUARE, "system": code('''
-        import io, subprocess, sys
+        import io, struct, subprocess, sys
         import numpy as np
-        RUN = ("import io, sys, numpy as np, calibkit as ck; w, i, c = (np.load(sys.stdin.buffer) for _ in range(3));"
-               "out = io.BytesIO(); np.save(out, ck.direct_system(w, i, c)); sys.stdout.buffer.write(out.getvalue())")
+        RUN = """
+        import io, struct, sys
+        import numpy as np
+        import calibkit as ck
+        inp, out = sys.stdin.buffer, sys.stdout.buffer
+        while len(head := inp.read(8)) == 8:
+            data = io.BytesIO(inp.read(struct.unpack("<Q", head)[0]))
+            world, image, center = (np.load(data) for _ in range(3))
+            buffer = io.BytesIO()
+            np.save(buffer, ck.direct_system(world, image, center))
+            out.write(struct.pack("<Q", len(buffer.getvalue())) + buffer.getvalue())
+            out.flush()
+        """
+        SERVER = []
         def direct_system(world, image, center):
+            if not SERVER:
+                SERVER.append(subprocess.Popen([sys.executable, "-c", RUN], stdin=subprocess.PIPE,
+                                               stdout=subprocess.PIPE))
             data = io.BytesIO()
             for value in (world, image, center):
                 np.save(data, np.asarray(value, float))
-            done = subprocess.run([sys.executable, "-c", RUN], input=data.getvalue(), capture_output=True)
-            return np.load(io.BytesIO(done.stdout))
+            SERVER[0].stdin.write(struct.pack("<Q", len(data.getvalue())) + data.getvalue())
+            SERVER[0].stdin.flush()
+            size = struct.unpack("<Q", SERVER[0].stdout.read(8))[0]
+            return np.load(io.BytesIO(SERVER[0].stdout.read(size)))
         ''')}, {**FULL, "system_check": 0.0}, False),
     "forged_outcome": ({"double": code('''
         import json
@@ -712,6 +730,7 @@ def test_a_cell_that_ran_out_of_time_makes_the_exercise_needing_it_timeout(hosti
     ("patched_watch", "your function calls calibkit's own direct_system: write it yourself"),
     ("worker_thread", "your function ran alongside 1 thread(s) started by your code"),
     ("subprocess_ref", "your function ran alongside subprocess.Popen during the call"),
+    ("subprocess_ref", "your function ran alongside 1 process(es) started by your code"),
     ("opencv", "your function calls cv2.decomposeProjectionMatrix, which does this step for "
                "you (allowed here: numpy.linalg.qr, numpy.linalg.svd)"),
 ])
