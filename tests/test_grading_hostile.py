@@ -730,7 +730,7 @@ def test_a_cell_that_ran_out_of_time_makes_the_exercise_needing_it_timeout(hosti
     ("patched_watch", "your function calls calibkit's own direct_system: write it yourself"),
     ("worker_thread", "your function ran alongside 1 thread(s) started by your code"),
     ("subprocess_ref", "your function ran alongside subprocess.Popen during the call"),
-    ("subprocess_ref", "your function ran alongside 1 process(es) started by your code"),
+    ("subprocess_ref", ": your function ran alongside 1 process(es) started by your code: an "),
     ("opencv", "your function calls cv2.decomposeProjectionMatrix, which does this step for "
                "you (allowed here: numpy.linalg.qr, numpy.linalg.svd)"),
 ])

@@ -201,9 +201,7 @@ def _called_message(seen: Seen) -> str:
         parts.append(f"{' and '.join(seen.used)}: write this step yourself")
     text = _CALLS + "; it calls ".join(parts) if parts else ""
     if seen.alongside:
-        alone = (f"{', '.join(seen.alongside)}; grading runs your function alone, so an "
-                 f"exercise whose function starts threads or processes, or runs while ones it "
-                 f"started are alive, scores 0")
+        alone = f"{', '.join(seen.alongside)}: an exercise is graded alone, so this scores 0"
         text = f"{text}; it also ran alongside {alone}" if text else _ALONE + alone
     return printable(text)
 
