@@ -11,6 +11,13 @@ and brings its result back as data (:mod:`calibkit.exercises._kernel`).  So the 
 comparison and the feedback run in the grader, with the code that the notebook's own grading
 cell runs, and nothing the kernel prints, displays, patches or returns other than the student
 function's results reaches a recorded point.
+
+The kernel gets no descriptor of the grader (``/dev/null`` for stdin, stdout and stderr), so
+everything it sends comes through the metered channel; the kernel side of a request is sent as
+source and run as a fresh copy, and a request must get exactly one outcome, the one answering
+it.  Every text that reaches the CSV or the terminal is made :func:`printable` first (the
+student controls file names, messages and warnings), and each submission's cells that touch
+the grading machinery are listed for the instructor (a ``review`` row).
 """
 
 from __future__ import annotations
