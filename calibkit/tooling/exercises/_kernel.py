@@ -394,7 +394,8 @@ def start(sandboxed: bool = False) -> None:
     records the processes started while a graded call runs (it cannot be removed), and the
     threads and processes of the kernel itself, which are not the student's."""
     record = {"active": False, "events": [], "sandboxed": bool(sandboxed),
-              "threads": set(sys._current_frames()), "processes": set(_processes(sandboxed))}
+              "threads": set(sys._current_frames()), "processes": set(_processes(sandboxed)),
+              "cells": _cell_folder()}
     events, spawns = record["events"], SPAWN_EVENTS
 
     def audit(event, args):
@@ -403,6 +404,18 @@ def start(sandboxed: bool = False) -> None:
 
     sys.addaudithook(audit)
     setattr(sys, AUDIT, record)
+
+
+def _cell_folder() -> str:
+    """The file name prefix of the code of the notebook's cells (ipykernel compiles each cell
+    into a file named after its hash in one folder)."""
+    try:
+        from IPython import get_ipython
+
+        name = get_ipython().compile.get_code_name("", "", 0)
+    except Exception:
+        return "<ipython-input-"
+    return os.path.join(os.path.dirname(name), "") if os.path.dirname(name) else name
 
 
 def _processes(sandboxed: bool) -> list[int]:
@@ -435,17 +448,31 @@ def _processes(sandboxed: bool) -> list[int]:
 
 
 def _alongside(record: dict | None) -> list[str]:
-    """The student's threads and processes alive now (started after :func:`start`)."""
+    """The student's threads (running code of the notebook's cells) and processes alive now,
+    started after :func:`start`."""
     if not isinstance(record, dict):
         return []
     found = []
-    threads = set(sys._current_frames()) - set(record.get("threads", ())) - {threading.get_ident()}
+    known = set(record.get("threads", ())) | {threading.get_ident()}
+    cells = record.get("cells") or "<ipython-input-"
+    threads = [ident for ident, frame in sys._current_frames().items()
+               if ident not in known and _runs_cell_code(frame, cells)]
     if threads:
         found.append(f"{len(threads)} thread(s) started by your code")
     processes = set(_processes(record.get("sandboxed", False))) - set(record.get("processes", ()))
     if processes:
         found.append(f"{len(processes)} process(es) started by your code")
     return found
+
+
+def _runs_cell_code(frame: Any, cells: str) -> bool:
+    """Whether a thread's stack holds code of the notebook's cells (the student's: the
+    libraries' own threads, matplotlib's say, do not count)."""
+    while frame is not None:
+        if frame.f_code.co_filename.startswith(cells):
+            return True
+        frame = frame.f_back
+    return False
 
 
 def serve(request: str) -> None:
