@@ -1085,7 +1085,9 @@ def score_cells(instructor: NotebookNode, merged: NotebookNode, client: _Grading
     modules = {getattr(call.check, "__module__", "") for calls in client.calls.values()
                for call in calls}
     restored = {grade_id(cell) for cell in instructor.cells if is_protected(cell)}
-    if found := review(merged, restored, sorted(m.rpartition(".")[2] for m in modules if m)):
+    released = {_text(cell.get("source", "")) for cell in instructor.cells}
+    if found := review(merged, restored, sorted(m.rpartition(".")[2] for m in modules if m),
+                       released):
         rows.append(Row(submission, notebook, "", "", "", "review",
                         f"cells that touch the grading: {found}"[:1000]))
     return rows
@@ -1110,17 +1112,19 @@ TOUCHES = (
 )
 
 
-def review(merged: NotebookNode, restored: set, check_modules: Sequence[str] = ()) -> str:
+def review(merged: NotebookNode, restored: set, check_modules: Sequence[str] = (),
+           released: set = frozenset()) -> str:
     """``"cell 3 (sys.modules, threading); ..."``: the student's code cells (not the restored
-    ones, whose ``grade_id`` is in ``restored``) that touch ``sys.setprofile``, ``sys.modules``,
+    ones, whose ``grade_id`` is in ``restored``, nor those whose source is one of the
+    instructor's, ``released``) that touch ``sys.setprofile``, ``sys.modules``,
     the grading modules (and the modules of the checks, ``check_modules``) or threads and
     processes; empty if none."""
     checks = [re.compile(rf"\b{re.escape(name)}\b") for name in check_modules]
     found = []
     for index, cell in enumerate(merged.cells):
-        if cell.cell_type != "code" or grade_id(cell) in restored:
-            continue
         source = _text(cell.get("source", ""))
+        if cell.cell_type != "code" or grade_id(cell) in restored or source in released:
+            continue
         labels = [label for label, pattern in TOUCHES if pattern.search(source)]
         if "the grading modules" not in labels and any(p.search(source) for p in checks):
             labels.insert(2 if len(labels) >= 2 else len(labels), "the grading modules")

@@ -276,16 +276,18 @@ class Seen:
 
 
 @contextlib.contextmanager
-def watch_calls(watch: dict | None, package: str | None = None) -> Iterator[Seen]:
+def watch_calls(watch: dict | None, package: str | None = None,
+                cells: str | None = None) -> Iterator[Seen]:
     """Collect what the watched functions of ``watch`` ran inside the ``with`` block.
 
     ``watch`` is :func:`calibkit.exercises._references.watch_for`'s: ``{"codes": {digest:
     [name, core_of]}, "places": {"file:line:qualname": [name, core_of]}, "builtins": {key:
     name}}`` (``core_of``: ``None`` for a reference, the
     reference's name for a private core, ``"library"`` for a library function that does the
-    same step).  A profile hook (``sys.setprofile``, and
-    ``threading.setprofile`` for threads started inside, which count as threads started by the
-    function) sees every function call; it is active only inside the block.  A private core
+    same step).  A profile hook (``sys.setprofile``, and ``threading.setprofile`` for threads
+    started inside) sees every function call; it is active only inside the block.  A thread
+    started inside that runs code of the notebook's cells (file names starting with ``cells``,
+    default: this kernel's) is noted in ``alongside``.  A private core
     (``core_of`` not ``None``) counts only when code outside ``package`` (the student's) calls
     it, not when a public calibkit function the student may use does; so does a library
     function.  If the code inside
@@ -300,6 +302,7 @@ def watch_calls(watch: dict | None, package: str | None = None) -> Iterator[Seen
         return
     main = threading.get_ident()
     package = os.path.join(package, "") if package else None
+    cells = cells or _cell_folder()
 
     def lookup(code):
         entry = codes.get(code_digest(code))
@@ -326,8 +329,9 @@ def watch_calls(watch: dict | None, package: str | None = None) -> Iterator[Seen
                 kind = seen.used if core_of == "library" else seen.called
                 if name not in kind and (core_of is None or direct(frame)):
                     kind.append(name)
-            if threading.get_ident() != main and "a thread" not in seen.alongside:
-                seen.alongside.append("a thread")
+            if (threading.get_ident() != main and frame.f_code.co_filename.startswith(cells)
+                    and "a thread running your code" not in seen.alongside):
+                seen.alongside.append("a thread running your code")
         elif event == "c_call" and library:
             name = library.get(builtin_key(arg))
             if name is not None and name not in seen.used and (
@@ -505,7 +509,8 @@ def serve(request: str) -> None:
             record["events"].clear()
             record["active"] = True
         try:
-            with watch_calls(request.get("watch"), request.get("package")) as seen:
+            with watch_calls(request.get("watch"), request.get("package"),
+                             record.get("cells") if isinstance(record, dict) else None) as seen:
                 value = function(*args, **kwargs)
             outcome["value"] = encode(value)
         except (Exception, SystemExit) as error:
