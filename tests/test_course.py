@@ -398,7 +398,16 @@ def test_grade_refuses_a_source_without_notebooks(tmp_path, capsys):
         main(["grade", str(tmp_path), "--csv", str(tmp_path / "g.csv"), "--source", str(tmp_path)])
         == 2
     )
-    assert "no instructor notebooks" in capsys.readouterr().err
+    assert "no instructor notebooks (NN_topic.py) in " in capsys.readouterr().err
+
+
+def test_release_outside_the_repository_says_how_to_run_it(tmp_path, capsys):
+    empty = tmp_path / "notebooks"
+    assert main(["release", str(tmp_path / "out"), "--source", str(empty)]) == 2
+    assert capsys.readouterr().err == (
+        f"release: no instructor notebooks (NN_topic.py) in {empty.resolve()}: run the command "
+        "in the course's repository, or give --source path/to/notebooks\n")
+    assert not (tmp_path / "out").exists()
 
 
 # ---------------------------------------------------------------------- restoring cells

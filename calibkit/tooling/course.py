@@ -377,8 +377,12 @@ def release(outdir: Path, *, source: Path = NOTEBOOKS) -> list[Path]:
     source, outdir = Path(source).resolve(), Path(outdir).resolve()
     if outdir == source or source in outdir.parents:
         raise ValueError(f"OUTDIR must be outside {source}, got {outdir}")
+    sources = notebook_sources(source)
+    if not sources:
+        raise ValueError(f"no instructor notebooks (NN_topic.py) in {source}: run the command "
+                         "in the course's repository, or give --source path/to/notebooks")
     outdir.mkdir(parents=True, exist_ok=True)
-    written = [release_notebook(path, outdir) for path in notebook_sources(source)]
+    written = [release_notebook(path, outdir) for path in sources]
     for path in support_files(source):
         shutil.copy2(path, outdir / path.name)
     return written
@@ -576,7 +580,8 @@ def _run_grade(args: argparse.Namespace) -> int:
     from .grading import GradingError, Limits, grade_submissions, summary_table
 
     if not notebook_sources(args.source):
-        print(f"grade: no instructor notebooks in {args.source}", file=sys.stderr)
+        print(f"grade: no instructor notebooks (NN_topic.py) in {args.source}: run the command "
+              "in the course's repository, or give --source path/to/notebooks", file=sys.stderr)
         return 2
     limits = Limits(args.timeout, args.notebook_timeout, args.memory, args.max_output, args.disk)
     for stream in (sys.stdout, sys.stderr):  # a name no encoding can show still prints
