@@ -19,3 +19,15 @@ def both(check, student, capsys):
 def not_attempted(*args):
     """A student function as the student release hands it out."""
     raise NotImplementedError()
+
+
+def assert_caught(check, student, capsys, points, keyword):
+    """A mistake is caught: the visible score below full, the final score at most 3/4 of the
+    points, and the first failure the student sees names it (``keyword`` in it)."""
+    visible, out = run(check, student, capsys)
+    final, out_h = run(check, student, capsys, hidden=True)
+    assert visible < points, out
+    assert final <= 0.75 * points, out_h
+    first = next((line for line in out.splitlines() if "✗" in line), "")
+    assert keyword in first, out
+    return out + out_h

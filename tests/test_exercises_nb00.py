@@ -298,3 +298,63 @@ def test_calling_the_library_earns_nothing(check, library, name, capsys):
     visible, hidden, out = both(check, library, capsys)
     assert (visible, hidden) == (0.0, 0.0)
     assert f"calls calibkit's own {name}" in out
+
+
+# -- issue 23: cases that decide, messages that are true ---------------------------------------
+
+
+def angles_lock_plus_only(R):
+    """Handles gimbal lock at beta = +90° only; at -90° it falls back on atan2(0, 0)."""
+    R = np.asarray(R)
+    if np.isclose(R[2, 0], -1.0):
+        return np.arctan2(R[0, 1], R[0, 2]), np.pi / 2, 0.0
+    return np.arctan2(R[2, 1], R[2, 2]), np.arcsin(-R[2, 0]), np.arctan2(R[1, 0], R[0, 0])
+
+
+def angles_lock_sign_slip(R):
+    """Handles the lock, but reads alpha with the wrong sign (atan2(-r12, r13) at +90°)."""
+    R = np.asarray(R)
+    if np.isclose(abs(R[2, 0]), 1.0):
+        side = 1.0 if R[2, 0] < 0 else -1.0
+        return np.arctan2(-side * R[0, 1], side * R[0, 2]), side * np.pi / 2, 0.0
+    return angles_right(R)
+
+
+def test_a_lock_handled_at_plus_90_only_keeps_at_most_three_quarters(capsys):
+    from grading import assert_caught
+
+    out = assert_caught(nb00.check_angles_from_rotation, angles_lock_plus_only, capsys, 2,
+                        "beta = -90° is right, but at gimbal lock")
+    assert "beta = +90° is right" not in out
+
+
+def test_a_lock_sign_slip_is_told_the_sign_not_atan2(capsys):
+    from grading import assert_caught
+
+    out = assert_caught(nb00.check_angles_from_rotation, angles_lock_sign_slip, capsys, 2,
+                        "the sign is flipped")
+    assert "atan2(0, 0)" not in out
+
+
+def test_at_least_three_hidden_cases_per_lock_and_for_ordinary_angles():
+    cases = [c for c in nb00._angle_cases() if c.hidden]
+    plus = [c for c in cases if "beta = +90°" in c.label]
+    minus = [c for c in cases if "beta = -90°" in c.label]
+    assert len(plus) >= 3 and len(minus) >= 3 and len(cases) - len(plus) - len(minus) >= 3
+
+
+@pytest.mark.parametrize("hidden", [False, True])
+def test_cube_points_in_float32_get_full_marks(capsys, hidden):
+    score, out = run(nb00.check_cube_points,
+                     lambda *a: cube_right(*a).astype(np.float32), capsys, hidden)
+    assert score == 2.0 and "✗" not in out
+
+
+def test_a_point_off_by_a_millimetre_is_told_how_far(capsys):
+    def one_off(size, squares, margin):
+        points = cube_right(size, squares, margin)
+        points[0, 2] += 1.0
+        return points
+
+    score, out = run(nb00.check_cube_points, one_off, capsys)
+    assert score == 0.0 and "1 of the" in out and "is 1 mm from the nearest of yours" in out

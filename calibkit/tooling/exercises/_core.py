@@ -373,8 +373,9 @@ def check_array(
     errors = np.abs(values - expected)
     worst = np.unravel_index(np.argmax(errors), errors.shape)
     where = f"[{', '.join(str(int(i)) for i in worst)}]" if worst else ""
+    got, want = shown_pair(values[worst], expected[worst])
     return (
-        f"{name}{where} is {values[worst]:.6g}, expected {expected[worst]:.6g}; "
+        f"{name}{where} is {got}, expected {want}; "
         f"{np.count_nonzero(~close)} of {close.size} entries are wrong"
     )
 
@@ -411,7 +412,8 @@ def check_scalar(
         return message
     if np.isclose(value, expected, rtol=rtol, atol=atol):
         return None
-    found = f"{name} is {value:.6g}, expected {expected:.6g}"
+    got, want = shown_pair(value, expected)
+    found = f"{name} is {got}, expected {want}"
     if _flipped(np.array(value), np.array(expected), rtol, atol):
         return f"{found}: right up to sign: the sign is flipped"
     if value != 0 and not np.isclose(abs(expected), 1.0, rtol=rtol, atol=atol):
@@ -599,3 +601,23 @@ def _flipped(values: np.ndarray, expected: np.ndarray, rtol: float, atol: float)
 
 def _shape_text(shape: tuple[int, ...]) -> str:
     return "(" + ", ".join(str(n) for n in shape) + ("," if len(shape) == 1 else "") + ")"
+
+
+# ------------------------------------------------------------------- numbers in messages
+
+
+def shown(value: float, other: float, digits: int = 6) -> str:
+    """``value`` with at least ``digits`` significant digits and as many more as it takes to
+    tell it apart from ``other`` (up to 17): so that a message never reads "α is 0.750000,
+    expected 0.750000"."""
+    value, other = float(value), float(other)
+    for n in range(digits, 18):
+        text, rival = f"{value:.{n}g}", f"{other:.{n}g}"
+        if text != rival or value == other:
+            return text
+    return repr(value)
+
+
+def shown_pair(value: float, expected: float, digits: int = 6) -> tuple[str, str]:
+    """``(value, expected)`` as texts with enough digits to see that they differ (:func:`shown`)."""
+    return shown(value, expected, digits), shown(expected, value, digits)

@@ -20,7 +20,7 @@ import numpy as np
 
 from ...chapter.camera import Camera, angles_from_rotation, look_at, rotation_from_angles
 from ...chapter.target import calibration_cube
-from ._core import Case, _as_array, check_array, diagnose, grade
+from ._core import Case, _as_array, check_array, diagnose, grade, shown_pair
 
 __all__ = ["check_project_points", "check_effective_focal_lengths", "check_rotation_from_angles",
            "check_angles_from_rotation", "check_cube_points"]
@@ -267,7 +267,21 @@ def _from_angles(angles):
     return Rz @ Ry @ Rx
 
 
+def _naive_angles(R):
+    """What the textbook formulas give without a lock branch: atan2 of the entries as they are
+    (at lock r32, r33, r21, r11 are 0, and atan2(0, 0) = 0, or ±π for a -0.0)."""
+    R = np.asarray(R, float)
+    return np.array([np.arctan2(R[2, 1], R[2, 2]), -np.arcsin(np.clip(R[2, 0], -1, 1)),
+                     np.arctan2(R[1, 0], R[0, 0])])
+
+
+def _wrap(angle):
+    return float((angle + np.pi) % (2 * np.pi) - np.pi)
+
+
 def _check_angles(actual, R, *, locked):
+    """Any angles that rebuild R within 1e-6 (R's entries are at most 1, so this is relative;
+    rounding in the formulas costs ~1e-15, a wrong angle at least the change it makes)."""
     values, message = _as_array(actual, np.zeros(3), "(alpha, beta, gamma)",
                                 "three angles in radians")
     if message:
@@ -279,12 +293,36 @@ def _check_angles(actual, R, *, locked):
         return "your angles are in degrees; the exercise asks for radians"
     if np.allclose(rebuilt, np.asarray(R).T, atol=1e-6):
         return "your angles rebuild R^T, not R: read the angles off R itself"
-    if locked and np.isclose(abs(values[1]), np.pi / 2, atol=1e-6):
-        return ("beta = ±90° is right, but at gimbal lock cos(beta) = 0 makes r32, r33, r21 and "
-                "r11 all zero, so atan2(0, 0) tells you nothing: only alpha - gamma (or "
-                "alpha + gamma) is fixed; set gamma = 0 and read alpha from r12 and r13 (or r22 "
-                "and r23)")
     worst = np.abs(rebuilt - R).max()
+    if locked:
+        sign = 1.0 if R[2, 0] < 0 else -1.0            # beta = +90°: r31 = -1
+        combo = "alpha - gamma" if sign > 0 else "alpha + gamma"
+        beta = "+90°" if sign > 0 else "-90°"
+        want = _wrap(np.arctan2(R[0, 1], R[0, 2])) if sign > 0 else \
+            _wrap(np.arctan2(-R[0, 1], -R[0, 2]))
+        if not np.isclose(values[1], sign * np.pi / 2, atol=1e-6):
+            got, _ = shown_pair(values[1], sign * np.pi / 2)
+            return (f"beta is {got} rad; here r31 = {R[2, 0]:+.0f}, so beta = {beta} "
+                    f"({sign * np.pi / 2:+.6f} rad)")
+        naive = _naive_angles(R)
+        if np.allclose(np.abs(values[[0, 2]]), np.abs(naive[[0, 2]]), atol=1e-9):
+            return (f"beta = {beta} is right, but at gimbal lock cos(beta) = 0 makes r32, r33, "
+                    f"r21 and r11 all zero, so atan2(0, 0) tells you nothing: only {combo} is "
+                    f"fixed; set gamma = 0 and read alpha from r12 and r13")
+        have = _wrap(values[0] - sign * values[2])
+        if np.isclose(_wrap(have + want), 0.0, atol=1e-6):
+            return (f"beta = {beta} is right, but {combo} is {have:+.6f} rad and R needs "
+                    f"{want:+.6f} rad: the sign is flipped (with beta = {beta}, r12 = "
+                    f"{'sin' if sign > 0 else '-sin'}({combo}) and r13 = "
+                    f"{'cos' if sign > 0 else '-cos'}({combo}))")
+        other = _wrap(values[0] + sign * values[2])
+        if np.isclose(_wrap(other - want), 0.0, atol=1e-6):
+            plus = "alpha + gamma" if sign > 0 else "alpha - gamma"
+            return (f"beta = {beta} is right, but you made {plus} = {want:+.6f} rad; at beta = "
+                    f"{beta} R fixes {combo} (the formula of the other lock)")
+        return (f"beta = {beta} is right, but {combo} is {have:+.6f} rad and R needs "
+                f"{want:+.6f} rad; R_z(gamma) R_y(beta) R_x(alpha) of your angles differs from "
+                f"R by up to {worst:.3g} in one entry")
     return (f"R_z(gamma) R_y(beta) R_x(alpha) of your angles differs from R by up to {worst:.3g} "
             f"in one entry; any angles that rebuild R are accepted")
 
@@ -297,7 +335,20 @@ def _angle_cases():
         ("gimbal lock, beta = -90°, alpha + gamma = -1.5 rad", (-0.9, -np.pi / 2, -0.6), True,
          False),
         ("hidden: -2.0, -1.3, 2.9 rad", (-2.0, -1.3, 2.9), False, True),
+        ("hidden: 1.2, 1.45, -0.3 rad (near lock, cos(beta) = 0.12)", (1.2, 1.45, -0.3), False,
+         True),
+        ("hidden: -0.4, -0.2, -3.0 rad", (-0.4, -0.2, -3.0), False, True),
         ("hidden: gimbal lock, beta = +90°, alpha - gamma = -2.4 rad", (-1.4, np.pi / 2, 1.0),
+         True, True),
+        ("hidden: gimbal lock, beta = +90°, alpha - gamma = 2.9 rad", (2.5, np.pi / 2, -0.4),
+         True, True),
+        ("hidden: gimbal lock, beta = +90°, alpha - gamma = -0.3 rad", (0.0, np.pi / 2, 0.3),
+         True, True),
+        ("hidden: gimbal lock, beta = -90°, alpha + gamma = 2.2 rad", (1.5, -np.pi / 2, 0.7),
+         True, True),
+        ("hidden: gimbal lock, beta = -90°, alpha + gamma = -2.8 rad", (-2.0, -np.pi / 2, -0.8),
+         True, True),
+        ("hidden: gimbal lock, beta = -90°, alpha + gamma = 0.4 rad", (0.1, -np.pi / 2, 0.3),
          True, True),
     ]
     cases = []
@@ -341,7 +392,8 @@ def _cube_variants(size, squares, margin):
     ]
 
 
-def _same_points(actual, expected, tol=1e-6):
+def _same_points(actual, expected, tol):
+    """Every expected point has one of ``actual`` within ``tol`` (any order)."""
     from scipy.spatial.distance import cdist
 
     actual = np.asarray(actual, float)
@@ -350,7 +402,11 @@ def _same_points(actual, expected, tol=1e-6):
 
 
 def _check_cube(actual, expected, *, args):
+    """The points in any order, each within 1e-6 of the cube's size: float32 rounds a 2000 mm
+    cube's coordinates by at most 6e-5 mm (3e-8 of the size), while the smallest listed mistake
+    (outer corners, a wrong square width) moves a point by a whole margin or square."""
     size, squares, _ = args
+    tol = 1e-6 * size
     per_face = (squares - 1) ** 2
     try:
         values = np.asarray(actual)
@@ -366,9 +422,11 @@ def _check_cube(actual, expected, *, args):
                 f"(X_w, Y_w, Z_w) per point")
     if not np.all(np.isfinite(values.astype(float))):
         return "control points: contain NaN or inf"
-    if _same_points(values, expected):
+    values = values.astype(float)
+    if _same_points(values, expected, tol):
         return None
-    hint = diagnose(values, _cube_variants(*args), match=_same_points)
+    hint = diagnose(values, _cube_variants(*args),
+                    match=functools.partial(_same_points, tol=tol))
     if hint:
         return hint
     if len(values) != len(expected):
@@ -376,8 +434,12 @@ def _check_cube(actual, expected, *, args):
                 f"({squares} - 1)^2 = {per_face} inner corners on each of the two faces")
     from scipy.spatial.distance import cdist
 
-    missing = int(np.count_nonzero(cdist(expected, values.astype(float)).min(axis=1) > 1e-6))
-    return f"control points: {missing} of the {len(expected)} expected points are missing"
+    gaps = cdist(expected, values).min(axis=1)
+    missing = int(np.count_nonzero(gaps > tol))
+    worst = int(np.argmax(gaps))
+    return (f"control points: {missing} of the {len(expected)} expected points are missing; "
+            f"the farthest, ({', '.join(f'{c:g}' for c in expected[worst])}) mm, is "
+            f"{gaps[worst]:.3g} mm from the nearest of yours")
 
 
 def _cube_cases():
@@ -386,6 +448,8 @@ def _cube_cases():
         ("a 600 mm cube, 7 x 7 squares, 60 mm margin", (600.0, 7, 60.0), False),
         ("a 300 mm cube, 3 x 3 squares, 45 mm margin", (300.0, 3, 45.0), False),
         ("hidden: a 2000 mm cube, 9 x 9 squares, 150 mm margin", (2000.0, 9, 150.0), True),
+        ("hidden: a 450 mm cube, 4 x 4 squares, 30 mm margin", (450.0, 4, 30.0), True),
+        ("hidden: a 1200 mm cube, 6 x 6 squares, 210 mm margin", (1200.0, 6, 210.0), True),
     ]
     cases = []
     for label, args, hidden in specs:

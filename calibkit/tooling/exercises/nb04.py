@@ -31,7 +31,7 @@ from ...chapter.vanishing import (
     refine_center_and_aspect_ratio,
     vanishing_point,
 )
-from ._core import Case, _as_array, _as_number, diagnose, grade
+from ._core import Case, _as_array, _as_number, diagnose, grade, shown_pair
 from .nb03 import _camera
 
 __all__ = ["check_center", "check_orthocenter", "check_refinement", "check_vanishing_point"]
@@ -371,9 +371,15 @@ def _check_refinement(actual, expected, *, args, tol):
             continue
         if _near(centre, c, 10 * tol) and abs(alpha - a) <= 1e-5 * abs(a):
             return text
-    return (f"the centre is {np.linalg.norm(centre - expected[0]):.3g} px from where the "
-            f"iteration settles, ({expected[0][0]:.3f}, {expected[0][1]:.3f}) px, and α is "
-            f"{alpha:.6f} instead of {expected[1]:.6f}")
+    wrong = []
+    if not _near(centre, expected[0], tol):
+        wrong.append(f"the centre is ({centre[0]:.3f}, {centre[1]:.3f}) px, "
+                     f"{np.linalg.norm(centre - expected[0]):.3g} px from where the iteration "
+                     f"settles, ({expected[0][0]:.3f}, {expected[0][1]:.3f}) px")
+    if abs(alpha - expected[1]) > 1e-6 * expected[1]:
+        got, want = shown_pair(alpha, expected[1])
+        wrong.append(f"α is {got} instead of {want} (off by {alpha - expected[1]:+.2g})")
+    return "; ".join(wrong)
 
 
 def _refinement_cases():
