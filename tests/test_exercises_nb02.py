@@ -83,7 +83,9 @@ def test_solve_v_without_the_coplanar_check_loses_that_case(capsys):
         return np.linalg.svd(build_right(world, image, center))[2][-1]
 
     score, out = run(nb02.check_solve_for_v, no_check, capsys)
-    assert score == 2.0
+    assert score == 1.5          # 2 of the 4 visible cases are (nearly) coplanar
+    final, _ = run(nb02.check_solve_for_v, no_check, capsys, hidden=True)
+    assert final <= 0.75 * 3
     assert ("coplanar points: A has rank 5, so v is not unique; your function should raise "
             "ValueError") in out
 
@@ -109,7 +111,7 @@ def test_solve_v_raising_on_good_data_is_reported(capsys):
         raise ValueError("I give up")
 
     score, out = run(nb02.check_solve_for_v, always_raises, capsys)
-    assert score == 1.0                                  # only the coplanar case is right
+    assert score == 1.5                                  # only the two coplanar cases are right
     assert "your function raised ValueError: I give up" in out
 
 
@@ -130,3 +132,30 @@ def test_calling_the_library_earns_nothing(check, library, name, capsys):
     visible, hidden, out = both(check, library, capsys)
     assert (visible, hidden) == (0.0, 0.0)
     assert f"calls calibkit's own {name}" in out
+
+
+# -- issue 23: a rank test must be relative --------------------------------------------------
+
+
+def solve_absolute_threshold(world, image, center):
+    A = nb02.direct_system(world, image, center)
+    _, s, Vt = np.linalg.svd(A)
+    if s[-2] < 1e-10:
+        raise ValueError("rank deficient")
+    return Vt[-1]
+
+
+def test_an_absolute_rank_threshold_is_caught_on_a_face_flat_to_1e_7_mm(capsys):
+    from grading import assert_caught
+
+    assert_caught(nb02.check_solve_for_v, solve_absolute_threshold, capsys, 3,
+                  "Compare σ7 with σ1 (a relative threshold)")
+
+
+def test_near_and_exactly_coplanar_cases_are_three_each_among_the_hidden():
+    import calibkit.tooling.exercises.nb02 as module
+
+    hidden = [c for c in module._v_cases() if c.hidden]
+    raising = [c for c in hidden if isinstance(c.expected, module._Raised)]
+    near = [c for c in raising if "flat to" in c.label]
+    assert len(near) >= 3 and len(raising) - len(near) >= 2 and len(hidden) - len(raising) >= 3

@@ -159,10 +159,22 @@ def _catch_value_error(student):
 
 
 def _check_v(actual, expected, *, args):
+    """v up to sign within 1e-6 per entry of the unit vectors (v is a unit direction; on these
+    systems rounding moves it by ~1e-12); for points on one plane, ValueError.
+
+    The rank test must be relative: the points flat to 1e-7 mm give σ7 ≈ 7e-6 (above any
+    absolute threshold such as 1e-10, in mm² px) but σ7/σ1 ≈ 2e-11, rank 5 to within rounding of
+    A's entries, which are ~1e5 times larger."""
     world, image, center = args
     if isinstance(expected, _Raised):
         if isinstance(actual, _Raised):
             return None
+        s = np.linalg.svd(direct_system(world, image, center), compute_uv=False)
+        if s[-2] > 1e-10:
+            return (f"points on one plane to within rounding: σ7 = {s[-2]:.2g} is not tiny on "
+                    f"its own, but σ7/σ1 = {s[-2] / s[0]:.1g}, so v is not unique and your "
+                    f"function should raise ValueError. Compare σ7 with σ1 (a relative "
+                    f"threshold), not with a fixed number: A's scale is that of the data")
         return ("coplanar points: A has rank 5, so v is not unique; your function should "
                 "raise ValueError (look at the singular values: σ7/σ1 is tiny)")
     if isinstance(actual, _Raised):
@@ -210,9 +222,34 @@ def _v_cases():
         cube.points[rng.permutation(32)[:20]], cam, noise=1.0)
     face = np.asarray(cube.face) == "y"
     add("coplanar points (one face): raise ValueError", cube.points[face], cam)
+    add("one face flat to 1e-7 mm (σ7/σ1 ≈ 2e-11): raise ValueError",
+        _flat_to(cube.points[face], 1, 1e-7, rng), cam)
     cam = chapter_camera(distance=5000.0, tilt=35.0, azimuth=30.0)
     add("hidden: 0.3 px noise, all points", cube.points, cam, noise=0.3, hidden=True)
+    add("hidden: exact data, 10 points", cube.points[rng.permutation(32)[:10]], cam,
+        hidden=True)
+    add("hidden: 2 px noise, 14 points", cube.points[rng.permutation(32)[:14]],
+        _random_camera(rng, [-3200.0, -2000.0, 2600.0], [500, 500, 450], 900.0, 950.0,
+                       (320.0, 240.0)), noise=2.0, hidden=True)
+    other = ~face
+    add("hidden: the other face, exactly coplanar", cube.points[other], cam, hidden=True)
+    add("hidden: the other face, flat to 1e-7 mm", _flat_to(cube.points[other], 0, 1e-7, rng),
+        cam, hidden=True)
+    add("hidden: one face with 0.5 px noise", cube.points[face], cam, noise=0.5, hidden=True)
+    add("hidden: one face flat to 5e-8 mm, 0.5 px noise", _flat_to(cube.points[face], 1, 5e-8,
+                                                                 rng), cam, noise=0.5,
+        hidden=True)
+    add("hidden: the other face flat to 2e-8 mm, seen from farther",
+        _flat_to(cube.points[other], 0, 2e-8, rng),
+        chapter_camera(distance=6500.0, tilt=20.0, azimuth=60.0), hidden=True)
     return cases
+
+
+def _flat_to(points, axis, depth, rng):
+    """``points`` moved off their plane (coordinate ``axis``) by ``depth`` mm at most."""
+    points = np.array(points, dtype=float)
+    points[:, axis] += depth * rng.uniform(-1.0, 1.0, len(points))
+    return points
 
 
 def check_solve_for_v(student, hidden=False):
