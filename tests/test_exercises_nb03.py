@@ -93,13 +93,13 @@ def test_sign_numpy_integer_and_float_are_fine(capsys):
 def test_sign_flipped_rule_is_named(capsys):
     visible, hidden, out = both(nb03.check_sign, lambda *a: -sign_right(*a), capsys)
     assert visible == 0.0 and hidden == 0.0
-    assert "a rule asking for the same sign of X and x' (they have opposite signs)" in out
+    assert "the opposite rule (asking for the same sign of X and x') gives your s" in out
 
 
 def test_a_vote_of_the_first_point_alone_fails_the_visible_noisy_case(capsys):
     visible, out_v = run(nb03.check_sign, sign_first_point, capsys)
-    assert visible == pytest.approx(1.33)      # the noisy case is visible
-    assert "That is what the first point says on its own" in out_v
+    assert visible == pytest.approx(1.6)      # the noisy case is visible
+    assert "the first point's vote alone: it lies only 0.30 px from the centre column" in out_v
     assert "take the majority" in out_v
     final, out_h = run(nb03.check_sign, sign_first_point, capsys, hidden=True)
     assert final <= 1.5
@@ -111,12 +111,12 @@ def test_a_vote_with_pixel_coordinates_is_named(capsys):
 
     visible, out = run(nb03.check_sign, raw, capsys)
     assert visible < 2.0
-    assert "a vote with the pixel coordinate x_im, which is positive for every point" in out
+    assert "a vote with the pixel coordinate x_im in place of x' = x_im - o_x" in out
 
 
 def test_always_plus_one_fails_the_negative_cases(capsys):
     score, out = run(nb03.check_sign, lambda *a: 1, capsys)
-    assert score == pytest.approx(1.33)
+    assert score == pytest.approx(1.2)
     assert "s is +1, expected -1" in out
 
 
@@ -138,7 +138,7 @@ def test_sign_not_attempted(capsys):
 
 def test_the_noisy_sign_cases_make_the_first_point_vote_wrongly():
     noisy = [c for c in nb03._sign_cases() if "noise" in c.label]
-    assert len(noisy) == 2 and {c.expected for c in noisy} == {1, -1}
+    assert len(noisy) == 6 and {c.expected for c in noisy} == {1, -1}
     assert any(not c.hidden for c in noisy)
     for case in noisy:
         world, image, center, R1, Tx = case.args
@@ -299,3 +299,37 @@ def test_calling_the_library_earns_nothing(check, library, name, capsys):
     visible, hidden, out = both(check, library, capsys)
     assert (visible, hidden) == (0.0, 0.0)
     assert f"calls calibkit's own {name}" in out
+
+
+# -- issue 23: each slip of the vote has cases of its own, and is named only where it applies --
+
+
+def sign_without_tx(world, image, center, R1, Tx):
+    return sign_right(world, image, center, R1, 0.0)
+
+
+def sign_pixel_x(world, image, center, R1, Tx):
+    return sign_right(world, image, np.zeros(2), R1, Tx)
+
+
+def sign_y_for_x(world, image, center, R1, Tx):
+    return sign_right(world, image[:, ::-1], center[::-1], R1, Tx)
+
+
+@pytest.mark.parametrize(("student", "keyword", "not_named"), [
+    (sign_without_tx, "leaves T_x out", ("x_im in place", "y' = y_im")),
+    (sign_pixel_x, "x_im in place", ("y' = y_im", "leaves T_x out")),
+    (sign_y_for_x, "y' = y_im", ("x_im in place", "leaves T_x out")),
+])
+def test_each_vote_slip_is_caught_and_named_alone(capsys, student, keyword, not_named):
+    from grading import assert_caught
+
+    out = assert_caught(nb03.check_sign, student, capsys, 2, keyword)
+    first = next(line for line in out.splitlines() if "✗" in line)
+    assert not any(other in first for other in not_named), first
+
+
+def test_the_sideways_camera_of_the_issue_is_a_visible_case():
+    case = next(c for c in nb03._sign_cases() if "T + (-900, 0, 0)" in c.label)
+    assert not case.hidden
+    assert sign_without_tx(*case.args) != case.expected == sign_right(*case.args)

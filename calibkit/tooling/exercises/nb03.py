@@ -157,13 +157,36 @@ def check_scale(student, hidden=False):
 # -- exercise 2: the sign s (§2.4.3) ------------------------------------------------------------
 
 
-def _raw_vote(world, image, R1, Tx):
-    """The vote with the pixel coordinate x_im in place of x' = x_im - o_x."""
-    total = -np.sum(np.sign(np.asarray(image)[:, 0] * (np.asarray(world) @ R1 + Tx)))
+def _vote(world, image, center, R1, Tx, *, x=None, same=False, tx=True, first=False):
+    """The sign s by a vote, right (the defaults) or with one of the typical slips."""
+    world, image = np.asarray(world, float), np.asarray(image, float)
+    xp = image[:, 0] - center[0] if x is None else x
+    X = world @ np.asarray(R1, float) + (Tx if tx else 0.0)
+    votes = np.sign(xp * X) * (1 if same else -1)
+    total = votes[0] if first else np.sum(votes)
     return 1 if total > 0 else -1
 
 
-def _check_sign(actual, expected, *, first_vote=None, first_offset=None, raw_vote=None):
+def _sign_slips(world, image, center, R1, Tx):
+    """``(message, s)`` of each typical slip on this case."""
+    image = np.asarray(image, float)
+    return [
+        ("a vote with the pixel coordinate x_im in place of x' = x_im - o_x (eq. 26 measures x' "
+         "from the image centre)", _vote(world, image, center, R1, Tx, x=image[:, 0])),
+        ("a vote that leaves T_x out of X = sR1·P_w + sT_x (with the camera moved sideways, "
+         "R1·P_w alone has the wrong sign for many points)",
+         _vote(world, image, center, R1, Tx, tx=False)),
+        ("a vote with y' = y_im - o_y in place of x' (X = R1·P + T_x pairs with x')",
+         _vote(world, image, center, R1, Tx, x=image[:, 1] - center[1])),
+        ("the first point's vote alone (let every point vote and take the majority)",
+         _vote(world, image, center, R1, Tx, first=True)),
+    ]
+
+
+def _check_sign(actual, expected, *, args, first_offset=None):
+    """s, exactly +1 or -1.  The slips are computed on the case's own inputs and named only
+    when they give the answer's sign here (a sign is one bit: each case is built so that the
+    slips it names disagree with the right vote)."""
     if isinstance(actual, bool | np.bool_):
         return "s: returned a bool; return the number +1 or -1"
     value, message = _as_number(actual, "s")
@@ -176,20 +199,25 @@ def _check_sign(actual, expected, *, first_vote=None, first_offset=None, raw_vot
                 f"the sum of the votes?)")
     if value == expected:
         return None
-    found = f"s is {value:+.0f}, expected {expected:+.0f}"
-    if first_vote is not None and value == first_vote:
-        return (f"{found}. That is what the first point says on its own: it lies only "
-                f"{first_offset:.2f} px from the centre column and the noise put it on the "
-                f"wrong side. Let every point vote and take the majority (§2.4.3). (If your "
-                f"other cases fail too, check the sign rule: X and x' have opposite signs.)")
-    if raw_vote is not None and value == raw_vote:
-        return (f"{found}. Two mistakes give this answer here: a vote with the pixel coordinate "
-                f"x_im, which is positive for every point (eq. (26) compares X with "
-                f"x' = x_im - o_x, measured from the image centre), or a rule asking for the "
-                f"same sign of X and x' (they have opposite signs)")
-    return (f"{found}: the sign is flipped. In the chapter's model x' = -f_x X/Z with f_x > 0 "
-            f"and Z > 0, so X and x' = x_im - o_x have opposite signs (eq. 26); with the wrong "
-            f"s they have the same sign")
+    world, image, center, R1, Tx = args
+    xp = np.asarray(image, float)[:, 0] - center[0]
+    X = np.asarray(world, float) @ R1 + Tx
+    against = int(np.sum(np.sign(xp * X) < 0))
+    found = (f"s is {value:+.0f}, expected {expected:+.0f}: with x' = x_im - o_x and "
+             f"X = sR1·P_w + sT_x, {against} of the {len(xp)} points have X and x' of opposite "
+             f"signs, as eq. (26) wants for s = +1")
+    slips = [text for text, s in _sign_slips(*args) if s == value]
+    if first_offset is not None and any(text.startswith("the first point") for text in slips):
+        slips = [text.replace("alone", f"alone: it lies only {first_offset:.2f} px from the "
+                              "centre column, and the noise put it on the wrong side")
+                 if text.startswith("the first point") else text for text in slips]
+    tail = (" Also the opposite rule (asking for the same sign of X and x') gives your s on "
+            "every case: X and x' have opposite signs (eq. 26).")
+    if not slips:
+        return found + "." + tail
+    if len(slips) == 1:
+        return f"{found}. What gives your s here: {slips[0]}.{tail}"
+    return (f"{found}. Each of these gives your s here: " + "; ".join(slips) + "." + tail)
 
 
 def _sign_inputs(world, image, center, flip, cam):
@@ -235,8 +263,14 @@ def _noisy_sign_case(cam, flip, rng, label, hidden=True):
     votes = -np.sign((image[:, 0] - center[0]) * (world @ R1 + Tx))
     if not (votes[0] == -flip and np.sum(votes == flip) > len(votes) / 2):
         raise RuntimeError(f"the noisy sign case is not as intended: votes {votes}")
-    return Case(label, (world, image, center, R1, Tx), expected=flip, hidden=hidden,
-                check=functools.partial(_check_sign, first_vote=-flip, first_offset=0.3))
+    args = (world, image, center, R1, Tx)
+    return Case(label, args, expected=flip, hidden=hidden,
+                check=functools.partial(_check_sign, args=args, first_offset=0.3))
+
+
+def _sideways(cam, dx):
+    """``cam`` with its translation moved by ``dx`` mm along the camera's X axis."""
+    return cam.replace(T=np.asarray(cam.T, float) + [dx, 0.0, 0.0])
 
 
 def _sign_cases():
@@ -244,29 +278,75 @@ def _sign_cases():
     cube = calibration_cube()
     cases = []
 
-    def add(label, cam, flip, points=None, hidden=False, left=False):
+    def add(label, cam, flip, points=None, hidden=False, slip=None):
+        if isinstance(points, str):
+            # all of the cube is on one side of the image; keep the points whose R1·P_w alone
+            # has the other sign than R1·P_w + T_x, and 4 of the others
+            X = cube.points @ cam.R[0]
+            apart = np.sign(X) != np.sign(X + cam.T[0])
+            points = np.concatenate([np.flatnonzero(apart), np.flatnonzero(~apart)[:4]])
         world = cube.points if points is None else cube.points[points]
         image = cam.project(world)
         center = np.array(cam.center)
         R1, Tx = _sign_inputs(world, image, center, flip, cam)
-        raw = _raw_vote(world, image, R1, Tx)
-        raw = raw if raw != flip else None
-        cases.append(Case(label, (world, image, center, R1, Tx), expected=flip, hidden=hidden,
-                          check=functools.partial(_check_sign, raw_vote=raw)))
+        args = (world, image, center, R1, Tx)
+        if slip is not None:     # the case is there to catch this slip: make sure it does
+            if next(s for text, s in _sign_slips(*args) if slip in text) == flip:
+                raise RuntimeError(f"{label}: the slip {slip!r} gives the right sign")
+        cases.append(Case(label, args, expected=flip, hidden=hidden,
+                          check=functools.partial(_check_sign, args=args)))
 
+    # the first case catches none of the slips below, only the opposite rule
     add("exact data, the SVD happened to give s = +1",
-        _camera(4800, 30, 55, 1000, 0.9, (310, 250)), 1)
+        _camera(4800, 25, 55, 1000, 0.9, (310, 250), target=(400.0, 600.0, 500.0)), 1)
     # most of these points lie left of the centre (X > 0): a vote with x_im instead of x' fails
-    add("exact data, s = -1, the cube left of the image centre",
-        _camera(4300, 30, 40, 1200, 1.2, (300, 256), target=(700.0, 300.0, 500.0)), -1,
-        left=True)
+    add("exact data, s = -1, the camera aimed below the cube's corner",
+        _camera(4500, 30, 45, 1000, 0.9, (300, 250), target=(500.0, 200.0, 100.0)), -1,
+        slip="x_im in place")
+    add("exact data, s = +1, the camera aimed past the X_w = 0 face",
+        _camera(4500, 30, 45, 1000, 0.9, (300, 250), target=(200.0, 500.0, 100.0)), 1,
+        slip="y' = y_im")
+    add("the chapter's camera moved sideways, T + (-900, 0, 0), 20 points, s = -1",
+        _sideways(chapter_camera(), -900.0), -1, points="sideways", slip="leaves T_x out")
     cases.append(_noisy_sign_case(_camera(4500, 28, 42, 1100, 0.8, (290, 245)), 1, rng,
                                   "0.5 px noise, one point 0.3 px from the centre column, s = +1",
                                   hidden=False))
     add("hidden: 12 points, s = -1", _camera(5200, 38, 47, 850, 0.7, (330, 270)), -1,
         points=rng.permutation(32)[:12], hidden=True)
+    add("hidden: moved sideways, T + (-900, 0, 0), s = +1", _sideways(chapter_camera(), -900.0),
+        1, points="sideways", hidden=True, slip="leaves T_x out")
+    add("hidden: moved sideways, T + (+1000, 0, 0), s = +1",
+        _sideways(_camera(4600, 32, 45, 1050, 0.9, (300, 250)), 1000.0), 1, points="sideways",
+        hidden=True, slip="leaves T_x out")
+    add("hidden: moved sideways, T + (-1100, 0, 0), s = -1",
+        _sideways(_camera(5000, 27, 38, 900, 1.2, (280, 240)), -1100.0), -1, points="sideways",
+        hidden=True, slip="leaves T_x out")
+    for target, flip, slip in [((500.0, 200.0, 100.0), 1, "x_im in place"),
+                               ((800.0, 200.0, 100.0), -1, "x_im in place"),
+                               ((800.0, 200.0, 100.0), 1, "x_im in place"),
+                               ((200.0, 500.0, 100.0), -1, "y' = y_im"),
+                               ((200.0, 800.0, 100.0), 1, "y' = y_im"),
+                               ((200.0, 800.0, 100.0), -1, "y' = y_im")]:
+        add(f"hidden: the camera aimed at {target[:2]}, s = {flip:+d}",
+            _camera(4500, 30, 45, 1000, 0.9, (300, 250), target=target), flip, hidden=True,
+            slip=slip)
     cases.append(_noisy_sign_case(_camera(4700, 33, 36, 950, 1.15, (270, 260)), -1, rng,
                                   "hidden: 0.5 px noise, the first point votes wrongly, s = -1"))
+    cases.append(_noisy_sign_case(_camera(4400, 29, 48, 1000, 0.9, (300, 250)), 1, rng,
+                                  "hidden: 0.5 px noise, the first point votes wrongly, s = +1"))
+    cases.append(_noisy_sign_case(_camera(4900, 35, 41, 1200, 0.75, (260, 270)), -1, rng,
+                                  "hidden: 0.5 px noise, a near-centre first point, s = -1"))
+    cases.append(_noisy_sign_case(_camera(4300, 31, 46, 1100, 1.05, (300, 240)), 1, rng,
+                                  "hidden: 0.5 px noise, a near-centre first point, s = +1"))
+    cases.append(_noisy_sign_case(_camera(5100, 26, 43, 980, 0.85, (280, 250)), -1, rng,
+                                  "hidden: 0.5 px noise, another near-centre first point, "
+                                  "s = -1"))
+    add("hidden: moved sideways, T + (+1300, 0, 0), s = -1",
+        _sideways(_camera(4400, 30, 42, 1000, 1.0, (290, 260)), 1300.0), -1, points="sideways",
+        hidden=True, slip="leaves T_x out")
+    add("hidden: moved sideways, T + (-1300, 0, 0), s = +1",
+        _sideways(_camera(4800, 34, 47, 1150, 0.8, (310, 245)), -1300.0), 1, points="sideways",
+        hidden=True, slip="leaves T_x out")
     return cases
 
 
