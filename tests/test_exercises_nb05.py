@@ -327,3 +327,45 @@ def test_which_step_bad_answers_are_named(answer, words, capsys):
 def test_which_step_unattempted(capsys):
     score, out = run(nb05.check_which_step, not_attempted, capsys)
     assert score == 0.0 and "not attempted yet" in out
+
+
+# -- issue 23: which_step's slips each lose at least a quarter and are named ------------------
+
+
+def _slip_student(**how):
+    def student(fx, fy, R, T, world):
+        return nb05._which(fx, fy, R, T, world, **how)
+    return student
+
+
+@pytest.mark.parametrize(("how", "keyword"), [
+    (dict(column=True), "R's third column"),
+    (dict(det_first=True), "the determinant tested before the depths"),
+    (dict(tol=1e-2), "an orthogonality tolerance as loose as 1e-2"),
+    (dict(tol=0.0), "R R^T compared with I exactly"),
+    (dict(tz=True), "the sign of T_z taken for the points' side"),
+    (dict(no_f=True), "the focal lengths left out"),
+])
+def test_which_step_slips_are_caught_and_named(capsys, how, keyword):
+    from grading import assert_caught
+
+    assert_caught(nb05.check_which_step, _slip_student(**how), capsys, 3, keyword)
+
+
+@pytest.mark.parametrize("tol", [1e-12, 1e-8, 1e-5])
+def test_which_step_with_any_sensible_tolerance_scores_full(capsys, tol):
+    visible, hidden, out = both(nb05.check_which_step, _slip_student(tol=tol), capsys)
+    assert (visible, hidden) == (3.0, 3.0), out
+
+
+def test_which_step_has_three_hidden_cases_of_each_behaviour():
+    hidden = [c for c in nb05._step_cases() if c.hidden]
+    kinds = {
+        "sound": [c for c in hidden if c.expected == 0],
+        "behind": [c for c in hidden if c.expected == 2 and c.args[0] > 0],
+        "f < 0": [c for c in hidden if c.expected == 2 and c.args[0] < 0],
+        "det": [c for c in hidden if c.expected == 6],
+        "step 7": [c for c in hidden if c.expected == 7],
+        "side-on": [c for c in hidden if "side-on" in c.label],
+    }
+    assert all(len(cases) >= 3 for cases in kinds.values()), {k: len(v) for k, v in kinds.items()}

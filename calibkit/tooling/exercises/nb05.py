@@ -30,7 +30,7 @@ import functools
 
 import numpy as np
 
-from ...chapter.camera import Camera, chapter_camera
+from ...chapter.camera import Camera, chapter_camera, look_at
 from ...chapter.projection import (
     decompose_projection_matrix,
     estimate_projection_matrix,
@@ -395,6 +395,42 @@ def which_step(fx, fy, R, T, world, tol=1e-6):
     return 0
 
 
+def _which(fx, fy, R, T, world, *, tol=1e-6, column=False, det_first=False, tz=False,
+           no_f=False):
+    """:func:`which_step`, right (the defaults) or with one of the typical slips."""
+    R, T, world = (np.asarray(a, dtype=float) for a in (R, T, world))
+    if np.max(np.abs(R @ R.T - np.eye(3))) > tol:
+        return 7
+    if det_first and np.linalg.det(R) < 0:
+        return 6
+    depths = world @ (R[:, 2] if column else R[2]) + T[2]
+    behind = T[2] < 0 if tz else np.all(depths < 0)
+    if behind or (not no_f and (fx < 0 or fy < 0)):
+        return 2
+    if np.linalg.det(R) < 0:
+        return 6
+    return 0
+
+
+#: The typical slips of exercise 3: what each does, and how :func:`_which` makes it.
+STEP_SLIPS = [
+    ("the depths from R's third column, world @ R[:, 2] + T_z; a point's depth is the third "
+     "*row* of R P_w + T, R[2] @ P_w + T_z", dict(column=True)),
+    ("the determinant tested before the depths: a wrong sign of s negates R and T together, "
+     "so det R = -1 there too, but every depth is negative: test the depths first",
+     dict(det_first=True)),
+    ("an orthogonality tolerance as loose as 1e-2 (or 1e-3): step 6's rows from a lightly "
+     "noisy M are off by less than that; rounding is ~1e-15, so a tolerance such as 1e-6 "
+     "separates the two", dict(tol=1e-2)),
+    ("R R^T compared with I exactly (or to ~1e-12): rounding alone leaves ~1e-15 to 1e-13; "
+     "use a tolerance such as 1e-6", dict(tol=0.0)),
+    ("the sign of T_z taken for the points' side: T_z < 0 only says that the world origin is "
+     "behind the camera; look at the control points' depths", dict(tz=True)),
+    ("the focal lengths left out: f_x < 0 or f_y < 0 is what is left of a wrong s after R's "
+     "third row was flipped back (section 6), so it is step 2", dict(no_f=True)),
+]
+
+
 def _step_message(got, want, *, fx, fy, R, T, world):
     R, T, world = (np.asarray(a, dtype=float) for a in (R, T, world))
     depths = world @ R[2] + T[2]
@@ -439,10 +475,46 @@ def _check_step(actual, expected, *, fx, fy, R, T, world):
         return f"returned {actual!r}; return one of the step numbers {sorted(STEPS)}"
     if got == expected:
         return None
-    return _step_message(got, expected, fx=fx, fy=fy, R=R, T=T, world=world)
+    message = _step_message(got, expected, fx=fx, fy=fy, R=R, T=T, world=world)
+    slips = [text for text, how in STEP_SLIPS
+             if _which(fx, fy, R, T, world, **how) == got]
+    if len(slips) == 1:
+        return f"{message}. What gives {got} here: {slips[0]}"
+    if slips:
+        return f"{message}. Each of these gives {got} here: " + "; ".join(slips)
+    return message
+
+
+def _side_on(eye, offset, fx=1000.0, fy=1100.0, center=(300.0, 250.0)):
+    """A camera at ``eye`` looking at the cube, the world origin ``offset`` mm beside it (along
+    the camera's X axis): R's third column then differs from its third row by a lot."""
+    cube = calibration_cube().points
+    R, T = look_at(eye, [500.0, 500.0, 450.0])
+    cam = Camera(fx, fy, center[0], center[1], R, T)
+    d = cam.position + offset * cam.R[0]
+    return cam.replace(T=cam.T + cam.R @ d), cube - d
+
+
+#: Side-on views in which depths from R's third column misjudge R and T negated.
+_SIDE_ON = [([-3500.0, 500.0, 500.0], 1500.0), ([-3500.0, 500.0, 2500.0], 1500.0),
+            ([-4000.0, 1500.0, 800.0], 0.0), ([-4000.0, 1500.0, 800.0], 1500.0),
+            ([-4000.0, 1500.0, 800.0], -1500.0), ([-3500.0, 500.0, 500.0], 0.0),
+            ([-3800.0, 900.0, 1200.0], 1500.0), ([-4200.0, 1200.0, 300.0], 1200.0),
+            ([-3600.0, 1800.0, 1500.0], 1800.0), ([-3900.0, 700.0, 2000.0], 1000.0),
+            ([-4100.0, 1300.0, 1000.0], -1200.0), ([-3700.0, 1000.0, 600.0], 2000.0)]
 
 
 def _step_cases():
+    """Cases of exercise 3, each behaviour (0; 2 by depths; 2 by f < 0; 6; 7 with R R^T - I
+    from 1e-4 to 1e-2) visible once and hidden at least three times.
+
+    The slips of :data:`STEP_SLIPS` decide the mix: a slip fails only its own kind of case
+    (depths from R's column: side-on views; the determinant first: R and T negated; a loose
+    orthogonality tolerance: step 6's rows from a lightly noisy M; f left out: f < 0), so each
+    of those kinds is at least a quarter of all the cases, and every slip keeps at most 3/4 of
+    the points.  Orthogonality is judged with 1e-6: rounding leaves ~1e-15, step 6's rows from
+    0.05 px of noise leave more than 1e-5, so any tolerance from 1e-12 to 1e-5 (np.allclose's
+    default included) grades the same."""
     rng = np.random.default_rng(SEED + 2)
     cube = calibration_cube().points
     cases = []
@@ -472,7 +544,13 @@ def _step_cases():
         T = np.array([(ox * M[2, 3] - M[0, 3]) / fx, (oy * M[2, 3] - M[1, 3]) / fy, M[2, 3]])
         return fx, fy, R, T
 
+    def camera(k):
+        """The k-th of a family of cameras around the cube."""
+        return _camera(3800 + 150 * k, 24 + 2 * (k % 6), 32 + 3 * (k % 8), 800 + 40 * k,
+                       0.8 + 0.05 * (k % 7), (250 + 7 * k, 230 + 5 * (k % 9)))
+
     flip1, flip2, flip3 = np.diag([-1.0, 1, 1]), np.diag([1.0, -1, 1]), np.diag([-1.0, -1, 1])
+    # -- visible: one of each kind
     cam_b, world_b = camera_behind_origin(_camera(4600, 30, 40, 990, 0.9, (270, 250)), cube)
     c = noisy(cam_b, world_b)
     add("a noisy calibration with the world origin 2 m behind the camera (T_z < 0)", 0,
@@ -483,27 +561,41 @@ def _step_cases():
     c = noisy(cam2, cube)
     add("det R = -1 although the points are in front", 6, c.fx, c.fy, flip1 @ c.R,
         flip1 @ c.T, cube)
-    fx, fy, R, T = step6_rows(cam2, cube)
-    add("R from a noisy M, straight out of step 6", 7, fx, fy, R, T, cube)
+    fx, fy, R, T = step6_rows(cam2, cube, 0.05)
+    add("R from a lightly noisy M (0.05 px), straight out of step 6", 7, fx, fy, R, T, cube)
     add("negative focal lengths, det R = +1, points in front", 2, -cam_b.fx, -cam_b.fy,
         flip3 @ cam_b.R, flip3 @ cam_b.T, world_b)
-    cam3 = _camera(3800, 40, 30, 760, 1.1, (230, 290))
-    c = noisy(cam3, cube, 1.0)
-    add("hidden: a sound noisy calibration of another camera", 0, c.fx, c.fy, c.R, c.T, cube,
-        hidden=True)
-    add("hidden: det R = -1, points in front, the second row this time", 6, cam3.fx, cam3.fy,
-        flip2 @ cam3.R, flip2 @ cam3.T, cube, hidden=True)
-    cam4, world4 = camera_behind_origin(cam3, cube, behind=700.0)
-    add("hidden: every point behind the camera, world origin behind it too", 2, cam4.fx,
-        cam4.fy, -cam4.R, -cam4.T, world4, hidden=True)
-    add("hidden: negative focal lengths again, another camera", 2, -cam4.fx, -cam4.fy,
-        flip3 @ cam4.R, flip3 @ cam4.T, world4, hidden=True)
-    c = noisy(cam2, cube, 1.0)
-    add("hidden: negative focal lengths from a noisy calibration", 2, -c.fx, -c.fy,
-        flip3 @ c.R, flip3 @ c.T, cube, hidden=True)
-    fx, fy, R, T = step6_rows(cam4, world4, 1.0)
-    add("hidden: step 6's rows again, origin behind the camera", 7, fx, fy, R, T, world4,
-        hidden=True)
+    cam, world = _side_on(*_SIDE_ON[0])
+    add("a camera beside the cube, looking at it side-on, world origin beside the camera", 0,
+        cam.fx, cam.fy, cam.R, cam.T, world)
+    add("the same side-on camera with R and T negated", 2, cam.fx, cam.fy, -cam.R, -cam.T,
+        world)
+    # -- hidden
+    for k, (eye, offset) in enumerate(_SIDE_ON[1:]):
+        cam, world = _side_on(eye, offset, 900.0 + 50 * k, 1000.0 + 40 * k)
+        where = f"from {tuple(int(e) for e in eye)}, origin {offset:+.0f} mm aside"
+        add(f"hidden: side-on {where}, R and T negated", 2, cam.fx, cam.fy, -cam.R, -cam.T,
+            world, hidden=True)
+        if k < 3:
+            add(f"hidden: side-on {where}, a sound camera", 0, cam.fx, cam.fy, cam.R, cam.T,
+                world, hidden=True)
+    for k in range(12):
+        cam = camera(k)
+        world = cube
+        if k % 3 == 0:
+            cam, world = camera_behind_origin(cam, cube, behind=600.0 + 400 * k)
+        c = noisy(cam, world, (0.3, 0.5, 1.0)[k % 3])
+        add(f"hidden: negative focal lengths, det R = +1 ({k + 1})", 2, -c.fx, -c.fy,
+            flip3 @ c.R, flip3 @ c.T, world, hidden=True)
+        fx, fy, R, T = step6_rows(cam, world, (0.05, 0.1, 0.2, 0.3)[k % 4])
+        add(f"hidden: step 6's rows from a lightly noisy M ({k + 1})", 7, fx, fy, R, T, world,
+            hidden=True)
+        if k < 3:
+            add(f"hidden: a sound noisy calibration ({k + 1})", 0, c.fx, c.fy, c.R, c.T, world,
+                hidden=True)
+            flip = (flip1, flip2, flip1)[k]
+            add(f"hidden: det R = -1, points in front ({k + 1})", 6, c.fx, c.fy, flip @ c.R,
+                flip @ c.T, world, hidden=True)
     return cases
 
 
