@@ -60,7 +60,7 @@ def test_homography_transposed_is_named(capsys):
 def test_homography_wrong_vector_fails_with_the_image_error(capsys):
     score, out = run(nb10.check_homography, homography_largest_singular_vector, capsys)
     assert score == 0.0
-    assert "H: wrong direction" in out and "H maps the board to the image with an RMS" in out
+    assert out.count("H: h belongs to the *largest* singular value") == 4
 
 
 def test_homography_calling_calibkit_earns_nothing(capsys):
@@ -187,7 +187,7 @@ def test_k_right_answers_full_points(capsys):
 
 def test_k_mistakes_are_named(capsys):
     for student, message in (
-            (k_without_skew_in_u0, "u0 misses the skew term gamma v0 / beta"),
+            (k_without_skew_in_u0, "u0 misses the skew term γ v0 / β"),
             (k_inverse, "you returned K^-1; invert it")):
         score, out = run(nb10.check_intrinsics_from_b, student, capsys)
         assert score < 2.0 and message in out, out
@@ -203,3 +203,91 @@ def test_views_homographies_are_exact():
     H = nb10.views_homographies(K, [(0.3, 0, 0), (0, 0.3, 0), (0.2, 0.2, 0.4)])
     K_est, _ = ck.planar.closed_form_intrinsics(H, (640, 480))
     np.testing.assert_allclose(K_est, K, rtol=1e-9, atol=1e-9)
+
+
+# -- issue 23: each slip its own message, computed from the case ------------------------------
+
+
+def k_zhang_misprint(b):
+    """u0 = γ v0 / α - B13 α² / λ: the misprint reprinted from Zhang's paper."""
+    b = np.asarray(b, dtype=float)
+    b = -b if b[0] < 0 else b
+    B11, B12, B22, B13, B23, B33 = b
+    v0 = (B12 * B13 - B11 * B23) / (B11 * B22 - B12**2)
+    lam = B33 - (B13**2 + v0 * (B12 * B13 - B11 * B23)) / B11
+    alpha = np.sqrt(lam / B11)
+    beta = np.sqrt(lam * B11 / (B11 * B22 - B12**2))
+    gamma = -B12 * alpha**2 * beta / lam
+    u0 = gamma * v0 / alpha - B13 * alpha**2 / lam
+    return np.array([[alpha, gamma, u0], [0, beta, v0], [0, 0, 1]])
+
+
+def k_gamma_sign(b):
+    K = k_right(b)
+    B = np.asarray(b, float) * (1 if b[0] > 0 else -1)
+    K[0, 1] = -K[0, 1]
+    K[0, 2] = K[0, 1] * K[1, 2] / K[1, 1] - B[3] * K[0, 0] ** 2 / (
+        B[5] - (B[3] ** 2 + K[1, 2] * (B[1] * B[3] - B[0] * B[4])) / B[0])
+    return K
+
+
+def test_zhang_misprint_is_named_not_a_number_off(capsys):
+    from grading import assert_caught
+
+    out = assert_caught(nb10.check_intrinsics_from_b, k_zhang_misprint, capsys, 2,
+                        "the misprint reprinted from Zhang's paper")
+    assert "expected" not in out
+
+
+def test_the_sign_of_the_skew_is_named(capsys):
+    from grading import assert_caught
+
+    assert_caught(nb10.check_intrinsics_from_b, k_gamma_sign, capsys, 2,
+                  "the skew γ has the wrong sign")
+
+
+def system_rows_of_H(homographies):
+    return system_right(np.swapaxes(np.asarray(homographies), -1, -2))
+
+
+def system_plus(homographies):
+    H = np.asarray(homographies)
+    return np.vstack([np.vstack([v(h, 0, 1), v(h, 0, 0) + v(h, 1, 1)]) for h in H])
+
+
+def test_v_slips_are_named_not_a_generic_span_message(capsys):
+    from grading import assert_caught
+
+    for student, keyword in ((system_rows_of_H, "Zhang's h_i are the *columns* of H"),
+                             (system_plus, "the second row is v11 + v22")):
+        out = assert_caught(nb10.check_intrinsic_system, student, capsys, 3, keyword)
+        assert "none of Zhang's rows" not in out
+
+
+def test_an_unknown_v_mistake_is_told_which_row(capsys):
+    def one_row_off(homographies):
+        V = system_right(homographies)
+        V[1, 0] += 1e-3 * np.abs(V[1]).max()
+        return V
+
+    score, out = run(nb10.check_intrinsic_system, one_row_off, capsys)
+    assert score < 3 and "1 of the" in out and "row 1 (view 0)" in out
+
+
+def homography_normalisation_not_undone(board, image):
+    Tb, Ti = normalizing_transform(board), normalizing_transform(image)
+    return np.linalg.svd(dlt_rows(_apply(Tb, board), _apply(Ti, image)))[2][-1].reshape(3, 3)
+
+
+def homography_swapped(board, image):
+    return homography_right(image, board)
+
+
+def test_homography_slips_are_named(capsys):
+    from grading import assert_caught
+
+    for student, keyword in ((homography_normalisation_not_undone, "undo the normalisation"),
+                             (homography_swapped, "board and image are swapped"),
+                             (homography_largest_singular_vector, "*largest* singular value")):
+        out = assert_caught(nb10.check_homography, student, capsys, 3, keyword)
+        assert "wrong direction" not in out
