@@ -286,10 +286,9 @@ print("round trip through from_opencv:",
 # grading of the exercise below recognises that answer and says so.
 
 # %%
-mixed = np.column_stack([camera.ox + camera.fx * (cube.points @ camera.R[0] + camera.T[0])
-                         / camera.depths(cube.points),
-                         camera.oy + camera.fy * (cube.points @ camera.R[1] + camera.T[1])
-                         / camera.depths(cube.points)])
+# OpenCV's +f fed the chapter's R and T: a camera built from OpenCV's parameters with
+# R_cv = R and t_cv = T projects exactly that mix
+mixed = ck.Camera.from_opencv(K, camera.R, camera.T).project(cube.points)
 print("mixed = 2 o - correct:", np.allclose(mixed, 2 * camera.center - image))
 
 fig, axes = plt.subplots(1, 2, figsize=(10, 5))

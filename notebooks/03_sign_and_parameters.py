@@ -113,15 +113,13 @@ print(f"T_z = {camera.T[2]:.0f} mm, f_x = {camera.fx:.1f} px: "
 # %% [markdown]
 # ## 2. The scale $|\gamma|$ and the aspect ratio $\alpha$ (§2.4.1)
 #
-# The rows of a rotation matrix have unit length (eq. 21). The first three entries of
-# $\bar v$ are $\gamma (r_{21}, r_{22}, r_{23}) = \gamma R_2^T$, so their length is $|\gamma|$
-# (eq. 22). Entries five to seven are $\gamma\alpha R_1^T$, with length $\alpha|\gamma|$
-# (eq. 23). Dividing one by the other removes $\gamma$ (eq. 24):
-#
-# $$|\gamma| = \|(\bar v_1, \bar v_2, \bar v_3)\|, \qquad
-# \alpha = \frac{\|(\bar v_5, \bar v_6, \bar v_7)\|}{\|(\bar v_1, \bar v_2, \bar v_3)\|}.$$
-#
-# The fourth and eighth entries are translations; they play no part here.
+# The rows of a rotation matrix have unit length (eq. 21). Eq. (5) says what $\bar v$ is made
+# of: one unknown factor $\gamma$ times a mixture of rows of $R$, the aspect ratio and
+# translations. A block of entries that is $\gamma$ times a unit row has length $|\gamma|$,
+# whatever the row (eq. 22); a block that is $\gamma\alpha$ times a unit row has length
+# $\alpha|\gamma|$ (eq. 23); and the ratio of the two lengths no longer contains $\gamma$
+# (eq. 24). Translations are not unit vectors, so they belong to neither length. Exercise 1
+# asks you to find the blocks in eq. (5); the library's answer is printed first, to compare.
 
 # %%
 gamma_abs, alpha = ck.scale_and_aspect_ratio(v)
@@ -156,9 +154,9 @@ def scale_and_aspect_ratio_student(v):
 
     Returns
     -------
-    (gamma_abs, alpha) : a tuple of two floats
-        gamma_abs = ||(v1, v2, v3)|| >= 0 (eq. 22) and alpha = f_x / f_y =
-        ||(v5, v6, v7)|| / ||(v1, v2, v3)|| (eq. 24).  (v1 is v[0] in Python.)
+    (gamma_abs, alpha) : a tuple of two floats, in this order
+        gamma_abs = |gamma| >= 0, the scale of eq. (22), and alpha = f_x / f_y, the aspect
+        ratio of eq. (24).  (The chapter's v1 is v[0] in Python.)
     """
     ### BEGIN SOLUTION
     gamma_abs = float(np.linalg.norm(v[:3]))

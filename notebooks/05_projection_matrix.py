@@ -469,14 +469,16 @@ plt.show()
 
 # %%
 def decompose_by_tz_rule(M):
-    """Steps 1-6 of §3.2 with the chapter's sign rule m34 = T_z > 0 (no checks, no step 7)."""
-    s = np.sign(M[2, 3]) * np.linalg.norm(M[2, :3])
-    q1, q2, q3, q4 = M[0, :3] / s, M[1, :3] / s, M[2, :3] / s, M[:, 3] / s
-    ox, oy = q1 @ q3, q2 @ q3
-    fx, fy = np.sqrt(q1 @ q1 - ox**2), np.sqrt(q2 @ q2 - oy**2)
-    R = np.vstack([(ox * q3 - q1) / fx, (oy * q3 - q2) / fy, q3])
-    T = np.array([(ox * q4[2] - q4[0]) / fx, (oy * q4[2] - q4[1]) / fy, q4[2]])
-    return fx, fy, ox, oy, R, T
+    """What §3.2 returns with the chapter's sign rule m34 = T_z > 0 (no checks, no step 7).
+
+    Here q43 < 0, so the rule divides M by -s instead of s: every q_i changes sign. Steps 4-5
+    square or multiply pairs of them (o_x = q1.q3, f_x^2 = q1.q1 - o_x^2): unchanged. Steps 3
+    and 6 are linear in them: every row of R, and T, change sign. So the rule's answer is the
+    determinant rule's (below) with R and T negated.
+    """
+    right = ck.decompose_projection_matrix(M)
+    flip = -1.0 if M[2, 3] * np.linalg.det(M[:, :3]) < 0 else 1.0
+    return right.fx, right.fy, right.ox, right.oy, flip * right.R, flip * right.T
 
 
 M_b = ck.estimate_projection_matrix(world_b, image)
@@ -555,17 +557,22 @@ except ck.MirrorImageError as error:
 # pixels but cannot be right: sometimes $f_x < 0$, sometimes $\det R = -1$, sometimes
 # something subtler. Each wrong step of §3.2 leaves its own fingerprint on what comes out.
 # Write `which_step_student(fx, fy, R, T, world)` that looks at one returned calibration
-# (and the control points it came from) and names the culprit:
+# (and the control points it came from) and returns the number of the culprit step, an `int`:
 #
-# - `2`: the sign of $s$ (step 2) is wrong;
+# - `2`: the sign of $s$ (step 2) is wrong. It shows in one of two forms: as it comes out of
+#   steps 3-6, or after someone "fixed" the reflection by flipping $R$'s third row (and $T_z$)
+#   back, which leaves $f_x < 0$ and $f_y < 0$. Both forms are step 2;
 # - `6`: step 6 got the sign of one of the rows $R_1$, $R_2$ wrong (and of $T_x$ or $T_y$ with
 #   it), the sign of $s$ being right;
-# - `7`: step 7 was skipped;
+# - `7`: step 7 was skipped: the rows of $R$ are not orthonormal beyond rounding;
 # - `0`: nothing is wrong, the calibration is a valid camera.
 #
-# Every calibration has at most one fault. Work out from Question 2 and section 6 what each
-# fault does to $f_x$, $f_y$, $R$ and the depths of the points before you write any code,
-# and remember that the data are noisy and the numbers rounded.
+# Every calibration has at most one fault. The depth of a control point $P_w$ is the third
+# coordinate of $R P_w + T$; the world origin may lie anywhere, also behind the camera. Work out
+# from Question 2 and section 6 what each fault does to $f_x$, $f_y$, $\det R$ and the depths
+# before you write any code, and remember that the data are noisy and the numbers rounded
+# (rounding leaves $R R^T - I$ at about $10^{-15}$; step 6's rows from noisy data miss by
+# $10^{-5}$ or more).
 
 # %% nbgrader={"grade": false, "grade_id": "nb05_which_step_solution", "locked": false, "schema_version": 3, "solution": true}
 def which_step_student(fx, fy, R, T, world):

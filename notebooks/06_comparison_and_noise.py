@@ -437,14 +437,18 @@ study_widget = ck.widgets.interact(
 # %% [markdown]
 # ## 7. Exercise 1 (3 points): the statistics of a Monte Carlo study
 #
-# Section 2.1 drew the noise and solved eq. (28) trial by trial. Now the other half of every
-# study: turn a stack of noisy data sets into the three numbers of section 2. You receive $K$
-# noisy copies of the cube's data, `worlds[k]` and `images[k]`, and the true camera. Calibrate
-# every copy with the projection matrix method, take the error of the requested parameter
-# (`ck.parameter_errors(result, camera)` returns every parameter's error, estimate minus truth,
-# angles in degrees, as a dict), and return its bias, spread and RMS error as defined in
-# section 2, with $\frac1K$ in the spread. The library's `ex.monte_carlo` does not count: write
-# the loop.
+# Section 2.1 drew the noise and solved eq. (28) trial by trial; `ex.monte_carlo` does whole
+# studies at once. Now do the other half of a study yourself, for the projection matrix
+# method: you receive $K$ data sets that were already made noisy, `worlds[k]` and `images[k]`,
+# the true camera, and the name of one parameter. How well does the method estimate that
+# parameter on such data? Answer with the three numbers of section 2, computed from these $K$
+# data sets alone.
+#
+# Conventions (the grader holds you to them): an error is estimate minus truth, in the unit
+# `ck.parameter_errors` uses for that parameter (pixels, mm, degrees for the angles and for
+# `"R"`, the angle of the rotation between estimate and truth); the spread divides by $K$, as
+# section 2 does; return the tuple `(bias, spread, rmse)`, in that order, as floats. Neither
+# `ex.monte_carlo` nor `ex.cube_study` counts: the point is to see what they do inside.
 
 # %% nbgrader={"grade": false, "grade_id": "nb06_monte_carlo_solution", "locked": false, "schema_version": 3, "solution": true}
 def error_statistics_student(camera, worlds, images, parameter):

@@ -59,7 +59,11 @@ MISSING = "(the real data are missing: this cell needs them and does nothing)"
 
 
 # %%
-distance = ck.exercises.nb08.projection_distance     # exercise 2 asks you to write it
+def distance(M, P):
+    """The angle (radians) between M and P read as vectors of 12 numbers, blind to the scale
+    and the sign of either: for two close matrices the same number as exercise 2's distance."""
+    cosine = abs(np.vdot(M, P)) / (np.linalg.norm(M) * np.linalg.norm(P))
+    return float(np.arccos(min(1.0, cosine)))
 
 
 def rms(P, world, image):

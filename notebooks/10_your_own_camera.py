@@ -272,7 +272,10 @@ def intrinsic_system_student(homographies):
     Returns
     -------
     (2 n, 6) ndarray
-        Two rows per view.
+        Two rows per view, view after view: v12 (from h1^T B h2 = 0), then v11 - v22 (from
+        h1^T B h1 = h2^T B h2), each a row of six coefficients of b. h_i is the i-th *column*
+        of H. Another order of the rows, or another sign or scale of a row, has the same
+        solution b and is accepted as well.
     """
     ### BEGIN SOLUTION
     def v(H, i, j):
