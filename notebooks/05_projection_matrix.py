@@ -572,7 +572,7 @@ except ck.MirrorImageError as error:
 # from Question 2 and section 6 what each fault does to $f_x$, $f_y$, $\det R$ and the depths
 # before you write any code, and remember that the data are noisy and the numbers rounded
 # (rounding leaves $R R^T - I$ at about $10^{-15}$; step 6's rows from noisy data miss by
-# $10^{-5}$ or more).
+# $10^{-3}$ or more).
 
 # %% nbgrader={"grade": false, "grade_id": "nb05_which_step_solution", "locked": false, "schema_version": 3, "solution": true}
 def which_step_student(fx, fy, R, T, world):

@@ -352,7 +352,7 @@ def test_which_step_slips_are_caught_and_named(capsys, how, keyword):
     assert_caught(nb05.check_which_step, _slip_student(**how), capsys, 3, keyword)
 
 
-@pytest.mark.parametrize("tol", [1e-12, 1e-8, 1e-5])
+@pytest.mark.parametrize("tol", [1e-12, 1e-8, 1e-5, 1e-3])
 def test_which_step_with_any_sensible_tolerance_scores_full(capsys, tol):
     visible, hidden, out = both(nb05.check_which_step, _slip_student(tol=tol), capsys)
     assert (visible, hidden) == (3.0, 3.0), out

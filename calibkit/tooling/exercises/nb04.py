@@ -107,6 +107,31 @@ def _valid_answers(segments):
     return [vanishing_point(segments), _plain(segments), _inhomogeneous(segments)]
 
 
+def _centred(segments, scale):
+    """The recipe on points moved to their centroid and scaled: ``"rms"`` (RMS distance √2,
+    calibkit's), ``"mean"`` (mean distance √2, Hartley's paper) or ``"none"``."""
+    seg = np.asarray(segments, dtype=float)
+    points = seg.reshape(-1, 2)
+    c = points.mean(axis=0)
+    d = np.linalg.norm(points - c, axis=1)
+    k = {"rms": np.sqrt(2.0) / np.sqrt(np.mean(d**2)), "mean": np.sqrt(2.0) / np.mean(d),
+         "none": 1.0}[scale]
+    return _plain((seg - c) * k) / k + c
+
+
+def _centred_band(segments):
+    """Centred-and-scaled forms and the band around them that counts as one of them.
+
+    Any centring on the centroid and scaling to an O(1) size is what the prompt means by
+    "centred and scaled"; those forms lie within ~1 px of each other (the SVD's weighting of
+    the third coordinate changes a little with the scale), while a slip (lines not unit, two
+    lines only) moves the point by several px or more.  The band is three times the largest
+    distance among the three forms."""
+    forms = [_centred(segments, scale) for scale in ("rms", "mean", "none")]
+    width = max(float(np.linalg.norm(a - b)) for a in forms for b in forms)
+    return forms, 3.0 * width
+
+
 def _unnormalised(segments):
     v = np.linalg.svd(_lines(segments, unit=False))[2][-1]
     return v[:2] / v[2]
@@ -126,6 +151,9 @@ def _check_vp(actual, expected, *, segments, tol):
     if message:
         return message
     if any(_near(got, answer, tol) for answer in valid):
+        return None
+    forms, band = _centred_band(segments)
+    if any(_near(got, answer, tol + band) for answer in forms):
         return None
     if any(_near(got, answer[::-1], tol) for answer in valid):
         return "x and y are swapped: return (x, y), the column coordinate first"

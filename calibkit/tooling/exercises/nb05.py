@@ -419,9 +419,9 @@ STEP_SLIPS = [
     ("the determinant tested before the depths: a wrong sign of s negates R and T together, "
      "so det R = -1 there too, but every depth is negative: test the depths first",
      dict(det_first=True)),
-    ("an orthogonality tolerance as loose as 1e-2 (or 1e-3): step 6's rows from a lightly "
-     "noisy M are off by less than that; rounding is ~1e-15, so a tolerance such as 1e-6 "
-     "separates the two", dict(tol=1e-2)),
+    ("an orthogonality tolerance as loose as 1e-2: step 6's rows from a noisy M are off by "
+     "less than that; rounding is ~1e-15, so a tolerance such as 1e-6 separates the two",
+     dict(tol=1e-2)),
     ("R R^T compared with I exactly (or to ~1e-12): rounding alone leaves ~1e-15 to 1e-13; "
      "use a tolerance such as 1e-6", dict(tol=0.0)),
     ("the sign of T_z taken for the points' side: T_z < 0 only says that the world origin is "
@@ -510,11 +510,11 @@ def _step_cases():
 
     The slips of :data:`STEP_SLIPS` decide the mix: a slip fails only its own kind of case
     (depths from R's column: side-on views; the determinant first: R and T negated; a loose
-    orthogonality tolerance: step 6's rows from a lightly noisy M; f left out: f < 0), so each
-    of those kinds is at least a quarter of all the cases, and every slip keeps at most 3/4 of
-    the points.  Orthogonality is judged with 1e-6: rounding leaves ~1e-15, step 6's rows from
-    0.05 px of noise leave more than 1e-5, so any tolerance from 1e-12 to 1e-5 (np.allclose's
-    default included) grades the same."""
+    orthogonality tolerance: step 6's rows from a noisy M; f left out: f < 0), so each of those
+    kinds is at least a quarter of all the cases, and every slip keeps at most 3/4 of the
+    points.  Orthogonality is judged with 1e-6: rounding leaves ~1e-15 and step 6's rows are
+    off by 1.5e-3 to 9e-3 here (0.3 to 1 px of noise), so any tolerance from 1e-12 to 1e-3
+    (np.allclose's default included) grades the same, and 1e-2 does not."""
     rng = np.random.default_rng(SEED + 2)
     cube = calibration_cube().points
     cases = []
@@ -532,9 +532,17 @@ def _step_cases():
         image = cam.project(world) + noise * rng.standard_normal((len(world), 2))
         return decompose_projection_matrix(estimate_projection_matrix(world, image))
 
-    def step6_rows(cam, world, noise=0.5):
-        """R's rows as step 6 gives them from a noisy M (before step 7)."""
-        image = cam.project(world) + noise * rng.standard_normal((len(world), 2))
+    def step6_rows(cam, world, noise=0.5, band=(1.5e-3, 9e-3)):
+        """R's rows as step 6 gives them from a noisy M (before step 7), with max |R R^T - I|
+        in ``band`` (the first noise draw that gives it)."""
+        for _ in range(200):
+            image = cam.project(world) + noise * rng.standard_normal((len(world), 2))
+            fx, fy, R, T = rows_from(image, world)
+            if band[0] <= np.max(np.abs(R @ R.T - np.eye(3))) <= band[1]:
+                return fx, fy, R, T
+        raise RuntimeError("no noise draw gives step 6's rows in the band")
+
+    def rows_from(image, world):
         M = estimate_projection_matrix(world, image)
         M = M * np.sign(np.linalg.det(M[:, :3])) / np.linalg.norm(M[2, :3])
         q1, q2, q3 = M[:, :3]
@@ -561,8 +569,8 @@ def _step_cases():
     c = noisy(cam2, cube)
     add("det R = -1 although the points are in front", 6, c.fx, c.fy, flip1 @ c.R,
         flip1 @ c.T, cube)
-    fx, fy, R, T = step6_rows(cam2, cube, 0.05)
-    add("R from a lightly noisy M (0.05 px), straight out of step 6", 7, fx, fy, R, T, cube)
+    fx, fy, R, T = step6_rows(cam2, cube, 0.5)
+    add("R from a noisy M (0.5 px), straight out of step 6", 7, fx, fy, R, T, cube)
     add("negative focal lengths, det R = +1, points in front", 2, -cam_b.fx, -cam_b.fy,
         flip3 @ cam_b.R, flip3 @ cam_b.T, world_b)
     cam, world = _side_on(*_SIDE_ON[0])
@@ -587,8 +595,8 @@ def _step_cases():
         c = noisy(cam, world, (0.3, 0.5, 1.0)[k % 3])
         add(f"hidden: negative focal lengths, det R = +1 ({k + 1})", 2, -c.fx, -c.fy,
             flip3 @ c.R, flip3 @ c.T, world, hidden=True)
-        fx, fy, R, T = step6_rows(cam, world, (0.05, 0.1, 0.2, 0.3)[k % 4])
-        add(f"hidden: step 6's rows from a lightly noisy M ({k + 1})", 7, fx, fy, R, T, world,
+        fx, fy, R, T = step6_rows(cam, world, (0.3, 0.5, 0.8, 1.0)[k % 4])
+        add(f"hidden: step 6's rows from a noisy M ({k + 1})", 7, fx, fy, R, T, world,
             hidden=True)
         if k < 3:
             add(f"hidden: a sound noisy calibration ({k + 1})", 0, c.fx, c.fy, c.R, c.T, world,

@@ -143,6 +143,22 @@ def _reason_extra(i, j, within):
     return f"({i}, {j}) should not be there"
 
 
+def _reason_missing(i, j, within, dist, radius):
+    text = (f"({i}, {j}) is missing: detection {j} is the only one within the radius of control "
+            f"point {i}")
+    if dist[i, j] == radius:
+        return (f"{text}; it lies exactly at the radius ({dist[i, j]:g} px), and 'within the "
+                f"radius' includes the radius: compare with <=, not <")
+    others = [int(k) for k in np.nonzero(within[:, j])[0] if k != i]
+    if others:
+        k = others[0]
+        return (f"{text}; it is also within the radius of control point {k}, but {k} has "
+                f"{np.count_nonzero(within[k])} candidates (ambiguous, left out), so detection "
+                f"{j} is not shared by two points that each have it as their only one: keep "
+                f"({i}, {j})")
+    return text
+
+
 def _check_match(actual, expected, *, predicted, detections, radius):
     got, message = _as_pairs(actual)
     if message:
@@ -157,8 +173,7 @@ def _check_match(actual, expected, *, predicted, detections, radius):
                       ).transpose(2, 0, 1))
     within = dist <= radius
     problems = [_reason_extra(i, j, within) for i, j in sorted(got - want)]
-    problems += [f"({i}, {j}) is missing: detection {j} is the only one within the radius of "
-                 f"control point {i}" for i, j in sorted(want - got)]
+    problems += [_reason_missing(i, j, within, dist, radius) for i, j in sorted(want - got)]
     shown = "; ".join(problems[:3]) + ("; ..." if len(problems) > 3 else "")
     return f"{len(got & want)} of {len(want)} pairs right, {len(got - want)} wrong: {shown}"
 
@@ -193,6 +208,26 @@ def _match_cases():
         "between two others", np.vstack([grid, pair]),
         np.vstack([clutter, grid[3] + [2.0, 1.0], grid[3] + [-1.5, 2.0], between,
                    grid[1] + [0.5, -1.0]]), 5.0)
+    # detections exactly at the radius (3-4-5 offsets from integer positions: the distance is
+    # exactly 5.0 in floating point): "within the radius" includes it
+    corners = np.array([[40.0, 40.0], [120.0, 40.0], [200.0, 40.0], [40.0, 120.0]])
+    at_radius = corners + [[3.0, 4.0], [-4.0, 3.0], [0.0, -5.0], [1.0, 1.0]]
+    add("three detections exactly at the radius (5 px) and one well inside", corners, at_radius,
+        5.0)
+    # a detection that is one control point's only candidate and also lies within the radius of
+    # a neighbour that has two candidates (ambiguous): the first keeps it
+    near = np.array([[300.0, 200.0], [308.0, 200.0], [60.0, 300.0]])
+    shared_dets = np.array([[304.0, 200.5], [311.0, 199.0], [61.0, 301.0]])
+    add("a detection that is one point's only candidate and one of an ambiguous neighbour's two",
+        near, shared_dets, 5.0)
+    for k, shift in enumerate([(17.0, 0.0), (0.0, 23.0), (-31.0, 11.0)]):
+        add(f"hidden: detections at the radius again ({k + 1})", corners + shift,
+            at_radius + shift, 5.0, hidden=True)
+        flip = np.array([[1.0, 1.0], [-1.0, 1.0], [1.0, -1.0]][k])
+        add(f"hidden: an only candidate shared with an ambiguous neighbour ({k + 1})",
+            near * flip + [600.0 * (flip[0] < 0), 600.0 * (flip[1] < 0)],
+            shared_dets * flip + [600.0 * (flip[0] < 0), 600.0 * (flip[1] < 0)], 5.0,
+            hidden=True)
     pts = rng.uniform(0, 500, (30, 2))
     noisy = np.vstack([pts[rng.permutation(30)[:26]] + rng.normal(0, 1.5, (26, 2)),
                        rng.uniform(0, 500, (10, 2)), pts[:2] + [3.0, -3.0]])
