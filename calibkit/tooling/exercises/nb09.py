@@ -211,13 +211,17 @@ def _match_cases():
     # detections exactly at the radius (3-4-5 offsets from integer positions: the distance is
     # exactly 5.0 in floating point): "within the radius" includes it
     corners = np.array([[40.0, 40.0], [120.0, 40.0], [200.0, 40.0], [40.0, 120.0]])
-    at_radius = corners + [[3.0, 4.0], [-4.0, 3.0], [0.0, -5.0], [1.0, 1.0]]
-    add("three detections exactly at the radius (5 px) and one well inside", corners, at_radius,
-        5.0)
+    at_radius = (corners + [[3.0, 4.0], [-4.0, 3.0], [0.0, -5.0], [1.0, 1.0]])[[2, 0, 3, 1]]
+    at_radius = np.vstack([[[500.0, 500.0]], at_radius])   # clutter first: no index is its own
+    # and, as in every visible case, a shared detection and an ambiguous control point
+    corners = np.vstack([corners, pair])
+    at_radius = np.vstack([at_radius, between, [[42.0, 119.0]]])
+    add("three detections exactly at the radius (5 px), a shared one, an ambiguous point",
+        corners, at_radius, 5.0)
     # a detection that is one control point's only candidate and also lies within the radius of
     # a neighbour that has two candidates (ambiguous): the first keeps it
     near = np.array([[300.0, 200.0], [308.0, 200.0], [60.0, 300.0]])
-    shared_dets = np.array([[304.0, 200.5], [311.0, 199.0], [61.0, 301.0]])
+    shared_dets = np.array([[61.0, 301.0], [520.0, 80.0], [311.0, 199.0], [304.0, 200.5]])
     add("a detection that is one point's only candidate and one of an ambiguous neighbour's two",
         near, shared_dets, 5.0)
     for k, shift in enumerate([(17.0, 0.0), (0.0, 23.0), (-31.0, 11.0)]):
