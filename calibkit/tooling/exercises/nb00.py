@@ -66,6 +66,10 @@ def _projection_variants(world, fx, fy, ox, oy, R, T):
          pix(ox, -fx, oy, -fy, *Pt.T)),
         ("you computed R (P_w + T); the camera coordinates are P = R P_w + T",
          pix(ox, -fx, oy, -fy, *Pbad.T)),
+        ("you computed R (P_w - T); the camera coordinates are P = R P_w + T (T is added after "
+         "the rotation)", pix(ox, -fx, oy, -fy, *((world - T) @ R.T).T)),
+        ("you computed R P_w - T; the camera coordinates are P = R P_w + T",
+         pix(ox, -fx, oy, -fy, *(world @ R.T - T).T)),
         ("the two columns are swapped: each row must be (x_im, y_im)",
          pix(ox, -fx, oy, -fy)[:, ::-1]),
         ("you returned the camera coordinates (X, Y) without dividing by Z and scaling",
@@ -294,6 +298,24 @@ def _check_angles(actual, R, *, locked):
     if np.allclose(rebuilt, np.asarray(R).T, atol=1e-6):
         return "your angles rebuild R^T, not R: read the angles off R itself"
     worst = np.abs(rebuilt - R).max()
+    if not locked:
+        a, b, g = _naive_angles(R)
+        slips = [
+            ("beta has the wrong sign: r31 = -sin(beta), so beta = -arcsin(r31)", (a, -b, g)),
+            ("the arguments of arctan2 are swapped: numpy's arctan2(y, x) takes the sine-like "
+             "entry first, alpha = arctan2(r32, r33), gamma = arctan2(r21, r11)",
+             (np.arctan2(R[2, 2], R[2, 1]), b, np.arctan2(R[0, 0], R[1, 0]))),
+            ("alpha's arctan2 has its arguments swapped: alpha = arctan2(r32, r33)",
+             (np.arctan2(R[2, 2], R[2, 1]), b, g)),
+            ("gamma's arctan2 has its arguments swapped: gamma = arctan2(r21, r11)",
+             (a, b, np.arctan2(R[0, 0], R[1, 0]))),
+            ("alpha and gamma are swapped: alpha (about X) comes from r32, r33, gamma (about Z) "
+             "from r21, r11", (g, b, a)),
+        ]
+        for text, angles in slips:
+            if np.allclose([_wrap(x - y) for x, y in zip(values, angles, strict=True)], 0.0,
+                           atol=1e-6):
+                return text
     if locked:
         sign = 1.0 if R[2, 0] < 0 else -1.0            # beta = +90°: r31 = -1
         combo = "alpha - gamma" if sign > 0 else "alpha + gamma"
@@ -389,6 +411,14 @@ def _cube_variants(size, squares, margin):
          points(margin, step, squares - 1, size, size)),
         ("you included the board's outer corners: the control points are the inner corners, "
          "where four squares meet", points(margin - step, step, squares + 1)),
+        ("the squares are (size - 2 margin) / squares wide: the margin is on both sides of the "
+         "board, you subtracted it once", points(margin, (size - margin) / squares,
+                                                 squares - 1)),
+        ("the inner corners start one square in from the board's edge, at margin + step, "
+         "and you left the margin out of them", points(0, step, squares - 1)),
+        ("you included one row of board edges: the inner corners are margin + k step for "
+         "k = 1 .. squares - 1", points(margin - step, step, squares)),
+
     ]
 
 

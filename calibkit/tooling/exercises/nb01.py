@@ -84,9 +84,16 @@ def _check_lstsq(actual, expected, *, A, b, ill=False):
     _, shape_problem = _as_array(actual, expected, "x", None)
     if shape_problem:
         return message
+    if getattr(np.asarray(actual), "dtype", None) == np.float32:
+        off = np.linalg.norm(np.asarray(actual, float) - expected) / np.linalg.norm(expected)
+        return (f"x is in float32 and off by {100 * off:.2g} % of its length: float32 keeps 7 "
+                f"digits, and the condition number of A ({np.linalg.cond(A):.0e}) multiplies "
+                f"that rounding; compute in float64")
     if ill:
         off = np.linalg.norm(np.asarray(actual, float) - expected) / np.linalg.norm(expected)
-        if off < 0.5:
+        normal = np.linalg.solve(A.T @ A, A.T @ b)
+        off_normal = np.linalg.norm(normal - expected) / np.linalg.norm(expected)
+        if off < 0.5 and off_normal / 30 <= off <= 30 * off_normal:
             return (f"x is off by {100 * off:.2g} % of its length: this A has condition number "
                     f"{np.linalg.cond(A):.0e}, and the normal equations A^T A x = A^T b square "
                     f"it and lose most digits; solve with the SVD of A itself (or "
@@ -96,7 +103,18 @@ def _check_lstsq(actual, expected, *, A, b, ill=False):
          "(eq. 14: A^T A x = A^T b)", lambda: np.linalg.solve(A[:n], b[:n])),
         ("you used A^T b without the inverse of A^T A (eq. 15: x = (A^T A)^+ A^T b)",
          lambda: A.T @ b),
+        ("you used V^T where V belongs: numpy returns Vt = V^T, and x = V D^-1 U^T b = "
+         "Vt.T @ (U.T @ b / s)", lambda: _svd_parts(A, b, lambda U, s, Vt, b: Vt @ (U.T @ b / s))),
+        ("you multiplied by the singular values: x = V D^-1 U^T b divides by them",
+         lambda: _svd_parts(A, b, lambda U, s, Vt, b: Vt.T @ (U.T @ b * s))),
+        ("you used U where U^T belongs: x = V D^-1 U^T b",
+         lambda: _svd_parts(A, b, lambda U, s, Vt, b: Vt.T @ ((U @ b[:U.shape[1]]) / s))),
     ], rtol=1e-5, atol=1e-8) or message
+
+
+def _svd_parts(A, b, formula):
+    U, s, Vt = np.linalg.svd(A, full_matrices=False)
+    return formula(U, s, Vt, b)
 
 
 def _lstsq_cases():

@@ -376,7 +376,16 @@ def _check_tz_fx(actual, expected, *, args):
          "x' = -f_x X/Z (eq. 1)", (-fx, tz)),
         ("both values have the wrong sign: the right-hand side is b_i = -x'_i (R3·P_i) with "
          "a minus sign (eq. 28)", (-tz, -fx)),
+        ("T_z has the wrong sign and f_x the right one: that is OpenCV's x' = +f_x X/Z with "
+         "|f_x| taken afterwards; with the chapter's x' = -f_x X/Z (eq. 1) both come out "
+         "right, no absolute value needed", (-tz, fx)),
     ]
+    try:
+        columns = solve_tz_fx(world, image, center, np.asarray(R).T, Tx)
+        variants.append(("you used the columns of R: R1 and R3 in eq. (28) are its first and "
+                         "third *rows* (X = R1·P + T_x, Z = R3·P + T_z)", columns))
+    except Exception:
+        pass
     try:
         raw = solve_tz_fx(world, image, np.zeros(2), R, Tx)
         variants.append(("you used the pixel coordinate x_im; eq. (28) needs x' = x_im - o_x, "

@@ -165,8 +165,39 @@ def _check_vp(actual, expected, *, segments, tol):
         ("the lines are not normalised: scale each l_k so that (l_k1, l_k2) has unit length, "
          "then l_k . x is the distance of x from the line and every segment counts alike",
          lambda: _unnormalised(segments)),
+        ("you scaled the whole 3-vector l_k to unit length; scale it so that (l_k1, l_k2) has "
+         "unit length: then l_k . x is the distance of x from the line",
+         lambda: _dehomogenised(_svd_rows(_unit3(segments))[-1])),
+        ("that comes from the last *column* of V^T; the singular vectors are its rows: take "
+         "Vt[-1]", lambda: _dehomogenised(np.linalg.svd(_lines(segments))[2][:, -1])),
+        ("that comes from the first row of V^T, the *largest* singular value; the "
+         "least-squares point belongs to the smallest, the last row",
+         lambda: _dehomogenised(_svd_rows(_lines(segments))[0])),
+        ("that is the mean of the pairwise intersections of the lines; a pair of nearly "
+         "parallel lines meets far away and pulls the mean off. The least-squares point of "
+         "all the lines is the SVD's solution (§2.2.4)", lambda: _pairwise_mean(segments)),
     ])
     return hint or _distance_message("vanishing point", got, expected)
+
+
+def _svd_rows(lines):
+    return np.linalg.svd(lines)[2]
+
+
+def _unit3(segments):
+    lines = _lines(segments, unit=False)
+    return lines / np.linalg.norm(lines, axis=1, keepdims=True)
+
+
+def _dehomogenised(v):
+    return v[:2] / v[2]
+
+
+def _pairwise_mean(segments):
+    L = _lines(segments)
+    points = [_dehomogenised(np.cross(L[i], L[j])) for i in range(len(L))
+              for j in range(i + 1, len(L))]
+    return np.mean(points, axis=0)
 
 
 def _vp_cases():
@@ -244,7 +275,19 @@ def _triangle_variants(V, expected):
          lambda: _incenter(V)),
         ("x and y are swapped: return (x, y)", expected[::-1]),
     ] + [(f"that is vertex v{i + 1}; the orthocenter is a vertex only for a right triangle",
-          V[i]) for i in range(3)]
+          V[i]) for i in range(3)] + [
+        ("the right-hand side has the wrong sign: the altitude through v1 is "
+         "(v2 - v3) · h = (v2 - v3) · v1", -np.asarray(expected)),
+        ("the 2 x 2 matrix is transposed: each *row* is a side direction, (v2 - v3) and "
+         "(v1 - v3), one altitude equation per row", lambda: _transposed_system(V)),
+    ]
+
+
+def _transposed_system(V):
+    v1, v2, v3 = np.asarray(V, dtype=float)
+    A = np.array([v2 - v3, v1 - v3])
+    b = np.array([v1 @ (v2 - v3), v2 @ (v1 - v3)])
+    return np.linalg.solve(A.T, b)
 
 
 def _check_orthocenter(actual, expected, *, vertices, tol):
@@ -350,6 +393,18 @@ def check_center(student, hidden=False):
 # -- exercise 4: the centre/aspect-ratio iteration (§2.6.2) ---------------------------------------
 
 
+def _rounds(world, image, V, start, n):
+    """``[(centre, α)]`` after 1, 2, ... n rounds of §2.6.2 from ``start``."""
+    from ...chapter.direct import calibrate_direct
+
+    a, out = start, []
+    for _ in range(n):
+        centre = image_center_from_vanishing_points(*V, aspect_ratio=a)
+        a = calibrate_direct(world, image, centre).camera.aspect_ratio
+        out.append((np.asarray(centre), a))
+    return out
+
+
 def _refinement_variants(world, image, V, start):
     """Answers of typical mistakes: one round, α never updated, α upside down."""
     from ...chapter.direct import calibrate_direct
@@ -399,6 +454,15 @@ def _check_refinement(actual, expected, *, args, tol):
             continue
         if _near(centre, c, 10 * tol) and abs(alpha - a) <= 1e-5 * abs(a):
             return text
+    rounds = _rounds(world, image, V, start, 12)
+    for k in range(1, len(rounds)):
+        (c, a), (c_prev, a_prev) = rounds[k], rounds[k - 1]
+        if (_near(centre, c, 10 * tol) and (abs(alpha - a) <= 1e-5 * abs(a)
+                                            or abs(alpha - a_prev) <= 1e-5 * abs(a))):
+            moved = float(np.linalg.norm(np.asarray(c) - np.asarray(c_prev)))
+            return (f"that is where the iteration is after {k + 1} rounds, and it has not "
+                    f"settled: the centre still moved by {moved:.2g} px in the last of them. "
+                    f"Stop when neither the centre nor α changes any more (to ~1e-6)")
     wrong = []
     if not _near(centre, expected[0], tol):
         wrong.append(f"the centre is ({centre[0]:.3f}, {centre[1]:.3f}) px, "
