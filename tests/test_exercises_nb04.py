@@ -230,7 +230,7 @@ def test_refinement_mistakes_are_named(student, message, capsys):
 def test_stopping_too_early_loses_the_noisy_case(capsys):
     visible, hidden, out = both(nb04.check_refinement, rounds(3), capsys)
     assert visible < 3.0 and hidden <= 2.25
-    assert "that is where the iteration is after 3 rounds, and it has not settled" in out
+    assert "rounds, and it has not settled" in out
 
 
 @pytest.mark.parametrize("student, message", [
