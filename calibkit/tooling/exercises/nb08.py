@@ -25,8 +25,8 @@ import functools
 import numpy as np
 
 from ...beyond.datasets import tsai_to_opencv
-from ...chapter.camera import chapter_camera
-from ._core import Case, _as_number, grade
+from ...chapter.camera import Camera, chapter_camera, look_at
+from ._core import Case, _as_number, grade, shown_pair
 
 __all__ = ["check_tsai_to_opencv", "check_projection_distance", "projection_distance",
            "tsai_to_opencv", "unit_projection_matrix"]
@@ -77,6 +77,13 @@ def _check_k(actual, expected, *, kappa1, f):
         ((k1, 0.0), "k2 is zero: the inverse of Tsai's one-term model has a second term, "
                     "3 kappa1^2 f^4"),
         ((k1, -k2), "k2 has the wrong sign: it is +3 kappa1^2 f^4 whatever the sign of kappa1"),
+        ((-kappa1 * f, 3 * kappa1**2 * f**2), "one power of f is missing in both: r_mm = f r, so "
+         "r_mm^2 = f^2 r^2 and r_mm^4 = f^4 r^4: k1 = -kappa1 f^2, k2 = 3 kappa1^2 f^4"),
+        ((-kappa1 / f**2, 3 * kappa1**2 / f**4), "you divided by the powers of f: r_mm = f r "
+         "makes r_mm^2 = f^2 r^2, so kappa1 r_mm^2 = (kappa1 f^2) r^2: multiply"),
+        ((k1, 3 * kappa1**2 * f**2), "k2 needs f^4, not f^2: it multiplies r_mm^4 = f^4 r^4"),
+        ((k1, 2 * kappa1**2 * f**4), "k2's factor is 3: x_d = x_u (1 - kappa r_u^2 + "
+         "3 kappa^2 r_u^4 - ...) (invert the series to second order)"),
     ]
     for candidate, message in variants:
         if all(np.isclose(g, c, rtol=RTOL, atol=0) for g, c in zip(got, candidate, strict=True)):
@@ -121,6 +128,8 @@ def _standard(A, scale="frobenius", sign="det"):
         return A * np.sign(np.linalg.det(A[:, :3]))
     if sign == "m34":
         return A * np.sign(A[2, 3])
+    if sign == "m11":
+        return A * np.sign(A[0, 0])
     return A
 
 
@@ -133,7 +142,8 @@ def _check_distance(actual, expected, *, M, P):
         return message
     if np.isclose(value, expected, rtol=1e-6, atol=1e-12):
         return None
-    found = f"distance is {value:.6g}, expected {expected:.6g}"
+    got, want = shown_pair(value, expected)
+    found = f"distance is {got}, expected {want}"
     variants = [
         (np.linalg.norm(_standard(M, "row") - _standard(P, "row")),
          "that is the chapter's scale, ||(m31, m32, m33)|| = 1 (§3.2); the docstring asks for "
@@ -147,6 +157,22 @@ def _check_distance(actual, expected, *, M, P):
         (expected**2, "that is the squared norm; take the square root"),
         (np.linalg.norm(M - P), "the matrices were compared as they are; bring each to the "
                                 "standard form (unit norm, det A[:, :3] > 0) first"),
+        (np.linalg.norm(_standard(M) - np.asarray(P, float)), "only M was brought to the "
+         "standard form; P needs it as well (its scale and sign are as arbitrary as M's)"),
+        (np.linalg.norm(np.asarray(M, float) - _standard(P)), "only P was brought to the "
+         "standard form; M needs it as well"),
+        (np.abs(_standard(M) - _standard(P)).max(), "that is the largest entry of the "
+         "difference; the distance is its Frobenius norm, the square root of the sum of all "
+         "twelve squares"),
+        (np.linalg.norm(_standard(M) - _standard(P), 2), "that is the spectral norm (the "
+         "largest singular value) of the difference; the distance is its Frobenius norm, "
+         "np.linalg.norm(D) without ord"),
+        (min(np.linalg.norm(_standard(M, sign=None) - _standard(P, sign=None)),
+             np.linalg.norm(_standard(M, sign=None) + _standard(P, sign=None))),
+         "you took the smaller of |M - P| and |M + P| (unit norm): the docstring fixes each "
+         "sign by det A[:, :3] > 0, which is not always the closer one"),
+        (np.linalg.norm(_standard(M, sign="m11") - _standard(P, sign="m11")),
+         "the sign follows m11 > 0; the docstring fixes it by det A[:, :3] > 0"),
     ]
     for candidate, why in variants:
         if np.isclose(value, candidate, rtol=1e-6, atol=1e-12) and \
@@ -187,6 +213,22 @@ def _distance_cases():
         float(rng.uniform(1, 50)), hidden=True)
     add("hidden: another pose, an f_y 10 px off", other, other.replace(fy=other.fy - 10),
         float(rng.uniform(1, 50)), float(rng.uniform(-50, -1)), hidden=True)
+    for k, (azimuth, depth) in enumerate([(30.0, 6.0), (55.0, 2.5), (42.0, 4.0)]):
+        ahead = origin_at(chapter_camera(azimuth=azimuth, tilt=25.0 + 5 * k), depth)
+        add(f"hidden: world origin {depth:g} mm in front against {depth + 3:g} mm further back "
+            f"(T_z < 0) ({k + 1})", ahead,
+            ahead.replace(T=ahead.T + [1.0, 0.0, -(depth + 3.0)]), -(2.0 + k), 7.0 + k,
+            hidden=True)
+    # cameras on the far side of the cube: m11 and det M[:, :3] have opposite signs, so a sign
+    # rule by m11 differs from the determinant's
+    for k, eye in enumerate([(3000.0, 3000.0, 2000.0), (-2000.0, 4000.0, 1500.0),
+                             (3500.0, 500.0, 2500.0), (500.0, 4000.0, -1500.0)]):
+        R, T = look_at(eye, [500.0, 500.0, 450.0])
+        back = Camera(930.0, 1240.0, 256.0, 256.0, R, T)
+        label = (f"a camera behind the cube from {tuple(int(e) for e in eye)}, its T 6 mm off, "
+                 f"times {1.5 + k:g} and {-(0.5 + k):g}")
+        add(("hidden: " if k else "") + label, back, back.replace(T=back.T + [6.0, -3.0, 2.0]),
+            1.5 + k, -(0.5 + k), hidden=bool(k))
     return cases
 
 
