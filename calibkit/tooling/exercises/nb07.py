@@ -66,10 +66,18 @@ def _first_variant(values, variants, scale):
 # -- exercise 1: the residual vector ---------------------------------------------------------
 
 
-def _predict(params, R0, world, *, sign=-1.0, left=True, degrees=False):
+def _predict(params, R0, world, *, sign=-1.0, left=True, degrees=False, turn="exp"):
     p = np.asarray(params, dtype=float)
     w = np.radians(p[4:7]) if degrees else p[4:7]
-    R = _exp(w) @ R0 if left else R0 @ _exp(w)
+    if turn == "first order":
+        E = np.eye(3) + np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+    elif turn == "euler":
+        from scipy.spatial.transform import Rotation
+
+        E = Rotation.from_euler("xyz", w).as_matrix()
+    else:
+        E = _exp(w)
+    R = E @ R0 if left else R0 @ E
     P = world @ R.T + p[7:10]
     return np.column_stack([p[2] + sign * p[0] * P[:, 0] / P[:, 2],
                             p[3] + sign * p[1] * P[:, 1] / P[:, 2]])
@@ -106,6 +114,12 @@ def _check_residuals(actual, expected, *, params, R0, world, image):
          (_predict(params, R0, world, left=False) - image).ravel()),
         ("w was read as degrees; the rotation vector is in radians",
          (_predict(params, R0, world, degrees=True) - image).ravel()),
+        ("you turned by I + [w]x, the first-order approximation; the turn is the exponential "
+         "exp([w]x) (Rodrigues' formula, or Rotation.from_rotvec), exact for any w",
+         (_predict(params, R0, world, turn="first order") - image).ravel()),
+        ("you read w as Euler angles; it is a rotation vector (axis times angle): "
+         "Rotation.from_rotvec(w), not from_euler", (_predict(params, R0, world, turn="euler")
+                                                     - image).ravel()),
     ]
     hint = _first_variant(values, variants, 1.0)
     return hint or message
@@ -178,6 +192,9 @@ def _check_row(actual, expected, *, camera, point):
     withP = expected.copy()
     dP = expected[7:10]
     withP[4:7] = np.cross(P, dP)        # q x dP with P in place of q
+    world_cross = expected.copy()
+    world_cross[4:7] = np.cross(np.asarray(point, float), dP)   # P_w in place of q = R P_w
+    t_first = np.concatenate([expected[:4], expected[7:10], expected[4:7]])
     scale = np.abs(expected).max()
     variants = [
         ("this is the row of y_im; the exercise asks for x_im (row 2i, not 2i + 1)", y_row),
@@ -187,6 +204,10 @@ def _check_row(actual, expected, *, camera, point):
          "-(dx/dP) [R P_w]x", rot_sign),
         ("the rotation entries use P = R P_w + T; a turn about the camera centre moves "
          "q = R P_w only, so use -[R P_w]x (T does not turn)", withP),
+        ("the rotation entries use the world point P_w; the small turn acts on q = R P_w "
+         "(R = exp([w]x) R0), so use -[R P_w]x", world_cross),
+        ("the T entries come before the w entries: the parameter order is (fx, fy, ox, oy, "
+         "w1, w2, w3, Tx, Ty, Tz)", t_first),
     ]
     hint = _first_variant(values, variants, scale)
     if hint:

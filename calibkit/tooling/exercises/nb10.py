@@ -198,12 +198,17 @@ def _same_rows(a, b, tol=1e-8):
     return True
 
 
-def _v_row(H, i, j, *, rows=False, half=False):
+def _v_row(H, i, j, *, rows=False, half=False, single=False):
     """Zhang's v_ij of each homography (columns h_i, h_j), or with a slip: ``rows`` takes H's
-    rows for its columns, ``half`` leaves out the factor 2 of the mixed terms' symmetry."""
+    rows for its columns, ``half`` leaves out the factor 2 of the mixed terms' symmetry,
+    ``single`` keeps one product of each mixed term (h_i1 h_j2, not + h_i2 h_j1)."""
     H = np.asarray(H, float)
     H = np.swapaxes(H, -1, -2) if rows else H
     hi, hj = H[..., :, i], H[..., :, j]
+    if single:
+        return np.stack([hi[..., 0] * hj[..., 0], hi[..., 0] * hj[..., 1],
+                         hi[..., 1] * hj[..., 1], hi[..., 0] * hj[..., 2],
+                         hi[..., 1] * hj[..., 2], hi[..., 2] * hj[..., 2]], axis=-1)
     k = 0.5 if half else 1.0
     return np.stack([hi[..., 0] * hj[..., 0],
                      k * (hi[..., 0] * hj[..., 1] + hi[..., 1] * hj[..., 0]),
@@ -213,19 +218,17 @@ def _v_row(H, i, j, *, rows=False, half=False):
                      hi[..., 2] * hj[..., 2]], axis=-1)
 
 
-def _zhang_v(H, *, rows=False, half=False, plus=False, only12=False, single=False):
+def _zhang_v(H, *, rows=False, half=False, plus=False, only12=False, single=False,
+             single12=False):
     """V of Zhang's method, right (the defaults) or with one slip."""
     H = np.asarray(H, float)
-    v12 = _v_row(H, 0, 1, rows=rows, half=half)
-    second = (_v_row(H, 0, 0, rows=rows, half=half)
-              + (1 if plus else -1) * _v_row(H, 1, 1, rows=rows, half=half))
+    how = dict(rows=rows, half=half, single=single)
+    v12 = _v_row(H, 0, 1, **how)
+    second = _v_row(H, 0, 0, **how) + (1 if plus else -1) * _v_row(H, 1, 1, **how)
     if only12:
         second = v12
-    if single:       # v12 = v21 written with the single products only (h_i1 h_j2, no h_i2 h_j1)
-        hi, hj = H[..., :, 0], H[..., :, 1]
-        v12 = np.stack([hi[..., 0] * hj[..., 0], hi[..., 0] * hj[..., 1], hi[..., 1] * hj[..., 1],
-                        hi[..., 0] * hj[..., 2], hi[..., 1] * hj[..., 2], hi[..., 2] * hj[..., 2]],
-                       axis=-1)
+    if single12:     # only v12 written with the single products
+        v12 = _v_row(H, 0, 1, single=True)
     return np.stack([v12, second], axis=1).reshape(-1, 6)
 
 
@@ -242,7 +245,11 @@ def _v_slips(H, expected):
         ("the mixed terms (columns 2, 4, 5) are half what they should be: h_i^T B h_j counts "
          "B12, B13, B23 twice (B is symmetric)", lambda: _zhang_v(H, half=True)),
         ("the mixed terms of v12 have only one of their two products: v12's second entry is "
-         "h11 h22 + h21 h12 (B12 appears twice in h1^T B h2)", lambda: _zhang_v(H, single=True)),
+         "h11 h22 + h21 h12 (B12 appears twice in h1^T B h2)",
+         lambda: _zhang_v(H, single12=True)),
+        ("each mixed term has only one of its two products: B is symmetric, so B12, B13 and "
+         "B23 each appear twice in h_i^T B h_j, e.g. v_ij's second entry is h_i1 h_j2 + "
+         "h_i2 h_j1", lambda: _zhang_v(H, single=True)),
     ]
 
 
@@ -364,6 +371,10 @@ def _check_k(actual, expected, *, b):
     hint = diagnose(values, _k_slips(b, expected), rtol=1e-6, atol=1e-6)
     if hint:
         return f"K: {hint}"
+    if values[2, 2] != 0 and check_array(values / values[2, 2], expected, name="K", rtol=1e-6,
+                                         atol=1e-6) is None:
+        return (f"K: right up to scale, but K[2, 2] = {values[2, 2]:.4g}: K's last entry is 1 "
+                f"(divide by it)")
     return check_array(values, expected, name="K", rtol=1e-6, atol=1e-6)
 
 
