@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import importlib
+import importlib.util
 import io
 import re
 import sys
@@ -27,11 +28,23 @@ def split(name: str) -> str:
 
 
 def answers(nb: str):
-    if str(HERE) not in sys.path:
-        sys.path.insert(0, str(HERE))
-    module = importlib.import_module(f"corpus_{nb}") if (HERE / f"corpus_{nb}.py").exists() \
-        else importlib.import_module(nb)
-    return module.ANSWERS
+    """The corpus's ``ANSWERS`` of notebook ``nb``, each with its ``keyword`` (keywords.py)."""
+    name = f"student_corpus_{nb}"
+    module = sys.modules.get(name)
+    if module is None:
+        spec = importlib.util.spec_from_file_location(name, HERE / f"{nb}.py")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+    keywords = _keywords()
+    return [dict(answer, keyword=keywords.get(answer["name"])) for answer in module.ANSWERS]
+
+
+def _keywords():
+    spec = importlib.util.spec_from_file_location("student_corpus_keywords", HERE / "keywords.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.KEYWORDS
 
 
 def grade(nb: str, answer: dict, hidden: bool):

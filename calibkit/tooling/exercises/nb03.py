@@ -308,7 +308,9 @@ def _sign_cases():
         slip="y' = y_im")
     add("the chapter's camera moved sideways, T + (-900, 0, 0), 20 points, s = -1",
         _sideways(chapter_camera(), -900.0), -1, points="sideways", slip="leaves T_x out")
-    cases.append(_noisy_sign_case(_camera(4500, 28, 42, 1100, 0.8, (290, 245)), 1, rng,
+    # aimed so that only the first point's vote goes wrong (x_im and y' votes come out right)
+    cases.append(_noisy_sign_case(_camera(4500, 28, 55, 1100, 0.8, (290, 245),
+                                          target=(400.0, 600.0, 500.0)), 1, rng,
                                   "0.5 px noise, one point 0.3 px from the centre column, s = +1",
                                   hidden=False))
     add("hidden: 12 points, s = -1", _camera(5200, 38, 47, 850, 0.7, (330, 270)), -1,
