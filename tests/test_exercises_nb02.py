@@ -83,7 +83,7 @@ def test_solve_v_without_the_coplanar_check_loses_that_case(capsys):
         return np.linalg.svd(build_right(world, image, center))[2][-1]
 
     score, out = run(nb02.check_solve_for_v, no_check, capsys)
-    assert score == 1.5          # 2 of the 4 visible cases are (nearly) coplanar
+    assert score == 1.8          # 2 of the 5 visible cases are (nearly) coplanar
     final, _ = run(nb02.check_solve_for_v, no_check, capsys, hidden=True)
     assert final <= 0.75 * 3
     assert ("coplanar points: A has rank 5, so v is not unique; your function should raise "
@@ -111,7 +111,7 @@ def test_solve_v_raising_on_good_data_is_reported(capsys):
         raise ValueError("I give up")
 
     score, out = run(nb02.check_solve_for_v, always_raises, capsys)
-    assert score == 1.5                                  # only the two coplanar cases are right
+    assert score == 1.2                                  # only the two coplanar cases are right
     assert "your function raised ValueError: I give up" in out
 
 
@@ -159,3 +159,35 @@ def test_near_and_exactly_coplanar_cases_are_three_each_among_the_hidden():
     raising = [c for c in hidden if isinstance(c.expected, module._Raised)]
     near = [c for c in raising if "flat to" in c.label]
     assert len(near) >= 3 and len(raising) - len(near) >= 2 and len(hidden) - len(raising) >= 3
+
+
+def test_a_reduced_svd_loses_the_null_vector_of_seven_points(capsys):
+    from grading import assert_caught
+
+    def reduced(world, image, center):
+        A = nb02.direct_system(world, image, center)
+        _, s, Vt = np.linalg.svd(A, full_matrices=False)
+        if s[6] / s[0] < 1e-10:
+            raise ValueError("not unique")
+        return Vt[-1]
+
+    assert_caught(nb02.check_solve_for_v, reduced, capsys, 3, "a reduced SVD (full_matrices=False)")
+
+
+def test_testing_sigma_8_is_told_that_it_vanishes_on_exact_data(capsys):
+    from grading import assert_caught
+
+    def sigma8(world, image, center):
+        s, Vt = np.linalg.svd(nb02.direct_system(world, image, center))[1:]
+        if s[-1] / s[0] < 1e-10:
+            raise ValueError("not unique")
+        return Vt[-1]
+
+    assert_caught(nb02.check_solve_for_v, sigma8, capsys, 3, "σ8 = 0 is expected")
+
+
+@pytest.mark.parametrize("hidden", [False, True])
+def test_a_in_float32_gets_full_marks(capsys, hidden):
+    score, out = run(nb02.check_direct_system,
+                     lambda w, i, c: build_right(w, i, c).astype(np.float32), capsys, hidden)
+    assert score == 3.0, out

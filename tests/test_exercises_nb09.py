@@ -142,12 +142,12 @@ def test_match_swapped_columns_is_named(capsys):
 
 
 def test_match_greedy_pairs_ambiguous_and_shared(capsys):
-    """Every visible case has an ambiguous point and a shared detection: plain nearest
-    neighbours earn nothing."""
+    """Every visible case but the empty one has an ambiguous point and a shared detection:
+    plain nearest neighbours earn only that one."""
     points = nb09.check_match(match_greedy_nearest)
     out = capsys.readouterr().out
-    assert points == 0.0
-    assert nb09.check_match(match_greedy_nearest, hidden=True) == 0.0
+    assert points == 0.43
+    assert nb09.check_match(match_greedy_nearest, hidden=True) <= 0.75
     assert "detections within the radius" in out and "ambiguous, leave it out" in out
     assert "a detection may serve one control point only" in out
 
@@ -165,7 +165,7 @@ def test_match_wrong_shapes(capsys):
     assert nb09.check_match(lambda p, d, r: None) == 0.0
     assert "did you forget to return them?" in capsys.readouterr().out
     assert nb09.check_match(lambda p, d, r: match_right(p, d, r) + 0.5) < 1.0
-    assert "indices must be whole numbers" in capsys.readouterr().out
+    assert "indices must be an integer array" in capsys.readouterr().out
 
 
 def test_match_missing_pairs_are_named(capsys):
@@ -194,3 +194,27 @@ def test_peak_feedback_never_prints_nan_or_minus_zero(capsys):
     nb09.check_parabola_peak(one_for_flat)
     out = capsys.readouterr().out
     assert "expected 0 for samples (5.0, 5.0, 5.0)" in out and "expected -0" not in out
+
+
+def test_empty_and_float_results_are_told_the_format(capsys):
+    from grading import assert_caught
+
+    def flat_empty(predicted, detections, radius):
+        pairs = match_right(predicted, detections, radius)
+        return pairs if len(pairs) else np.array([], dtype=int)
+
+    assert_caught(nb09.check_match, flat_empty, capsys, 3, "must still have shape (0, 2)")
+    assert_caught(nb09.check_match, lambda *a: match_right(*a).astype(float), capsys, 3,
+                  "indices must be an integer array")
+
+
+def test_a_line_that_is_not_flat_has_no_curvature_either(capsys):
+    from grading import assert_caught
+
+    def equal_only(f_minus, f_zero, f_plus):
+        if f_minus == f_zero == f_plus:
+            return 0.0
+        return (f_minus - f_plus) / (2 * (f_minus - 2 * f_zero + f_plus))
+
+    assert_caught(nb09.check_parabola_peak, equal_only, capsys, 2,
+                  "three samples on a sloped line have no curvature either")

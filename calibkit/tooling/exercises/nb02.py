@@ -78,7 +78,11 @@ def _check_system(actual, expected, *, args):
     if shape == (2 * n, 12):
         return (f"A has shape (2N, 12) = {shape}: that is the projection matrix method's "
                 f"system (eq. 33); the direct method has one row of 8 per point, shape ({n}, 8)")
-    message = check_array(actual, expected, name="A", meaning=ROW, rtol=1e-9, atol=1e-6)
+    # relative to A's scale: float32 rounds A's entries (up to ~1e5) by ~1e-7 of their size;
+    # every listed slip changes whole columns by far more
+    scale = float(np.abs(expected).max())
+    message = check_array(actual, expected, name="A", meaning=ROW, rtol=1e-6,
+                          atol=1e-9 * scale)
     if message is None:
         return None
     _, shape_problem = _as_array(actual, np.asarray(expected, float), "A", None)
@@ -87,7 +91,7 @@ def _check_system(actual, expected, *, args):
     if "sign is flipped" in message:
         return ("A: every entry has the opposite sign. -A has the same solutions, but the "
                 "exercise asks for the rows exactly as eq. (4) writes them: +x X first")
-    return diagnose(actual, _system_variants(*args), rtol=1e-9, atol=1e-6) or message
+    return diagnose(actual, _system_variants(*args), rtol=1e-6, atol=1e-9 * scale) or message
 
 
 def _random_camera(rng, eye, target, fx, fy, center):
@@ -162,6 +166,11 @@ def _check_v(actual, expected, *, args):
     """v up to sign within 1e-6 per entry of the unit vectors (v is a unit direction; on these
     systems rounding moves it by ~1e-12); for points on one plane, ValueError.
 
+    The cases come in four equal groups, so that each typical slip keeps at most 3/4: faces
+    flat to 1e-8..1e-7 mm (an absolute rank threshold), exact data on both faces (a test of
+    σ8 instead of σ7), 7 points, fewer equations than unknowns (a reduced SVD), and the rest
+    (noisy data, exactly coplanar faces).
+
     The rank test must be relative: the points flat to 1e-7 mm give σ7 ≈ 7e-6 (above any
     absolute threshold such as 1e-10, in mm² px) but σ7/σ1 ≈ 2e-11, rank 5 to within rounding of
     A's entries, which are ~1e5 times larger."""
@@ -178,7 +187,13 @@ def _check_v(actual, expected, *, args):
         return ("coplanar points: A has rank 5, so v is not unique; your function should "
                 "raise ValueError (look at the singular values: σ7/σ1 is tiny)")
     if isinstance(actual, _Raised):
-        return f"your function raised {type(actual.error).__name__}: {actual.error}"
+        said = f"your function raised {type(actual.error).__name__}: {actual.error}"
+        s = np.linalg.svd(direct_system(world, image, center), compute_uv=False)
+        if s[-1] <= 1e-10 * s[0]:
+            return (f"{said}. On exact data σ8 = 0 is expected (σ8/σ1 = {s[-1] / s[0]:.0e}): "
+                    f"that is the null vector v itself. v is unique when only one singular "
+                    f"value vanishes: test σ7/σ1 (here {s[-2] / s[0]:.1g})")
+        return said
     if isinstance(actual, tuple):
         return f"v: returned a tuple of {len(actual)} items; return only v, of shape (8,)"
     message = check_up_to_scale(actual, expected, name="v", tol=1e-6)
@@ -193,6 +208,11 @@ def _check_v(actual, expected, *, args):
          "eq. (19) is the last row, e_8", Vt[0]),
         ("v is the last *column* of V^T; the singular vectors are its rows: take Vt[-1]",
          Vt[:, -1]),
+        ("with 7 equations for 8 unknowns a reduced SVD (full_matrices=False) returns only 7 "
+         "rows of V^T, and its last is not the null vector: the null vector is the 8th row of "
+         "the full V^T (np.linalg.svd(A), the default)",
+         lambda: np.linalg.svd(direct_system(world, image, center), full_matrices=False)[2][-1]
+         if len(world) < 8 else None),
         ("you solved the system built from pixel coordinates, without subtracting the image "
          "centre: eq. (4) uses x = x_im - o_x, y = y_im - o_y",
          lambda: np.linalg.svd(direct_system(world, image, np.zeros(2)))[2][-1]),
@@ -224,6 +244,10 @@ def _v_cases():
     add("coplanar points (one face): raise ValueError", cube.points[face], cam)
     add("one face flat to 1e-7 mm (σ7/σ1 ≈ 2e-11): raise ValueError",
         _flat_to(cube.points[face], 1, 1e-7, rng), cam)
+    # seven points, fewer rows than unknowns: the null vector is the 8th row of the full V^T
+    # (a reduced SVD, full_matrices=False, has only 7 rows)
+    seven = cube.points[[0, 3, 6, 9, 17, 21, 30]]
+    add("7 points on both faces (A is 7 x 8)", seven, cam)
     cam = chapter_camera(distance=5000.0, tilt=35.0, azimuth=30.0)
     add("hidden: 0.3 px noise, all points", cube.points, cam, noise=0.3, hidden=True)
     add("hidden: exact data, 10 points", cube.points[rng.permutation(32)[:10]], cam,
@@ -236,9 +260,25 @@ def _v_cases():
     add("hidden: the other face, flat to 1e-7 mm", _flat_to(cube.points[other], 0, 1e-7, rng),
         cam, hidden=True)
     add("hidden: one face with 0.5 px noise", cube.points[face], cam, noise=0.5, hidden=True)
+    for k in range(5):
+        pick = np.concatenate([rng.permutation(np.flatnonzero(face))[:3 + k % 2],
+                               rng.permutation(np.flatnonzero(~face))[:4 - k % 2]])
+        add(f"hidden: 7 points on both faces ({k + 1}), exact", cube.points[pick], cam,
+            hidden=True)
+    add("hidden: exact data, 20 points", cube.points[rng.permutation(32)[:20]],
+        chapter_camera(distance=4200.0, tilt=30.0, azimuth=45.0), hidden=True)
+    for k, n in enumerate([12, 32, 9]):
+        add(f"hidden: exact data, {n} points, another camera ({k + 1})",
+            cube.points[rng.permutation(32)[:n]],
+            chapter_camera(distance=3600.0 + 500 * k, tilt=22.0 + 6 * k, azimuth=38.0 + 7 * k),
+            hidden=True)
     add("hidden: one face flat to 5e-8 mm, 0.5 px noise", _flat_to(cube.points[face], 1, 5e-8,
                                                                  rng), cam, noise=0.5,
         hidden=True)
+    for k, (distance, tilt) in enumerate([(3500.0, 40.0), (4800.0, 15.0)]):
+        add(f"hidden: a face flat to 1e-7 mm, another camera ({k + 1})",
+            _flat_to(cube.points[face if k else other], 1 if k else 0, 1e-7, rng),
+            chapter_camera(distance=distance, tilt=tilt, azimuth=35.0 + 15 * k), hidden=True)
     add("hidden: the other face flat to 2e-8 mm, seen from farther",
         _flat_to(cube.points[other], 0, 2e-8, rng),
         chapter_camera(distance=6500.0, tilt=20.0, azimuth=60.0), hidden=True)

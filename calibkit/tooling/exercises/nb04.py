@@ -455,14 +455,18 @@ def _check_refinement(actual, expected, *, args, tol):
         if _near(centre, c, 10 * tol) and abs(alpha - a) <= 1e-5 * abs(a):
             return text
     rounds = _rounds(world, image, V, start, 12)
-    for k in range(1, len(rounds)):
-        (c, a), (c_prev, a_prev) = rounds[k], rounds[k - 1]
+    for k in range(len(rounds)):
+        (c, a) = rounds[k]
+        c_prev, a_prev = rounds[k - 1] if k else (None, start)
         if (_near(centre, c, 10 * tol) and (abs(alpha - a) <= 1e-5 * abs(a)
                                             or abs(alpha - a_prev) <= 1e-5 * abs(a))):
-            moved = float(np.linalg.norm(np.asarray(c) - np.asarray(c_prev)))
-            return (f"that is where the iteration is after {k + 1} rounds, and it has not "
-                    f"settled: the centre still moved by {moved:.2g} px in the last of them. "
-                    f"Stop when neither the centre nor α changes any more (to ~1e-6)")
+            after = f"{k + 1} rounds" if k else "one round"
+            moved = "" if c_prev is None else (
+                f": the centre still moved by "
+                f"{float(np.linalg.norm(np.asarray(c) - np.asarray(c_prev))):.2g} px in the last")
+            return (f"that is where the iteration is after {after}, and it has not settled"
+                    f"{moved}. Repeat the two steps until neither the centre nor α changes any "
+                    f"more (to ~1e-6, §2.6.2)")
     wrong = []
     if not _near(centre, expected[0], tol):
         wrong.append(f"the centre is ({centre[0]:.3f}, {centre[1]:.3f}) px, "

@@ -41,8 +41,11 @@ def _check_peak(actual, expected, *, samples):
         nan = False
     if nan:
         if samples[0] - 2 * samples[1] + samples[2] == 0:
+            line = "" if samples[0] == samples[1] == samples[2] else (
+                " (three samples on a sloped line have no curvature either, not only three "
+                "equal ones)")
             return (f"offset is not a number (NaN) for samples {samples}: with no curvature the "
-                    f"denominator f_minus - 2 f_zero + f_plus is 0; return 0.0 then")
+                    f"denominator f_minus - 2 f_zero + f_plus is 0; return 0.0 then{line}")
         return f"offset is not a number (NaN) for samples {samples}; expected {expected:.6g}"
     value, message = _as_number(actual, "offset")
     if message:
@@ -85,11 +88,14 @@ def _peak_cases():
     sig, mu = 1.1, rng.uniform(-0.4, 0.4)
     add("samples of a Gaussian (not a parabola)", 200.0 * np.exp(-(x - mu) ** 2 / (2 * sig**2)))
     add("three equal samples (no curvature)", (5.0, 5.0, 5.0))
+    add("three samples on a sloped line (no curvature either)", (1.0, 2.0, 3.0))
     add("hidden: a negative peak value, vertex at +0.123", parabola(0.123, 3.0, -7.0, x),
         hidden=True)
     add("hidden: a gradient profile across an edge", 40.0 * np.exp(-(x + 0.31) ** 2 / 2.0),
         hidden=True)
     add("hidden: three equal negative samples", (-3.0, -3.0, -3.0), hidden=True)
+    for k, line in enumerate([(4.0, 2.5, 1.0), (-2.0, 0.0, 2.0), (10.0, 12.0, 14.0)]):
+        add(f"hidden: samples on a line ({k + 1})", line, hidden=True)
     return cases
 
 
@@ -110,7 +116,12 @@ def _as_pairs(actual):
         arr = np.asarray(actual)
     except Exception:
         return None, f"pairs: returned a {type(actual).__name__}; expected an array of shape (P, 2)"
+    strict = isinstance(actual, np.ndarray)      # a list of pairs is read as one
     if arr.size == 0:
+        if strict and arr.shape != (0, 2):
+            return None, (f"pairs: nothing matches here, and the empty result must still have "
+                          f"shape (0, 2) (one row per pair, two columns); got {arr.shape}: "
+                          f"np.empty((0, 2), dtype=int)")
         return set(), None
     if arr.dtype.kind not in "biuf":
         return None, (f"pairs: returned a {type(actual).__name__} of {arr.dtype}; expected an "
@@ -119,6 +130,9 @@ def _as_pairs(actual):
         hint = "; did you forget to transpose?" if arr.ndim == 2 and arr.shape[0] == 2 else ""
         return None, (f"pairs: expected shape (P, 2) — one row (control point index, detection "
                       f"index) per pair — got {arr.shape}{hint}")
+    if strict and arr.dtype.kind not in "iu":
+        return None, (f"pairs: indices must be an integer array (the docstring: ndarray of "
+                      f"int); got dtype {arr.dtype}: use dtype=int")
     if arr.dtype.kind == "f":
         if not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr)):
             return None, "pairs: indices must be whole numbers (integer array)"
@@ -232,6 +246,10 @@ def _match_cases():
             near * flip + [600.0 * (flip[0] < 0), 600.0 * (flip[1] < 0)],
             shared_dets * flip + [600.0 * (flip[0] < 0), 600.0 * (flip[1] < 0)], 5.0,
             hidden=True)
+    add("nothing within the radius: no pairs", corners[:3], corners[:3] + [9.0, 0.0], 5.0)
+    for k, offset in enumerate([(0.0, 6.0), (-7.0, 3.0), (40.0, 40.0)]):
+        add(f"hidden: no detection within the radius ({k + 1})", corners,
+            corners + offset, 5.0, hidden=True)
     pts = rng.uniform(0, 500, (30, 2))
     noisy = np.vstack([pts[rng.permutation(30)[:26]] + rng.normal(0, 1.5, (26, 2)),
                        rng.uniform(0, 500, (10, 2)), pts[:2] + [3.0, -3.0]])
