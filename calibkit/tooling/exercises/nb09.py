@@ -247,9 +247,10 @@ def _match_cases():
             shared_dets * flip + [600.0 * (flip[0] < 0), 600.0 * (flip[1] < 0)], 5.0,
             hidden=True)
     add("nothing within the radius: no pairs", corners[:3], corners[:3] + [9.0, 0.0], 5.0)
-    for k, offset in enumerate([(0.0, 6.0), (-7.0, 3.0), (40.0, 40.0)]):
-        add(f"hidden: no detection within the radius ({k + 1})", corners,
-            corners + offset, 5.0, hidden=True)
+    for k, offset in enumerate([(0.0, 6.0), (-7.0, 3.0), (40.0, 40.0), (5.5, 0.0),
+                                (-3.0, -4.5)]):
+        add(f"hidden: no detection within the radius ({k + 1})", corners[:4],
+            corners[:4] + offset, 5.0, hidden=True)
     pts = rng.uniform(0, 500, (30, 2))
     noisy = np.vstack([pts[rng.permutation(30)[:26]] + rng.normal(0, 1.5, (26, 2)),
                        rng.uniform(0, 500, (10, 2)), pts[:2] + [3.0, -3.0]])
