@@ -216,5 +216,6 @@ def test_a_line_that_is_not_flat_has_no_curvature_either(capsys):
             return 0.0
         return (f_minus - f_plus) / (2 * (f_minus - 2 * f_zero + f_plus))
 
-    assert_caught(nb09.check_parabola_peak, equal_only, capsys, 2,
-                  "three samples on a sloped line have no curvature either")
+    out = assert_caught(nb09.check_parabola_peak, equal_only, capsys, 2,
+                        "on a sloped line (no curvature either): your function raised")
+    assert "ZeroDivisionError" in out
