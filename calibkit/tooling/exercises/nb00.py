@@ -311,6 +311,9 @@ def _check_angles(actual, R, *, locked):
              (a, b, np.arctan2(R[0, 0], R[1, 0]))),
             ("alpha and gamma are swapped: alpha (about X) comes from r32, r33, gamma (about Z) "
              "from r21, r11", (g, b, a)),
+            ("you used arctan(y / x), which only returns angles between -90° and +90° and "
+             "loses the quadrant; arctan2(y, x) returns the whole circle",
+             (np.arctan(R[2, 1] / R[2, 2]), b, np.arctan(R[1, 0] / R[0, 0]))),
         ]
         for text, angles in slips:
             if np.allclose([_wrap(x - y) for x, y in zip(values, angles, strict=True)], 0.0,
@@ -360,6 +363,8 @@ def _angle_cases():
         ("hidden: 1.2, 1.45, -0.3 rad (near lock, cos(beta) = 0.12)", (1.2, 1.45, -0.3), False,
          True),
         ("hidden: -0.4, -0.2, -3.0 rad", (-0.4, -0.2, -3.0), False, True),
+        ("hidden: 2.2, -0.7, 1.9 rad", (2.2, -0.7, 1.9), False, True),
+        ("hidden: -2.7, 0.9, -1.8 rad", (-2.7, 0.9, -1.8), False, True),
         ("hidden: gimbal lock, beta = +90°, alpha - gamma = -2.4 rad", (-1.4, np.pi / 2, 1.0),
          True, True),
         ("hidden: gimbal lock, beta = +90°, alpha - gamma = 2.9 rad", (2.5, np.pi / 2, -0.4),

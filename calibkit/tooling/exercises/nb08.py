@@ -174,10 +174,13 @@ def _check_distance(actual, expected, *, M, P):
         (np.linalg.norm(_standard(M, sign="m11") - _standard(P, sign="m11")),
          "the sign follows m11 > 0; the docstring fixes it by det A[:, :3] > 0"),
     ]
-    for candidate, why in variants:
-        if np.isclose(value, candidate, rtol=1e-6, atol=1e-12) and \
-                not np.isclose(candidate, expected, rtol=1e-6, atol=1e-12):
-            return f"{found}: {why}"
+    named = [why for candidate, why in variants
+             if np.isclose(value, candidate, rtol=1e-6, atol=1e-12)
+             and not np.isclose(candidate, expected, rtol=1e-6, atol=1e-12)]
+    if len(named) == 1:
+        return f"{found}: {named[0]}"
+    if named:            # on this case several slips give the same number
+        return f"{found}. Each of these gives your number here: " + "; ".join(named)
     return found
 
 
@@ -219,6 +222,16 @@ def _distance_cases():
             f"(T_z < 0) ({k + 1})", ahead,
             ahead.replace(T=ahead.T + [1.0, 0.0, -(depth + 3.0)]), -(2.0 + k), 7.0 + k,
             hidden=True)
+    # a camera for which m11 = -f_x r11 + o_x r31 is close to 0: a principal point 40 px to
+    # either side flips m11's sign (and not det M[:, :3]'s), so a sign rule by m11 fails
+    for k, eye in enumerate([(-4000.0, 2000.0, 1500.0), (-4000.0, 2000.0, 3000.0),
+                             (-4000.0, 2000.0, -1500.0), (-4000.0, 2000.0, 500.0)]):
+        R, T = look_at(eye, [500.0, 500.0, 450.0])
+        zero = 930.0 * R[0, 0] / R[2, 0]
+        cam_a = Camera(930.0, 1240.0, zero - 40.0, 256.0, R, T)
+        add(("hidden: " if k else "") + f"o_x {zero - 40:.0f} against {zero + 40:.0f} px: m11 "
+            f"changes sign, det M[:, :3] does not ({k + 1})", cam_a,
+            cam_a.replace(ox=zero + 40.0), 2.0 + k, -(1.0 + k), hidden=bool(k))
     # cameras on the far side of the cube: m11 and det M[:, :3] have opposite signs, so a sign
     # rule by m11 differs from the determinant's
     for k, eye in enumerate([(3000.0, 3000.0, 2000.0), (-2000.0, 4000.0, 1500.0),
