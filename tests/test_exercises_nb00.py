@@ -223,7 +223,7 @@ def test_angles_without_gimbal_lock_care_lose_the_locked_cases(capsys):
     (lambda R: np.degrees(angles_right(R)), "your angles are in degrees"),
     (lambda R: angles_right(np.asarray(R).T), "your angles rebuild R^T"),
     (lambda R: (np.arctan(R[2, 1] / R[2, 2]), np.arcsin(-R[2, 0]), np.arctan(R[1, 0] / R[0, 0])),
-     "any angles that rebuild R are accepted"),
+     "you used arctan(y / x)"),
 ])
 def test_angle_mistakes_are_named(capsys, student, message):
     score, out = run(nb00.check_angles_from_rotation, student, capsys)
