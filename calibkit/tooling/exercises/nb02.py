@@ -163,8 +163,9 @@ def _catch_value_error(student):
 
 
 def _check_v(actual, expected, *, args):
-    """v up to sign within 1e-6 per entry of the unit vectors (v is a unit direction; on these
-    systems rounding moves it by ~1e-12); for points on one plane, ValueError.
+    """v up to sign within 1e-5 per entry of the unit vectors (v is a unit direction; the SVD
+    is good to ~1e-12 here, the eigenvectors of A^T A to ~1e-6); for points on one plane,
+    ValueError.
 
     The cases come in four equal groups, so that each typical slip keeps at most 3/4: faces
     flat to 1e-8..1e-7 mm (an absolute rank threshold), exact data on both faces (a test of
@@ -196,9 +197,12 @@ def _check_v(actual, expected, *, args):
         return said
     if isinstance(actual, tuple):
         return f"v: returned a tuple of {len(actual)} items; return only v, of shape (8,)"
-    message = check_up_to_scale(actual, expected, name="v", tol=1e-6)
+    # 1e-5 per entry of the unit vectors: the SVD of A is good to ~1e-12, an eigenvector of
+    # A^T A (a valid route, which squares A's condition number) to ~1e-6 on the 7-point
+    # systems; every listed slip turns v by whole degrees
+    message = check_up_to_scale(actual, expected, name="v", tol=1e-5)
     if message is None:                       # the right line: is it the unit vector on it?
-        return check_up_to_scale(actual, expected, name="v", tol=1e-6, unit=True)
+        return check_up_to_scale(actual, expected, name="v", tol=1e-5, unit=True)
     _, shape_problem = _as_array(actual, np.asarray(expected, float), "v", None)
     if shape_problem:
         return message

@@ -238,13 +238,14 @@ def _match_cases():
     shared_dets = np.array([[61.0, 301.0], [520.0, 80.0], [311.0, 199.0], [304.0, 200.5]])
     add("a detection that is one point's only candidate and one of an ambiguous neighbour's two",
         near, shared_dets, 5.0)
-    for k, shift in enumerate([(17.0, 0.0), (0.0, 23.0), (-31.0, 11.0)]):
+    for k, shift in enumerate([(17.0, 0.0), (0.0, 23.0), (-31.0, 11.0), (44.0, -13.0),
+                               (-9.0, 37.0)]):
         add(f"hidden: detections at the radius again ({k + 1})", corners + shift,
             at_radius + shift, 5.0, hidden=True)
-        flip = np.array([[1.0, 1.0], [-1.0, 1.0], [1.0, -1.0]][k])
+        flip = np.array([[1.0, 1.0], [-1.0, 1.0], [1.0, -1.0], [-1.0, -1.0], [1.0, 1.0]][k])
         add(f"hidden: an only candidate shared with an ambiguous neighbour ({k + 1})",
-            near * flip + [600.0 * (flip[0] < 0), 600.0 * (flip[1] < 0)],
-            shared_dets * flip + [600.0 * (flip[0] < 0), 600.0 * (flip[1] < 0)], 5.0,
+            near * flip + [600.0 * (flip[0] < 0), 600.0 * (flip[1] < 0) + 90.0 * k],
+            shared_dets * flip + [600.0 * (flip[0] < 0), 600.0 * (flip[1] < 0) + 90.0 * k], 5.0,
             hidden=True)
     add("nothing within the radius: no pairs", corners[:3], corners[:3] + [9.0, 0.0], 5.0)
     for k, offset in enumerate([(0.0, 6.0), (-7.0, 3.0), (40.0, 40.0), (5.5, 0.0),
