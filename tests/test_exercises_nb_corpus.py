@@ -25,10 +25,35 @@ sys.path.insert(0, str(Path(__file__).resolve().parent / "student_corpus"))
 from measure import NOTEBOOKS, answers, grade, split  # noqa: E402
 
 #: Answers the corpus calls right that are not: they must lose points.
-NOT_RIGHT = {}
+NOT_RIGHT = {
+    "de_right_rq": "an RQ decomposition of M[:, :3] keeps the skew inside K, so on a noisy M its "
+                   "R differs from the seven steps' by ~1e-3; the exercise asks for the seven "
+                   "steps of §3.2 (the chapter's camera has no skew)",
+}
 
-#: Held-out answers still misgraded: name -> why (measured, not fixed against).
-KNOWN = {}
+#: Answers the corpus calls mistakes that are right under the exercise's stated conventions:
+#: they must get full marks.
+NOT_A_MISTAKE = {
+    "ws_tight_tol": "an orthogonality tolerance of 1e-12: the prompt now says that rounding leaves "
+                    "R R^T - I at ~1e-15 and step 6's rows miss by 1e-3 or more, so any "
+                    "tolerance between is right",
+    "ho_h33_lstsq": "h33 = 1 by least squares is another valid DLT: it gives the same H on exact "
+                    "corners and an RMS image error within 2 % of the SVD's with noise",
+}
+
+#: Answers still misgraded, with the reason.
+KNOWN = {
+    "ho_no_normalisation": "in float64 the unnormalised DLT is as accurate as the normalised one "
+                           "on every view tried (RMS image error within 0.05 %), so no output "
+                           "tells it apart; the exercise's normalisation cannot be graded by "
+                           "the result",
+    "ws_det_means_2": "it fails only the step-6 cases (4 of 51); with equal case weights every "
+                      "other slip is tied to its own behaviour, and a quarter of the cases for "
+                      "each of five slips leaves none for the sound calibrations",
+    "pd_min_sign": "the smaller of |M - P| and |M + P| differs from the determinant's sign only "
+                   "when the two matrices' det signs disagree in a way the closer sign hides; "
+                   "3 of 17 cases catch it",
+}
 
 
 def _params():
@@ -44,13 +69,15 @@ def _params():
 def test_corpus_answer_is_graded_right(nb, answer):
     visible, points, first, out = grade(nb, answer, False)
     final, _, _, out_h = grade(nb, answer, True)
-    right = answer["kind"] in ("right", "variant") and answer["name"] not in NOT_RIGHT
+    right = (answer["kind"] in ("right", "variant") and answer["name"] not in NOT_RIGHT) or \
+        answer["name"] in NOT_A_MISTAKE
     if right:
         assert visible == points and final == points, out + out_h
         return
     assert visible < points, out
     assert final <= 0.75 * points, out_h
-    if answer["kind"] == "mistake" and split(answer["name"]) == "dev":
+    if answer["kind"] == "mistake" and split(answer["name"]) == "dev" and \
+            answer["name"] not in NOT_RIGHT:
         assert answer["keyword"], f"no keyword for the development answer {answer['name']}"
         assert answer["keyword"] in first, f"{answer['mistake']}\n{out}"
 
