@@ -1,3 +1,4 @@
+# ruff: noqa  (the corpus author's file, kept as written)
 """My judgement, as the student, of each grader message for a mistake:
 yes = names the mistake I made; generic = only says a number/entry is off (or describes the
 symptom); misleading = names a mistake I did not make. Notes are free text."""

@@ -1,3 +1,4 @@
+# ruff: noqa  (the corpus author's file, kept as written)
 """Student answers for notebook 06 (blind corpus). ck.calibrate_projection and
 ck.parameter_errors are the helpers the exercise text says to use."""
 import numpy as np

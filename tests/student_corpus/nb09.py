@@ -1,3 +1,4 @@
+# ruff: noqa  (the corpus author's file, kept as written)
 """Student answers for notebook 09 (blind corpus)."""
 import numpy as np
 
