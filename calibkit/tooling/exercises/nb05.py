@@ -422,8 +422,8 @@ STEP_SLIPS = [
     ("an orthogonality tolerance as loose as 1e-2: step 6's rows from a noisy M are off by "
      "less than that; rounding is ~1e-15, so a tolerance such as 1e-6 separates the two",
      dict(tol=1e-2)),
-    ("R R^T compared with I exactly (or to ~1e-12): rounding alone leaves ~1e-15 to 1e-13; "
-     "use a tolerance such as 1e-6", dict(tol=0.0)),
+    ("R R^T compared with I exactly (tolerance 0): rounding alone leaves ~1e-15; use a "
+     "tolerance such as 1e-6", dict(tol=0.0)),
     ("the sign of T_z taken for the points' side: T_z < 0 only says that the world origin is "
      "behind the camera; look at the control points' depths", dict(tz=True)),
     ("the focal lengths left out: f_x < 0 or f_y < 0 is what is left of a wrong s after R's "
