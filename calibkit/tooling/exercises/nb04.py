@@ -31,7 +31,7 @@ from ...chapter.vanishing import (
     refine_center_and_aspect_ratio,
     vanishing_point,
 )
-from ._core import Case, _as_array, _as_number, diagnose, grade
+from ._core import Case, _as_array, _as_number, diagnose, grade, shown_pair
 from .nb03 import _camera
 
 __all__ = ["check_center", "check_orthocenter", "check_refinement", "check_vanishing_point"]
@@ -107,6 +107,31 @@ def _valid_answers(segments):
     return [vanishing_point(segments), _plain(segments), _inhomogeneous(segments)]
 
 
+def _centred(segments, scale):
+    """The recipe on points moved to their centroid and scaled: ``"rms"`` (RMS distance √2,
+    calibkit's), ``"mean"`` (mean distance √2, Hartley's paper) or ``"none"``."""
+    seg = np.asarray(segments, dtype=float)
+    points = seg.reshape(-1, 2)
+    c = points.mean(axis=0)
+    d = np.linalg.norm(points - c, axis=1)
+    k = {"rms": np.sqrt(2.0) / np.sqrt(np.mean(d**2)), "mean": np.sqrt(2.0) / np.mean(d),
+         "none": 1.0}[scale]
+    return _plain((seg - c) * k) / k + c
+
+
+def _centred_band(segments):
+    """Centred-and-scaled forms and the band around them that counts as one of them.
+
+    Any centring on the centroid and scaling to an O(1) size is what the prompt means by
+    "centred and scaled"; those forms lie within ~1 px of each other (the SVD's weighting of
+    the third coordinate changes a little with the scale), while a slip (lines not unit, two
+    lines only) moves the point by several px or more.  The band is three times the largest
+    distance among the three forms."""
+    forms = [_centred(segments, scale) for scale in ("rms", "mean", "none")]
+    width = max(float(np.linalg.norm(a - b)) for a in forms for b in forms)
+    return forms, 3.0 * width
+
+
 def _unnormalised(segments):
     v = np.linalg.svd(_lines(segments, unit=False))[2][-1]
     return v[:2] / v[2]
@@ -127,6 +152,9 @@ def _check_vp(actual, expected, *, segments, tol):
         return message
     if any(_near(got, answer, tol) for answer in valid):
         return None
+    forms, band = _centred_band(segments)
+    if any(_near(got, answer, tol + band) for answer in forms):
+        return None
     if any(_near(got, answer[::-1], tol) for answer in valid):
         return "x and y are swapped: return (x, y), the column coordinate first"
     expected = min(valid, key=lambda answer: float(np.linalg.norm(got - answer)))
@@ -137,8 +165,39 @@ def _check_vp(actual, expected, *, segments, tol):
         ("the lines are not normalised: scale each l_k so that (l_k1, l_k2) has unit length, "
          "then l_k . x is the distance of x from the line and every segment counts alike",
          lambda: _unnormalised(segments)),
+        ("you scaled the whole 3-vector l_k to unit length; scale it so that (l_k1, l_k2) has "
+         "unit length: then l_k . x is the distance of x from the line",
+         lambda: _dehomogenised(_svd_rows(_unit3(segments))[-1])),
+        ("that comes from the last *column* of V^T; the singular vectors are its rows: take "
+         "Vt[-1]", lambda: _dehomogenised(np.linalg.svd(_lines(segments))[2][:, -1])),
+        ("that comes from the first row of V^T, the *largest* singular value; the "
+         "least-squares point belongs to the smallest, the last row",
+         lambda: _dehomogenised(_svd_rows(_lines(segments))[0])),
+        ("that is the mean of the pairwise intersections of the lines; a pair of nearly "
+         "parallel lines meets far away and pulls the mean off. The least-squares point of "
+         "all the lines is the SVD's solution (§2.2.4)", lambda: _pairwise_mean(segments)),
     ])
     return hint or _distance_message("vanishing point", got, expected)
+
+
+def _svd_rows(lines):
+    return np.linalg.svd(lines)[2]
+
+
+def _unit3(segments):
+    lines = _lines(segments, unit=False)
+    return lines / np.linalg.norm(lines, axis=1, keepdims=True)
+
+
+def _dehomogenised(v):
+    return v[:2] / v[2]
+
+
+def _pairwise_mean(segments):
+    L = _lines(segments)
+    points = [_dehomogenised(np.cross(L[i], L[j])) for i in range(len(L))
+              for j in range(i + 1, len(L))]
+    return np.mean(points, axis=0)
 
 
 def _vp_cases():
@@ -216,7 +275,19 @@ def _triangle_variants(V, expected):
          lambda: _incenter(V)),
         ("x and y are swapped: return (x, y)", expected[::-1]),
     ] + [(f"that is vertex v{i + 1}; the orthocenter is a vertex only for a right triangle",
-          V[i]) for i in range(3)]
+          V[i]) for i in range(3)] + [
+        ("the right-hand side has the wrong sign: the altitude through v1 is "
+         "(v2 - v3) · h = (v2 - v3) · v1", -np.asarray(expected)),
+        ("the 2 x 2 matrix is transposed: each *row* is a side direction, (v2 - v3) and "
+         "(v1 - v3), one altitude equation per row", lambda: _transposed_system(V)),
+    ]
+
+
+def _transposed_system(V):
+    v1, v2, v3 = np.asarray(V, dtype=float)
+    A = np.array([v2 - v3, v1 - v3])
+    b = np.array([v1 @ (v2 - v3), v2 @ (v1 - v3)])
+    return np.linalg.solve(A.T, b)
 
 
 def _check_orthocenter(actual, expected, *, vertices, tol):
@@ -322,6 +393,18 @@ def check_center(student, hidden=False):
 # -- exercise 4: the centre/aspect-ratio iteration (§2.6.2) ---------------------------------------
 
 
+def _rounds(world, image, V, start, n):
+    """``[(centre, α)]`` after 1, 2, ... n rounds of §2.6.2 from ``start``."""
+    from ...chapter.direct import calibrate_direct
+
+    a, out = start, []
+    for _ in range(n):
+        centre = image_center_from_vanishing_points(*V, aspect_ratio=a)
+        a = calibrate_direct(world, image, centre).camera.aspect_ratio
+        out.append((np.asarray(centre), a))
+    return out
+
+
 def _refinement_variants(world, image, V, start):
     """Answers of typical mistakes: one round, α never updated, α upside down."""
     from ...chapter.direct import calibrate_direct
@@ -371,9 +454,28 @@ def _check_refinement(actual, expected, *, args, tol):
             continue
         if _near(centre, c, 10 * tol) and abs(alpha - a) <= 1e-5 * abs(a):
             return text
-    return (f"the centre is {np.linalg.norm(centre - expected[0]):.3g} px from where the "
-            f"iteration settles, ({expected[0][0]:.3f}, {expected[0][1]:.3f}) px, and α is "
-            f"{alpha:.6f} instead of {expected[1]:.6f}")
+    rounds = _rounds(world, image, V, start, 12)
+    for k in range(len(rounds)):
+        (c, a) = rounds[k]
+        c_prev, a_prev = rounds[k - 1] if k else (None, start)
+        if (_near(centre, c, 10 * tol) and (abs(alpha - a) <= 1e-5 * abs(a)
+                                            or abs(alpha - a_prev) <= 1e-5 * abs(a))):
+            after = f"{k + 1} rounds" if k else "one round"
+            moved = "" if c_prev is None else (
+                f": the centre still moved by "
+                f"{float(np.linalg.norm(np.asarray(c) - np.asarray(c_prev))):.2g} px in the last")
+            return (f"that is where the iteration is after {after}, and it has not settled"
+                    f"{moved}. Repeat the two steps until neither the centre nor α changes any "
+                    f"more (to ~1e-6, §2.6.2)")
+    wrong = []
+    if not _near(centre, expected[0], tol):
+        wrong.append(f"the centre is ({centre[0]:.3f}, {centre[1]:.3f}) px, "
+                     f"{np.linalg.norm(centre - expected[0]):.3g} px from where the iteration "
+                     f"settles, ({expected[0][0]:.3f}, {expected[0][1]:.3f}) px")
+    if abs(alpha - expected[1]) > 1e-6 * expected[1]:
+        got, want = shown_pair(alpha, expected[1])
+        wrong.append(f"α is {got} instead of {want} (off by {alpha - expected[1]:+.2g})")
+    return "; ".join(wrong)
 
 
 def _refinement_cases():

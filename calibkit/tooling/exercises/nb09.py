@@ -41,8 +41,11 @@ def _check_peak(actual, expected, *, samples):
         nan = False
     if nan:
         if samples[0] - 2 * samples[1] + samples[2] == 0:
+            line = "" if samples[0] == samples[1] == samples[2] else (
+                " (three samples on a sloped line have no curvature either, not only three "
+                "equal ones)")
             return (f"offset is not a number (NaN) for samples {samples}: with no curvature the "
-                    f"denominator f_minus - 2 f_zero + f_plus is 0; return 0.0 then")
+                    f"denominator f_minus - 2 f_zero + f_plus is 0; return 0.0 then{line}")
         return f"offset is not a number (NaN) for samples {samples}; expected {expected:.6g}"
     value, message = _as_number(actual, "offset")
     if message:
@@ -85,11 +88,14 @@ def _peak_cases():
     sig, mu = 1.1, rng.uniform(-0.4, 0.4)
     add("samples of a Gaussian (not a parabola)", 200.0 * np.exp(-(x - mu) ** 2 / (2 * sig**2)))
     add("three equal samples (no curvature)", (5.0, 5.0, 5.0))
+    add("three samples on a sloped line (no curvature either)", (1.0, 2.0, 3.0))
     add("hidden: a negative peak value, vertex at +0.123", parabola(0.123, 3.0, -7.0, x),
         hidden=True)
     add("hidden: a gradient profile across an edge", 40.0 * np.exp(-(x + 0.31) ** 2 / 2.0),
         hidden=True)
     add("hidden: three equal negative samples", (-3.0, -3.0, -3.0), hidden=True)
+    for k, line in enumerate([(4.0, 2.5, 1.0), (-2.0, 0.0, 2.0), (10.0, 12.0, 14.0)]):
+        add(f"hidden: samples on a line ({k + 1})", line, hidden=True)
     return cases
 
 
@@ -110,7 +116,12 @@ def _as_pairs(actual):
         arr = np.asarray(actual)
     except Exception:
         return None, f"pairs: returned a {type(actual).__name__}; expected an array of shape (P, 2)"
+    strict = isinstance(actual, np.ndarray)      # a list of pairs is read as one
     if arr.size == 0:
+        if strict and arr.shape != (0, 2):
+            return None, (f"pairs: nothing matches here, and the empty result must still have "
+                          f"shape (0, 2) (one row per pair, two columns); got {arr.shape}: "
+                          f"np.empty((0, 2), dtype=int)")
         return set(), None
     if arr.dtype.kind not in "biuf":
         return None, (f"pairs: returned a {type(actual).__name__} of {arr.dtype}; expected an "
@@ -119,6 +130,9 @@ def _as_pairs(actual):
         hint = "; did you forget to transpose?" if arr.ndim == 2 and arr.shape[0] == 2 else ""
         return None, (f"pairs: expected shape (P, 2) — one row (control point index, detection "
                       f"index) per pair — got {arr.shape}{hint}")
+    if strict and arr.dtype.kind not in "iu":
+        return None, (f"pairs: indices must be an integer array (the docstring: ndarray of "
+                      f"int); got dtype {arr.dtype}: use dtype=int")
     if arr.dtype.kind == "f":
         if not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr)):
             return None, "pairs: indices must be whole numbers (integer array)"
@@ -143,6 +157,22 @@ def _reason_extra(i, j, within):
     return f"({i}, {j}) should not be there"
 
 
+def _reason_missing(i, j, within, dist, radius):
+    text = (f"({i}, {j}) is missing: detection {j} is the only one within the radius of control "
+            f"point {i}")
+    if dist[i, j] == radius:
+        return (f"{text}; it lies exactly at the radius ({dist[i, j]:g} px), and 'within the "
+                f"radius' includes the radius: compare with <=, not <")
+    others = [int(k) for k in np.nonzero(within[:, j])[0] if k != i]
+    if others:
+        k = others[0]
+        return (f"{text}; it is also within the radius of control point {k}, but {k} has "
+                f"{np.count_nonzero(within[k])} candidates (ambiguous, left out), so detection "
+                f"{j} is not shared by two points that each have it as their only one: keep "
+                f"({i}, {j})")
+    return text
+
+
 def _check_match(actual, expected, *, predicted, detections, radius):
     got, message = _as_pairs(actual)
     if message:
@@ -157,8 +187,7 @@ def _check_match(actual, expected, *, predicted, detections, radius):
                       ).transpose(2, 0, 1))
     within = dist <= radius
     problems = [_reason_extra(i, j, within) for i, j in sorted(got - want)]
-    problems += [f"({i}, {j}) is missing: detection {j} is the only one within the radius of "
-                 f"control point {i}" for i, j in sorted(want - got)]
+    problems += [_reason_missing(i, j, within, dist, radius) for i, j in sorted(want - got)]
     shown = "; ".join(problems[:3]) + ("; ..." if len(problems) > 3 else "")
     return f"{len(got & want)} of {len(want)} pairs right, {len(got - want)} wrong: {shown}"
 
@@ -193,6 +222,36 @@ def _match_cases():
         "between two others", np.vstack([grid, pair]),
         np.vstack([clutter, grid[3] + [2.0, 1.0], grid[3] + [-1.5, 2.0], between,
                    grid[1] + [0.5, -1.0]]), 5.0)
+    # detections exactly at the radius (3-4-5 offsets from integer positions: the distance is
+    # exactly 5.0 in floating point): "within the radius" includes it
+    corners = np.array([[40.0, 40.0], [120.0, 40.0], [200.0, 40.0], [40.0, 120.0]])
+    at_radius = (corners + [[3.0, 4.0], [-4.0, 3.0], [0.0, -5.0], [1.0, 1.0]])[[2, 0, 3, 1]]
+    at_radius = np.vstack([[[500.0, 500.0]], at_radius])   # clutter first: no index is its own
+    # and, as in every visible case, a shared detection and an ambiguous control point
+    corners = np.vstack([corners, pair])
+    at_radius = np.vstack([at_radius, between, [[42.0, 119.0]]])
+    add("three detections exactly at the radius (5 px), a shared one, an ambiguous point",
+        corners, at_radius, 5.0)
+    # a detection that is one control point's only candidate and also lies within the radius of
+    # a neighbour that has two candidates (ambiguous): the first keeps it
+    near = np.array([[300.0, 200.0], [308.0, 200.0], [60.0, 300.0]])
+    shared_dets = np.array([[61.0, 301.0], [520.0, 80.0], [311.0, 199.0], [304.0, 200.5]])
+    add("a detection that is one point's only candidate and one of an ambiguous neighbour's two",
+        near, shared_dets, 5.0)
+    for k, shift in enumerate([(17.0, 0.0), (0.0, 23.0), (-31.0, 11.0), (44.0, -13.0),
+                               (-9.0, 37.0)]):
+        add(f"hidden: detections at the radius again ({k + 1})", corners + shift,
+            at_radius + shift, 5.0, hidden=True)
+        flip = np.array([[1.0, 1.0], [-1.0, 1.0], [1.0, -1.0], [-1.0, -1.0], [1.0, 1.0]][k])
+        add(f"hidden: an only candidate shared with an ambiguous neighbour ({k + 1})",
+            near * flip + [600.0 * (flip[0] < 0), 600.0 * (flip[1] < 0) + 90.0 * k],
+            shared_dets * flip + [600.0 * (flip[0] < 0), 600.0 * (flip[1] < 0) + 90.0 * k], 5.0,
+            hidden=True)
+    add("nothing within the radius: no pairs", corners[:3], corners[:3] + [9.0, 0.0], 5.0)
+    for k, offset in enumerate([(0.0, 6.0), (-7.0, 3.0), (40.0, 40.0), (5.5, 0.0),
+                                (-3.0, -4.5)]):
+        add(f"hidden: no detection within the radius ({k + 1})", corners[:4],
+            corners[:4] + offset, 5.0, hidden=True)
     pts = rng.uniform(0, 500, (30, 2))
     noisy = np.vstack([pts[rng.permutation(30)[:26]] + rng.normal(0, 1.5, (26, 2)),
                        rng.uniform(0, 500, (10, 2)), pts[:2] + [3.0, -3.0]])
