@@ -496,8 +496,9 @@ print(ck.comparison_table(camera, {"exact data": exact_fit, "0.5 px noise": nois
 # $s$ may use $x$ alone or $x$ and $y$.
 #
 # Before you run the grader, predict: the grader's third case measures the cube from a world
-# origin 2 m *behind* the camera, so $T_z < 0$. Which of your steps would go wrong if you had
-# decided $s$ by "$T_z$ must be positive"? Its visible cases are exact data; noisy data with one
+# origin 2 m *behind* the camera, so $T_z < 0$. Does your method need to know where the world
+# origin is? It should not: the vote of eq. (26) together with $f_x > 0$ decides $s$ wherever the
+# origin lies, and $T_z > 0$ could not decide $s$ in any case (section 6). Its visible cases are exact data; noisy data with one
 # point 0.3 px from the centre column; and that world origin behind the camera.
 
 # %% nbgrader={"grade": false, "grade_id": "nb03_direct_solution", "locked": false, "schema_version": 3, "solution": true}

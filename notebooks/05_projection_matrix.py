@@ -523,8 +523,8 @@ plt.show()
 
 # %% [markdown]
 # Estimate $M$ from these coordinates and decompose it the chapter's way, with the sign of
-# $s$ taken from $q_{43}$. We write that recipe out here, without step 7 and without any
-# checks, to see what it returns:
+# $s$ taken from $q_{43}$. What that rule returns follows from the determinant rule's answer
+# (the cell says why), without step 7 or any checks:
 
 # %%
 def decompose_by_tz_rule(M):

@@ -534,7 +534,8 @@ except ck.DegenerateConfigurationError as error:
 # plane implies that of every rotated basis; translations change only $h_3$, which $V$ does not
 # use). So every view contributes the same two independent rows, whatever their number: rank
 # 2, and four of the six singular values vanish. $B$ is then known only on one plane's pair of
-# directions, a 4-dimensional family of cameras fits all photos equally well, and in
+# directions: the null space of $V$ is 4-dimensional; since $b$ counts only up to scale, that
+# leaves a 3-parameter family of $K$ that fits all photos equally well, and in
 # particular the focal length is not determined. More photos of the same kind add nothing; the
 # fix is to tilt the board about *different* axes (20-45 degrees, left, right, up, down) so that
 # at least three planes with different normals appear.

@@ -174,7 +174,7 @@ def _focal_cases():
     # so that rows for columns and f_x for f_y both show.
     specs = [
         ("16 mm lens, 8.8 x 6.6 mm sensor, 640 x 512 px", 16.0, (8.8, 6.6), (640, 512), False),
-        ("8 mm lens, 6.4 x 4.8 mm sensor, 1280 x 720 px", 8.0, (6.4, 4.8), (1280, 720), False),
+        ("8 mm lens, 4.8 x 3.6 mm PAL CCD, 720 x 576 px", 8.0, (4.8, 3.6), (720, 576), False),
         ("25 mm lens, 7.2 x 5.4 mm sensor, 1024 x 600 px", 25.0, (7.2, 5.4), (1024, 600),
          False),
         ("hidden: 35 mm lens, 36 x 24 mm sensor, 6000 x 3000 px", 35.0, (36.0, 24.0),

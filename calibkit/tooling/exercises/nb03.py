@@ -513,8 +513,8 @@ def _check_direct(actual, expected, *, alpha, R_estimate, behind, args):
         return "f_y = f_x: the pixels are not square here (α ≠ 1); f_y = f_x / α"
     if behind and T[2] > 0 and np.isclose(T[2], -eT[2], rtol=1e-3):
         return ("T_z came out positive, but here the world origin lies behind the camera and "
-                "T_z < 0 is right: decide s by the vote of the points (§2.4.3), never by "
-                "T_z > 0")
+                "T_z < 0 is right; T_z cannot tell the two signs of s apart in the direct "
+                "method: decide s by the vote of the points (§2.4.3)")
     wrong = []
     if not ok[0]:
         wrong.append(f"f_x is {fx:.2f} px, expected {efx:.2f}")
