@@ -109,8 +109,9 @@ else:
 # The projection matrix method needs nothing but the pairs. The direct method needs the image
 # centre: we give it the projection method's centre, and, to see why that matters, the
 # centre of the frame, $((1024-1)/2, (768-1)/2)$. Then we refine (pinhole, and with $k_1$).
-# The last column is the distance between our matrix and the published one, made independent
-# of the scale and the sign of either (exercise 2 asks how).
+# The last column compares our matrix with the published one whatever the scale and sign of
+# either: the angle between the two as vectors of 12 numbers, in radians (for matrices this
+# close it equals, to first order, the distance that exercise 2 asks you to build).
 #
 # **Predict first.** The frame centre of a 1024 x 768 photo is (511.5, 383.5). If the real
 # principal point is some tens of pixels away, what will the direct method's RMS be with the
