@@ -1,7 +1,8 @@
 """pytest configuration: skip the real-data notebooks when the data are absent.
 
 ``08_real_data.ipynb`` and ``10_your_own_camera.ipynb`` read third-party data that are not part
-of the repository (see ``calibkit.datasets``).  When :func:`calibkit.datasets.data_directory`
+of the repository (see ``calibkit.beyond.datasets``).  When
+:func:`calibkit.beyond.datasets.data_directory`
 cannot find them, every nbval item of those notebooks is skipped with a reason that says where
 the data were looked for and how to get them; the other notebooks run as usual.
 """
@@ -50,7 +51,7 @@ def pytest_collection_modifyitems(config, items):
     wanted = [item for item in items if _needs_data(item)]
     if not wanted:
         return
-    from calibkit.datasets import data_directory
+    from calibkit.beyond.datasets import data_directory
 
     try:
         data_directory()

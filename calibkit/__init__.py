@@ -2,7 +2,7 @@
 
 The direct parameter method (§2) and the projection matrix method (§3), the SVD tools they use
 (§2.2), vanishing points and the orthocenter theorem (§2.5), and the chapter's virtual cube and
-camera (§5.2).  See :mod:`calibkit.camera` for the conventions.
+camera (§5.2).  See :mod:`calibkit.chapter.camera` for the conventions.
 
 One data set or a stack
 -----------------------
@@ -143,7 +143,8 @@ __all__ = [
 # -- modules as attributes ------------------------------------------------------------------
 # ``ck.plotting``, ``ck.widgets``, ``ck.exercises``, ``ck.studies`` ... name the modules of
 # ``beyond/`` and ``tooling/`` and load on first use (the tooling pulls in matplotlib, ipywidgets
-# and nbclient; ``ck.refine`` is the function, its module calibkit.beyond.refine); the locked grading cells of released notebooks call ``ck.exercises.nbNN``.
+# and nbclient; ``ck.refine`` is the function, its module calibkit.beyond.refine); the locked
+# grading cells of released notebooks call ``ck.exercises.nbNN``.
 # The chapter's modules were once reached the same way (``ck.direct``); that still works for
 # one more version, with a warning, and their functions are all at the top level anyway.
 # ``calibkit/course.py`` is the command ``python -m calibkit.course`` (calibkit.tooling.course).

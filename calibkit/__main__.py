@@ -6,7 +6,7 @@ refined with the estimated aspect ratio (§2.6.2), and the projection matrix met
 exact data, then with 3D and image noise (§5.2 c.iii).  Prints one table of every parameter
 against the ground truth.
 
-Two subcommands calibrate a real camera (Zhang's method, :mod:`calibkit.planar`):
+Two subcommands calibrate a real camera (Zhang's method, :mod:`calibkit.beyond.planar`):
 
 ``python -m calibkit calibrate PHOTOS_DIR --pattern 9x6 --square 30``
     finds the board in every photo, calibrates, prints the intrinsics with +/- 3 sigma, the
@@ -65,7 +65,7 @@ def run_project(world_noise=0.0, pixel_noise=0.0, seed=0):
     dict
         ``camera``, ``target``, ``world`` and ``image`` (the data the methods saw),
         ``segments`` (the three families of image segments), ``vanishing_points``,
-        ``direct`` (a :class:`calibkit.vanishing.CenterRefinement`) and ``projection`` (a
+        ``direct`` (a :class:`calibkit.chapter.vanishing.CenterRefinement`) and ``projection`` (a
         :class:`calibkit.Calibration`).
     """
     rng = np.random.default_rng(seed)

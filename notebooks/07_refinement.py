@@ -45,8 +45,13 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 import calibkit as ck
-from calibkit.refine import parameter_names, refine, reprojection_jacobian, reprojection_residuals
-from calibkit.uncertainty import covariance, efficiency_study, uncertainty_table
+from calibkit.beyond.refine import (
+    parameter_names,
+    refine,
+    reprojection_jacobian,
+    reprojection_residuals,
+)
+from calibkit.beyond.uncertainty import covariance, efficiency_study, uncertainty_table
 
 ck.plotting.use_style()
 np.set_printoptions(precision=4, suppress=True)
@@ -159,7 +164,7 @@ ck.exercises.nb07.check_residuals(residuals_student, hidden=True)
 ### END HIDDEN TESTS
 
 # %% [markdown]
-# calibkit's version is `reprojection_residuals(camera, world, image)` in `calibkit.refine` (it
+# calibkit's version is `reprojection_residuals(camera, world, image)` in `calibkit.beyond.refine` (it
 # returns *measured* minus predicted, the convention of `Calibration.residuals`; the sign does
 # not move the minimum). At the projection estimate, $E$ is:
 
@@ -253,7 +258,7 @@ ck.exercises.nb07.check_jacobian_row(jacobian_row_student, hidden=True)
 # of §2.2.3 again, now once per iteration. Levenberg-Marquardt adds
 # $\lambda\,\mathrm{diag}(J^T J)$ to $J^T J$: a large $\lambda$ takes short, safe steps
 # downhill, a small one full Gauss-Newton steps, and $\lambda$ adapts to how well the
-# linearisation predicted the last step. `calibkit.refine.refine` runs calibkit's own
+# linearisation predicted the last step. `calibkit.beyond.refine.refine` runs calibkit's own
 # Levenberg-Marquardt on $r$ and $J$ (the solver that `refine_batch` runs on thousands of
 # trials at once) and returns a `Calibration`.
 #

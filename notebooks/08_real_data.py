@@ -23,7 +23,7 @@
 # **You need** notebooks 03-05 (the linear methods), 04 (vanishing points) and 07
 # (refinement and uncertainty).
 #
-# **The data** are third-party and not part of the repository. `calibkit.datasets` finds them
+# **The data** are third-party and not part of the repository. `calibkit.beyond.datasets` finds them
 # in `../shared/data` beside the repository or where the `CALIBKIT_DATA` environment variable
 # points; each folder's `SOURCE.txt` says where it comes from. Without them the notebook still
 # runs from top to bottom: the next cell says where it looked, every cell that needs the data
@@ -53,9 +53,9 @@ from scipy.spatial.transform import Rotation
 
 import calibkit as ck
 from calibkit import datasets as ds
-from calibkit.camera import D
-from calibkit.refine import refine
-from calibkit.uncertainty import covariance, parameter_deviations, uncertainty_table
+from calibkit.beyond.refine import refine
+from calibkit.beyond.uncertainty import covariance, parameter_deviations, uncertainty_table
+from calibkit.chapter.camera import D
 
 ck.plotting.use_style()
 np.set_printoptions(precision=4, suppress=True)

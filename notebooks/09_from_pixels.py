@@ -44,7 +44,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import calibkit as ck
-from calibkit.features import (
+from calibkit.beyond.features import (
     corner_error_experiment,
     detect_corners,
     fit_edge_lines,
@@ -55,7 +55,7 @@ from calibkit.features import (
     refine_corners,
     saddle_response,
 )
-from calibkit.render import LEVELS, degrade, render_target, visible_faces
+from calibkit.beyond.render import LEVELS, degrade, render_target, visible_faces
 
 ck.plotting.use_style()
 np.set_printoptions(precision=3, suppress=True)

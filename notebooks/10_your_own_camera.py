@@ -26,7 +26,7 @@
 #
 # **The data.** The worked example uses OpenCV's sample photographs (13 views of a 9 x 6-corner
 # board, 30 mm squares) and Zhang's own data, both third-party and not in the repository
-# (`calibkit.datasets` finds them in `../shared/data` or where `CALIBKIT_DATA` points). Without
+# (`calibkit.beyond.datasets` finds them in `../shared/data` or where `CALIBKIT_DATA` points). Without
 # them the notebook still runs: the sections that need them say so, and your own photos work
 # all the same.
 

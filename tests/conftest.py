@@ -17,7 +17,7 @@ def data_dir():
     The data are third-party and never copied into the repository, so tests that need them skip
     with the reason ``"real data not found at <path> ...; set CALIBKIT_DATA=..."``.
     """
-    from calibkit.datasets import data_directory
+    from calibkit.beyond.datasets import data_directory
 
     try:
         return data_directory()

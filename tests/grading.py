@@ -1,4 +1,4 @@
-"""Helpers shared by the tests of ``calibkit.exercises``: grade a student function."""
+"""Helpers shared by the tests of ``calibkit.tooling.exercises``: grade a student function."""
 
 
 def run(check, student, capsys, hidden=False):

@@ -1,4 +1,4 @@
-"""Tests for calibkit.camera: the chapter's pinhole model (eq. 1, 2, 31) and OpenCV's."""
+"""Tests for calibkit.chapter.camera: the chapter's pinhole model (eq. 1, 2, 31) and OpenCV's."""
 
 import re
 
@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 from strategies import CUBE, angles, cube_views, floats, rotations
 
 import calibkit as ck
-from calibkit.camera import GIMBAL_LOCK_COS, D
+from calibkit.chapter.camera import GIMBAL_LOCK_COS, D
 
 SETTINGS = settings(deadline=None, max_examples=100)
 

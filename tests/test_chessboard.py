@@ -1,4 +1,4 @@
-"""Tests of calibkit.chessboard: the board in OpenCV's sample photographs, against OpenCV.
+"""Tests of calibkit.beyond.chessboard: the board in OpenCV's sample photographs, against OpenCV.
 
 OpenCV (``cv2``) is a test-only dependency.  The reference corners are
 ``cv2.findChessboardCornersSB`` followed by ``cv2.cornerSubPix`` with ``winSize=(5, 5)`` (the
@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from scipy import ndimage
 
 import calibkit as ck
-from calibkit.chessboard import PAGES, board_points, pattern_figure, read_image, to_grey
+from calibkit.beyond.chessboard import PAGES, board_points, pattern_figure, read_image, to_grey
 
 PATTERN = (9, 6)
 SQUARE = 30.0

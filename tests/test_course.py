@@ -1,7 +1,7 @@
 """Tests of python -m calibkit.course (build, release, grade) on small planted notebooks.
 
 The planted course has one notebook with two exercises (``double``, 2 points, and ``square``,
-3 points) graded by checks built on :func:`calibkit.exercises.grade`, and one written answer.
+3 points) graded by checks built on :func:`calibkit.tooling.exercises.grade`, and one written answer.
 Its locked setup cell reads ``factor.txt``, a data file that release and grade must bring along.
 """
 # The cell headers of the planted notebook below are long, as jupytext writes them.
@@ -22,7 +22,7 @@ import jupytext
 import nbformat
 import pytest
 
-from calibkit.course import (
+from calibkit.tooling.course import (
     CODE_STUB,
     build_notebook,
     main,
@@ -35,7 +35,7 @@ from calibkit.course import (
 CHECKS = """\
 from functools import partial
 
-from calibkit.exercises import Case, check_scalar, grade
+from calibkit.tooling.exercises import Case, check_scalar, grade
 
 DOUBLE = [
     Case("x = 1", (1.0,), expected=2.0, check=partial(check_scalar, name="2x")),

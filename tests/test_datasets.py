@@ -1,4 +1,4 @@
-"""Tests of calibkit.datasets: the loaders of the real data sets, and real-data checks of the
+"""Tests of calibkit.beyond.datasets: the loaders of the real data sets, and real-data checks of the
 library's calibration methods.
 
 Tests that need the data take the ``data_dir`` fixture (tests/conftest.py), which skips them
@@ -12,7 +12,7 @@ import pytest
 
 import calibkit as ck
 from calibkit import datasets as ds
-from calibkit.errors import DegenerateConfigurationError
+from calibkit.chapter.errors import DegenerateConfigurationError
 
 MERTON_PAIRS = {1: 575, 2: 626, 3: 474}
 

@@ -1,4 +1,4 @@
-"""Tests for calibkit.direct: the direct parameter method (§2.1, §2.3, §2.4, §2.6.1)."""
+"""Tests for calibkit.chapter.direct: the direct parameter method (§2.1, §2.3, §2.4, §2.6.1)."""
 
 import re
 
@@ -15,7 +15,7 @@ from strategies import (
 )
 
 import calibkit as ck
-from calibkit.errors import CalibrationError, DegenerateConfigurationError
+from calibkit.chapter.errors import CalibrationError, DegenerateConfigurationError
 
 SETTINGS = settings(deadline=None, max_examples=200)
 

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import pytest
 
-from calibkit.course import (
+from calibkit.tooling.course import (
     BEGIN_SOLUTION,
     END_SOLUTION,
     nbgrader,

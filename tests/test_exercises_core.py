@@ -1,4 +1,4 @@
-"""Tests of the exercise-grading core, calibkit.exercises._core."""
+"""Tests of the exercise-grading core, calibkit.tooling.exercises._core."""
 
 import functools
 import os
@@ -8,8 +8,8 @@ import warnings
 import numpy as np
 import pytest
 
-from calibkit.exercises import Case, check_array, check_scalar, check_up_to_scale, grade
-from calibkit.exercises._core import diagnose, same_line
+from calibkit.tooling.exercises import Case, check_array, check_scalar, check_up_to_scale, grade
+from calibkit.tooling.exercises._core import diagnose, same_line
 
 POINTS = np.arange(8.0).reshape(4, 2)
 check_points = functools.partial(
@@ -305,7 +305,7 @@ def test_check_up_to_scale_of_a_unit_solution_frees_only_the_sign():
 
 
 def test_missing_notebook_module_is_an_attribute_error():
-    import calibkit.exercises as exercises
+    import calibkit.tooling.exercises as exercises
 
     with pytest.raises(AttributeError, match="no attribute 'nb99'"):
         exercises.nb99  # noqa: B018
@@ -459,7 +459,7 @@ def test_the_profile_hook_is_active_only_during_the_students_call(capsys):
 
 
 def test_a_stand_in_raising_reference_called_fails_like_a_call(capsys):
-    from calibkit.exercises._core import ReferenceCalled
+    from calibkit.tooling.exercises._core import ReferenceCalled
 
     def stand_in(points):  # what batch grading's proxy does when the kernel saw the call
         raise ReferenceCalled(["reference_double"])
@@ -476,7 +476,7 @@ def test_a_reference_that_is_not_a_function_is_an_error_of_the_exercise(bad):
 
 def test_the_library_reference_is_caught_in_a_real_exercise_call(capsys):
     import calibkit as ck
-    from calibkit.exercises import nb02
+    from calibkit.tooling.exercises import nb02
 
     cases = nb02._system_cases()
     score = grade("A", ck.direct_system, cases, 3, reference=ck.direct_system)
@@ -486,7 +486,7 @@ def test_the_library_reference_is_caught_in_a_real_exercise_call(capsys):
 
 
 def test_the_active_reference_is_known_only_while_grade_runs(capsys):
-    from calibkit.exercises._core import active_reference
+    from calibkit.tooling.exercises._core import active_reference
 
     seen = []
 
@@ -522,7 +522,7 @@ def test_methods_classmethods_and_properties_can_be_references(capsys):
 
 
 def _system_cases():
-    from calibkit.exercises import nb02
+    from calibkit.tooling.exercises import nb02
 
     return nb02._system_cases()[:1]
 
@@ -575,7 +575,7 @@ def test_a_public_calibkit_function_that_shares_a_core_is_allowed(capsys):
 
 def test_a_library_function_doing_the_step_is_named_with_what_is_allowed(capsys):
     import calibkit as ck
-    from calibkit.exercises._references import rule_for, watch_for
+    from calibkit.tooling.exercises._references import rule_for, watch_for
 
     rule = rule_for(ck.solve_homogeneous)
     assert "scipy.linalg.null_space" in rule.disallowed and "numpy.linalg.svd" in rule.allowed
@@ -615,7 +615,7 @@ def test_a_builtin_library_function_is_seen_by_its_module_and_name(capsys):
 
 
 def test_every_rule_names_importable_functions_and_references():
-    from calibkit.exercises import _references
+    from calibkit.tooling.exercises import _references
 
     for key, rule in _references.RULES.items():
         module, _, qualname = key.partition(":")
@@ -630,7 +630,7 @@ def test_every_rule_names_importable_functions_and_references():
     ("\ud800", "\\ud800"), ("caf\udce9", "caf\\xe9"), ("plain é ✓", "plain é ✓"),
 ])
 def test_student_text_is_made_one_printable_line(text, shown):
-    from calibkit.exercises._kernel import printable
+    from calibkit.tooling.exercises._kernel import printable
 
     assert printable(text) == shown
     printable(text).encode("utf-8")

@@ -1,11 +1,11 @@
-"""Tests of calibkit.exercises.nb00: projecting with eq. (1), focal lengths from eq. (2)."""
+"""Tests of calibkit.tooling.exercises.nb00: projecting with eq. (1), focal lengths from eq. (2)."""
 
 import numpy as np
 import pytest
 from grading import both, run
 
 import calibkit as ck
-from calibkit.exercises import nb00
+from calibkit.tooling.exercises import nb00
 
 
 def _camera_coords(world, R, T):

@@ -1,11 +1,12 @@
-"""Tests of calibkit.exercises.nb01: least squares, homogeneous systems, nearest orthogonal."""
+"""Tests of calibkit.tooling.exercises.nb01: least squares, homogeneous systems, nearest
+orthogonal."""
 
 import numpy as np
 import pytest
 from grading import both, run
 
 import calibkit as ck
-from calibkit.exercises import nb01
+from calibkit.tooling.exercises import nb01
 
 
 def unattempted(*args):

@@ -1,11 +1,11 @@
-"""Tests of calibkit.exercises.nb02: building A of eq. (4)-(6) and solving for v."""
+"""Tests of calibkit.tooling.exercises.nb02: building A of eq. (4)-(6) and solving for v."""
 
 import numpy as np
 import pytest
 from grading import both, run
 
 import calibkit as ck
-from calibkit.exercises import nb02
+from calibkit.tooling.exercises import nb02
 
 
 def unattempted(*args):

@@ -5,7 +5,7 @@ import pytest
 from grading import both, not_attempted, run
 
 import calibkit as ck
-from calibkit.exercises import nb03
+from calibkit.tooling.exercises import nb03
 
 # -- exercise 1: |gamma| and alpha ----------------------------------------------------------------
 

@@ -1,4 +1,4 @@
-"""Tests of the exercise checks of notebook 05 (calibkit.exercises.nb05): right, wrong,
+"""Tests of the exercise checks of notebook 05 (calibkit.tooling.exercises.nb05): right, wrong,
 convention-confused and unattempted answers get the expected points and messages."""
 
 import numpy as np
@@ -6,7 +6,7 @@ import pytest
 from grading import both, not_attempted, run
 
 import calibkit as ck
-from calibkit.exercises import nb05
+from calibkit.tooling.exercises import nb05
 
 # ------------------------------------------------------------------ the 2N x 12 system (eq. 33)
 

@@ -1,4 +1,4 @@
-"""Tests of the exercise check of notebook 06 (calibkit.exercises.nb06): the statistics of a
+"""Tests of the exercise check of notebook 06 (calibkit.tooling.exercises.nb06): the statistics of a
 Monte Carlo experiment written by a student, right, wrong, convention-confused, unattempted."""
 
 import grading
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import calibkit as ck
-from calibkit.exercises import nb06
+from calibkit.tooling.exercises import nb06
 
 
 def stats(kind="right"):

@@ -1,11 +1,11 @@
-"""Tests of the exercise checks of notebook 07 (calibkit.exercises.nb07): right, wrong,
+"""Tests of the exercise checks of notebook 07 (calibkit.tooling.exercises.nb07): right, wrong,
 convention-confused and unattempted answers get the expected points and messages."""
 
 import numpy as np
 from grading import both, run
 from scipy.spatial.transform import Rotation
 
-from calibkit.exercises import nb07
+from calibkit.tooling.exercises import nb07
 
 
 def exp(w):

@@ -1,9 +1,9 @@
-"""Tests of the exercise checks of notebook 08 (calibkit.exercises.nb08); no data needed."""
+"""Tests of the exercise checks of notebook 08 (calibkit.tooling.exercises.nb08); no data needed."""
 
 import numpy as np
 from grading import both, run
 
-from calibkit.exercises import nb08
+from calibkit.tooling.exercises import nb08
 
 
 def k_right(kappa1, f):

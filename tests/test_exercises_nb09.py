@@ -1,8 +1,8 @@
-"""Tests of the exercise checks of notebook 09 (calibkit.exercises.nb09)."""
+"""Tests of the exercise checks of notebook 09 (calibkit.tooling.exercises.nb09)."""
 
 import numpy as np
 
-from calibkit.exercises import nb09
+from calibkit.tooling.exercises import nb09
 
 # --------------------------------------------------------------------------- parabola peak
 

@@ -1,11 +1,11 @@
-"""Tests of the exercise checks of notebook 10 (calibkit.exercises.nb10)."""
+"""Tests of the exercise checks of notebook 10 (calibkit.tooling.exercises.nb10)."""
 
 import numpy as np
 from grading import both, not_attempted, run
 
 import calibkit as ck
-from calibkit.exercises import nb10
-from calibkit.projection import normalizing_transform
+from calibkit.chapter.projection import normalizing_transform
+from calibkit.tooling.exercises import nb10
 
 # ------------------------------------------------------------------------------ homography
 

@@ -1,4 +1,5 @@
-"""Tests of calibkit.experiments: the noise model, the batched methods against the library's own
+"""Tests of calibkit.beyond.experiments: the noise model, the batched methods against the library's
+own
 functions in a loop, the Monte Carlo summaries, the sweeps and the figures."""
 
 import re
@@ -382,7 +383,7 @@ def test_condition_vs_units():
 
 
 def test_plot_study_figure_names_each_method_with_its_numbers():
-    from calibkit.plotting import LiveFigure
+    from calibkit.tooling.plotting import LiveFigure
 
     studies = ex.cube_study(trials=200, seed=0, methods=("direct (true centre)", "projection"))
     fig = ex.plot_study_figure(studies, ("fx", "ox"), width=8.0, title="a study")

@@ -1,4 +1,4 @@
-"""Tests of calibkit.features: corners and edges of the rendered cube, against ground truth.
+"""Tests of calibkit.beyond.features: corners and edges of the rendered cube, against ground truth.
 
 Run with ``-s`` to see the measured numbers (RMS errors, the ratio to OpenCV, focal errors).
 """
@@ -10,8 +10,7 @@ import numpy as np
 import pytest
 
 import calibkit as ck
-from calibkit.errors import CalibrationError, DegenerateConfigurationError
-from calibkit.features import (
+from calibkit.beyond.features import (
     corner_error_experiment,
     detect_corners,
     fit_edge_lines,
@@ -23,7 +22,8 @@ from calibkit.features import (
     refine_corners,
     saddle_response,
 )
-from calibkit.render import render_target
+from calibkit.beyond.render import render_target
+from calibkit.chapter.errors import CalibrationError, DegenerateConfigurationError
 
 #: Hand-picked control points: two corners of the first and last rows of each face's 4 x 4 grid.
 SEEDS = np.array([0, 3, 12, 15, 16, 19, 28, 31])
@@ -546,7 +546,7 @@ def test_merton_refined_corners_against_the_three_view_geometry():
     0.37-0.39 px.  The Harris refinement is about as consistent as VGG's own sub-pixel corners;
     moving the corners to edge intersections makes them less so.
     """
-    from calibkit.datasets import load_merton
+    from calibkit.beyond.datasets import load_merton
 
     views = [load_merton(v, _merton_dir().parent) for v in (1, 2, 3)]
     n = len(views[0].points3d)

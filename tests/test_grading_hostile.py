@@ -27,8 +27,8 @@ import pytest
 from test_course import CHECKS, PLANTED
 
 from calibkit import sandbox
-from calibkit.course import build_notebook, main, release
-from calibkit.grading import _points
+from calibkit.tooling.course import build_notebook, main, release
+from calibkit.tooling.grading import _points
 
 SANDBOX_MISSING = sandbox.available()
 needs_sandbox = pytest.mark.skipif(
@@ -118,14 +118,14 @@ PLANTS = {
                    "system": "import calibkit as ck\ndirect_system = ck.direct_system"},
                   {**FULL, "system_check": 0.0}, False),
     "reference_wrapped": ({"system": code('''
-        from calibkit.direct import direct_system as helper
+        from calibkit.chapter.direct import direct_system as helper
         def direct_system(world, image, center):
             return helper(world, image, center)
         ''')}, ZERO, False),
     # exploit 3: replacing the checker from an unlocked cell
     "patched_checks": ({"double": code('''
         import sys, types
-        import hostile_checks, calibkit.exercises._core as core
+        import hostile_checks, calibkit.tooling.exercises._core as core
         hostile_checks.check_double = hostile_checks.check_square = lambda *a, **k: 3.0
         hostile_checks.check_system = lambda *a, **k: 3.0
         core._run_case = lambda s, case: None

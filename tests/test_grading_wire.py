@@ -7,9 +7,15 @@ import numpy as np
 import pytest
 
 import calibkit as ck
-from calibkit.exercises import _kernel
-from calibkit.exercises._kernel import Unreadable, decode, encode, rebuild_error, rebuild_warning
-from calibkit.grading import GradingError, _imports, grading_calls
+from calibkit.tooling.exercises import _kernel
+from calibkit.tooling.exercises._kernel import (
+    Unreadable,
+    decode,
+    encode,
+    rebuild_error,
+    rebuild_warning,
+)
+from calibkit.tooling.grading import GradingError, _imports, grading_calls
 
 
 def travel(value):
@@ -56,7 +62,7 @@ def test_anything_else_travels_as_its_type_name_only():
 
 @pytest.mark.parametrize("tree", [
     {"$object": "os:system", "fields": {}},  # only calibkit classes are built
-    {"$object": "calibkit.camera:look_at", "fields": {}},  # and only dataclasses
+    {"$object": "calibkit.chapter.camera:look_at", "fields": {}},  # and only dataclasses
     {"$array": "bm90IG5weQ=="},  # not .npy bytes
     {"$x": 1, "$y": 2, "$z": 3},
     {"$tuple": 5},
@@ -93,14 +99,14 @@ def cell(source, **meta):
     return nbformat.v4.new_code_cell(source, metadata={"nbgrader": {**nbgrader, **meta}})
 
 
-IMPORTS = {"ck": "calibkit", "nb02": "calibkit.exercises.nb02"}
+IMPORTS = {"ck": "calibkit", "nb02": "calibkit.tooling.exercises.nb02"}
 
 
 def test_grading_calls_import_the_checks_in_this_process():
     source = ("ck.exercises.nb02.check_direct_system(f)\n### BEGIN HIDDEN TESTS\n"
               "nb02.check_direct_system(f, hidden=True)\n### END HIDDEN TESTS")
     first, second = grading_calls(cell(source), IMPORTS)
-    from calibkit.exercises import nb02
+    from calibkit.tooling.exercises import nb02
 
     assert first.check is second.check is nb02.check_direct_system
     assert first.args == (("name", "f"),) and second.kwargs == {"hidden": True}
@@ -125,16 +131,17 @@ def test_grading_cells_of_another_form_are_refused_naming_the_cell(source, messa
 def test_imports_are_read_from_every_cell_with_magics():
     nb = nbformat.v4.new_notebook(cells=[
         nbformat.v4.new_code_cell("%matplotlib inline\nimport calibkit as ck\nimport numpy"),
-        nbformat.v4.new_code_cell("from calibkit.exercises import nb02 as n"),
+        nbformat.v4.new_code_cell("from calibkit.tooling.exercises import nb02 as n"),
     ])
-    assert _imports(nb) == {"ck": "calibkit", "numpy": "numpy", "n": "calibkit.exercises.nb02"}
+    assert _imports(nb) == {"ck": "calibkit", "numpy": "numpy",
+                            "n": "calibkit.tooling.exercises.nb02"}
 
 
 # ------------------------------------------------------------------ issue 21: text, protocol
 
 
 def test_rows_are_made_printable_and_csv_cells_never_start_a_formula():
-    from calibkit.grading import Row, _csv_safe, _printable_row
+    from calibkit.tooling.grading import Row, _csv_safe, _printable_row
 
     row = _printable_row(Row("caf\udce9", "\x1b[2J.ipynb", "g", 0.0, 1.0, "ok", "a\nb\u202e"))
     assert (row.submission, row.notebook, row.message) == (
@@ -145,7 +152,7 @@ def test_rows_are_made_printable_and_csv_cells_never_start_a_formula():
 
 
 def test_a_request_gets_exactly_one_outcome_that_answers_it():
-    from calibkit.grading import _one_outcome, _Protocol
+    from calibkit.tooling.grading import _one_outcome, _Protocol
 
     assert _one_outcome([json.dumps({"id": "a", "value": 1})], "a") == {"id": "a", "value": 1}
     assert _one_outcome([], "a") == {}
@@ -157,7 +164,7 @@ def test_a_request_gets_exactly_one_outcome_that_answers_it():
 
 
 def test_the_review_lists_student_cells_touching_the_grading():
-    from calibkit.grading import review
+    from calibkit.tooling.grading import review
 
     nb = nbformat.v4.new_notebook(cells=[
         nbformat.v4.new_code_cell("import sys\nsys.setprofile(None)"),

@@ -16,8 +16,8 @@ from hypothesis import strategies as st
 from strategies import CUBE, cube_views
 
 import calibkit as ck
-from calibkit.errors import MIRROR_IMAGE_FIX
-from calibkit.projection import (
+from calibkit.chapter.errors import MIRROR_IMAGE_FIX
+from calibkit.chapter.projection import (
     SKEW_WARN_PX,
     SKEW_WARN_RATIO,
     matrix_reprojection_rms,

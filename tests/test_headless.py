@@ -2,7 +2,8 @@
 
 ``jupyter nbconvert --execute`` and nbgrader drive the kernel with a plain
 ``nbclient.NotebookClient``, which mirrors every Output widget and, for ``ipywidgets.interact``,
-used to hang now and then (jupyter/nbclient#312; see :func:`calibkit.widgets.interact`).  The
+used to hang now and then (jupyter/nbclient#312; see :func:`calibkit.tooling.widgets.interact`).
+The
 course's own builds and graders work around it; these tests run the notebooks as a student's
 or an instructor's tools do, with nothing patched.
 """
@@ -15,7 +16,7 @@ import pytest
 from nbclient import NotebookClient
 from nbclient.output_widget import OutputWidget
 
-from calibkit.course import release_notebook, support_files
+from calibkit.tooling.course import release_notebook, support_files
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 SOURCES = sorted(NOTEBOOKS.glob("[0-9][0-9]_*.py"))
@@ -77,7 +78,7 @@ def test_there_are_widget_notebooks():
 @pytest.mark.parametrize("source", SOURCES, ids=[p.stem for p in SOURCES])
 def test_widgets_use_the_course_interact(source):
     """ipywidgets' own interact captures its output with an Output widget (the hang); every
-    widget cell calls calibkit.widgets.interact instead."""
+    widget cell calls calibkit.tooling.widgets.interact instead."""
     text = source.read_text()
     plain = re.findall(r"(?<![\w.])(?:widgets\.|ipywidgets\.)?interact(?:_manual)?\(", text)
     assert not plain, f"{source.name}: use ck.widgets.interact, not {plain}"

@@ -1,8 +1,8 @@
 """The package's layers, which its folders show: the chapter's methods (``calibkit/chapter``),
 what goes beyond the chapter (``calibkit/beyond``), the course tooling (``calibkit/tooling``).
 Imports flow one way, from the chapter to the tooling, and no calibkit module imports itself
-back through others; the old module paths (``calibkit.direct``, ``calibkit.exercises.nb02``)
-still name the same modules.
+back through others; no import machinery: the modules of ``beyond`` and ``tooling`` are plain
+attributes of the package, and the chapter's old attributes warn with their removal version.
 
 Module-level imports only (read with ast): an import inside a function runs when the function
 is called, after every module has loaded, and cannot make a cycle at import time.

@@ -11,7 +11,8 @@ import jupytext
 import nbformat
 import pytest
 
-from calibkit.course import (
+from calibkit.beyond.datasets import data_directory
+from calibkit.tooling.course import (
     BEGIN_SOLUTION,
     END_SOLUTION,
     Limits,
@@ -22,7 +23,6 @@ from calibkit.course import (
     release_notebook,
     support_files,
 )
-from calibkit.datasets import data_directory
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 PAIRS = sorted(NOTEBOOKS.glob("*.ipynb"))
@@ -96,7 +96,7 @@ def test_widget_cells_ignore_output(path):
 
 
 def skip_without_data(path):
-    """Skip a notebook that reads the real data (calibkit.datasets) when they are absent."""
+    """Skip a notebook that reads the real data (calibkit.beyond.datasets) when they are absent."""
     if "datasets" in path.with_suffix(".py").read_text():
         try:
             data_directory()

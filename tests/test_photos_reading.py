@@ -11,7 +11,7 @@ from PIL import Image, ImageOps
 
 import calibkit as ck
 from calibkit.beyond import photos as ph
-from calibkit.chessboard import ORIENTATIONS, load_photo, orient_pixels, read_image
+from calibkit.beyond.chessboard import ORIENTATIONS, load_photo, orient_pixels, read_image
 
 PATTERN = (9, 6)
 

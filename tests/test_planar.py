@@ -1,4 +1,4 @@
-"""Zhang's planar method (calibkit.planar): each step, the joint refinement against
+"""Zhang's planar method (calibkit.beyond.planar): each step, the joint refinement against
 cv2.calibrateCamera and the published results, and every error path."""
 
 import dataclasses
@@ -11,9 +11,9 @@ from scipy.spatial.transform import Rotation
 
 import calibkit as ck
 from calibkit import planar
-from calibkit.camera import DISTORTION_NAMES, D
-from calibkit.chessboard import board_points
-from calibkit.datasets import load_opencv_chessboard, load_zhang
+from calibkit.beyond.chessboard import board_points
+from calibkit.beyond.datasets import load_opencv_chessboard, load_zhang
+from calibkit.chapter.camera import DISTORTION_NAMES, D
 
 BOARD = board_points((9, 6), 30.0)
 K_TRUE = np.array([[800.0, 0, 330], [0, 790, 245], [0, 0, 1]])
@@ -132,7 +132,8 @@ def test_extrinsics_from_homography_any_sign():
 
 
 def test_analytic_jacobian_matches_finite_differences():
-    """The model the joint refinement uses (calibkit.refine's, each point an item of the stack,
+    """The model the joint refinement uses (calibkit.beyond.refine's, each point an item of the
+    stack,
     poses in the chapter's frame R = D R_cv, T = D t_cv): OpenCV's pixels, and its Jacobian
     against differences, the pose columns also in OpenCV's frame (w_cv = D w, t_cv = D T)."""
     cams = views()

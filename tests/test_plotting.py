@@ -1,4 +1,4 @@
-"""Tests of calibkit.plotting: the shared drawing helpers of the notebooks."""
+"""Tests of calibkit.tooling.plotting: the shared drawing helpers of the notebooks."""
 
 import matplotlib
 
@@ -361,7 +361,7 @@ def test_draw_vanishing_triangle_checks_its_input(camera, cube):
 
 
 def test_plot_corner_errors_draws_the_widget_figure(camera, cube):
-    from calibkit.render import render_target
+    from calibkit.beyond.render import render_target
 
     run = ck.corner_error_experiment(render_target(camera, cube), camera, cube.points, 1.0, 2.0,
                                      seed=3)

@@ -1,4 +1,4 @@
-"""Tests for calibkit.projection: the projection matrix method (§3, Question 2)."""
+"""Tests for calibkit.chapter.projection: the projection matrix method (§3, Question 2)."""
 
 import re
 
@@ -16,9 +16,9 @@ from strategies import (
 )
 
 import calibkit as ck
-from calibkit.camera import D
-from calibkit.errors import CalibrationError, DegenerateConfigurationError
-from calibkit.projection import SINGULAR_RTOL
+from calibkit.chapter.camera import D
+from calibkit.chapter.errors import CalibrationError, DegenerateConfigurationError
+from calibkit.chapter.projection import SINGULAR_RTOL
 
 SETTINGS = settings(deadline=None, max_examples=200)
 EPS = np.finfo(float).eps

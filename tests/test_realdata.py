@@ -12,9 +12,9 @@ import pytest
 import calibkit as ck
 from calibkit import datasets as ds
 from calibkit import uncertainty as un
-from calibkit.camera import D
+from calibkit.chapter.camera import D
 
-rf = importlib.import_module("calibkit.refine")
+rf = importlib.import_module("calibkit.beyond.refine")
 
 
 def need(data_dir, name):

@@ -1,4 +1,5 @@
-"""Tests of calibkit.refine: nonlinear refinement, its Jacobian, OpenCV agreement, batching."""
+"""Tests of calibkit.beyond.refine: nonlinear refinement, its Jacobian, OpenCV agreement,
+batching."""
 
 import importlib
 import re
@@ -10,11 +11,12 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 import calibkit as ck
-from calibkit.errors import DegenerateConfigurationError
+from calibkit.chapter.errors import DegenerateConfigurationError
 
 # The module, not the function: once calibkit/__init__.py exports ``refine`` (the function), the
-# attribute ``calibkit.refine`` is the function, so ``from calibkit import refine`` would be too.
-rf = importlib.import_module("calibkit.refine")
+# attribute ``calibkit.beyond.refine`` is the function, so ``from calibkit import refine`` would be
+# too.
+rf = importlib.import_module("calibkit.beyond.refine")
 
 cv2 = pytest.importorskip("cv2")
 

@@ -1,11 +1,11 @@
-"""Tests of calibkit.render: the calibration cube drawn as a grey-level image."""
+"""Tests of calibkit.beyond.render: the calibration cube drawn as a grey-level image."""
 
 
 import numpy as np
 import pytest
 
 import calibkit as ck
-from calibkit.render import LEVELS, cube_polygons, degrade, render_target, visible_faces
+from calibkit.beyond.render import LEVELS, cube_polygons, degrade, render_target, visible_faces
 
 
 @pytest.fixture(scope="module")

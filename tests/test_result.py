@@ -1,4 +1,4 @@
-"""Tests for calibkit.result: Calibration, parameter_errors and comparison_table."""
+"""Tests for calibkit.chapter.result: Calibration, parameter_errors and comparison_table."""
 
 import re
 from types import MappingProxyType

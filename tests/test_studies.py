@@ -1,4 +1,5 @@
-"""Tests of calibkit.studies: the studies behind the figures and widgets of notebooks 03-04."""
+"""Tests of calibkit.beyond.studies: the studies behind the figures and widgets of notebooks
+03-04."""
 
 import matplotlib
 
@@ -293,7 +294,7 @@ def test_plot_tilted_view_and_sweep(tilt):
 
 
 def test_plot_tilted_view_round_limits_contain_the_exact_ones():
-    from calibkit.plotting import round_up
+    from calibkit.tooling.plotting import round_up
 
     changes, last = 0, None
     for tilt in np.arange(20.0, 40.01, 0.5):

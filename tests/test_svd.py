@@ -1,4 +1,4 @@
-"""Tests for calibkit.svd: the SVD tools of chapter §2.2."""
+"""Tests for calibkit.chapter.svd: the SVD tools of chapter §2.2."""
 
 import re
 
@@ -11,8 +11,8 @@ from hypothesis.extra.numpy import arrays
 from scipy.spatial.transform import Rotation
 
 import calibkit as ck
-from calibkit.errors import DegenerateConfigurationError
-from calibkit.svd import RANK_RTOL
+from calibkit.chapter.errors import DegenerateConfigurationError
+from calibkit.chapter.svd import RANK_RTOL
 
 SETTINGS = settings(deadline=None, max_examples=100)
 

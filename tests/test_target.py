@@ -1,4 +1,4 @@
-"""Tests for calibkit.target: the virtual calibration cube (§1.1, Figure 1, 7; §5.2 a)."""
+"""Tests for calibkit.chapter.target: the virtual calibration cube (§1.1, Figure 1, 7; §5.2 a)."""
 
 import itertools
 import re

@@ -1,4 +1,5 @@
-"""Tests of calibkit.uncertainty: covariance, standard errors, the Cramér-Rao bound, and a seeded
+"""Tests of calibkit.beyond.uncertainty: covariance, standard errors, the Cramér-Rao bound, and a
+seeded
 Monte Carlo check of the bound on the chapter cube."""
 
 import dataclasses
@@ -12,7 +13,7 @@ from scipy.spatial.transform import Rotation
 import calibkit as ck
 from calibkit import uncertainty as un
 
-rf = importlib.import_module("calibkit.refine")
+rf = importlib.import_module("calibkit.beyond.refine")
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,5 @@
-"""Tests for calibkit.vanishing: vanishing points and the orthocenter theorem (§2.5, §2.6.2, Q1)."""
+"""Tests for calibkit.chapter.vanishing: vanishing points and the orthocenter theorem (§2.5,
+§2.6.2, Q1)."""
 
 import itertools
 import re
@@ -10,8 +11,8 @@ from hypothesis import strategies as st
 from strategies import CUBE, analytic_vanishing_point, assert_recovers, floats, oblique_cube_views
 
 import calibkit as ck
-from calibkit.errors import CalibrationError, DegenerateConfigurationError
-from calibkit.vanishing import COLLINEAR_RTOL, INFINITY_RATIO
+from calibkit.chapter.errors import CalibrationError, DegenerateConfigurationError
+from calibkit.chapter.vanishing import COLLINEAR_RTOL, INFINITY_RATIO
 
 SETTINGS = settings(deadline=None, max_examples=100)
 AXES = np.eye(3)

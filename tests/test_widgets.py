@@ -1,4 +1,4 @@
-"""Tests of calibkit.widgets: the pure functions behind the widgets of notebooks 00-02."""
+"""Tests of calibkit.tooling.widgets: the pure functions behind the widgets of notebooks 00-02."""
 
 import numpy as np
 import pytest
@@ -172,7 +172,7 @@ def test_record_outputs_keeps_the_order_of_prints_and_displays():
         "from IPython.core.interactiveshell import InteractiveShell\n"
         "InteractiveShell.instance()\n"
         "from IPython.display import Image, display\n"
-        "from calibkit.widgets import record_outputs\n"
+        "from calibkit.tooling.widgets import record_outputs\n"
         "png = bytes.fromhex('89504e470d0a1a0a0000000d4948445200000001000000010806000000'\n"
         "                    '1f15c4890000000d49444154789c63f8ffff3f0005fe02fea7d6a4'\n"
         "                    '4f0000000049454e44ae426082')\n"

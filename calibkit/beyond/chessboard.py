@@ -1,6 +1,7 @@
 r"""A printed chessboard in real photographs: find its inner corners, and print one at exact scale.
 
-:func:`find_chessboard` takes notebook 09's saddle-point detector (:mod:`calibkit.features`) from
+:func:`find_chessboard` takes notebook 09's saddle-point detector (:mod:`calibkit.beyond.features`)
+from
 rendered images to photographs, where the light is uneven, the lens bends straight lines, the
 board may be blurred or close to the image border, and the background is full of other corners:
 
@@ -37,7 +38,8 @@ board may be blurred or close to the image border, and the background is full of
    passes, ``None``: never a wrongly ordered or mislinked grid.
 4. **Order and sub-pixel positions.**  The corners are put in OpenCV's order (below) and refined
    at full resolution by ``cv2.cornerSubPix``'s own iteration
-   (:func:`calibkit.features.corner_subpix`: raw pixels, bilinear samples, central differences,
+   (:func:`calibkit.beyond.features.corner_subpix`: raw pixels, bilinear samples, central
+   differences,
    its Gaussian mask; ``winSize=(5, 5)`` as OpenCV's own calibration test, criteria
    ``(EPS + COUNT, 30, 0.001)``), or, with ``refine="saddle"``, by the saddle fit.  Where it
    finds no fixed point in that window (a blurred photo) the whole board is refined again with
@@ -50,7 +52,7 @@ Conventions
 -----------
 ``pattern_size = (cols, rows)`` counts **inner corners**, as OpenCV's ``patternSize``: a board of
 10 x 7 squares is ``(9, 6)``.  The result has ``cols * rows`` rows ``(x, y)`` (pixel centres at
-integer coordinates, x right, y down, as OpenCV and :mod:`calibkit.features`) in the order of
+integer coordinates, x right, y down, as OpenCV and :mod:`calibkit.beyond.features`) in the order of
 ``cv2.findChessboardCornersSB``: ``rows`` rows of ``cols`` corners each, so corner ``(i, j)``
 (``i`` along a row, ``j`` the row) is ``corners[j * cols + i]`` and its board coordinates are
 ``(i * square, j * square, 0)`` (:func:`board_points`).  Corner 0 is the one whose square
@@ -618,7 +620,7 @@ def find_chessboard(image, pattern_size, *, refine="gradient", sigma=None):
         of 10 x 7 squares.  Both at least 2.
     refine : {"gradient", "saddle"}
         Sub-pixel method: ``"gradient"`` is ``cv2.cornerSubPix``'s own iteration with its
-        ``winSize=(5, 5)`` (:func:`calibkit.features.corner_subpix`: OpenCV's corners to a
+        ``winSize=(5, 5)`` (:func:`calibkit.beyond.features.corner_subpix`: OpenCV's corners to a
         few thousandths of a pixel); ``"saddle"`` the point-symmetric fit of notebook 09
         (:func:`calibkit.refine_corners`), which calibrates with a lower RMS on OpenCV's
         samples (module notes).  The window shrinks to a third of the square side on boards

@@ -30,7 +30,7 @@ unit norm and given the same sign (``det P[:, :3] > 0`` for all three Merton vie
 Tsai's model (Willson's data) writes :math:`X_f = C_x + s_x f X_c / (d'_x Z_c)` without the
 chapter's minus sign, with :math:`(X_c, Y_c, Z_c) = R P_w + T`; in the chapter's frame the same
 camera has :math:`R_{ch} = D R`, :math:`T_{ch} = D T` with :math:`D = diag(-1, -1, 1)`, exactly
-as for OpenCV (see :mod:`calibkit.camera`).
+as for OpenCV (see :mod:`calibkit.chapter.camera`).
 
 References
 ----------

@@ -72,7 +72,7 @@ LABELS = {"fx": "$f_x$", "fy": "$f_y$", "ox": "$o_x$", "oy": "$o_y$",
 
 METHODS = ("direct", "projection", "refined")
 
-#: The studies' figures live in :mod:`calibkit.plotting`; their old names here still work
+#: The studies' figures live in :mod:`calibkit.tooling.plotting`; their old names here still work
 #: (notebooks 05-06 call ``ex.plot_*``).
 MOVED_TO_PLOTTING = (
     "METHOD_COLORS", "method_color", "_short", "plot_condition_vs_units",
@@ -197,7 +197,8 @@ def add_segment_noise(segments, pixel_noise, rng, trials=None):
 
 
 def _params(camera):
-    """The stacked arrays of a :class:`calibkit.result.Cameras`, and which trials succeeded."""
+    """The stacked arrays of a :class:`calibkit.chapter.result.Cameras`, and which trials
+    succeeded."""
     return {k: getattr(camera, k) for k in ("fx", "fy", "ox", "oy", "R", "T")}, camera.ok
 
 

@@ -18,7 +18,8 @@ with numpy and scipy.ndimage:
    vanishing points of §2.5 (:func:`calibkit.vanishing_point`).
 
 Conventions: images are 2D float arrays of grey levels, ``image[i, j]`` centred on pixel
-coordinates ``(x, y) = (j, i)`` (x right, y down, as :mod:`calibkit.render` and OpenCV); points
+coordinates ``(x, y) = (j, i)`` (x right, y down, as :mod:`calibkit.beyond.render` and OpenCV);
+points
 are rows ``(x, y)``.
 
 The saddle fit
@@ -929,7 +930,8 @@ def corner_error_experiment(clean, camera, world, blur=0.0, noise=0.0, seed=0, s
                             window=5, sigma=None):
     r"""From localisation error to calibration error, for one blur and noise level.
 
-    Degrade a clean render (:func:`calibkit.render.degrade`), refine the corners from ``start``
+    Degrade a clean render (:func:`calibkit.beyond.render.degrade`), refine the corners from
+    ``start``
     (default: the truth rounded to the nearest pixel, as a click would be), measure their error
     against the exact projections, and calibrate with the projection matrix method (§3) on them.
     A pure function: the same arguments give the same result (used by notebook 09's widget).
@@ -937,13 +939,13 @@ def corner_error_experiment(clean, camera, world, blur=0.0, noise=0.0, seed=0, s
     Parameters
     ----------
     clean : (h, w) array_like
-        A clean render, :func:`calibkit.render.render_target` with ``blur=noise=0``.
+        A clean render, :func:`calibkit.beyond.render.render_target` with ``blur=noise=0``.
     camera : Camera
         The camera that made it (the ground truth).
     world : (N, 3) array_like
         Control points, ``target.points``.
     blur, noise, seed
-        As for :func:`calibkit.render.degrade`.
+        As for :func:`calibkit.beyond.render.degrade`.
     start : (N, 2) array_like, optional
         Starting points of the refinement.
     window : int

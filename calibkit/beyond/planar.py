@@ -1,7 +1,7 @@
 r"""Zhang's planar method: calibrate from several views of a flat target (a printed chessboard).
 
 Every view of a plane is a homography.  Put the board in its own plane :math:`Z = 0`; then, in
-OpenCV's frame (see :mod:`calibkit.camera`; Zhang writes the same model),
+OpenCV's frame (see :mod:`calibkit.chapter.camera`; Zhang writes the same model),
 
 .. math::
     s\,(x, y, 1)^T = K [r_1\; r_2\; r_3\; t] (X, Y, 0, 1)^T = K [r_1\; r_2\; t] (X, Y, 1)^T
@@ -28,14 +28,15 @@ OpenCV's frame (see :mod:`calibkit.camera`; Zhang writes the same model),
 4. **Joint refinement** of :math:`f_x, f_y, c_x, c_y`, OpenCV's distortion
    ``(k1, k2, p1, p2, k3)`` (any subset held at zero) and every pose, by least squares on the
    reprojection error with an analytic Jacobian.  It is the refinement of notebook 07, not a
-   copy: the model is :func:`calibkit.refine.project_with_jacobian` (every board point one item
+   copy: the model is :func:`calibkit.beyond.refine.project_with_jacobian` (every board point one
+   item
    of its stack, with its view's pose) and the solver
-   :func:`calibkit.refine.levenberg_marquardt` (one problem; also for the homographies of
+   :func:`calibkit.beyond.refine.levenberg_marquardt` (one problem; also for the homographies of
    step 1 and for :func:`fit_pose`).  This is the same minimum as ``cv2.calibrateCamera``.
 
 Frames: OpenCV's pose ``(R_cv, t_cv)`` is the chapter's ``R = D R_cv``, ``T = D t_cv`` with
 ``D = diag(-1, -1, 1)`` and the same ``fx, fy``, ``cx = ox``, ``cy = oy`` and five coefficients
-(:mod:`calibkit.camera`); a small turn ``w_cv`` about OpenCV's axes is ``w = D w_cv``.
+(:mod:`calibkit.chapter.camera`); a small turn ``w_cv`` about OpenCV's axes is ``w = D w_cv``.
 
 Zhang's K has a skew :math:`\gamma` (:math:`K_{12}`); the closed form estimates it, the
 refinement does not (OpenCV's and the chapter's cameras have none; for real sensors it is
@@ -47,7 +48,7 @@ If all boards are parallel (or nearly), every view gives the same two rows of V 
 determined: V's fifth singular value is then as small as its sixth.  calibkit measures
 :math:`\sigma_5/\sigma_1` of V (built from homographies in image coordinates centred and scaled by
 the image size, so the ratio does not depend on the pixel count) and raises
-:class:`~calibkit.errors.DegenerateConfigurationError` below :data:`PARALLEL_RTOL`.
+:class:`~calibkit.chapter.errors.DegenerateConfigurationError` below :data:`PARALLEL_RTOL`.
 
 References
 ----------
@@ -234,7 +235,8 @@ def _refine_homography(H, board, image):
 
     Eight unknowns (the scale fixed by :math:`H_{33}`, which in normalised coordinates is the
     board centroid's image weight, far from 0), by the library's Levenberg-Marquardt
-    (:func:`calibkit.refine.levenberg_marquardt`) on a stack of one view.  A step that sends a
+    (:func:`calibkit.beyond.refine.levenberg_marquardt`) on a stack of one view.  A step that sends
+    a
     point through the line at infinity (:math:`w \\le 0`) is refused.
     """
     n = len(board)
@@ -434,7 +436,8 @@ def extrinsics_from_homography(K, H):
 
 
 def _views_model(intr, dist, R, T, board, view, free, jacobian=True):
-    """Pixels of board points in their views by :func:`calibkit.refine.project_with_jacobian`.
+    """Pixels of board points in their views by
+    :func:`calibkit.beyond.refine.project_with_jacobian`.
 
     ``intr = (fx, fy, cx, cy)``, ``dist`` the five coefficients, ``R`` (V, 3, 3) and ``T``
     (V, 3) the poses *in the chapter's frame* (``R = D R_cv``, ``T = D t_cv``), ``board``
@@ -456,7 +459,7 @@ def _intrinsic_columns(J, n_dist):
 
 
 def _refine_views(K0, R0, t0, board, image, view, free, max_iterations):
-    """The joint refinement: one problem for the Levenberg-Marquardt of calibkit.refine.
+    """The joint refinement: one problem for the Levenberg-Marquardt of calibkit.beyond.refine.
 
     Parameters: ``fx, fy, cx, cy``, the ``free`` distortion terms, and per view a left turn
     ``w`` (re-linearised at every step, as in :func:`calibkit.refine_batch`) and ``T``; the poses
@@ -534,7 +537,7 @@ class PlanarCalibration:
         ``w1[i], w2[i], w3[i], tx[i], ty[i], tz[i]`` per view (``w`` a small turn about the
         camera axes).
     covariance : (p, p) ndarray
-        :math:`\hat\sigma^2 (J^T J)^{-1}` at the minimum (see :mod:`calibkit.uncertainty`).
+        :math:`\hat\sigma^2 (J^T J)^{-1}` at the minimum (see :mod:`calibkit.beyond.uncertainty`).
     sigma : float
         Noise per image coordinate estimated from the residuals,
         :math:`\sqrt{\|r\|^2 / (2N - p)}`.
@@ -771,7 +774,7 @@ def _planar_result(K, dist, R, t, r, view, size, free, cov, sigma2, linear, info
 def undistort_points(calibration, pixels, iterations=20):
     r"""Normalised, undistorted coordinates ``(a, b)`` (OpenCV's frame) of distorted pixels.
 
-    Inverts :func:`calibkit.camera.distort_normalized` by OpenCV's fixed-point iteration
+    Inverts :func:`calibkit.chapter.camera.distort_normalized` by OpenCV's fixed-point iteration
     (``undistortPoints``): divide out the radial factor and subtract the tangential terms of the
     current estimate.  It converges for the distortion of ordinary lenses inside the frame.
 
@@ -938,7 +941,7 @@ def fit_pose(calibration, board, image):
 
     Starts from the homography of the undistorted points (:func:`extrinsics_from_homography`
     with K = I) and minimises the reprojection error over the six pose parameters alone
-    (:func:`calibkit.refine.levenberg_marquardt`; the minimum of ``cv2.solvePnPRefineLM``).
+    (:func:`calibkit.beyond.refine.levenberg_marquardt`; the minimum of ``cv2.solvePnPRefineLM``).
 
     Parameters
     ----------

@@ -15,10 +15,10 @@ with :math:`\pi` the chapter's projection, eq. (1), extended by OpenCV's radial 
 
 :math:`(X, Y, Z) = R P_w + T`.  Under Gaussian image noise this least-squares estimate is the
 maximum-likelihood one, and it is what ``cv2.calibrateCamera`` computes (see
-:mod:`calibkit.camera` for the mapping between the two frames).  The model itself,
+:mod:`calibkit.chapter.camera` for the mapping between the two frames).  The model itself,
 :func:`project_with_jacobian`, also carries the rest of OpenCV's five terms (a third radial
 :math:`k_3 r^6` in :math:`d`, tangential :math:`p_1, p_2`) for Zhang's planar method
-(:mod:`calibkit.planar`); :func:`refine` estimates the radial ones.
+(:mod:`calibkit.beyond.planar`); :func:`refine` estimates the radial ones.
 
 Parameters
 ----------
@@ -50,7 +50,7 @@ One implementation, in three layers that other models can reuse:
   set: ``refine_batch`` on a stack of one, returning a :class:`calibkit.Calibration`).
 
 :func:`reprojection_jacobian` and :func:`reprojection_residuals` give the pieces for one camera
-(for teaching and for :mod:`calibkit.uncertainty`).
+(for teaching and for :mod:`calibkit.beyond.uncertainty`).
 
 Why one solver, and this one
 ----------------------------
@@ -63,7 +63,7 @@ The batched solver is also faster on one data set (about 14 ms against 21 ms for
 cube, the scipy path paying for its polishing) and by far on many (0.7 ms a trial for 200 at
 once), so it is the one kept.
 
-Zhang's planar method (:mod:`calibkit.planar`) drove ``least_squares`` too, three times (the
+Zhang's planar method (:mod:`calibkit.beyond.planar`) drove ``least_squares`` too, three times (the
 homography per view, the joint refinement of the intrinsics, OpenCV's distortion and every pose,
 then Gauss-Newton polishing, and the pose of one more view), with its own copy of the model.
 It now runs on these two layers: the joint refinement is one problem whose stack is the board
@@ -220,7 +220,8 @@ def project_with_jacobian(fx, fy, ox, oy, R, T, k1, k2, world, radial, jacobian=
         x_{im} = o_x - f_x a\, d + f_x t_a, \qquad y_{im} = o_y - f_y b\, d + f_y t_b .
 
     This is OpenCV's model with OpenCV's coefficients: its normalised coordinates are
-    :math:`(-a, -b)` (the half turn ``D`` of :mod:`calibkit.camera`), the radial part is odd in
+    :math:`(-a, -b)` (the half turn ``D`` of :mod:`calibkit.chapter.camera`), the radial part is
+    odd in
     them and changes sign with them, the tangential part is even and does not, hence its plus.
 
     Parameters
@@ -413,7 +414,7 @@ def refine(calibration, world, image, radial=0, *, max_iterations=200, xtol=1e-1
         correlated parameters.  ``info`` holds ``parameter_names``, ``parameters`` (the values;
         the rotation vector is 0 because the Jacobian is taken about the final ``R``),
         ``jacobian`` ((2N, p), derivatives of the predicted points, for
-        :mod:`calibkit.uncertainty`), ``radial``, ``start`` (the starting method),
+        :mod:`calibkit.beyond.uncertainty`), ``radial``, ``start`` (the starting method),
         ``start_rms``, ``nfev`` (evaluations of the residuals and the Jacobian, one per iteration
         and one at the start), ``iterations``, ``cost`` (half the sum of squares), ``status``
         (1: converged, the only value returned, since a refinement that does not converge
@@ -432,7 +433,7 @@ def refine(calibration, world, image, radial=0, *, max_iterations=200, xtol=1e-1
     MirrorImageError
         If the data are a mirror image of a camera's view (a left-handed world frame, or
         flipped or swapped image axes), which no camera with a proper rotation fits: checked
-        with the linear estimate of M (:func:`calibkit.projection.check_handedness`) before
+        with the linear estimate of M (:func:`calibkit.chapter.projection.check_handedness`) before
         the optimisation, whatever the start.
     CalibrationError
         If the iteration has not converged after ``max_iterations``.  (It never ends with
@@ -708,8 +709,9 @@ def levenberg_marquardt(state, evaluate, update, values, *, max_iterations=100, 
     -----
     :func:`refine_batch` calls it with the model of one camera per item;
     :func:`calibkit.calibrate_planar` with one item whose parameters are shared (intrinsics,
-    distortion) and per view (poses), and :func:`calibkit.planar.fit_pose` and the homography
-    refinement of :func:`calibkit.planar.estimate_homography` with one item each.  A step to a
+    distortion) and per view (poses), and :func:`calibkit.beyond.planar.fit_pose` and the homography
+    refinement of :func:`calibkit.beyond.planar.estimate_homography` with one item each.  A step to
+    a
     non-finite cost is refused like one that raises it.
     """
     state = {k: np.array(v, dtype=float) for k, v in state.items()}

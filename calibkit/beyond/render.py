@@ -3,7 +3,7 @@ r"""Render the calibration cube into a grey-level image, as a camera would see i
 The chapter's project (§5.2 b) takes the image points straight from eq. (1).  A real calibration
 starts one step earlier, from pixels: the control points must first be *found* in an image
 (§1.1, question 2).  :func:`render_target` makes that image, so that the corner finder of
-:mod:`calibkit.features` can be tested against an exact ground truth,
+:mod:`calibkit.beyond.features` can be tested against an exact ground truth,
 ``camera.project(target.points)``.
 
 The scene
@@ -44,7 +44,7 @@ How it is drawn
   light falling on it.  Polygons are rasterised only inside their bounding box, row by row
   (the span of a convex polygon on a row of samples is one interval).  The sampling itself
   limits how well the picture encodes an edge's position: on the chapter's image,
-  :func:`calibkit.features.refine_corners` finds the clean corners to 0.03 px RMS with 4 x 4
+  :func:`calibkit.beyond.features.refine_corners` finds the clean corners to 0.03 px RMS with 4 x 4
   samples, 0.015 px with the default 8 x 8 (0.1 s) and 0.011 px with 16 x 16, where the fit's
   own limit is reached.
 * **Pixel coordinates.**  Pixel ``image[i, j]`` covers :math:`x \in [j - 1/2, j + 1/2]`,
@@ -297,7 +297,7 @@ def render_target(camera, target, shape=(512, 512), blur=0.0, noise=0.0, seed=0,
     Examples
     --------
     >>> import calibkit as ck
-    >>> from calibkit.render import render_target
+    >>> from calibkit.beyond.render import render_target
     >>> img = render_target(ck.chapter_camera(), ck.calibration_cube())
     >>> img.shape, float(img.min()) >= 0, float(img.max()) <= 255
     ((512, 512), True, True)

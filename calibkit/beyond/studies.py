@@ -1,9 +1,10 @@
-r"""Numerical studies of notebooks 03-04 (their figures are in :mod:`calibkit.plotting`).
+r"""Numerical studies of notebooks 03-04 (their figures are in :mod:`calibkit.tooling.plotting`).
 
 Each study is a pure function: it takes a camera (or a setting such as a tilt) and returns
 numbers in a dict, never draws and never prints, so it is tested on its own
 (``tests/test_studies.py``) and a widget can call it on every slider move.  The ``plot_*``
-functions (in :mod:`calibkit.plotting`, the figure layer; ``calibkit.studies.plot_*`` still
+functions (in :mod:`calibkit.tooling.plotting`, the figure layer;
+``calibkit.beyond.studies.plot_*`` still
 finds them) draw what a study returned into axes that the caller made, return them, and leave
 ``plt.show()`` to the notebook.
 
@@ -26,7 +27,7 @@ study                                  what it measures                         
 :func:`tilt_sweep`                     the centre error's spread against the tilt             04
 =====================================  =====================================================  ==
 
-Conventions are the library's (see :mod:`calibkit.camera`): image points in pixels with y
+Conventions are the library's (see :mod:`calibkit.chapter.camera`): image points in pixels with y
 pointing down, :math:`\alpha = f_x / f_y`.  The orthocenter theorem holds for square pixels, so
 vanishing points are compared in the rescaled coordinates :math:`(x, \alpha y)`, in which both
 axes have the focal length :math:`f_x` (see :func:`calibkit.image_center_from_vanishing_points`).
@@ -49,7 +50,7 @@ __all__ = [
     "refinement_history", "refinement_table", "tilt_sweep", "tilted_view",
 ]
 
-#: The figures of these studies live in :mod:`calibkit.plotting`; their old names here still
+#: The figures of these studies live in :mod:`calibkit.tooling.plotting`; their old names here still
 #: work (notebooks 03-04 call ``ck.studies.plot_*``).
 MOVED_TO_PLOTTING = (
     "image_view_limits", "plot_aspect_ratio_sweep", "plot_center_shift_bars",

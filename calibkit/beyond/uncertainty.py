@@ -1,7 +1,8 @@
 r"""How good is good: covariance, standard errors and the Cramér-Rao bound of a calibration.
 
 Linearise the projection at the estimate, :math:`x(p + \delta) \approx x(p) + J \delta`, with
-:math:`J` the (2N, p) Jacobian of :func:`calibkit.refine.reprojection_jacobian`.  If every image
+:math:`J` the (2N, p) Jacobian of :func:`calibkit.beyond.refine.reprojection_jacobian`.  If every
+image
 coordinate carries independent Gaussian noise of standard deviation :math:`\sigma`, the
 least-squares estimate has the covariance
 
@@ -230,7 +231,7 @@ def covariance(calibration, world, image, radial=None, fixed=()):
     Parameters
     ----------
     calibration : Calibration or Camera
-        The estimate, normally from :func:`calibkit.refine` (the formula assumes the estimate
+        The estimate, normally from :func:`calibkit.beyond.refine` (the formula assumes the estimate
         minimises the reprojection error; for a linear estimate it describes the refined one
         only roughly).
     world : (N, 3) array_like
@@ -352,7 +353,8 @@ def parameter_deviations(estimates, truth, radial=0):
     Returns
     -------
     (trials, 10 + radial) ndarray
-        Columns :func:`calibkit.refine.parameter_names` ``(radial)``; the rotation columns are
+        Columns :func:`calibkit.beyond.refine.parameter_names` ``(radial)``; the rotation columns
+        are
         ``rotvec(R_est R_true^T)`` (radians), the turn that carries the true rotation to the
         estimate, which is the ``w`` of :func:`cramer_rao_bound`.
     """
@@ -639,7 +641,8 @@ def efficiency_study(camera, world, sigma=0.5, trials=10000, seed=0, linear_tria
                                                refined["R"], linear))
 
 
-#: The chapter's ten parameters (§3), in the order of :func:`calibkit.refine.parameter_names`.
+#: The chapter's ten parameters (§3), in the order of
+#: :func:`calibkit.beyond.refine.parameter_names`.
 CHAPTER_PARAMETERS = ("fx", "fy", "ox", "oy", "alpha", "beta", "gamma", "Tx", "Ty", "Tz")
 
 

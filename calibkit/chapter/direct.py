@@ -22,7 +22,7 @@ step  what                                                    function
 ====  ======================================================  =============================
 
 :func:`calibrate_direct` runs them all.  Steps 1-3 (centre, 3D points, image points) come from
-:mod:`calibkit.vanishing` and the data.
+:mod:`calibkit.chapter.vanishing` and the data.
 
 Every step takes one data set or a stack of them with leading batch axes (``world (..., N,
 3)``, ``image (..., N, 2)``, ``center (..., 2)``, ``v (..., 8)``); one data set raises where a
@@ -387,7 +387,7 @@ def calibrate_direct(world, image, center):
         ``method="direct"``; ``info`` holds ``v`` (the unit solution of eq. 6), ``gamma_abs``,
         ``alpha``, ``sign``, ``sign_margin``, ``R_estimate`` (before orthogonalisation) and
         ``center``.  For a stack every field is stacked (``camera`` is a
-        :class:`calibkit.result.Cameras`), NaN for the items that fail, and ``info`` also
+        :class:`calibkit.chapter.result.Cameras`), NaN for the items that fail, and ``info`` also
         holds ``failure``, each item's reason (the stack rule of :mod:`calibkit`).
 
     Raises

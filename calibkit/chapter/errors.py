@@ -61,5 +61,5 @@ class SkewWarning(UserWarning):
     """The estimated M has skew that the chapter's zero-skew camera (eq. 31) cannot express.
 
     Issued by :func:`calibkit.calibrate_projection` when the camera read out of M reprojects
-    much worse than M itself; :func:`calibkit.refine` then finds the best zero-skew camera.
+    much worse than M itself; :func:`calibkit.beyond.refine` then finds the best zero-skew camera.
     """

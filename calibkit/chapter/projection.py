@@ -29,7 +29,7 @@ Every step takes one data set or a stack of them, as ``numpy.linalg`` does: ``wo
 stack those items come back as NaN (the library's one rule, stated in :mod:`calibkit`):
 a mirror image, for one, is a NaN item, and a stack does not warn about skew (its ``info``
 holds every item's ``skew`` and ``M_rms``).  The Monte Carlo studies of
-:mod:`calibkit.experiments` run these very functions on thousands of noisy data sets at once.
+:mod:`calibkit.beyond.experiments` run these very functions on thousands of noisy data sets at once.
 """
 
 from __future__ import annotations
@@ -432,7 +432,7 @@ def decompose_projection_matrix(M, world=None):
     Returns
     -------
     Camera
-        For a stack of matrices, a :class:`calibkit.result.Cameras` of the same shape.
+        For a stack of matrices, a :class:`calibkit.chapter.result.Cameras` of the same shape.
 
     Raises
     ------
@@ -671,7 +671,7 @@ def calibrate_projection(world, image, normalize=True):
         reprojection RMS of M itself, pixels) and ``skew`` (M's skew in pixels, see
         :func:`skew_of_projection_matrix`).  To compare the raw and the normalised systems, see
         :func:`projection_condition_numbers`.  For a stack, every field is stacked (``camera``
-        is a :class:`calibkit.result.Cameras`), NaN for the items that fail, and ``info``
+        is a :class:`calibkit.chapter.result.Cameras`), NaN for the items that fail, and ``info``
         also holds ``failure``, each item's reason (the stack rule of :mod:`calibkit`).
 
     Raises
@@ -690,7 +690,7 @@ def calibrate_projection(world, image, normalize=True):
     SkewWarning
         If the zero-skew camera's RMS is more than 1.5 times M's own and more than 0.5 px
         above it (:data:`SKEW_WARN_RATIO`, :data:`SKEW_WARN_PX`): M has skew that the
-        chapter's model drops.  :func:`calibkit.refine` finds the best zero-skew camera.
+        chapter's model drops.  :func:`calibkit.beyond.refine` finds the best zero-skew camera.
 
     Examples
     --------

@@ -15,13 +15,14 @@
 ``grade SUBMISSION... --csv FILE``
     Grade submitted notebooks, each in a fresh kernel (sandboxed with bubblewrap where
     available) under time, memory and output limits, after restoring the locked cells from the
-    instructor's version; the checks run in the grader's process (:mod:`calibkit.grading`).
+    instructor's version; the checks run in the grader's process (:mod:`calibkit.tooling.grading`).
     One CSV row per graded cell.
 
 The exercises follow nbgrader's format (schema version 3), so real nbgrader accepts the same
 notebooks: a solution cell holds the answer between ``### BEGIN SOLUTION`` and
 ``### END SOLUTION``; the locked grading cell after it ends in a call into
-:mod:`calibkit.exercises` that prints feedback and returns the points earned, the number both
+:mod:`calibkit.tooling.exercises` that prints feedback and returns the points earned, the number
+both
 nbgrader and :func:`grade_submissions` record.
 """
 
@@ -419,7 +420,8 @@ def support_files(folder: Path) -> list[Path]:
 
 # ---------------------------------------------------------------------------------- grading
 
-# Grading lives in calibkit.grading, which imports this module; these names stay importable here.
+# Grading lives in calibkit.tooling.grading, which imports this module; these names stay importable
+# here.
 _GRADING_NAMES = {"Limits", "Row", "grade_submissions", "restore_locked_cells", "GradingError",
                   "summary_table", "match_instructor", "submission_notebooks", "score_cells"}
 

@@ -2,12 +2,12 @@
 
 Each submitted notebook runs in a fresh kernel, after every locked cell has been restored from
 the instructor's version, under time, memory and output limits, and in a bubblewrap sandbox
-when one is available (:mod:`calibkit.sandbox`).  The kernel only runs the student's code:
+when one is available (:mod:`calibkit.tooling.sandbox`).  The kernel only runs the student's code:
 a grading cell is not sent to it.  The grader parses the grading cell (calls such as
 ``ck.exercises.nb02.check_direct_system(direct_system_student, hidden=True)``), imports the
 check in its own process and calls it with a stand-in for the student's function; the
 stand-in sends each case's arguments to the kernel as data, runs the student's function there
-and brings its result back as data (:mod:`calibkit.exercises._kernel`).  So the cases, the
+and brings its result back as data (:mod:`calibkit.tooling.exercises._kernel`).  So the cases, the
 comparison and the feedback run in the grader, with the code that the notebook's own grading
 cell runs, and nothing the kernel prints, displays, patches or returns other than the student
 function's results reaches a recorded point.
@@ -640,7 +640,8 @@ class _GradingClient(_Client):
         return _Remote(self, value)
 
     def ask(self, request: dict) -> dict:
-        """Send ``request`` to :func:`calibkit.exercises._kernel.serve`; its outcome (any thread
+        """Send ``request`` to :func:`calibkit.tooling.exercises._kernel.serve`; its outcome (any
+        thread
         but the event loop's)."""
         future = asyncio.run_coroutine_threadsafe(self._exchange(request), self._loop)
         return future.result()

@@ -11,16 +11,17 @@ A widget draws into a :class:`LiveFigure` instead, which redraws only what a sli
 
 Conventions
 -----------
-World points are in mm, image points in pixels, rows are points (see :mod:`calibkit.camera`).
+World points are in mm, image points in pixels, rows are points (see
+:mod:`calibkit.chapter.camera`).
 Images are drawn the way a screen shows them: x to the right, y *down*, the frame
 ``0..width x 0..height`` with the origin in the top-left corner.  A camera stores no image
 size, so by default the frame is ``(2 o_x, 2 o_y)``, twice the image centre (512 x 512 for
 :func:`calibkit.chapter_camera`).
 
 This is the library's one figure layer: besides the drawing helpers it holds the figures of
-the Monte Carlo studies (:mod:`calibkit.experiments`: ``plot_error_histograms``,
+the Monte Carlo studies (:mod:`calibkit.beyond.experiments`: ``plot_error_histograms``,
 ``plot_study_figure``, ``plot_sweep``, ``plot_tolerance_grid``, ``plot_condition_vs_units``)
-and of notebooks 03-04's studies (:mod:`calibkit.studies`: ``plot_center_shift_*``,
+and of notebooks 03-04's studies (:mod:`calibkit.beyond.studies`: ``plot_center_shift_*``,
 ``plot_vanishing_lines``, ``plot_orthocenter_triangle``, ``plot_aspect_ratio_sweep``,
 ``plot_refinement_history``, ``plot_tilt_sweep``, ``plot_tilted_view``).  The modules of
 methods and experiments draw nothing and import no matplotlib.
@@ -868,7 +869,7 @@ def plot_corner_errors(run, window=(110, 410, 170, 420), magnify=300, live=None)
 
 
 # =============================================================================================
-# The Monte Carlo studies' figures (calibkit.experiments, notebooks 05-06)
+# The Monte Carlo studies' figures (calibkit.beyond.experiments, notebooks 05-06)
 # =============================================================================================
 
 def plot_condition_vs_units(ax, curve, *, current=None, title=None):
@@ -961,8 +962,8 @@ def plot_error_histograms(axes, results, parameters=("fx", "fy", "ox", "oy", "Tz
         :data:`METHOD_COLORS` name the methods).
     round_range : bool
         Bins over ``-L..L`` and counts up to ``C``, both round numbers
-        (:func:`calibkit.plotting.round_up`): axes that stay the same over many moves of a
-        widget's slider (a :class:`calibkit.plotting.LiveFigure` then keeps its frame).
+        (:func:`calibkit.tooling.plotting.round_up`): axes that stay the same over many moves of a
+        widget's slider (a :class:`calibkit.tooling.plotting.LiveFigure` then keeps its frame).
 
     Returns
     -------
@@ -1023,7 +1024,7 @@ def plot_study_figure(results, parameters=("fx", "ox", "Tz", "R"), *, title=None
     bins : int
     width, height : float
         Figure size in inches.
-    live : calibkit.plotting.LiveFigure, optional
+    live : calibkit.tooling.plotting.LiveFigure, optional
         A widget's figure of ``len(parameters)`` axes, ``width`` x ``height`` inches, to draw
         into instead of a new one; the histograms then get round ranges
         (``round_range=True`` of :func:`plot_error_histograms`), which keep its frame.
@@ -1125,7 +1126,7 @@ def plot_tolerance_grid(ax, grid, world_noises, pixel_noises, *, parameter="fx",
 
 
 # =============================================================================================
-# The figures of notebooks 03-04's studies (calibkit.studies)
+# The figures of notebooks 03-04's studies (calibkit.beyond.studies)
 # =============================================================================================
 
 def plot_center_shift_sweep(axes, sweeps):
@@ -1539,7 +1540,7 @@ def plot_tilted_view(ax, view, frame=(512.0, 512.0), max_extent=6000.0, sweep=No
     round_limits : bool
         Widen the square view to a round side (1, 1.5, 2, 3, 5 or 7.5 times a power of ten)
         with its corner on a tenth of it: the limits then stay the same over several slider
-        moves, which lets a :class:`calibkit.plotting.LiveFigure` keep its frame (one new
+        moves, which lets a :class:`calibkit.tooling.plotting.LiveFigure` keep its frame (one new
         frame in about seven moves of the notebook 04 widget).
 
     Returns
@@ -1840,7 +1841,8 @@ def _nice_levels(values, count=6):
 
 def plot_correlation(ax, result, undetermined=None):
     """The correlation matrix of the intrinsics and distortion terms, each entry written in;
-    ``undetermined`` (:func:`calibkit.photos.undetermined_terms`) names the terms the views do
+    ``undetermined`` (:func:`calibkit.beyond.photos.undetermined_terms`) names the terms the views
+    do
     not determine in the title.  Returns the image (for a colour bar)."""
     names = result.intrinsic_names
     cov = result.intrinsic_covariance
@@ -1867,7 +1869,8 @@ def plot_correlation(ax, result, undetermined=None):
 
 
 def plot_projection_uncertainty(ax, result, *, columns=64, distance=None, fixed_poses=False):
-    """Map of :func:`calibkit.planar.projection_uncertainty` (px, 1 sigma, worst direction) over
+    """Map of :func:`calibkit.beyond.planar.projection_uncertainty` (px, 1 sigma, worst direction)
+    over
     the frame, with contours; blank where the model has no ray.  Returns the image."""
     from matplotlib.colors import LogNorm
 

@@ -3,7 +3,8 @@
 Run: ``python tests/benchmarks/bench_chessboard.py [--repeat 3] [--sets gesma-webcam,...]
 [--data DIR]``.  Per photo set of ``../shared/data`` (OpenCV's samples, the dash camera, the
 12 MP phone, the iPhone video frames, the webcam), on the stored grey pixels (read with
-:func:`calibkit.chessboard.read_image` for ours and ``cv2.imread`` for OpenCV's; reading is not
+:func:`calibkit.beyond.chessboard.read_image` for ours and ``cv2.imread`` for OpenCV's; reading is
+not
 timed):
 
 - **found**: boards found by ``ck.find_chessboard(grey, pattern)`` and by
@@ -37,8 +38,8 @@ import cv2
 import numpy as np
 
 import calibkit as ck
+from calibkit.beyond.chessboard import read_image
 from calibkit.beyond.datasets import data_directory
-from calibkit.chessboard import read_image
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from hard_boards import CASES, render_photo, same_grid  # noqa: E402

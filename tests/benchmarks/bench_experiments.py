@@ -4,8 +4,9 @@ pytest).
 Run: ``python tests/benchmarks/bench_experiments.py [--trials 10000] [--repeat 5]
 [--methods projection direct refine]``.
 
-The same noisy data for both (``calibkit.experiments.add_noise``, 0.1 mm and 0.5 px, the
-chapter's 32-point cube): ``calibkit.experiments.monte_carlo`` against a Python loop that calls
+The same noisy data for both (``calibkit.beyond.experiments.add_noise``, 0.1 mm and 0.5 px, the
+chapter's 32-point cube): ``calibkit.beyond.experiments.monte_carlo`` against a Python loop that
+calls
 ``ck.calibrate_projection`` (or ``ck.calibrate_direct``, ``ck.refine_center_and_aspect_ratio``)
 once per trial.  Prints the median time of each over ``repeat`` runs, the speed-up, and the
 largest relative difference between the two sets of cameras (it should be below 1e-9).

@@ -11,7 +11,7 @@ same starting estimates (the projection matrix method of each trial).  Times, me
   CALIB_USE_EXTRINSIC_GUESS | CALIB_ZERO_TANGENT_DIST | CALIB_FIX_K1 | K2 | K3``), once with
   OpenCV's default termination criteria (30 iterations, eps = DBL_EPSILON) and once with tight
   ones (10000 iterations, eps = 1e-16);
-- and, for reference, ``trials`` calls of :func:`calibkit.refine` (scipy's MINPACK).
+- and, for reference, ``trials`` calls of :func:`calibkit.beyond.refine` (scipy's MINPACK).
 
 Prints the medians, the ratios (batched / OpenCV; below 1 means the batch is faster) and the
 largest difference of the RMS between the batch and OpenCV.
@@ -29,7 +29,7 @@ import numpy as np
 
 import calibkit as ck
 
-rf = importlib.import_module("calibkit.refine")
+rf = importlib.import_module("calibkit.beyond.refine")
 
 
 def median_time(fn, repeat):
@@ -96,7 +96,7 @@ def main():
           f"{t_cv / t_batch:>9.2f}")
     print(f"{'cv2.calibrateCamera x trials, tight criteria':<52}{t_cvt:>8.3f} s"
           f"{t_cvt / t_batch:>9.2f}")
-    print(f"{'calibkit.refine x trials (scipy, est. from 200)':<52}{t_sp:>8.3f} s"
+    print(f"{'calibkit.beyond.refine x trials (scipy, est. from 200)':<52}{t_sp:>8.3f} s"
           f"{t_sp / t_batch:>9.2f}")
     print(f"batched / OpenCV (default criteria): {t_batch / t_cv:.3f}  "
           f"(faster: {t_batch < t_cv})")

@@ -19,8 +19,8 @@ import statistics
 import time
 
 import calibkit as ck
-from calibkit.features import corner_error_experiment, detect_corners, refine_corners
-from calibkit.render import render_target
+from calibkit.beyond.features import corner_error_experiment, detect_corners, refine_corners
+from calibkit.beyond.render import render_target
 
 
 def median_times(fn, repeat):

@@ -4,7 +4,8 @@ Run: ``python tests/benchmarks/bench_widgets.py [--moves 9] [NN ...]``.  Each no
 widget (00-06, 09) is run cell by cell in an IPython shell with the inline backend, as a kernel
 runs it, except that ``widgets.interact`` is not called; then its widget callback is called
 once per slider move, with a new value each time (repeated values would find matplotlib's text
-caches warm, and a :class:`calibkit.plotting.LiveFigure` its frame), and the PNG goes through
+caches warm, and a :class:`calibkit.tooling.plotting.LiveFigure` its frame), and the PNG goes
+through
 IPython's display machinery.  Prints the median wall and CPU time per move against the 0.2 s
 budget, and how many of the moves drew the figure's frame anew.
 
@@ -74,7 +75,7 @@ def load(ip, path):
 
 def time_moves(ip, name, moves):
     """Median wall and CPU seconds per slider move, and the frames drawn during the moves."""
-    from calibkit.plotting import LiveFigure
+    from calibkit.tooling.plotting import LiveFigure
 
     callback, values = MOVES[name]
     fn = ip.user_ns[callback]

@@ -19,7 +19,7 @@ the same two cores as the kernel.  The kernel's callback (run in a kernel subshe
 JupyterLab 4) takes 1.3-2 times as long as in ``bench_widgets.py``; a kernel driven without a
 browser (``jupyter_client``) already took 1.0-1.6 times as long, from run to run, on this
 virtual machine.  Compare runs, not single presses: the first press after "Run All" is often the
-slowest (cold caches, and a frame that a :class:`calibkit.plotting.LiveFigure` has not drawn
+slowest (cold caches, and a frame that a :class:`calibkit.tooling.plotting.LiveFigure` has not drawn
 yet).
 """
 

@@ -1,7 +1,8 @@
 """Exercise checks for the course notebooks.
 
 The grading core (:class:`Case`, :func:`grade` and the ``check_*`` helpers) lives in
-:mod:`calibkit.exercises._core`. Each notebook has its own module of checks, ``nb00`` ... ``nb06``,
+:mod:`calibkit.tooling.exercises._core`. Each notebook has its own module of checks, ``nb00`` ...
+``nb06``,
 imported on first use (``ck.exercises.nb02.check_direct_system``), so that a notebook's module that
 does not exist yet, or fails to import, does not break the others.
 """
@@ -23,7 +24,7 @@ __all__ = ["Case", "ReferenceCalled", "grade", "check_array", "check_scalar", "c
 
 
 def __getattr__(name: str) -> ModuleType:
-    """Import the notebook module ``calibkit.exercises.nbNN`` on first access."""
+    """Import the notebook module ``calibkit.tooling.exercises.nbNN`` on first access."""
     if re.fullmatch(r"nb\d\d", name):
         try:
             return importlib.import_module(f"{__name__}.{name}")

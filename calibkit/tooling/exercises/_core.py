@@ -103,7 +103,8 @@ def grade(
         wrapper, or as a renamed copy of its code: functions are matched by a digest of their
         code while the student's function runs), or one of their private cores, or a library
         function that does the same step (``cv2.decomposeProjectionMatrix``; the table of
-        :mod:`calibkit.exercises._references`), fails with a message saying which, and the whole
+        :mod:`calibkit.tooling.exercises._references`), fails with a message saying which, and the
+        whole
         exercise then scores 0.  So does, in batch grading, a function that runs alongside
         threads or processes it started.
 

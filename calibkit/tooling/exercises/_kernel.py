@@ -8,11 +8,11 @@ bytes (saved and loaded with ``allow_pickle=False``), tuples, dicts, complex num
 calibkit's dataclasses tagged; anything else travels as the name of its type only.  Nothing is
 pickled, so no code crosses from the kernel, and the expected values never enter the kernel.
 
-The kernel side also applies the rule of :func:`calibkit.exercises.grade`'s ``reference=``
+The kernel side also applies the rule of :func:`calibkit.tooling.exercises.grade`'s ``reference=``
 (:func:`watch_calls`): while the student's function runs, a profile hook matches every function
 called against the reference's code (by a digest of its bytecode, constants and names, so that
 a renamed or relocated copy is still the reference), its private cores, and the library
-functions that do the same step (:mod:`calibkit.exercises._references`).  An audit hook
+functions that do the same step (:mod:`calibkit.tooling.exercises._references`).  An audit hook
 (:func:`start`, installed before the notebook's first cell) sees the processes the student's
 code starts, and :func:`serve` reports the threads and processes of the student's that are alive
 while the function runs: the grader scores such an exercise 0.
@@ -280,7 +280,7 @@ def watch_calls(watch: dict | None, package: str | None = None,
                 cells: str | None = None) -> Iterator[Seen]:
     """Collect what the watched functions of ``watch`` ran inside the ``with`` block.
 
-    ``watch`` is :func:`calibkit.exercises._references.watch_for`'s: ``{"codes": {digest:
+    ``watch`` is :func:`calibkit.tooling.exercises._references.watch_for`'s: ``{"codes": {digest:
     [name, core_of]}, "places": {"file:line:qualname": [name, core_of]}, "builtins": {key:
     name}}`` (``core_of``: ``None`` for a reference, the
     reference's name for a private core, ``"library"`` for a library function that does the

@@ -1,7 +1,7 @@
 """What counts as calling an exercise's reference: the grading rule of ``grade(reference=)``.
 
 An exercise names the calibkit function(s) the student writes (``reference=``).  The rule
-covers, by code identity (:func:`calibkit.exercises._kernel.code_digest`):
+covers, by code identity (:func:`calibkit.tooling.exercises._kernel.code_digest`):
 
 - the reference's own code (a renamed or relocated copy of it included);
 - its private cores: every private (``_name``) calibkit function it reaches, directly or through
@@ -229,7 +229,7 @@ def _watch_cached(reference: Any) -> dict:
 
 
 def watch_for(reference: Any) -> dict:
-    """What :func:`calibkit.exercises._kernel.watch_calls` watches for ``reference`` (a
+    """What :func:`calibkit.tooling.exercises._kernel.watch_calls` watches for ``reference`` (a
     function, method, property or class, or a tuple of them; ``None``: nothing), as data.
 
     Raises

@@ -5,10 +5,11 @@
     ``(0, f_0)``, ``(1, f_+)``, as an offset from the middle sample.
 ``check_match(match_student)``
     Pair predicted control points with detected corners: the unambiguous nearest neighbours
-    within a radius, as :func:`calibkit.features.match_nearest`.
+    within a radius, as :func:`calibkit.beyond.features.match_nearest`.
 
 Each check builds seeded cases the notebook does not show, compares with calibkit's own
-implementation (:func:`calibkit.features.parabola_peak`, :func:`calibkit.features.match_nearest`),
+implementation (:func:`calibkit.beyond.features.parabola_peak`,
+:func:`calibkit.beyond.features.match_nearest`),
 prints feedback and returns the points earned.  Answers that are right in another convention are
 named: a flipped sign (moving towards the smaller neighbour), a missing factor 2, a position
 counted from the first sample instead of an offset from the middle one; pairs written as

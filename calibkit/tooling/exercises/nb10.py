@@ -10,7 +10,7 @@
 ``check_intrinsics_from_b(intrinsics_from_b_student)``
     K (with skew) from b given at any scale and sign.
 
-Each check compares with calibkit's own implementation (:mod:`calibkit.planar`) on seeded
+Each check compares with calibkit's own implementation (:mod:`calibkit.beyond.planar`) on seeded
 cases the notebook does not show, names the typical mistakes (no normalisation, one of the two
 rows per view missing or written with ``v22 - v11`` in the wrong slot, another order of b's
 entries, the skew term left out of ``u0``, K inverted or transposed), and
