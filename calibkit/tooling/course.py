@@ -449,7 +449,16 @@ def _parser() -> argparse.ArgumentParser:
         description="Build, release and grade the course notebooks.",
     )
     commands = parser.add_subparsers(required=True, metavar="COMMAND")
+    _build_parser(commands)
+    _release_parser(commands)
+    _grade_parser(commands)
+    site = commands.add_parser("site", help="build the course's website (OUTDIR/index.html)")
+    site.add_argument("outdir", type=Path, metavar="OUTDIR")
+    site.set_defaults(run=_run_site)
+    return parser
 
+
+def _build_parser(commands) -> None:
     build = commands.add_parser("build", help="execute notebooks/*.py into their .ipynb")
     build.add_argument(
         "notebooks",
@@ -461,6 +470,8 @@ def _parser() -> argparse.ArgumentParser:
     build.add_argument("--timeout", type=int, default=600, metavar="SECONDS", help="per cell (600)")
     build.set_defaults(run=_run_build)
 
+
+def _release_parser(commands) -> None:
     rel = commands.add_parser("release", help="write the student version of every notebook")
     rel.add_argument("outdir", type=Path, metavar="OUTDIR")
     rel.add_argument(
@@ -472,6 +483,8 @@ def _parser() -> argparse.ArgumentParser:
     )
     rel.set_defaults(run=_run_release)
 
+
+def _grade_parser(commands) -> None:
     grade = commands.add_parser("grade", help="grade submitted notebooks into a CSV file")
     grade.add_argument(
         "submissions",
@@ -544,11 +557,6 @@ def _parser() -> argparse.ArgumentParser:
         help="run kernels unsandboxed even where bubblewrap is available",
     )
     grade.set_defaults(run=_run_grade)
-
-    site = commands.add_parser("site", help="build the course's website (OUTDIR/index.html)")
-    site.add_argument("outdir", type=Path, metavar="OUTDIR")
-    site.set_defaults(run=_run_site)
-    return parser
 
 
 def _run_build(args: argparse.Namespace) -> int:
