@@ -502,7 +502,7 @@ ck.exercises.nb00.check_rotation_from_angles(rotation_from_angles_student, hidde
 # about $Z$ become turns about the same axis, and only their difference (or sum) is fixed. Those
 # entries of $R$ are then all zero, so read the combination from the entries that are left and
 # choose $\gamma = 0$. Any angles that rebuild $R$ get full points; the grader's cases include
-# both locks.
+# both locks. scipy's `Rotation.as_euler` does this whole step for you, so here it scores 0.
 
 # %% nbgrader={"grade": false, "grade_id": "nb00_angles_solution", "locked": false, "schema_version": 3, "solution": true}
 def angles_from_rotation_student(R):

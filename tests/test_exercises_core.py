@@ -614,6 +614,38 @@ def test_a_builtin_library_function_is_seen_by_its_module_and_name(capsys):
     assert score == 0.0 and "cv2.decomposeProjectionMatrix, which does this step" in out, out
 
 
+def test_scipys_euler_angles_do_the_whole_angles_exercise(capsys):
+    from scipy.spatial.transform import Rotation
+
+    from calibkit.tooling.exercises import nb00
+
+    def through_scipy(R):
+        return Rotation.from_matrix(R).as_euler("xyz")
+
+    score = nb00.check_angles_from_rotation(through_scipy)
+    out = capsys.readouterr().out
+    assert score == 0.0, out
+    assert "scipy.spatial.transform.Rotation.as_euler, which does this step" in out, out
+
+
+def test_a_decomposition_through_calibrate_projection_is_the_reference(capsys):
+    import calibkit as ck
+    from calibkit.tooling.exercises import nb05
+
+    def through_calibration(M):
+        """Points projected by M, then the library's whole method on them."""
+        grid = np.stack(np.meshgrid(*[np.linspace(-500.0, 500.0, 3)] * 3), -1).reshape(-1, 3)
+        world = grid + [0.0, 0.0, 4000.0]
+        x = np.c_[world, np.ones(len(world))] @ np.asarray(M, float).T
+        c = ck.calibrate_projection(world, x[:, :2] / x[:, 2:]).camera
+        return c.fx, c.fy, c.ox, c.oy, c.R, c.T
+
+    score = nb05.check_decomposition(through_calibration)
+    out = capsys.readouterr().out
+    assert score == 0.0, out
+    assert "calibkit.chapter.projection.calibrate_projection, which does this step" in out, out
+
+
 def test_every_rule_names_importable_functions_and_references():
     from calibkit.tooling.exercises import _references
 

@@ -29,6 +29,10 @@ NOT_RIGHT = {
     "de_right_rq": "an RQ decomposition of M[:, :3] keeps the skew inside K, so on a noisy M its "
                    "R differs from the seven steps' by ~1e-3; the exercise asks for the seven "
                    "steps of §3.2 (the chapter's camera has no skew)",
+    "rr_right_polar": "scipy.linalg.polar is the nearest orthogonal matrix itself: the prompt asks "
+                      "for eq. (16)-(17) with np.linalg.svd, and the reference rule names polar",
+    "ar_var_scipy": "scipy's Rotation.as_euler finds the angles, gimbal lock included: it does "
+                    "the whole of exercise 4, whose prompt now says that it scores 0",
 }
 
 #: Answers the corpus calls mistakes that are right under the exercise's stated conventions:

@@ -58,8 +58,11 @@ class Rule:
 
 
 _ROTATION = "scipy.spatial.transform.Rotation"
+# calibrate_projection decomposes M through the library's private core, not through the
+# reference: points made from M and calibrated would otherwise escape the rule.
 _PROJECTION_DECOMPOSITION = Rule(
-    ("cv2.decomposeProjectionMatrix", "cv2.RQDecomp3x3", "scipy.linalg.rq"),
+    ("cv2.decomposeProjectionMatrix", "cv2.RQDecomp3x3", "scipy.linalg.rq",
+     "calibkit.chapter.projection.calibrate_projection"),
     ("numpy.linalg.qr", "numpy.linalg.svd"))
 _CALIBRATION = Rule(("cv2.calibrateCamera", "cv2.calibrateCameraExtended"),
                     ("numpy.linalg.svd", "numpy.linalg.lstsq"))
@@ -69,9 +72,10 @@ RULES: dict[str, Rule] = {
     "calibkit.chapter.camera:Camera.project": Rule(("cv2.projectPoints",)),
     "calibkit.chapter.camera:rotation_from_angles": Rule(
         ("cv2.Rodrigues",), (f"{_ROTATION}.from_euler", f"{_ROTATION}.as_matrix")),
+    # as_euler finds the angles, gimbal lock included: the whole of exercise 4 (notebook 00)
     "calibkit.chapter.camera:angles_from_rotation": Rule(
-        ("cv2.RQDecomp3x3", "cv2.decomposeProjectionMatrix"),
-        (f"{_ROTATION}.from_matrix", f"{_ROTATION}.as_euler")),
+        ("cv2.RQDecomp3x3", "cv2.decomposeProjectionMatrix", f"{_ROTATION}.as_euler"),
+        ("numpy.arctan2",)),
     # solve_least_squares: numpy's lstsq and pinv are "another stable method" (notebook 01)
     "calibkit.chapter.svd:solve_homogeneous": Rule(
         ("scipy.linalg.null_space", "cv2.SVDecomp"), ("numpy.linalg.svd", "numpy.linalg.eigh")),
