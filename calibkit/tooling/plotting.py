@@ -1603,14 +1603,27 @@ def _frame_axes(ax, image_size, title=None):
         ax.set_title(title, fontsize=10)
 
 
+def _thumbnail(image, max_pixels):
+    """``image`` reduced by a whole factor until its larger side is at most ``max_pixels``
+    (each pixel the mean of a block, Pillow's ``Image.reduce``: no aliasing of the squares)."""
+    k = int(np.ceil(max(image.shape[:2]) / max_pixels))
+    if k <= 1:
+        return image
+    from PIL import Image
+
+    if image.dtype != np.uint8:
+        image = np.clip(image, 0, 255).astype(np.uint8)
+    return np.asarray(Image.fromarray(np.ascontiguousarray(image)).reduce(k))
+
+
 def draw_detection(ax, image, corners, pattern_size=None, *, title=None, max_pixels=480):
     """A photo in grey with the detected corners, the first row in red and the first corner
     ringed, so the order of the grid shows; ``corners=None`` writes "board not found".  Photos
-    wider than ``max_pixels`` are shown subsampled (the corners stay exact)."""
+    larger than ``max_pixels`` are shown reduced (averaged over blocks of pixels; the corners
+    stay exact)."""
     image = np.asarray(image)
-    k = max(1, int(np.ceil(max(image.shape[:2]) / max_pixels)))
     h, w = image.shape[:2]
-    ax.imshow(image[::k, ::k], cmap="gray", vmin=0, vmax=255,
+    ax.imshow(_thumbnail(image, max_pixels), cmap="gray", vmin=0, vmax=255,
               extent=(-0.5, w - 0.5, h - 0.5, -0.5))
     ax.set_xticks([])
     ax.set_yticks([])
@@ -1892,6 +1905,69 @@ def plot_projection_uncertainty(ax, result, *, columns=64, distance=None, fixed_
     return im
 
 
+def _text_inches(strings, fontsize):
+    """Width (inches) of the widest of ``strings`` in the default font at ``fontsize`` points,
+    measured by Agg (how a fixed layout makes room for tick labels of any length)."""
+    from matplotlib.backends.backend_agg import RendererAgg
+    from matplotlib.font_manager import FontProperties
+
+    renderer, font = RendererAgg(1, 1, 72), FontProperties(size=fontsize)
+    return max((renderer.get_text_width_height_descent(str(t), font, ismath=False)[0]
+                for t in strings), default=0.0) / 72
+
+
+def _fixed_figure(axes_size, *, left=0.8, right=0.3, bottom=0.6, top=0.45, colorbar=False,
+                  **kwargs):
+    """A figure laid out by hand: one axes of ``axes_size`` (width, height, inches) with these
+    margins (inches) and, with ``colorbar``, a colour bar's axes at its right (0.8 of its
+    height).  Returns ``(figure, axes, colour bar axes or None)``.
+
+    The report's figures are laid out this way rather than by matplotlib's constrained layout,
+    which measures every artist of a figure before each save (a third of the report's time);
+    an image axes sized to the frame's aspect fills its box exactly."""
+    aw, ah = axes_size
+    bar = (0.2, 0.2, 0.95) if colorbar else (0.0, 0.0, 0.0)   # gap, bar, its ticks and label
+    fw, fh = left + aw + sum(bar) + right, bottom + ah + top
+    fig = Figure(figsize=(fw, fh), layout="none")
+    ax = fig.add_axes((left / fw, bottom / fh, aw / fw, ah / fh), **kwargs)
+    cax = None
+    if colorbar:
+        cax = fig.add_axes(((left + aw + bar[0]) / fw, (bottom + 0.1 * ah) / fh, bar[1] / fw,
+                            0.8 * ah / fh))
+    return fig, ax, cax
+
+
+def _frame_inches(image_size, longest=6.0):
+    """Size (inches) of an axes showing the whole frame at its aspect, the longer side
+    ``longest``."""
+    w, h = image_size
+    return (longest, longest * h / w) if w >= h else (longest * w / h, longest)
+
+
+def plot_detection_sheet(names, images, corners, pattern_size=None, *, columns=4,
+                         width=2.4):
+    """A sheet of every photo read, small (``width`` inches, about ``100 * width`` pixels
+    across), each with its detection (:func:`draw_detection`) and its name: a :class:`Figure`
+    of ``columns`` columns (fewer for fewer photos), one axes per cell."""
+    n = len(names)
+    cols = max(1, min(columns, n))
+    rows = -(-n // cols)
+    h, w = np.asarray(images[0]).shape[:2]
+    cw, ch = width, width * h / w                  # a cell's picture
+    gap, title = 0.1, 0.25
+    fw, fh = cols * cw + (cols + 1) * gap, rows * (ch + title) + gap
+    fig = Figure(figsize=(fw, fh), layout="none")
+    axes = fig.subplots(rows, cols, squeeze=False)
+    fig.subplots_adjust(left=gap / fw, right=1 - gap / fw, bottom=gap / fh, top=1 - title / fh,
+                        wspace=gap / cw, hspace=title / ch)
+    pixels = int(round(100 * width))
+    for ax, name, image, c in zip(axes.flat, names, images, corners, strict=False):
+        draw_detection(ax, image, c, pattern_size, title=name, max_pixels=pixels)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    return fig
+
+
 def report_figures(result, corners, board, *, names=None, rejected=None, undetermined=None,
                    photos=None, pattern_size=None):
     """Every figure of the report, as ``{file stem: Figure}`` (matplotlib's object-oriented
@@ -1900,49 +1976,51 @@ def report_figures(result, corners, board, *, names=None, rejected=None, undeter
     ``corners`` are the measured points of the views used (``result``'s order), ``board`` the
     board points, ``names`` the photos used, ``rejected`` ``{photo: reason}`` for the others;
     with ``photos`` (``(names, images, corners_or_None)`` of every photo read) a sheet of the
-    detections is added.
+    detections is added (:func:`plot_detection_sheet`).  Each figure has a fixed layout
+    (:func:`_fixed_figure`); at 100 dpi the report of 13 photos of 640 x 480 takes about 1 s
+    of CPU (``tests/benchmarks/bench_planar.py``).
     """
     names = list(names) if names is not None else [str(i) for i in range(len(corners))]
+    rejected = dict(rejected or {})
+    frame = _frame_inches(result.image_size)
     figures = {}
 
-    def figure(stem, size, **kw):
-        fig = Figure(figsize=size, layout="constrained")
-        figures[stem] = fig
-        return fig, fig.add_subplot(**kw)
-
-    fig, ax = figure("view_rms", (8, 4))
+    labels = names + list(rejected)               # tick labels up 60 degrees, 8 pt
+    long = _text_inches(labels, 8)
+    fig, ax, _ = _fixed_figure((7.0, 3.0), left=max(0.8, 0.5 * long + 0.1),
+                               bottom=0.87 * long + 0.2, top=0.35)
     plot_view_rms(ax, result.view_rms, names, overall=result.rms, rejected=rejected)
-    fig, ax = figure("residuals", (8, 6.4))
+    figures["view_rms"] = fig
+    fig, ax, _ = _fixed_figure(frame, top=0.5)
     plot_residual_vectors(ax, result, corners)
-    fig, ax = figure("residual_histogram", (7, 4))
+    figures["residuals"] = fig
+    fig, ax, _ = _fixed_figure((5.9, 3.0), top=0.4)
     plot_residual_histogram(ax, result)
-    fig, ax = figure("residual_radius", (7, 4))
+    figures["residual_histogram"] = fig
+    fig, ax, _ = _fixed_figure((5.9, 3.0), top=0.4)
     plot_residual_radius(ax, result, corners)
-    fig, ax = figure("coverage", (8, 6))
-    fig.colorbar(plot_coverage(ax, corners, result.image_size), ax=ax, shrink=0.8,
+    figures["residual_radius"] = fig
+    fig, ax, cax = _fixed_figure(frame, colorbar=True)
+    fig.colorbar(plot_coverage(ax, corners, result.image_size), cax=cax,
                  label="corners per cell")
-    fig, ax = figure("board_poses", (7, 6), projection="3d")
+    figures["coverage"] = fig
+    fig = Figure(figsize=(7, 6), layout="none")
+    ax = fig.add_axes((0.0, 0.02, 0.95, 0.93), projection="3d")
     plot_board_poses(ax, result, board, names=[str(i) for i in range(len(names))])
-    fig, ax = figure("distortion", (8, 6))
-    fig.colorbar(plot_distortion(ax, result, columns=32), ax=ax, shrink=0.8,
-                 label="displacement (px)")
-    fig, ax = figure("correlation", (6.5, 5.5))
-    fig.colorbar(plot_correlation(ax, result, undetermined), ax=ax, shrink=0.8)
-    fig, ax = figure("projection_uncertainty", (8, 6))
-    fig.colorbar(plot_projection_uncertainty(ax, result, columns=40), ax=ax, shrink=0.8,
+    figures["board_poses"] = fig
+    fig, ax, cax = _fixed_figure(frame, colorbar=True)
+    fig.colorbar(plot_distortion(ax, result, columns=32), cax=cax, label="displacement (px)")
+    figures["distortion"] = fig
+    side = 0.45 * len(result.intrinsic_names)
+    fig, ax, cax = _fixed_figure((side, side), left=0.5, bottom=0.4, top=0.4, colorbar=True)
+    fig.colorbar(plot_correlation(ax, result, undetermined), cax=cax)
+    figures["correlation"] = fig
+    fig, ax, cax = _fixed_figure(frame, top=0.65, colorbar=True)
+    fig.colorbar(plot_projection_uncertainty(ax, result, columns=64), cax=cax,
                  label="px (1 sigma)")
+    figures["projection_uncertainty"] = fig
     if photos is not None:
-        all_names, images, found = photos
-        n = len(all_names)
-        cols = min(4, n)
-        rows = -(-n // cols)
-        fig = Figure(figsize=(3 * cols, 2.4 * rows), layout="constrained")
-        figures["detections"] = fig
-        axes = fig.subplots(rows, cols, squeeze=False)
-        for ax, name, image, c in zip(axes.flat, all_names, images, found, strict=False):
-            draw_detection(ax, image, c, pattern_size, title=name, max_pixels=320)
-        for ax in list(axes.flat)[n:]:
-            ax.axis("off")
+        figures["detections"] = plot_detection_sheet(*photos, pattern_size)
     return figures
 
 
