@@ -1916,6 +1916,17 @@ def _text_inches(strings, fontsize):
                 for t in strings), default=0.0) / 72
 
 
+def _agg_figure(size):
+    """A :class:`Figure` of ``size`` inches with no layout engine, on an Agg canvas of its own
+    (so text measured while drawing, such as contour labels, reuses one renderer instead of
+    making a new one each time, as a canvas-less figure does)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = Figure(figsize=size, layout="none")
+    FigureCanvasAgg(fig)
+    return fig
+
+
 def _fixed_figure(axes_size, *, left=0.8, right=0.3, bottom=0.6, top=0.45, colorbar=False,
                   **kwargs):
     """A figure laid out by hand: one axes of ``axes_size`` (width, height, inches) with these
@@ -1928,7 +1939,7 @@ def _fixed_figure(axes_size, *, left=0.8, right=0.3, bottom=0.6, top=0.45, color
     aw, ah = axes_size
     bar = (0.2, 0.2, 0.95) if colorbar else (0.0, 0.0, 0.0)   # gap, bar, its ticks and label
     fw, fh = left + aw + sum(bar) + right, bottom + ah + top
-    fig = Figure(figsize=(fw, fh), layout="none")
+    fig = _agg_figure((fw, fh))
     ax = fig.add_axes((left / fw, bottom / fh, aw / fw, ah / fh), **kwargs)
     cax = None
     if colorbar:
@@ -1956,7 +1967,7 @@ def plot_detection_sheet(names, images, corners, pattern_size=None, *, columns=4
     cw, ch = width, width * h / w                  # a cell's picture
     gap, title = 0.1, 0.25
     fw, fh = cols * cw + (cols + 1) * gap, rows * (ch + title) + gap
-    fig = Figure(figsize=(fw, fh), layout="none")
+    fig = _agg_figure((fw, fh))
     axes = fig.subplots(rows, cols, squeeze=False)
     fig.subplots_adjust(left=gap / fw, right=1 - gap / fw, bottom=gap / fh, top=1 - title / fh,
                         wspace=gap / cw, hspace=title / ch)
@@ -2004,7 +2015,7 @@ def report_figures(result, corners, board, *, names=None, rejected=None, undeter
     fig.colorbar(plot_coverage(ax, corners, result.image_size), cax=cax,
                  label="corners per cell")
     figures["coverage"] = fig
-    fig = Figure(figsize=(7, 6), layout="none")
+    fig = _agg_figure((7, 6))
     ax = fig.add_axes((0.0, 0.02, 0.95, 0.93), projection="3d")
     plot_board_poses(ax, result, board, names=[str(i) for i in range(len(names))])
     figures["board_poses"] = fig
