@@ -1767,6 +1767,8 @@ def plot_board_poses(ax, result, board, names=None):
     extrinsics", camera-centred): the camera at the origin with its field of view, each board
     outlined and numbered.  Drawn with depth Z along the axes' second direction and the image's
     "up" (-Y) upwards."""
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
     _check_3d(ax)
     board = np.asarray(board, dtype=float)
     R = _rotations(result.rvecs)
@@ -1786,14 +1788,16 @@ def plot_board_poses(ax, result, board, names=None):
     ax.scatter(0, 0, 0, color="k", s=25, depthshade=False)
     ax.text(0, 0, 0, "camera  ", fontsize=9, ha="right")
     everything = [np.zeros((1, 3)), far]
+    colors = [_CYCLE[i % len(_CYCLE)] for i in range(len(R))]
     for i, (Ri, ti) in enumerate(zip(R, result.tvecs, strict=True)):
         corners = outline @ Ri.T + ti
-        color = _CYCLE[i % len(_CYCLE)]
-        ax.plot(*show(np.vstack([corners, corners[:1]])), color=color, lw=1.5)
-        ax.plot_trisurf(*show(corners), color=color, alpha=0.25, shade=False)
+        ax.plot(*show(np.vstack([corners, corners[:1]])), color=colors[i], lw=1.5)
         ax.text(*show(corners[0]), str(i if names is None else names[i]), fontsize=7,
-                color=color)
+                color=colors[i])
         everything.append(corners)
+    faces = [np.column_stack(show(c)) for c in everything[2:]]       # one collection: sorted
+    ax.add_collection3d(Poly3DCollection(faces, facecolors=colors, edgecolors="none",
+                                         alpha=0.25))
     _set_equal_3d(ax, np.vstack([np.column_stack(show(p)) for p in everything]))
     ax.set_xlabel("X (right)")
     ax.set_ylabel("Z (depth)")
@@ -1955,6 +1959,21 @@ def _frame_inches(image_size, longest=6.0):
     return (longest, longest * h / w) if w >= h else (longest * w / h, longest)
 
 
+def _label_log_colorbar(bar):
+    """A log colour bar's ticks at the 1-2-5 values inside its range, written plainly (0.2, 1,
+    5) rather than as powers of ten in mathtext (parsed on every draw); minor ticks unlabelled."""
+    from matplotlib.ticker import NullFormatter
+
+    lo, hi = bar.norm.vmin, bar.norm.vmax
+    ticks = [m * 10.0 ** e for e in range(int(np.floor(np.log10(lo))),
+                                          int(np.ceil(np.log10(hi))) + 1) for m in (1, 2, 5)]
+    ticks = [t for t in ticks if lo <= t <= hi]
+    if len(ticks) >= 2:
+        bar.set_ticks(ticks, labels=[f"{t:g}" for t in ticks])
+        bar.ax.yaxis.set_minor_formatter(NullFormatter())
+    return bar
+
+
 def plot_detection_sheet(names, images, corners, pattern_size=None, *, columns=4,
                          width=2.4):
     """A sheet of every photo read, small (``width`` inches, about ``100 * width`` pixels
@@ -2027,8 +2046,8 @@ def report_figures(result, corners, board, *, names=None, rejected=None, undeter
     fig.colorbar(plot_correlation(ax, result, undetermined), cax=cax)
     figures["correlation"] = fig
     fig, ax, cax = _fixed_figure(frame, top=0.65, colorbar=True)
-    fig.colorbar(plot_projection_uncertainty(ax, result, columns=64), cax=cax,
-                 label="px (1 sigma)")
+    _label_log_colorbar(fig.colorbar(plot_projection_uncertainty(ax, result, columns=64),
+                                     cax=cax, label="px (1 sigma)"))
     figures["projection_uncertainty"] = fig
     if photos is not None:
         figures["detections"] = plot_detection_sheet(*photos, pattern_size)

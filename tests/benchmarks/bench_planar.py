@@ -10,18 +10,24 @@ Per set, both read the photos from disk and calibrate with all five distortion t
 - **calibkit**: the command itself, ``calibkit.__main__.main(["calibrate", DIR, "--pattern",
   ..., "--square", ..., "--out", TMP])`` in this process (reading with Pillow, the board
   finder, ``calibrate_planar`` with its covariance, the projection uncertainty it prints,
-  writing the JSON and YAML); once more with ``--report`` (ten PNG figures);
+  writing the JSON and YAML);
+- **what --report costs**: ``python -m calibkit calibrate ...`` as a user runs it, a fresh
+  process each time (so the import of matplotlib counts), without and with ``--report DIR``
+  (ten PNG figures), one after the other; wall time and the process's CPU time (user +
+  system, ``resource.getrusage(RUSAGE_CHILDREN)``), since on a loaded machine the wall time
+  mostly measures the other processes;
 - **OpenCV**: a script doing ``cv2.imread``, ``findChessboardCornersSB`` (flags
   ``CALIB_CB_NORMALIZE_IMAGE | CALIB_CB_ACCURACY``, as the data's SOURCE.txt baselines) +
   ``cornerSubPix`` (winSize (5, 5)) and ``calibrateCamera`` (flags 0, default criteria).
 
-The runs alternate (calibkit, calibkit --report, OpenCV, then again) and each prints its median
-of ``repeat``.  Besides the ratio calibkit / OpenCV (the issue's aim: at most 1.5) it splits
-calibkit's time into its steps, measured alone on the same photos: reading, finding the boards,
-calibrating, the rest of the command (uncertainty, provenance, writing), and what ``--report``
-adds (aim: at most 2 s).  The BLAS thread count matters on a loaded machine: small matrix
-products are many times slower with several threads competing for two cores, so run it also
-with ``OPENBLAS_NUM_THREADS=1``.
+The runs alternate (calibkit, OpenCV, the command without and with --report, then again) and
+each prints its median of ``repeat``; what --report adds (aim: at most 2 s) is the median of
+the differences of the pairs, printed with the load average of the moment.  Besides the ratio
+calibkit / OpenCV (the issue's aim: at most 1.5) it splits calibkit's time into its steps,
+measured alone on the same photos: reading, finding the boards, calibrating and the rest of
+the command (uncertainty, provenance, writing).  The BLAS thread count matters on a loaded
+machine: small matrix products are many times slower with several threads competing for two
+cores, so run it also with ``OPENBLAS_NUM_THREADS=1``.
 """
 
 from __future__ import annotations
@@ -30,8 +36,11 @@ import argparse
 import contextlib
 import io
 import os
+import resource
 import shutil
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -68,6 +77,23 @@ def run_command(folder, pattern, square, out, report=None):
         return main(argv)
 
 
+def run_process(folder, pattern, square, out, report=None):
+    """``python -m calibkit calibrate`` in a fresh process: (wall, CPU) seconds, CPU being the
+    child's user + system time."""
+    argv = [sys.executable, "-m", "calibkit", "calibrate", str(folder), "--pattern",
+            f"{pattern[0]}x{pattern[1]}", "--square", f"{square:g}", "--out", str(out)]
+    argv += ["--report", str(report)] if report else []
+    root = str(Path(ck.__file__).resolve().parents[1])       # this calibkit, not another
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run(argv, env=env, capture_output=True, check=False)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
 def opencv_script(paths, pattern):
     board = ck.board_points(pattern, 1.0).astype(np.float32)
     criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 30, 0.1)
@@ -93,22 +119,29 @@ def bench_set(name, folder, glob, pattern, square, repeat, tmp):
         shutil.copy(path, photos_dir)
     out, report = Path(tmp) / f"{name}-out", Path(tmp) / f"{name}-report"
     status = run_command(photos_dir, pattern, square, out)          # warm-up, and the result
-    times = {"command": [], "command --report": [], "OpenCV script": []}
+    times = {"command": [], "OpenCV script": []}
+    process = {"python -m calibkit calibrate": [], "  the same with --report": []}
     found_cv = None
     for _ in range(repeat):
         times["command"].append(timed(lambda: run_command(photos_dir, pattern, square, out))[0])
-        times["command --report"].append(timed(lambda: run_command(
-            photos_dir, pattern, square, out, report))[0])
         t, (found_cv, _) = timed(lambda: opencv_script(paths, pattern))
         times["OpenCV script"].append(t)
+        process["python -m calibkit calibrate"].append(
+            run_process(photos_dir, pattern, square, out))
+        process["  the same with --report"].append(
+            run_process(photos_dir, pattern, square, out, report) + (os.getloadavg()[0],))
     med = {k: statistics.median(v) for k, v in times.items()}
+    plain, with_report = process.values()
+    extra = [statistics.median(b[i] - a[i] for a, b in zip(plain, with_report, strict=True))
+             for i in (0, 1)]
+    load = statistics.median(b[2] for b in with_report)
     # calibkit's steps alone, once each (the command's own median above is the number)
     try:
         t_read, photos = timed(lambda: ph.read_photos(photos_dir))
     except ValueError as error:
         print(f"\n{name}: the command refuses the set ({error}); OpenCV script "
               f"{med['OpenCV script']:.3f} s, {found_cv} boards")
-        return float("nan"), float("nan")
+        return float("nan"), float("nan"), float("nan")
     t_find, corners = timed(lambda: ph.find_boards(photos.images, pattern))
     found = sum(c is not None for c in corners)
     t_cal = float("nan")
@@ -120,13 +153,17 @@ def bench_set(name, folder, glob, pattern, square, repeat, tmp):
           f"calibkit {found}, by OpenCV {found_cv}; command exit status {status}")
     for k, v in med.items():
         print(f"  {k:<30}{v:8.3f} s")
+    for k, v in process.items():
+        print(f"  {k:<30}{statistics.median(r[0] for r in v):8.3f} s wall, "
+              f"{statistics.median(r[1] for r in v):.3f} s CPU (fresh processes)")
     print(f"    reading {t_read:.3f} s, finding {t_find:.3f} s, calibrating {t_cal:.3f} s, the "
           f"rest {med['command'] - t_read - t_find - t_cal:.3f} s")
     ratio = med["command"] / med["OpenCV script"]
-    extra = med["command --report"] - med["command"]
     print(f"  ratio calibkit / OpenCV {ratio:6.2f} (aim <= 1.5); without the finder "
-          f"{(med['command'] - t_find):.3f} s; --report adds {extra:.3f} s (aim <= 2)")
-    return ratio, extra
+          f"{(med['command'] - t_find):.3f} s")
+    print(f"  --report adds {extra[0]:.3f} s wall, {extra[1]:.3f} s CPU (aim <= 2; load "
+          f"average {load:.1f} on {os.cpu_count()} cores)")
+    return ratio, *extra
 
 
 def main_bench():
@@ -144,9 +181,9 @@ def main_bench():
             if name in args.sets:
                 summary[name] = bench_set(name, root / folder, glob, pattern, square,
                                           args.repeat, tmp)
-    print("\nset                     ratio  --report adds")
-    for name, (ratio, extra) in summary.items():
-        print(f"{name:<22}{ratio:7.2f}{extra:10.2f} s")
+    print("\nset                     ratio  --report adds (wall, CPU)")
+    for name, (ratio, wall, cpu) in summary.items():
+        print(f"{name:<22}{ratio:7.2f}{wall:10.2f} s{cpu:7.2f} s")
 
 
 if __name__ == "__main__":
