@@ -141,8 +141,6 @@ def _progress(i, n, name, label, stream=None):
 def report_files(result, photos, corners, pattern, square, directory, undetermined=None):
     """The report's figures rendered as PNG bytes, ``{path in directory: bytes}``: nothing is
     written here (the caller writes them with the rest, only if everything succeeded)."""
-    import io
-
     from .chapter.errors import CalibrationError
     from .tooling import plotting
 
@@ -157,13 +155,11 @@ def report_files(result, photos, corners, pattern, square, directory, undetermin
         pattern_size=pattern)
     out = {}
     for stem, fig in figures.items():
-        buffer = io.BytesIO()
         try:
-            fig.savefig(buffer, format="png", dpi=100, pil_kwargs={"compress_level": 1})
+            out[Path(directory) / f"{stem}.png"] = plotting.figure_png(fig)
         except (ValueError, RuntimeError) as error:
             raise CalibrationError(f"the report's figure {stem}.png could not be drawn: "
                                    f"{error}") from error
-        out[Path(directory) / f"{stem}.png"] = buffer.getvalue()
     return out
 
 

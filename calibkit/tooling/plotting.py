@@ -1920,15 +1920,32 @@ def _text_inches(strings, fontsize):
                 for t in strings), default=0.0) / 72
 
 
-def _agg_figure(size):
-    """A :class:`Figure` of ``size`` inches with no layout engine, on an Agg canvas of its own
-    (so text measured while drawing, such as contour labels, reuses one renderer instead of
-    making a new one each time, as a canvas-less figure does)."""
+def _agg_figure(size, dpi=100):
+    """A :class:`Figure` of ``size`` inches at ``dpi`` with no layout engine, on an Agg canvas
+    of its own (so text measured while drawing, such as contour labels, reuses one renderer
+    instead of making a new one each time, as a canvas-less figure does)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    fig = Figure(figsize=size, layout="none")
+    fig = Figure(figsize=size, dpi=dpi, layout="none")
     FigureCanvasAgg(fig)
     return fig
+
+
+def figure_png(fig):
+    """``fig`` drawn by Agg at its own dpi, as the bytes of a PNG file: RGB (a figure is
+    opaque; a quarter less to compress than matplotlib's RGBA) at zlib level 1 (several times
+    faster than the default 6, for files about a third larger)."""
+    import io
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    canvas.draw()
+    buffer = io.BytesIO()
+    Image.fromarray(np.asarray(canvas.buffer_rgba())).convert("RGB").save(
+        buffer, format="png", compress_level=1)
+    return buffer.getvalue()
 
 
 def _fixed_figure(axes_size, *, left=0.8, right=0.3, bottom=0.6, top=0.45, colorbar=False,
