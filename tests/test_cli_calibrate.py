@@ -16,7 +16,7 @@ from PIL import Image
 import calibkit as ck
 from calibkit import photos as ph
 from calibkit.__main__ import calibrate_main, main
-from calibkit.datasets import load_opencv_chessboard
+from calibkit.beyond.datasets import load_opencv_chessboard
 from calibkit.photos import parse_pattern
 
 

@@ -51,7 +51,7 @@ import numpy as np
 import calibkit as ck
 from calibkit import photos as ph
 from calibkit.__main__ import main
-from calibkit.datasets import data_directory
+from calibkit.beyond.datasets import data_directory
 
 #: (name, folder, file glob, pattern, square) of every chessboard photo set.
 SETS = [
