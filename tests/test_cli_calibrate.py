@@ -17,7 +17,7 @@ import calibkit as ck
 from calibkit import photos as ph
 from calibkit.__main__ import calibrate_main, main
 from calibkit.beyond.datasets import load_opencv_chessboard
-from calibkit.photos import parse_pattern
+from calibkit.beyond.photos import parse_pattern
 
 
 @pytest.fixture

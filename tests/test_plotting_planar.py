@@ -1,4 +1,4 @@
-"""The figures of a planar calibration (calibkit.plotting, notebook 10 and --report)."""
+"""The figures of a planar calibration (calibkit.tooling.plotting, notebook 10 and --report)."""
 
 import matplotlib
 
