@@ -205,3 +205,81 @@ def test_detection_and_cube_drawings(fit):
         [[0, 0, 0], [60, 0, 0], [60, 60, 0], [0, 60, 0]]), atol=1e-9)
     assert axes[2].get_xlim() == (-0.5, 639.5)
     plt.close(fig)
+
+
+def _outside(fig):
+    """The axes of ``fig`` whose drawn artists (tick labels, titles, axis labels, as
+    ``get_tightbbox`` measures them) reach beyond the figure's edge (1 px tolerance)."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    box = fig.bbox
+    return [i for i, ax in enumerate(fig.axes) if ax.get_visible() and (
+        lambda e: e.x0 < box.x0 - 1 or e.y0 < box.y0 - 1 or e.x1 > box.x1 + 1
+        or e.y1 > box.y1 + 1)(ax.get_tightbbox(renderer))]
+
+
+@pytest.mark.parametrize("portrait", [False, True])
+def test_report_layout_keeps_every_label_in_the_figure(portrait):
+    """The report's figures have fixed layouts (no layout engine): every tick label, title and
+    colour bar label stays inside its figure, for long photo names and for a portrait frame,
+    and the colour bars sit beside their axes, not over them."""
+    size = (480, 640) if portrait else (640, 480)
+    Kp = np.array([[800.0, 0, size[0] / 2], [0, 800, size[1] / 2], [0, 0, 1]])
+    rng = np.random.default_rng(2)
+    images = []
+    for r in [(0.3, 0, 0), (0, 0.3, 0), (-0.2, -0.3, 0.1), (0.25, -0.2, -0.3)]:
+        R = Rotation.from_rotvec(r).as_matrix()
+        cam = ck.Camera.from_opencv(Kp, R, R @ [-120, -75, 0] + [0, 0, 600],
+                                    [-0.1, 0.02, 0, 0, 0])
+        images.append(cam.project(BOARD) + rng.normal(0, 0.2, (54, 2)))
+    result = ck.calibrate_planar([BOARD] * 4, images, size)
+    names = [f"IMG_2026122{i}_141500_portrait_mode.jpg" for i in range(4)]
+    photo = np.full(size[::-1], 128, dtype=np.uint8)
+    figures = plotting.report_figures(
+        result, images, BOARD, names=names, rejected={"a_photo_with_a_long_name.heic":
+                                                      "board not found"},
+        photos=(names + ["x.jpg"], [photo] * 5, images + [None]), pattern_size=(9, 6))
+    for stem, fig in figures.items():
+        assert fig.get_layout_engine() is None, stem
+        assert _outside(fig) == [], stem
+        boxes = [ax.get_position() for ax in fig.axes if ax.get_visible()]
+        for i, a in enumerate(boxes):             # no two axes (plot, colour bar) overlap
+            for b in boxes[i + 1:]:
+                assert not a.overlaps(b), stem
+    # the sheet's names are shortened to their cell, so they do not run into each other
+    sheet = figures["detections"]
+    renderer = sheet.canvas.get_renderer()
+    for ax in sheet.axes[:5]:
+        assert ax.title.get_window_extent(renderer).width <= ax.get_window_extent().width
+    assert sheet.axes[0].get_title().startswith("IMG_") and "\u2026" in sheet.axes[0].get_title()
+    assert sheet.axes[4].get_title() == "x.jpg"
+    # an image axes fills its box exactly: the frame's aspect, at its size
+    ax = figures["coverage"].axes[0]
+    w, h = ax.get_window_extent().size
+    assert w / h == pytest.approx(size[0] / size[1], rel=0.01)
+
+
+def test_detection_sheet_draws_thumbnails_at_the_photos_coordinates(fit):
+    _, images = fit
+    photo = np.tile(np.arange(640, dtype=np.uint8) % 2 * 255, (480, 1))   # 1 px stripes
+    fig = plotting.plot_detection_sheet(["a", "b"], [photo, photo], [images[0], None], (9, 6),
+                                        width=2.0)
+    ax = fig.axes[0]
+    thumb = ax.images[0]
+    assert max(thumb.get_array().shape) <= 200                  # reduced to the cell's pixels
+    assert thumb.get_extent() == [-0.5, 639.5, 479.5, -0.5]     # drawn over the whole photo
+    assert np.allclose(thumb.get_array(), 127, atol=1)          # averaged, not subsampled
+    np.testing.assert_array_equal(ax.lines[1].get_xydata(), images[0])   # corners exact
+    assert [a.get_title() for a in fig.axes] == ["a", "b"]
+
+
+def test_figure_png_is_the_figure_in_rgb(fit):
+    import io
+
+    from PIL import Image
+
+    result, _ = fit
+    fig = plotting.report_figures(result, [*fit[1]], BOARD)["view_rms"]
+    image = Image.open(io.BytesIO(plotting.figure_png(fig)))
+    assert image.format == "PNG" and image.mode == "RGB"
+    assert image.size == tuple(int(round(v)) for v in fig.bbox.size)

@@ -1948,6 +1948,18 @@ def figure_png(fig):
     return buffer.getvalue()
 
 
+def _fit_text(text, inches, fontsize):
+    """``text`` shortened in the middle (``IMG_2026…mode.jpg``) until it is at most ``inches``
+    wide at ``fontsize`` points."""
+    text = str(text)
+    cut = len(text)
+    while cut > 2 and _text_inches([text if cut == len(text) else
+                                    text[:(cut + 1) // 2] + "\u2026" + text[-(cut // 2):]],
+                                   fontsize) > inches:
+        cut -= 1
+    return text if cut == len(text) else text[:(cut + 1) // 2] + "\u2026" + text[-(cut // 2):]
+
+
 def _fixed_figure(axes_size, *, left=0.8, right=0.3, bottom=0.6, top=0.45, colorbar=False,
                   **kwargs):
     """A figure laid out by hand: one axes of ``axes_size`` (width, height, inches) with these
@@ -2009,7 +2021,8 @@ def plot_detection_sheet(names, images, corners, pattern_size=None, *, columns=4
                         wspace=gap / cw, hspace=title / ch)
     pixels = int(round(100 * width))
     for ax, name, image, c in zip(axes.flat, names, images, corners, strict=False):
-        draw_detection(ax, image, c, pattern_size, title=name, max_pixels=pixels)
+        draw_detection(ax, image, c, pattern_size, title=_fit_text(name, width, 9),
+                       max_pixels=pixels)
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
     return fig
