@@ -263,7 +263,7 @@ def test_detection_sheet_draws_thumbnails_at_the_photos_coordinates(fit):
     _, images = fit
     photo = np.tile(np.arange(640, dtype=np.uint8) % 2 * 255, (480, 1))   # 1 px stripes
     fig = plotting.plot_detection_sheet(["a", "b"], [photo, photo], [images[0], None], (9, 6),
-                                        width=2.0)
+                                        size=2.0)
     ax = fig.axes[0]
     thumb = ax.images[0]
     assert max(thumb.get_array().shape) <= 200                  # reduced to the cell's pixels

@@ -2003,25 +2003,24 @@ def _label_log_colorbar(bar):
     return bar
 
 
-def plot_detection_sheet(names, images, corners, pattern_size=None, *, columns=4,
-                         width=2.4):
-    """A sheet of every photo read, small (``width`` inches, about ``100 * width`` pixels
-    across), each with its detection (:func:`draw_detection`) and its name: a :class:`Figure`
-    of ``columns`` columns (fewer for fewer photos), one axes per cell."""
+def plot_detection_sheet(names, images, corners, pattern_size=None, *, columns=4, size=2.4):
+    """A sheet of every photo read, small (the longer side ``size`` inches, ``100 * size``
+    pixels), each with its detection (:func:`draw_detection`) and its name (shortened to fit):
+    a :class:`Figure` of ``columns`` columns (fewer for fewer photos), one axes per cell."""
     n = len(names)
     cols = max(1, min(columns, n))
     rows = -(-n // cols)
     h, w = np.asarray(images[0]).shape[:2]
-    cw, ch = width, width * h / w                  # a cell's picture
+    cw, ch = _frame_inches((w, h), size)           # a cell's picture
     gap, title = 0.1, 0.25
     fw, fh = cols * cw + (cols + 1) * gap, rows * (ch + title) + gap
     fig = _agg_figure((fw, fh))
     axes = fig.subplots(rows, cols, squeeze=False)
     fig.subplots_adjust(left=gap / fw, right=1 - gap / fw, bottom=gap / fh, top=1 - title / fh,
                         wspace=gap / cw, hspace=title / ch)
-    pixels = int(round(100 * width))
+    pixels = int(round(100 * size))
     for ax, name, image, c in zip(axes.flat, names, images, corners, strict=False):
-        draw_detection(ax, image, c, pattern_size, title=_fit_text(name, width, 9),
+        draw_detection(ax, image, c, pattern_size, title=_fit_text(name, cw, 9),
                        max_pixels=pixels)
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
