@@ -218,12 +218,12 @@ def _outside(fig):
         or e.y1 > box.y1 + 1)(ax.get_tightbbox(renderer))]
 
 
-@pytest.mark.parametrize("portrait", [False, True])
-def test_report_layout_keeps_every_label_in_the_figure(portrait):
+@pytest.mark.parametrize("size", [(640, 480), (480, 640), (360, 640)])
+def test_report_layout_keeps_every_label_in_the_figure(size):
     """The report's figures have fixed layouts (no layout engine): every tick label, title and
-    colour bar label stays inside its figure, for long photo names and for a portrait frame,
-    and the colour bars sit beside their axes, not over them."""
-    size = (480, 640) if portrait else (640, 480)
+    colour bar label stays inside its figure, for long photo names, five undetermined terms
+    and landscape, portrait and 9:16 frames, and the colour bars sit beside their axes, not
+    over them."""
     Kp = np.array([[800.0, 0, size[0] / 2], [0, 800, size[1] / 2], [0, 0, 1]])
     rng = np.random.default_rng(2)
     images = []
@@ -238,6 +238,7 @@ def test_report_layout_keeps_every_label_in_the_figure(portrait):
     figures = plotting.report_figures(
         result, images, BOARD, names=names, rejected={"a_photo_with_a_long_name.heic":
                                                       "board not found"},
+        undetermined=dict.fromkeys(["k1", "k2", "k3", "p1", "p2"], "..."),
         photos=(names + ["x.jpg"], [photo] * 5, images + [None]), pattern_size=(9, 6))
     for stem, fig in figures.items():
         assert fig.get_layout_engine() is None, stem

@@ -1981,11 +1981,13 @@ def _fixed_figure(axes_size, *, left=0.8, right=0.3, bottom=0.6, top=0.45, color
     return fig, ax, cax
 
 
-def _frame_inches(image_size, longest=6.0):
+def _frame_inches(image_size, longest=6.0, narrowest=None):
     """Size (inches) of an axes showing the whole frame at its aspect, the longer side
-    ``longest``."""
+    ``longest``, but at least ``narrowest`` wide (a tall frame's title still fits above it)."""
     w, h = image_size
-    return (longest, longest * h / w) if w >= h else (longest * w / h, longest)
+    width = longest if w >= h else longest * w / h
+    width = max(width, narrowest or 0.0)
+    return width, width * h / w
 
 
 def _label_log_colorbar(bar):
@@ -2036,12 +2038,11 @@ def report_figures(result, corners, board, *, names=None, rejected=None, undeter
     board points, ``names`` the photos used, ``rejected`` ``{photo: reason}`` for the others;
     with ``photos`` (``(names, images, corners_or_None)`` of every photo read) a sheet of the
     detections is added (:func:`plot_detection_sheet`).  Each figure has a fixed layout
-    (:func:`_fixed_figure`); at 100 dpi the report of 13 photos of 640 x 480 takes about 1 s
-    of CPU (``tests/benchmarks/bench_planar.py``).
+    (:func:`_fixed_figure`), measured for the report's longest texts.
     """
     names = list(names) if names is not None else [str(i) for i in range(len(corners))]
     rejected = dict(rejected or {})
-    frame = _frame_inches(result.image_size)
+    frame = _frame_inches(result.image_size, narrowest=4.5)
     figures = {}
 
     labels = names + list(rejected)               # tick labels up 60 degrees, 8 pt
@@ -2070,7 +2071,7 @@ def report_figures(result, corners, board, *, names=None, rejected=None, undeter
     fig, ax, cax = _fixed_figure(frame, colorbar=True)
     fig.colorbar(plot_distortion(ax, result, columns=32), cax=cax, label="displacement (px)")
     figures["distortion"] = fig
-    side = 0.45 * len(result.intrinsic_names)
+    side = max(4.5, 0.45 * len(result.intrinsic_names))
     fig, ax, cax = _fixed_figure((side, side), left=0.5, bottom=0.4, top=0.4, colorbar=True)
     fig.colorbar(plot_correlation(ax, result, undetermined), cax=cax)
     figures["correlation"] = fig
