@@ -140,7 +140,23 @@ def _progress(i, n, name, label, stream=None):
 
 def report_files(result, photos, corners, pattern, square, directory, undetermined=None):
     """The report's figures rendered as PNG bytes, ``{path in directory: bytes}``: nothing is
-    written here (the caller writes them with the rest, only if everything succeeded)."""
+    written here (the caller writes them with the rest, only if everything succeeded).
+
+    Python's cyclic garbage collector is paused meanwhile: matplotlib makes some 70 000
+    objects for the ten figures, and the collections their allocations trigger, each walking
+    every object of the process, cost about 0.15 s of the report's 1.5 s."""
+    import gc
+
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        return _report_files(result, photos, corners, pattern, square, directory, undetermined)
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def _report_files(result, photos, corners, pattern, square, directory, undetermined):
     from .chapter.errors import CalibrationError
     from .tooling import plotting
 
