@@ -1992,8 +1992,8 @@ def _frame_inches(image_size, longest=6.0, narrowest=None):
 
 def _label_log_colorbar(bar):
     """A log colour bar's ticks at the 1-2-5 values inside its range, written plainly (0.2, 1,
-    5) rather than as powers of ten in mathtext (parsed on every draw); minor ticks unlabelled."""
-    from matplotlib.ticker import NullFormatter
+    5) rather than as powers of ten in mathtext (parsed on every draw), and no minor ticks."""
+    from matplotlib.ticker import NullLocator
 
     lo, hi = bar.norm.vmin, bar.norm.vmax
     ticks = [m * 10.0 ** e for e in range(int(np.floor(np.log10(lo))),
@@ -2001,7 +2001,7 @@ def _label_log_colorbar(bar):
     ticks = [t for t in ticks if lo <= t <= hi]
     if len(ticks) >= 2:
         bar.set_ticks(ticks, labels=[f"{t:g}" for t in ticks])
-        bar.ax.yaxis.set_minor_formatter(NullFormatter())
+        bar.ax.yaxis.set_minor_locator(NullLocator())
     return bar
 
 
