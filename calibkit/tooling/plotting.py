@@ -1951,13 +1951,12 @@ def figure_png(fig):
 def _fit_text(text, inches, fontsize):
     """``text`` shortened in the middle (``IMG_2026…mode.jpg``) until it is at most ``inches``
     wide at ``fontsize`` points."""
-    text = str(text)
-    cut = len(text)
-    while cut > 2 and _text_inches([text if cut == len(text) else
-                                    text[:(cut + 1) // 2] + "\u2026" + text[-(cut // 2):]],
-                                   fontsize) > inches:
-        cut -= 1
-    return text if cut == len(text) else text[:(cut + 1) // 2] + "\u2026" + text[-(cut // 2):]
+    text = short = str(text)
+    keep = len(text)
+    while keep > 2 and _text_inches([short], fontsize) > inches:
+        keep -= 1
+        short = text[:(keep + 1) // 2] + "\u2026" + text[-(keep // 2):]
+    return short
 
 
 def _fixed_figure(axes_size, *, left=0.8, right=0.3, bottom=0.6, top=0.45, colorbar=False,

@@ -79,7 +79,7 @@ def run_command(folder, pattern, square, out, report=None):
 
 def run_process(folder, pattern, square, out, report=None):
     """``python -m calibkit calibrate`` in a fresh process: (wall, CPU) seconds, CPU being the
-    child's user + system time."""
+    child's user + system time, and its exit status."""
     argv = [sys.executable, "-m", "calibkit", "calibrate", str(folder), "--pattern",
             f"{pattern[0]}x{pattern[1]}", "--square", f"{square:g}", "--out", str(out)]
     argv += ["--report", str(report)] if report else []
@@ -88,10 +88,10 @@ def run_process(folder, pattern, square, out, report=None):
         [root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    subprocess.run(argv, env=env, capture_output=True, check=False)
+    status = subprocess.run(argv, env=env, capture_output=True, check=False).returncode
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), status
 
 
 def opencv_script(paths, pattern):
@@ -121,7 +121,7 @@ def bench_set(name, folder, glob, pattern, square, repeat, tmp):
     status = run_command(photos_dir, pattern, square, out)          # warm-up, and the result
     times = {"command": [], "OpenCV script": []}
     process = {"python -m calibkit calibrate": [], "  the same with --report": []}
-    found_cv = None
+    found_cv, loads = None, []
     for _ in range(repeat):
         times["command"].append(timed(lambda: run_command(photos_dir, pattern, square, out))[0])
         t, (found_cv, _) = timed(lambda: opencv_script(paths, pattern))
@@ -129,12 +129,13 @@ def bench_set(name, folder, glob, pattern, square, repeat, tmp):
         process["python -m calibkit calibrate"].append(
             run_process(photos_dir, pattern, square, out))
         process["  the same with --report"].append(
-            run_process(photos_dir, pattern, square, out, report) + (os.getloadavg()[0],))
+            run_process(photos_dir, pattern, square, out, report))
+        loads.append(os.getloadavg()[0])
     med = {k: statistics.median(v) for k, v in times.items()}
     plain, with_report = process.values()
     extra = [statistics.median(b[i] - a[i] for a, b in zip(plain, with_report, strict=True))
              for i in (0, 1)]
-    load = statistics.median(b[2] for b in with_report)
+    load = statistics.median(loads)
     # calibkit's steps alone, once each (the command's own median above is the number)
     try:
         t_read, photos = timed(lambda: ph.read_photos(photos_dir))
@@ -155,7 +156,8 @@ def bench_set(name, folder, glob, pattern, square, repeat, tmp):
         print(f"  {k:<30}{v:8.3f} s")
     for k, v in process.items():
         print(f"  {k:<30}{statistics.median(r[0] for r in v):8.3f} s wall, "
-              f"{statistics.median(r[1] for r in v):.3f} s CPU (fresh processes)")
+              f"{statistics.median(r[1] for r in v):.3f} s CPU (fresh processes, exit status "
+              f"{', '.join(sorted({str(r[2]) for r in v}))})")
     print(f"    reading {t_read:.3f} s, finding {t_find:.3f} s, calibrating {t_cal:.3f} s, the "
           f"rest {med['command'] - t_read - t_find - t_cal:.3f} s")
     ratio = med["command"] / med["OpenCV script"]
