@@ -1687,11 +1687,8 @@ def plot_residual_vectors(ax, result, corners, *, magnify=None):
     res = np.concatenate(result.residuals)
     if magnify is None:
         magnify = 40.0 / max(np.abs(res).max(), 1e-12)
-    arrows = None
-    for c, r in zip(corners, result.residuals, strict=True):
-        c = np.asarray(c, dtype=float)
-        arrows = ax.quiver(c[:, 0], c[:, 1], r[:, 0], r[:, 1], angles="xy", scale_units="xy",
-                           scale=1 / magnify, width=0.0025)
+    arrows = ax.quiver(points[:, 0], points[:, 1], res[:, 0], res[:, 1], angles="xy",
+                       scale_units="xy", scale=1 / magnify, width=0.0025)
     key = round_up(np.percentile(np.hypot(*res.T), 90))
     ax.quiverkey(arrows, 0.88, 1.03, key, f"{key:g} px", labelpos="W", coordinates="axes",
                  color="k")
