@@ -1604,14 +1604,27 @@ def _frame_axes(ax, image_size, title=None):
         ax.set_title(title, fontsize=10)
 
 
+def _thumbnail(image, max_pixels):
+    """``image`` reduced by a whole factor until its larger side is at most ``max_pixels``
+    (each pixel the mean of a block, Pillow's ``Image.reduce``: no aliasing of the squares)."""
+    k = int(np.ceil(max(image.shape[:2]) / max_pixels))
+    if k <= 1:
+        return image
+    from PIL import Image
+
+    if image.dtype != np.uint8:
+        image = np.clip(image, 0, 255).astype(np.uint8)
+    return np.asarray(Image.fromarray(np.ascontiguousarray(image)).reduce(k))
+
+
 def draw_detection(ax, image, corners, pattern_size=None, *, title=None, max_pixels=480):
     """A photo in grey with the detected corners, the first row in red and the first corner
     ringed, so the order of the grid shows; ``corners=None`` writes "board not found".  Photos
-    wider than ``max_pixels`` are shown subsampled (the corners stay exact)."""
+    larger than ``max_pixels`` are shown reduced (averaged over blocks of pixels; the corners
+    stay exact)."""
     image = np.asarray(image)
-    k = max(1, int(np.ceil(max(image.shape[:2]) / max_pixels)))
     h, w = image.shape[:2]
-    ax.imshow(image[::k, ::k], cmap="gray", vmin=0, vmax=255,
+    ax.imshow(_thumbnail(image, max_pixels), cmap="gray", vmin=0, vmax=255,
               extent=(-0.5, w - 0.5, h - 0.5, -0.5))
     ax.set_xticks([])
     ax.set_yticks([])
@@ -1675,11 +1688,8 @@ def plot_residual_vectors(ax, result, corners, *, magnify=None):
     res = np.concatenate(result.residuals)
     if magnify is None:
         magnify = 40.0 / max(np.abs(res).max(), 1e-12)
-    arrows = None
-    for c, r in zip(corners, result.residuals, strict=True):
-        c = np.asarray(c, dtype=float)
-        arrows = ax.quiver(c[:, 0], c[:, 1], r[:, 0], r[:, 1], angles="xy", scale_units="xy",
-                           scale=1 / magnify, width=0.0025)
+    arrows = ax.quiver(points[:, 0], points[:, 1], res[:, 0], res[:, 1], angles="xy",
+                       scale_units="xy", scale=1 / magnify, width=0.0025)
     key = round_up(np.percentile(np.hypot(*res.T), 90))
     ax.quiverkey(arrows, 0.88, 1.03, key, f"{key:g} px", labelpos="W", coordinates="axes",
                  color="k")
@@ -1755,6 +1765,8 @@ def plot_board_poses(ax, result, board, names=None):
     extrinsics", camera-centred): the camera at the origin with its field of view, each board
     outlined and numbered.  Drawn with depth Z along the axes' second direction and the image's
     "up" (-Y) upwards."""
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
     _check_3d(ax)
     board = np.asarray(board, dtype=float)
     R = _rotations(result.rvecs)
@@ -1774,14 +1786,16 @@ def plot_board_poses(ax, result, board, names=None):
     ax.scatter(0, 0, 0, color="k", s=25, depthshade=False)
     ax.text(0, 0, 0, "camera  ", fontsize=9, ha="right")
     everything = [np.zeros((1, 3)), far]
+    colors = [_CYCLE[i % len(_CYCLE)] for i in range(len(R))]
     for i, (Ri, ti) in enumerate(zip(R, result.tvecs, strict=True)):
         corners = outline @ Ri.T + ti
-        color = _CYCLE[i % len(_CYCLE)]
-        ax.plot(*show(np.vstack([corners, corners[:1]])), color=color, lw=1.5)
-        ax.plot_trisurf(*show(corners), color=color, alpha=0.25, shade=False)
+        ax.plot(*show(np.vstack([corners, corners[:1]])), color=colors[i], lw=1.5)
         ax.text(*show(corners[0]), str(i if names is None else names[i]), fontsize=7,
-                color=color)
+                color=colors[i])
         everything.append(corners)
+    faces = [np.column_stack(show(c)) for c in everything[2:]]       # one collection: sorted
+    ax.add_collection3d(Poly3DCollection(faces, facecolors=colors, edgecolors="none",
+                                         alpha=0.25))
     _set_equal_3d(ax, np.vstack([np.column_stack(show(p)) for p in everything]))
     ax.set_xlabel("X (right)")
     ax.set_ylabel("Z (depth)")
@@ -1895,6 +1909,125 @@ def plot_projection_uncertainty(ax, result, *, columns=64, distance=None, fixed_
     return im
 
 
+def _text_inches(strings, fontsize):
+    """Width (inches) of the widest of ``strings`` in the default font at ``fontsize`` points,
+    measured by Agg (how a fixed layout makes room for tick labels of any length)."""
+    from matplotlib.backends.backend_agg import RendererAgg
+    from matplotlib.font_manager import FontProperties
+
+    renderer, font = RendererAgg(1, 1, 72), FontProperties(size=fontsize)
+    return max((renderer.get_text_width_height_descent(str(t), font, ismath=False)[0]
+                for t in strings), default=0.0) / 72
+
+
+def _agg_figure(size, dpi=100):
+    """A :class:`Figure` of ``size`` inches at ``dpi`` with no layout engine, on an Agg canvas
+    of its own (so text measured while drawing, such as contour labels, reuses one renderer
+    instead of making a new one each time, as a canvas-less figure does)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = Figure(figsize=size, dpi=dpi, layout="none")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def figure_png(fig):
+    """``fig`` drawn by Agg at its own dpi, as the bytes of a PNG file: RGB (a figure is
+    opaque; a quarter less to compress than matplotlib's RGBA) at zlib level 1 (several times
+    faster than the default 6, for files about a third larger)."""
+    import io
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    canvas.draw()
+    buffer = io.BytesIO()
+    Image.fromarray(np.asarray(canvas.buffer_rgba())).convert("RGB").save(
+        buffer, format="png", compress_level=1)
+    return buffer.getvalue()
+
+
+def _fit_text(text, inches, fontsize):
+    """``text`` shortened in the middle (``IMG_2026…mode.jpg``) until it is at most ``inches``
+    wide at ``fontsize`` points."""
+    text = short = str(text)
+    keep = len(text)
+    while keep > 2 and _text_inches([short], fontsize) > inches:
+        keep -= 1
+        short = text[:(keep + 1) // 2] + "\u2026" + text[-(keep // 2):]
+    return short
+
+
+def _fixed_figure(axes_size, *, left=0.8, right=0.3, bottom=0.6, top=0.45, colorbar=False,
+                  **kwargs):
+    """A figure laid out by hand: one axes of ``axes_size`` (width, height, inches) with these
+    margins (inches) and, with ``colorbar``, a colour bar's axes at its right (0.8 of its
+    height).  Returns ``(figure, axes, colour bar axes or None)``.
+
+    The report's figures are laid out this way rather than by matplotlib's constrained layout,
+    which measures every artist of a figure before each save (a third of the report's time);
+    an image axes sized to the frame's aspect fills its box exactly."""
+    aw, ah = axes_size
+    bar = (0.2, 0.2, 0.95) if colorbar else (0.0, 0.0, 0.0)   # gap, bar, its ticks and label
+    fw, fh = left + aw + sum(bar) + right, bottom + ah + top
+    fig = _agg_figure((fw, fh))
+    ax = fig.add_axes((left / fw, bottom / fh, aw / fw, ah / fh), **kwargs)
+    cax = None
+    if colorbar:
+        cax = fig.add_axes(((left + aw + bar[0]) / fw, (bottom + 0.1 * ah) / fh, bar[1] / fw,
+                            0.8 * ah / fh))
+    return fig, ax, cax
+
+
+def _frame_inches(image_size, longest=6.0, narrowest=None):
+    """Size (inches) of an axes showing the whole frame at its aspect, the longer side
+    ``longest``, but at least ``narrowest`` wide (a tall frame's title still fits above it)."""
+    w, h = image_size
+    width = longest if w >= h else longest * w / h
+    width = max(width, narrowest or 0.0)
+    return width, width * h / w
+
+
+def _label_log_colorbar(bar):
+    """A log colour bar's ticks at the 1-2-5 values inside its range, written plainly (0.2, 1,
+    5) rather than as powers of ten in mathtext (parsed on every draw), and no minor ticks."""
+    from matplotlib.ticker import NullLocator
+
+    lo, hi = bar.norm.vmin, bar.norm.vmax
+    ticks = [m * 10.0 ** e for e in range(int(np.floor(np.log10(lo))),
+                                          int(np.ceil(np.log10(hi))) + 1) for m in (1, 2, 5)]
+    ticks = [t for t in ticks if lo <= t <= hi]
+    if len(ticks) >= 2:
+        bar.set_ticks(ticks, labels=[f"{t:g}" for t in ticks])
+        bar.ax.yaxis.set_minor_locator(NullLocator())
+    return bar
+
+
+def plot_detection_sheet(names, images, corners, pattern_size=None, *, columns=4, size=2.4):
+    """A sheet of every photo read, small (the longer side ``size`` inches, ``100 * size``
+    pixels), each with its detection (:func:`draw_detection`) and its name (shortened to fit):
+    a :class:`Figure` of ``columns`` columns (fewer for fewer photos), one axes per cell."""
+    n = len(names)
+    cols = max(1, min(columns, n))
+    rows = -(-n // cols)
+    h, w = np.asarray(images[0]).shape[:2]
+    cw, ch = _frame_inches((w, h), size)           # a cell's picture
+    gap, title = 0.1, 0.25
+    fw, fh = cols * cw + (cols + 1) * gap, rows * (ch + title) + gap
+    fig = _agg_figure((fw, fh))
+    axes = fig.subplots(rows, cols, squeeze=False)
+    fig.subplots_adjust(left=gap / fw, right=1 - gap / fw, bottom=gap / fh, top=1 - title / fh,
+                        wspace=gap / cw, hspace=title / ch)
+    pixels = int(round(100 * size))
+    for ax, name, image, c in zip(axes.flat, names, images, corners, strict=False):
+        draw_detection(ax, image, c, pattern_size, title=_fit_text(name, cw, 9),
+                       max_pixels=pixels)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    return fig
+
+
 def report_figures(result, corners, board, *, names=None, rejected=None, undetermined=None,
                    photos=None, pattern_size=None):
     """Every figure of the report, as ``{file stem: Figure}`` (matplotlib's object-oriented
@@ -1903,49 +2036,50 @@ def report_figures(result, corners, board, *, names=None, rejected=None, undeter
     ``corners`` are the measured points of the views used (``result``'s order), ``board`` the
     board points, ``names`` the photos used, ``rejected`` ``{photo: reason}`` for the others;
     with ``photos`` (``(names, images, corners_or_None)`` of every photo read) a sheet of the
-    detections is added.
+    detections is added (:func:`plot_detection_sheet`).  Each figure has a fixed layout
+    (:func:`_fixed_figure`), measured for the report's longest texts.
     """
     names = list(names) if names is not None else [str(i) for i in range(len(corners))]
+    rejected = dict(rejected or {})
+    frame = _frame_inches(result.image_size, narrowest=4.5)
     figures = {}
 
-    def figure(stem, size, **kw):
-        fig = Figure(figsize=size, layout="constrained")
-        figures[stem] = fig
-        return fig, fig.add_subplot(**kw)
-
-    fig, ax = figure("view_rms", (8, 4))
+    labels = names + list(rejected)               # tick labels up 60 degrees, 8 pt
+    long = _text_inches(labels, 8)
+    fig, ax, _ = _fixed_figure((7.0, 3.0), left=max(0.8, 0.5 * long + 0.1),
+                               bottom=0.87 * long + 0.2, top=0.35)
     plot_view_rms(ax, result.view_rms, names, overall=result.rms, rejected=rejected)
-    fig, ax = figure("residuals", (8, 6.4))
+    figures["view_rms"] = fig
+    fig, ax, _ = _fixed_figure(frame, top=0.5)
     plot_residual_vectors(ax, result, corners)
-    fig, ax = figure("residual_histogram", (7, 4))
+    figures["residuals"] = fig
+    fig, ax, _ = _fixed_figure((5.9, 3.0), top=0.4)
     plot_residual_histogram(ax, result)
-    fig, ax = figure("residual_radius", (7, 4))
+    figures["residual_histogram"] = fig
+    fig, ax, _ = _fixed_figure((5.9, 3.0), top=0.4)
     plot_residual_radius(ax, result, corners)
-    fig, ax = figure("coverage", (8, 6))
-    fig.colorbar(plot_coverage(ax, corners, result.image_size), ax=ax, shrink=0.8,
+    figures["residual_radius"] = fig
+    fig, ax, cax = _fixed_figure(frame, colorbar=True)
+    fig.colorbar(plot_coverage(ax, corners, result.image_size), cax=cax,
                  label="corners per cell")
-    fig, ax = figure("board_poses", (7, 6), projection="3d")
+    figures["coverage"] = fig
+    fig = _agg_figure((7, 6))
+    ax = fig.add_axes((0.0, 0.02, 0.95, 0.93), projection="3d")
     plot_board_poses(ax, result, board, names=[str(i) for i in range(len(names))])
-    fig, ax = figure("distortion", (8, 6))
-    fig.colorbar(plot_distortion(ax, result, columns=32), ax=ax, shrink=0.8,
-                 label="displacement (px)")
-    fig, ax = figure("correlation", (6.5, 5.5))
-    fig.colorbar(plot_correlation(ax, result, undetermined), ax=ax, shrink=0.8)
-    fig, ax = figure("projection_uncertainty", (8, 6))
-    fig.colorbar(plot_projection_uncertainty(ax, result, columns=40), ax=ax, shrink=0.8,
-                 label="px (1 sigma)")
+    figures["board_poses"] = fig
+    fig, ax, cax = _fixed_figure(frame, colorbar=True)
+    fig.colorbar(plot_distortion(ax, result, columns=32), cax=cax, label="displacement (px)")
+    figures["distortion"] = fig
+    side = max(4.5, 0.45 * len(result.intrinsic_names))
+    fig, ax, cax = _fixed_figure((side, side), left=0.5, bottom=0.4, top=0.4, colorbar=True)
+    fig.colorbar(plot_correlation(ax, result, undetermined), cax=cax)
+    figures["correlation"] = fig
+    fig, ax, cax = _fixed_figure(frame, top=0.65, colorbar=True)
+    _label_log_colorbar(fig.colorbar(plot_projection_uncertainty(ax, result, columns=64),
+                                     cax=cax, label="px (1 sigma)"))
+    figures["projection_uncertainty"] = fig
     if photos is not None:
-        all_names, images, found = photos
-        n = len(all_names)
-        cols = min(4, n)
-        rows = -(-n // cols)
-        fig = Figure(figsize=(3 * cols, 2.4 * rows), layout="constrained")
-        figures["detections"] = fig
-        axes = fig.subplots(rows, cols, squeeze=False)
-        for ax, name, image, c in zip(axes.flat, all_names, images, found, strict=False):
-            draw_detection(ax, image, c, pattern_size, title=name, max_pixels=320)
-        for ax in list(axes.flat)[n:]:
-            ax.axis("off")
+        figures["detections"] = plot_detection_sheet(*photos, pattern_size)
     return figures
 
 
