@@ -248,7 +248,7 @@ def test_the_direct_method_written_out_gets_full_marks(capsys, student, hidden):
     ({"vote": "none"}, "is negative: the sign s is wrong"),
     ({"fy_times_alpha": True}, "f_y = f_x α is upside down"),
     ({"pixel": True}, "you used the pixel coordinates x_im, y_im"),
-    ({"tz_rule": True}, "T_z < 0 is right: decide s by the vote"),
+    ({"tz_rule": True}, "T_z < 0 is right; T_z cannot tell the two signs of s apart"),
 ])
 def test_direct_method_mistakes_are_named_and_lose_a_quarter_at_least(capsys, switch, message):
     def student(w, i, c):

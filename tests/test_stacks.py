@@ -9,7 +9,7 @@ import pytest
 
 import calibkit as ck
 from calibkit import experiments as ex
-from calibkit import svd
+from calibkit.chapter import svd
 
 CAMERA = ck.chapter_camera()
 CUBE = ck.calibration_cube()

@@ -14,7 +14,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from calibkit import course
+from calibkit.tooling import course
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"
