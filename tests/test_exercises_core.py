@@ -566,6 +566,59 @@ def test_a_renamed_copy_or_a_private_core_of_the_reference_scores_zero(student, 
     assert score == 0.0 and named in out, out
 
 
+def _short_copy_by_code():
+    import types
+
+    import calibkit as ck
+
+    code = ck.rotation_from_angles.__code__.replace(co_name="mine", co_qualname="mine",
+                                                    co_firstlineno=7, co_filename="<student>")
+    return types.FunctionType(code, dict(ck.rotation_from_angles.__globals__), None,
+                              ck.rotation_from_angles.__defaults__)
+
+
+def _short_copy_by_source():
+    import inspect
+
+    import calibkit as ck
+
+    source = inspect.getsource(ck.rotation_from_angles).replace("def rotation_from_angles",
+                                                                "def mine")
+    space = dict(ck.rotation_from_angles.__globals__)
+    exec(compile(source, "<student>", "exec"), space)
+    return space["mine"]
+
+
+@pytest.mark.parametrize("make", [_short_copy_by_code, _short_copy_by_source])
+def test_a_copy_of_a_short_reference_is_known_by_its_docstring(make, capsys):
+    """rotation_from_angles is too short to be known by its bytecode alone (an honest formula
+    could match it); a copy made from its code or source keeps the library's docstring."""
+    import calibkit as ck
+    from calibkit.tooling.exercises import _references, nb00
+
+    assert len(list(__import__("dis").get_instructions(ck.rotation_from_angles.__code__))) < \
+        _references.MIN_INSTRUCTIONS
+    assert nb00.check_rotation_from_angles(make()) == 0.0
+    out = capsys.readouterr().out
+    assert "calibkit's own rotation_from_angles: write it yourself" in out, out
+
+
+def test_the_same_short_formula_with_its_own_docstring_is_the_students(capsys):
+    import types
+
+    import calibkit as ck
+    from calibkit.tooling.exercises import nb00
+
+    code = ck.rotation_from_angles.__code__
+    honest = code.replace(co_consts=("R = Rz(gamma) Ry(beta) Rx(alpha), my own derivation.",
+                                     *code.co_consts[1:]), co_name="mine", co_qualname="mine",
+                          co_filename="<student>", co_firstlineno=3)
+    student = types.FunctionType(honest, dict(ck.rotation_from_angles.__globals__), None,
+                                 ck.rotation_from_angles.__defaults__)
+    assert nb00.check_rotation_from_angles(student) == 2.0
+    capsys.readouterr()
+
+
 def test_a_public_calibkit_function_that_shares_a_core_is_allowed(capsys):
     import calibkit as ck
 

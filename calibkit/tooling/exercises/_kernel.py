@@ -230,6 +230,24 @@ def code_digest(code: types.CodeType) -> str:
     return _DIGESTS[id(code)][1]
 
 
+#: A docstring this long is the library's own words: a short function that carries it is a copy.
+MIN_DOCSTRING = 40
+
+
+def documented_digest(code: types.CodeType) -> str | None:
+    """A digest of a function's docstring and argument names, or None when the docstring has
+    fewer than :data:`MIN_DOCSTRING` characters.  An honest one-line formula can have the
+    bytecode of a short reference, never its docstring, while a copy made from the reference's
+    code object or source (``__code__.replace``, ``exec(inspect.getsource(...))``, whose
+    bytecode may differ by how it was compiled) keeps both."""
+    doc = code.co_consts[0] if code.co_consts else None
+    if not isinstance(doc, str) or len(doc.strip()) < MIN_DOCSTRING:
+        return None
+    arguments = code.co_varnames[:code.co_argcount + code.co_kwonlyargcount]
+    text = repr((doc.strip(), arguments)).encode("utf-8", "backslashreplace")
+    return "doc:" + hashlib.blake2b(text, digest_size=12).hexdigest()
+
+
 def _constant(value: Any) -> str:
     if isinstance(value, types.CodeType):
         return "code:" + code_digest(value)
@@ -296,8 +314,9 @@ def watch_calls(watch: dict | None, package: str | None = None,
     seen = Seen()
     codes = dict((watch or {}).get("codes", {}))
     places = dict((watch or {}).get("places", {}))
+    documented = dict((watch or {}).get("documented", {}))
     library = dict((watch or {}).get("builtins", {}))
-    if not codes and not places and not library:
+    if not codes and not places and not documented and not library:
         yield seen
         return
     main = threading.get_ident()
@@ -306,6 +325,9 @@ def watch_calls(watch: dict | None, package: str | None = None,
 
     def lookup(code):
         entry = codes.get(code_digest(code))
+        if entry is None and documented:
+            key = documented_digest(code)
+            entry = documented.get(key) if key else None
         if entry is None and places:
             entry = places.get(f"{code.co_filename}:{code.co_firstlineno}:{code.co_qualname}")
         return entry

@@ -25,12 +25,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ._kernel import builtin_key, code_digest
+from ._kernel import builtin_key, code_digest, documented_digest
 
 PACKAGE = str(Path(__file__).resolve().parents[2])  # calibkit/
 # A code object is matched by its digest when a student could not have written the same
 # bytecode independently: it is long, or it uses calibkit's private names.  Any other (the
-# obvious one-line formula of an exercise) is matched by its place (file, line, name) only.
+# obvious one-line formula of an exercise) is matched by its place (file, line, name), and a
+# copy of it by its digest together with its docstring (:func:`documented_digest`).
 MIN_INSTRUCTIONS = 40
 
 
@@ -40,7 +41,8 @@ def _entries(code: types.CodeType) -> list[tuple[str, Any]]:
     private = any(name.startswith("_") and not name.startswith("__") for name in code.co_names)
     if private or len(list(dis.get_instructions(code))) >= MIN_INSTRUCTIONS:
         return [("codes", code_digest(code))]
-    return [("places", place(code))]
+    documented = documented_digest(code)
+    return [("places", place(code))] + ([("documented", documented)] if documented else [])
 
 
 def place(code: types.CodeType) -> str:
@@ -197,7 +199,7 @@ def private_cores(reference: Any) -> dict[Any, str]:
 
 @functools.lru_cache(maxsize=256)
 def _watch_cached(reference: Any) -> dict:
-    watch: dict[str, dict] = {"codes": {}, "places": {}, "builtins": {}}
+    watch: dict[str, dict] = {"codes": {}, "places": {}, "documented": {}, "builtins": {}}
 
     def add(code: types.CodeType, entry: list) -> None:
         for table, key in _entries(code):
@@ -242,7 +244,7 @@ def watch_for(reference: Any) -> dict:
         If ``reference`` holds something that is not a Python function or class.
     """
     if reference is None:
-        return {"codes": {}, "places": {}, "builtins": {}}
+        return {"codes": {}, "places": {}, "documented": {}, "builtins": {}}
     try:
         return _watch_cached(reference)
     except TypeError as error:
