@@ -194,3 +194,15 @@ def test_the_sandbox_bounds_tmp_and_holds_the_work_folder_there(tmp_path):
     assert args[bound - 1: bound + 2] == ["--ro-bind", str(tmp_path / "work" / "data.txt"),
                                           "/tmp/work/data.txt"]
     assert args[args.index("--chdir") + 1] == "/tmp/work"
+
+
+def test_an_exception_that_takes_more_than_a_message_keeps_its_name():
+    """A student's UnicodeEncodeError (five constructor arguments) comes back under its own
+    name, not as the TypeError of rebuilding it from a message alone."""
+    from calibkit.tooling.exercises._kernel import rebuild_error
+
+    error = rebuild_error({"classes": ["UnicodeEncodeError", "UnicodeError", "ValueError",
+                                       "Exception", "BaseException", "object"],
+                           "message": "'utf-8' codec can't encode character '\\ud800'"})
+    assert type(error).__name__ == "UnicodeEncodeError" and isinstance(error, UnicodeError)
+    assert str(error) == "'utf-8' codec can't encode character '\\ud800'"

@@ -186,9 +186,14 @@ def rebuild_error(data: dict) -> BaseException:
     MRO, renamed after the student's class when that is not a builtin one (names and message
     made :func:`printable`)."""
     names = [printable(str(name)) for name in data.get("classes", [])][:50] or ["Exception"]
-    base = next((k for k in map(_builtin_exception, names) if k is not None), Exception)
-    kind = base if names[0] == base.__name__ else type(names[0][:80], (base,), {})
-    return kind(printable(str(data.get("message", ""))[:2000]))
+    message = printable(str(data.get("message", ""))[:2000])
+    for base in [k for k in map(_builtin_exception, names) if k is not None] + [Exception]:
+        kind = base if names[0] == base.__name__ else type(names[0][:80], (base,), {})
+        try:
+            return kind(message)
+        except TypeError:        # UnicodeEncodeError and a few others take more than a message
+            continue
+    raise AssertionError("unreachable: Exception takes a message")
 
 
 def _builtin_exception(name: str) -> type | None:
