@@ -681,6 +681,12 @@ def calibrate_planar(object_points, image_points, image_size,
     >>> result = ck.calibrate_planar([board] * 4, [c.project(board) for c in views], (640, 480))
     >>> bool(result.rms < 1e-6), round(float(result.K[0, 0]), 3)
     (True, 800.0)
+    >>> parallel = [ck.Camera.from_opencv(K, [0.3, 0, 0], [-120 + 20 * i, -80, 600])
+    ...             for i in range(4)]                  # the board only slid, never turned
+    >>> ck.calibrate_planar([board] * 4, [c.project(board) for c in parallel], (640, 480))
+    Traceback (most recent call last):
+        ...
+    calibkit.chapter.errors.DegenerateConfigurationError: the views are too close to parallel ...
     """
     free = _check_distortion(distortion)
     objs, imgs = _check_views(object_points, image_points)

@@ -448,6 +448,11 @@ def refine(calibration, world, image, radial=0, *, max_iterations=200, xtol=1e-1
     >>> refined = ck.refine(start, cube.points, image)
     >>> bool(refined.rms < 1e-6), round(refined.camera.ox, 3)
     (True, 256.0)
+    >>> flat = cube.points * [1.0, 1.0, 0.0]                # one plane: no cube any more
+    >>> ck.refine(start, flat, cam.project(flat))
+    Traceback (most recent call last):
+        ...
+    calibkit.chapter.errors.DegenerateConfigurationError: the world points are coplanar: ...
     """
     camera0, start_method = _start_camera(calibration)
     radial = _check_radial(radial)
