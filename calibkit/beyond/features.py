@@ -108,6 +108,15 @@ def _as_image(image, name="image"):
     return img
 
 
+def _as_rows(points, name):
+    """``points`` as a (K, 2) float array of (x, y) rows, or a ValueError naming ``name``."""
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ValueError(f"{name} must have shape (K, 2), one (x, y) per corner; got shape "
+                         f"{pts.shape}")
+    return pts
+
+
 def _positive(value, name):
     v = float(value)
     if not np.isfinite(v) or v <= 0:
@@ -363,10 +372,7 @@ def refine_corners(image, initial, window=5, sigma=1.0, method="saddle", max_ite
     point unbiased for point-symmetric corners.  All corners are refined together (vectorised).
     """
     img = _as_image(image)
-    pts = np.asarray(initial, dtype=float)
-    if pts.ndim != 2 or pts.shape[1] != 2:
-        raise ValueError(f"initial must have shape (K, 2), one (x, y) per corner; got shape "
-                         f"{pts.shape}")
+    pts = _as_rows(initial, "initial")
     if int(window) != window or window < 2:
         raise ValueError(f"window must be an integer >= 2 (half-width in px); got {window!r}")
     sigma = _positive(sigma, "sigma")
@@ -450,10 +456,7 @@ def corner_subpix(image, initial, window=5, max_iter=30, eps=1e-3):
         window without two gradient directions, or was still moving after ``max_iter`` steps.
     """
     img = _as_image(image)
-    pts = np.asarray(initial, dtype=float)
-    if pts.ndim != 2 or pts.shape[1] != 2:
-        raise ValueError(f"initial must have shape (K, 2), one (x, y) per corner; got shape "
-                         f"{pts.shape}")
+    pts = _as_rows(initial, "initial")
     if int(window) != window or window < 1:
         raise ValueError(f"window must be a positive integer (half-width in px); got {window!r}")
     half = int(window)
@@ -613,10 +616,7 @@ def match_nearest(predicted, detections, radius=None):
         With ``M=None`` and ``iterations=0``.
     """
     pred = as_points(predicted, "predicted", 2)
-    det = np.asarray(detections, dtype=float)
-    if det.ndim != 2 or det.shape[1] != 2:
-        raise ValueError(f"detections must have shape (K, 2), one (x, y) per corner; got shape "
-                         f"{det.shape}")
+    det = _as_rows(detections, "detections")
     r = _radius(pred, radius)
     valid = np.all(np.isfinite(det), axis=1)
     if len(det):
@@ -699,10 +699,7 @@ def match_corners(detections, world, seed_indices, seed_image, radius=None, max_
                          f"projection matrix (§3.1); got {len(idx)}")
     if int(max_iter) != max_iter or max_iter < 1:
         raise ValueError(f"max_iter must be a positive integer; got {max_iter!r}")
-    det = np.asarray(detections, dtype=float)
-    if det.ndim != 2 or det.shape[1] != 2:
-        raise ValueError(f"detections must have shape (K, 2), one (x, y) per corner; got shape "
-                         f"{det.shape}")
+    det = _as_rows(detections, "detections")
     M = estimate_projection_matrix(world[idx], seed_image)
     previous, rounds = None, 0
     while rounds < int(max_iter):
