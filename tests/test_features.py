@@ -617,3 +617,14 @@ def test_corner_subpix_gives_nan_where_opencv_gives_up():
         corner_subpix(flat, [1.0, 2.0])
     with pytest.raises(ValueError, match=r"window must be a positive integer"):
         corner_subpix(flat, [[20.0, 20.0]], window=0)
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda bad: refine_corners(np.zeros((20, 20)), bad), "initial"),
+    (lambda bad: ck.beyond.features.corner_subpix(np.zeros((20, 20)), bad), "initial"),
+    (lambda bad: match_nearest([[1.0, 2.0]], bad), "detections"),
+])
+def test_point_rows_of_another_shape_are_refused_with_their_name(call, name):
+    with pytest.raises(ValueError, match=rf"^{name} must have shape \(K, 2\), one \(x, y\) per "
+                                         r"corner; got shape \(3,\)$"):
+        call([1.0, 2.0, 3.0])
