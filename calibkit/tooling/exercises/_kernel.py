@@ -214,6 +214,7 @@ def rebuild_warning(data: dict) -> tuple[type[Warning], str]:
 # ------------------------------------------------------------------- code identity, watch
 
 _DIGESTS: dict[int, tuple[types.CodeType, str]] = {}
+_DOCUMENTED: dict[int, tuple[types.CodeType, str | None]] = {}
 
 
 def code_digest(code: types.CodeType) -> str:
@@ -245,12 +246,17 @@ def documented_digest(code: types.CodeType) -> str | None:
     bytecode of a short reference, never its docstring, while a copy made from the reference's
     code object or source (``__code__.replace``, ``exec(inspect.getsource(...))``, whose
     bytecode may differ by how it was compiled) keeps both."""
+    found = _DOCUMENTED.get(id(code))
+    if found is not None and found[0] is code:
+        return found[1]
     doc = code.co_consts[0] if code.co_consts else None
-    if not isinstance(doc, str) or len(doc.strip()) < MIN_DOCSTRING:
-        return None
-    arguments = code.co_varnames[:code.co_argcount + code.co_kwonlyargcount]
-    text = repr((doc.strip(), arguments)).encode("utf-8", "backslashreplace")
-    return "doc:" + hashlib.blake2b(text, digest_size=12).hexdigest()
+    digest = None
+    if isinstance(doc, str) and len(doc.strip()) >= MIN_DOCSTRING:
+        arguments = code.co_varnames[:code.co_argcount + code.co_kwonlyargcount]
+        text = repr((doc.strip(), arguments)).encode("utf-8", "backslashreplace")
+        digest = "doc:" + hashlib.blake2b(text, digest_size=12).hexdigest()
+    _DOCUMENTED[id(code)] = (code, digest)      # looked up at every call the watch sees
+    return digest
 
 
 def _constant(value: Any) -> str:
